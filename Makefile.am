@@ -1,0 +1,57 @@
+# Makefile.am — one non-recursive build.  Each pipeline stage lists its own
+# sources and tests in libmbd/<stage>/local.mk (included below).
+ACLOCAL_AMFLAGS = -I m4
+
+AM_CPPFLAGS = -I$(top_srcdir) -I$(top_builddir) -D_POSIX_C_SOURCE=200809L
+AM_CFLAGS = -std=c11 $(WARN_CFLAGS) $(SAN_CFLAGS)
+AM_LDFLAGS = $(SAN_LDFLAGS)
+
+lib_LTLIBRARIES = libmbd/libmbd.la
+libmbd_libmbd_la_SOURCES =
+nodist_libmbd_libmbd_la_SOURCES =
+libmbd_libmbd_la_CFLAGS = $(AM_CFLAGS) $(XML2_CFLAGS) $(OPENMP_CFLAGS)
+libmbd_libmbd_la_LIBADD = $(XML2_LIBS) $(CHOLMOD_LIBS) $(LAPACK_LIBS)
+libmbd_libmbd_la_LDFLAGS = -version-info $(MBD_LT_VERSION) $(OPENMP_CFLAGS)
+
+nobase_include_HEADERS = libmbd/mbd.h
+noinst_HEADERS = tests/tap.h
+bin_PROGRAMS =
+check_PROGRAMS =
+dist_check_SCRIPTS =
+EXTRA_PROGRAMS =
+mbd_bench_list =
+BUILT_SOURCES =
+CLEANFILES =
+EXTRA_DIST = bootstrap README.md .ci/run
+dist_man_MANS = doc/mbd-run.1
+dist_doc_DATA =
+pkgconfigdir = $(libdir)/pkgconfig
+pkgconfig_DATA = libmbd.pc
+modelsdir = $(pkgdatadir)/models
+dist_models_DATA =
+
+include libmbd/util/local.mk
+include libmbd/sym/local.mk
+include libmbd/tape/local.mk
+include libmbd/xml/local.mk
+include libmbd/linalg/local.mk
+include libmbd/compile/local.mk
+include libmbd/engine/local.mk
+include libmbd/integ/local.mk
+include libmbd/hybrid/local.mk
+include libmbd/gait/local.mk
+include mbd-run/local.mk
+include tests/local.mk
+
+# Tests print TAP (one line per check); the driver counts every check.
+TESTS = $(check_PROGRAMS) $(dist_check_SCRIPTS)
+LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver.sh
+TESTS_ENVIRONMENT = MBD_SRCDIR='$(abs_top_srcdir)' MBD_BUILDDIR='$(abs_top_builddir)'; export MBD_SRCDIR MBD_BUILDDIR;
+
+# Benchmarks: built and run by `make bench`, never by `make check`.
+bench: $(mbd_bench_list)
+	@for b in $(mbd_bench_list); do \
+	  echo "== $$b"; MBD_SRCDIR='$(abs_top_srcdir)' ./$$b || exit 1; \
+	done
+.PHONY: bench
+CLEANFILES += $(EXTRA_PROGRAMS)

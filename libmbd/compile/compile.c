@@ -1,0 +1,1157 @@
+/* libmbd/compile/compile.c — from the spec to the immutable mbd_model:
+ * names, parameters, the joint chain, the TMT equations and the tapes.
+ *
+ * Nothing here knows what a walker is: bodies, joints, masses, contacts and
+ * force elements are generic; the names come only from the model file. */
+#include "libmbd/compile/model.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "libmbd/util/alloc.h"
+#include "libmbd/util/dense.h"
+#include "libmbd/xml/xml.h"
+
+/* ---------------------------------------------------------------- names */
+
+enum { NAME_PARAM, NAME_COORD, NAME_RATE };
+
+typedef struct {
+  const char *name;
+  int kind, index;
+} name_entry;
+
+typedef struct compiler {
+  const mbd_spec *spec;
+  mbd_model *m;
+  mbd_sym *g;
+  mbd_err *err;
+
+  /* all spec parameters (leaf or derived) */
+  size_t n_all_params;
+  mbd_node *param_expr;   /* expansion in leaf parameters (or the leaf var) */
+  double *param_value;    /* value at the defaults */
+  int *param_leaf;        /* leaf index or -1 */
+
+  mbd_node *q, *qd, *anchor;   /* VAR nodes */
+  mbd_node *pvar;              /* leaf parameter VAR nodes (np) */
+  int allow_state;             /* may expressions refer to q and qd? */
+
+  name_entry *names;
+  size_t n_names;
+
+  /* per body frame */
+  mbd_node *ox, *oy, *th;
+  /* mass coordinates x_k(q) and their masses */
+  size_t nx, cap_x;
+  mbd_node *x, *mx;
+  int *x_kind;                 /* 0 = along slope, 1 = normal, 2 = angle */
+} compiler;
+
+static int loc_err(compiler *c, int code, const mbd_loc *loc, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+static int loc_err(compiler *c, int code, const mbd_loc *loc, const char *fmt, ...)
+{
+  char msg[MBD_ERR_MSG_SIZE];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  if (loc && loc->file)
+    return mbd_err_set(c->err, code, "%s:%d: element %s: %s", loc->file, loc->line,
+                       loc->element ? loc->element : "?", msg);
+  return mbd_err_set(c->err, code, "%s: %s", c->spec->file ? c->spec->file : "model", msg);
+}
+
+static int graph_status(compiler *c)
+{
+  mbd_err e;
+  int rc = mbd_sym_status(c->g, &e);
+  if (rc != MBD_OK) mbd_err_set(c->err, rc, "expression graph: %s", e.msg);
+  return rc;
+}
+
+static const name_entry *find_name(const compiler *c, const char *name)
+{
+  for (size_t i = 0; i < c->n_names; i++)
+    if (strcmp(c->names[i].name, name) == 0) return &c->names[i];
+  return NULL;
+}
+
+static int add_name(compiler *c, const char *name, int kind, int index, const mbd_loc *loc)
+{
+  if (!name || !*name) return loc_err(c, MBD_ESCHEMA, loc, "empty name");
+  if (find_name(c, name))
+    return loc_err(c, MBD_ENAME, loc, "duplicate name '%s'", name);
+  c->names[c->n_names].name = name;
+  c->names[c->n_names].kind = kind;
+  c->names[c->n_names].index = index;
+  c->n_names++;
+  return MBD_OK;
+}
+
+/* Parser callback: parameters, and (where allowed) coordinates and rates. */
+static int resolve(void *ctx, mbd_sym *g, const char *name, mbd_node *out)
+{
+  compiler *c = ctx;
+  const name_entry *e = find_name(c, name);
+  (void)g;
+  if (!e) return 1;
+  switch (e->kind) {
+  case NAME_PARAM:
+    if (!c->param_expr) return 1;
+    *out = c->param_expr[e->index];
+    return *out == MBD_NODE_ERR;
+  case NAME_COORD:
+    if (!c->allow_state) return 1;
+    *out = c->q[e->index];
+    return 0;
+  case NAME_RATE:
+    if (!c->allow_state) return 1;
+    *out = c->qd[e->index];
+    return 0;
+  }
+  return 1;
+}
+
+/* Parse the expression text of attribute `attr` of the element at `loc`. */
+static int parse(compiler *c, const char *text, const mbd_loc *loc, const char *attr,
+                 mbd_node *out)
+{
+  mbd_err e;
+  int col = 0;
+  if (!text) return loc_err(c, MBD_ESCHEMA, loc, "missing attribute %s", attr);
+  *out = mbd_sym_parse(c->g, text, resolve, c, &col, &e);
+  if (*out == MBD_NODE_ERR) {
+    if (e.code == MBD_ENAME && !c->allow_state)
+      return loc_err(c, e.code, loc, "attribute %s=\"%s\": %s (only parameters may appear here)",
+                     attr, text, e.msg);
+    return loc_err(c, e.code, loc, "attribute %s=\"%s\": %s", attr, text, e.msg);
+  }
+  return MBD_OK;
+}
+
+/* Parse and evaluate at the default parameters (for checks). */
+static int eval_default(compiler *c, mbd_node n, double *v)
+{
+  int nv = mbd_sym_var_count(c->g);
+  double *vals = mbd_calloc((size_t)nv, sizeof *vals);
+  int rc;
+  if (!vals) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  for (int i = 0; i < c->m->np; i++) {
+    int vi = mbd_sym_var_index(c->g, c->pvar[i]);
+    if (vi >= 0) vals[vi] = c->m->p_default[i];
+  }
+  rc = mbd_sym_eval(c->g, 1, &n, vals, v);
+  mbd_free(vals);
+  if (rc != MBD_OK) return mbd_err_set(c->err, rc, "out of memory");
+  return MBD_OK;
+}
+
+/* ----------------------------------------------------------- parameters */
+
+/* Collect indices of the leaf-candidate parameter VARs that `n` uses. */
+static int uses_var(const mbd_sym *g, mbd_node n, mbd_node v) { return mbd_sym_depends(g, n, v); }
+
+static int compile_params(compiler *c)
+{
+  const mbd_spec *s = c->spec;
+  size_t np = s->n_params;
+  mbd_node *raw = NULL, *var = NULL;
+  int *state = NULL, *order = NULL;
+  int rc = MBD_OK;
+  size_t norder = 0;
+
+  c->n_all_params = np;
+  c->param_expr = mbd_calloc(np + 1, sizeof *c->param_expr);
+  c->param_value = mbd_calloc(np + 1, sizeof *c->param_value);
+  c->param_leaf = mbd_calloc(np + 1, sizeof *c->param_leaf);
+  raw = mbd_calloc(np + 1, sizeof *raw);
+  var = mbd_calloc(np + 1, sizeof *var);
+  state = mbd_calloc(np + 1, sizeof *state);
+  order = mbd_calloc(np + 1, sizeof *order);
+  if (!c->param_expr || !c->param_value || !c->param_leaf || !raw || !var || !state || !order) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
+  }
+  for (size_t i = 0; i < np; i++) {
+    rc = add_name(c, s->params[i].name, NAME_PARAM, (int)i, &s->params[i].loc);
+    if (rc) goto done;
+    var[i] = mbd_sym_var(c->g, s->params[i].name);
+    c->param_expr[i] = var[i];      /* while parsing: each name is its own VAR */
+  }
+  if ((rc = graph_status(c))) goto done;
+  for (size_t i = 0; i < np; i++) {
+    rc = parse(c, s->params[i].value, &s->params[i].loc, "value", &raw[i]);
+    if (rc) goto done;
+  }
+  /* Topological order (Kahn): a parameter is ready when every parameter it
+   * uses is ordered.  What remains unordered lies on a cycle. */
+  for (;;) {
+    int progress = 0;
+    for (size_t i = 0; i < np; i++) {
+      if (state[i]) continue;
+      int ready = 1;
+      for (size_t j = 0; j < np && ready; j++)
+        if (!state[j] && uses_var(c->g, raw[i], var[j])) ready = 0;
+      if (ready) {
+        state[i] = 1;
+        order[norder++] = (int)i;
+        progress = 1;
+      }
+    }
+    if (!progress) break;
+  }
+  if (norder < np) {
+    for (size_t i = 0; i < np; i++)
+      if (!state[i]) {
+        rc = loc_err(c, MBD_ENAME, &s->params[i].loc,
+                     "parameter '%s' is defined in terms of itself (circular definition)",
+                     s->params[i].name);
+        goto done;
+      }
+  }
+  /* Leaves: values that fold to a constant.  Derived: expanded in leaves. */
+  int np_leaf = 0;
+  for (size_t i = 0; i < np; i++) {
+    double v;
+    c->param_leaf[i] = -1;
+    if (mbd_sym_is_const(c->g, raw[i], &v)) c->param_leaf[i] = np_leaf++;
+  }
+  c->m->np = np_leaf;
+  c->m->p_names = mbd_calloc((size_t)np_leaf + 1, sizeof(char *));
+  c->m->p_units = mbd_calloc((size_t)np_leaf + 1, sizeof(char *));
+  c->m->p_desc = mbd_calloc((size_t)np_leaf + 1, sizeof(char *));
+  c->m->p_default = mbd_calloc((size_t)np_leaf + 1, sizeof(double));
+  c->pvar = mbd_calloc((size_t)np_leaf + 1, sizeof(mbd_node));
+  if (!c->m->p_names || !c->m->p_units || !c->m->p_desc || !c->m->p_default || !c->pvar) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
+  }
+  for (size_t i = 0; i < np; i++) {
+    int k = c->param_leaf[i];
+    if (k < 0) continue;
+    double v = 0.0;
+    mbd_sym_is_const(c->g, raw[i], &v);
+    if (!isfinite(v)) {
+      rc = loc_err(c, MBD_EMODEL, &s->params[i].loc, "parameter '%s' is not finite",
+                   s->params[i].name);
+      goto done;
+    }
+    c->m->p_default[k] = v;
+    c->m->p_names[k] = mbd_strdup(s->params[i].name);
+    c->m->p_units[k] = mbd_strdup(s->params[i].unit);
+    c->m->p_desc[k] = mbd_strdup(s->params[i].desc);
+    if (!c->m->p_names[k] || (s->params[i].unit && !c->m->p_units[k]) ||
+        (s->params[i].desc && !c->m->p_desc[k])) {
+      rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+      goto done;
+    }
+    c->pvar[k] = var[i];
+    c->param_expr[i] = var[i];
+    c->param_value[i] = v;
+  }
+  /* Expand derived parameters in order, substituting earlier expansions. */
+  for (size_t oi = 0; oi < norder; oi++) {
+    int i = order[oi];
+    if (c->param_leaf[i] >= 0) continue;
+    mbd_node e = raw[i];
+    for (size_t j = 0; j < np; j++)
+      if (c->param_leaf[j] < 0 && (int)j != i && uses_var(c->g, e, var[j]))
+        e = mbd_sym_subst(c->g, e, 1, &var[j], &c->param_expr[j]);
+    c->param_expr[i] = e;
+    if ((rc = graph_status(c))) goto done;
+  }
+  for (size_t i = 0; i < np; i++) {
+    if (c->param_leaf[i] >= 0) continue;
+    rc = eval_default(c, c->param_expr[i], &c->param_value[i]);
+    if (rc) goto done;
+    if (!isfinite(c->param_value[i])) {
+      rc = loc_err(c, MBD_EMODEL, &s->params[i].loc,
+                   "parameter '%s' = %s is not finite at the default values",
+                   s->params[i].name, s->params[i].value);
+      goto done;
+    }
+  }
+done:
+  mbd_free(raw);
+  mbd_free(var);
+  mbd_free(state);
+  mbd_free(order);
+  return rc;
+}
+
+/* ----------------------------------------------------------- kinematics */
+
+static int push_x(compiler *c, mbd_node x, mbd_node m, int kind)
+{
+  if (c->nx == c->cap_x) {
+    size_t cap = c->cap_x ? 2 * c->cap_x : 16;
+    mbd_node *nx = mbd_realloc(c->x, cap * sizeof *nx);
+    if (!nx) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->x = nx;
+    mbd_node *nm = mbd_realloc(c->mx, cap * sizeof *nm);
+    if (!nm) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->mx = nm;
+    int *nk = mbd_realloc(c->x_kind, cap * sizeof *nk);
+    if (!nk) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->x_kind = nk;
+    c->cap_x = cap;
+  }
+  c->x[c->nx] = x;
+  c->mx[c->nx] = m;
+  c->x_kind[c->nx] = kind;
+  c->nx++;
+  return MBD_OK;
+}
+
+/* (ox, oy) + R(th) (vx, vy) */
+static void frame_point(mbd_sym *g, mbd_node ox, mbd_node oy, mbd_node th, mbd_node vx,
+                        mbd_node vy, mbd_node *px, mbd_node *py)
+{
+  mbd_node ct = mbd_sym_unary(g, MBD_OP_COS, th), st = mbd_sym_unary(g, MBD_OP_SIN, th);
+  *px = mbd_sym_add(g, ox, mbd_sym_sub(g, mbd_sym_mul(g, ct, vx), mbd_sym_mul(g, st, vy)));
+  *py = mbd_sym_add(g, oy, mbd_sym_add(g, mbd_sym_mul(g, st, vx), mbd_sym_mul(g, ct, vy)));
+}
+
+static int parse_vec(compiler *c, char *const v[2], const mbd_loc *loc, const char *attr,
+                     double dx, double dy, mbd_node *x, mbd_node *y)
+{
+  int rc;
+  if (!v[0] && !v[1]) {
+    *x = mbd_sym_const(c->g, dx);
+    *y = mbd_sym_const(c->g, dy);
+    return graph_status(c);
+  }
+  if ((rc = parse(c, v[0], loc, attr, x))) return rc;
+  return parse(c, v[1], loc, attr, y);
+}
+
+static int find_body(const mbd_spec *s, const char *name)
+{
+  if (!name) return -1;
+  for (size_t i = 0; i < s->n_bodies; i++)
+    if (strcmp(s->bodies[i].name, name) == 0) return (int)i;
+  return -1;
+}
+
+static int compile_bodies(compiler *c)
+{
+  const mbd_spec *s = c->spec;
+  mbd_model *m = c->m;
+  mbd_sym *g = c->g;
+  int rc, iq = 0;
+
+  m->nbody = (int)s->n_bodies;
+  m->bodies = mbd_calloc(s->n_bodies + 1, sizeof *m->bodies);
+  c->ox = mbd_calloc(s->n_bodies + 1, sizeof *c->ox);
+  c->oy = mbd_calloc(s->n_bodies + 1, sizeof *c->oy);
+  c->th = mbd_calloc(s->n_bodies + 1, sizeof *c->th);
+  if (!m->bodies || !c->ox || !c->oy || !c->th)
+    return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+
+  for (size_t b = 0; b < s->n_bodies; b++) {
+    const mbd_spec_body *sb = &s->bodies[b];
+    for (size_t j = 0; j < b; j++)
+      if (strcmp(s->bodies[j].name, sb->name) == 0)
+        return loc_err(c, MBD_ENAME, &sb->loc, "duplicate body name '%s'", sb->name);
+    m->bodies[b].name = mbd_strdup(sb->name);
+    if (!m->bodies[b].name) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    m->bodies[b].parent = sb->parent;
+    mbd_node ox, oy, th, px, py;
+    if (sb->parent < 0) {
+      ox = mbd_sym_const(g, 0.0);
+      oy = ox;
+      th = ox;
+    } else {
+      ox = c->ox[sb->parent];
+      oy = c->oy[sb->parent];
+      th = c->th[sb->parent];
+    }
+    if ((rc = parse_vec(c, sb->pos, &sb->loc, "pos", 0.0, 0.0, &px, &py))) return rc;
+    frame_point(g, ox, oy, th, px, py, &ox, &oy);
+    for (size_t k = 0; k < sb->n_joints; k++) {
+      const mbd_spec_joint *sj = &sb->joints[k];
+      mbd_node qv = c->q[iq++];
+      if (sj->type == MBD_JOINT_HINGE) {
+        th = mbd_sym_add(g, th, qv);
+      } else {
+        mbd_node ax, ay;
+        double vx, vy;
+        if ((rc = parse_vec(c, sj->axis, &sj->loc, "axis", 1.0, 0.0, &ax, &ay))) return rc;
+        if ((rc = eval_default(c, ax, &vx)) || (rc = eval_default(c, ay, &vy))) return rc;
+        if (!(isfinite(vx) && isfinite(vy)) || hypot(vx, vy) < 1e-12)
+          return loc_err(c, MBD_EMODEL, &sj->loc, "slide joint '%s' has a zero or non-finite axis",
+                         sj->name);
+        /* unit direction, in the frame of the body before this joint */
+        mbd_node len = mbd_sym_unary(g, MBD_OP_SQRT,
+                                     mbd_sym_add(g, mbd_sym_mul(g, ax, ax), mbd_sym_mul(g, ay, ay)));
+        ax = mbd_sym_div(g, ax, len);
+        ay = mbd_sym_div(g, ay, len);
+        mbd_node zx = mbd_sym_const(g, 0.0);
+        mbd_node dx, dy;
+        frame_point(g, zx, zx, th, mbd_sym_mul(g, ax, qv), mbd_sym_mul(g, ay, qv), &dx, &dy);
+        ox = mbd_sym_add(g, ox, dx);
+        oy = mbd_sym_add(g, oy, dy);
+      }
+    }
+    c->ox[b] = ox;
+    c->oy[b] = oy;
+    c->th[b] = th;
+    /* mass elements */
+    int n_inertial = 0;
+    for (size_t k = 0; k < sb->n_masses; k++) {
+      const mbd_spec_mass *sm = &sb->masses[k];
+      mbd_node mass, inertia = MBD_NODE_ERR, cx, cy, x, y;
+      double vm, vi = 0.0;
+      if ((rc = parse(c, sm->mass, &sm->loc, "mass", &mass))) return rc;
+      if ((rc = eval_default(c, mass, &vm))) return rc;
+      if (!isfinite(vm) || vm < 0.0)
+        return loc_err(c, MBD_EMODEL, &sm->loc, "mass %s = %g must be finite and >= 0",
+                       sm->mass, vm);
+      if (sm->inertia) {
+        n_inertial++;
+        if ((rc = parse(c, sm->inertia, &sm->loc, "inertia", &inertia))) return rc;
+        if ((rc = eval_default(c, inertia, &vi))) return rc;
+        if (!isfinite(vi) || vi < 0.0)
+          return loc_err(c, MBD_EMODEL, &sm->loc, "inertia %s = %g must be finite and >= 0",
+                         sm->inertia, vi);
+      }
+      if ((rc = parse_vec(c, sm->pos, &sm->loc, sm->inertia ? "com" : "pos", 0.0, 0.0, &cx, &cy)))
+        return rc;
+      frame_point(g, ox, oy, th, cx, cy, &x, &y);
+      if ((rc = push_x(c, x, mass, 0)) || (rc = push_x(c, y, mass, 1))) return rc;
+      if (sm->inertia && (rc = push_x(c, th, inertia, 2))) return rc;
+    }
+    m->bodies[b].has_inertia = n_inertial > 0;
+    m->bodies[b].n_masses = (int)sb->n_masses;
+  }
+  return graph_status(c);
+}
+
+/* ------------------------------------------------------------ contacts */
+
+static int compile_contacts(compiler *c, mbd_node **gout)
+{
+  const mbd_spec *s = c->spec;
+  mbd_model *m = c->m;
+  mbd_sym *g = c->g;
+  int rc, ncomp = 0;
+  mbd_node *gc;
+
+  m->nc = (int)s->n_contacts;
+  m->contacts = mbd_calloc(s->n_contacts + 1, sizeof *m->contacts);
+  gc = mbd_calloc(2 * s->n_contacts + 1, sizeof *gc);
+  *gout = gc;
+  if (!m->contacts || !gc) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  for (size_t i = 0; i < s->n_contacts; i++) {
+    const mbd_spec_contact *sc = &s->contacts[i];
+    mbd_contact *mc = &m->contacts[i];
+    for (size_t j = 0; j < i; j++)
+      if (strcmp(s->contacts[j].name, sc->name) == 0)
+        return loc_err(c, MBD_ENAME, &sc->loc, "duplicate contact name '%s'", sc->name);
+    if (sc->body < 0 || (size_t)sc->body >= s->n_bodies)
+      return loc_err(c, MBD_ENAME, &sc->loc, "contact '%s' is not on a known body", sc->name);
+    mc->name = mbd_strdup(sc->name);
+    if (!mc->name) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    mc->kind = sc->kind;
+    mc->body = sc->body;
+    mc->liftoff = sc->liftoff;
+    mc->guard = -1;
+    mc->comp0 = ncomp;
+    if (sc->kind == MBD_CONTACT_CIRCLE) {
+      mbd_node cx, cy, r, x, y;
+      double vr;
+      int b = sc->body;
+      if ((rc = parse_vec(c, sc->center, &sc->loc, "center", 0.0, 0.0, &cx, &cy))) return rc;
+      if ((rc = parse(c, sc->radius, &sc->loc, "radius", &r))) return rc;
+      if ((rc = eval_default(c, r, &vr))) return rc;
+      if (!isfinite(vr) || vr < 0.0)
+        return loc_err(c, MBD_EMODEL, &sc->loc, "radius %s = %g must be finite and >= 0",
+                       sc->radius, vr);
+      frame_point(g, c->ox[b], c->oy[b], c->th[b], cx, cy, &x, &y);
+      /* normal gap (eq 3) and rolling without slip (eq 4), generalised */
+      gc[ncomp++] = mbd_sym_sub(g, y, r);
+      gc[ncomp++] = mbd_sym_sub(g, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), c->anchor[i]);
+      mc->ncomp = 2;
+      mc->is_foot = 1;
+    } else {
+      const name_entry *e = sc->joint ? find_name(c, sc->joint) : NULL;
+      mbd_node lim;
+      if (!e || e->kind != NAME_COORD)
+        return loc_err(c, MBD_ENAME, &sc->loc, "stop '%s': no joint named '%s'", sc->name,
+                       sc->joint ? sc->joint : "");
+      if ((sc->min != NULL) == (sc->max != NULL))
+        return loc_err(c, MBD_ESCHEMA, &sc->loc, "stop '%s' needs exactly one of min and max",
+                       sc->name);
+      if ((rc = parse(c, sc->min ? sc->min : sc->max, &sc->loc, sc->min ? "min" : "max", &lim)))
+        return rc;
+      gc[ncomp++] = sc->min ? mbd_sym_sub(g, c->q[e->index], lim)
+                            : mbd_sym_sub(g, lim, c->q[e->index]);
+      mc->ncomp = 1;
+      mc->is_foot = 0;
+    }
+  }
+  m->ncomp = ncomp;
+  return graph_status(c);
+}
+
+/* ----------------------------------------------------------------- TMT */
+
+typedef struct {
+  mbd_node *mbar;   /* nq*nq (lower used) */
+  mbd_node *fbar;   /* nq */
+  mbd_node *D;      /* ncomp*nq */
+  mbd_node *D2;     /* ncomp */
+  mbd_node kin, pot;
+} tmt;
+
+static mbd_node dot_qd(compiler *c, const mbd_node *row, int stride)
+{
+  mbd_node s = mbd_sym_const(c->g, 0.0);
+  for (int j = 0; j < c->m->nq; j++) s = mbd_sym_add(c->g, s, mbd_sym_mul(c->g, row[j * stride], c->qd[j]));
+  return s;
+}
+
+/* sum_j d(e)/dq_j qd_j : the time derivative of e(q) */
+static mbd_node time_deriv(compiler *c, mbd_node e)
+{
+  mbd_node s = mbd_sym_const(c->g, 0.0);
+  for (int j = 0; j < c->m->nq; j++)
+    s = mbd_sym_add(c->g, s, mbd_sym_mul(c->g, mbd_sym_diff(c->g, e, c->q[j]), c->qd[j]));
+  return s;
+}
+
+static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
+{
+  mbd_model *m = c->m;
+  mbd_sym *g = c->g;
+  const mbd_spec *s = c->spec;
+  int nq = m->nq, rc;
+  size_t nx = c->nx;
+  mbd_node *T = mbd_calloc(nx * (size_t)nq + 1, sizeof *T);
+  mbd_node *h = mbd_calloc(nx + 1, sizeof *h);
+  mbd_node grav, slope, gsx, gsy, zero = mbd_sym_const(g, 0.0);
+
+  if (!T || !h) {
+    mbd_free(T);
+    mbd_free(h);
+    return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  }
+  if ((rc = parse(c, s->gravity, &s->world_loc, "gravity", &grav)) ||
+      (rc = parse(c, s->slope, &s->world_loc, "slope", &slope)))
+    goto done;
+  /* gravity in the slope frame: x downhill along the slope, y normal */
+  gsx = mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_SIN, slope));
+  gsy = mbd_sym_neg(g, mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_COS, slope)));
+
+  for (size_t k = 0; k < nx; k++) {
+    for (int j = 0; j < nq; j++) T[k * nq + j] = mbd_sym_diff(g, c->x[k], c->q[j]);
+    mbd_node xdot = dot_qd(c, &T[k * nq], 1);
+    h[k] = time_deriv(c, xdot);   /* convective acceleration */
+  }
+  /* M̄ = Tᵀ M T (lower triangle) */
+  for (int i = 0; i < nq; i++)
+    for (int j = 0; j <= i; j++) {
+      mbd_node sum = zero;
+      for (size_t k = 0; k < nx; k++)
+        sum = mbd_sym_add(g, sum, mbd_sym_mul(g, c->mx[k],
+                                              mbd_sym_mul(g, T[k * nq + i], T[k * nq + j])));
+      e->mbar[i + j * nq] = sum;
+    }
+  /* f̄ = Tᵀ (f − M h) */
+  mbd_node kin = zero, pot = zero;
+  for (int j = 0; j < nq; j++) e->fbar[j] = zero;
+  for (size_t k = 0; k < nx; k++) {
+    mbd_node fk = zero;
+    if (c->x_kind[k] == 0) {
+      fk = mbd_sym_mul(g, c->mx[k], gsx);
+      pot = mbd_sym_sub(g, pot, mbd_sym_mul(g, fk, c->x[k]));
+    } else if (c->x_kind[k] == 1) {
+      fk = mbd_sym_mul(g, c->mx[k], gsy);
+      pot = mbd_sym_sub(g, pot, mbd_sym_mul(g, fk, c->x[k]));
+    }
+    fk = mbd_sym_sub(g, fk, mbd_sym_mul(g, c->mx[k], h[k]));
+    for (int j = 0; j < nq; j++)
+      e->fbar[j] = mbd_sym_add(g, e->fbar[j], mbd_sym_mul(g, T[k * nq + j], fk));
+    mbd_node xdot = dot_qd(c, &T[k * nq], 1);
+    kin = mbd_sym_add(g, kin, mbd_sym_mul(g, mbd_sym_mul(g, mbd_sym_const(g, 0.5), c->mx[k]),
+                                         mbd_sym_mul(g, xdot, xdot)));
+  }
+  /* force elements: generalised forces by virtual power */
+  for (size_t i = 0; i < s->n_forces; i++) {
+    const mbd_spec_force *sf = &s->forces[i];
+    int b2 = find_body(s, sf->body2), b1 = find_body(s, sf->body1);
+    if (b2 < 0)
+      { rc = loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body2 ? sf->body2 : ""); goto done; }
+    if (sf->body1 && b1 < 0)
+      { rc = loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body1); goto done; }
+    mbd_node angle = c->th[b2], tau;
+    if (b1 >= 0) angle = mbd_sym_sub(g, angle, c->th[b1]);
+    if (sf->kind == MBD_FORCE_SPRING) {
+      mbd_node k, d = zero, rest = zero;
+      if ((rc = parse(c, sf->stiffness, &sf->loc, "stiffness", &k))) goto done;
+      if (sf->damping && (rc = parse(c, sf->damping, &sf->loc, "damping", &d))) goto done;
+      if (sf->rest && (rc = parse(c, sf->rest, &sf->loc, "rest", &rest))) goto done;
+      mbd_node dev = mbd_sym_sub(g, angle, rest);
+      tau = mbd_sym_neg(g, mbd_sym_add(g, mbd_sym_mul(g, k, dev),
+                                       mbd_sym_mul(g, d, time_deriv(c, angle))));
+      pot = mbd_sym_add(g, pot, mbd_sym_mul(g, mbd_sym_mul(g, mbd_sym_const(g, 0.5), k),
+                                            mbd_sym_mul(g, dev, dev)));
+    } else {
+      if ((rc = parse(c, sf->value, &sf->loc, "value", &tau))) goto done;
+    }
+    for (int j = 0; j < nq; j++)
+      e->fbar[j] = mbd_sym_add(g, e->fbar[j], mbd_sym_mul(g, tau, mbd_sym_diff(g, angle, c->q[j])));
+  }
+  e->kin = kin;
+  e->pot = pot;
+  /* constraints: D = dg/dq, D2 = d(D qd)/dq qd */
+  for (int i = 0; i < m->ncomp; i++) {
+    for (int j = 0; j < nq; j++) e->D[i * nq + j] = mbd_sym_diff(g, gc[i], c->q[j]);
+    e->D2[i] = time_deriv(c, dot_qd(c, &e->D[i * nq], 1));
+  }
+  rc = graph_status(c);
+done:
+  mbd_free(T);
+  mbd_free(h);
+  return rc;
+}
+
+/* ------------------------------------------- guards, fails, section, init */
+
+static int compile_events(compiler *c, mbd_node **guards, mbd_node **fails)
+{
+  const mbd_spec *s = c->spec;
+  mbd_model *m = c->m;
+  int rc, ng = 0;
+  *guards = mbd_calloc(s->n_guards + 1, sizeof(mbd_node));
+  *fails = mbd_calloc(s->n_fails + 1, sizeof(mbd_node));
+  m->fail_names = mbd_calloc(s->n_fails + 1, sizeof(char *));
+  if (!*guards || !*fails || !m->fail_names) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  c->allow_state = 1;
+  for (size_t i = 0; i < s->n_guards; i++) {
+    const mbd_spec_guard *sg = &s->guards[i];
+    int ci = mbd_model_find_contact(m, sg->contact);
+    mbd_node w;
+    if (ci < 0) return loc_err(c, MBD_ENAME, &sg->loc, "guard on unknown contact '%s'", sg->contact ? sg->contact : "");
+    if ((rc = parse(c, sg->when, &sg->loc, "when", &w))) return rc;
+    if (m->contacts[ci].guard >= 0) {   /* several guards on one contact: all must hold */
+      int k = m->contacts[ci].guard;
+      (*guards)[k] = mbd_sym_binary(c->g, MBD_OP_AND, (*guards)[k], w);
+    } else {
+      m->contacts[ci].guard = ng;
+      (*guards)[ng++] = w;
+    }
+  }
+  m->n_guards = ng;
+  for (size_t i = 0; i < s->n_fails; i++) {
+    const mbd_spec_fail *sf = &s->fails[i];
+    for (size_t j = 0; j < i; j++)
+      if (strcmp(s->fails[j].name, sf->name) == 0)
+        return loc_err(c, MBD_ENAME, &sf->loc, "duplicate fail name '%s'", sf->name);
+    if ((rc = parse(c, sf->when, &sf->loc, "when", &(*fails)[i]))) return rc;
+    m->fail_names[i] = mbd_strdup(sf->name);
+    if (!m->fail_names[i]) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  }
+  m->n_fails = (int)s->n_fails;
+  return graph_status(c);
+}
+
+static int compile_section(compiler *c)
+{
+  const mbd_spec *s = c->spec;
+  mbd_model *m = c->m;
+  mbd_section *sec = &m->section;
+  const mbd_spec_section *ss = &s->section;
+  sec->swap_q = mbd_calloc((size_t)m->nq + 1, sizeof(int));
+  sec->swap_c = mbd_calloc((size_t)m->nc + 1, sizeof(int));
+  if (!sec->swap_q || !sec->swap_c) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  for (int i = 0; i < m->nq; i++) sec->swap_q[i] = i;
+  for (int i = 0; i < m->nc; i++) sec->swap_c[i] = i;
+  if (!s->has_section) return MBD_OK;
+  sec->present = 1;
+  sec->after = mbd_model_find_contact(m, ss->after);
+  if (sec->after < 0)
+    return loc_err(c, MBD_ENAME, &ss->loc, "section after unknown contact '%s'", ss->after ? ss->after : "");
+  sec->indep = mbd_calloc(ss->n_independent + 1, sizeof(int));
+  if (!sec->indep) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  for (size_t i = 0; i < ss->n_independent; i++) {
+    int k = mbd_model_find_state(m, ss->independent[i]);
+    if (k < 0)
+      return loc_err(c, MBD_ENAME, &ss->loc, "independent variable '%s' is not a coordinate or rate",
+                     ss->independent[i]);
+    for (int j = 0; j < sec->n_indep; j++)
+      if (sec->indep[j] == k)
+        return loc_err(c, MBD_ENAME, &ss->loc, "independent variable '%s' listed twice", ss->independent[i]);
+    sec->indep[sec->n_indep++] = k;
+  }
+  for (size_t i = 0; i < ss->n_swaps; i++) {
+    const mbd_spec_swap *sw = &ss->swaps[i];
+    int qa = mbd_model_find_q(m, sw->a), qb = mbd_model_find_q(m, sw->b);
+    int ca = mbd_model_find_contact(m, sw->a), cb = mbd_model_find_contact(m, sw->b);
+    if (qa >= 0 && qb >= 0) {
+      if (sec->swap_q[qa] != qa || sec->swap_q[qb] != qb)
+        return loc_err(c, MBD_ENAME, &sw->loc, "coordinate swapped twice");
+      sec->swap_q[qa] = qb;
+      sec->swap_q[qb] = qa;
+    } else if (ca >= 0 && cb >= 0) {
+      if (sec->swap_c[ca] != ca || sec->swap_c[cb] != cb)
+        return loc_err(c, MBD_ENAME, &sw->loc, "contact swapped twice");
+      if (m->contacts[ca].kind != m->contacts[cb].kind)
+        return loc_err(c, MBD_EMODEL, &sw->loc, "cannot swap contacts of different kinds");
+      sec->swap_c[ca] = cb;
+      sec->swap_c[cb] = ca;
+    } else {
+      return loc_err(c, MBD_ENAME, &sw->loc,
+                     "swap '%s' '%s': both must name coordinates or both contacts",
+                     sw->a ? sw->a : "", sw->b ? sw->b : "");
+    }
+  }
+  return MBD_OK;
+}
+
+static int compile_initial(compiler *c, mbd_node *init_out)
+{
+  const mbd_spec *s = c->spec;
+  mbd_model *m = c->m;
+  const mbd_spec_initial *si = &s->initial;
+  int nq = m->nq, rc;
+  m->init_active = mbd_calloc((size_t)m->nc + 1, 1);
+  m->init_touching = mbd_calloc((size_t)m->nc + 1, 1);
+  m->init_has_value = mbd_calloc((size_t)nq + 1, 1);
+  m->init_has_rate = mbd_calloc((size_t)nq + 1, 1);
+  if (!m->init_active || !m->init_touching || !m->init_has_value || !m->init_has_rate)
+    return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  for (int i = 0; i < nq; i++) {
+    init_out[i] = c->q[i];
+    init_out[nq + i] = c->qd[i];
+  }
+  if (!s->has_initial) return MBD_OK;
+  c->allow_state = 1;
+  for (size_t i = 0; i < si->n_active; i++) {
+    int k = mbd_model_find_contact(m, si->active[i]);
+    if (k < 0) return loc_err(c, MBD_ENAME, &si->loc, "active: unknown contact '%s'", si->active[i]);
+    m->init_active[k] = 1;
+  }
+  for (size_t i = 0; i < si->n_touching; i++) {
+    int k = mbd_model_find_contact(m, si->touching[i]);
+    if (k < 0) return loc_err(c, MBD_ENAME, &si->loc, "touching: unknown contact '%s'", si->touching[i]);
+    if (m->init_active[k])
+      return loc_err(c, MBD_EMODEL, &si->loc, "contact '%s' is both active and touching", si->touching[i]);
+    m->init_touching[k] = 1;
+  }
+  for (size_t i = 0; i < si->n_coords; i++) {
+    const mbd_spec_init_coord *ic = &si->coords[i];
+    int k = mbd_model_find_q(m, ic->name);
+    if (k < 0) return loc_err(c, MBD_ENAME, &ic->loc, "unknown coordinate '%s'", ic->name ? ic->name : "");
+    if (m->init_has_value[k] || m->init_has_rate[k])
+      return loc_err(c, MBD_ENAME, &ic->loc, "coordinate '%s' given twice", ic->name);
+    if (ic->value) {
+      if ((rc = parse(c, ic->value, &ic->loc, "value", &init_out[k]))) return rc;
+      if (mbd_sym_depends(c->g, init_out[k], c->q[k]))
+        return loc_err(c, MBD_ENAME, &ic->loc, "initial value of '%s' refers to itself", ic->name);
+      m->init_has_value[k] = 1;
+    }
+    if (ic->rate) {
+      if ((rc = parse(c, ic->rate, &ic->loc, "rate", &init_out[nq + k]))) return rc;
+      if (mbd_sym_depends(c->g, init_out[nq + k], c->qd[k]))
+        return loc_err(c, MBD_ENAME, &ic->loc, "initial rate of '%s' refers to itself", ic->name);
+      m->init_has_rate[k] = 1;
+    }
+  }
+  return graph_status(c);
+}
+
+/* -------------------------------------------------------------- driver */
+
+static mbd_tape *make_tape(compiler *c, size_t n_out, const mbd_node *out, const mbd_node *in)
+{
+  mbd_err e;
+  mbd_tape *t = mbd_tape_compile(c->g, (size_t)c->m->nin, in, n_out, out, &e);
+  if (!t) mbd_err_set(c->err, e.code, "%s: %s", c->spec->file ? c->spec->file : "model", e.msg);
+  return t;
+}
+
+static double now_seconds(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int check_mass_matrix(compiler *c);
+
+mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
+{
+  compiler cc, *c = &cc;
+  mbd_model *m;
+  int rc = MBD_OK, nq = 0;
+  mbd_node *gc = NULL, *guards = NULL, *fails = NULL, *in = NULL, *out = NULL, *init = NULL;
+  tmt e = {0};
+  double t0 = now_seconds();
+  char buf[MBD_SYM_MAX_NAME + 8];
+
+  memset(c, 0, sizeof *c);
+  mbd_err_clear(err);
+  if (!spec) {
+    mbd_err_set(err, MBD_EINVAL, "no model spec");
+    return NULL;
+  }
+  c->spec = spec;
+  c->err = err;
+  m = c->m = mbd_calloc(1, sizeof *m);
+  c->g = mbd_sym_alloc();
+  if (!m || !c->g) {
+    mbd_err_set(err, MBD_ENOMEM, "out of memory");
+    goto fail;
+  }
+  m->name = mbd_strdup(spec->name ? spec->name : "model");
+  m->file = mbd_strdup(spec->file ? spec->file : "model");
+  if (!m->name || !m->file) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+
+  for (size_t b = 0; b < spec->n_bodies; b++) nq += (int)spec->bodies[b].n_joints;
+  m->nq = nq;
+  {
+    size_t cap = spec->n_params + (size_t)nq * 2 + 1;
+    c->names = mbd_calloc(cap, sizeof *c->names);
+  }
+  c->q = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
+  c->qd = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
+  c->anchor = mbd_calloc(spec->n_contacts + 1, sizeof(mbd_node));
+  m->q_names = mbd_calloc((size_t)nq + 1, sizeof(char *));
+  if (!c->names || !c->q || !c->qd || !c->anchor || !m->q_names) {
+    rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
+    goto fail;
+  }
+  if ((rc = compile_params(c))) goto fail;
+
+  /* generalised coordinates: one per joint, named by the joint */
+  {
+    int iq = 0;
+    for (size_t b = 0; b < spec->n_bodies; b++)
+      for (size_t k = 0; k < spec->bodies[b].n_joints; k++, iq++) {
+        const mbd_spec_joint *sj = &spec->bodies[b].joints[k];
+        size_t len = sj->name ? strlen(sj->name) : 0;
+        if (len == 0 || len > MBD_SYM_MAX_NAME) {
+          rc = loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name missing or too long");
+          goto fail;
+        }
+        if (strchr(sj->name, '\'')) {
+          rc = loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name '%s' may not contain a prime", sj->name);
+          goto fail;
+        }
+        if ((rc = add_name(c, sj->name, NAME_COORD, iq, &sj->loc))) goto fail;
+        snprintf(buf, sizeof buf, "%s'", sj->name);
+        m->q_names[iq] = mbd_strdup(sj->name);
+        if (!m->q_names[iq]) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+        c->q[iq] = mbd_sym_var(c->g, sj->name);
+        c->qd[iq] = mbd_sym_var(c->g, buf);
+      }
+    /* rate names "q'" share the coordinate's entry with kind RATE */
+    for (int i = 0; i < nq; i++) {
+      c->names[c->n_names].name = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
+      c->names[c->n_names].kind = NAME_RATE;
+      c->names[c->n_names].index = i;
+      c->n_names++;
+    }
+  }
+  for (size_t i = 0; i < spec->n_contacts; i++) {
+    snprintf(buf, sizeof buf, "@anchor%zu", i);   /* not a parsable name */
+    c->anchor[i] = mbd_sym_var(c->g, buf);
+  }
+  if ((rc = graph_status(c))) goto fail;
+
+  m->nc = (int)spec->n_contacts;
+  m->nin = 2 * nq + m->np + m->nc;
+  if ((rc = compile_bodies(c))) goto fail;
+  if ((rc = compile_contacts(c, &gc))) goto fail;
+
+  e.mbar = mbd_calloc((size_t)nq * nq + 1, sizeof(mbd_node));
+  e.fbar = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
+  e.D = mbd_calloc((size_t)m->ncomp * nq + 1, sizeof(mbd_node));
+  e.D2 = mbd_calloc((size_t)m->ncomp + 1, sizeof(mbd_node));
+  if (!e.mbar || !e.fbar || !e.D || !e.D2) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+  if ((rc = compile_tmt(c, gc, &e))) goto fail;
+  if ((rc = compile_events(c, &guards, &fails))) goto fail;
+  if ((rc = compile_section(c))) goto fail;
+  init = mbd_calloc(2 * (size_t)nq + 1, sizeof(mbd_node));
+  if (!init) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+  if ((rc = compile_initial(c, init))) goto fail;
+
+  /* M̄ pattern: structurally non-zero lower entries, CSC */
+  m->mbar_colptr = mbd_calloc((size_t)nq + 1, sizeof(int));
+  m->mbar_rowidx = mbd_calloc((size_t)nq * (nq + 1) / 2 + 1, sizeof(int));
+  if (!m->mbar_colptr || !m->mbar_rowidx) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+  {
+    int nnz = 0;
+    for (int j = 0; j < nq; j++) {
+      m->mbar_colptr[j] = nnz;
+      for (int i = j; i < nq; i++) {
+        double v;
+        if (i == j || !mbd_sym_is_const(c->g, e.mbar[i + j * nq], &v) || v != 0.0)
+          m->mbar_rowidx[nnz++] = i;
+      }
+    }
+    m->mbar_colptr[nq] = nnz;
+    m->mbar_nnz = nnz;
+  }
+
+  /* tape inputs: [q | qd | p | anchor] */
+  in = mbd_calloc((size_t)m->nin + 1, sizeof(mbd_node));
+  {
+    size_t nout = (size_t)m->mbar_nnz + nq + (size_t)m->ncomp * (nq + 2) + 2 + m->n_guards + m->n_fails;
+    out = mbd_calloc(nout + 1, sizeof(mbd_node));
+  }
+  if (!in || !out) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+  for (int i = 0; i < nq; i++) {
+    in[i] = c->q[i];
+    in[nq + i] = c->qd[i];
+  }
+  for (int i = 0; i < m->np; i++) in[2 * nq + i] = c->pvar[i];
+  for (int i = 0; i < m->nc; i++) in[2 * nq + m->np + i] = c->anchor[i];
+
+  {
+    int n = 0, ncomp = m->ncomp;
+    m->dyn.mbar = n;
+    for (int j = 0; j < nq; j++)
+      for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++)
+        out[n++] = e.mbar[m->mbar_rowidx[k] + j * nq];
+    m->dyn.fbar = n;
+    for (int j = 0; j < nq; j++) out[n++] = e.fbar[j];
+    m->dyn.g = n;
+    for (int i = 0; i < ncomp; i++) out[n++] = gc[i];
+    m->dyn.D = n;
+    for (int i = 0; i < ncomp * nq; i++) out[n++] = e.D[i];
+    m->dyn.D2 = n;
+    for (int i = 0; i < ncomp; i++) out[n++] = e.D2[i];
+    m->dyn.n = n;
+    if (mbd_sym_size(c->g, (size_t)n, out, &m->nodes_dag, &m->nodes_tree) != MBD_OK) {
+      rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
+      goto fail;
+    }
+    if (!(m->tape_dyn = make_tape(c, (size_t)n, out, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
+    /* positions only: g and D, laid out contiguously at dyn.g */
+    if (!(m->tape_pos = make_tape(c, (size_t)ncomp * (nq + 1), out + m->dyn.g, in))) {
+      rc = err ? err->code : MBD_ENOMEM;
+      goto fail;
+    }
+    n = 0;
+    m->aux.kinetic = n;
+    out[n++] = e.kin;
+    m->aux.potential = n;
+    out[n++] = e.pot;
+    m->aux.guards = n;
+    for (int i = 0; i < m->n_guards; i++) out[n++] = guards[i];
+    m->aux.fails = n;
+    for (int i = 0; i < m->n_fails; i++) out[n++] = fails[i];
+    m->aux.n = n;
+    if (!(m->tape_aux = make_tape(c, (size_t)n, out, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
+    if (!(m->tape_init = make_tape(c, 2 * (size_t)nq, init, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
+  }
+  m->nx = (int)c->nx;
+  m->graph_nodes = mbd_sym_node_count(c->g);
+  m->tape_dyn_instr = mbd_tape_n_instr(m->tape_dyn);
+  if ((rc = check_mass_matrix(c))) goto fail;
+  m->gen_seconds = now_seconds() - t0;
+  goto cleanup;
+
+fail:
+  if (rc == MBD_OK) rc = err && err->code ? err->code : MBD_ENOMEM;
+  if (err && err->code == MBD_OK) mbd_err_set(err, rc, "%s", mbd_strerror(rc));
+  mbd_model_free(m);
+  m = NULL;
+cleanup:
+  mbd_free(gc);
+  mbd_free(guards);
+  mbd_free(fails);
+  mbd_free(in);
+  mbd_free(out);
+  mbd_free(init);
+  mbd_free(e.mbar);
+  mbd_free(e.fbar);
+  mbd_free(e.D);
+  mbd_free(e.D2);
+  mbd_free(c->param_expr);
+  mbd_free(c->param_value);
+  mbd_free(c->param_leaf);
+  mbd_free(c->q);
+  mbd_free(c->qd);
+  mbd_free(c->anchor);
+  mbd_free(c->pvar);
+  mbd_free(c->names);
+  mbd_free(c->ox);
+  mbd_free(c->oy);
+  mbd_free(c->th);
+  mbd_free(c->x);
+  mbd_free(c->mx);
+  mbd_free(c->x_kind);
+  mbd_sym_free(c->g);
+  return m;
+}
+
+/* M̄ must be positive definite: check at the default parameters and a generic
+ * (high-entropy) configuration, naming the first coordinate without inertia. */
+static int check_mass_matrix(compiler *c)
+{
+  mbd_model *m = c->m;
+  int nq = m->nq, bad;
+  double *in = mbd_calloc((size_t)m->nin + 1, sizeof *in);
+  double *out = mbd_calloc((size_t)m->dyn.n + 1, sizeof *out);
+  double *work = mbd_calloc(mbd_tape_work_size(m->tape_dyn) + 1, sizeof *work);
+  double *A = mbd_calloc((size_t)nq * nq + 1, sizeof *A);
+  int rc = MBD_OK;
+  if (!in || !out || !work || !A) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
+  }
+  for (int i = 0; i < nq; i++) in[i] = 0.1 + 0.0137 * (i + 1);   /* generic pose */
+  for (int i = 0; i < m->np; i++) in[2 * nq + i] = m->p_default[i];
+  mbd_tape_eval(m->tape_dyn, in, out, work);
+  for (int j = 0; j < nq; j++)
+    for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++) {
+      double v = out[m->dyn.mbar + k];
+      if (!isfinite(v)) {
+        rc = mbd_err_set(c->err, MBD_ENONFINITE, "%s: mass matrix is not finite (coordinate '%s')",
+                         m->file, m->q_names[j]);
+        goto done;
+      }
+      A[m->mbar_rowidx[k] + j * nq] = v;
+    }
+  bad = mbd_dense_chol(nq, A, nq);
+  if (bad)
+    rc = mbd_err_set(c->err, MBD_ESINGULAR,
+                     "%s: the mass matrix is singular: coordinate '%s' has no inertia "
+                     "(give the bodies it moves a positive mass or moment of inertia)",
+                     m->file, m->q_names[bad - 1]);
+done:
+  mbd_free(in);
+  mbd_free(out);
+  mbd_free(work);
+  mbd_free(A);
+  return rc;
+}
+
+static void free_strv(char **v, int n)
+{
+  if (!v) return;
+  for (int i = 0; i < n; i++) mbd_free(v[i]);
+  mbd_free(v);
+}
+
+void mbd_model_free(mbd_model *m)
+{
+  if (!m) return;
+  mbd_free(m->name);
+  mbd_free(m->file);
+  free_strv(m->q_names, m->nq);
+  free_strv(m->p_names, m->np);
+  free_strv(m->p_units, m->np);
+  free_strv(m->p_desc, m->np);
+  mbd_free(m->p_default);
+  if (m->contacts)
+    for (int i = 0; i < m->nc; i++) mbd_free(m->contacts[i].name);
+  mbd_free(m->contacts);
+  if (m->bodies)
+    for (int i = 0; i < m->nbody; i++) mbd_free(m->bodies[i].name);
+  mbd_free(m->bodies);
+  free_strv(m->fail_names, m->n_fails);
+  mbd_free(m->section.indep);
+  mbd_free(m->section.swap_q);
+  mbd_free(m->section.swap_c);
+  mbd_free(m->init_active);
+  mbd_free(m->init_touching);
+  mbd_free(m->init_has_value);
+  mbd_free(m->init_has_rate);
+  mbd_free(m->mbar_colptr);
+  mbd_free(m->mbar_rowidx);
+  mbd_tape_free(m->tape_dyn);
+  mbd_tape_free(m->tape_pos);
+  mbd_tape_free(m->tape_aux);
+  mbd_tape_free(m->tape_init);
+  mbd_tape_free(m->tape_draw);
+  mbd_free(m);
+}
+
+mbd_model *mbd_model_load(const char *path, size_t n_set, const char *const *set, mbd_err *err)
+{
+  mbd_spec *s = mbd_xml_load(path, err);
+  mbd_model *m;
+  if (!s) return NULL;
+  for (size_t i = 0; i < n_set; i++) {
+    const char *eq = strchr(set[i], '=');
+    char name[256];
+    size_t len;
+    if (!eq || eq == set[i] || !eq[1]) {
+      mbd_err_set(err, MBD_EINVAL, "--set %s: expected name=value", set[i]);
+      mbd_spec_free(s);
+      return NULL;
+    }
+    len = (size_t)(eq - set[i]);
+    if (len >= sizeof name) len = sizeof name - 1;
+    memcpy(name, set[i], len);
+    name[len] = '\0';
+    if (mbd_spec_set_param(s, name, eq + 1, err) != MBD_OK) {
+      mbd_err_prefix(err, "--set %s: ", set[i]);
+      mbd_spec_free(s);
+      return NULL;
+    }
+  }
+  m = mbd_compile(s, err);
+  mbd_spec_free(s);
+  return m;
+}
+
+int mbd_model_find_q(const mbd_model *m, const char *name)
+{
+  if (!name) return -1;
+  for (int i = 0; i < m->nq; i++)
+    if (m->q_names[i] && strcmp(m->q_names[i], name) == 0) return i;
+  return -1;
+}
+
+int mbd_model_find_p(const mbd_model *m, const char *name)
+{
+  if (!name) return -1;
+  for (int i = 0; i < m->np; i++)
+    if (strcmp(m->p_names[i], name) == 0) return i;
+  return -1;
+}
+
+int mbd_model_find_contact(const mbd_model *m, const char *name)
+{
+  if (!name || !m->contacts) return -1;
+  for (int i = 0; i < m->nc; i++)
+    if (m->contacts[i].name && strcmp(m->contacts[i].name, name) == 0) return i;
+  return -1;
+}
+
+int mbd_model_find_state(const mbd_model *m, const char *name)
+{
+  size_t len;
+  char buf[MBD_SYM_MAX_NAME + 2];
+  if (!name) return -1;
+  len = strlen(name);
+  if (len > 1 && name[len - 1] == '\'' && len <= MBD_SYM_MAX_NAME) {
+    int k;
+    memcpy(buf, name, len - 1);
+    buf[len - 1] = '\0';
+    k = mbd_model_find_q(m, buf);
+    return k < 0 ? -1 : m->nq + k;
+  }
+  return mbd_model_find_q(m, name);
+}
+
+const char *mbd_model_state_name(const mbd_model *m, int i, char *buf, size_t size)
+{
+  if (i < m->nq) snprintf(buf, size, "%s", m->q_names[i]);
+  else snprintf(buf, size, "%s'", m->q_names[i - m->nq]);
+  return buf;
+}

@@ -1,0 +1,133 @@
+/* libmbd/compile/model.h — the compiled, immutable model (mbd_model).
+ *
+ * mbd_compile() turns an mbd_spec into an mbd_model: the joint chain gives the
+ * body frames and the mass coordinates x(q) (centre-of-mass positions and body
+ * angles); symbolic differentiation gives the TMT quantities of the paper,
+ *   T = dx/dq,  h = d(T qd)/dq qd,  M̄ = Tᵀ M T,  f̄ = Tᵀ(f − M h) + Q_forces,
+ * and for every unilateral constraint its functions g(q), D = dg/dq and the
+ * convective term D2 = d(D qd)/dq qd; plus the energies, guards and fail
+ * conditions.  Everything is compiled to tapes whose input vector is
+ *
+ *     in = [ q (nq) | qd (nq) | p (np) | anchor (nc) ]
+ *
+ * (coordinates, velocities, parameters, one foothold anchor per constraint),
+ * so a parameter change never recompiles.  A model is never modified after
+ * mbd_compile; all run state lives in mbd_data (libmbd/engine/engine.h).
+ *
+ * Constraints ("contacts") are unilateral.  Component 0 of each is its normal
+ * gap g_n >= 0; a rolling circle has a second, tangential component
+ * g_t = x_c + r*theta − anchor (pure rolling, the paper's eq 4) that is
+ * enforced together with g_n while the contact is active. */
+#ifndef MBD_COMPILE_MODEL_H
+#define MBD_COMPILE_MODEL_H
+
+#include <stddef.h>
+
+#include "libmbd/sym/sym.h"
+#include "libmbd/tape/tape.h"
+#include "libmbd/util/err.h"
+#include "libmbd/xml/spec.h"
+
+typedef struct mbd_contact {
+  char *name;
+  mbd_contact_kind kind;
+  int body;            /* body index */
+  int ncomp;           /* 2 for a rolling circle, 1 for a stop */
+  int comp0;           /* index of component 0 in the stacked component list */
+  int is_foot;         /* circle contacts are feet: their impacts are steps */
+  mbd_liftoff liftoff;
+  int guard;           /* index into the guard outputs, or -1 (no guard) */
+} mbd_contact;
+
+typedef struct mbd_body_info {
+  char *name;
+  int parent;
+  int has_inertia;
+  int n_masses;
+} mbd_body_info;
+
+typedef struct mbd_section {
+  int present;
+  int after;           /* contact index */
+  int n_indep;
+  int *indep;          /* index into the state [q | qd] (0..2nq-1) */
+  int *swap_q;         /* permutation of coordinates (nq), identity if none */
+  int *swap_c;         /* permutation of contacts (nc) */
+} mbd_section;
+
+/* Outputs of the dynamics tape, in order (offsets into its output array). */
+typedef struct mbd_dyn_layout {
+  int mbar;            /* nnz values of the lower triangle of M̄ (CSC order) */
+  int fbar;            /* nq */
+  int g;               /* ncomp: constraint functions */
+  int D;               /* ncomp × nq, row-major */
+  int D2;              /* ncomp */
+  int n;               /* total */
+} mbd_dyn_layout;
+
+/* Outputs of the auxiliary tape. */
+typedef struct mbd_aux_layout {
+  int kinetic, potential;  /* 1 each */
+  int guards;              /* n_guards */
+  int fails;               /* n_fails (1 = condition holds) */
+  int n;
+} mbd_aux_layout;
+
+typedef struct mbd_model {
+  char *name, *file;
+  int nq, np, nc, ncomp, nbody;
+  int nin;                 /* 2 nq + np + nc */
+  char **q_names;          /* nq */
+  char **p_names;          /* np (parameters that are tape inputs) */
+  char **p_units, **p_desc;
+  double *p_default;       /* np */
+  mbd_contact *contacts;   /* nc */
+  mbd_body_info *bodies;   /* nbody */
+  int n_guards;
+  int n_fails;
+  char **fail_names;
+  mbd_section section;
+
+  /* initial state: active/touching contacts, coordinate values as
+   * expressions of p and (other) q, evaluated by mbd_model_initial() */
+  unsigned char *init_active, *init_touching;   /* nc */
+  unsigned char *init_has_value, *init_has_rate; /* nq */
+
+  /* M̄ sparsity (lower triangle, CSC) */
+  int mbar_nnz;
+  int *mbar_colptr, *mbar_rowidx;
+
+  mbd_dyn_layout dyn;
+  mbd_aux_layout aux;
+  mbd_tape *tape_dyn;      /* M̄, f̄, g, D, D2 */
+  mbd_tape *tape_pos;      /* g, D (positions only; for projections) */
+  mbd_tape *tape_aux;      /* energies, guards, fails */
+  mbd_tape *tape_init;     /* 2nq outputs: initial values and rates */
+  mbd_tape *tape_draw;     /* drawing: per body origin x,y,theta; per mass x,y; per contact centre x,y,r */
+  int n_draw;
+
+  /* statistics for `mbd-run info` */
+  size_t nodes_dag, graph_nodes;
+  double nodes_tree;
+  size_t tape_dyn_instr;
+  double gen_seconds;
+  int nx;                  /* mass coordinates */
+} mbd_model;
+
+/* Compile a spec.  On error returns NULL; err names file, line and element. */
+mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err);
+void mbd_model_free(mbd_model *m);
+
+/* Load (mbd_xml_load), apply overrides "name=value" (n_set of them), compile. */
+mbd_model *mbd_model_load(const char *path, size_t n_set, const char *const *set,
+                          mbd_err *err);
+
+int mbd_model_find_q(const mbd_model *m, const char *name);       /* -1 if none */
+int mbd_model_find_p(const mbd_model *m, const char *name);
+int mbd_model_find_contact(const mbd_model *m, const char *name);
+/* "phi1" -> index of q, "phi1'" -> nq + index of qd; -1 if none. */
+int mbd_model_find_state(const mbd_model *m, const char *name);
+/* Name of state index i (0..2nq-1) into buf ("phi1" or "phi1'"). */
+const char *mbd_model_state_name(const mbd_model *m, int i, char *buf, size_t size);
+
+#endif

@@ -1,0 +1,465 @@
+/* libmbd/engine/engine.c — run state and the dynamics at one instant. */
+#include "libmbd/engine/engine.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "libmbd/util/alloc.h"
+#include "libmbd/util/dense.h"
+
+static size_t max_sz(size_t a, size_t b) { return a > b ? a : b; }
+
+mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
+{
+  mbd_data *d = mbd_calloc(1, sizeof *d);
+  size_t nq = (size_t)m->nq, nc = (size_t)m->nc, ncomp = (size_t)m->ncomp;
+  size_t work = 1;
+  if (!d) goto oom;
+  work = max_sz(work, mbd_tape_work_size(m->tape_dyn));
+  work = max_sz(work, mbd_tape_work_size(m->tape_pos));
+  work = max_sz(work, mbd_tape_work_size(m->tape_aux));
+  work = max_sz(work, mbd_tape_work_size(m->tape_init));
+  d->in = mbd_calloc((size_t)m->nin + 1, sizeof(double));
+  d->active = mbd_calloc(nc + 1, 1);
+  d->qdd = mbd_calloc(nq + 1, sizeof(double));
+  d->lambda = mbd_calloc(ncomp + 1, sizeof(double));
+  d->dyn = mbd_calloc((size_t)m->dyn.n + 1, sizeof(double));
+  d->aux = mbd_calloc((size_t)m->aux.n + 1, sizeof(double));
+  d->pos = mbd_calloc(ncomp * (nq + 1) + 1, sizeof(double));
+  d->work = mbd_calloc(2 * work, sizeof(double));   /* room for tangent mode */
+  d->B = mbd_calloc(nq * (1 + ncomp) + 1, sizeof(double));
+  d->S = mbd_calloc(ncomp * ncomp + nq * nq + 1, sizeof(double));
+  d->r = mbd_calloc(ncomp + nq + 1, sizeof(double));
+  d->Dsub = mbd_calloc(ncomp * nq + 1, sizeof(double));
+  d->rows = mbd_calloc(ncomp + 1, sizeof(int));
+  d->prow = mbd_calloc(ncomp + 1, sizeof(int));
+  d->vrow = mbd_calloc(ncomp + 1, sizeof(int));
+  d->piv = mbd_calloc(nq + ncomp + 1, sizeof(int));
+  d->dep = mbd_calloc(nq + 1, sizeof(int));
+  d->mask = mbd_calloc(2 * nq + 1, 1);
+  d->cols = mbd_calloc(nq + 1, sizeof(int));
+  d->tmp = mbd_calloc(2 * nq + ncomp + 1, sizeof(double));
+  if (!d->in || !d->active || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
+      !d->work || !d->B || !d->S || !d->r || !d->Dsub || !d->rows || !d->prow || !d->vrow || !d->piv || !d->dep ||
+      !d->mask || !d->cols || !d->tmp)
+    goto oom;
+  d->q = d->in;
+  d->qd = d->in + nq;
+  d->p = d->in + 2 * nq;
+  d->anchor = d->p + m->np;
+  d->la = mbd_la_alloc(MBD_LA_AUTO, m->nq, m->mbar_colptr, m->mbar_rowidx, err);
+  if (!d->la) {
+    mbd_data_free(d);
+    return NULL;
+  }
+  if (mbd_la_reserve(d->la, 1 + m->ncomp, err) != MBD_OK) {
+    mbd_data_free(d);
+    return NULL;
+  }
+  mbd_data_default_params(m, d);
+  return d;
+oom:
+  mbd_data_free(d);
+  mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the run state");
+  return NULL;
+}
+
+void mbd_data_free(mbd_data *d)
+{
+  if (!d) return;
+  mbd_free(d->in);
+  mbd_free(d->active);
+  mbd_free(d->qdd);
+  mbd_free(d->lambda);
+  mbd_free(d->dyn);
+  mbd_free(d->aux);
+  mbd_free(d->pos);
+  mbd_free(d->work);
+  mbd_free(d->B);
+  mbd_free(d->S);
+  mbd_free(d->r);
+  mbd_free(d->Dsub);
+  mbd_free(d->rows);
+  mbd_free(d->prow);
+  mbd_free(d->vrow);
+  mbd_free(d->piv);
+  mbd_free(d->dep);
+  mbd_free(d->mask);
+  mbd_free(d->cols);
+  mbd_free(d->tmp);
+  mbd_la_free(d->la);
+  mbd_free(d);
+}
+
+void mbd_data_default_params(const mbd_model *m, mbd_data *d)
+{
+  memcpy(d->p, m->p_default, (size_t)m->np * sizeof(double));
+  d->dyn_valid = 0;
+}
+
+void mbd_data_copy_state(const mbd_model *m, mbd_data *dst, const mbd_data *src)
+{
+  dst->t = src->t;
+  memcpy(dst->in, src->in, (size_t)m->nin * sizeof(double));
+  memcpy(dst->active, src->active, (size_t)m->nc);
+  dst->dyn_valid = 0;
+}
+
+int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows)
+{
+  int n = 0;
+  for (int c = 0; c < m->nc; c++)
+    if (d->active[c])
+      for (int k = 0; k < m->contacts[c].ncomp; k++) rows[n++] = m->contacts[c].comp0 + k;
+  return n;
+}
+
+/* Factorise M̄ from the dynamics outputs. */
+static int factor_mass(const mbd_model *m, mbd_data *d, mbd_err *err)
+{
+  int rc = mbd_la_factor(d->la, d->dyn + m->dyn.mbar, err);
+  if (rc != MBD_OK) mbd_err_prefix(err, "t = %.9g: mass matrix: ", d->t);
+  return rc;
+}
+
+/* With M̄ factorised: B = M̄⁻¹ [v | D_rowsᵀ], S = D_rows M̄⁻¹ D_rowsᵀ (Cholesky).
+ * v (nq) is copied into column 0 of B.  Returns MBD_ESINGULAR for dependent
+ * constraint rows. */
+static int schur(const mbd_model *m, mbd_data *d, int n, const int *rows, const double *v,
+                 mbd_err *err)
+{
+  int nq = m->nq, rc, bad;
+  const double *D = d->dyn + m->dyn.D;
+  memcpy(d->B, v, (size_t)nq * sizeof(double));
+  for (int i = 0; i < n; i++)
+    memcpy(d->B + (size_t)(1 + i) * nq, D + (size_t)rows[i] * nq, (size_t)nq * sizeof(double));
+  rc = mbd_la_solve(d->la, 1 + n, d->B, err);
+  if (rc != MBD_OK) return rc;
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j <= i; j++) {
+      double s = 0.0;
+      const double *Di = D + (size_t)rows[i] * nq, *Yj = d->B + (size_t)(1 + j) * nq;
+      for (int k = 0; k < nq; k++) s += Di[k] * Yj[k];
+      d->S[i + j * n] = s;
+      d->S[j + i * n] = s;
+    }
+  bad = mbd_dense_chol(n, d->S, n);
+  if (bad)
+    return mbd_err_set(err, MBD_ESINGULAR,
+                       "t = %.9g: the enforced constraints are dependent (constraint '%s' is "
+                       "redundant with the others)", d->t,
+                       m->contacts[0].name ? "?" : "?");
+  return MBD_OK;
+}
+
+static const char *comp_contact(const mbd_model *m, int comp)
+{
+  for (int c = 0; c < m->nc; c++)
+    if (comp >= m->contacts[c].comp0 && comp < m->contacts[c].comp0 + m->contacts[c].ncomp)
+      return m->contacts[c].name;
+  return "?";
+}
+
+static int check_finite(const mbd_model *m, mbd_data *d, const double *v, int n, const char *what,
+                        mbd_err *err)
+{
+  for (int i = 0; i < n; i++)
+    if (!isfinite(v[i]))
+      return mbd_err_set(err, MBD_ENONFINITE, "t = %.9g: %s is not finite (%s = %g)", d->t, what,
+                         i < m->nq ? m->q_names[i] : "component", v[i]);
+  return MBD_OK;
+}
+
+int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
+{
+  int nq = m->nq, n, rc;
+  mbd_tape_eval(m->tape_dyn, d->in, d->dyn, d->work);
+  d->dyn_valid = 1;
+  if ((rc = check_finite(m, d, d->in, 2 * nq, "the state", err))) return rc;
+  if ((rc = factor_mass(m, d, err))) return rc;
+  n = mbd_active_rows(m, d, d->rows);
+  if ((rc = schur(m, d, n, d->rows, d->dyn + m->dyn.fbar, err))) {
+    if (rc == MBD_ESINGULAR && n > 0)
+      mbd_err_set(err, rc, "t = %.9g: the enforced constraints are dependent (around '%s')", d->t,
+                  comp_contact(m, d->rows[n - 1]));
+    return rc;
+  }
+  /* S λ = −D2 − D a0 */
+  const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2;
+  for (int i = 0; i < n; i++) {
+    double s = -D2[d->rows[i]];
+    for (int k = 0; k < nq; k++) s -= D[(size_t)d->rows[i] * nq + k] * d->B[k];
+    d->r[i] = s;
+  }
+  mbd_dense_chol_solve(n, d->S, n, 1, d->r, n);
+  memset(d->lambda, 0, (size_t)m->ncomp * sizeof(double));
+  for (int k = 0; k < nq; k++) {
+    double s = d->B[k];
+    for (int i = 0; i < n; i++) s += d->B[(size_t)(1 + i) * nq + k] * d->r[i];
+    d->qdd[k] = s;
+  }
+  for (int i = 0; i < n; i++) d->lambda[d->rows[i]] = d->r[i];
+  return check_finite(m, d, d->qdd, nq, "the acceleration", err);
+}
+
+int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *impulse,
+               mbd_err *err)
+{
+  int nq = m->nq, rc;
+  mbd_tape_eval(m->tape_dyn, d->in, d->dyn, d->work);
+  d->dyn_valid = 0;
+  if ((rc = factor_mass(m, d, err))) return rc;
+  memset(d->tmp, 0, (size_t)nq * sizeof(double));
+  if ((rc = schur(m, d, n, rows, d->tmp, err))) {
+    if (rc == MBD_ESINGULAR && n > 0)
+      mbd_err_set(err, rc, "t = %.9g: impact: the constraints are dependent (around '%s')", d->t,
+                  comp_contact(m, rows[n - 1]));
+    return rc;
+  }
+  const double *D = d->dyn + m->dyn.D;
+  for (int i = 0; i < n; i++) {
+    double s = 0.0;
+    for (int k = 0; k < nq; k++) s -= D[(size_t)rows[i] * nq + k] * d->qd[k];
+    d->r[i] = s;
+  }
+  mbd_dense_chol_solve(n, d->S, n, 1, d->r, n);
+  for (int k = 0; k < nq; k++) {
+    double s = 0.0;
+    for (int i = 0; i < n; i++) s += d->B[(size_t)(1 + i) * nq + k] * d->r[i];
+    d->qd[k] += s;
+  }
+  if (impulse) memcpy(impulse, d->r, (size_t)n * sizeof(double));
+  return check_finite(m, d, d->qd, nq, "the post-impact velocity", err);
+}
+
+void mbd_positions(const mbd_model *m, mbd_data *d)
+{
+  mbd_tape_eval(m->tape_pos, d->in, d->pos, d->work);
+}
+
+void mbd_aux(const mbd_model *m, mbd_data *d)
+{
+  mbd_tape_eval(m->tape_aux, d->in, d->aux, d->work);
+}
+
+double mbd_energy(const mbd_model *m, mbd_data *d)
+{
+  mbd_aux(m, d);
+  return d->aux[m->aux.kinetic] + d->aux[m->aux.potential];
+}
+
+void mbd_anchor_contact(const mbd_model *m, mbd_data *d, int c)
+{
+  const mbd_contact *mc = &m->contacts[c];
+  if (mc->ncomp < 2) return;
+  mbd_positions(m, d);
+  /* g_t = x_c + r θ − anchor: shift the anchor by the current value */
+  d->anchor[c] += d->pos[mc->comp0 + 1];
+}
+
+/* Choose n dependent columns among the free ones of the n × nq matrix in
+ * d->Dsub (row-major) by complete pivoting; writes them to d->dep. */
+static int choose_dependent(const mbd_model *m, mbd_data *d, int n, const unsigned char *fixed)
+{
+  int nq = m->nq, nfree = 0;
+  double *A = d->S;   /* n × nfree copy, column-major, ld n */
+  for (int j = 0; j < nq; j++)
+    if (!fixed || !fixed[j]) d->cols[nfree++] = j;
+  if (nfree < n) return MBD_ESINGULAR;
+  for (int jj = 0; jj < nfree; jj++)
+    for (int i = 0; i < n; i++) A[i + jj * n] = d->Dsub[(size_t)i * nq + d->cols[jj]];
+  for (int k = 0; k < n; k++) {
+    int bi = k, bj = k;
+    double best = -1.0;
+    for (int jj = k; jj < nfree; jj++)
+      for (int i = k; i < n; i++)
+        if (fabs(A[i + jj * n]) > best) {
+          best = fabs(A[i + jj * n]);
+          bi = i;
+          bj = jj;
+        }
+    if (!(best > 1e-12)) return MBD_ESINGULAR;
+    if (bj != k) {
+      int t = d->cols[k];
+      d->cols[k] = d->cols[bj];
+      d->cols[bj] = t;
+      for (int i = 0; i < n; i++) {
+        double x = A[i + k * n];
+        A[i + k * n] = A[i + bj * n];
+        A[i + bj * n] = x;
+      }
+    }
+    if (bi != k)
+      for (int jj = 0; jj < nfree; jj++) {
+        double x = A[k + jj * n];
+        A[k + jj * n] = A[bi + jj * n];
+        A[bi + jj * n] = x;
+      }
+    for (int i = k + 1; i < n; i++) {
+      double l = A[i + k * n] / A[k + k * n];
+      for (int jj = k; jj < nfree; jj++) A[i + jj * n] -= l * A[k + jj * n];
+    }
+  }
+  for (int k = 0; k < n; k++) d->dep[k] = d->cols[k];
+  return MBD_OK;
+}
+
+/* Dsub = D[rows, :], r = -g[rows] (or the velocity residual). */
+static void gather_rows(const mbd_model *m, mbd_data *d, int n, const int *rows)
+{
+  int nq = m->nq;
+  const double *D = d->pos + m->ncomp;
+  for (int i = 0; i < n; i++)
+    memcpy(d->Dsub + (size_t)i * nq, D + (size_t)rows[i] * nq, (size_t)nq * sizeof(double));
+}
+
+/* Solve Dsub[:, dep] x = r (n × n, LU in d->S) into x = r. */
+static int solve_dep(const mbd_model *m, mbd_data *d, int n)
+{
+  int nq = m->nq;
+  double *A = d->S;
+  for (int k = 0; k < n; k++)
+    for (int i = 0; i < n; i++) A[i + k * n] = d->Dsub[(size_t)i * nq + d->dep[k]];
+  if (mbd_dense_lu(n, A, n, d->piv)) return MBD_ESINGULAR;
+  mbd_dense_lu_solve(n, A, n, d->piv, 1, d->r, n);
+  return MBD_OK;
+}
+
+int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int nvel,
+                const int *vrows, const unsigned char *fixed, mbd_err *err)
+{
+  int nq = m->nq, rc, it;
+  double gmax = 0.0;
+  d->dyn_valid = 0;
+  if (npos > 0) {
+    for (it = 0; it < 30; it++) {
+      mbd_positions(m, d);
+      gmax = 0.0;
+      for (int i = 0; i < npos; i++) {
+        double gi = d->pos[prows[i]];
+        if (!isfinite(gi)) gmax = INFINITY;
+        else if (fabs(gi) > gmax) gmax = fabs(gi);
+        d->r[i] = -gi;
+      }
+      if (!isfinite(gmax)) break;
+      if (gmax <= 1e-15) break;
+      gather_rows(m, d, npos, prows);
+      if (it == 0 && choose_dependent(m, d, npos, fixed) != MBD_OK)
+        return mbd_err_set(err, MBD_ESINGULAR,
+                           "t = %.9g: the constraints cannot be satisfied by the free coordinates "
+                           "(dependent or degenerate constraint '%s')", d->t,
+                           comp_contact(m, prows[npos - 1]));
+      if (solve_dep(m, d, npos) != MBD_OK)
+        return mbd_err_set(err, MBD_ESINGULAR,
+                           "t = %.9g: singular constraint Jacobian while projecting ('%s')", d->t,
+                           comp_contact(m, prows[npos - 1]));
+      double dmax = 0.0, qmax = 0.0;
+      for (int k = 0; k < npos; k++) {
+        d->q[d->dep[k]] += d->r[k];
+        if (fabs(d->r[k]) > dmax) dmax = fabs(d->r[k]);
+        if (fabs(d->q[d->dep[k]]) > qmax) qmax = fabs(d->q[d->dep[k]]);
+      }
+      if (dmax <= 1e-16 * (1.0 + qmax) && it > 0) {
+        mbd_positions(m, d);
+        gmax = 0.0;
+        for (int i = 0; i < npos; i++)
+          if (fabs(d->pos[prows[i]]) > gmax) gmax = fabs(d->pos[prows[i]]);
+        break;
+      }
+    }
+    if (!(gmax <= 1e-10))
+      return mbd_err_set(err, MBD_ENOCONV,
+                         "t = %.9g: the dependent coordinates do not converge (constraint '%s' "
+                         "violated by %.3g)", d->t, comp_contact(m, prows[npos - 1]), gmax);
+  }
+  if (nvel > 0) {
+    mbd_positions(m, d);
+    gather_rows(m, d, nvel, vrows);
+    if (choose_dependent(m, d, nvel, fixed ? fixed + nq : NULL) != MBD_OK)
+      return mbd_err_set(err, MBD_ESINGULAR,
+                         "t = %.9g: the velocity constraints cannot be satisfied by the free rates",
+                         d->t);
+    /* D[:, dep] qd_dep = −D[:, ind] qd_ind : solve for the correction */
+    for (int i = 0; i < nvel; i++) {
+      double s = 0.0;
+      for (int k = 0; k < nq; k++) s += d->Dsub[(size_t)i * nq + k] * d->qd[k];
+      d->r[i] = -s;
+    }
+    if ((rc = solve_dep(m, d, nvel)) != MBD_OK)
+      return mbd_err_set(err, MBD_ESINGULAR, "t = %.9g: singular velocity constraints", d->t);
+    for (int k = 0; k < nvel; k++) d->qd[d->dep[k]] += d->r[k];
+  }
+  return MBD_OK;
+}
+
+int mbd_project_active(const mbd_model *m, mbd_data *d, mbd_err *err)
+{
+  int n = mbd_active_rows(m, d, d->rows);
+  int *rows = d->rows;
+  if (n == 0) return MBD_OK;
+  /* d->rows is reused inside? no: mbd_project uses d->rows only via args */
+  return mbd_project(m, d, n, rows, n, rows, NULL, err);
+}
+
+int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err)
+{
+  return mbd_section_state(m, d, 0, NULL, NULL, err);
+}
+
+int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
+                      mbd_err *err)
+{
+  int nq = m->nq;
+  double *out = d->tmp;
+  unsigned char *fixed = d->mask;
+  d->t = 0.0;
+  memset(d->q, 0, 2 * (size_t)(unsigned)nq * sizeof(double));
+  memset(d->anchor, 0, (size_t)m->nc * sizeof(double));
+  memcpy(d->active, m->init_active, (size_t)m->nc);
+  for (int i = 0; i < nv; i++) {
+    if (idx[i] < 0 || idx[i] >= 2 * nq) return mbd_err_set(err, MBD_EINVAL, "bad state index");
+    if (!isfinite(v[i]))
+      return mbd_err_set(err, MBD_ENONFINITE, "%s: section value %d is not finite", m->file, i);
+    d->q[idx[i]] = v[i];
+  }
+  /* values may refer to other coordinates: iterate (acyclic: converges) */
+  for (int pass = 0; pass <= 2 * nq + 1; pass++) {
+    mbd_tape_eval(m->tape_init, d->in, out, d->work);
+    for (int i = 0; i < nv; i++) out[idx[i]] = v[i];
+    int same = memcmp(out, d->q, 2 * (size_t)nq * sizeof(double)) == 0;
+    memcpy(d->q, out, 2 * (size_t)nq * sizeof(double));
+    if (same) break;
+    if (pass == 2 * nq + 1)
+      return mbd_err_set(err, MBD_ENAME, "%s: the initial values refer to each other in a cycle",
+                         m->file);
+  }
+  for (int i = 0; i < 2 * nq; i++)
+    if (!isfinite(d->q[i]))
+      return mbd_err_set(err, MBD_ENONFINITE, "%s: initial value of %s%s is not finite", m->file,
+                         m->q_names[i % nq], i < nq ? "" : "'");
+  /* fixed: the given section values, else the section's independent
+   * variables, else what the model file gives */
+  memset(fixed, 0, 2 * (size_t)(unsigned)nq);
+  if (nv > 0) {
+    for (int i = 0; i < nv; i++) fixed[idx[i]] = 1;
+  } else if (m->section.present && m->section.n_indep > 0) {
+    for (int i = 0; i < m->section.n_indep; i++) fixed[m->section.indep[i]] = 1;
+  } else {
+    for (int i = 0; i < nq; i++) {
+      fixed[i] = m->init_has_value[i];
+      fixed[nq + i] = m->init_has_rate[i];
+    }
+  }
+  int *prows = d->prow, *vrows = d->vrow, np_ = 0, nvel = 0;
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_contact *mc = &m->contacts[c];
+    if (m->init_active[c])
+      for (int k = 0; k < mc->ncomp; k++) prows[np_++] = vrows[nvel++] = mc->comp0 + k;
+    else if (m->init_touching[c])
+      prows[np_++] = mc->comp0;   /* at zero gap, not enforced */
+  }
+  int rc = mbd_project(m, d, np_, prows, nvel, vrows, fixed, err);
+  if (rc) mbd_err_prefix(err, "%s: state at the section: ", m->file);
+  d->dyn_valid = 0;
+  return rc;
+}

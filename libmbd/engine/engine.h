@@ -1,0 +1,102 @@
+/* libmbd/engine/engine.h — the run state (mbd_data) and the dynamics at one
+ * instant: the DAE system (5), the impact system (6), and the projection of
+ * q and qd onto constraints (the paper's wse_dep, generalised).
+ *
+ * With M̄ q̈ = f̄ + Dᵀλ and D q̈ + D2 = 0 for the enforced constraint rows,
+ * the engine factorises M̄ once per evaluation (libmbd/linalg: dense or
+ * CHOLMOD), forms the small Schur complement S = D M̄⁻¹ Dᵀ and solves
+ *   S λ = −D2 − D M̄⁻¹ f̄,   q̈ = M̄⁻¹ (f̄ + Dᵀλ).
+ * λ > 0 on a normal component is a compressive (pushing) force.
+ * Impacts (6): S Λ = −D qd⁻, qd⁺ = qd⁻ + M̄⁻¹ DᵀΛ (Λ the impulses). */
+#ifndef MBD_ENGINE_ENGINE_H
+#define MBD_ENGINE_ENGINE_H
+
+#include "libmbd/compile/model.h"
+#include "libmbd/linalg/la.h"
+
+typedef struct mbd_data {
+  double t;
+  /* state, laid out as the tape input vector */
+  double *in;               /* [q nq | qd nq | p np | anchor nc] */
+  double *q, *qd, *p, *anchor;
+  unsigned char *active;    /* nc: constraint enforced */
+
+  /* forward dynamics (mbd_forward) */
+  double *qdd;              /* nq */
+  double *lambda;           /* ncomp: forces on enforced components, else 0 */
+  double *dyn;              /* m->dyn.n tape outputs: M̄, f̄, g, D, D2 */
+  int dyn_valid;            /* dyn matches the current in[] (set by mbd_forward) */
+
+  /* auxiliary outputs (mbd_aux): energies, guards, fails */
+  double *aux;              /* m->aux.n */
+  double *pos;              /* ncomp*(nq+1): g then D (mbd_positions) */
+
+  /* workspaces (no allocation after mbd_data_alloc) */
+  double *work;             /* tape work, the largest of the model's tapes */
+  mbd_la *la;
+  double *B;                /* nq × (1+ncomp) right-hand sides */
+  double *S;                /* ncomp × ncomp */
+  double *r;                /* ncomp */
+  double *Dsub;             /* ncomp × nq */
+  int *rows;                /* ncomp: enforced rows (mbd_active_rows) */
+  int *prow, *vrow;         /* ncomp: rows of a section/initial projection */
+  int *piv;                 /* max(nq, ncomp) */
+  int *dep;                 /* nq */
+  unsigned char *mask;      /* nq */
+  int *cols;                /* nq */
+  double *tmp;              /* 2 nq + ncomp */
+} mbd_data;
+
+mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err);
+void mbd_data_free(mbd_data *d);
+/* Copy state (t, q, qd, p, anchors, active) from src to dst. */
+void mbd_data_copy_state(const mbd_model *m, mbd_data *dst, const mbd_data *src);
+
+/* Component rows of the enforced constraints (active contacts), in order. */
+int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows);
+
+/* Forward dynamics at the current state: q̈ and λ (eq 5).  Errors:
+ * MBD_ESINGULAR (M̄ not positive definite, or dependent constraints),
+ * MBD_ENONFINITE. */
+int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err);
+
+/* Impact (eq 6) with the constraint components `rows` (n of them): replaces
+ * qd by the post-impact velocity; impulse[n] receives Λ. */
+int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *impulse,
+               mbd_err *err);
+
+/* Evaluate g and D at the current q into d->pos (g: ncomp, then D row-major). */
+void mbd_positions(const mbd_model *m, mbd_data *d);
+/* Evaluate energies, guards and fails into d->aux. */
+void mbd_aux(const mbd_model *m, mbd_data *d);
+double mbd_energy(const mbd_model *m, mbd_data *d);   /* kinetic + potential */
+
+/* Make q satisfy g_rows(q) = 0 (Newton on dependent coordinates) and qd
+ * satisfy D_vrows qd = 0 (linear solve), changing only coordinates whose
+ * `fixed` flag is 0 (fixed may be NULL: all free; fixed[i] for q_i and
+ * fixed[nq+i] for qd_i).  The dependent coordinates are chosen by complete
+ * pivoting on D (the best-conditioned choice).  MBD_ENOCONV when the
+ * constraints cannot be satisfied, MBD_ESINGULAR when they are dependent or
+ * the free coordinates cannot move them. */
+int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int nvel,
+                const int *vrows, const unsigned char *fixed, mbd_err *err);
+/* Project onto the active constraints (positions and velocities). */
+int mbd_project_active(const mbd_model *m, mbd_data *d, mbd_err *err);
+
+/* Set the anchor of contact c so that its tangential function is 0 now. */
+void mbd_anchor_contact(const mbd_model *m, mbd_data *d, int c);
+
+/* The model's initial state: parameters (kept as they are in d->p), coordinate
+ * values from <initial> (iterated so that values may refer to other
+ * coordinates), anchors 0, active contacts, then the dependent coordinates
+ * completed on the active and touching contacts, keeping the section's
+ * independent variables (or, without a section, the given values) fixed. */
+int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err);
+/* The state at the Poincaré section from nv given state values v (indices
+ * idx into [q | qd]): as mbd_initial_state, with those values fixed. */
+int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
+                      mbd_err *err);
+/* Parameters to the model's defaults. */
+void mbd_data_default_params(const mbd_model *m, mbd_data *d);
+
+#endif

@@ -1,0 +1,316 @@
+/* libmbd/gait/gait.c — Poincaré map, Jacobian, eigenvalues, Newton. */
+#include "libmbd/gait/gait.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "libmbd/util/alloc.h"
+#include "libmbd/util/dense.h"
+
+struct mbd_gait {
+  const mbd_model *m;
+  mbd_gait_opts o;
+  mbd_sim *sim;
+  mbd_data *d;
+  int nv;
+  double *tmp_q;           /* 2nq + nc: relabelling scratch */
+  unsigned char *tmp_a;    /* nc */
+};
+
+void mbd_gait_opts_default(mbd_gait_opts *o)
+{
+  memset(o, 0, sizeof *o);
+  mbd_sim_opts_default(&o->sim);
+  o->map_steps = 1;
+  o->jac = MBD_JAC_FORWARD;
+  o->max_iter = 30;
+  o->tol = 1e-12;
+}
+
+mbd_gait *mbd_gait_alloc(const mbd_model *m, const mbd_gait_opts *o, mbd_err *err)
+{
+  mbd_gait *g;
+  if (!m->section.present || m->section.n_indep == 0) {
+    mbd_err_set(err, MBD_EMODEL, "%s: the model has no <section> with independent variables; "
+                "a step-to-step map needs one", m->file);
+    return NULL;
+  }
+  if (m->section.n_indep > MBD_GAIT_MAX_NV) {
+    mbd_err_set(err, MBD_ELIMIT, "%s: at most %d independent section variables", m->file,
+                MBD_GAIT_MAX_NV);
+    return NULL;
+  }
+  g = mbd_calloc(1, sizeof *g);
+  if (!g) {
+    mbd_err_set(err, MBD_ENOMEM, "out of memory");
+    return NULL;
+  }
+  g->m = m;
+  if (o) g->o = *o;
+  else mbd_gait_opts_default(&g->o);
+  if (g->o.map_steps < 1) g->o.map_steps = 1;
+  if (g->o.max_iter < 1) g->o.max_iter = 30;
+  if (!(g->o.tol > 0.0)) g->o.tol = 1e-12;
+  g->nv = m->section.n_indep;
+  g->tmp_q = mbd_calloc(2 * (size_t)m->nq + (size_t)m->nc + 1, sizeof(double));
+  g->tmp_a = mbd_calloc((size_t)m->nc + 1, 1);
+  if (!g->tmp_q || !g->tmp_a) {
+    mbd_err_set(err, MBD_ENOMEM, "out of memory");
+    mbd_gait_free(g);
+    return NULL;
+  }
+  if (!(g->sim = mbd_sim_alloc(m, &g->o.sim, err)) || !(g->d = mbd_data_alloc(m, err))) {
+    mbd_gait_free(g);
+    return NULL;
+  }
+  return g;
+}
+
+void mbd_gait_free(mbd_gait *g)
+{
+  if (!g) return;
+  mbd_sim_free(g->sim);
+  mbd_data_free(g->d);
+  mbd_free(g->tmp_q);
+  mbd_free(g->tmp_a);
+  mbd_free(g);
+}
+
+int mbd_gait_nv(const mbd_gait *g) { return g->nv; }
+mbd_data *mbd_gait_data(mbd_gait *g) { return g->d; }
+
+double mbd_gait_fd_step(const mbd_gait *g, const double *v, int j)
+{
+  /* S is smooth to rounding (~1e-14): forward differences balance that
+   * against truncation at ~sqrt(eps), central ones at ~eps^(1/3). */
+  double base = g->o.fd_step > 0.0 ? g->o.fd_step : (g->o.jac == MBD_JAC_CENTRAL ? 1e-5 : 1e-7);
+  return base * fmax(1.0, fabs(v[j]));
+}
+
+int mbd_gait_initial_v(mbd_gait *g, double *v, mbd_err *err)
+{
+  int rc = mbd_initial_state(g->m, g->d, err);
+  if (rc != MBD_OK) return rc;
+  for (int i = 0; i < g->nv; i++) v[i] = g->d->q[g->m->section.indep[i]];
+  return MBD_OK;
+}
+
+/* Relabel the state by the section's swaps (the paper's mirroring). */
+static void relabel(mbd_gait *g, mbd_data *d)
+{
+  const mbd_model *m = g->m;
+  const int *sq = m->section.swap_q, *sc = m->section.swap_c;
+  int nq = m->nq;
+  double *t = g->tmp_q;
+  memcpy(t, d->q, 2 * (size_t)nq * sizeof(double));
+  for (int i = 0; i < nq; i++) {
+    d->q[i] = t[sq[i]];
+    d->qd[i] = t[nq + sq[i]];
+  }
+  memcpy(t, d->anchor, (size_t)m->nc * sizeof(double));
+  memcpy(g->tmp_a, d->active, (size_t)m->nc);
+  for (int c = 0; c < m->nc; c++) {
+    d->anchor[c] = t[sc[c]];
+    d->active[c] = g->tmp_a[sc[c]];
+  }
+  d->dyn_valid = 0;
+}
+
+int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err)
+{
+  const mbd_model *m = g->m;
+  mbd_data *d = g->d;
+  mbd_sim_result r;
+  int rc, k = g->o.map_steps;
+  memset(info, 0, sizeof *info);
+  info->fail = -1;
+  rc = mbd_section_state(m, d, g->nv, m->section.indep, v, err);
+  if (rc != MBD_OK) return rc;
+  for (int i = 0; i < k; i++) {
+    /* with even k the struck contact alternates (no relabelling) */
+    int expect = m->section.after;
+    if (k % 2 == 0 && i % 2 == 1) expect = m->section.swap_c[expect];
+    rc = mbd_sim_run(g->sim, d, 1, INFINITY, &r, err);
+    if (rc != MBD_OK) return rc;
+    if (r.outcome != MBD_OUT_COMPLETED) {
+      info->outcome = r.outcome;
+      info->fail = r.fail;
+      info->t_fail = r.t;
+      return MBD_OK;
+    }
+    if (r.last.contact != expect) {
+      info->outcome = MBD_OUT_STOPPED;
+      info->fail = r.last.contact;
+      info->t_fail = r.t;
+      return mbd_err_set(err, MBD_ENOCONV,
+                         "step %d ended with an impact of '%s', not of the section contact '%s'",
+                         i + 1, m->contacts[r.last.contact].name, m->contacts[expect].name);
+    }
+    info->period += r.last.period;
+    info->length += r.last.step_length;
+    if (k % 2 == 1) relabel(g, d);
+    /* the next step starts at time 0 from the new foothold */
+    d->t = 0.0;
+  }
+  for (int i = 0; i < g->nv; i++) sv[i] = d->q[m->section.indep[i]];
+  info->outcome = MBD_OUT_COMPLETED;
+  return MBD_OK;
+}
+
+static int map_ok(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, const char *what,
+                  mbd_err *err)
+{
+  int rc = mbd_gait_map(g, v, sv, info, err);
+  if (rc != MBD_OK) return rc;
+  if (info->outcome != MBD_OUT_COMPLETED) {
+    const mbd_model *m = g->m;
+    const char *name = mbd_outcome_name(info->outcome);
+    if (info->outcome == MBD_OUT_FAIL && info->fail >= 0) name = m->fail_names[info->fail];
+    return mbd_err_set(err, MBD_ENOCONV, "%s: the step does not complete (%s at t = %.6g)", what,
+                       name, info->t_fail);
+  }
+  return MBD_OK;
+}
+
+int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J, mbd_err *err)
+{
+  int n = g->nv, rc;
+  double s0[MBD_GAIT_MAX_NV], vp[MBD_GAIT_MAX_NV], sp[MBD_GAIT_MAX_NV], sm[MBD_GAIT_MAX_NV];
+  mbd_step_info info;
+  if (g->o.jac == MBD_JAC_FORWARD) {
+    if (sv) memcpy(s0, sv, (size_t)n * sizeof(double));
+    else if ((rc = map_ok(g, v, s0, &info, "Jacobian", err)) != MBD_OK) return rc;
+  }
+  for (int j = 0; j < n; j++) {
+    double h = mbd_gait_fd_step(g, v, j);
+    memcpy(vp, v, (size_t)n * sizeof(double));
+    vp[j] = v[j] + h;
+    h = vp[j] - v[j];   /* the step actually representable */
+    if ((rc = map_ok(g, vp, sp, &info, "Jacobian", err)) != MBD_OK) return rc;
+    if (g->o.jac == MBD_JAC_FORWARD) {
+      for (int i = 0; i < n; i++) J[i + j * n] = (sp[i] - s0[i]) / h;
+    } else {
+      vp[j] = v[j] - h;
+      if ((rc = map_ok(g, vp, sm, &info, "Jacobian", err)) != MBD_OK) return rc;
+      for (int i = 0; i < n; i++) J[i + j * n] = (sp[i] - sm[i]) / (2.0 * h);
+    }
+  }
+  return MBD_OK;
+}
+
+extern void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda,
+                   double *wr, double *wi, double *vl, const int *ldvl, double *vr,
+                   const int *ldvr, double *work, const int *lwork, int *info);
+
+int mbd_eig(int n, const double *J, double *re, double *im, double *vecs, mbd_err *err)
+{
+  double A[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], vr[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], dummy;
+  double work[8 * MBD_GAIT_MAX_NV * 4];
+  int lwork = (int)(sizeof work / sizeof work[0]), info = 0, one = 1;
+  if (n < 1 || n > MBD_GAIT_MAX_NV) return mbd_err_set(err, MBD_EINVAL, "eigenvalues: bad size %d", n);
+  for (int i = 0; i < n * n; i++)
+    if (!isfinite(J[i])) return mbd_err_set(err, MBD_ENONFINITE, "eigenvalues: the matrix is not finite");
+  memcpy(A, J, (size_t)n * n * sizeof(double));
+  dgeev_("N", vecs ? "V" : "N", &n, A, &n, re, im, &dummy, &one, vr, &n, work, &lwork, &info);
+  if (info != 0)
+    return mbd_err_set(err, MBD_ELAPACK, "LAPACK dgeev failed (info = %d)", info);
+  if (vecs) memcpy(vecs, vr, (size_t)n * n * sizeof(double));
+  return MBD_OK;
+}
+
+static void verdict(int n, mbd_fp_result *res)
+{
+  res->max_abs = 0.0;
+  for (int i = 0; i < n; i++) res->max_abs = fmax(res->max_abs, hypot(res->re[i], res->im[i]));
+  res->stable = res->max_abs < 1.0;
+}
+
+int mbd_gait_stability(mbd_gait *g, const double *v, mbd_fp_result *res, mbd_err *err)
+{
+  int n = g->nv, rc;
+  double sv[MBD_GAIT_MAX_NV];
+  memset(res, 0, sizeof *res);
+  if ((rc = map_ok(g, v, sv, &res->info, "stability", err)) != MBD_OK) return rc;
+  double r[MBD_GAIT_MAX_NV];
+  for (int i = 0; i < n; i++) r[i] = sv[i] - v[i];
+  res->residual = mbd_dense_norm2(n, r);
+  if ((rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
+  if ((rc = mbd_eig(n, res->J, res->re, res->im, res->vecs, err)) != MBD_OK) return rc;
+  verdict(n, res);
+  return MBD_OK;
+}
+
+int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_observer obs,
+                        void *ctx, mbd_err *err)
+{
+  int n = g->nv, rc, piv[MBD_GAIT_MAX_NV];
+  double sv[MBD_GAIT_MAX_NV], r[MBD_GAIT_MAX_NV], A[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV];
+  double dv[MBD_GAIT_MAX_NV], vt[MBD_GAIT_MAX_NV], svt[MBD_GAIT_MAX_NV];
+  mbd_step_info info, infot;
+  mbd_fp_iter it;
+
+  memset(res, 0, sizeof *res);
+  if ((rc = map_ok(g, v, sv, &info, "fixed point: the initial guess", err)) != MBD_OK) return rc;
+  for (int k = 0; k <= g->o.max_iter; k++) {
+    for (int i = 0; i < n; i++) r[i] = sv[i] - v[i];
+    double res_norm = mbd_dense_norm2(n, r);
+    if ((rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
+    /* Δv = (I − J)⁻¹ (S(v) − v) */
+    for (int j = 0; j < n; j++)
+      for (int i = 0; i < n; i++) A[i + j * n] = (i == j ? 1.0 : 0.0) - res->J[i + j * n];
+    if (mbd_dense_lu(n, A, n, piv))
+      return mbd_err_set(err, MBD_ESINGULAR,
+                         "fixed point: I − J is singular at iteration %d (an eigenvalue is 1)", k);
+    memcpy(dv, r, (size_t)n * sizeof(double));
+    mbd_dense_lu_solve(n, A, n, piv, 1, dv, n);
+    double step = mbd_dense_norm2(n, dv);
+    memset(&it, 0, sizeof it);
+    it.iter = k;
+    memcpy(it.v, v, (size_t)n * sizeof(double));
+    it.residual = res_norm;
+    it.step = step;
+    it.damping = 1.0;
+    res->residual = res_norm;
+    res->step = step;
+    res->info = info;
+    if (step < g->o.tol) {
+      /* converged: v is the fixed point to within |Δv| < tol */
+      res->converged = 1;
+      res->iterations = k;
+      if (obs) obs(ctx, &it);
+      if ((rc = mbd_eig(n, res->J, res->re, res->im, res->vecs, err)) != MBD_OK) return rc;
+      verdict(n, res);
+      return MBD_OK;
+    }
+    if (k == g->o.max_iter) break;
+    /* safeguard: halve the step while the trial falls or the residual grows */
+    double lam = 1.0;
+    int accepted = 0;
+    for (int half = 0; half <= 12; half++, lam *= 0.5) {
+      for (int i = 0; i < n; i++) vt[i] = v[i] + lam * dv[i];
+      rc = mbd_gait_map(g, vt, svt, &infot, err);
+      if (rc != MBD_OK && rc != MBD_ENOCONV) return rc;
+      if (rc == MBD_OK && infot.outcome == MBD_OUT_COMPLETED) {
+        double rt[MBD_GAIT_MAX_NV];
+        for (int i = 0; i < n; i++) rt[i] = svt[i] - vt[i];
+        if (lam == 1.0 || mbd_dense_norm2(n, rt) < res_norm) {
+          accepted = 1;
+          break;
+        }
+      }
+    }
+    it.damping = lam;
+    if (obs && obs(ctx, &it)) break;
+    if (!accepted)
+      return mbd_err_set(err, MBD_ENOCONV,
+                         "fixed point: no step along the Newton direction completes a step "
+                         "(iteration %d, residual %.3g)", k, res_norm);
+    memcpy(v, vt, (size_t)n * sizeof(double));
+    memcpy(sv, svt, (size_t)n * sizeof(double));
+    info = infot;
+    res->iterations = k + 1;
+  }
+  return mbd_err_set(err, MBD_ENOCONV,
+                     "fixed point: Newton did not converge in %d iterations (|Δv| = %.3g, "
+                     "residual %.3g)", g->o.max_iter, res->step, res->residual);
+}

@@ -1,0 +1,99 @@
+/* libmbd/gait/gait.h — step-to-step analysis (the paper's section 3):
+ * the Poincaré map S(v), its Jacobian, eigenvalues, and Newton–Raphson fixed
+ * points (eq 10), for any model with a <section>.
+ *
+ * v holds the section's independent variables (e.g. φ1, φ̇1, φ̇2 just after
+ * heel strike).  S completes the dependent state (mbd_section_state),
+ * simulates to the next impact of the section contact, applies the model's
+ * relabelling (mirroring) and returns the independent variables.  With
+ * map_steps = k the map covers k steps; for even k no relabelling is applied
+ * at all (the struck contacts alternate between `after` and its swap
+ * partner), which is what models with unequal legs need. */
+#ifndef MBD_GAIT_GAIT_H
+#define MBD_GAIT_GAIT_H
+
+#include "libmbd/hybrid/hybrid.h"
+
+typedef enum { MBD_JAC_FORWARD = 0, MBD_JAC_CENTRAL } mbd_jac_kind;
+
+typedef struct mbd_gait_opts {
+  mbd_sim_opts sim;
+  int map_steps;           /* steps per map (default 1) */
+  mbd_jac_kind jac;        /* finite differences (default forward) */
+  double fd_step;          /* 0: automatic (see mbd_gait_fd_step) */
+  int max_iter;            /* Newton iterations (default 30) */
+  double tol;              /* |Δv| for convergence (default 1e-12) */
+} mbd_gait_opts;
+
+void mbd_gait_opts_default(mbd_gait_opts *o);
+
+typedef struct mbd_step_info {
+  mbd_outcome outcome;     /* COMPLETED when the map is defined */
+  int fail;                /* as mbd_sim_result.fail */
+  double period;           /* time of the k steps */
+  double length;           /* distance between footholds over the k steps */
+  double t_fail;           /* time of a terminal outcome */
+} mbd_step_info;
+
+typedef struct mbd_gait mbd_gait;
+
+mbd_gait *mbd_gait_alloc(const mbd_model *m, const mbd_gait_opts *o, mbd_err *err);
+void mbd_gait_free(mbd_gait *g);
+int mbd_gait_nv(const mbd_gait *g);
+/* The run state (parameters live in it: change them with mbd_gait_data()->p). */
+mbd_data *mbd_gait_data(mbd_gait *g);
+/* Finite-difference step for component j at v (documented in doc/). */
+double mbd_gait_fd_step(const mbd_gait *g, const double *v, int j);
+
+/* The model's own section point (its initial state's independent values). */
+int mbd_gait_initial_v(mbd_gait *g, double *v, mbd_err *err);
+
+/* S(v).  Returns MBD_OK and info->outcome == MBD_OUT_COMPLETED when the map
+ * is defined; MBD_OK with another outcome when the walker falls (etc.);
+ * negative on numerical errors. */
+int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err);
+
+/* J = dS/dv by finite differences; sv = S(v) if already known (else NULL).
+ * MBD_ENOCONV if a perturbed step does not complete. */
+int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J, mbd_err *err);
+
+/* Eigenvalues (and right eigenvectors, columns, may be NULL) of the n×n
+ * column-major matrix J by LAPACK dgeev. */
+int mbd_eig(int n, const double *J, double *re, double *im, double *vecs, mbd_err *err);
+
+typedef struct mbd_fp_iter {
+  int iter;
+  double v[16];
+  double residual;         /* |S(v) − v| */
+  double step;             /* |Δv| */
+  double damping;          /* 1 = full Newton step */
+} mbd_fp_iter;
+
+typedef int (*mbd_fp_observer)(void *ctx, const mbd_fp_iter *it);
+
+typedef struct mbd_fp_result {
+  int converged;
+  int iterations;          /* Newton updates made */
+  double residual;         /* |S(v*) − v*| */
+  double step;             /* last |Δv| */
+  double J[256];           /* Jacobian at v* (nv × nv column-major) */
+  double re[16], im[16];   /* its eigenvalues */
+  double vecs[256];        /* eigenvectors */
+  double max_abs;          /* spectral radius */
+  int stable;
+  mbd_step_info info;      /* the step from v* */
+} mbd_fp_result;
+
+#define MBD_GAIT_MAX_NV 16
+
+/* Newton–Raphson (eq 10) from v (in: guess, out: fixed point), Jacobian
+ * re-estimated every iteration, step halved (up to 12 times) when the trial
+ * step falls or the residual grows.  Returns MBD_OK (see res->converged) or
+ * an error (MBD_ENOCONV when it cannot continue, with the reason). */
+int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_observer obs,
+                        void *ctx, mbd_err *err);
+
+/* Jacobian, eigenvalues and verdict at v (no iteration). */
+int mbd_gait_stability(mbd_gait *g, const double *v, mbd_fp_result *res, mbd_err *err);
+
+#endif

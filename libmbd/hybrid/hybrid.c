@@ -1,0 +1,539 @@
+/* libmbd/hybrid/hybrid.c — modes, events, impacts (see hybrid.h). */
+#include "libmbd/hybrid/hybrid.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "libmbd/util/alloc.h"
+
+struct mbd_sim {
+  const mbd_model *m;
+  mbd_sim_opts o;
+  mbd_integ *integ;
+  mbd_data *dw;             /* evaluations at stages and interpolated states */
+  double *yi;               /* 2nq interpolated state */
+  double *g0, *gd0;         /* nc: normal gap and rate at the step start */
+  double *lam0;             /* ncomp: forces at the step start */
+  unsigned char *fail0;     /* n_fails: conditions at the step start */
+  int *rows;                /* ncomp */
+  double *imp;              /* ncomp */
+  double *qd_minus;         /* nq */
+  unsigned char *cand;      /* nc */
+  mbd_sim_observer obs;
+  void *obs_ctx;
+  double t_last_impact;
+  double e_mode, drift;
+};
+
+const char *mbd_outcome_name(mbd_outcome o)
+{
+  switch (o) {
+  case MBD_OUT_RUNNING: return "running";
+  case MBD_OUT_COMPLETED: return "completed";
+  case MBD_OUT_FAIL: return "fail";
+  case MBD_OUT_LOST_CONTACT: return "lost-contact";
+  case MBD_OUT_STOPPED: return "stopped";
+  case MBD_OUT_TIMEOUT: return "timeout";
+  case MBD_OUT_ERROR: return "error";
+  }
+  return "unknown";
+}
+
+void mbd_sim_opts_default(mbd_sim_opts *o)
+{
+  memset(o, 0, sizeof *o);
+  o->method = MBD_INTEG_RK4;
+  o->dt = 1e-3;
+  o->rtol = 1e-10;
+  o->atol = 1e-10;
+  o->step_time_max = 10.0;
+  o->energy = 0;
+}
+
+mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
+{
+  mbd_sim *s = mbd_calloc(1, sizeof *s);
+  size_t nq = (size_t)m->nq, nc = (size_t)m->nc, ncomp = (size_t)m->ncomp;
+  if (!s) goto oom;
+  s->m = m;
+  if (o) s->o = *o;
+  else mbd_sim_opts_default(&s->o);
+  if (!(s->o.dt > 0.0) || !isfinite(s->o.dt)) {
+    mbd_free(s);
+    mbd_err_set(err, MBD_EINVAL, "the time step must be positive (got %g)", o ? o->dt : 0.0);
+    return NULL;
+  }
+  if (!(s->o.step_time_max > 0.0)) s->o.step_time_max = 10.0;
+  s->yi = mbd_calloc(2 * nq + 1, sizeof(double));
+  s->g0 = mbd_calloc(nc + 1, sizeof(double));
+  s->gd0 = mbd_calloc(nc + 1, sizeof(double));
+  s->lam0 = mbd_calloc(ncomp + 1, sizeof(double));
+  s->fail0 = mbd_calloc((size_t)m->n_fails + 1, 1);
+  s->rows = mbd_calloc(ncomp + 1, sizeof(int));
+  s->imp = mbd_calloc(ncomp + 1, sizeof(double));
+  s->qd_minus = mbd_calloc(nq + 1, sizeof(double));
+  s->cand = mbd_calloc(nc + 1, 1);
+  if (!s->yi || !s->g0 || !s->gd0 || !s->lam0 || !s->fail0 || !s->rows || !s->imp ||
+      !s->qd_minus || !s->cand)
+    goto oom;
+  if (!(s->dw = mbd_data_alloc(m, err))) goto fail;
+  if (!(s->integ = mbd_integ_alloc(s->o.method, 2 * nq, err))) goto fail;
+  if (s->o.method == MBD_INTEG_DOPRI5) mbd_integ_set_tol(s->integ, s->o.rtol, s->o.atol);
+  return s;
+oom:
+  mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the simulation");
+fail:
+  mbd_sim_free(s);
+  return NULL;
+}
+
+void mbd_sim_free(mbd_sim *s)
+{
+  if (!s) return;
+  mbd_integ_free(s->integ);
+  mbd_data_free(s->dw);
+  mbd_free(s->yi);
+  mbd_free(s->g0);
+  mbd_free(s->gd0);
+  mbd_free(s->lam0);
+  mbd_free(s->fail0);
+  mbd_free(s->rows);
+  mbd_free(s->imp);
+  mbd_free(s->qd_minus);
+  mbd_free(s->cand);
+  mbd_free(s);
+}
+
+void mbd_sim_set_observer(mbd_sim *s, mbd_sim_observer f, void *ctx)
+{
+  s->obs = f;
+  s->obs_ctx = ctx;
+}
+
+long mbd_sim_nfev(const mbd_sim *s) { return mbd_integ_nfev(s->integ); }
+
+/* dydt = [qd, q̈(q, qd)] in the current mode */
+static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
+{
+  mbd_sim *s = ctx;
+  const mbd_model *m = s->m;
+  size_t nq = (size_t)m->nq;
+  int rc;
+  memcpy(s->dw->in, y, 2 * nq * sizeof(double));
+  s->dw->t = t;
+  if ((rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
+  memcpy(dydt, y + nq, nq * sizeof(double));
+  memcpy(dydt + nq, s->dw->qdd, nq * sizeof(double));
+  return MBD_OK;
+}
+
+/* the work data gets the run's parameters, anchors and mode */
+static void sync_work(mbd_sim *s, const mbd_data *d) { mbd_data_copy_state(s->m, s->dw, d); }
+
+/* interpolated state at time t into the work data */
+static int interp(mbd_sim *s, double t, mbd_err *err)
+{
+  int rc = mbd_integ_interp(s->integ, t, s->yi, err);
+  if (rc != MBD_OK) return rc;
+  memcpy(s->dw->in, s->yi, 2 * (size_t)s->m->nq * sizeof(double));
+  s->dw->t = t;
+  return MBD_OK;
+}
+
+/* normal gap and its rate for every contact at the state of data x */
+static void gaps(const mbd_model *m, mbd_data *x, double *g, double *gd)
+{
+  int nq = m->nq;
+  mbd_positions(m, x);
+  for (int c = 0; c < m->nc; c++) {
+    int k = m->contacts[c].comp0;
+    const double *D = x->pos + m->ncomp + (size_t)k * nq;
+    double r = 0.0;
+    for (int j = 0; j < nq; j++) r += D[j] * x->qd[j];
+    g[c] = x->pos[k];
+    if (gd) gd[c] = r;
+  }
+}
+
+/* Minimum of the cubic Hermite through (0, g0, gd0 h) and (1, g1, gd1 h) on
+ * (0, 1): returns the parameter of an interior minimum below 0, or -1. */
+static double hermite_dip(double g0, double gd0, double g1, double gd1, double h)
+{
+  /* p(s) = a s^3 + b s^2 + c s + g0 */
+  double m0 = gd0 * h, m1 = gd1 * h;
+  double a = 2 * g0 + m0 - 2 * g1 + m1;
+  double b = -3 * g0 - 2 * m0 + 3 * g1 - m1;
+  double c = m0;
+  double roots[2];
+  int n = 0;
+  if (fabs(a) > 1e-300) {
+    double disc = 4 * b * b - 12 * a * c;
+    if (disc >= 0) {
+      double sq = sqrt(disc);
+      roots[n++] = (-2 * b - sq) / (6 * a);
+      roots[n++] = (-2 * b + sq) / (6 * a);
+    }
+  } else if (fabs(b) > 1e-300) {
+    roots[n++] = -c / (2 * b);
+  }
+  double best = -1.0, bestv = 0.0;
+  for (int i = 0; i < n; i++) {
+    double sp = roots[i];
+    if (!(sp > 0.0 && sp < 1.0)) continue;
+    double v = ((a * sp + b) * sp + c) * sp + g0;
+    double curv = 6 * a * sp + 2 * b;
+    if (curv > 0 && v < bestv) {
+      bestv = v;
+      best = sp;
+    }
+  }
+  return best;
+}
+
+/* Event functions evaluated on the interpolant. */
+enum { FN_GAP, FN_FORCE, FN_FAIL };
+
+static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int rc = interp(s, t, err);
+  if (rc != MBD_OK) return rc;
+  switch (kind) {
+  case FN_GAP:
+    mbd_positions(m, s->dw);
+    *val = s->dw->pos[m->contacts[idx].comp0];
+    break;
+  case FN_FORCE:
+    if ((rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
+    *val = s->dw->lambda[m->contacts[idx].comp0];
+    break;
+  case FN_FAIL:
+    mbd_aux(m, s->dw);
+    *val = s->dw->aux[m->aux.fails + idx] != 0.0 ? -1.0 : 1.0;
+    break;
+  }
+  return MBD_OK;
+}
+
+/* Root of an event function with fa > 0 >= fb on [a, b] (Illinois; plain
+ * bisection for the boolean fail conditions), to about 1e-14 s. */
+static int locate(mbd_sim *s, int kind, int idx, double a, double fa, double b, double fb,
+                  double *root, mbd_err *err)
+{
+  int side = 0, rc;
+  for (int it = 0; it < 200; it++) {
+    double w = b - a;
+    if (w <= 1e-14 + 4e-16 * fabs(b)) break;
+    double c = kind == FN_FAIL ? 0.5 * (a + b) : (a * fb - b * fa) / (fb - fa);
+    if (!(c > a && c < b)) c = 0.5 * (a + b);
+    double fc;
+    if ((rc = event_fn(s, kind, idx, c, &fc, err)) != MBD_OK) return rc;
+    if (fc > 0.0) {
+      a = c;
+      fa = fc;
+      if (side == 1 && kind != FN_FAIL) fb *= 0.5;
+      side = 1;
+    } else {
+      b = c;
+      fb = fc;
+      if (side == -1 && kind != FN_FAIL) fa *= 0.5;
+      side = -1;
+      if (fc == 0.0) break;
+    }
+  }
+  *root = b;   /* first point on the far side (gap <= 0, force <= 0, fail true) */
+  return MBD_OK;
+}
+
+static int notify(mbd_sim *s, const mbd_data *d, const mbd_event *ev)
+{
+  return s->obs ? s->obs(s->obs_ctx, s->m, d, ev) : 0;
+}
+
+/* Impact of contact c (eq 6) with the unilateral active-set check.
+ * Returns MBD_OK and sets *outcome (RUNNING or STOPPED). */
+static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome *outcome,
+                     mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int nq = m->nq, rc, n, prev_foot = -1;
+  double e0 = mbd_energy(m, d);
+
+  mbd_anchor_contact(m, d, c);
+  /* the struck contact joins; land exactly on its constraint */
+  for (int k = 0; k < m->nc; k++) s->cand[k] = d->active[k] || k == c;
+  n = 0;
+  for (int k = 0; k < m->nc; k++)
+    if (s->cand[k])
+      for (int j = 0; j < m->contacts[k].ncomp; j++) s->rows[n++] = m->contacts[k].comp0 + j;
+  if ((rc = mbd_project(m, d, n, s->rows, 0, NULL, NULL, err)) != MBD_OK) return rc;
+  memcpy(s->qd_minus, d->qd, (size_t)nq * sizeof(double));
+  for (;;) {
+    n = 0;
+    for (int k = 0; k < m->nc; k++)
+      if (s->cand[k])
+        for (int j = 0; j < m->contacts[k].ncomp; j++) s->rows[n++] = m->contacts[k].comp0 + j;
+    memcpy(d->qd, s->qd_minus, (size_t)nq * sizeof(double));
+    if ((rc = mbd_impact(m, d, n, s->rows, s->imp, err)) != MBD_OK) return rc;
+    /* the most tensile normal impulse leaves the set */
+    int worst = -1;
+    double wv = 0.0, scale = 0.0;
+    for (int i = 0; i < n; i++) scale = fmax(scale, fabs(s->imp[i]));
+    for (int i = 0; i < n; i++) {
+      int k = -1;
+      for (int q = 0; q < m->nc; q++)
+        if (m->contacts[q].comp0 == s->rows[i]) k = q;
+      if (k >= 0 && s->imp[i] < wv && s->imp[i] < -1e-12 * scale) {
+        wv = s->imp[i];
+        worst = k;
+      }
+    }
+    if (worst < 0) break;
+    s->cand[worst] = 0;
+    if (worst == c) {   /* the struck contact itself would pull: no impact */
+      memcpy(d->qd, s->qd_minus, (size_t)nq * sizeof(double));
+      *outcome = MBD_OUT_RUNNING;
+      ev->impulse = 0.0;
+      return MBD_OK;
+    }
+  }
+  for (int i = 0; i < n; i++)
+    if (s->rows[i] == m->contacts[c].comp0) ev->impulse = s->imp[i];
+  /* left-out contacts must separate */
+  double vmax = 0.0;
+  for (int k = 0; k < nq; k++) vmax = fmax(vmax, fabs(d->qd[k]));
+  gaps(m, d, s->g0, s->gd0);
+  *outcome = MBD_OUT_RUNNING;
+  for (int k = 0; k < m->nc; k++) {
+    if (d->active[k] && !s->cand[k]) {
+      if (m->contacts[k].is_foot && prev_foot < 0) prev_foot = k;
+      if (s->gd0[k] < -1e-9 * (1.0 + vmax)) *outcome = MBD_OUT_STOPPED;
+    }
+  }
+  if (vmax < 1e-12) *outcome = MBD_OUT_STOPPED;
+  memcpy(d->active, s->cand, (size_t)m->nc);
+  ev->energy_loss = e0 - mbd_energy(m, d);
+  ev->step_length = prev_foot >= 0 ? d->anchor[c] - d->anchor[prev_foot] : 0.0;
+  return MBD_OK;
+}
+
+/* state at the start of a step: forces, gaps, fail flags */
+static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int rc = mbd_forward(m, d, err);
+  if (rc != MBD_OK) return rc;
+  memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
+  gaps(m, d, s->g0, s->gd0);
+  mbd_aux(m, d);
+  for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
+  if (s->o.energy) {
+    double e = d->aux[m->aux.kinetic] + d->aux[m->aux.potential];
+    if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);
+  }
+  return MBD_OK;
+}
+
+int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result *res,
+                mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int nq = m->nq, rc;
+  double h = s->o.dt;
+  mbd_event ev;
+
+  memset(res, 0, sizeof *res);
+  res->outcome = MBD_OUT_RUNNING;
+  res->fail = -1;
+  mbd_integ_reset(s->integ);
+  if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+  sync_work(s, d);
+  s->t_last_impact = d->t;
+  s->e_mode = mbd_energy(m, d);
+  s->drift = 0.0;
+  if ((rc = step_start(s, d, err)) != MBD_OK) goto error;
+  if (notify(s, d, NULL)) goto completed;
+
+  for (;;) {
+    double t0 = d->t, t1;
+    if (d->t >= t_end) goto completed;
+    if (d->t - s->t_last_impact > s->o.step_time_max) {
+      res->outcome = MBD_OUT_TIMEOUT;
+      break;
+    }
+    /* fail conditions or tensile forces already at the start */
+    for (int i = 0; i < m->n_fails; i++)
+      if (s->fail0[i]) {
+        res->outcome = MBD_OUT_FAIL;
+        res->fail = i;
+        goto done;
+      }
+    double t = d->t;
+    rc = mbd_integ_step(s->integ, ode, s, &t, d->in, &h, isfinite(t_end) ? t_end : 1e300, err);
+    if (rc != MBD_OK) goto error;
+    if (s->o.method == MBD_INTEG_RK4) h = s->o.dt;
+    d->t = t1 = t;
+    if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+
+    /* the end of the step: forces, gaps, fails */
+    if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
+    double best_t = INFINITY;
+    int best_kind = -1, best_idx = -1;
+    {
+      double g1[64], gd1[64];
+      double *pg1 = m->nc <= 64 ? g1 : s->imp, *pgd1 = m->nc <= 64 ? gd1 : NULL;
+      (void)pgd1;
+      /* impacts */
+      mbd_positions(m, d);
+      for (int c = 0; c < m->nc; c++) {
+        if (d->active[c]) continue;
+        int k = m->contacts[c].comp0;
+        const double *D = d->pos + m->ncomp + (size_t)k * nq;
+        double gc1 = d->pos[k], gdc1 = 0.0;
+        for (int j = 0; j < nq; j++) gdc1 += D[j] * d->qd[j];
+        (void)pg1;
+        double a = t0, b;
+        double fa = s->g0[c], fb;
+        if (!(fa > 0.0)) continue;
+        if (gc1 <= 0.0) {
+          b = t1;
+          fb = gc1;
+        } else {
+          double sp = hermite_dip(s->g0[c], s->gd0[c], gc1, gdc1, t1 - t0);
+          if (sp < 0.0) continue;
+          b = t0 + sp * (t1 - t0);
+          if ((rc = event_fn(s, FN_GAP, c, b, &fb, err)) != MBD_OK) goto error;
+          if (fb > 0.0) continue;   /* the true gap stays positive */
+        }
+        if (b >= best_t) {
+          /* a later crossing cannot be first; but check a < best */
+          if (a >= best_t) continue;
+        }
+        double root;
+        if ((rc = locate(s, FN_GAP, c, a, fa, b, fb, &root, err)) != MBD_OK) goto error;
+        if (root >= best_t) continue;
+        /* the guard decides whether this crossing is an impact */
+        if (m->contacts[c].guard >= 0) {
+          if ((rc = interp(s, root, err)) != MBD_OK) goto error;
+          mbd_aux(m, s->dw);
+          if (s->dw->aux[m->aux.guards + m->contacts[c].guard] == 0.0) continue;
+        }
+        best_t = root;
+        best_kind = MBD_EV_IMPACT;
+        best_idx = c;
+      }
+      /* lift-off: normal force of an enforced contact turns tensile */
+      for (int c = 0; c < m->nc; c++) {
+        if (!d->active[c]) continue;
+        int k = m->contacts[c].comp0;
+        double l0 = s->lam0[k], l1 = d->lambda[k];
+        if (!(l1 < 0.0)) continue;
+        double root = t0;
+        if (l0 > 0.0) {
+          if ((rc = locate(s, FN_FORCE, c, t0, l0, t1, l1, &root, err)) != MBD_OK) goto error;
+        }
+        if (root < best_t) {
+          best_t = root;
+          best_kind = MBD_EV_LIFTOFF;
+          best_idx = c;
+        }
+      }
+      /* fail conditions */
+      mbd_aux(m, d);
+      for (int i = 0; i < m->n_fails; i++) {
+        if (d->aux[m->aux.fails + i] == 0.0) continue;
+        double root;
+        if ((rc = locate(s, FN_FAIL, i, t0, 1.0, t1, -1.0, &root, err)) != MBD_OK) goto error;
+        if (root < best_t) {
+          best_t = root;
+          best_kind = MBD_EV_FAIL;
+          best_idx = i;
+        }
+      }
+    }
+    if (best_kind < 0) {
+      /* an ordinary step */
+      if (s->o.energy) {
+        mbd_aux(m, d);
+        double e = d->aux[m->aux.kinetic] + d->aux[m->aux.potential];
+        if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);
+      }
+      memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
+      gaps(m, d, s->g0, s->gd0);
+      mbd_aux(m, d);
+      for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
+      if (notify(s, d, NULL)) goto completed;
+      continue;
+    }
+
+    /* move to the event */
+    if ((rc = interp(s, best_t, err)) != MBD_OK) goto error;
+    memcpy(d->in, s->yi, 2 * (size_t)nq * sizeof(double));
+    d->t = best_t;
+    if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+    if (s->o.energy) {
+      double e = mbd_energy(m, d);
+      if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);
+    }
+    memset(&ev, 0, sizeof ev);
+    ev.kind = (mbd_event_kind)best_kind;
+    ev.t = best_t;
+    ev.contact = best_idx;
+    ev.drift = s->drift;
+    if (notify(s, d, &ev)) goto completed;
+    ev.phase = 1;
+    if (best_kind == MBD_EV_FAIL) {
+      res->outcome = MBD_OUT_FAIL;
+      res->fail = best_idx;
+      notify(s, d, &ev);
+      break;
+    }
+    if (best_kind == MBD_EV_LIFTOFF) {
+      if (m->contacts[best_idx].liftoff == MBD_LIFTOFF_FAIL) {
+        res->outcome = MBD_OUT_LOST_CONTACT;
+        res->fail = best_idx;
+        notify(s, d, &ev);
+        break;
+      }
+      d->active[best_idx] = 0;
+    } else {
+      mbd_outcome oc;
+      if ((rc = do_impact(s, d, best_idx, &ev, &oc, err)) != MBD_OK) goto error;
+      ev.is_step = m->contacts[best_idx].is_foot;
+      if (ev.is_step) {
+        ev.period = best_t - s->t_last_impact;
+        s->t_last_impact = best_t;
+      }
+      if (oc == MBD_OUT_STOPPED) {
+        res->outcome = MBD_OUT_STOPPED;
+        res->fail = best_idx;
+        notify(s, d, &ev);
+        break;
+      }
+    }
+    if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+    if (res->drift_max < s->drift) res->drift_max = s->drift;
+    mbd_integ_reset(s->integ);
+    sync_work(s, d);
+    s->e_mode = mbd_energy(m, d);
+    s->drift = 0.0;
+    if ((rc = step_start(s, d, err)) != MBD_OK) goto error;
+    if (notify(s, d, &ev)) goto completed;
+    if (best_kind == MBD_EV_IMPACT && ev.is_step) {
+      res->steps++;
+      res->last = ev;
+      if (steps > 0 && res->steps >= steps) goto completed;
+    }
+  }
+  goto done;
+completed:
+  res->outcome = MBD_OUT_COMPLETED;
+done:
+  if (res->drift_max < s->drift) res->drift_max = s->drift;
+  res->t = d->t;
+  return MBD_OK;
+error:
+  res->outcome = MBD_OUT_ERROR;
+  res->t = d->t;
+  return rc;
+}

@@ -1,0 +1,96 @@
+/* libmbd/hybrid/hybrid.h — the hybrid simulation: integrate the constrained
+ * dynamics in a mode (a set of enforced contacts), find events on the
+ * integrator's interpolant, and switch modes.
+ *
+ * Events, earliest first (ties: impact before lift-off before fail):
+ *   impact   the normal gap of an inactive contact crosses zero downward and
+ *            the contact's guard (if any) holds at the crossing; the crossing
+ *            is found on the interpolant — also when the gap dips below zero
+ *            and back inside one step (the minimum of the gap's cubic Hermite
+ *            is checked, not only the end points) — and refined to 1e-14 s.
+ *            Eq (6) is solved with the struck contact and every enforced one;
+ *            a contact whose normal impulse would pull is left out and the
+ *            system solved again; a left-out contact must then separate
+ *            (normal velocity upward), otherwise the walker has stopped.
+ *   lift-off the normal force of an enforced contact turns tensile: the
+ *            contact is released, or, with liftoff="fail", the run ends with
+ *            outcome "lost contact".
+ *   fail     a model fail condition becomes true: the run ends, named.
+ * After every step q and qd are projected back onto the enforced constraints
+ * (the paper's wse_dep), so feet neither sink nor fly away. */
+#ifndef MBD_HYBRID_HYBRID_H
+#define MBD_HYBRID_HYBRID_H
+
+#include "libmbd/engine/engine.h"
+#include "libmbd/integ/integ.h"
+
+typedef enum {
+  MBD_OUT_RUNNING = 0,     /* not finished (internal) */
+  MBD_OUT_COMPLETED,       /* the requested number of steps or time */
+  MBD_OUT_FAIL,            /* a fail condition of the model (see fail) */
+  MBD_OUT_LOST_CONTACT,    /* a liftoff="fail" contact turned tensile */
+  MBD_OUT_STOPPED,         /* an impact left no motion / hind foot stays */
+  MBD_OUT_TIMEOUT,         /* no impact within the time limit */
+  MBD_OUT_ERROR            /* numerical failure (see the error) */
+} mbd_outcome;
+
+const char *mbd_outcome_name(mbd_outcome o);   /* "completed", "lost-contact", ... */
+
+typedef enum { MBD_EV_IMPACT = 0, MBD_EV_LIFTOFF, MBD_EV_FAIL } mbd_event_kind;
+
+typedef struct mbd_event {
+  mbd_event_kind kind;
+  int phase;               /* observer calls: 0 before the event, 1 after */
+  double t;
+  int contact;             /* struck / released contact, or fail index */
+  int is_step;             /* impact of a foot (circle contact) */
+  double impulse;          /* normal impulse of the struck contact */
+  double step_length;      /* anchor of the struck foot minus the anchor of
+                              the foot it replaces (0 if none) */
+  double period;           /* time since the previous foot impact (or start) */
+  double energy_loss;      /* E before − E after the impact */
+  double drift;            /* max |E − E_mode_start| during the mode that ended */
+} mbd_event;
+
+typedef struct mbd_sim_opts {
+  mbd_integ_kind method;   /* MBD_INTEG_RK4 (default) or MBD_INTEG_DOPRI5 */
+  double dt;               /* RK4 step (default 1e-3) / initial step for dopri */
+  double rtol, atol;       /* dopri tolerances (default 1e-10) */
+  double step_time_max;    /* no impact within this time: timeout (default 10 s) */
+  int energy;              /* track the energy drift per mode (costs an evaluation per step) */
+} mbd_sim_opts;
+
+void mbd_sim_opts_default(mbd_sim_opts *o);
+
+/* Called at the start, after every accepted step (ev NULL) and before and
+ * after every event; a non-zero return stops the run (outcome COMPLETED). */
+typedef int (*mbd_sim_observer)(void *ctx, const mbd_model *m, const mbd_data *d,
+                                const mbd_event *ev);
+
+typedef struct mbd_sim mbd_sim;
+
+mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err);
+void mbd_sim_free(mbd_sim *s);
+void mbd_sim_set_observer(mbd_sim *s, mbd_sim_observer f, void *ctx);
+
+typedef struct mbd_sim_result {
+  mbd_outcome outcome;
+  int fail;                /* fail index for MBD_OUT_FAIL, contact for LOST_CONTACT */
+  int steps;               /* foot impacts during this run */
+  mbd_event last;          /* the last foot impact (valid if steps > 0) */
+  double drift_max;        /* max energy drift over the modes (if opts.energy) */
+  double t;                /* time at the end */
+} mbd_sim_result;
+
+/* Simulate from the state in d until `steps` foot impacts have happened
+ * (steps <= 0: no limit), a terminal outcome, or time t_end.  d holds the
+ * state at the end (just after the last impact when steps are reached).
+ * Returns MBD_OK (look at res->outcome) or a negative error code with err
+ * filled (res->outcome = MBD_OUT_ERROR). */
+int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result *res,
+                mbd_err *err);
+
+/* Total integrator evaluations so far (for benchmarks). */
+long mbd_sim_nfev(const mbd_sim *s);
+
+#endif

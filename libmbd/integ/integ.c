@@ -1,0 +1,236 @@
+/* libmbd/integ/integ.c — allocation, settings, step dispatch and the helpers
+ * both methods share (counted evaluation, FSAL start slope, bookkeeping). */
+#include "libmbd/integ/integ_internal.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "libmbd/util/alloc.h"
+
+const char *mbd_integ_name(mbd_integ_kind kind)
+{
+  switch (kind) {
+  case MBD_INTEG_RK4: return "rk4";
+  case MBD_INTEG_DOPRI5: return "dopri5";
+  }
+  return "unknown";
+}
+
+mbd_integ *mbd_integ_alloc(mbd_integ_kind kind, size_t n, mbd_err *err)
+{
+  /* y0 y1 dy0 dy1 ytmp ynew + stages (+ dense output for DOPRI5) */
+  size_t nstage, narr, i, j;
+  mbd_integ *s;
+  double *p;
+
+  if (kind != MBD_INTEG_RK4 && kind != MBD_INTEG_DOPRI5) {
+    mbd_err_set(err, MBD_EINVAL, "integ: unknown method %d", (int)kind);
+    return NULL;
+  }
+  if (n == 0) {
+    mbd_err_set(err, MBD_EINVAL, "integ: %s: state dimension is 0",
+                mbd_integ_name(kind));
+    return NULL;
+  }
+  nstage = kind == MBD_INTEG_RK4 ? 4 : 7;
+  narr = 6 + nstage + (kind == MBD_INTEG_DOPRI5 ? 5 : 0);
+  if (n > SIZE_MAX / sizeof(double) / narr) {
+    mbd_err_set(err, MBD_ENOMEM, "integ: %s: state dimension %zu too large",
+                mbd_integ_name(kind), n);
+    return NULL;
+  }
+  s = mbd_calloc(1, sizeof *s);
+  if (!s) {
+    mbd_err_set(err, MBD_ENOMEM, "integ: %s: out of memory (stepper)",
+                mbd_integ_name(kind));
+    return NULL;
+  }
+  s->mem = mbd_calloc(narr * n, sizeof(double));
+  if (!s->mem) {
+    mbd_free(s);
+    mbd_err_set(err, MBD_ENOMEM,
+                "integ: %s: out of memory (%zu work vectors of %zu)",
+                mbd_integ_name(kind), narr, n);
+    return NULL;
+  }
+  s->kind = kind;
+  s->n = n;
+  s->rtol = 1e-10;
+  s->atol = 1e-10;
+  s->hmin = 0.0;
+  s->hmax = 0.0;
+  p = s->mem;
+  s->y0 = p; p += n;
+  s->y1 = p; p += n;
+  s->dy0 = p; p += n;
+  s->dy1 = p; p += n;
+  s->ytmp = p; p += n;
+  s->ynew = p; p += n;
+  for (i = 0; i < nstage; i++, p += n) s->k[i] = p;
+  if (kind == MBD_INTEG_DOPRI5)
+    for (j = 0; j < 5; j++, p += n) s->rc[j] = p;
+  mbd_integ_reset(s);
+  return s;
+}
+
+void mbd_integ_free(mbd_integ *s)
+{
+  if (!s) return;
+  mbd_free(s->mem);
+  mbd_free(s);
+}
+
+/* Invalid values (negative, NaN, or both zero, which would make the error
+ * weights vanish) leave the previous setting in place. */
+void mbd_integ_set_tol(mbd_integ *s, double rtol, double atol)
+{
+  if (!s) return;
+  if (!(rtol >= 0.0) || !(atol >= 0.0) || !isfinite(rtol) || !isfinite(atol)
+      || (rtol == 0.0 && atol == 0.0))
+    return;
+  s->rtol = rtol;
+  s->atol = atol;
+}
+
+/* hmin <= 0 (or NaN) restores the default 1e-14*max(1,|t|); hmax <= 0 (or
+ * NaN) means no bound. */
+void mbd_integ_set_hlimits(mbd_integ *s, double hmin, double hmax)
+{
+  if (!s) return;
+  s->hmin = hmin > 0.0 ? hmin : 0.0;
+  s->hmax = hmax > 0.0 ? hmax : 0.0;
+}
+
+void mbd_integ_reset(mbd_integ *s)
+{
+  if (!s) return;
+  s->have_step = 0;
+  s->dy1_ok = 0;
+  s->t0 = s->t1 = NAN;
+  s->f = NULL;
+  s->ctx = NULL;
+  s->facold = 1e-4;
+}
+
+void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1)
+{
+  if (t0) *t0 = s && s->have_step ? s->t0 : NAN;
+  if (t1) *t1 = s && s->have_step ? s->t1 : NAN;
+}
+
+long mbd_integ_nfev(const mbd_integ *s) { return s ? s->nfev : 0; }
+
+int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
+                   double *h, double tmax, mbd_err *err)
+{
+  const char *name;
+  if (!s || !f || !t || !y || !h)
+    return mbd_err_set(err, MBD_EINVAL, "integ: step: NULL argument");
+  name = mbd_integ_name(s->kind);
+  if (!isfinite(*t) || !isfinite(tmax) || !(tmax > *t))
+    return mbd_err_set(err, MBD_EINVAL,
+                       "integ: %s: need finite t < tmax (t = %.17g, tmax = %.17g)",
+                       name, *t, tmax);
+  if (isnan(*h) || (s->kind == MBD_INTEG_RK4 && !(*h > 0.0)))
+    return mbd_err_set(err, MBD_EINVAL, "integ: %s: invalid step size h = %g at t = %.17g",
+                       name, *h, *t);
+  if (!mbd_integ__finite(y, s->n))
+    return mbd_err_set(err, MBD_ENONFINITE,
+                       "integ: %s: non-finite state at t = %.17g", name, *t);
+  if (s->kind == MBD_INTEG_RK4)
+    return mbd_integ__rk4_step(s, f, ctx, t, y, h, tmax, err);
+  return mbd_integ__dopri5_step(s, f, ctx, t, y, h, tmax, err);
+}
+
+int mbd_integ_interp(mbd_integ *s, double t, double *y, mbd_err *err)
+{
+  if (!s || !y)
+    return mbd_err_set(err, MBD_EINVAL, "integ: interp: NULL argument");
+  if (!s->have_step)
+    return mbd_err_set(err, MBD_EINVAL,
+                       "integ: %s: interp: no step to interpolate "
+                       "(none taken since alloc or reset)",
+                       mbd_integ_name(s->kind));
+  if (!(t >= s->t0 && t <= s->t1))
+    return mbd_err_set(err, MBD_EINVAL,
+                       "integ: %s: interp: t = %.17g outside the last step "
+                       "[%.17g, %.17g]",
+                       mbd_integ_name(s->kind), t, s->t0, s->t1);
+  /* The end points are returned exactly (both interpolants reproduce them
+   * only up to rounding). */
+  if (t == s->t0) {
+    memcpy(y, s->y0, s->n * sizeof *y);
+    return MBD_OK;
+  }
+  if (t == s->t1) {
+    memcpy(y, s->y1, s->n * sizeof *y);
+    return MBD_OK;
+  }
+  if (s->kind == MBD_INTEG_RK4) return mbd_integ__rk4_interp(s, t, y, err);
+  mbd_integ__dopri5_interp(s, t, y);
+  return MBD_OK;
+}
+
+/* ---- shared helpers ---------------------------------------------------- */
+
+int mbd_integ__finite(const double *v, size_t n)
+{
+  size_t i;
+  for (i = 0; i < n; i++)
+    if (!isfinite(v[i])) return 0;
+  return 1;
+}
+
+int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                    const double *y, double *dy, int stage, mbd_err *err)
+{
+  size_t i;
+  int rc;
+  if (!mbd_integ__finite(y, s->n))
+    return mbd_err_set(err, MBD_ENONFINITE,
+                       "integ: %s: non-finite stage state (stage %d) at t = %.17g",
+                       mbd_integ_name(s->kind), stage, t);
+  rc = f(ctx, t, y, dy, err);
+  s->nfev++;
+  if (rc != MBD_OK) return rc;
+  for (i = 0; i < s->n; i++)
+    if (!isfinite(dy[i]))
+      return mbd_err_set(err, MBD_ENONFINITE,
+                         "integ: %s: f returned a non-finite value "
+                         "(component %zu, stage %d) at t = %.17g",
+                         mbd_integ_name(s->kind), i, stage, t);
+  return MBD_OK;
+}
+
+int mbd_integ__start_slope(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                           const double *y, double *k1, mbd_err *err)
+{
+  int rc;
+  if (s->have_step && s->dy1_ok && f == s->f && ctx == s->ctx && t == s->t1
+      && memcmp(y, s->y1, s->n * sizeof *y) == 0) {
+    memcpy(k1, s->dy1, s->n * sizeof *k1);
+    return MBD_OK;
+  }
+  rc = mbd_integ__eval(s, f, ctx, t, y, k1, 1, err);
+  if (rc > 0)
+    return mbd_err_set(err, MBD_ESTEP,
+                       "integ: %s: f asks for a smaller step at the start of "
+                       "the step (t = %.17g), which no step size can avoid",
+                       mbd_integ_name(s->kind), t);
+  return rc;
+}
+
+void mbd_integ__accept(mbd_integ *s, mbd_ode_fn f, void *ctx, double t0,
+                       double t1, const double *y)
+{
+  size_t bytes = s->n * sizeof(double);
+  memcpy(s->y0, y, bytes);
+  memcpy(s->dy0, s->k[0], bytes);
+  memcpy(s->y1, s->ynew, bytes);
+  s->t0 = t0;
+  s->t1 = t1;
+  s->f = f;
+  s->ctx = ctx;
+  s->have_step = 1;
+}

@@ -1,0 +1,67 @@
+/* libmbd/integ/integ.h — one-step-at-a-time ODE integrators (as GSL odeiv2:
+ * the stepper keeps its own stage storage; the caller owns the loop).
+ *
+ *   MBD_INTEG_RK4     classical Runge–Kutta 4, fixed step h (the paper's).
+ *                     Interpolant: cubic Hermite from y and f at both ends
+ *                     (the paper's third-order polynomial); f at the end is
+ *                     evaluated lazily, only when an interpolation needs it.
+ *   MBD_INTEG_DOPRI5  Dormand–Prince 5(4) with error control and the
+ *                     4th-order continuous extension (dense output).
+ *
+ * The caller may change y between steps (e.g. project it onto constraints):
+ * the stepper notices (the y passed in differs from the y it ended with) and
+ * re-evaluates f there instead of reusing the last stage (FSAL).
+ *
+ * No allocation after mbd_integ_alloc. */
+#ifndef MBD_INTEG_INTEG_H
+#define MBD_INTEG_INTEG_H
+
+#include <stddef.h>
+
+#include "libmbd/util/err.h"
+
+/* dydt = f(t, y).  Return 0 on success, > 0 to ask for a retry with a smaller
+ * step (MBD_RETRY; e.g. the state left the domain of the model), < 0 for an
+ * error (fill err).  */
+typedef int (*mbd_ode_fn)(void *ctx, double t, const double *y, double *dydt,
+                          mbd_err *err);
+
+typedef enum { MBD_INTEG_RK4 = 0, MBD_INTEG_DOPRI5 } mbd_integ_kind;
+
+typedef struct mbd_integ mbd_integ;
+
+mbd_integ *mbd_integ_alloc(mbd_integ_kind kind, size_t n, mbd_err *err);
+void mbd_integ_free(mbd_integ *s);
+const char *mbd_integ_name(mbd_integ_kind kind);   /* "rk4", "dopri5" */
+
+/* Error control for the adaptive method: per component
+ * err_i <= atol + rtol * max(|y_i|, |y_new_i|).  Ignored by RK4. */
+void mbd_integ_set_tol(mbd_integ *s, double rtol, double atol);
+/* Step size bounds for the adaptive method (hmin: below it MBD_ESTEP). */
+void mbd_integ_set_hlimits(mbd_integ *s, double hmin, double hmax);
+
+/* Forget everything cached (after a discontinuity such as an impact). */
+void mbd_integ_reset(mbd_integ *s);
+
+/* Take one accepted step from (*t, y) of size at most *h and at most
+ * (tmax - *t).  On return *t and y are the new point, *h is the step size
+ * suggested for the next step (RK4: unchanged unless clipped by tmax).
+ * The last step [t0, t1] stays available for mbd_integ_interp.
+ * Returns MBD_OK or a negative code (MBD_ESTEP when the adaptive step would
+ * underflow hmin, MBD_ENONFINITE on NaN/Inf in the state, or f's error). */
+int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
+                   double *h, double tmax, mbd_err *err);
+
+/* Bounds of the last step. */
+void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1);
+
+/* Interpolated state at time t in [t0, t1] of the last step (dense output or
+ * cubic Hermite); may evaluate f once (RK4's end slope, cached; with the f
+ * and ctx given to the last mbd_integ_step).  Returns
+ * MBD_OK or an error from f. */
+int mbd_integ_interp(mbd_integ *s, double t, double *y, mbd_err *err);
+
+/* Number of evaluations of f since alloc (for benchmarks and tests). */
+long mbd_integ_nfev(const mbd_integ *s);
+
+#endif

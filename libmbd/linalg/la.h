@@ -1,0 +1,52 @@
+/* libmbd/linalg/la.h — symmetric positive definite solves behind one small
+ * interface with two backends.
+ *
+ * The engine's systems (the DAE system (5), the impact system (6), the
+ * dependent-coordinate projections) are all reduced to solves with the
+ * generalized mass matrix M̄ (SPD) plus small dense Schur complements, so the
+ * only operation a backend provides is: factorise an SPD matrix with a fixed
+ * sparsity pattern, then solve with several right-hand sides.
+ *
+ *   MBD_LA_DENSE    LAPACK dpotrf/dpotrs on a dense copy (small systems).
+ *   MBD_LA_CHOLMOD  SuiteSparse CHOLMOD: cholmod_analyze once for the pattern
+ *                   (at alloc), cholmod_factorize per matrix, cholmod_solve2
+ *                   with reused workspace (no allocation per solve).
+ *   MBD_LA_AUTO     chooses by size and density (mbd_la_choose()); the
+ *                   crossover is measured by tests/bench/bench_la.
+ *
+ * The pattern is the LOWER triangle (diagonal included) in compressed sparse
+ * column form: column j holds rows rowidx[colptr[j] .. colptr[j+1]-1], sorted,
+ * all >= j.  Values are passed in the same order. */
+#ifndef MBD_LINALG_LA_H
+#define MBD_LINALG_LA_H
+
+#include <stddef.h>
+
+#include "libmbd/util/err.h"
+
+typedef enum { MBD_LA_AUTO = 0, MBD_LA_DENSE, MBD_LA_CHOLMOD } mbd_la_kind;
+
+typedef struct mbd_la mbd_la;
+
+/* The backend MBD_LA_AUTO picks for an n×n pattern with nnz lower entries. */
+mbd_la_kind mbd_la_choose(int n, long nnz_lower);
+
+mbd_la *mbd_la_alloc(mbd_la_kind kind, int n, const int *colptr, const int *rowidx,
+                     mbd_err *err);
+void mbd_la_free(mbd_la *la);
+
+mbd_la_kind mbd_la_backend(const mbd_la *la);   /* never MBD_LA_AUTO */
+const char *mbd_la_name(mbd_la_kind kind);      /* "dense", "cholmod", "auto" */
+
+/* Factorise the matrix with these lower-triangle values.  A matrix that is
+ * not positive definite gives MBD_ESINGULAR (message names the column). */
+int mbd_la_factor(mbd_la *la, const double *values, mbd_err *err);
+
+/* Solve A X = B in place; B is n×nrhs, column-major, leading dimension n.
+ * nrhs may be up to the maximum given by mbd_la_reserve (default 1 + n). */
+int mbd_la_solve(mbd_la *la, int nrhs, double *B, mbd_err *err);
+
+/* Allow solves with up to nrhs right-hand sides without allocating later. */
+int mbd_la_reserve(mbd_la *la, int nrhs, mbd_err *err);
+
+#endif

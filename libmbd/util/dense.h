@@ -1,0 +1,24 @@
+/* libmbd/util/dense.h — tiny dense kernels for the small systems of the
+ * engine (Schur complements of a few constraint rows, Newton steps on a few
+ * dependent coordinates).  Column-major, leading dimension given.  LAPACK is
+ * used where sizes grow (mass matrices: libmbd/linalg, eigenvalues: gait). */
+#ifndef MBD_UTIL_DENSE_H
+#define MBD_UTIL_DENSE_H
+
+/* In-place Cholesky A = L Lᵀ (lower triangle used and overwritten).
+ * Returns 0, or j+1 if the leading minor of order j+1 is not positive. */
+int mbd_dense_chol(int n, double *A, int lda);
+/* Solve L Lᵀ X = B in place (B: n × nrhs, leading dimension ldb). */
+void mbd_dense_chol_solve(int n, const double *L, int lda, int nrhs, double *B, int ldb);
+
+/* In-place LU with partial pivoting; returns 0 or j+1 for a zero pivot in
+ * column j (|pivot| <= tiny * max|A|). */
+int mbd_dense_lu(int n, double *A, int lda, int *piv);
+void mbd_dense_lu_solve(int n, const double *LU, int lda, const int *piv, int nrhs,
+                        double *B, int ldb);
+
+/* Euclidean and max norms. */
+double mbd_dense_norm2(int n, const double *x);
+double mbd_dense_norminf(int n, const double *x);
+
+#endif

@@ -1,0 +1,307 @@
+/* mbd-run/cli.c — option parsing, loading, atomic files, JSON. */
+#include "mbd-run/cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#ifndef MBD_MODELDIR
+#define MBD_MODELDIR "/usr/local/share/libmbd/models"
+#endif
+
+void cli_error(const char *fmt, ...)
+{
+  va_list ap;
+  fprintf(stderr, "mbd-run: ");
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fprintf(stderr, "\n");
+}
+
+static int has_word(const char *list, const char *w)
+{
+  size_t n = strlen(w);
+  for (const char *p = list; p && *p;) {
+    while (*p == ' ') p++;
+    const char *e = p;
+    while (*e && *e != ' ') e++;
+    if ((size_t)(e - p) == n && strncmp(p, w, n) == 0) return 1;
+    p = e;
+  }
+  return 0;
+}
+
+static int parse_double(const char *s, double *v, const char *what)
+{
+  char *end;
+  errno = 0;
+  *v = strtod(s, &end);
+  if (end == s || *end != '\0' || errno == ERANGE || !isfinite(*v)) {
+    cli_error("%s: '%s' is not a finite number", what, s);
+    return -1;
+  }
+  return 0;
+}
+
+static int parse_int(const char *s, int *v, int lo, int hi, const char *what)
+{
+  char *end;
+  long x;
+  errno = 0;
+  x = strtol(s, &end, 10);
+  if (end == s || *end != '\0' || errno == ERANGE || x < lo || x > hi) {
+    cli_error("%s: '%s' is not an integer in [%d, %d]", what, s, lo, hi);
+    return -1;
+  }
+  *v = (int)x;
+  return 0;
+}
+
+int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_opts *o)
+{
+  memset(o, 0, sizeof *o);
+  mbd_gait_opts_default(&o->gait);
+  o->format = "text";
+  o->steps = -1;
+  o->tmax = 0.0;
+  for (int i = 0; i < argc; i++) {
+    const char *a = argv[i], *val = NULL;
+    char name[64];
+    if (strncmp(a, "--", 2) != 0 || a[2] == '\0') {
+      if (a[0] == '-' && a[1] != '\0' && !(a[1] >= '0' && a[1] <= '9')) {
+        cli_error("%s: unknown option '%s' (see mbd-run --help)", cmd, a);
+        return -1;
+      }
+      if (o->model) {
+        cli_error("%s: more than one model given ('%s' and '%s')", cmd, o->model, a);
+        return -1;
+      }
+      o->model = a;
+      continue;
+    }
+    const char *eq = strchr(a + 2, '=');
+    size_t len = eq ? (size_t)(eq - a - 2) : strlen(a + 2);
+    if (len >= sizeof name) len = sizeof name - 1;
+    memcpy(name, a + 2, len);
+    name[len] = '\0';
+    if (!has_word(allowed, name)) {
+      cli_error("%s: unknown option '--%s' (see mbd-run --help)", cmd, name);
+      return -1;
+    }
+    if (strcmp(name, "plot") == 0) {
+      o->plot = 1;
+      continue;
+    }
+    if (eq) val = eq + 1;
+    else if (i + 1 < argc) val = argv[++i];
+    else {
+      cli_error("%s: option '--%s' needs a value", cmd, name);
+      return -1;
+    }
+    if (strcmp(name, "set") == 0) {
+      if (o->n_set >= CLI_MAX_SET) {
+        cli_error("%s: at most %d --set options", cmd, CLI_MAX_SET);
+        return -1;
+      }
+      if (!strchr(val, '=')) {
+        cli_error("%s: --set %s: expected name=value", cmd, val);
+        return -1;
+      }
+      o->set[o->n_set++] = val;
+    } else if (strcmp(name, "method") == 0) {
+      if (strcmp(val, "rk4") == 0) o->gait.sim.method = MBD_INTEG_RK4;
+      else if (strcmp(val, "dopri") == 0 || strcmp(val, "dopri5") == 0) {
+        o->gait.sim.method = MBD_INTEG_DOPRI5;
+        if (o->gait.sim.dt == 1e-3) o->gait.sim.dt = 1e-3;
+      } else {
+        cli_error("%s: --method %s: expected rk4 or dopri", cmd, val);
+        return -1;
+      }
+    } else if (strcmp(name, "dt") == 0) {
+      if (parse_double(val, &o->gait.sim.dt, "--dt")) return -1;
+      if (!(o->gait.sim.dt > 0.0) || o->gait.sim.dt > 1.0) {
+        cli_error("%s: --dt %s: expected 0 < dt <= 1", cmd, val);
+        return -1;
+      }
+    } else if (strcmp(name, "tol") == 0) {
+      double t;
+      if (parse_double(val, &t, "--tol")) return -1;
+      if (!(t >= 1e-15 && t <= 1e-2)) {
+        cli_error("%s: --tol %s: expected 1e-15 <= tol <= 1e-2", cmd, val);
+        return -1;
+      }
+      o->gait.sim.rtol = o->gait.sim.atol = t;
+    } else if (strcmp(name, "steps") == 0) {
+      if (parse_int(val, &o->steps, 0, 1000000, "--steps")) return -1;
+    } else if (strcmp(name, "tmax") == 0) {
+      if (parse_double(val, &o->tmax, "--tmax")) return -1;
+      if (!(o->tmax > 0.0)) {
+        cli_error("%s: --tmax must be positive", cmd);
+        return -1;
+      }
+    } else if (strcmp(name, "out") == 0) {
+      o->out = val;
+    } else if (strcmp(name, "format") == 0) {
+      if (strcmp(val, "text") && strcmp(val, "json") && strcmp(val, "csv")) {
+        cli_error("%s: --format %s: expected text, json or csv", cmd, val);
+        return -1;
+      }
+      o->format = val;
+    } else if (strcmp(name, "guess") == 0 || strcmp(name, "at") == 0) {
+      o->vec = val;
+      o->have_vec = 1;
+    } else if (strcmp(name, "jacobian") == 0) {
+      if (strcmp(val, "forward") == 0) o->gait.jac = MBD_JAC_FORWARD;
+      else if (strcmp(val, "central") == 0) o->gait.jac = MBD_JAC_CENTRAL;
+      else {
+        cli_error("%s: --jacobian %s: expected forward or central", cmd, val);
+        return -1;
+      }
+    } else if (strcmp(name, "map-steps") == 0) {
+      if (parse_int(val, &o->gait.map_steps, 1, 64, "--map-steps")) return -1;
+    } else if (strcmp(name, "max-iter") == 0) {
+      if (parse_int(val, &o->gait.max_iter, 1, 1000, "--max-iter")) return -1;
+    } else {
+      cli_error("%s: option '--%s' is not handled", cmd, name);
+      return -1;
+    }
+  }
+  return 0;
+}
+
+const char *cli_model_path(const cli_opts *o)
+{
+  static char buf[4096];
+  const char *dirs[3];
+  if (o->model) return o->model;
+  dirs[0] = getenv("MBD_MODEL_DIR");
+  dirs[1] = MBD_MODELDIR;
+#ifdef MBD_SRC_MODELDIR
+  dirs[2] = MBD_SRC_MODELDIR;
+#else
+  dirs[2] = NULL;
+#endif
+  for (int i = 0; i < 3; i++) {
+    if (!dirs[i]) continue;
+    snprintf(buf, sizeof buf, "%s/compass.xml", dirs[i]);
+    if (access(buf, R_OK) == 0) return buf;
+  }
+  snprintf(buf, sizeof buf, "%s/compass.xml", MBD_MODELDIR);
+  return buf;
+}
+
+mbd_model *cli_load(const cli_opts *o)
+{
+  mbd_err err;
+  mbd_model *m = mbd_model_load(cli_model_path(o), (size_t)o->n_set, o->set, &err);
+  if (!m) cli_error("%s", err.msg);
+  return m;
+}
+
+int cli_parse_vec(const char *text, int n, double *v, const char *what)
+{
+  const char *p = text;
+  for (int i = 0; i < n; i++) {
+    char *end;
+    errno = 0;
+    v[i] = strtod(p, &end);
+    if (end == p || errno == ERANGE || !isfinite(v[i])) {
+      cli_error("%s '%s': component %d is not a finite number", what, text, i + 1);
+      return -1;
+    }
+    p = end;
+    while (*p == ' ') p++;
+    if (i < n - 1) {
+      if (*p != ',') {
+        cli_error("%s '%s': expected %d comma-separated numbers", what, text, n);
+        return -1;
+      }
+      p++;
+    }
+  }
+  if (*p != '\0') {
+    cli_error("%s '%s': expected %d comma-separated numbers", what, text, n);
+    return -1;
+  }
+  return 0;
+}
+
+int cli_file_open(cli_file *cf, const char *path)
+{
+  size_t n = strlen(path);
+  int fd;
+  memset(cf, 0, sizeof *cf);
+  cf->path = strdup(path);
+  cf->tmp = malloc(n + 16);
+  if (!cf->path || !cf->tmp) {
+    cli_error("out of memory");
+    cli_file_abort(cf);
+    return -1;
+  }
+  snprintf(cf->tmp, n + 16, "%s.tmp.XXXXXX", path);
+  fd = mkstemp(cf->tmp);
+  if (fd < 0) {
+    cli_error("%s: cannot create a temporary file: %s", path, strerror(errno));
+    free(cf->tmp);
+    cf->tmp = NULL;
+    cli_file_abort(cf);
+    return -1;
+  }
+  cf->f = fdopen(fd, "w");
+  if (!cf->f) {
+    close(fd);
+    cli_error("%s: %s", path, strerror(errno));
+    cli_file_abort(cf);
+    return -1;
+  }
+  return 0;
+}
+
+int cli_file_commit(cli_file *cf)
+{
+  int bad = ferror(cf->f);
+  if (fflush(cf->f) != 0) bad = 1;
+  if (fsync(fileno(cf->f)) != 0) bad = 1;
+  if (fclose(cf->f) != 0) bad = 1;
+  cf->f = NULL;
+  if (bad || rename(cf->tmp, cf->path) != 0) {
+    cli_error("%s: cannot write: %s", cf->path, strerror(errno));
+    cli_file_abort(cf);
+    return -1;
+  }
+  free(cf->tmp);
+  free(cf->path);
+  cf->tmp = cf->path = NULL;
+  return 0;
+}
+
+void cli_file_abort(cli_file *cf)
+{
+  if (cf->f) fclose(cf->f);
+  if (cf->tmp) unlink(cf->tmp);
+  free(cf->tmp);
+  free(cf->path);
+  memset(cf, 0, sizeof *cf);
+}
+
+void json_str(FILE *f, const char *s)
+{
+  fputc('"', f);
+  for (; s && *s; s++) {
+    unsigned char ch = (unsigned char)*s;
+    if (ch == '"' || ch == '\\') fprintf(f, "\\%c", ch);
+    else if (ch < 0x20) fprintf(f, "\\u%04x", ch);
+    else fputc(ch, f);
+  }
+  fputc('"', f);
+}
+
+void json_num(FILE *f, double x)
+{
+  if (isfinite(x)) fprintf(f, "%.17g", x);
+  else fputs("null", f);
+}

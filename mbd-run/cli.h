@@ -1,0 +1,66 @@
+/* mbd-run/cli.h — shared pieces of the command-line program: option
+ * parsing, model loading, number lists, atomic output files, JSON. */
+#ifndef MBD_RUN_CLI_H
+#define MBD_RUN_CLI_H
+
+#include <stdio.h>
+
+#include "libmbd/mbd.h"
+
+#define CLI_MAX_SET 64
+
+typedef struct cli_opts {
+  const char *model;               /* path */
+  const char *set[CLI_MAX_SET];    /* name=value overrides */
+  int n_set;
+  mbd_gait_opts gait;              /* includes the simulation options */
+  const char *out;                 /* output file */
+  const char *format;              /* "text" (default), "json", "csv" */
+  int steps;                       /* simulate / analysis steps */
+  double tmax;
+  const char *vec;                 /* --guess / --at text */
+  int have_vec;
+  int plot;
+} cli_opts;
+
+/* Parse options after the subcommand; positional argument = model.  Unknown
+ * options are errors.  `allowed` lists the option names this subcommand takes
+ * (without dashes, space separated). */
+int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_opts *o);
+
+/* The model path given, or the bundled compass model. */
+const char *cli_model_path(const cli_opts *o);
+
+/* Load and compile; prints the error and returns NULL on failure. */
+mbd_model *cli_load(const cli_opts *o);
+
+/* Parse "a,b,c" into exactly n finite numbers. */
+int cli_parse_vec(const char *text, int n, double *v, const char *what);
+
+/* Atomic output: write to PATH.tmp.XXXXXX in the same directory, rename on
+ * commit, remove on abort.  Returns NULL (with a message) on failure. */
+typedef struct cli_file {
+  FILE *f;
+  char *path, *tmp;
+} cli_file;
+int cli_file_open(cli_file *cf, const char *path);
+int cli_file_commit(cli_file *cf);
+void cli_file_abort(cli_file *cf);
+
+/* JSON helpers */
+void json_str(FILE *f, const char *s);
+void json_num(FILE *f, double x);
+
+void cli_error(const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 1, 2)))
+#endif
+    ;
+
+int cmd_info(int argc, char **argv);
+int cmd_simulate(int argc, char **argv);
+int cmd_fixedpoint(int argc, char **argv);
+int cmd_stability(int argc, char **argv);
+int cmd_analyse(int argc, char **argv);
+
+#endif

@@ -1,0 +1,132 @@
+/* mbd-run/cmd_analyse.c — the main job: the paper's analysis of a model
+ * (default: the bundled compass walker).  Model summary, fixed point from the
+ * paper's guess with its iteration history, eigenvalues and verdict, gait
+ * figures, then simulated steps written to a CSV. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "mbd-run/cli.h"
+
+void report_text(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv);
+
+static int print_iter(void *ctx, const mbd_fp_iter *it)
+{
+  const int *n = ctx;
+  printf("  %3d  ", it->iter);
+  for (int i = 0; i < *n; i++) printf(" %12.8f", it->v[i]);
+  printf("   |dv| %.3e%s\n", it->step, it->damping < 1.0 ? " (damped)" : "");
+  return 0;
+}
+
+typedef struct sample_ctx {
+  FILE *f;
+  mbd_data *s;
+} sample_ctx;
+
+static int observe(void *ctx, const mbd_model *mm, const mbd_data *dd, const mbd_event *ev)
+{
+  sample_ctx *c = ctx;
+  (void)ev;
+  mbd_data_copy_state(mm, c->s, dd);
+  double e = mbd_energy(mm, c->s);
+  fprintf(c->f, "%.12g", dd->t);
+  for (int i = 0; i < 2 * mm->nq; i++) fprintf(c->f, ",%.12g", dd->q[i]);
+  fprintf(c->f, ",%.12g\n", e);
+  return 0;
+}
+
+int cmd_analyse(int argc, char **argv)
+{
+  cli_opts o;
+  mbd_model *m;
+  mbd_gait *g = NULL;
+  mbd_err err;
+  mbd_fp_result res;
+  double v[MBD_GAIT_MAX_NV];
+  int rc = 1, nv;
+  char nb[160];
+  if (cli_parse(argc, argv, "analyse", "set method dt tol guess steps out jacobian map-steps", &o))
+    return 2;
+  if (!(m = cli_load(&o))) return 1;
+  printf("== model %s (%s)\n", m->name, m->file);
+  printf("   %d coordinates, %d parameters, %d unilateral constraints; equations generated in %.1f ms\n",
+         m->nq, m->np, m->nc, 1e3 * m->gen_seconds);
+  printf("   parameters:");
+  for (int i = 0; i < m->np; i++) printf(" %s=%g", m->p_names[i], m->p_default[i]);
+  printf("\n");
+  if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  nv = mbd_gait_nv(g);
+  /* the paper's initial guess for its own model; else the model's state */
+  if (o.have_vec) {
+    if (cli_parse_vec(o.vec, nv, v, "--guess")) { rc = 2; goto done; }
+  } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  printf("\n== fixed point by Newton-Raphson (eq 10), %s dt = %g\n      ",
+         mbd_integ_name(o.gait.sim.method), o.gait.sim.dt);
+  for (int i = 0; i < nv; i++) printf(" %12s", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+  printf("\n");
+  if (mbd_gait_fixedpoint(g, v, &res, print_iter, &nv, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  printf("converged in %d iterations\n\n", res.iterations);
+  report_text(m, v, &res, nv);
+
+  /* simulate steps from the fixed point and write the trajectory */
+  int steps = o.steps >= 0 ? o.steps : 10;
+  const char *out = o.out ? o.out : "walk.csv";
+  mbd_data *d = mbd_gait_data(g);
+  if (mbd_section_state(m, d, nv, m->section.indep, v, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  mbd_sim_opts so = o.gait.sim;
+  so.energy = 1;
+  mbd_sim *sim = mbd_sim_alloc(m, &so, &err);
+  if (!sim) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  cli_file cf;
+  if (cli_file_open(&cf, out)) {
+    mbd_sim_free(sim);
+    goto done;
+  }
+  fprintf(cf.f, "t");
+  for (int i = 0; i < 2 * m->nq; i++) fprintf(cf.f, ",%s", mbd_model_state_name(m, i, nb, sizeof nb));
+  fprintf(cf.f, ",energy\n");
+  mbd_sim_result sr;
+  /* a light observer: state and energy per sample */
+  sample_ctx cx = {cf.f, mbd_data_alloc(m, &err)};
+  if (!cx.s) {
+    cli_error("%s", err.msg);
+    cli_file_abort(&cf);
+    mbd_sim_free(sim);
+    goto done;
+  }
+  mbd_sim_set_observer(sim, observe, &cx);
+  int src = mbd_sim_run(sim, d, steps, INFINITY, &sr, &err);
+  mbd_data_free(cx.s);
+  mbd_sim_free(sim);
+  if (src != MBD_OK) {
+    cli_file_abort(&cf);
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  if (cli_file_commit(&cf)) goto done;
+  printf("\n== %d steps simulated from the fixed point: outcome %s, max energy drift %.2e J\n",
+         sr.steps, mbd_outcome_name(sr.outcome), sr.drift_max);
+  printf("   trajectory written to %s\n", out);
+  rc = sr.outcome == MBD_OUT_COMPLETED ? 0 : 3;
+done:
+  mbd_gait_free(g);
+  mbd_model_free(m);
+  return rc;
+}
+

@@ -1,0 +1,186 @@
+/* mbd-run/cmd_fixedpoint.c — `mbd-run fixedpoint` (Newton–Raphson, eq 10)
+ * and `mbd-run stability` (Jacobian and eigenvalues at a point): wse_lca. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "mbd-run/cli.h"
+
+static int print_iter(void *ctx, const mbd_fp_iter *it)
+{
+  const int *n = ctx;
+  printf("  %3d  ", it->iter);
+  for (int i = 0; i < *n; i++) printf(" %12.8f", it->v[i]);
+  printf("   |S(v)-v| %.3e  |dv| %.3e%s\n", it->residual, it->step,
+         it->damping < 1.0 ? "  (damped)" : "");
+  return 0;
+}
+
+typedef struct hist {
+  mbd_fp_iter it[64];
+  int n;
+} hist;
+
+static int record_iter(void *ctx, const mbd_fp_iter *it)
+{
+  hist *h = ctx;
+  if (h->n < 64) h->it[h->n++] = *it;
+  return 0;
+}
+
+void report_text(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv);
+void report_text(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv)
+{
+  char nb[160];
+  printf("fixed point:\n");
+  for (int i = 0; i < nv; i++)
+    printf("  %-10s = %15.10f\n", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb), v[i]);
+  printf("eigenvalues of the step-to-step Jacobian:\n");
+  for (int i = 0; i < nv; i++) {
+    if (r->im[i] == 0.0) printf("  %10.6f            |%.6f|\n", r->re[i], fabs(r->re[i]));
+    else printf("  %10.6f %+10.6fi  |%.6f|\n", r->re[i], r->im[i], hypot(r->re[i], r->im[i]));
+  }
+  printf("verdict: %s (max |lambda| = %.6f)\n", r->stable ? "stable" : "unstable", r->max_abs);
+  printf("step period %.6f s, step length %.6f m, speed %.6f m/s\n", r->info.period,
+         r->info.length, r->info.period > 0 ? r->info.length / r->info.period : 0.0);
+}
+
+static void report_json(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv,
+                        const hist *h, int with_iter)
+{
+  char nb[160];
+  printf("{\"model\": ");
+  json_str(stdout, m->name);
+  printf(", \"independent\": [");
+  for (int i = 0; i < nv; i++) {
+    printf("%s", i ? ", " : "");
+    json_str(stdout, mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+  }
+  printf("], \"%s\": [", with_iter ? "fixed_point" : "at");
+  for (int i = 0; i < nv; i++) {
+    printf("%s", i ? ", " : "");
+    json_num(stdout, v[i]);
+  }
+  printf("]");
+  if (with_iter) {
+    printf(", \"converged\": %s, \"iterations\": %d", r->converged ? "true" : "false", r->iterations);
+    printf(", \"history\": [");
+    for (int k = 0; h && k < h->n; k++) {
+      printf("%s{\"iter\": %d, \"residual\": ", k ? ", " : "", h->it[k].iter);
+      json_num(stdout, h->it[k].residual);
+      printf(", \"step\": ");
+      json_num(stdout, h->it[k].step);
+      printf(", \"damping\": ");
+      json_num(stdout, h->it[k].damping);
+      printf("}");
+    }
+    printf("]");
+  }
+  printf(", \"residual\": ");
+  json_num(stdout, r->residual);
+  printf(", \"eigenvalues\": [");
+  for (int i = 0; i < nv; i++) {
+    printf("%s[", i ? ", " : "");
+    json_num(stdout, r->re[i]);
+    printf(", ");
+    json_num(stdout, r->im[i]);
+    printf("]");
+  }
+  printf("], \"jacobian\": [");
+  for (int i = 0; i < nv; i++) {
+    printf("%s[", i ? ", " : "");
+    for (int j = 0; j < nv; j++) {
+      printf("%s", j ? ", " : "");
+      json_num(stdout, r->J[i + j * nv]);
+    }
+    printf("]");
+  }
+  printf("], \"max_abs_eigenvalue\": ");
+  json_num(stdout, r->max_abs);
+  printf(", \"stable\": %s, \"step_period\": ", r->stable ? "true" : "false");
+  json_num(stdout, r->info.period);
+  printf(", \"step_length\": ");
+  json_num(stdout, r->info.length);
+  printf(", \"speed\": ");
+  json_num(stdout, r->info.period > 0 ? r->info.length / r->info.period : 0.0);
+  printf("}\n");
+}
+
+static int run(int argc, char **argv, int fixed)
+{
+  cli_opts o;
+  mbd_model *m;
+  mbd_gait *g = NULL;
+  mbd_err err;
+  mbd_fp_result res;
+  hist h = {0};
+  double v[MBD_GAIT_MAX_NV];
+  int rc = 1, nv, json;
+  const char *cmd = fixed ? "fixedpoint" : "stability";
+  if (cli_parse(argc, argv, cmd,
+                fixed ? "set method dt tol format guess jacobian map-steps max-iter"
+                      : "set method dt tol format at jacobian map-steps",
+                &o))
+    return 2;
+  if (!fixed && !o.have_vec) {
+    cli_error("stability: --at a,b,c is required");
+    return 2;
+  }
+  json = strcmp(o.format, "json") == 0;
+  if (!(m = cli_load(&o))) return 1;
+  if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  nv = mbd_gait_nv(g);
+  if (o.have_vec) {
+    if (cli_parse_vec(o.vec, nv, v, fixed ? "--guess" : "--at")) { rc = 2; goto done; }
+  } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  if (fixed) {
+    if (!json) {
+      char nb[160];
+      printf("Newton-Raphson on the step map of %s (%s, %s differences)\n      ", m->name,
+             mbd_integ_name(o.gait.sim.method), o.gait.jac == MBD_JAC_CENTRAL ? "central" : "forward");
+      for (int i = 0; i < nv; i++)
+        printf(" %12s", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+      printf("\n");
+    }
+    int src = json ? mbd_gait_fixedpoint(g, v, &res, record_iter, &h, &err)
+                   : mbd_gait_fixedpoint(g, v, &res, print_iter, &nv, &err);
+    if (src != MBD_OK) {
+      cli_error("%s", err.msg);
+      goto done;
+    }
+    /* the final values and step of v* */
+    mbd_step_info info;
+    double sv[MBD_GAIT_MAX_NV];
+    if (mbd_gait_map(g, v, sv, &info, &err) == MBD_OK && info.outcome == MBD_OUT_COMPLETED) {
+      double r2 = 0;
+      for (int i = 0; i < nv; i++) r2 += (sv[i] - v[i]) * (sv[i] - v[i]);
+      res.residual = sqrt(r2);
+      res.info = info;
+    }
+  } else {
+    if (mbd_gait_stability(g, v, &res, &err) != MBD_OK) {
+      cli_error("%s", err.msg);
+      goto done;
+    }
+  }
+  if (json) report_json(m, v, &res, nv, &h, fixed);
+  else {
+    if (fixed) printf("converged in %d iterations, |S(v*) - v*| = %.3e\n", res.iterations, res.residual);
+    else printf("|S(v) - v| = %.3e at the given point\n", res.residual);
+    report_text(m, v, &res, nv);
+  }
+  rc = 0;
+done:
+  mbd_gait_free(g);
+  mbd_model_free(m);
+  return rc;
+}
+
+int cmd_fixedpoint(int argc, char **argv) { return run(argc, argv, 1); }
+int cmd_stability(int argc, char **argv) { return run(argc, argv, 0); }

@@ -1,0 +1,95 @@
+/* mbd-run/cmd_info.c — `mbd-run info`: what the model is and what was
+ * generated from it, and the complete (dependent) initial state. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "mbd-run/cli.h"
+
+static const char *kind_name(const mbd_contact *c)
+{
+  return c->kind == MBD_CONTACT_CIRCLE ? "rolling circle" : "joint stop";
+}
+
+int cmd_info(int argc, char **argv)
+{
+  cli_opts o;
+  mbd_model *m;
+  mbd_data *d;
+  mbd_err err;
+  char nb[160];
+  if (cli_parse(argc, argv, "info", "set", &o)) return 2;
+  if (!(m = cli_load(&o))) return 1;
+  if (!(d = mbd_data_alloc(m, &err))) {
+    cli_error("%s", err.msg);
+    mbd_model_free(m);
+    return 1;
+  }
+  printf("model %s (%s)\n", m->name, m->file);
+  printf("\nparameters (%d):\n", m->np);
+  for (int i = 0; i < m->np; i++)
+    printf("  %-10s = %-12.6g %-8s %s\n", m->p_names[i], m->p_default[i],
+           m->p_units[i] ? m->p_units[i] : "", m->p_desc[i] ? m->p_desc[i] : "");
+  printf("\nbodies (%d):\n", m->nbody);
+  for (int i = 0; i < m->nbody; i++)
+    printf("  %-10s parent %-10s %s\n", m->bodies[i].name,
+           m->bodies[i].parent >= 0 ? m->bodies[i].name == NULL ? "?" : m->bodies[m->bodies[i].parent].name : "(world)",
+           m->bodies[i].has_inertia ? "rigid body" : (m->bodies[i].n_masses ? "point masses" : "massless frame"));
+  printf("\ngeneralized coordinates (%d):", m->nq);
+  for (int i = 0; i < m->nq; i++) printf(" %s", m->q_names[i]);
+  printf("\n\nunilateral constraints (%d):\n", m->nc);
+  for (int i = 0; i < m->nc; i++) {
+    const mbd_contact *c = &m->contacts[i];
+    printf("  %-10s %-15s on %-8s %d equation%s, lift-off %s%s\n", c->name, kind_name(c),
+           m->bodies[c->body].name, c->ncomp, c->ncomp > 1 ? "s (gap, rolling)" : " (gap)",
+           c->liftoff == MBD_LIFTOFF_FAIL ? "fails the run" : "releases",
+           c->guard >= 0 ? ", guarded" : "");
+  }
+  if (m->n_fails) {
+    printf("\nfail conditions:");
+    for (int i = 0; i < m->n_fails; i++) printf(" %s", m->fail_names[i]);
+    printf("\n");
+  }
+  if (m->section.present) {
+    printf("\nPoincare section: just after the impact of %s; independent:",
+           m->contacts[m->section.after].name);
+    for (int i = 0; i < m->section.n_indep; i++)
+      printf(" %s", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+    printf("\n  relabelling:");
+    int any = 0;
+    for (int i = 0; i < m->nq; i++)
+      if (m->section.swap_q[i] > i) { printf(" %s<->%s", m->q_names[i], m->q_names[m->section.swap_q[i]]); any = 1; }
+    for (int i = 0; i < m->nc; i++)
+      if (m->section.swap_c[i] > i) { printf(" %s<->%s", m->contacts[i].name, m->contacts[m->section.swap_c[i]].name); any = 1; }
+    printf("%s\n", any ? "" : " none");
+  }
+  printf("\ngenerated equations (TMT): %d mass coordinates x(q); M̄ %dx%d with %d stored entries\n",
+         m->nx, m->nq, m->nq, m->mbar_nnz);
+  printf("  expression nodes: %.0f as trees, %zu shared (DAG), %zu in the graph\n", m->nodes_tree,
+         m->nodes_dag, m->graph_nodes);
+  printf("  dynamics tape: %zu instructions, %zu work slots; linear algebra: %s\n",
+         m->tape_dyn_instr, mbd_tape_work_size(m->tape_dyn), mbd_la_name(mbd_la_backend(d->la)));
+  printf("  generation time: %.2f ms\n", 1e3 * m->gen_seconds);
+
+  if (mbd_initial_state(m, d, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    mbd_data_free(d);
+    mbd_model_free(m);
+    return 1;
+  }
+  printf("\ninitial state (dependent values computed from the constraints):\n");
+  for (int i = 0; i < 2 * m->nq; i++) {
+    int indep = 0;
+    for (int k = 0; k < m->section.n_indep; k++) indep |= m->section.indep[k] == i;
+    printf("  %-10s = %12.4f   %s\n", mbd_model_state_name(m, i, nb, sizeof nb), d->q[i],
+           indep ? "independent" : "dependent");
+  }
+  printf("  active:");
+  for (int i = 0; i < m->nc; i++) if (d->active[i]) printf(" %s (foothold %.4f)", m->contacts[i].name, d->anchor[i]);
+  printf("\n");
+  mbd_aux(m, d);
+  printf("  energy: kinetic %.6f J, potential %.6f J\n", d->aux[m->aux.kinetic], d->aux[m->aux.potential]);
+  mbd_data_free(d);
+  mbd_model_free(m);
+  return 0;
+}

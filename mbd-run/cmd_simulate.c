@@ -1,0 +1,185 @@
+/* mbd-run/cmd_simulate.c — `mbd-run simulate`: the hybrid simulation
+ * (wse_scw), a trajectory CSV and the event log (wse_ech's energy check). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mbd-run/cli.h"
+
+typedef struct rec {
+  const mbd_model *m;
+  mbd_data *scratch;      /* for gaps at samples */
+  FILE *csv;
+  int json;
+  int text;
+  mbd_event *steps;       /* foot impacts */
+  int n_steps, cap;
+} rec;
+
+static void csv_header(const mbd_model *m, FILE *f)
+{
+  fprintf(f, "t");
+  for (int i = 0; i < m->nq; i++) fprintf(f, ",%s", m->q_names[i]);
+  for (int i = 0; i < m->nq; i++) fprintf(f, ",%s'", m->q_names[i]);
+  for (int c = 0; c < m->nc; c++) {
+    fprintf(f, ",F_%s_n", m->contacts[c].name);
+    if (m->contacts[c].ncomp > 1) fprintf(f, ",F_%s_t", m->contacts[c].name);
+  }
+  for (int c = 0; c < m->nc; c++) fprintf(f, ",gap_%s", m->contacts[c].name);
+  fprintf(f, ",kinetic,potential,energy,active\n");
+}
+
+static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_event *ev)
+{
+  rec *r = ctx;
+  if (ev && ev->kind == MBD_EV_IMPACT && ev->phase == 1 && ev->is_step) {
+    if (r->n_steps == r->cap) {
+      int cap = r->cap ? 2 * r->cap : 64;
+      mbd_event *n = realloc(r->steps, (size_t)cap * sizeof *n);
+      if (!n) return 1;
+      r->steps = n;
+      r->cap = cap;
+    }
+    r->steps[r->n_steps++] = *ev;
+  }
+  if (ev && ev->phase == 1 && ev->kind == MBD_EV_IMPACT && !ev->is_step) {
+    /* non-step impacts (e.g. a knee) are logged in the text output */
+    if (r->text)
+      printf("  t = %.6f s  impact of %s  impulse %.6g N s\n", ev->t, m->contacts[ev->contact].name,
+             ev->impulse);
+  }
+  if (!r->csv) return 0;
+  /* one row per sample; at an impact a row before and one after */
+  mbd_data *s = r->scratch;
+  mbd_data_copy_state(m, s, d);
+  mbd_positions(m, s);
+  mbd_aux(m, s);
+  FILE *f = r->csv;
+  fprintf(f, "%.12g", d->t);
+  for (int i = 0; i < 2 * m->nq; i++) fprintf(f, ",%.12g", d->q[i]);
+  for (int c = 0; c < m->nc; c++)
+    for (int k = 0; k < m->contacts[c].ncomp; k++)
+      fprintf(f, ",%.10g", d->active[c] ? d->lambda[m->contacts[c].comp0 + k] : 0.0);
+  for (int c = 0; c < m->nc; c++) fprintf(f, ",%.10g", s->pos[m->contacts[c].comp0]);
+  double ke = s->aux[m->aux.kinetic], pe = s->aux[m->aux.potential];
+  fprintf(f, ",%.12g,%.12g,%.12g,", ke, pe, ke + pe);
+  int first = 1;
+  for (int c = 0; c < m->nc; c++)
+    if (d->active[c]) {
+      fprintf(f, "%s%s", first ? "" : "+", m->contacts[c].name);
+      first = 0;
+    }
+  fputc('\n', f);
+  return 0;
+}
+
+int cmd_simulate(int argc, char **argv)
+{
+  cli_opts o;
+  mbd_model *m;
+  mbd_data *d = NULL;
+  mbd_sim *sim = NULL;
+  mbd_err err;
+  mbd_sim_result res;
+  cli_file cf = {0};
+  rec r = {0};
+  int rc = 1;
+  if (cli_parse(argc, argv, "simulate", "set method dt tol steps tmax out format", &o)) return 2;
+  if (strcmp(o.format, "csv") == 0) {
+    cli_error("simulate: --format is text or json (the trajectory CSV goes to --out)");
+    return 2;
+  }
+  if (o.steps < 0) o.steps = 10;
+  if (!(m = cli_load(&o))) return 1;
+  o.gait.sim.energy = 1;
+  if (!(d = mbd_data_alloc(m, &err)) || !(sim = mbd_sim_alloc(m, &o.gait.sim, &err)) ||
+      !(r.scratch = mbd_data_alloc(m, &err))) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  if (mbd_initial_state(m, d, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  r.m = m;
+  r.json = strcmp(o.format, "json") == 0;
+  r.text = !r.json;
+  if (o.out) {
+    if (cli_file_open(&cf, o.out)) goto done;
+    r.csv = cf.f;
+    csv_header(m, r.csv);
+  }
+  mbd_sim_set_observer(sim, observe, &r);
+  double tend = o.tmax > 0 ? o.tmax : INFINITY;
+  if (r.text)
+    printf("simulating %s: %d steps, %s%s\n", m->name, o.steps,
+           mbd_integ_name(o.gait.sim.method), o.gait.sim.method == MBD_INTEG_RK4 ? "" : " (adaptive)");
+  int src = mbd_sim_run(sim, d, o.steps, tend, &res, &err);
+  const char *outcome = mbd_outcome_name(res.outcome);
+  if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
+  if (src == MBD_OK && (res.outcome == MBD_OUT_COMPLETED || o.steps > 0)) {
+    if (r.csv && cli_file_commit(&cf)) { r.csv = NULL; goto done; }
+    r.csv = NULL;
+  }
+  if (r.json) {
+    printf("{\"model\": ");
+    json_str(stdout, m->name);
+    printf(", \"outcome\": ");
+    json_str(stdout, src == MBD_OK ? outcome : "error");
+    if (src != MBD_OK) {
+      printf(", \"error\": ");
+      json_str(stdout, err.msg);
+    }
+    printf(", \"t_end\": ");
+    json_num(stdout, res.t);
+    printf(", \"steps\": [");
+    for (int i = 0; i < r.n_steps; i++) {
+      const mbd_event *e = &r.steps[i];
+      printf("%s{\"t\": ", i ? ", " : "");
+      json_num(stdout, e->t);
+      printf(", \"event\": ");
+      json_str(stdout, m->contacts[e->contact].name);
+      printf(", \"impulse\": ");
+      json_num(stdout, e->impulse);
+      printf(", \"step_length\": ");
+      json_num(stdout, e->step_length);
+      printf(", \"period\": ");
+      json_num(stdout, e->period);
+      printf(", \"energy_loss\": ");
+      json_num(stdout, e->energy_loss);
+      printf(", \"energy_drift\": ");
+      json_num(stdout, e->drift);
+      printf("}");
+    }
+    printf("], \"energy_drift_max\": ");
+    json_num(stdout, res.drift_max);
+    printf("}\n");
+  } else {
+    printf("%4s %12s %8s %12s %12s %12s %12s %10s\n", "step", "t [s]", "foot", "impulse [Ns]",
+           "length [m]", "period [s]", "E lost [J]", "drift [J]");
+    for (int i = 0; i < r.n_steps; i++) {
+      const mbd_event *e = &r.steps[i];
+      printf("%4d %12.6f %8s %12.6f %12.6f %12.6f %12.4e %10.2e\n", i + 1, e->t,
+             m->contacts[e->contact].name, e->impulse, e->step_length, e->period, e->energy_loss,
+             e->drift);
+    }
+    if (src != MBD_OK) printf("outcome: error: %s\n", err.msg);
+    else printf("outcome: %s at t = %.6f s after %d steps; max energy drift %.3e J\n", outcome,
+                res.t, res.steps, res.drift_max);
+    if (o.out && src == MBD_OK) printf("trajectory written to %s\n", o.out);
+  }
+  if (src != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  rc = (res.outcome == MBD_OUT_COMPLETED) ? 0 : 3;
+done:
+  if (r.csv) cli_file_abort(&cf);
+  free(r.steps);
+  mbd_data_free(r.scratch);
+  mbd_sim_free(sim);
+  mbd_data_free(d);
+  mbd_model_free(m);
+  return rc;
+}

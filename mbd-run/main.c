@@ -1,0 +1,51 @@
+/* mbd-run/main.c — the command-line program: dispatch to the subcommands. */
+#include <stdio.h>
+#include <string.h>
+
+#include "mbd-run/cli.h"
+
+static void usage(FILE *f)
+{
+  fputs("usage: mbd-run [MODEL]                      the paper's analysis (default: bundled compass model)\n"
+        "       mbd-run info MODEL [--set p=v]...\n"
+        "       mbd-run simulate MODEL [--steps N] [--method rk4|dopri] [--dt DT] [--tol TOL]\n"
+        "                        [--tmax T] [--set p=v]... [--out traj.csv] [--format text|json]\n"
+        "       mbd-run fixedpoint MODEL [--guess a,b,c] [--method ...] [--dt DT] [--tol TOL]\n"
+        "                        [--jacobian forward|central] [--map-steps K] [--max-iter N]\n"
+        "                        [--set p=v]... [--format text|json]\n"
+        "       mbd-run stability MODEL --at a,b,c [same options as fixedpoint]\n"
+        "       mbd-run --help | --version\n"
+        "See mbd-run(1).\n", f);
+}
+
+int main(int argc, char **argv)
+{
+  if (argc >= 2) {
+    const char *c = argv[1];
+    if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0) {
+      usage(stdout);
+      return 0;
+    }
+    if (strcmp(c, "--version") == 0) {
+      printf("mbd-run (libmbd) %s\n", MBD_VERSION);
+      return 0;
+    }
+    if (strcmp(c, "info") == 0) return cmd_info(argc - 2, argv + 2);
+    if (strcmp(c, "simulate") == 0) return cmd_simulate(argc - 2, argv + 2);
+    if (strcmp(c, "fixedpoint") == 0) return cmd_fixedpoint(argc - 2, argv + 2);
+    if (strcmp(c, "stability") == 0) return cmd_stability(argc - 2, argv + 2);
+    if (strcmp(c, "analyse") == 0 || strcmp(c, "analyze") == 0)
+      return cmd_analyse(argc - 2, argv + 2);
+    if (c[0] == '-' && strncmp(c, "--", 2) != 0) {
+      cli_error("unknown option '%s'", c);
+      usage(stderr);
+      return 2;
+    }
+    if (strncmp(c, "--", 2) != 0 && !strstr(c, ".xml") && !strchr(c, '/')) {
+      cli_error("unknown command '%s'", c);
+      usage(stderr);
+      return 2;
+    }
+  }
+  return cmd_analyse(argc - 1, argv + 1);
+}

@@ -1,0 +1,1 @@
+# tests — model-level tests (the unit tests are listed with their stage)

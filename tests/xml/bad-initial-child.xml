@@ -1,0 +1,9 @@
+<?xml version="1.0"?>
+<model name="bad">
+  <param name="l" value="0.4"/>
+  <world gravity="9.81" slope="0.01"/>
+  <initial active="c">
+    <coordinate name="q"/>
+    <param name="p" value="1"/>
+  </initial>
+</model>

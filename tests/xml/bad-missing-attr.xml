@@ -1,0 +1,9 @@
+<?xml version="1.0"?>
+<model name="bad">
+  <param name="l" value="0.4"/>
+  <world gravity="9.81" slope="0.01"/>
+  <body name="hip">
+    <joint name="x" type="hinge"/>
+    <contact name="c" shape="circle" center="0, -(l-r)"/>
+  </body>
+</model>

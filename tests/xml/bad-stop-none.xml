@@ -1,0 +1,9 @@
+<?xml version="1.0"?>
+<model name="bad">
+  <param name="l" value="0.4"/>
+  <world gravity="9.81" slope="0.01"/>
+  <body name="hip">
+    <joint name="k" type="hinge"/>
+    <stop name="s" joint="k" liftoff="fail"/>
+  </body>
+</model>
