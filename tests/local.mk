@@ -1,1 +1,7 @@
-# tests — model-level tests (the unit tests are listed with their stage)
+# tests — model-level tests and benchmarks; each group in its own fragment
+include tests/compile.mk
+include tests/hybrid.mk
+include tests/gait.mk
+include tests/cli.mk
+include tests/bench/compass.mk
+include tests/bench/star.mk

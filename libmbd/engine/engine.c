@@ -91,6 +91,20 @@ void mbd_data_free(mbd_data *d)
   mbd_free(d);
 }
 
+int mbd_data_set_backend(const mbd_model *m, mbd_data *d, mbd_la_kind kind, mbd_err *err)
+{
+  mbd_la *la = mbd_la_alloc(kind, m->nq, m->mbar_colptr, m->mbar_rowidx, err);
+  if (!la) return err ? err->code : MBD_ENOMEM;
+  if (mbd_la_reserve(la, 1 + m->ncomp, err) != MBD_OK) {
+    mbd_la_free(la);
+    return err ? err->code : MBD_ENOMEM;
+  }
+  mbd_la_free(d->la);
+  d->la = la;
+  d->dyn_valid = 0;
+  return MBD_OK;
+}
+
 void mbd_data_default_params(const mbd_model *m, mbd_data *d)
 {
   memcpy(d->p, m->p_default, (size_t)m->np * sizeof(double));

@@ -49,6 +49,8 @@ typedef struct mbd_data {
 
 mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err);
 void mbd_data_free(mbd_data *d);
+/* Use a given linear-algebra backend for M̄ (default: MBD_LA_AUTO). */
+int mbd_data_set_backend(const mbd_model *m, mbd_data *d, mbd_la_kind kind, mbd_err *err);
 /* Copy state (t, q, qd, p, anchors, active) from src to dst. */
 void mbd_data_copy_state(const mbd_model *m, mbd_data *dst, const mbd_data *src);
 

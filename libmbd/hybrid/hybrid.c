@@ -317,12 +317,23 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
   return MBD_OK;
 }
 
+/* The forward evaluation at a (projected) state is the next step's first
+ * stage: hand it to the integrator instead of evaluating f again. */
+static void give_slope(mbd_sim *s, const mbd_data *d)
+{
+  size_t nq = (size_t)s->m->nq;
+  memcpy(s->yi, d->qd, nq * sizeof(double));
+  memcpy(s->yi + nq, d->qdd, nq * sizeof(double));
+  mbd_integ_set_slope(s->integ, d->t, d->in, s->yi);
+}
+
 /* state at the start of a step: forces, gaps, fail flags */
 static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
 {
   const mbd_model *m = s->m;
   int rc = mbd_forward(m, d, err);
   if (rc != MBD_OK) return rc;
+  give_slope(s, d);
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
   gaps(m, d, s->g0, s->gd0);
   mbd_aux(m, d);
@@ -377,6 +388,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
 
     /* the end of the step: forces, gaps, fails */
     if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
+    give_slope(s, d);
     double best_t = INFINITY;
     int best_kind = -1, best_idx = -1;
     {

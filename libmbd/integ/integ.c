@@ -34,7 +34,7 @@ mbd_integ *mbd_integ_alloc(mbd_integ_kind kind, size_t n, mbd_err *err)
     return NULL;
   }
   nstage = kind == MBD_INTEG_RK4 ? 4 : 7;
-  narr = 6 + nstage + (kind == MBD_INTEG_DOPRI5 ? 5 : 0);
+  narr = 6 + nstage + (kind == MBD_INTEG_DOPRI5 ? 5 : 0) + 2;
   if (n > SIZE_MAX / sizeof(double) / narr) {
     mbd_err_set(err, MBD_ENOMEM, "integ: %s: state dimension %zu too large",
                 mbd_integ_name(kind), n);
@@ -67,6 +67,8 @@ mbd_integ *mbd_integ_alloc(mbd_integ_kind kind, size_t n, mbd_err *err)
   s->dy1 = p; p += n;
   s->ytmp = p; p += n;
   s->ynew = p; p += n;
+  s->given_y = p; p += n;
+  s->given_dy = p; p += n;
   for (i = 0; i < nstage; i++, p += n) s->k[i] = p;
   if (kind == MBD_INTEG_DOPRI5)
     for (j = 0; j < 5; j++, p += n) s->rc[j] = p;
@@ -111,6 +113,16 @@ void mbd_integ_reset(mbd_integ *s)
   s->f = NULL;
   s->ctx = NULL;
   s->facold = 1e-4;
+  s->given_ok = 0;
+}
+
+void mbd_integ_set_slope(mbd_integ *s, double t, const double *y, const double *dydt)
+{
+  size_t bytes = s->n * sizeof(double);
+  memcpy(s->given_y, y, bytes);
+  memcpy(s->given_dy, dydt, bytes);
+  s->given_t = t;
+  s->given_ok = 1;
 }
 
 void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1)
@@ -210,6 +222,10 @@ int mbd_integ__start_slope(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
   if (s->have_step && s->dy1_ok && f == s->f && ctx == s->ctx && t == s->t1
       && memcmp(y, s->y1, s->n * sizeof *y) == 0) {
     memcpy(k1, s->dy1, s->n * sizeof *k1);
+    return MBD_OK;
+  }
+  if (s->given_ok && t == s->given_t && memcmp(y, s->given_y, s->n * sizeof *y) == 0) {
+    memcpy(k1, s->given_dy, s->n * sizeof *k1);
     return MBD_OK;
   }
   rc = mbd_integ__eval(s, f, ctx, t, y, k1, 1, err);

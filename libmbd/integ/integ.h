@@ -52,6 +52,12 @@ void mbd_integ_reset(mbd_integ *s);
 int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
                    double *h, double tmax, mbd_err *err);
 
+/* Tell the stepper that f(t, y) = dydt, computed by the caller (e.g. while
+ * checking constraint forces at a projected state): the next step from
+ * exactly this (t, y) uses it as its first stage instead of evaluating f.
+ * Cleared by mbd_integ_reset. */
+void mbd_integ_set_slope(mbd_integ *s, double t, const double *y, const double *dydt);
+
 /* Bounds of the last step. */
 void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1);
 

@@ -28,6 +28,11 @@ struct mbd_integ {
   /* Work space of the step in progress (a failed step touches only these,
    * so the last step stays valid for mbd_integ_interp). */
   double *k[7], *ytmp, *ynew;
+
+  /* A start slope supplied by the caller (mbd_integ_set_slope). */
+  int given_ok;
+  double given_t;
+  double *given_y, *given_dy;
   double *mem;             /* one block holding every array above */
 };
 

@@ -1,0 +1,2 @@
+# tests/cli.mk — mbd-run command-line contracts
+dist_check_SCRIPTS += tests/cli/fixedpoint.sh
