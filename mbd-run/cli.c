@@ -163,6 +163,16 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
       }
     } else if (strcmp(name, "map-steps") == 0) {
       if (parse_int(val, &o->gait.map_steps, 1, 64, "--map-steps")) return -1;
+    } else if (strcmp(name, "param") == 0) {
+      o->param = val;
+    } else if (strcmp(name, "from") == 0) {
+      if (parse_double(val, &o->from, "--from")) return -1;
+      o->have_from = 1;
+    } else if (strcmp(name, "to") == 0) {
+      if (parse_double(val, &o->to, "--to")) return -1;
+      o->have_to = 1;
+    } else if (strcmp(name, "points") == 0) {
+      if (parse_int(val, &o->points, 1, 100000, "--points")) return -1;
     } else if (strcmp(name, "max-iter") == 0) {
       if (parse_int(val, &o->gait.max_iter, 1, 1000, "--max-iter")) return -1;
     } else {

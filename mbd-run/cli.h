@@ -21,6 +21,10 @@ typedef struct cli_opts {
   const char *vec;                 /* --guess / --at text */
   int have_vec;
   int plot;
+  const char *param;               /* sweep: parameter name */
+  double from, to;
+  int points;
+  int have_from, have_to;
 } cli_opts;
 
 /* Parse options after the subcommand; positional argument = model.  Unknown
@@ -57,10 +61,14 @@ void cli_error(const char *fmt, ...)
 #endif
     ;
 
+/* Human-readable report of a fixed point / stability result. */
+void cli_report_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv);
+
 int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);
 int cmd_fixedpoint(int argc, char **argv);
 int cmd_stability(int argc, char **argv);
 int cmd_analyse(int argc, char **argv);
+int cmd_sweep(int argc, char **argv);
 
 #endif

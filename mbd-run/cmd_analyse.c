@@ -8,7 +8,6 @@
 
 #include "mbd-run/cli.h"
 
-void report_text(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv);
 
 static int print_iter(void *ctx, const mbd_fp_iter *it)
 {
@@ -76,7 +75,7 @@ int cmd_analyse(int argc, char **argv)
     goto done;
   }
   printf("converged in %d iterations\n\n", res.iterations);
-  report_text(m, v, &res, nv);
+  cli_report_fixedpoint(m, v, &res, nv);
 
   /* simulate steps from the fixed point and write the trajectory */
   int steps = o.steps >= 0 ? o.steps : 10;

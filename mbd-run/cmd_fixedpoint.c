@@ -28,8 +28,7 @@ static int record_iter(void *ctx, const mbd_fp_iter *it)
   return 0;
 }
 
-void report_text(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv);
-void report_text(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv)
+void cli_report_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv)
 {
   char nb[160];
   printf("fixed point:\n");
@@ -173,7 +172,7 @@ static int run(int argc, char **argv, int fixed)
   else {
     if (fixed) printf("converged in %d iterations, |S(v*) - v*| = %.3e\n", res.iterations, res.residual);
     else printf("|S(v) - v| = %.3e at the given point\n", res.residual);
-    report_text(m, v, &res, nv);
+    cli_report_fixedpoint(m, v, &res, nv);
   }
   rc = 0;
 done:

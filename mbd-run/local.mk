@@ -1,7 +1,8 @@
 # mbd-run — the command-line program, one source file per subcommand
 bin_PROGRAMS += mbd-run/mbd-run
 mbd_run_mbd_run_SOURCES = mbd-run/main.c mbd-run/cli.c mbd-run/cli.h mbd-run/cmd_info.c \
-	mbd-run/cmd_simulate.c mbd-run/cmd_fixedpoint.c mbd-run/cmd_analyse.c
+	mbd-run/cmd_simulate.c mbd-run/cmd_fixedpoint.c mbd-run/cmd_analyse.c \
+	mbd-run/cmd_sweep.c
 mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \
 	-DMBD_SRC_MODELDIR='"$(abs_top_srcdir)/models"'
 mbd_run_mbd_run_LDADD = libmbd/libmbd.la

@@ -14,6 +14,8 @@ static void usage(FILE *f)
         "                        [--jacobian forward|central] [--map-steps K] [--max-iter N]\n"
         "                        [--set p=v]... [--format text|json]\n"
         "       mbd-run stability MODEL --at a,b,c [same options as fixedpoint]\n"
+        "       mbd-run sweep MODEL --param NAME --from A --to B [--points N] [--guess a,b,c]\n"
+        "                        [--format text|csv|json] [--out FILE] [fixedpoint options]\n"
         "       mbd-run --help | --version\n"
         "See mbd-run(1).\n", f);
 }
@@ -34,6 +36,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "simulate") == 0) return cmd_simulate(argc - 2, argv + 2);
     if (strcmp(c, "fixedpoint") == 0) return cmd_fixedpoint(argc - 2, argv + 2);
     if (strcmp(c, "stability") == 0) return cmd_stability(argc - 2, argv + 2);
+    if (strcmp(c, "sweep") == 0) return cmd_sweep(argc - 2, argv + 2);
     if (strcmp(c, "analyse") == 0 || strcmp(c, "analyze") == 0)
       return cmd_analyse(argc - 2, argv + 2);
     if (c[0] == '-' && strncmp(c, "--", 2) != 0) {

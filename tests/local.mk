@@ -5,3 +5,6 @@ include tests/gait.mk
 include tests/cli.mk
 include tests/bench/compass.mk
 include tests/bench/star.mk
+include tests/models.mk
+include tests/fuzz/fuzz.mk
+include tests/harden.mk

@@ -96,4 +96,42 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
 /* Jacobian, eigenvalues and verdict at v (no iteration). */
 int mbd_gait_stability(mbd_gait *g, const double *v, mbd_fp_result *res, mbd_err *err);
 
+/* ---- continuation along a parameter (libmbd/gait/sweep.c) ---- */
+
+typedef enum { MBD_BIF_NONE = 0, MBD_BIF_FOLD, MBD_BIF_FLIP, MBD_BIF_NS } mbd_bif_kind;
+const char *mbd_bif_name(mbd_bif_kind k);   /* "fold", "flip", "neimark-sacker" */
+
+typedef struct mbd_sweep_point {
+  double param;
+  int ok;                  /* a fixed point was found */
+  double v[MBD_GAIT_MAX_NV];
+  double re[MBD_GAIT_MAX_NV], im[MBD_GAIT_MAX_NV];
+  double max_abs;
+  int stable;
+  int iterations;
+  double period, length;
+} mbd_sweep_point;
+
+typedef struct mbd_bifurcation {
+  mbd_bif_kind kind;
+  double param;            /* located value */
+  double v[MBD_GAIT_MAX_NV];
+  int index;               /* between sweep points index-1 and index */
+} mbd_bifurcation;
+
+/* Called after every point (for progress); non-zero stops the sweep. */
+typedef int (*mbd_sweep_observer)(void *ctx, int i, int n, const mbd_sweep_point *pt);
+
+/* Follow the fixed point from v (a guess at the first value) along
+ * parameter `ip` (index into d->p) at n equally spaced values from a to b:
+ * each point starts from the extrapolation of the previous two (secant
+ * predictor).  A point where Newton fails is marked !ok and the next one
+ * starts from the last good solution.  Between two points where an
+ * eigenvalue crosses the unit circle, the crossing is located by bisection on
+ * the parameter (to 1e-10 relative) and classified.  pts[n]; bifs up to
+ * max_bifs.  The parameter is restored afterwards. */
+int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double *v,
+                   mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
+                   mbd_sweep_observer obs, void *ctx, mbd_err *err);
+
 #endif

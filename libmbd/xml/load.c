@@ -68,7 +68,7 @@ static const rule rules[E_COUNT] = {
   [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {0}},
   [E_GUARD]    = {"guard",      {"contact", "when"},             {0}},
   [E_FAIL]     = {"fail",       {"name", "when"},                {0}},
-  [E_SECTION]  = {"section",    {"after", "independent"},        {0}},
+  [E_SECTION]  = {"section",    {"after", "independent"},        {"guess"}},
   [E_SWAP]     = {"swap",       {"a", "b"},                      {0}},
   [E_INITIAL]  = {"initial",    {0},                             {"active", "touching"}},
   [E_COORD]    = {"coordinate", {"name"},                        {"value", "rate"}},
@@ -111,9 +111,10 @@ typedef struct loader {
   int n_world;
 } loader;
 
-/* The line of an element.  libxml2 keeps only 16 bits in node->line and
- * guesses beyond that from neighbouring text; on_start_element stores the
- * exact line of every element in the application field _private. */
+/* The line of an element.  libxml2 keeps only 16 bits in node->line (and
+ * guesses beyond that from neighbouring text) and records where the start
+ * tag ends; on_start_element stores the line where it begins in the
+ * application field _private. */
 static long line_of(const xmlNode *n)
 {
   if (n->type == XML_ELEMENT_NODE && n->_private) return (long)(ptrdiff_t)n->_private;
@@ -172,7 +173,20 @@ static void on_doctype(void *ctx, const xmlChar *name, const xmlChar *ext_id,
   xmlStopParser(c);
 }
 
-/* SAX startElementNs: the default, then the exact line for big lines */
+/* The line of the '<' that opened the element whose start tag was just read
+ * (libxml2 itself records the line of the tag's end).  Attribute values
+ * cannot contain '<', so it is the last one before the cursor. */
+static long tag_start_line(const xmlParserCtxt *c)
+{
+  const xmlChar *p = c->input->cur, *base = c->input->base;
+  long line = c->input->line;
+  if (!p || !base) return line;
+  while (p > base && *p != '<')
+    if (*--p == '\n') line--;
+  return *p == '<' && line > 0 ? line : c->input->line;
+}
+
+/* SAX startElementNs: the default, then the exact line of the element */
 static void on_start_element(void *ctx, const xmlChar *localname, const xmlChar *prefix,
                              const xmlChar *uri, int nb_namespaces, const xmlChar **namespaces,
                              int nb_attributes, int nb_defaulted, const xmlChar **attributes)
@@ -181,7 +195,7 @@ static void on_start_element(void *ctx, const xmlChar *localname, const xmlChar 
   xmlSAX2StartElementNs(ctx, localname, prefix, uri, nb_namespaces, namespaces, nb_attributes,
                         nb_defaulted, attributes);
   if (c->node && c->input && c->input->line > 0)
-    c->node->_private = (void *)(ptrdiff_t)c->input->line;
+    c->node->_private = (void *)(ptrdiff_t)tag_start_line(c);
 }
 
 /* "file:line: element NAME: what" */
@@ -225,9 +239,13 @@ static int prescan_node(loader *ld, const xmlNode *n, int *depth)
   const xmlAttr *a;
   const xmlNode *c;
   int k = kind_of(n);
-  for (a = n->properties; a; a = a->next)
+  for (a = n->properties; a; a = a->next) {
     for (c = a->children; c; c = c->next)
       if (c->type != XML_TEXT_NODE) return refuse_entities(ld, line_of(n));
+    if (a->children && a->children->next)   /* attr_text reads one node */
+      return fail(ld, n, MBD_EXML, "attribute %s: unexpected value structure",
+                  (const char *)a->name);
+  }
   if (k < 0) return 0;
   if (++ld->count[k] > MBD_XML_MAX_ITEMS)
     return fail(ld, n, MBD_ELIMIT, "more than %d %s elements", MBD_XML_MAX_ITEMS,
@@ -648,8 +666,8 @@ static int walk_body(loader *ld, const xmlNode *n, int parent, int depth)
         return rc;
       break;
     case E_BODY:
+      /* (bodies[] was allocated at its final size: b stays valid) */
       if ((rc = walk_body(ld, c, idx, depth + 1)) != 0) return rc;
-      b = &s->bodies[idx];   /* (the array does not move; kept for clarity) */
       break;
     default:
       return unexpected(ld, c, E_BODY);
@@ -668,6 +686,7 @@ static int walk_section(loader *ld, const xmlNode *n)
   if ((rc = get(ld, n, "after", NULL, &sec->after)) != 0) return rc;
   if ((rc = get_list(ld, n, "independent", 1, &sec->n_independent, &sec->independent)) != 0)
     return rc;
+  if ((rc = get(ld, n, "guess", NULL, &sec->guess)) != 0) return rc;
   for (c = n->children; c; c = c->next) {
     if (c->type != XML_ELEMENT_NODE) continue;
     if (kind_of(c) != E_SWAP) return unexpected(ld, c, E_SECTION);

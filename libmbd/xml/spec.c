@@ -96,6 +96,7 @@ void mbd_spec_free(mbd_spec *s)
   /* section and initial are freed whether or not has_* was set: the loader
    * may have filled them partly */
   mbd_free(s->section.after);
+  mbd_free(s->section.guess);
   free_list(s->section.n_independent, s->section.independent);
   if (s->section.swaps)
     for (i = 0; i < s->section.n_swaps; i++) {

@@ -107,6 +107,9 @@ typedef struct mbd_spec_section {
   size_t n_swaps;
   mbd_spec_swap *swaps;
   mbd_loc loc;
+  char *guess;             /* optional: a starting point for the fixed-point
+                              search, expressions separated by commas, one
+                              per independent variable */
 } mbd_spec_section;
 
 typedef struct mbd_spec_init_coord {
