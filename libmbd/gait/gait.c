@@ -152,6 +152,17 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
     /* the next step starts at time 0 from the new foothold */
     d->t = 0.0;
   }
+  /* the step must end in the contact state the section is defined with;
+   * otherwise S(v) would silently impose the wrong constraints */
+  for (int c = 0; c < m->nc; c++)
+    if (!d->active[c] != !m->init_active[c]) {
+      info->outcome = MBD_OUT_STOPPED;
+      info->fail = c;
+      return mbd_err_set(err, MBD_ENOCONV,
+                         "the step ends with contact '%s' %s, but the section (<initial>) has it %s",
+                         m->contacts[c].name, d->active[c] ? "active" : "inactive",
+                         m->init_active[c] ? "active" : "inactive");
+    }
   for (int i = 0; i < g->nv; i++) sv[i] = d->q[m->section.indep[i]];
   info->outcome = MBD_OUT_COMPLETED;
   return MBD_OK;
