@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #ifndef MBD_MODELDIR
@@ -260,6 +261,13 @@ int cli_file_open(cli_file *cf, const char *path)
     cf->tmp = NULL;
     cli_file_abort(cf);
     return -1;
+  }
+  {
+    /* mkstemp makes the file 0600; the result should look like any file
+     * this user creates (0666 minus the umask) */
+    mode_t um = umask(0);
+    umask(um);
+    if (fchmod(fd, 0666 & ~um) != 0) { /* keep 0600: not fatal */ }
   }
   cf->f = fdopen(fd, "w");
   if (!cf->f) {

@@ -59,9 +59,12 @@ int cmd_analyse(int argc, char **argv)
     goto done;
   }
   nv = mbd_gait_nv(g);
-  /* the paper's initial guess for its own model; else the model's state */
+  /* --guess, else the model's suggested guess (the compass model: the
+   * paper's {0.15, -1, -1}), else its initial state */
   if (o.have_vec) {
     if (cli_parse_vec(o.vec, nv, v, "--guess")) { rc = 2; goto done; }
+  } else if (m->section.has_guess) {
+    memcpy(v, m->section.guess, (size_t)nv * sizeof(double));
   } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
     cli_error("%s", err.msg);
     goto done;

@@ -15,6 +15,7 @@ typedef struct rec {
   int text;
   mbd_event *steps;       /* foot impacts */
   int n_steps, cap;
+  int oom;                /* the step log could not grow: the run was stopped */
 } rec;
 
 static void csv_header(const mbd_model *m, FILE *f)
@@ -37,7 +38,10 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
     if (r->n_steps == r->cap) {
       int cap = r->cap ? 2 * r->cap : 64;
       mbd_event *n = realloc(r->steps, (size_t)cap * sizeof *n);
-      if (!n) return 1;
+      if (!n) {
+        r->oom = 1;
+        return 1;
+      }
       r->steps = n;
       r->cap = cap;
     }
@@ -116,11 +120,14 @@ int cmd_simulate(int argc, char **argv)
     printf("simulating %s: %d steps, %s%s\n", m->name, o.steps,
            mbd_integ_name(o.gait.sim.method), o.gait.sim.method == MBD_INTEG_RK4 ? "" : " (adaptive)");
   int src = mbd_sim_run(sim, d, o.steps, tend, &res, &err);
+  if (src == MBD_OK && r.oom) src = mbd_err_set(&err, MBD_ENOMEM, "out of memory logging the steps");
   const char *outcome = mbd_outcome_name(res.outcome);
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
-  if (src == MBD_OK && (res.outcome == MBD_OUT_COMPLETED || o.steps > 0)) {
-    if (r.csv && cli_file_commit(&cf)) { r.csv = NULL; goto done; }
+  /* the trajectory is kept whenever the simulation itself worked (a fall is
+   * a result, exit status 3); on an error the old file stays untouched */
+  if (src == MBD_OK && r.csv) {
     r.csv = NULL;
+    if (cli_file_commit(&cf)) goto done;
   }
   if (r.json) {
     printf("{\"model\": ");

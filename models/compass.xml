@@ -42,8 +42,9 @@
   <fail name="fell-backward" when="0.5*l > yh and phi1 + phi2 >= 0"/>
 
   <!-- Poincare section just after heel strike of foot2, mirrored so that
-       leg 1 is the stance leg again. -->
-  <section after="foot2" independent="phi1 phi1' phi2'">
+       leg 1 is the stance leg again.  The guess is the paper's starting point
+       for Newton-Raphson (Section 3). -->
+  <section after="foot2" independent="phi1 phi1' phi2'" guess="0.15, -1, -1">
     <swap a="phi1" b="phi2"/>
     <swap a="foot1" b="foot2"/>
   </section>

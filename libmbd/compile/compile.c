@@ -49,6 +49,12 @@ typedef struct compiler {
   size_t nx, cap_x;
   mbd_node *x, *mx;
   int *x_kind;                 /* 0 = along slope, 1 = normal, 2 = angle */
+  /* drawing: point-mass/CoM positions with their body, contact centres */
+  size_t ndm, cap_dm;
+  mbd_node *dm;                /* 2 per mass: x, y */
+  int *dm_body;
+  double *dm_mass;
+  mbd_node *dc;                /* 3 per contact: x, y, r */
 } compiler;
 
 static int loc_err(compiler *c, int code, const mbd_loc *loc, const char *fmt, ...)
@@ -312,6 +318,29 @@ static int push_x(compiler *c, mbd_node x, mbd_node m, int kind)
   return MBD_OK;
 }
 
+static int push_draw_mass(compiler *c, mbd_node x, mbd_node y, int body, double mass)
+{
+  if (c->ndm == c->cap_dm) {
+    size_t cap = c->cap_dm ? 2 * c->cap_dm : 8;
+    mbd_node *n = mbd_realloc(c->dm, 2 * cap * sizeof *n);
+    if (!n) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->dm = n;
+    int *b = mbd_realloc(c->dm_body, cap * sizeof *b);
+    if (!b) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->dm_body = b;
+    double *v = mbd_realloc(c->dm_mass, cap * sizeof *v);
+    if (!v) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->dm_mass = v;
+    c->cap_dm = cap;
+  }
+  c->dm[2 * c->ndm] = x;
+  c->dm[2 * c->ndm + 1] = y;
+  c->dm_body[c->ndm] = body;
+  c->dm_mass[c->ndm] = mass;
+  c->ndm++;
+  return MBD_OK;
+}
+
 /* (ox, oy) + R(th) (vx, vy) */
 static void frame_point(mbd_sym *g, mbd_node ox, mbd_node oy, mbd_node th, mbd_node vx,
                         mbd_node vy, mbd_node *px, mbd_node *py)
@@ -428,6 +457,7 @@ static int compile_bodies(compiler *c)
         return rc;
       frame_point(g, ox, oy, th, cx, cy, &x, &y);
       if ((rc = push_x(c, x, mass, 0)) || (rc = push_x(c, y, mass, 1))) return rc;
+      if ((rc = push_draw_mass(c, x, y, (int)b, vm))) return rc;
       if (sm->inertia && (rc = push_x(c, th, inertia, 2))) return rc;
     }
     m->bodies[b].has_inertia = n_inertial > 0;
@@ -450,7 +480,8 @@ static int compile_contacts(compiler *c, mbd_node **gout)
   m->contacts = mbd_calloc(s->n_contacts + 1, sizeof *m->contacts);
   gc = mbd_calloc(2 * s->n_contacts + 1, sizeof *gc);
   *gout = gc;
-  if (!m->contacts || !gc) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  c->dc = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->dc);
+  if (!m->contacts || !gc || !c->dc) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   for (size_t i = 0; i < s->n_contacts; i++) {
     const mbd_spec_contact *sc = &s->contacts[i];
     mbd_contact *mc = &m->contacts[i];
@@ -478,6 +509,9 @@ static int compile_contacts(compiler *c, mbd_node **gout)
                        sc->radius, vr);
       frame_point(g, c->ox[b], c->oy[b], c->th[b], cx, cy, &x, &y);
       /* normal gap (eq 3) and rolling without slip (eq 4), generalised */
+      c->dc[3 * i] = x;
+      c->dc[3 * i + 1] = y;
+      c->dc[3 * i + 2] = r;
       gc[ncomp++] = mbd_sym_sub(g, y, r);
       gc[ncomp++] = mbd_sym_sub(g, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), c->anchor[i]);
       mc->ncomp = 2;
@@ -497,6 +531,9 @@ static int compile_contacts(compiler *c, mbd_node **gout)
                             : mbd_sym_sub(g, lim, c->q[e->index]);
       mc->ncomp = 1;
       mc->is_foot = 0;
+      c->dc[3 * i] = c->ox[sc->body];
+      c->dc[3 * i + 1] = c->oy[sc->body];
+      c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
     }
   }
   m->ncomp = ncomp;
@@ -665,6 +702,44 @@ static int compile_events(compiler *c, mbd_node **guards, mbd_node **fails)
   return graph_status(c);
 }
 
+/* The section's guess: expressions of parameters, separated by commas at
+ * parenthesis depth 0, one per independent variable. */
+static int parse_guess(compiler *c, const char *text, const mbd_loc *loc)
+{
+  mbd_section *sec = &c->m->section;
+  const char *p = text, *start = text;
+  int depth = 0, k = 0, rc;
+  char buf[1024];
+  sec->guess = mbd_calloc((size_t)sec->n_indep + 1, sizeof(double));
+  if (!sec->guess) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  c->allow_state = 0;
+  for (;; p++) {
+    if (*p == '(') depth++;
+    else if (*p == ')') depth--;
+    if (*p == '\0' || (*p == ',' && depth == 0)) {
+      size_t len = (size_t)(p - start);
+      mbd_node e;
+      double v;
+      if (k >= sec->n_indep)
+        return loc_err(c, MBD_ESCHEMA, loc, "guess=\"%s\": more values than the %d independent variables",
+                       text, sec->n_indep);
+      if (len >= sizeof buf) return loc_err(c, MBD_ELIMIT, loc, "guess: value too long");
+      memcpy(buf, start, len);
+      buf[len] = '\0';
+      if ((rc = parse(c, buf, loc, "guess", &e)) || (rc = eval_default(c, e, &v))) return rc;
+      if (!isfinite(v)) return loc_err(c, MBD_EMODEL, loc, "guess: value %d is not finite", k + 1);
+      sec->guess[k++] = v;
+      if (*p == '\0') break;
+      start = p + 1;
+    }
+  }
+  if (k != sec->n_indep)
+    return loc_err(c, MBD_ESCHEMA, loc, "guess=\"%s\": %d values for %d independent variables", text, k,
+                   sec->n_indep);
+  sec->has_guess = 1;
+  return MBD_OK;
+}
+
 static int compile_section(compiler *c)
 {
   const mbd_spec *s = c->spec;
@@ -693,6 +768,10 @@ static int compile_section(compiler *c)
         return loc_err(c, MBD_ENAME, &ss->loc, "independent variable '%s' listed twice", ss->independent[i]);
     sec->indep[sec->n_indep++] = k;
   }
+  if (ss->guess) {
+    int rc = parse_guess(c, ss->guess, &ss->loc);
+    if (rc) return rc;
+  }
   for (size_t i = 0; i < ss->n_swaps; i++) {
     const mbd_spec_swap *sw = &ss->swaps[i];
     int qa = mbd_model_find_q(m, sw->a), qb = mbd_model_find_q(m, sw->b);
@@ -709,6 +788,10 @@ static int compile_section(compiler *c)
         return loc_err(c, MBD_EMODEL, &sw->loc, "cannot swap contacts of different kinds");
       sec->swap_c[ca] = cb;
       sec->swap_c[cb] = ca;
+    } else if ((qa < 0 && ca < 0) || (qb < 0 && cb < 0)) {
+      const char *u = qa < 0 && ca < 0 ? sw->a : sw->b;
+      return loc_err(c, MBD_ENAME, &sw->loc, "swap: unknown name '%s' (not a coordinate or contact)",
+                     u ? u : "");
     } else {
       return loc_err(c, MBD_ENAME, &sw->loc,
                      "swap '%s' '%s': both must name coordinates or both contacts",
@@ -908,6 +991,8 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   in = mbd_calloc((size_t)m->nin + 1, sizeof(mbd_node));
   {
     size_t nout = (size_t)m->mbar_nnz + nq + (size_t)m->ncomp * (nq + 2) + 2 + m->n_guards + m->n_fails;
+    size_t ndraw = 3 * (size_t)m->nbody + 3 * (size_t)m->nc + 2 * c->ndm;
+    if (ndraw > nout) nout = ndraw;
     out = mbd_calloc(nout + 1, sizeof(mbd_node));
   }
   if (!in || !out) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
@@ -955,6 +1040,27 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
     m->aux.n = n;
     if (!(m->tape_aux = make_tape(c, (size_t)n, out, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
     if (!(m->tape_init = make_tape(c, 2 * (size_t)nq, init, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
+    /* drawing: body frames, contact circles, masses */
+    n = 0;
+    for (int b = 0; b < m->nbody; b++) {
+      out[n++] = c->ox[b];
+      out[n++] = c->oy[b];
+      out[n++] = c->th[b];
+    }
+    m->draw_contacts = n;
+    for (int k = 0; k < 3 * m->nc; k++) out[n++] = c->dc[k];
+    m->draw_masses = n;
+    for (size_t k = 0; k < 2 * c->ndm; k++) out[n++] = c->dm[k];
+    m->n_draw = n;
+    m->n_masses = (int)c->ndm;
+    m->mass_body = mbd_calloc(c->ndm + 1, sizeof(int));
+    m->mass_value = mbd_calloc(c->ndm + 1, sizeof(double));
+    if (!m->mass_body || !m->mass_value) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+    for (size_t k = 0; k < c->ndm; k++) {
+      m->mass_body[k] = c->dm_body[k];
+      m->mass_value[k] = c->dm_mass[k];
+    }
+    if (!(m->tape_draw = make_tape(c, (size_t)n, out, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
   }
   m->nx = (int)c->nx;
   m->graph_nodes = mbd_sym_node_count(c->g);
@@ -993,12 +1099,28 @@ cleanup:
   mbd_free(c->x);
   mbd_free(c->mx);
   mbd_free(c->x_kind);
+  mbd_free(c->dm);
+  mbd_free(c->dm_body);
+  mbd_free(c->dm_mass);
+  mbd_free(c->dc);
   mbd_sym_free(c->g);
   return m;
 }
 
+/* The location of the joint that defines coordinate iq (NULL if none). */
+static const mbd_loc *coord_loc(const compiler *c, int iq)
+{
+  const mbd_spec *s = c->spec;
+  for (size_t b = 0; b < s->n_bodies; b++) {
+    if ((size_t)iq < s->bodies[b].n_joints) return &s->bodies[b].joints[iq].loc;
+    iq -= (int)s->bodies[b].n_joints;
+  }
+  return NULL;
+}
+
 /* M̄ must be positive definite: check at the default parameters and a generic
- * (high-entropy) configuration, naming the first coordinate without inertia. */
+ * (high-entropy) configuration, naming the first coordinate without inertia
+ * and the file, line and joint element that define it. */
 static int check_mass_matrix(compiler *c)
 {
   mbd_model *m = c->m;
@@ -1019,18 +1141,18 @@ static int check_mass_matrix(compiler *c)
     for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++) {
       double v = out[m->dyn.mbar + k];
       if (!isfinite(v)) {
-        rc = mbd_err_set(c->err, MBD_ENONFINITE, "%s: mass matrix is not finite (coordinate '%s')",
-                         m->file, m->q_names[j]);
+        rc = loc_err(c, MBD_ENONFINITE, coord_loc(c, j), "the mass matrix is not finite (coordinate '%s')",
+                     m->q_names[j]);
         goto done;
       }
       A[m->mbar_rowidx[k] + j * nq] = v;
     }
   bad = mbd_dense_chol(nq, A, nq);
   if (bad)
-    rc = mbd_err_set(c->err, MBD_ESINGULAR,
-                     "%s: the mass matrix is singular: coordinate '%s' has no inertia "
-                     "(give the bodies it moves a positive mass or moment of inertia)",
-                     m->file, m->q_names[bad - 1]);
+    rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, bad - 1),
+                 "the mass matrix is singular: coordinate '%s' has no inertia "
+                 "(give the bodies it moves a positive mass or moment of inertia)",
+                 m->q_names[bad - 1]);
 done:
   mbd_free(in);
   mbd_free(out);
@@ -1077,6 +1199,9 @@ void mbd_model_free(mbd_model *m)
   mbd_tape_free(m->tape_aux);
   mbd_tape_free(m->tape_init);
   mbd_tape_free(m->tape_draw);
+  mbd_free(m->mass_body);
+  mbd_free(m->mass_value);
+  mbd_free(m->section.guess);
   mbd_free(m);
 }
 
@@ -1103,6 +1228,11 @@ mbd_model *mbd_model_load(const char *path, size_t n_set, const char *const *set
       mbd_spec_free(s);
       return NULL;
     }
+    /* an error in the new value is reported at the param's line, saying
+     * that the value came from the command line, not from the file */
+    for (size_t k = 0; k < s->n_params; k++)
+      if (s->params[k].name && strcmp(s->params[k].name, name) == 0)
+        s->params[k].loc.element = "param (value from --set)";
   }
   m = mbd_compile(s, err);
   mbd_spec_free(s);

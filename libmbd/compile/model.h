@@ -53,6 +53,8 @@ typedef struct mbd_section {
   int *indep;          /* index into the state [q | qd] (0..2nq-1) */
   int *swap_q;         /* permutation of coordinates (nq), identity if none */
   int *swap_c;         /* permutation of contacts (nc) */
+  int has_guess;       /* the model suggests where to start a search */
+  double *guess;       /* n_indep values (at the default parameters) */
 } mbd_section;
 
 /* Outputs of the dynamics tape, in order (offsets into its output array). */
@@ -103,8 +105,16 @@ typedef struct mbd_model {
   mbd_tape *tape_pos;      /* g, D (positions only; for projections) */
   mbd_tape *tape_aux;      /* energies, guards, fails */
   mbd_tape *tape_init;     /* 2nq outputs: initial values and rates */
-  mbd_tape *tape_draw;     /* drawing: per body origin x,y,theta; per mass x,y; per contact centre x,y,r */
-  int n_draw;
+  /* Drawing (plots, animation): tape_draw outputs, in order,
+   *   per body b:     origin x, y and angle at 3b
+   *   per contact c:  circle centre x, y and radius at draw_contacts + 3c
+   *                   (a stop: its joint's body origin and radius 0)
+   *   per mass k:     position x, y at draw_masses + 2k (mass_body[k] its body,
+   *                   mass_value[k] its mass at the default parameters) */
+  mbd_tape *tape_draw;
+  int n_draw, draw_contacts, draw_masses, n_masses;
+  int *mass_body;
+  double *mass_value;
 
   /* statistics for `mbd-run info` */
   size_t nodes_dag, graph_nodes;

@@ -8,6 +8,7 @@
 #include "libmbd/util/dense.h"
 
 static size_t max_sz(size_t a, size_t b) { return a > b ? a : b; }
+static const char *comp_contact(const mbd_model *m, int comp);
 
 mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
 {
@@ -161,8 +162,7 @@ static int schur(const mbd_model *m, mbd_data *d, int n, const int *rows, const 
   if (bad)
     return mbd_err_set(err, MBD_ESINGULAR,
                        "t = %.9g: the enforced constraints are dependent (constraint '%s' is "
-                       "redundant with the others)", d->t,
-                       m->contacts[0].name ? "?" : "?");
+                       "redundant with the others)", d->t, comp_contact(m, rows[bad - 1]));
   return MBD_OK;
 }
 
@@ -174,13 +174,15 @@ static const char *comp_contact(const mbd_model *m, int comp)
   return "?";
 }
 
+/* v holds n values of the state layout [q | qd] (n <= 2 nq): name the first
+ * non-finite one by its model name (a rate as "q'"). */
 static int check_finite(const mbd_model *m, mbd_data *d, const double *v, int n, const char *what,
                         mbd_err *err)
 {
   for (int i = 0; i < n; i++)
     if (!isfinite(v[i]))
-      return mbd_err_set(err, MBD_ENONFINITE, "t = %.9g: %s is not finite (%s = %g)", d->t, what,
-                         i < m->nq ? m->q_names[i] : "component", v[i]);
+      return mbd_err_set(err, MBD_ENONFINITE, "t = %.9g: %s is not finite (%s%s = %g)", d->t, what,
+                         m->q_names[i % m->nq], i < m->nq ? "" : "'", v[i]);
   return MBD_OK;
 }
 
@@ -192,12 +194,7 @@ int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
   if ((rc = check_finite(m, d, d->in, 2 * nq, "the state", err))) return rc;
   if ((rc = factor_mass(m, d, err))) return rc;
   n = mbd_active_rows(m, d, d->rows);
-  if ((rc = schur(m, d, n, d->rows, d->dyn + m->dyn.fbar, err))) {
-    if (rc == MBD_ESINGULAR && n > 0)
-      mbd_err_set(err, rc, "t = %.9g: the enforced constraints are dependent (around '%s')", d->t,
-                  comp_contact(m, d->rows[n - 1]));
-    return rc;
-  }
+  if ((rc = schur(m, d, n, d->rows, d->dyn + m->dyn.fbar, err))) return rc;
   /* S λ = −D2 − D a0 */
   const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2;
   for (int i = 0; i < n; i++) {
@@ -225,9 +222,7 @@ int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *
   if ((rc = factor_mass(m, d, err))) return rc;
   memset(d->tmp, 0, (size_t)nq * sizeof(double));
   if ((rc = schur(m, d, n, rows, d->tmp, err))) {
-    if (rc == MBD_ESINGULAR && n > 0)
-      mbd_err_set(err, rc, "t = %.9g: impact: the constraints are dependent (around '%s')", d->t,
-                  comp_contact(m, rows[n - 1]));
+    if (rc == MBD_ESINGULAR) mbd_err_prefix(err, "impact: ");
     return rc;
   }
   const double *D = d->dyn + m->dyn.D;

@@ -215,6 +215,74 @@ static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_er
   return MBD_OK;
 }
 
+/* Normal gap of contact c and its rate D_n qd on the interpolant at t. */
+static int gap_rate_at(mbd_sim *s, int c, double t, double *g, double *gd, mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int rc = interp(s, t, err), k = m->contacts[c].comp0;
+  if (rc != MBD_OK) return rc;
+  mbd_positions(m, s->dw);
+  const double *D = s->dw->pos + m->ncomp + (size_t)k * m->nq;
+  double r = 0.0;
+  for (int j = 0; j < m->nq; j++) r += D[j] * s->dw->qd[j];
+  *g = s->dw->pos[k];
+  *gd = r;
+  return MBD_OK;
+}
+
+/* The gap of contact c is positive at both ends of the step [t0, t1]: does it
+ * dip to zero or below inside?  First the minimum of the cubic Hermite through
+ * the end values is tried (cheap); then, when the gap falls at t0 and rises at
+ * t1, the interior minimum of the true gap on the interpolant is searched for
+ * as the root of its rate (Illinois), stopping at the first point found with
+ * gap <= 0.  (The cubic of the gap alone misses dips when the gap is far from
+ * cubic over the step, e.g. a fast swing with a large RK4 step.)  On success
+ * *found = 1 and (b, fb) is a point with fb <= 0. */
+static int find_dip(mbd_sim *s, int c, double t0, double t1, double g0, double gd0, double g1,
+                    double gd1, double *b, double *fb, int *found, mbd_err *err)
+{
+  double h = t1 - t0, g, gd;
+  int rc;
+  *found = 0;
+  double sp = hermite_dip(g0, gd0, g1, gd1, h);
+  if (sp >= 0.0) {
+    *b = t0 + sp * h;
+    if ((rc = event_fn(s, FN_GAP, c, *b, fb, err)) != MBD_OK) return rc;
+    if (*fb <= 0.0) {
+      *found = 1;
+      return MBD_OK;
+    }
+  }
+  if (!(gd0 < 0.0 && gd1 > 0.0)) return MBD_OK;
+  double a = t0, ra = gd0, z = t1, rz = gd1;
+  int side = 0;
+  for (int it = 0; it < 100; it++) {
+    if (z - a <= 1e-10 * h) break;
+    double tc = (a * rz - z * ra) / (rz - ra);
+    if (!(tc > a && tc < z)) tc = 0.5 * (a + z);
+    if ((rc = gap_rate_at(s, c, tc, &g, &gd, err)) != MBD_OK) return rc;
+    if (g <= 0.0) {
+      *b = tc;
+      *fb = g;
+      *found = 1;
+      return MBD_OK;
+    }
+    if (gd < 0.0) {
+      a = tc;
+      ra = gd;
+      if (side == 1) rz *= 0.5;
+      side = 1;
+    } else {
+      z = tc;
+      rz = gd;
+      if (side == -1) ra *= 0.5;
+      side = -1;
+      if (gd == 0.0) break;
+    }
+  }
+  return MBD_OK;
+}
+
 /* Root of an event function with fa > 0 >= fb on [a, b] (Illinois; plain
  * bisection for the boolean fail conditions), to about 1e-14 s. */
 static int locate(mbd_sim *s, int kind, int idx, double a, double fa, double b, double fb,
@@ -250,7 +318,15 @@ static int notify(mbd_sim *s, const mbd_data *d, const mbd_event *ev)
   return s->obs ? s->obs(s->obs_ctx, s->m, d, ev) : 0;
 }
 
+/* An inactive contact whose gap is within this of zero at an impact, and
+ * closing, strikes at the same instant (a length, or an angle for a stop). */
+#define MBD_SIM_TOUCH 1e-10
+
 /* Impact of contact c (eq 6) with the unilateral active-set check.
+ * Simultaneous strikes: every other inactive contact that touches at this
+ * instant (|gap| <= MBD_SIM_TOUCH), closes (D_n qd < 0) and whose guard (if
+ * any) holds joins the impact with c; the event is named after c, the
+ * lowest-numbered of them (see the tie rule in mbd_sim_run).
  * Returns MBD_OK and sets *outcome (RUNNING or STOPPED). */
 static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome *outcome,
                      mbd_err *err)
@@ -259,9 +335,18 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
   int nq = m->nq, rc, n, prev_foot = -1;
   double e0 = mbd_energy(m, d);
 
-  mbd_anchor_contact(m, d, c);
-  /* the struck contact joins; land exactly on its constraint */
-  for (int k = 0; k < m->nc; k++) s->cand[k] = d->active[k] || k == c;
+  /* the struck contact joins, and whatever strikes with it */
+  gaps(m, d, s->g0, s->gd0);
+  mbd_aux(m, d);
+  for (int k = 0; k < m->nc; k++) {
+    s->cand[k] = d->active[k] || k == c;
+    if (s->cand[k] || !(fabs(s->g0[k]) <= MBD_SIM_TOUCH) || !(s->gd0[k] < 0.0)) continue;
+    if (m->contacts[k].guard >= 0 && d->aux[m->aux.guards + m->contacts[k].guard] == 0.0) continue;
+    s->cand[k] = 1;
+  }
+  for (int k = 0; k < m->nc; k++)
+    if (s->cand[k] && !d->active[k]) mbd_anchor_contact(m, d, k);
+  /* land exactly on the constraints */
   n = 0;
   for (int k = 0; k < m->nc; k++)
     if (s->cand[k])
@@ -357,6 +442,13 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
   res->outcome = MBD_OUT_RUNNING;
   res->fail = -1;
   mbd_integ_reset(s->integ);
+  /* a non-finite start is named as given, before a projection spreads it */
+  for (int i = 0; i < 2 * nq; i++)
+    if (!isfinite(d->in[i])) {
+      rc = mbd_err_set(err, MBD_ENONFINITE, "t = %.9g: the initial state is not finite (%s%s = %g)",
+                       d->t, m->q_names[i % nq], i < nq ? "" : "'", d->in[i]);
+      goto error;
+    }
   if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
   sync_work(s, d);
   s->t_last_impact = d->t;
@@ -392,10 +484,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     double best_t = INFINITY;
     int best_kind = -1, best_idx = -1;
     {
-      double g1[64], gd1[64];
-      double *pg1 = m->nc <= 64 ? g1 : s->imp, *pgd1 = m->nc <= 64 ? gd1 : NULL;
-      (void)pgd1;
-      /* impacts */
+      /* impacts: the first downward zero crossing of an inactive gap,
+       * including dips below zero and back inside the step */
       mbd_positions(m, d);
       for (int c = 0; c < m->nc; c++) {
         if (d->active[c]) continue;
@@ -403,27 +493,23 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         const double *D = d->pos + m->ncomp + (size_t)k * nq;
         double gc1 = d->pos[k], gdc1 = 0.0;
         for (int j = 0; j < nq; j++) gdc1 += D[j] * d->qd[j];
-        (void)pg1;
         double a = t0, b;
         double fa = s->g0[c], fb;
         if (!(fa > 0.0)) continue;
+        if (a >= best_t) continue;   /* a later crossing cannot be first */
         if (gc1 <= 0.0) {
           b = t1;
           fb = gc1;
         } else {
-          double sp = hermite_dip(s->g0[c], s->gd0[c], gc1, gdc1, t1 - t0);
-          if (sp < 0.0) continue;
-          b = t0 + sp * (t1 - t0);
-          if ((rc = event_fn(s, FN_GAP, c, b, &fb, err)) != MBD_OK) goto error;
-          if (fb > 0.0) continue;   /* the true gap stays positive */
-        }
-        if (b >= best_t) {
-          /* a later crossing cannot be first; but check a < best */
-          if (a >= best_t) continue;
+          int found;
+          if ((rc = find_dip(s, c, t0, t1, fa, s->gd0[c], gc1, gdc1, &b, &fb, &found, err)) !=
+              MBD_OK)
+            goto error;
+          if (!found) continue;   /* the true gap stays positive */
         }
         double root;
         if ((rc = locate(s, FN_GAP, c, a, fa, b, fb, &root, err)) != MBD_OK) goto error;
-        if (root >= best_t) continue;
+        if (root >= best_t) continue;   /* ties: the lower contact index wins */
         /* the guard decides whether this crossing is an impact */
         if (m->contacts[c].guard >= 0) {
           if ((rc = interp(s, root, err)) != MBD_OK) goto error;
@@ -483,6 +569,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     memcpy(d->in, s->yi, 2 * (size_t)nq * sizeof(double));
     d->t = best_t;
     if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+    /* forces and accelerations at the event (the observer sees them) */
+    if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
     if (s->o.energy) {
       double e = mbd_energy(m, d);
       if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);
@@ -511,7 +599,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     } else {
       mbd_outcome oc;
       if ((rc = do_impact(s, d, best_idx, &ev, &oc, err)) != MBD_OK) goto error;
-      ev.is_step = m->contacts[best_idx].is_foot;
+      /* a crossing whose contact would pull (no impact applied) is no step */
+      ev.is_step = m->contacts[best_idx].is_foot && d->active[best_idx];
       if (ev.is_step) {
         ev.period = best_t - s->t_last_impact;
         s->t_last_impact = best_t;
@@ -530,12 +619,14 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     s->e_mode = mbd_energy(m, d);
     s->drift = 0.0;
     if ((rc = step_start(s, d, err)) != MBD_OK) goto error;
-    if (notify(s, d, &ev)) goto completed;
+    /* the step has happened: count it before the observer may stop the run */
     if (best_kind == MBD_EV_IMPACT && ev.is_step) {
       res->steps++;
       res->last = ev;
-      if (steps > 0 && res->steps >= steps) goto completed;
     }
+    if (notify(s, d, &ev)) goto completed;
+    if (best_kind == MBD_EV_IMPACT && ev.is_step && steps > 0 && res->steps >= steps)
+      goto completed;
   }
   goto done;
 completed:

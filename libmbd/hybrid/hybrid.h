@@ -2,12 +2,18 @@
  * dynamics in a mode (a set of enforced contacts), find events on the
  * integrator's interpolant, and switch modes.
  *
- * Events, earliest first (ties: impact before lift-off before fail):
+ * Events, earliest first (ties: impact before lift-off before fail; among
+ * impacts the lowest contact index names the event, and every other inactive
+ * contact with |gap| <= 1e-10 that is closing, and whose guard holds, joins
+ * the same impact):
  *   impact   the normal gap of an inactive contact crosses zero downward and
  *            the contact's guard (if any) holds at the crossing; the crossing
  *            is found on the interpolant — also when the gap dips below zero
  *            and back inside one step (the minimum of the gap's cubic Hermite
- *            is checked, not only the end points) — and refined to 1e-14 s.
+ *            is checked, not only the end points, and when the gap falls and
+ *            then rises within a step its minimum on the interpolant is
+ *            searched) — and refined to 1e-14 s.  At phase 0 the observer
+ *            sees the state and forces at the event.
  *            Eq (6) is solved with the struck contact and every enforced one;
  *            a contact whose normal impulse would pull is left out and the
  *            system solved again; a left-out contact must then separate

@@ -39,8 +39,33 @@ void dpotrs_(const char *uplo, const int *n, const int *nrhs, const double *a,
  *     0.8-1.9 at n = 256, 0.25-0.3 at n = 500; from 8n on dense wins.
  * A plain density cut cannot fit both a star (density 0.12 at n = 64, 6x
  * faster with CHOLMOD) and the random patterns (density 0.1 at n = 128, 2.5x
- * slower), so the threshold is on entries per column: CHOLMOD when
- * n >= 24 and nnz_lower <= 5n, i.e. density <= 10 / (n + 1). */
+ * slower), so the threshold is on entries per column.
+ *
+ * At the model level (tests/bench/bench_star: mbd_forward on generated
+ * models, thread CPU time, best of 11, 2026-12-14, same VM, 6 runs, the
+ * machine shared with builds, load 2-8) the star crossover is lower than the
+ * matrix-level one: a walker solves with 1 + (enforced constraint rows)
+ * right-hand sides, and the dense side also forms the Schur complement from
+ * a dense M̄⁻¹Dᵀ:
+ *   star, hip xh yh th + N legs, nnz = 4n − 7, 3 right-hand sides:
+ *     mbd_forward cholmod/dense = 1.10-1.23 at n = 13, 1.02-1.17 at 15,
+ *     0.99-1.08 at 17, 0.89-1.01 at 19, 0.86-0.97 at 21, 0.82-0.95 at 23,
+ *     0.73-0.80 at 27 (factor + solve alone: 0.73-0.83 at n = 21);
+ *   star2, hip xh yh + N legs, nnz = 3n − 4, 1 right-hand side:
+ *     1.05-1.11 at n = 14, 0.95-1.07 at 16, 0.91-1.02 at 18, 0.82-0.95 at
+ *     20, 0.71-0.78 at 24;
+ *   chain (dense M̄): dense is faster (factor + solve 2-4x; mbd_forward by
+ *     0-10 %, the tape dominates).
+ * The old rule (CHOLMOD from n = 24) picked the slower backend for stars
+ * with n = 18..23 (by 5-20 % in mbd_forward, 20-35 % in factor + solve).
+ * Random patterns at these sizes (factor + 3 solves, 5 patterns each) are
+ * still slower with CHOLMOD at 5 entries per column (1.2-1.4 at n = 18..22,
+ * 1.13 at 24), about even at 4 (1.0-1.2 at n = 18..22, 0.9 at 24) and
+ * faster at 3 (0.8-0.95).  Hence two tiers: CHOLMOD when n >= 18 and
+ * nnz_lower <= 4n (a hip with one-segment legs: 3-4 entries per column), or
+ * when n >= 24 and nnz_lower <= 5n (as before). */
+#define MBD_LA_CROSS_N_TREE 18
+#define MBD_LA_PER_COL_TREE 4
 #define MBD_LA_CROSS_N 24
 #define MBD_LA_PER_COL 5
 
@@ -71,9 +96,11 @@ struct mbd_la {
 
 mbd_la_kind mbd_la_choose(int n, long nnz_lower)
 {
-  /* density nnz / (n(n+1)/2) <= 2 MBD_LA_PER_COL / (n + 1) */
-  if (n < MBD_LA_CROSS_N) return MBD_LA_DENSE;
-  return nnz_lower <= (long)MBD_LA_PER_COL * n ? MBD_LA_CHOLMOD : MBD_LA_DENSE;
+  /* entries per column nnz / n; density nnz / (n(n+1)/2) = 2 (nnz/n) / (n + 1) */
+  if (n >= MBD_LA_CROSS_N_TREE && nnz_lower <= (long)MBD_LA_PER_COL_TREE * n)
+    return MBD_LA_CHOLMOD;
+  if (n >= MBD_LA_CROSS_N && nnz_lower <= (long)MBD_LA_PER_COL * n) return MBD_LA_CHOLMOD;
+  return MBD_LA_DENSE;
 }
 
 const char *mbd_la_name(mbd_la_kind kind)

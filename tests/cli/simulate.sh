@@ -1,0 +1,172 @@
+#!/bin/sh
+# tests/cli/simulate.sh — `mbd-run simulate`: the trajectory CSV (named
+# columns, one row per sample, two rows at every impact), the JSON event log
+# (outcome, 50 steps with t/event/step_length/period/energy_loss, the energy
+# drift), named outcomes and exit status 3 for a fall, and atomic output (an
+# old file survives a failed run, no temporary files are left).  TAP; POSIX
+# sh, grep, awk, sed only.
+
+: "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
+RUN="$MBD_BUILDDIR/mbd-run/mbd-run"
+MODEL="$MBD_SRCDIR/models/compass.xml"
+W=$(mktemp -d "${TMPDIR:-/tmp}/mbd-simulate.XXXXXX") || exit 1
+trap 'rm -rf "$W"' EXIT INT TERM
+
+n=0
+fails=0
+ok() {   # ok CONDITION-STATUS DESCRIPTION
+  n=$((n + 1))
+  if [ "$1" -eq 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fails=$((fails + 1)); fi
+}
+diag() { echo "# $*"; }
+
+# ---- the CSV ---------------------------------------------------------------
+"$RUN" simulate "$MODEL" --steps 50 --out "$W/T.csv" >"$W/text.out" 2>"$W/text.err"
+rc=$?
+ok $rc "simulate --steps 50 --out T.csv exits 0 (got $rc)"
+[ -s "$W/T.csv" ]
+ok $? "T.csv is written"
+
+head -n 1 "$W/T.csv" >"$W/header"
+want='t,xh,yh,phi1,phi2,xh'"'"',yh'"'"',phi1'"'"',phi2'"'"',F_foot1_n,F_foot1_t,F_foot2_n,F_foot2_t,gap_foot1,gap_foot2,kinetic,potential,energy,active'
+[ "$(cat "$W/header")" = "$want" ]
+ok $? "CSV header names the columns: $(cat "$W/header")"
+
+# every row has the header's number of fields, numbers in all but the last,
+# time never decreases; count rows and the pairs of rows at one instant
+# (impacts: a row before and one after)
+awk -F, -v out="$W/csvstat" '
+  NR == 1 { nf = NF; next }
+  {
+    rows++
+    if (NF != nf) badnf++
+    for (i = 1; i < NF; i++) if ($i !~ /^-?[0-9.]+(e[-+]?[0-9]+)?$/) badnum++
+    if ($NF != "foot1" && $NF != "foot2" && $NF != "foot1+foot2") badact++
+    if (rows > 1 && $1 + 0 < t + 0) back++
+    if (rows > 1 && $1 == t) { same++; if ($NF == act) sameact++ }
+    # at an impact the energy drops by the loss of the step
+    if (rows > 1 && $1 == t && same == 1) first_loss = e - $18
+    if (rows == 1) t0 = $1
+    t = $1; e = $18; act = $NF
+    # energy column = kinetic + potential
+    d = $18 - $16 - $17; if (d < 0) d = -d; if (d > 1e-9) bade++
+  }
+  END {
+    printf "rows=%d badnf=%d badnum=%d badact=%d back=%d same=%d sameact=%d bade=%d t0=%s tlast=%s first_loss=%.12g\n",
+      rows, badnf, badnum, badact, back, same, sameact, bade, t0, t, first_loss > out
+  }' "$W/T.csv"
+stat=$(cat "$W/csvstat")
+diag "csv: $stat"
+get() { echo "$stat" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
+[ "$(get badnf)" = 0 ] && [ "$(get badnum)" = 0 ]
+ok $? "every CSV row has 19 fields, numeric but for 'active'"
+[ "$(get badact)" = 0 ]
+ok $? "the 'active' column names the enforced contacts (foot1 or foot2)"
+[ "$(get back)" = 0 ] && [ "$(get t0)" = 0 ]
+ok $? "CSV time starts at 0 and never decreases"
+# 22.51 s at dt = 1e-3: one row per step, and two per impact
+rows=$(get rows)
+[ "$rows" -ge 22500 ] && [ "$rows" -le 22700 ]
+ok $? "one row per sample: $rows rows for 22.5 s at dt 1e-3 (plus the impacts)"
+[ "$(get same)" = 50 ] && [ "$(get sameact)" = 0 ]
+ok $? "50 impacts, each a row before and a row after with the stance foot exchanged ($(get same) pairs)"
+[ "$(get bade)" = 0 ]
+ok $? "energy = kinetic + potential in every row"
+grep -q '^outcome: completed' "$W/text.out" && grep -q 'trajectory written to' "$W/text.out"
+ok $? "text output reports the completed outcome and the file"
+[ -z "$(ls "$W" | grep 'T\.csv\.tmp')" ]
+ok $? "no temporary file is left next to T.csv"
+
+# ---- JSON --------------------------------------------------------------------
+"$RUN" simulate "$MODEL" --steps 50 --format json >"$W/j.json" 2>"$W/j.err"
+rc=$?
+ok $rc "simulate --format json exits 0"
+[ "$(wc -l <"$W/j.json")" -eq 1 ] && grep -q '^{.*}$' "$W/j.json"
+ok $? "JSON: one object on one line"
+grep -q '"outcome": *"completed"' "$W/j.json"
+ok $? "JSON: \"outcome\": \"completed\""
+nsteps=$(grep -o '"event": *"foot[12]"' "$W/j.json" | wc -l)
+[ "$nsteps" -eq 50 ]
+ok $? "JSON: \"steps\" has 50 entries ($nsteps)"
+ok_keys=0
+for k in t event step_length period energy_loss; do
+  c=$(grep -o "[{,] *\"$k\": *[^,}]*" "$W/j.json" | wc -l)
+  [ "$c" -eq 50 ] || { ok_keys=1; diag "key $k appears $c times"; }
+done
+ok $ok_keys "JSON: every step has t, event, step_length, period, energy_loss"
+grep -q '"steps": *\[{"t": ' "$W/j.json"
+ok $? "JSON: \"steps\" is an array of objects"
+# the events alternate foot2, foot1, ...
+alt=$(grep -o '"event": *"foot[12]"' "$W/j.json" | sed 's/.*"\(foot[12]\)"/\1/' |
+  awk '{ if (NR % 2 == 1 && $0 != "foot2") bad++; if (NR % 2 == 0 && $0 != "foot1") bad++ } END { print bad + 0 }')
+[ "$alt" -eq 0 ]
+ok $? "JSON: the struck foot alternates foot2, foot1, ..."
+# period settles at the paper's ~0.4503 s; step length ~0.1604 m; loss ~0.0315 J
+grep -o '"period": *[^,}]*' "$W/j.json" | sed 's/.*: *//' >"$W/periods"
+grep -o '"step_length": *[^,}]*' "$W/j.json" | sed 's/.*: *//' >"$W/lengths"
+grep -o '"energy_loss": *[^,}]*' "$W/j.json" | sed 's/.*: *//' >"$W/losses"
+awk 'NR > 40 { if (NR > 41) { d = $1 - p; if (d < 0) d = -d; if (d > m) m = d } p = $1 }
+     END { exit !(m < 1e-6 && p > 0.45 && p < 0.451) }' "$W/periods"
+ok $? "JSON: the period of the last 10 steps settles (< 1e-6 s) at 0.4503 s ($(tail -n 1 "$W/periods"))"
+awk '{ if (!($1 > 0.16 && $1 < 0.161)) bad++ } END { exit bad > 0 }' "$W/lengths"
+ok $? "JSON: every step length is about 0.1604 m"
+# energy balance on the settled (periodic) gait: the loss of a step is the
+# potential energy released along the slope, 2 m g sin(gamma) * step length
+paste -d ' ' "$W/losses" "$W/lengths" |
+  awk 'NR > 40 { d = $1 - 2 * 9.81 * sin(0.01) * $2; if (d < 0) d = -d; if (d > m) m = d }
+       END { print m > "/dev/stderr"; exit !(NR == 50 && m < 1e-9) }' 2>"$W/bal"
+ok $? "JSON: energy_loss = M g sin(gamma) step_length over the last 10 steps (max diff $(cat "$W/bal") J)"
+drift=$(grep -o '"energy_drift_max": *[^,}]*' "$W/j.json" | sed 's/.*: *//')
+awk -v d="$drift" 'BEGIN { exit !(d != "" && d + 0 >= 0 && d + 0 < 1e-9) }'
+ok $? "JSON: \"energy_drift_max\" is given and small ($drift J)"
+# the CSV and the JSON are the same run: the energy drop at the first impact
+# in the CSV is the first step's energy_loss, the last CSV row is at t_end
+first_loss=$(head -n 1 "$W/losses")
+awk -v a="$(get first_loss)" -v b="$first_loss" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d < 1e-9) }'
+ok $? "CSV energy drop at the first impact ($(get first_loss)) = JSON energy_loss ($first_loss)"
+tend=$(grep -o '"t_end": *[^,}]*' "$W/j.json" | sed 's/.*: *//')
+awk -v a="$(get tlast)" -v b="$tend" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d < 1e-9) }'
+ok $? "the last CSV row is at the JSON t_end ($tend)"
+
+# ---- a fall is a named outcome, exit status 3 -------------------------------
+"$RUN" simulate "$MODEL" --steps 5 --set gamma=0.1 --format json >"$W/f.json" 2>/dev/null
+rc=$?
+ok $([ $rc -eq 3 ]; echo $?) "a walker that cannot walk (gamma 0.1) exits with status 3 (got $rc)"
+outc=$(grep -o '"outcome": *"[^"]*"' "$W/f.json" | sed 's/.*: *//')
+case "$outc" in
+  '"lost-contact"' | '"fell-forward"' | '"fell-backward"' | '"stopped"') r=0 ;;
+  *) r=1 ;;
+esac
+ok $r "...with a named outcome in the JSON ($outc)"
+
+# ---- atomic output ---------------------------------------------------------
+printf 'old contents\n' >"$W/T.csv"
+"$RUN" simulate "$MODEL" --steps 50 --set nosuch=1 --out "$W/T.csv" >/dev/null 2>"$W/e1"
+rc=$?
+[ $rc -ne 0 ] && [ "$(cat "$W/T.csv")" = "old contents" ]
+ok $? "a bad --set (unknown parameter) fails (status $rc) and leaves the old T.csv untouched"
+grep -q 'nosuch' "$W/e1"
+ok $? "...with a message naming the parameter: $(head -n 1 "$W/e1")"
+"$RUN" simulate "$MODEL" --steps 50 --set gamma=abc --out "$W/T.csv" >/dev/null 2>/dev/null
+rc=$?
+[ $rc -ne 0 ] && [ "$(cat "$W/T.csv")" = "old contents" ]
+ok $? "a bad --set value fails (status $rc) and leaves the old T.csv untouched"
+"$RUN" simulate "$MODEL" --steps 50 --dt -1 --out "$W/T.csv" >/dev/null 2>/dev/null
+rc=$?
+[ $rc -ne 0 ] && [ "$(cat "$W/T.csv")" = "old contents" ]
+ok $? "a bad --dt fails (status $rc) and leaves the old T.csv untouched"
+[ -z "$(ls "$W" | grep 'T\.csv\.tmp')" ]
+ok $? "no temporary files are left after the failed runs"
+"$RUN" simulate "$MODEL" --steps 3 --out "$W/T.csv" >/dev/null 2>&1
+rc=$?
+[ $rc -eq 0 ] && head -n 1 "$W/T.csv" | grep -q '^t,xh,' && [ "$(wc -l <"$W/T.csv")" -gt 1000 ]
+ok $? "a good run replaces the old T.csv"
+"$RUN" simulate "$MODEL" --steps 3 --format csv >/dev/null 2>&1
+rc=$?
+ok $([ $rc -eq 2 ]; echo $?) "--format csv is refused (status $rc: the CSV goes to --out)"
+"$RUN" simulate "$MODEL" --steps 3 --out "$W/nodir/T.csv" >/dev/null 2>&1
+rc=$?
+ok $([ $rc -ne 0 ]; echo $?) "an --out in a missing directory fails (status $rc)"
+
+echo "1..$n"
+[ $fails -eq 0 ]
