@@ -22,6 +22,10 @@ AC_SEARCH_LIBS([cos], [m])
 PKG_CHECK_MODULES([XML2], [libxml-2.0 >= 2.9], [],
   [AC_MSG_ERROR([libxml2 was not found. On Debian install it with: apt-get install libxml2-dev])])
 
+# --- cairo (figures: mbd-run plot, the eigenvalue plot, basin images) ---
+PKG_CHECK_MODULES([CAIRO], [cairo >= 1.16], [],
+  [AC_MSG_ERROR([cairo was not found. On Debian install it with: apt-get install libcairo2-dev])])
+
 # --- LAPACK / BLAS ---
 AC_CHECK_LIB([blas], [dgemm_], [BLAS_LIBS=-lblas],
   [AC_MSG_ERROR([BLAS was not found. On Debian install it with: apt-get install libblas-dev])])

@@ -4,6 +4,6 @@ mbd_run_mbd_run_SOURCES = mbd-run/main.c mbd-run/cli.c mbd-run/cli.h mbd-run/cmd
 	mbd-run/cmd_simulate.c mbd-run/cmd_fixedpoint.c mbd-run/cmd_analyse.c \
 	mbd-run/cmd_sweep.c
 mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \
-	-DMBD_SRC_MODELDIR='"$(abs_top_srcdir)/models"'
-mbd_run_mbd_run_LDADD = libmbd/libmbd.la
+	-DMBD_SRC_MODELDIR='"$(abs_top_srcdir)/models"' $(CAIRO_CFLAGS)
+mbd_run_mbd_run_LDADD = libmbd/libmbd.la $(CAIRO_LIBS)
 dist_models_DATA += models/compass.xml

@@ -8,3 +8,4 @@ include tests/bench/star.mk
 include tests/models.mk
 include tests/fuzz/fuzz.mk
 include tests/harden.mk
+include tests/plot.mk

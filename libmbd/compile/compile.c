@@ -1039,6 +1039,10 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
     for (int i = 0; i < m->n_fails; i++) out[n++] = fails[i];
     m->aux.n = n;
     if (!(m->tape_aux = make_tape(c, (size_t)n, out, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
+    if (!(m->tape_fail = make_tape(c, (size_t)m->n_fails, out + m->aux.fails, in))) {
+      rc = err ? err->code : MBD_ENOMEM;
+      goto fail;
+    }
     if (!(m->tape_init = make_tape(c, 2 * (size_t)nq, init, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
     /* drawing: body frames, contact circles, masses */
     n = 0;
@@ -1197,6 +1201,7 @@ void mbd_model_free(mbd_model *m)
   mbd_tape_free(m->tape_dyn);
   mbd_tape_free(m->tape_pos);
   mbd_tape_free(m->tape_aux);
+  mbd_tape_free(m->tape_fail);
   mbd_tape_free(m->tape_init);
   mbd_tape_free(m->tape_draw);
   mbd_free(m->mass_body);

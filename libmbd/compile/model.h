@@ -104,6 +104,7 @@ typedef struct mbd_model {
   mbd_tape *tape_dyn;      /* M̄, f̄, g, D, D2 */
   mbd_tape *tape_pos;      /* g, D (positions only; for projections) */
   mbd_tape *tape_aux;      /* energies, guards, fails */
+  mbd_tape *tape_fail;     /* the fail conditions alone (checked every step) */
   mbd_tape *tape_init;     /* 2nq outputs: initial values and rates */
   /* Drawing (plots, animation): tape_draw outputs, in order,
    *   per body b:     origin x, y and angle at 3b

@@ -19,6 +19,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   work = max_sz(work, mbd_tape_work_size(m->tape_dyn));
   work = max_sz(work, mbd_tape_work_size(m->tape_pos));
   work = max_sz(work, mbd_tape_work_size(m->tape_aux));
+  work = max_sz(work, mbd_tape_work_size(m->tape_fail));
   work = max_sz(work, mbd_tape_work_size(m->tape_init));
   d->in = mbd_calloc((size_t)m->nin + 1, sizeof(double));
   d->active = mbd_calloc(nc + 1, 1);
@@ -34,6 +35,11 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   d->Dsub = mbd_calloc(ncomp * nq + 1, sizeof(double));
   d->rows = mbd_calloc(ncomp + 1, sizeof(int));
   d->prow = mbd_calloc(ncomp + 1, sizeof(int));
+  d->cache_rows[0] = mbd_calloc(ncomp + 1, sizeof(int));
+  d->cache_rows[1] = mbd_calloc(ncomp + 1, sizeof(int));
+  d->cache_dep = mbd_calloc(2 * nq + 1, sizeof(int));
+  d->cache_stride = (int)nq;
+  d->cache_n[0] = d->cache_n[1] = -1;
   d->vrow = mbd_calloc(ncomp + 1, sizeof(int));
   d->piv = mbd_calloc(nq + ncomp + 1, sizeof(int));
   d->dep = mbd_calloc(nq + 1, sizeof(int));
@@ -41,7 +47,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   d->cols = mbd_calloc(nq + 1, sizeof(int));
   d->tmp = mbd_calloc(2 * nq + ncomp + 1, sizeof(double));
   if (!d->in || !d->active || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
-      !d->work || !d->B || !d->S || !d->r || !d->Dsub || !d->rows || !d->prow || !d->vrow || !d->piv || !d->dep ||
+      !d->work || !d->B || !d->S || !d->r || !d->Dsub || !d->rows || !d->prow || !d->cache_rows[0] || !d->cache_rows[1] || !d->cache_dep || !d->vrow || !d->piv || !d->dep ||
       !d->mask || !d->cols || !d->tmp)
     goto oom;
   d->q = d->in;
@@ -82,6 +88,9 @@ void mbd_data_free(mbd_data *d)
   mbd_free(d->Dsub);
   mbd_free(d->rows);
   mbd_free(d->prow);
+  mbd_free(d->cache_rows[0]);
+  mbd_free(d->cache_rows[1]);
+  mbd_free(d->cache_dep);
   mbd_free(d->vrow);
   mbd_free(d->piv);
   mbd_free(d->dep);
@@ -251,6 +260,11 @@ void mbd_aux(const mbd_model *m, mbd_data *d)
   mbd_tape_eval(m->tape_aux, d->in, d->aux, d->work);
 }
 
+void mbd_fails(const mbd_model *m, mbd_data *d)
+{
+  mbd_tape_eval(m->tape_fail, d->in, d->aux + m->aux.fails, d->work);
+}
+
 double mbd_energy(const mbd_model *m, mbd_data *d)
 {
   mbd_aux(m, d);
@@ -334,6 +348,20 @@ static int solve_dep(const mbd_model *m, mbd_data *d, int n)
   return MBD_OK;
 }
 
+/* The dependent-coordinate choice is remembered per row set (slot 0:
+ * positions, 1: velocities) for unfixed projections. */
+static int same_rows(const mbd_data *d, int n, const int *rows, int slot)
+{
+  return d->cache_n[slot] == n && memcmp(d->cache_rows[slot], rows, (size_t)n * sizeof(int)) == 0;
+}
+
+static void remember_rows(mbd_data *d, int n, const int *rows, int slot)
+{
+  d->cache_n[slot] = n;
+  memcpy(d->cache_rows[slot], rows, (size_t)n * sizeof(int));
+  memcpy(d->cache_dep + (slot ? d->cache_stride : 0), d->dep, (size_t)n * sizeof(int));
+}
+
 int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int nvel,
                 const int *vrows, const unsigned char *fixed, mbd_err *err)
 {
@@ -353,15 +381,31 @@ int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int
       if (!isfinite(gmax)) break;
       if (gmax <= 1e-15) break;
       gather_rows(m, d, npos, prows);
-      if (it == 0 && choose_dependent(m, d, npos, fixed) != MBD_OK)
-        return mbd_err_set(err, MBD_ESINGULAR,
-                           "t = %.9g: the constraints cannot be satisfied by the free coordinates "
-                           "(dependent or degenerate constraint '%s')", d->t,
-                           comp_contact(m, prows[npos - 1]));
+      if (it == 0) {
+        /* within a mode the dependent coordinates stay the same (the
+         * paper's hip coordinates); choose them by pivoting once */
+        int cached = !fixed && same_rows(d, npos, prows, 0);
+        if (cached) {
+          memcpy(d->dep, d->cache_dep, (size_t)npos * sizeof(int));
+        } else if (choose_dependent(m, d, npos, fixed) != MBD_OK) {
+          return mbd_err_set(err, MBD_ESINGULAR,
+                             "t = %.9g: the constraints cannot be satisfied by the free coordinates "
+                             "(dependent or degenerate constraint '%s')", d->t,
+                             comp_contact(m, prows[npos - 1]));
+        }
+        if (cached && solve_dep(m, d, npos) != MBD_OK) {
+          if (choose_dependent(m, d, npos, NULL) != MBD_OK) cached = -1;
+          for (int i = 0; i < npos; i++) d->r[i] = -d->pos[prows[i]];
+        } else if (cached) {
+          goto solved;
+        }
+        if (!fixed && cached >= 0) remember_rows(d, npos, prows, 0);
+      }
       if (solve_dep(m, d, npos) != MBD_OK)
         return mbd_err_set(err, MBD_ESINGULAR,
                            "t = %.9g: singular constraint Jacobian while projecting ('%s')", d->t,
                            comp_contact(m, prows[npos - 1]));
+    solved:;
       double dmax = 0.0, qmax = 0.0;
       for (int k = 0; k < npos; k++) {
         d->q[d->dep[k]] += d->r[k];
@@ -382,21 +426,34 @@ int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int
                          "violated by %.3g)", d->t, comp_contact(m, prows[npos - 1]), gmax);
   }
   if (nvel > 0) {
-    mbd_positions(m, d);
+    /* the position loop leaves d->pos evaluated at the final q */
+    if (npos == 0) mbd_positions(m, d);
     gather_rows(m, d, nvel, vrows);
-    if (choose_dependent(m, d, nvel, fixed ? fixed + nq : NULL) != MBD_OK)
-      return mbd_err_set(err, MBD_ESINGULAR,
-                         "t = %.9g: the velocity constraints cannot be satisfied by the free rates",
-                         d->t);
     /* D[:, dep] qd_dep = −D[:, ind] qd_ind : solve for the correction */
+    double rmax = 0.0, vmax = 0.0;
     for (int i = 0; i < nvel; i++) {
       double s = 0.0;
       for (int k = 0; k < nq; k++) s += d->Dsub[(size_t)i * nq + k] * d->qd[k];
       d->r[i] = -s;
+      rmax = fmax(rmax, fabs(s));
     }
-    if ((rc = solve_dep(m, d, nvel)) != MBD_OK)
-      return mbd_err_set(err, MBD_ESINGULAR, "t = %.9g: singular velocity constraints", d->t);
-    for (int k = 0; k < nvel; k++) d->qd[d->dep[k]] += d->r[k];
+    for (int k = 0; k < nq; k++) vmax = fmax(vmax, fabs(d->qd[k]));
+    if (!isfinite(rmax) || rmax > 1e-16 * (1.0 + vmax)) {
+      int cached = !fixed && same_rows(d, nvel, vrows, 1);
+      if (!cached && choose_dependent(m, d, nvel, fixed ? fixed + nq : NULL) != MBD_OK)
+        return mbd_err_set(err, MBD_ESINGULAR,
+                           "t = %.9g: the velocity constraints cannot be satisfied by the free rates",
+                           d->t);
+      if (cached) memcpy(d->dep, d->cache_dep + nq, (size_t)nvel * sizeof(int));
+      if ((rc = solve_dep(m, d, nvel)) != MBD_OK && cached) {
+        /* the cached choice became degenerate: choose again */
+        if (choose_dependent(m, d, nvel, NULL) == MBD_OK) rc = solve_dep(m, d, nvel);
+      }
+      if (rc != MBD_OK)
+        return mbd_err_set(err, MBD_ESINGULAR, "t = %.9g: singular velocity constraints", d->t);
+      if (!fixed) remember_rows(d, nvel, vrows, 1);
+      for (int k = 0; k < nvel; k++) d->qd[d->dep[k]] += d->r[k];
+    }
   }
   return MBD_OK;
 }

@@ -40,6 +40,10 @@ typedef struct mbd_data {
   double *Dsub;             /* ncomp × nq */
   int *rows;                /* ncomp: enforced rows (mbd_active_rows) */
   int *prow, *vrow;         /* ncomp: rows of a section/initial projection */
+  int cache_n[2];           /* remembered dependent choice per row set: */
+  int *cache_rows[2];       /*   [0] positions, [1] velocities (ncomp each) */
+  int *cache_dep;           /*   2 nq: the dependent columns */
+  int cache_stride;
   int *piv;                 /* max(nq, ncomp) */
   int *dep;                 /* nq */
   unsigned char *mask;      /* nq */
@@ -72,6 +76,8 @@ void mbd_positions(const mbd_model *m, mbd_data *d);
 /* Evaluate energies, guards and fails into d->aux. */
 void mbd_aux(const mbd_model *m, mbd_data *d);
 double mbd_energy(const mbd_model *m, mbd_data *d);   /* kinetic + potential */
+/* Evaluate only the fail conditions (into d->aux at m->aux.fails). */
+void mbd_fails(const mbd_model *m, mbd_data *d);
 
 /* Make q satisfy g_rows(q) = 0 (Newton on dependent coordinates) and qd
  * satisfy D_vrows qd = 0 (linear solve), changing only coordinates whose

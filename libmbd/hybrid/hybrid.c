@@ -141,10 +141,9 @@ static int interp(mbd_sim *s, double t, mbd_err *err)
 }
 
 /* normal gap and its rate for every contact at the state of data x */
-static void gaps(const mbd_model *m, mbd_data *x, double *g, double *gd)
+static void gaps_from_pos(const mbd_model *m, const mbd_data *x, double *g, double *gd)
 {
   int nq = m->nq;
-  mbd_positions(m, x);
   for (int c = 0; c < m->nc; c++) {
     int k = m->contacts[c].comp0;
     const double *D = x->pos + m->ncomp + (size_t)k * nq;
@@ -153,6 +152,12 @@ static void gaps(const mbd_model *m, mbd_data *x, double *g, double *gd)
     g[c] = x->pos[k];
     if (gd) gd[c] = r;
   }
+}
+
+static void gaps(const mbd_model *m, mbd_data *x, double *g, double *gd)
+{
+  mbd_positions(m, x);
+  gaps_from_pos(m, x, g, gd);
 }
 
 /* Minimum of the cubic Hermite through (0, g0, gd0 h) and (1, g1, gd1 h) on
@@ -208,7 +213,7 @@ static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_er
     *val = s->dw->lambda[m->contacts[idx].comp0];
     break;
   case FN_FAIL:
-    mbd_aux(m, s->dw);
+    mbd_fails(m, s->dw);
     *val = s->dw->aux[m->aux.fails + idx] != 0.0 ? -1.0 : 1.0;
     break;
   }
@@ -421,7 +426,8 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   give_slope(s, d);
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
   gaps(m, d, s->g0, s->gd0);
-  mbd_aux(m, d);
+  if (s->o.energy) mbd_aux(m, d);
+  else mbd_fails(m, d);
   for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
   if (s->o.energy) {
     double e = d->aux[m->aux.kinetic] + d->aux[m->aux.potential];
@@ -485,8 +491,9 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     int best_kind = -1, best_idx = -1;
     {
       /* impacts: the first downward zero crossing of an inactive gap,
-       * including dips below zero and back inside the step */
-      mbd_positions(m, d);
+       * including dips below zero and back inside the step.  g and D at
+       * the end of the step come with the forward evaluation. */
+      memcpy(d->pos, d->dyn + m->dyn.g, (size_t)m->ncomp * (nq + 1) * sizeof(double));
       for (int c = 0; c < m->nc; c++) {
         if (d->active[c]) continue;
         int k = m->contacts[c].comp0;
@@ -536,8 +543,9 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
           best_idx = c;
         }
       }
-      /* fail conditions */
-      mbd_aux(m, d);
+      /* fail conditions (with the energies only when the drift is tracked) */
+      if (s->o.energy) mbd_aux(m, d);
+      else mbd_fails(m, d);
       for (int i = 0; i < m->n_fails; i++) {
         if (d->aux[m->aux.fails + i] == 0.0) continue;
         double root;
@@ -552,13 +560,13 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     if (best_kind < 0) {
       /* an ordinary step */
       if (s->o.energy) {
-        mbd_aux(m, d);
         double e = d->aux[m->aux.kinetic] + d->aux[m->aux.potential];
         if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);
       }
+      /* the end of this step is the start of the next: reuse its forces,
+       * gaps (d->pos, from the forward evaluation) and fail flags (d->aux) */
       memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
-      gaps(m, d, s->g0, s->gd0);
-      mbd_aux(m, d);
+      gaps_from_pos(m, d, s->g0, s->gd0);
       for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
       if (notify(s, d, NULL)) goto completed;
       continue;
