@@ -148,8 +148,30 @@ static void on_error(void *data, xmlErrorPtr e) { take_error(data, e); }
 
 static void on_parser_error(void *ctx, xmlErrorPtr e)
 {
-  loader *ld = ((xmlParserCtxtPtr)ctx)->_private;
+  xmlParserCtxtPtr ctxt = ctx;
+  loader *ld = ctxt->_private;
+  int had = ld->xe.have;
   take_error(&ld->xe, e);
+  if (had || !ld->xe.have || ld->xe.element[0]) return;
+  /* a well-formedness error: name the element being read — the tag that
+   * begins at the last '<' before the error, else the open element */
+  if (ctxt->input && ctxt->input->base && ctxt->input->cur) {
+    const xmlChar *b = ctxt->input->base, *p = ctxt->input->cur;
+    const xmlChar *stop = p - b > 4096 ? p - 4096 : b;
+    while (p > stop && *p != '<') p--;
+    if (*p == '<') {
+      size_t n = 0;
+      p++;
+      if (*p == '/') p++;
+      while (n + 1 < sizeof ld->xe.element &&
+             ((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+              *p == '_' || *p == '-' || *p == '.' || *p == ':'))
+        ld->xe.element[n++] = (char)*p++;
+      ld->xe.element[n] = '\0';
+    }
+  }
+  if (!ld->xe.element[0] && ctxt->name)
+    snprintf(ld->xe.element, sizeof ld->xe.element, "%s", (const char *)ctxt->name);
 }
 
 static void on_generic(void *ctx, const char *msg, ...)
@@ -930,9 +952,12 @@ static xmlDoc *parse(loader *ld, const char *buf, size_t len)
   }
   if (!doc || !ctxt->wellFormed) {
     if (doc) xmlFreeDoc(doc);
-    if (ld->xe.have)
-      mbd_err_set(ld->err, MBD_EXML, "%s:%ld: %s", ld->name, ld->xe.line > 0 ? ld->xe.line : 1,
-                  ld->xe.msg);
+    if (ld->xe.have && ld->xe.element[0])
+      mbd_err_set(ld->err, MBD_EXML, "%s:%ld: element %s: malformed XML: %s", ld->name,
+                  ld->xe.line > 0 ? ld->xe.line : 1, ld->xe.element, ld->xe.msg);
+    else if (ld->xe.have)
+      mbd_err_set(ld->err, MBD_EXML, "%s:%ld: malformed XML: %s", ld->name,
+                  ld->xe.line > 0 ? ld->xe.line : 1, ld->xe.msg);
     else
       mbd_err_set(ld->err, MBD_EXML, "%s: cannot parse the document", ld->name);
     doc = NULL;

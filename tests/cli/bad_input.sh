@@ -10,8 +10,6 @@ tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
-# a known gap, reported with the TAP TODO directive (not counted as a failure)
-todo() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2 # TODO $3"; else echo "not ok $n - $2 # TODO $3"; fi; }
 diag() { sed 's/^/# /' "$tmp/err" | head -n 5; }
 
 # guard against a hang (the bomb): not a timing check, only a bound
@@ -35,9 +33,9 @@ refuse() {
 }
 
 refuse malformed 12 - "AttValue\|expected\|well-formed" "malformed XML (unquoted attribute value)"
-# the XML layer reports libxml2's message without the element (see the report)
+# the XML layer names the element being read when libxml2 stops
 grep -qF "element inertial" "$tmp/err"
-todo $? "malformed XML: the message names the element (inertial)" "libxml2 parser errors carry no element name"
+ok $? "malformed XML: the message names the element (inertial)"
 refuse unknown-element 13 sensor "not allowed" "unknown element"
 refuse unknown-attr 12 inertial "unknown attribute colour" "unknown attribute"
 refuse missing-attr 18 contact "missing attribute radius" "missing required attribute"
