@@ -20,6 +20,9 @@
 #include "libmbd/integ/integ.h"
 #include "libmbd/hybrid/hybrid.h"
 #include "libmbd/gait/gait.h"
+#include "libmbd/gait/basin.h"
+#include "libmbd/gait/exact.h"
+#include "libmbd/engine/tangent.h"
 
 #define MBD_VERSION "0.1.0"
 

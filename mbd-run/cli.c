@@ -156,10 +156,11 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
       o->vec = val;
       o->have_vec = 1;
     } else if (strcmp(name, "jacobian") == 0) {
-      if (strcmp(val, "forward") == 0) o->gait.jac = MBD_JAC_FORWARD;
+      if (strcmp(val, "exact") == 0) o->gait.jac = MBD_JAC_EXACT;
+      else if (strcmp(val, "forward") == 0) o->gait.jac = MBD_JAC_FORWARD;
       else if (strcmp(val, "central") == 0) o->gait.jac = MBD_JAC_CENTRAL;
       else {
-        cli_error("%s: --jacobian %s: expected forward or central", cmd, val);
+        cli_error("%s: --jacobian %s: expected exact, forward or central", cmd, val);
         return -1;
       }
     } else if (strcmp(name, "map-steps") == 0) {

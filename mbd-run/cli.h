@@ -70,5 +70,6 @@ int cmd_fixedpoint(int argc, char **argv);
 int cmd_stability(int argc, char **argv);
 int cmd_analyse(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
+int cmd_basin(int argc, char **argv);
 
 #endif

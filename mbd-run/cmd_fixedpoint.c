@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "mbd-run/cli.h"
+#include "mbd-run/plot.h"
 
 static int print_iter(void *ctx, const mbd_fp_iter *it)
 {
@@ -116,6 +117,30 @@ static int run(int argc, char **argv, int fixed)
   double v[MBD_GAIT_MAX_NV];
   int rc = 1, nv, json;
   const char *cmd = fixed ? "fixedpoint" : "stability";
+  /* --plot FILE (the eigenvalue plot) is taken out before the common parser */
+  const char *plot_path = NULL;
+  {
+    int k = 0;
+    for (int i = 0; i < argc; i++) {
+      if (strcmp(argv[i], "--plot") == 0) {
+        if (i + 1 >= argc) {
+          cli_error("%s: option '--plot' needs a file name", cmd);
+          return 2;
+        }
+        plot_path = argv[++i];
+      } else if (strncmp(argv[i], "--plot=", 7) == 0) {
+        plot_path = argv[i] + 7;
+      } else {
+        argv[k++] = argv[i];
+      }
+    }
+    argc = k;
+    plot_format pf;
+    if (plot_path && plot_format_from_path(plot_path, &pf)) {
+      cli_error("%s: --plot %s: the file name must end in .svg, .png or .pdf", cmd, plot_path);
+      return 2;
+    }
+  }
   if (cli_parse(argc, argv, cmd,
                 fixed ? "set method dt tol format guess jacobian map-steps max-iter"
                       : "set method dt tol format at jacobian map-steps",
@@ -141,8 +166,8 @@ static int run(int argc, char **argv, int fixed)
   if (fixed) {
     if (!json) {
       char nb[160];
-      printf("Newton-Raphson on the step map of %s (%s, %s differences)\n      ", m->name,
-             mbd_integ_name(o.gait.sim.method), o.gait.jac == MBD_JAC_CENTRAL ? "central" : "forward");
+      printf("Newton-Raphson on the step map of %s (%s, %s Jacobian)\n      ", m->name,
+             mbd_integ_name(o.gait.sim.method), mbd_jac_name(o.gait.jac));
       for (int i = 0; i < nv; i++)
         printf(" %12s", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
       printf("\n");
@@ -173,6 +198,10 @@ static int run(int argc, char **argv, int fixed)
     if (fixed) printf("converged in %d iterations, |S(v*) - v*| = %.3e\n", res.iterations, res.residual);
     else printf("|S(v) - v| = %.3e at the given point\n", res.residual);
     cli_report_fixedpoint(m, v, &res, nv);
+  }
+  if (plot_path) {
+    if (plot_eigenvalues(plot_path, m, nv, res.re, res.im, res.max_abs, res.stable)) goto done;
+    if (!json) printf("eigenvalue plot written to %s\n", plot_path);
   }
   rc = 0;
 done:

@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "mbd-run/cli.h"
+#include "mbd-run/plot.h"
 
 static void usage(FILE *f)
 {
@@ -14,8 +15,15 @@ static void usage(FILE *f)
         "                        [--jacobian forward|central] [--map-steps K] [--max-iter N]\n"
         "                        [--set p=v]... [--format text|json]\n"
         "       mbd-run stability MODEL --at a,b,c [same options as fixedpoint]\n"
+        "                        (fixedpoint, stability: [--plot eig.svg|png|pdf])\n"
         "       mbd-run sweep MODEL --param NAME --from A --to B [--points N] [--guess a,b,c]\n"
         "                        [--format text|csv|json] [--out FILE] [fixedpoint options]\n"
+        "       mbd-run basin MODEL --x VAR:A:B:NX --y VAR:C:D:NY [--steps 30] [--tol 1e-6] [--guess a,b,c]\n"
+        "                        [--out basin.csv] [--resume] [--threads N] [--set p=v]... [--method ...]\n"
+        "       mbd-run plot MODEL [--steps N] [--out DIR] [--format svg|png|pdf] [--fixedpoint]\n"
+        "                        [--guess a,b,c] [--method ...] [--dt DT] [--tol TOL] [--set p=v]...\n"
+        "       mbd-run animate MODEL [--steps N] [--out walk.html] [--fixedpoint]\n"
+        "                        [--slope-param NAME|none] [--method ...] [--set p=v]...\n"
         "       mbd-run --help | --version\n"
         "See mbd-run(1).\n", f);
 }
@@ -37,6 +45,9 @@ int main(int argc, char **argv)
     if (strcmp(c, "fixedpoint") == 0) return cmd_fixedpoint(argc - 2, argv + 2);
     if (strcmp(c, "stability") == 0) return cmd_stability(argc - 2, argv + 2);
     if (strcmp(c, "sweep") == 0) return cmd_sweep(argc - 2, argv + 2);
+    if (strcmp(c, "basin") == 0) return cmd_basin(argc - 2, argv + 2);
+    if (strcmp(c, "plot") == 0) return cmd_plot(argc - 2, argv + 2);
+    if (strcmp(c, "animate") == 0) return cmd_animate(argc - 2, argv + 2);
     if (strcmp(c, "analyse") == 0 || strcmp(c, "analyze") == 0)
       return cmd_analyse(argc - 2, argv + 2);
     if (c[0] == '-' && strncmp(c, "--", 2) != 0) {

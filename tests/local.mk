@@ -9,3 +9,5 @@ include tests/models.mk
 include tests/fuzz/fuzz.mk
 include tests/harden.mk
 include tests/plot.mk
+include tests/basin.mk
+include tests/exact.mk

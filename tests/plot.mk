@@ -1,1 +1,3 @@
-# tests/plot.mk
+# tests/plot.mk — mbd-run plot, the eigenvalue plot, mbd-run animate
+dist_check_SCRIPTS += tests/cli/plot.sh tests/cli/animate.sh
+EXTRA_DIST += doc/tutorial.md doc/figures/compass-walk.svg doc/figures/eigenvalues.svg doc/figures/animation.png

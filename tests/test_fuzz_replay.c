@@ -11,8 +11,8 @@
  * A harness aborts on a broken contract (a failure without message, a print
  * that does not parse back), so a regression is a crash of this program; the
  * sanitizer build (CI) and `make check-valgrind` also catch memory errors and
- * leaks on these inputs.  Environment: MBD_TEST_LIGHT=1 skips the checks that
- * need hundreds of MB (set by check-valgrind). */
+ * leaks on these inputs.  Environment: MBD_TEST_LIGHT=1 skips the two checks
+ * that need hundreds of MB (set by check-valgrind; also skipped under ASan). */
 #include <dirent.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -91,9 +91,19 @@ static int replay_dir(const char *dir, int required)
 
 /* ---------------------------------------------------------------- limits */
 #ifdef REPLAY_XML
+/* The MBD_SYM_MAX_NODES and MBD_TAPE_MAX_INSTR checks need ~1 GB and some
+ * seconds; they are skipped under AddressSanitizer (several times slower and
+ * larger) and with MBD_TEST_LIGHT=1 (valgrind). */
 static int light(void)
 {
   const char *e = getenv("MBD_TEST_LIGHT");
+#if defined(__SANITIZE_ADDRESS__)
+  return 1;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  return 1;
+#endif
+#endif
   return e && *e && strcmp(e, "0") != 0;
 }
 
@@ -364,7 +374,7 @@ static void limits_sym(void)
 
   /* graph nodes */
   if (light()) {
-    tap_diag("MBD_TEST_LIGHT: skipping the MBD_SYM_MAX_NODES check (about 1 GB)");
+    tap_diag("sanitizer build or MBD_TEST_LIGHT: skipping the MBD_SYM_MAX_NODES check (about 1 GB)");
   } else {
     mbd_node last = 0;
     long i;
@@ -383,7 +393,7 @@ static void limits_sym(void)
 
   /* tape instructions: MBD_TAPE_MAX_INSTR outputs of one node */
   if (light()) {
-    tap_diag("MBD_TEST_LIGHT: skipping the MBD_TAPE_MAX_INSTR check (256 MB)");
+    tap_diag("sanitizer build or MBD_TEST_LIGHT: skipping the MBD_TAPE_MAX_INSTR check (256 MB)");
   } else {
     size_t no = (size_t)MBD_TAPE_MAX_INSTR;
     mbd_node *outs = malloc(no * sizeof *outs), x;

@@ -95,7 +95,7 @@ int main(void)
     tap_ok(fabs(r.re[i] - rd.re[i]) < 1e-5 && fabs(r.im[i] - rd.im[i]) < 1e-5,
            "eigenvalue %d agrees: %.8f%+.8fi vs %.8f%+.8fi", i, r.re[i], r.im[i], rd.re[i], rd.im[i]);
 
-  /* central differences give the same Jacobian to ~1e-6 */
+  /* central differences give the same Jacobian as the search's (exact) one */
   {
     mbd_gait_opts_default(&o);
     o.jac = MBD_JAC_CENTRAL;
@@ -108,7 +108,7 @@ int main(void)
       jmax = fmax(jmax, fabs(r.J[i]));
     }
     /* forward differences (h = 1e-7) carry a truncation error ~h |S''| */
-    tap_ok(ok && jd < 1e-5 * jmax, "forward and central Jacobians agree: %.3e relative to max|J| = %.3f",
+    tap_ok(ok && jd < 1e-5 * jmax, "central differences agree with the (exact) Jacobian: %.3e relative to max|J| = %.3f",
            jd / jmax, jmax);
     mbd_gait_free(g);
   }

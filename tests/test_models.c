@@ -122,8 +122,8 @@ static int eig_finite(const fp *f)
 
 /* ---------------------------------------------------------------- gaits */
 
-#define RIMLESS_WHY "engine: a point-mass hub has a singular mass matrix, and two pinned " \
-                    "point feet on one body are redundant constraints at impact"
+#define RIMLESS_WHY "engine: a point-mass hub (J = 0) has a singular mass matrix, which the " \
+                    "compiler refuses"
 #define KNEED_WHY "engine: unilateral knee stops cannot hold a stance knee locked " \
                   "(no bilateral lock); the knee impulses turn tensile"
 
@@ -343,12 +343,22 @@ static void test_rimless(void)
     fp f;
     find_fp("rimless", 6, set, 1, NULL, &f);
     diag_fp(sJ, &f);
-    todo_ok(f.converged && fabs(f.v[0] - w) < 1e-8, RIMLESS_WHY,
-            "rimless wheel (%s): fixed point %.12g vs closed form %.12g (tol 1e-8)", sJ,
-            f.converged ? f.v[0] : NAN, w);
-    todo_ok(f.converged && fabs(f.res.re[0] - eig) < 1e-6 && fabs(f.res.im[0]) == 0.0,
-            RIMLESS_WHY, "rimless wheel (%s): eigenvalue %.10g vs eta^2 = %.10g", sJ,
-            f.converged ? f.res.re[0] : NAN, eig);
+    /* J = 0 (a point-mass hub) has a singular M̄, which the compiler
+     * refuses: a known engine gap; J > 0 must match the closed form */
+    const char *why = J == 0.0 ? RIMLESS_WHY : NULL;
+    int ok1 = f.converged && fabs(f.v[0] - w) < 1e-8;
+    int ok2 = f.converged && fabs(f.res.re[0] - eig) < 1e-6 && fabs(f.res.im[0]) == 0.0;
+    if (why) {
+      todo_ok(ok1, why, "rimless wheel (%s): fixed point %.12g vs closed form %.12g (tol 1e-8)", sJ,
+              f.converged ? f.v[0] : NAN, w);
+      todo_ok(ok2, why, "rimless wheel (%s): eigenvalue %.10g vs eta^2 = %.10g", sJ,
+              f.converged ? f.res.re[0] : NAN, eig);
+    } else {
+      tap_ok(ok1, "rimless wheel (%s): fixed point %.12g vs closed form %.12g (tol 1e-8)", sJ,
+             f.converged ? f.v[0] : NAN, w);
+      tap_ok(ok2, "rimless wheel (%s): eigenvalue %.10g vs eta^2 = %.10g", sJ,
+             f.converged ? f.res.re[0] : NAN, eig);
+    }
   }
 }
 

@@ -696,6 +696,7 @@ static int compile_events(compiler *c, mbd_node **guards, mbd_node **fails)
         return loc_err(c, MBD_ENAME, &sf->loc, "duplicate fail name '%s'", sf->name);
     if ((rc = parse(c, sf->when, &sf->loc, "when", &(*fails)[i]))) return rc;
     m->fail_names[i] = mbd_strdup(sf->name);
+    m->n_fails = (int)i + 1;   /* so that mbd_model_free releases what is copied */
     if (!m->fail_names[i]) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   }
   m->n_fails = (int)s->n_fails;

@@ -20,6 +20,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   work = max_sz(work, mbd_tape_work_size(m->tape_pos));
   work = max_sz(work, mbd_tape_work_size(m->tape_aux));
   work = max_sz(work, mbd_tape_work_size(m->tape_fail));
+  if (m->tape_draw) work = max_sz(work, mbd_tape_work_size(m->tape_draw));
   work = max_sz(work, mbd_tape_work_size(m->tape_init));
   d->in = mbd_calloc((size_t)m->nin + 1, sizeof(double));
   d->active = mbd_calloc(nc + 1, 1);

@@ -1,5 +1,6 @@
 /* libmbd/gait/gait.c — Poincaré map, Jacobian, eigenvalues, Newton. */
 #include "libmbd/gait/gait.h"
+#include "libmbd/gait/exact.h"
 
 #include <math.h>
 #include <string.h>
@@ -15,14 +16,25 @@ struct mbd_gait {
   int nv;
   double *tmp_q;           /* 2nq + nc: relabelling scratch */
   unsigned char *tmp_a;    /* nc */
+  mbd_gait_exact *exact;   /* the exact Jacobian's buffers (lazily) */
 };
+
+const char *mbd_jac_name(mbd_jac_kind k)
+{
+  switch (k) {
+  case MBD_JAC_EXACT: return "exact";
+  case MBD_JAC_FORWARD: return "forward";
+  case MBD_JAC_CENTRAL: return "central";
+  }
+  return "?";
+}
 
 void mbd_gait_opts_default(mbd_gait_opts *o)
 {
   memset(o, 0, sizeof *o);
   mbd_sim_opts_default(&o->sim);
   o->map_steps = 1;
-  o->jac = MBD_JAC_FORWARD;
+  o->jac = MBD_JAC_EXACT;
   o->max_iter = 30;
   o->tol = 1e-12;
 }
@@ -71,12 +83,15 @@ void mbd_gait_free(mbd_gait *g)
   if (!g) return;
   mbd_sim_free(g->sim);
   mbd_data_free(g->d);
+  mbd_gait_exact_free(g->exact);
   mbd_free(g->tmp_q);
   mbd_free(g->tmp_a);
   mbd_free(g);
 }
 
 int mbd_gait_nv(const mbd_gait *g) { return g->nv; }
+const mbd_model *mbd_gait_model(const mbd_gait *g) { return g->m; }
+const mbd_gait_opts *mbd_gait_options(const mbd_gait *g) { return &g->o; }
 mbd_data *mbd_gait_data(mbd_gait *g) { return g->d; }
 
 double mbd_gait_fd_step(const mbd_gait *g, const double *v, int j)
@@ -84,6 +99,7 @@ double mbd_gait_fd_step(const mbd_gait *g, const double *v, int j)
   /* S is smooth to rounding (~1e-14): forward differences balance that
    * against truncation at ~sqrt(eps), central ones at ~eps^(1/3). */
   double base = g->o.fd_step > 0.0 ? g->o.fd_step : (g->o.jac == MBD_JAC_CENTRAL ? 1e-5 : 1e-7);
+  /* (the exact Jacobian's fallback uses the forward step) */
   return base * fmax(1.0, fabs(v[j]));
 }
 
@@ -188,7 +204,17 @@ int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J,
   int n = g->nv, rc;
   double s0[MBD_GAIT_MAX_NV], vp[MBD_GAIT_MAX_NV], sp[MBD_GAIT_MAX_NV], sm[MBD_GAIT_MAX_NV];
   mbd_step_info info;
-  if (g->o.jac == MBD_JAC_FORWARD) {
+  mbd_jac_kind kind = g->o.jac;
+  if (kind == MBD_JAC_EXACT) {
+    if (!g->exact && !(g->exact = mbd_gait_exact_alloc(g->m, &g->o, err))) return err ? err->code : MBD_ENOMEM;
+    /* the run's parameters (a sweep changes them) */
+    memcpy(mbd_gait_exact_data(g->exact)->p, g->d->p, (size_t)g->m->np * sizeof(double));
+    rc = mbd_gait_exact_jacobian(g->exact, v, s0, J, NULL, err);
+    if (rc != MBD_EINVAL) return rc;
+    kind = MBD_JAC_FORWARD;   /* an event the replay does not cover: differences */
+    sv = NULL;
+  }
+  if (kind == MBD_JAC_FORWARD) {
     if (sv) memcpy(s0, sv, (size_t)n * sizeof(double));
     else if ((rc = map_ok(g, v, s0, &info, "Jacobian", err)) != MBD_OK) return rc;
   }
@@ -198,7 +224,7 @@ int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J,
     vp[j] = v[j] + h;
     h = vp[j] - v[j];   /* the step actually representable */
     if ((rc = map_ok(g, vp, sp, &info, "Jacobian", err)) != MBD_OK) return rc;
-    if (g->o.jac == MBD_JAC_FORWARD) {
+    if (kind == MBD_JAC_FORWARD) {
       for (int i = 0; i < n; i++) J[i + j * n] = (sp[i] - s0[i]) / h;
     } else {
       vp[j] = v[j] - h;
@@ -259,6 +285,7 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
   double dv[MBD_GAIT_MAX_NV], vt[MBD_GAIT_MAX_NV], svt[MBD_GAIT_MAX_NV];
   mbd_step_info info, infot;
   mbd_fp_iter it;
+  double prev_step = INFINITY;
 
   memset(res, 0, sizeof *res);
   if ((rc = map_ok(g, v, sv, &info, "fixed point: the initial guess", err)) != MBD_OK) return rc;
@@ -284,8 +311,12 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
     res->residual = res_norm;
     res->step = step;
     res->info = info;
-    if (step < g->o.tol) {
-      /* converged: v is the fixed point to within |Δv| < tol */
+    /* converged: v is the fixed point to within |Δv| < tol; or Newton has
+     * reached the noise floor of S (|Δv| stalls within 1000 tol, e.g. for an
+     * ill-conditioned model): stop there and report the |Δv| reached */
+    int stalled = k >= 3 && step < 1e3 * g->o.tol && step > 0.5 * prev_step;
+    prev_step = step;
+    if (step < g->o.tol || stalled) {
       res->converged = 1;
       res->iterations = k;
       if (obs) obs(ctx, &it);

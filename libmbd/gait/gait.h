@@ -14,12 +14,17 @@
 
 #include "libmbd/hybrid/hybrid.h"
 
-typedef enum { MBD_JAC_FORWARD = 0, MBD_JAC_CENTRAL } mbd_jac_kind;
+/* The step-map Jacobian: exact (sensitivities through the hybrid flow with
+ * saltation at the events, libmbd/gait/exact.c; the default), or finite
+ * differences.  Where the exact replay does not cover an event of the step
+ * (a lift-off), MBD_JAC_EXACT falls back to forward differences. */
+typedef enum { MBD_JAC_EXACT = 0, MBD_JAC_FORWARD, MBD_JAC_CENTRAL } mbd_jac_kind;
+const char *mbd_jac_name(mbd_jac_kind k);   /* "exact", "forward", "central" */
 
 typedef struct mbd_gait_opts {
   mbd_sim_opts sim;
   int map_steps;           /* steps per map (default 1) */
-  mbd_jac_kind jac;        /* finite differences (default forward) */
+  mbd_jac_kind jac;        /* default exact */
   double fd_step;          /* 0: automatic (see mbd_gait_fd_step) */
   int max_iter;            /* Newton iterations (default 30) */
   double tol;              /* |Δv| for convergence (default 1e-12) */
@@ -40,6 +45,8 @@ typedef struct mbd_gait mbd_gait;
 mbd_gait *mbd_gait_alloc(const mbd_model *m, const mbd_gait_opts *o, mbd_err *err);
 void mbd_gait_free(mbd_gait *g);
 int mbd_gait_nv(const mbd_gait *g);
+const mbd_model *mbd_gait_model(const mbd_gait *g);
+const mbd_gait_opts *mbd_gait_options(const mbd_gait *g);
 /* The run state (parameters live in it: change them with mbd_gait_data()->p). */
 mbd_data *mbd_gait_data(mbd_gait *g);
 /* Finite-difference step for component j at v (documented in doc/). */
@@ -53,8 +60,8 @@ int mbd_gait_initial_v(mbd_gait *g, double *v, mbd_err *err);
  * negative on numerical errors. */
 int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err);
 
-/* J = dS/dv by finite differences; sv = S(v) if already known (else NULL).
- * MBD_ENOCONV if a perturbed step does not complete. */
+/* J = dS/dv by the method of the options; sv = S(v) if already known (else
+ * NULL).  MBD_ENOCONV if a (perturbed) step does not complete. */
 int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J, mbd_err *err);
 
 /* Eigenvalues (and right eigenvectors, columns, may be NULL) of the n×n
@@ -88,7 +95,9 @@ typedef struct mbd_fp_result {
 
 /* Newton–Raphson (eq 10) from v (in: guess, out: fixed point), Jacobian
  * re-estimated every iteration, step halved (up to 12 times) when the trial
- * step falls or the residual grows.  Returns MBD_OK (see res->converged) or
+ * step falls or the residual grows.  Converged when |Δv| < tol, or when |Δv|
+ * stalls below 1000 tol (the noise floor of S; res->step says what was
+ * reached).  Returns MBD_OK (see res->converged) or
  * an error (MBD_ENOCONV when it cannot continue, with the reason). */
 int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_observer obs,
                         void *ctx, mbd_err *err);

@@ -19,6 +19,7 @@ struct mbd_sim {
   double *imp;              /* ncomp */
   double *qd_minus;         /* nq */
   unsigned char *cand;      /* nc */
+  unsigned char *zero;      /* nc: impact bookkeeping (struck / at zero gap) */
   mbd_sim_observer obs;
   void *obs_ctx;
   double t_last_impact;
@@ -73,8 +74,9 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   s->imp = mbd_calloc(ncomp + 1, sizeof(double));
   s->qd_minus = mbd_calloc(nq + 1, sizeof(double));
   s->cand = mbd_calloc(nc + 1, 1);
+  s->zero = mbd_calloc(nc + 1, 1);
   if (!s->yi || !s->g0 || !s->gd0 || !s->lam0 || !s->fail0 || !s->rows || !s->imp ||
-      !s->qd_minus || !s->cand)
+      !s->qd_minus || !s->cand || !s->zero)
     goto oom;
   if (!(s->dw = mbd_data_alloc(m, err))) goto fail;
   if (!(s->integ = mbd_integ_alloc(s->o.method, 2 * nq, err))) goto fail;
@@ -101,6 +103,7 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->imp);
   mbd_free(s->qd_minus);
   mbd_free(s->cand);
+  mbd_free(s->zero);
   mbd_free(s);
 }
 
@@ -351,20 +354,45 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
   }
   for (int k = 0; k < m->nc; k++)
     if (s->cand[k] && !d->active[k]) mbd_anchor_contact(m, d, k);
-  /* land exactly on the constraints */
+  /* land exactly on the constraints: the enforced ones, and the gaps of the
+   * struck (their rolling functions are zero by the new anchors) */
   n = 0;
-  for (int k = 0; k < m->nc; k++)
-    if (s->cand[k])
+  for (int k = 0; k < m->nc; k++) {
+    if (d->active[k])
       for (int j = 0; j < m->contacts[k].ncomp; j++) s->rows[n++] = m->contacts[k].comp0 + j;
+    else if (s->cand[k])
+      s->rows[n++] = m->contacts[k].comp0;
+  }
   if ((rc = mbd_project(m, d, n, s->rows, 0, NULL, NULL, err)) != MBD_OK) return rc;
   memcpy(s->qd_minus, d->qd, (size_t)nq * sizeof(double));
-  for (;;) {
+  /* The unilateral impact (eq 6 with complementarity): start from the
+   * struck contacts alone; a contact at zero gap (enforced before) whose
+   * normal velocity after the impact would close joins the set; a member
+   * whose normal impulse would pull leaves it.  For a walker: the front foot
+   * takes the impact and the hind foot must separate (the paper's check). */
+  unsigned char *zero = s->zero;
+  for (int k = 0; k < m->nc; k++) {
+    zero[k] = s->cand[k] && !(d->active[k] && k != c);   /* 1: struck */
+    if (d->active[k] && k != c) zero[k] = 2;             /* 2: at zero gap */
+    s->cand[k] = zero[k] == 1;
+  }
+  int iter;
+  for (iter = 0; iter < 4 * m->nc + 4; iter++) {
     n = 0;
     for (int k = 0; k < m->nc; k++)
       if (s->cand[k])
         for (int j = 0; j < m->contacts[k].ncomp; j++) s->rows[n++] = m->contacts[k].comp0 + j;
     memcpy(d->qd, s->qd_minus, (size_t)nq * sizeof(double));
-    if ((rc = mbd_impact(m, d, n, s->rows, s->imp, err)) != MBD_OK) return rc;
+    rc = n ? mbd_impact(m, d, n, s->rows, s->imp, err) : MBD_OK;
+    if (rc == MBD_ESINGULAR) {
+      /* the contacts needed to stop penetration are redundant: no motion
+       * is left that satisfies them all — the walker has stopped */
+      memcpy(d->qd, s->qd_minus, (size_t)nq * sizeof(double));
+      *outcome = MBD_OUT_STOPPED;
+      ev->energy_loss = 0.0;
+      return MBD_OK;
+    }
+    if (rc != MBD_OK) return rc;
     /* the most tensile normal impulse leaves the set */
     int worst = -1;
     double wv = 0.0, scale = 0.0;
@@ -378,14 +406,32 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
         worst = k;
       }
     }
-    if (worst < 0) break;
-    s->cand[worst] = 0;
-    if (worst == c) {   /* the struck contact itself would pull: no impact */
-      memcpy(d->qd, s->qd_minus, (size_t)nq * sizeof(double));
-      *outcome = MBD_OUT_RUNNING;
-      ev->impulse = 0.0;
-      return MBD_OK;
+    if (worst >= 0) {
+      s->cand[worst] = 0;
+      if (worst == c) {   /* the struck contact itself would pull: no impact */
+        memcpy(d->qd, s->qd_minus, (size_t)nq * sizeof(double));
+        *outcome = MBD_OUT_RUNNING;
+        ev->impulse = 0.0;
+        return MBD_OK;
+      }
+      continue;
     }
+    /* the most closing contact at zero gap joins */
+    gaps(m, d, s->g0, s->gd0);
+    double vmax = 0.0, gv = 0.0;
+    int join = -1;
+    for (int k = 0; k < nq; k++) vmax = fmax(vmax, fabs(d->qd[k]));
+    for (int k = 0; k < m->nc; k++)
+      if (zero[k] && !s->cand[k] && s->gd0[k] < -1e-9 * (1.0 + vmax) && s->gd0[k] < gv) {
+        gv = s->gd0[k];
+        join = k;
+      }
+    if (join < 0) break;
+    s->cand[join] = 1;
+  }
+  if (iter == 4 * m->nc + 4) {
+    *outcome = MBD_OUT_STOPPED;
+    return MBD_OK;
   }
   for (int i = 0; i < n; i++)
     if (s->rows[i] == m->contacts[c].comp0) ev->impulse = s->imp[i];

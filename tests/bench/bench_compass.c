@@ -99,6 +99,7 @@ static int open_side(const mbd_model *m, const cfg *c, side *s, mbd_err *err)
   mbd_gait_opts go;
   ch_params p;
   mbd_gait_opts_default(&go);
+  go.jac = MBD_JAC_FORWARD;   /* the same Newton as the hand code's */
   go.sim = c->sim;
   go.tol = 1e-12;
   ch_params_table1(&p);
@@ -447,6 +448,7 @@ static void time_process(const char *srcdir, const char *builddir)
   if (!m) die("load", &err);
   mbd_gait_opts go;
   mbd_gait_opts_default(&go);
+  go.jac = MBD_JAC_FORWARD;
   mbd_gait *g = mbd_gait_alloc(m, &go, &err);
   double v[3];
   mbd_fp_result res;

@@ -1,0 +1,473 @@
+/* mbd-run/cmd_basin.c — `mbd-run basin`: the basin of attraction of the
+ * fixed point on a 2D slice of the Poincaré section (libmbd/gait/basin.h).
+ *
+ *   mbd-run basin MODEL --x VAR:A:B:NX --y VAR:C:D:NY [--steps 30] [--tol 1e-6]
+ *                 [--guess a,b,c] [--out basin.csv] [--resume] [--threads N]
+ *                 [--set p=v]... [--method rk4|dopri] [--dt DT] [--map-steps K]
+ *                 [--jacobian forward|central] [--max-iter N]
+ *
+ * VAR is one of the section's independent variables (phi1, phi1', ...).  The
+ * fixed point v* is found first by Newton from --guess (else the model's
+ * suggested guess, else its initial state) and printed; the other
+ * independent variables are held at v*.  The CSV (default basin.csv) has one
+ * row per cell, row by row (iy outer, ix inner), at the cell centres:
+ *   ix,iy,x,y,class,fail,steps
+ * class: converged | fell | other-cycle | undecided | error | not-computed;
+ * fail: the fail condition's name, lost-contact:CONTACT, stopped[:CONTACT],
+ * timeout (fell), period-P (other-cycle), the error code (error), else empty.
+ * It is written to a temporary file in the same directory and renamed when
+ * complete.  SIGINT stops cleanly: the cells being computed are finished,
+ * the file is written with the rest "not-computed", and the exit status is
+ * 130 (a second SIGINT kills at once).  --resume reads an existing file of
+ * the same grid, keeps its computed cells and computes only the others; the
+ * result equals an uninterrupted run byte for byte (it is not checked that
+ * --steps, --tol, --set etc. are the same as in the first run: keep them).
+ * --tol here is the basin's convergence tolerance, not the integrator's.
+ * A progress bar goes to stderr when it is a terminal.
+ *
+ * TODO(issue 7): --plot basin.png through the plotting layer. */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "libmbd/gait/basin.h"
+#include "mbd-run/cli.h"
+
+int cmd_basin(int argc, char **argv);
+
+static volatile sig_atomic_t interrupted;
+
+static void on_sigint(int sig)
+{
+  (void)sig;
+  interrupted = 1;
+}
+
+typedef struct axis {
+  const char *text;
+  char name[128];
+  double a, b;
+  int n;
+} axis;
+
+static int parse_axis(const char *text, axis *ax, const char *what)
+{
+  const char *c3 = strrchr(text, ':'), *c2 = NULL, *c1 = NULL;
+  char buf[64], *end;
+  ax->text = text;
+  if (c3) {
+    for (const char *q = c3 - 1; q >= text; q--)
+      if (*q == ':') {
+        if (!c2) c2 = q;
+        else {
+          c1 = q;
+          break;
+        }
+      }
+  }
+  if (!c1 || c1 == text || (size_t)(c1 - text) >= sizeof ax->name) {
+    cli_error("basin: %s %s: expected VAR:A:B:N (e.g. phi1:0.1:0.3:50)", what, text);
+    return -1;
+  }
+  memcpy(ax->name, text, (size_t)(c1 - text));
+  ax->name[c1 - text] = '\0';
+  const char *parts[2] = {c1 + 1, c2 + 1};
+  size_t lens[2] = {(size_t)(c2 - c1 - 1), (size_t)(c3 - c2 - 1)};
+  double *dst[2] = {&ax->a, &ax->b};
+  for (int i = 0; i < 2; i++) {
+    if (lens[i] == 0 || lens[i] >= sizeof buf) goto bad;
+    memcpy(buf, parts[i], lens[i]);
+    buf[lens[i]] = '\0';
+    errno = 0;
+    *dst[i] = strtod(buf, &end);
+    if (*end || errno == ERANGE || !isfinite(*dst[i])) goto bad;
+  }
+  errno = 0;
+  long n = strtol(c3 + 1, &end, 10);
+  if (end == c3 + 1 || *end || errno == ERANGE || n < 1 || n > 100000) goto bad;
+  ax->n = (int)n;
+  if (ax->a == ax->b) {
+    cli_error("basin: %s %s: the range is empty", what, text);
+    return -1;
+  }
+  return 0;
+bad:
+  cli_error("basin: %s %s: expected VAR:A:B:N with finite A != B and an integer 1 <= N <= 100000",
+            what, text);
+  return -1;
+}
+
+/* index of a state name among the section's independent variables */
+static int find_indep(const mbd_model *m, const char *name)
+{
+  int st = mbd_model_find_state(m, name);
+  if (st < 0) return -1;
+  for (int i = 0; i < m->section.n_indep; i++)
+    if (m->section.indep[i] == st) return i;
+  return -1;
+}
+
+static void indep_list(const mbd_model *m, char *buf, size_t size)
+{
+  char nb[160];
+  size_t len = 0;
+  buf[0] = '\0';
+  for (int i = 0; i < m->section.n_indep && len < size; i++)
+    len += (size_t)snprintf(buf + len, size - len, "%s%s", i ? ", " : "",
+                            mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+}
+
+typedef struct bar {
+  int tty, shown;
+} bar;
+
+static int show(void *ctx, long done, long total)
+{
+  bar *b = ctx;
+  if (!b->tty) return 0;
+  int w = 40, k = (int)(done * w / total), pct = (int)(done * 100 / total);
+  if (pct == b->shown && done != total) return 0;
+  b->shown = pct;
+  fprintf(stderr, "\r[%.*s%*s] %ld/%ld cells", k, "########################################", w - k, "",
+          done, total);
+  if (done == total) fputc('\n', stderr);
+  fflush(stderr);
+  return 0;
+}
+
+static const char header[] = "ix,iy,x,y,class,fail,steps";
+
+static void write_csv(FILE *f, const mbd_model *m, const mbd_basin_spec *s, const mbd_basin_cell *c)
+{
+  char lab[160];
+  fprintf(f, "%s\n", header);
+  for (int j = 0; j < s->ny; j++)
+    for (int i = 0; i < s->nx; i++) {
+      const mbd_basin_cell *q = &c[(size_t)j * s->nx + i];
+      fprintf(f, "%d,%d,%.12g,%.12g,%s,%s,%d\n", i, j, mbd_basin_x(s, i), mbd_basin_y(s, j),
+              mbd_basin_class_name(q->cls), mbd_basin_fail_label(m, q, lab, sizeof lab), q->steps);
+    }
+}
+
+/* Read a (partial) CSV of the same grid into cells.  1: no such file. */
+static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *s,
+                    mbd_basin_cell *cells, long *kept)
+{
+  FILE *f = fopen(path, "r");
+  char line[1024], xs[64], ys[64];
+  long lineno = 0, rows = 0;
+  unsigned char *seen;
+  mbd_err err;
+  *kept = 0;
+  if (!f) {
+    if (errno == ENOENT) return 1;
+    cli_error("basin: --resume: %s: %s", path, strerror(errno));
+    return -1;
+  }
+  seen = calloc((size_t)s->nx * s->ny, 1);
+  if (!seen) {
+    fclose(f);
+    cli_error("out of memory");
+    return -1;
+  }
+  while (fgets(line, sizeof line, f)) {
+    size_t n = strlen(line);
+    lineno++;
+    if (n == 0 || line[n - 1] != '\n') {
+      cli_error("basin: --resume: %s:%ld: line too long or not terminated", path, lineno);
+      goto bad;
+    }
+    line[--n] = '\0';
+    if (lineno == 1) {
+      if (strcmp(line, header) != 0) {
+        cli_error("basin: --resume: %s: not a basin CSV (header '%s')", path, line);
+        goto bad;
+      }
+      continue;
+    }
+    char *fld[8];
+    int nf = 0;
+    for (char *p = line;; p++) {
+      if (nf == 8) break;
+      fld[nf++] = p;
+      p = strchr(p, ',');
+      if (!p) break;
+      *p = '\0';
+    }
+    if (nf != 7) {
+      cli_error("basin: --resume: %s:%ld: expected 7 fields", path, lineno);
+      goto bad;
+    }
+    char *end;
+    long ix = strtol(fld[0], &end, 10);
+    if (*end || end == fld[0]) ix = -1;
+    long iy = strtol(fld[1], &end, 10);
+    if (*end || end == fld[1]) iy = -1;
+    long st = strtol(fld[6], &end, 10);
+    if (*end || end == fld[6] || st < 0 || st > 1000000) st = -1;
+    if (ix < 0 || ix >= s->nx || iy < 0 || iy >= s->ny || st < 0) {
+      cli_error("basin: --resume: %s:%ld: cell (%s, %s) is not on the %d x %d grid", path, lineno,
+                fld[0], fld[1], s->nx, s->ny);
+      goto bad;
+    }
+    snprintf(xs, sizeof xs, "%.12g", mbd_basin_x(s, (int)ix));
+    snprintf(ys, sizeof ys, "%.12g", mbd_basin_y(s, (int)iy));
+    if (strcmp(xs, fld[2]) != 0 || strcmp(ys, fld[3]) != 0) {
+      cli_error("basin: --resume: %s:%ld: cell (%ld, %ld) is at (%s, %s), this grid has it at (%s, %s): "
+                "not the same --x/--y", path, lineno, ix, iy, fld[2], fld[3], xs, ys);
+      goto bad;
+    }
+    size_t k = (size_t)iy * s->nx + (size_t)ix;
+    if (seen[k]) {
+      cli_error("basin: --resume: %s:%ld: cell (%ld, %ld) appears twice", path, lineno, ix, iy);
+      goto bad;
+    }
+    seen[k] = 1;
+    if (mbd_basin_cell_parse(m, fld[4], fld[5], (int)st, &cells[k], &err) != MBD_OK) {
+      cli_error("basin: --resume: %s:%ld: %s", path, lineno, err.msg);
+      goto bad;
+    }
+    if (cells[k].cls != MBD_BASIN_NOT_COMPUTED) (*kept)++;
+    rows++;
+  }
+  if (ferror(f) || lineno == 0) {
+    cli_error("basin: --resume: %s: %s", path, lineno == 0 ? "empty file" : "read error");
+    goto bad;
+  }
+  fclose(f);
+  free(seen);
+  (void)rows;
+  return 0;
+bad:
+  fclose(f);
+  free(seen);
+  return -1;
+}
+
+int cmd_basin(int argc, char **argv)
+{
+  cli_opts o;
+  mbd_model *m = NULL;
+  mbd_gait *g = NULL;
+  mbd_basin_cell *cells = NULL;
+  mbd_basin_spec s;
+  mbd_fp_result fp;
+  mbd_err err;
+  axis ax = {0}, ay = {0};
+  const char *out = "basin.csv";
+  int have_x = 0, have_y = 0, resume = 0, rc = 1, nv;
+  double v[MBD_GAIT_MAX_NV];
+  char nb[160], list[512];
+  char **rest = calloc((size_t)argc + 1, sizeof *rest);
+  int nrest = 0;
+
+  if (!rest) {
+    cli_error("out of memory");
+    return 1;
+  }
+  mbd_basin_spec_default(&s);
+  /* the basin's own options; the rest go to cli_parse */
+  for (int i = 0; i < argc; i++) {
+    const char *a = argv[i], *val = NULL;
+    static const char *const own[] = {"x", "y", "steps", "tol", "out", "threads", "resume", "plot"};
+    int which = -1;
+    size_t len = 0;
+    if (strncmp(a, "--", 2) == 0) {
+      const char *eq = strchr(a + 2, '=');
+      len = eq ? (size_t)(eq - a - 2) : strlen(a + 2);
+      for (int w = 0; w < (int)(sizeof own / sizeof own[0]); w++)
+        if (strlen(own[w]) == len && strncmp(a + 2, own[w], len) == 0) which = w;
+      if (which >= 0 && which != 6) {
+        if (eq) val = eq + 1;
+        else if (i + 1 < argc) val = argv[++i];
+        else {
+          cli_error("basin: option '--%s' needs a value", own[which]);
+          rc = 2;
+          goto done;
+        }
+      }
+    }
+    char *end;
+    switch (which) {
+    case -1:
+      rest[nrest++] = argv[i];
+      break;
+    case 0:
+    case 1:
+      if (parse_axis(val, which == 0 ? &ax : &ay, which == 0 ? "--x" : "--y")) {
+        rc = 2;
+        goto done;
+      }
+      if (which == 0) have_x = 1;
+      else have_y = 1;
+      break;
+    case 2: {
+      errno = 0;
+      long n = strtol(val, &end, 10);
+      if (end == val || *end || errno == ERANGE || n < 0 || n > 100000) {
+        cli_error("basin: --steps %s: expected an integer in [0, 100000]", val);
+        rc = 2;
+        goto done;
+      }
+      s.steps = (int)n;
+      break;
+    }
+    case 3:
+      errno = 0;
+      s.tol = strtod(val, &end);
+      if (end == val || *end || errno == ERANGE || !(s.tol > 0.0) || !isfinite(s.tol) || s.tol > 1.0) {
+        cli_error("basin: --tol %s: expected 0 < tol <= 1", val);
+        rc = 2;
+        goto done;
+      }
+      break;
+    case 4:
+      out = val;
+      break;
+    case 5: {
+      errno = 0;
+      long n = strtol(val, &end, 10);
+      if (end == val || *end || errno == ERANGE || n < 1 || n > 1024) {
+        cli_error("basin: --threads %s: expected an integer in [1, 1024]", val);
+        rc = 2;
+        goto done;
+      }
+      s.threads = (int)n;
+      break;
+    }
+    case 6:
+      if (a[2 + len] == '=') {
+        cli_error("basin: --resume takes no value");
+        rc = 2;
+        goto done;
+      }
+      resume = 1;
+      break;
+    case 7:
+      /* TODO(issue 7): render the basin image through the plotting layer */
+      cli_error("basin: --plot is not available yet (issue 7's plotting layer); plot the CSV");
+      rc = 2;
+      goto done;
+    }
+  }
+  if (cli_parse(nrest, rest, "basin", "set method dt guess jacobian map-steps max-iter", &o)) {
+    rc = 2;
+    goto done;
+  }
+  if (!have_x || !have_y) {
+    cli_error("basin: --x VAR:A:B:NX and --y VAR:C:D:NY are required");
+    rc = 2;
+    goto done;
+  }
+  if ((double)ax.n * (double)ay.n > 1e8) {
+    cli_error("basin: %d x %d cells is too many", ax.n, ay.n);
+    rc = 2;
+    goto done;
+  }
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;   /* a second SIGINT kills */
+  sigaction(SIGINT, &sa, NULL);
+
+  if (!(m = cli_load(&o))) goto done;
+  if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  nv = mbd_gait_nv(g);
+  indep_list(m, list, sizeof list);
+  s.ix = find_indep(m, ax.name);
+  s.iy = find_indep(m, ay.name);
+  if (s.ix < 0 || s.iy < 0) {
+    cli_error("basin: '%s' is not an independent variable of the section of %s (%s)",
+              s.ix < 0 ? ax.name : ay.name, m->file, list);
+    rc = 2;
+    goto done;
+  }
+  if (s.ix == s.iy) {
+    cli_error("basin: --x and --y are the same variable '%s'", ax.name);
+    rc = 2;
+    goto done;
+  }
+  s.x0 = ax.a;
+  s.x1 = ax.b;
+  s.nx = ax.n;
+  s.y0 = ay.a;
+  s.y1 = ay.b;
+  s.ny = ay.n;
+
+  /* v*: Newton from --guess, the model's guess or its initial state */
+  if (o.have_vec) {
+    if (cli_parse_vec(o.vec, nv, v, "--guess")) {
+      rc = 2;
+      goto done;
+    }
+  } else if (m->section.has_guess) {
+    memcpy(v, m->section.guess, (size_t)nv * sizeof(double));
+  } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  if (mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &err) != MBD_OK || !fp.converged) {
+    cli_error("basin: no fixed point: %s", err.msg);
+    goto done;
+  }
+  printf("fixed point v* (%d Newton iterations, %s):\n", fp.iterations, fp.stable ? "stable" : "unstable");
+  for (int i = 0; i < nv; i++)
+    printf("  %-10s = %15.10f\n", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb), v[i]);
+
+  cells = calloc((size_t)s.nx * s.ny, sizeof *cells);
+  if (!cells) {
+    cli_error("out of memory");
+    goto done;
+  }
+  if (resume) {
+    long kept;
+    int r = read_csv(out, m, &s, cells, &kept);
+    if (r < 0) goto done;
+    if (r == 1) fprintf(stderr, "mbd-run: basin: --resume: %s does not exist yet: computing every cell\n", out);
+    else printf("resuming %s: %ld of %ld cells kept\n", out, kept, (long)s.nx * s.ny);
+  }
+
+  bar b = {isatty(2), -1};
+  long ndone = 0;
+  if (mbd_basin(m, &o.gait, mbd_gait_data(g)->p, v, &s, cells, show, &b, &interrupted, &ndone,
+                &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  if (b.tty && interrupted) fputc('\n', stderr);
+
+  cli_file cf;
+  if (cli_file_open(&cf, out)) goto done;
+  write_csv(cf.f, m, &s, cells);
+  if (cli_file_commit(&cf)) goto done;
+
+  long count[6] = {0};
+  for (long k = 0; k < (long)s.nx * s.ny; k++)
+    if (cells[k].cls >= 0 && cells[k].cls < 6) count[cells[k].cls]++;
+  printf("%d x %d cells (%s x %s), at most %d maps, tol %g:\n", s.nx, s.ny, ax.name, ay.name, s.steps, s.tol);
+  for (int c = MBD_BASIN_CONVERGED; c <= MBD_BASIN_ERROR; c++)
+    printf("  %-12s %ld\n", mbd_basin_class_name(c), count[c]);
+  if (count[0]) printf("  %-12s %ld\n", mbd_basin_class_name(MBD_BASIN_NOT_COMPUTED), count[0]);
+  printf("written to %s\n", out);
+  if (interrupted) {
+    fprintf(stderr, "mbd-run: basin: interrupted: %ld of %ld cells computed; rerun with --resume to finish\n",
+            ndone, (long)s.nx * s.ny);
+    rc = 130;
+    goto done;
+  }
+  rc = 0;
+done:
+  free(rest);
+  free(cells);
+  mbd_gait_free(g);
+  mbd_model_free(m);
+  return rc;
+}

@@ -1,0 +1,430 @@
+/* mbd-run/cmd_plot.c — `mbd-run plot`: the panels of the paper's Figure 4
+ * (wse_fig.m) for any model: coordinates, rates, hip position, contact
+ * forces, clearance (gaps) and energy against time, heel strikes marked.
+ * Also the trajectory recorder shared with `mbd-run animate`. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "mbd-run/cli.h"
+#include "mbd-run/plot.h"
+#include "mbd-run/progress.h"
+
+/* ---- options ---- */
+
+int plot_cli_extract(int argc, char **argv, const char *cmd, plot_cli *pc)
+{
+  int k = 0;
+  memset(pc, 0, sizeof *pc);
+  for (int i = 0; i < argc; i++) {
+    const char *a = argv[i];
+    const char *names[2] = {"--format", "--slope-param"};
+    const char **dst[2] = {&pc->format, &pc->slope_param};
+    int hit = 0;
+    if (strcmp(a, "--fixedpoint") == 0) {
+      pc->fixedpoint = 1;
+      continue;
+    }
+    for (int j = 0; j < 2; j++) {
+      size_t n = strlen(names[j]);
+      if (strncmp(a, names[j], n) == 0 && (a[n] == '\0' || a[n] == '=')) {
+        if (a[n] == '=') *dst[j] = a + n + 1;
+        else if (i + 1 < argc) *dst[j] = argv[++i];
+        else {
+          cli_error("%s: option '%s' needs a value", cmd, names[j]);
+          return -1;
+        }
+        hit = 1;
+      }
+    }
+    if (!hit) argv[k++] = argv[i];
+  }
+  argv[k] = NULL;
+  return k;
+}
+
+int plot_joint_types(const char *path, const mbd_model *m, int *slide, char *slope, size_t slope_size)
+{
+  mbd_err err;
+  mbd_spec *s = mbd_xml_load(path, &err);
+  for (int i = 0; i < m->nq; i++) slide[i] = 0;
+  if (slope && slope_size) slope[0] = '\0';
+  if (!s) return -1;
+  for (size_t b = 0; b < s->n_bodies; b++)
+    for (size_t j = 0; j < s->bodies[b].n_joints; j++) {
+      int iq = mbd_model_find_q(m, s->bodies[b].joints[j].name);
+      if (iq >= 0) slide[iq] = s->bodies[b].joints[j].type == MBD_JOINT_SLIDE;
+    }
+  if (slope && slope_size && s->slope) {
+    /* the slope is a parameter's name (possibly padded with blanks) */
+    const char *p = s->slope;
+    while (*p == ' ') p++;
+    size_t n = strcspn(p, " ");
+    if (n < slope_size) {
+      memcpy(slope, p, n);
+      slope[n] = '\0';
+      if (p[n + strspn(p + n, " ")] != '\0' || mbd_model_find_p(m, slope) < 0) slope[0] = '\0';
+    }
+  }
+  mbd_spec_free(s);
+  return 0;
+}
+
+/* ---- the recorder ---- */
+
+static int record(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_event *ev)
+{
+  plot_trace *tr = ctx;
+  if (ev && ev->kind == MBD_EV_IMPACT && ev->phase == 1) {
+    if (tr->nev == tr->capev) {
+      int cap = tr->capev ? 2 * tr->capev : 32;
+      plot_event *n = realloc(tr->ev, (size_t)cap * sizeof *n);
+      if (!n) {
+        tr->oom = 1;
+        return 1;
+      }
+      tr->ev = n;
+      tr->capev = cap;
+    }
+    tr->ev[tr->nev].t = ev->t;
+    tr->ev[tr->nev].contact = ev->contact;
+    tr->ev[tr->nev].is_step = ev->is_step;
+    tr->nev++;
+    if (ev->is_step) {
+      tr->steps_done++;
+      if (tr->progress) cli_progress_update(tr->progress, tr->steps_done);
+    }
+  }
+  if (tr->n == tr->cap) {
+    int cap = tr->cap ? 2 * tr->cap : 4096;
+    double *n = realloc(tr->rows, (size_t)cap * (size_t)tr->ncol * sizeof *n);
+    if (!n) {
+      tr->oom = 1;
+      return 1;
+    }
+    tr->rows = n;
+    tr->cap = cap;
+  }
+  double *r = tr->rows + (size_t)tr->n * (size_t)tr->ncol;
+  mbd_data *s = tr->scratch;
+  mbd_data_copy_state(m, s, d);
+  mbd_positions(m, s);
+  mbd_aux(m, s);
+  r[0] = d->t;
+  for (int i = 0; i < m->nq; i++) {
+    r[tr->col_q + i] = d->q[i];
+    r[tr->col_qd + i] = d->qd[i];
+  }
+  for (int c = 0; c < m->nc; c++) {
+    for (int k = 0; k < m->contacts[c].ncomp; k++)
+      r[tr->col_f + m->contacts[c].comp0 + k] = d->active[c] ? d->lambda[m->contacts[c].comp0 + k] : NAN;
+    r[tr->col_gap + c] = s->pos[m->contacts[c].comp0];
+    r[tr->col_act + c] = d->active[c];
+  }
+  r[tr->col_ke] = s->aux[m->aux.kinetic];
+  r[tr->col_pe] = s->aux[m->aux.potential];
+  mbd_tape_eval(m->tape_draw, s->in, r + tr->col_draw, tr->draw_work);
+  tr->n++;
+  return 0;
+}
+
+void plot_trace_free(plot_trace *tr)
+{
+  free(tr->rows);
+  free(tr->ev);
+  free(tr->draw_work);
+  mbd_data_free(tr->scratch);
+  memset(tr, 0, sizeof *tr);
+}
+
+int plot_trace_run(const cli_opts *o, const plot_cli *pc, mbd_model *m, plot_trace *tr,
+                   mbd_sim_result *res, const char *label)
+{
+  mbd_err err;
+  mbd_data *d = NULL;
+  mbd_sim *sim = NULL;
+  mbd_gait *g = NULL;
+  cli_progress prog;
+  int rc = 1;
+  memset(tr, 0, sizeof *tr);
+  tr->m = m;
+  tr->col_q = 1;
+  tr->col_qd = tr->col_q + m->nq;
+  tr->col_f = tr->col_qd + m->nq;
+  tr->col_gap = tr->col_f + m->ncomp;
+  tr->col_ke = tr->col_gap + m->nc;
+  tr->col_pe = tr->col_ke + 1;
+  tr->col_draw = tr->col_pe + 1;
+  tr->col_act = tr->col_draw + m->n_draw;
+  tr->ncol = tr->col_act + m->nc;
+  tr->steps_goal = o->steps;
+  /* the draw tape's own work array (mbd_data's work is sized for the
+   * dynamics, position, auxiliary and initial tapes) */
+  size_t ws = mbd_tape_work_size(m->tape_draw);
+  tr->draw_work = calloc(ws ? ws : 1, sizeof(double));
+  if (!tr->draw_work) {
+    cli_error("out of memory");
+    return 1;
+  }
+  if (!(d = mbd_data_alloc(m, &err)) || !(tr->scratch = mbd_data_alloc(m, &err)) ||
+      !(sim = mbd_sim_alloc(m, &o->gait.sim, &err))) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  if (pc->fixedpoint) {
+    double v[MBD_GAIT_MAX_NV];
+    mbd_fp_result fr;
+    if (!m->section.present) {
+      cli_error("%s: --fixedpoint needs a model with a <section>", m->file);
+      goto done;
+    }
+    if (!(g = mbd_gait_alloc(m, &o->gait, &err))) {
+      cli_error("%s", err.msg);
+      goto done;
+    }
+    int nv = mbd_gait_nv(g);
+    if (o->have_vec) {
+      if (cli_parse_vec(o->vec, nv, v, "--guess")) goto done;
+    } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
+      cli_error("%s", err.msg);
+      goto done;
+    }
+    if (mbd_gait_fixedpoint(g, v, &fr, NULL, NULL, &err) != MBD_OK) {
+      cli_error("%s", err.msg);
+      goto done;
+    }
+    if (!fr.converged) {
+      cli_error("%s: Newton-Raphson did not converge (|S(v)-v| = %.3e)", m->file, fr.residual);
+      goto done;
+    }
+    if (mbd_section_state(m, d, nv, m->section.indep, v, &err) != MBD_OK) {
+      cli_error("%s", err.msg);
+      goto done;
+    }
+  } else if (mbd_initial_state(m, d, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  cli_progress_init(&prog, label, o->steps > 0 ? o->steps : 1);
+  tr->progress = &prog;
+  mbd_sim_set_observer(sim, record, tr);
+  int src = mbd_sim_run(sim, d, o->steps, o->tmax > 0 ? o->tmax : INFINITY, res, &err);
+  cli_progress_done(&prog);
+  tr->progress = NULL;
+  if (src != MBD_OK) {
+    cli_error("%s", err.msg);
+    goto done;
+  }
+  if (tr->oom) {
+    cli_error("out of memory recording the trajectory");
+    goto done;
+  }
+  rc = 0;
+done:
+  mbd_gait_free(g);
+  mbd_sim_free(sim);
+  mbd_data_free(d);
+  return rc;
+}
+
+/* ---- the panels ---- */
+
+typedef struct panels {
+  const mbd_model *m;
+  const plot_trace *tr;
+  const double *rows;      /* the rows drawn (decimated) */
+  int n;
+  const int *slide;
+} panels;
+
+enum { P_ANGLES = 0, P_RATES, P_HIP, P_FORCES, P_GAPS, P_ENERGY, P_N };
+static const char *panel_file[P_N] = {"angles", "velocities", "hip", "forces", "clearance", "energy"};
+
+static void mark_impacts(plot_axes *a, const plot_trace *tr)
+{
+  plot_style s = plot_style_dashed(7);
+  s.width = 0.9;
+  plot_style k = s;
+  k.dash = PLOT_DOTTED;
+  k.r = 0.55, k.g = 0.35, k.b = 0.1;
+  for (int i = 0; i < tr->nev; i++) {
+    if (tr->ev[i].is_step) plot_vline(a, tr->ev[i].t, s, "heel strike");
+    else plot_vline(a, tr->ev[i].t, k, "impact (stop)");
+  }
+}
+
+static void panel(plot_doc *doc, const panels *P, int which, double x, double y, double w, double h)
+{
+  const mbd_model *m = P->m;
+  const plot_trace *tr = P->tr;
+  const double *R = P->rows, *T = R;
+  int nc = tr->ncol, n = P->n;
+  plot_axes a;
+  char lab[96];
+  static const char *titles[P_N] = {"Coordinates (angles)", "Angular velocities", "Hip position",
+                                    "Contact forces", "Clearance (normal gaps)", "Energy"};
+  static const char *ylabels[P_N] = {"angle [rad]", "angular velocity [rad/s]", "position [m]",
+                                     "force [N]", "gap [m]", "energy [J]"};
+  plot_axes_init(&a, doc, x, y, w, h, titles[which], "t [s]", ylabels[which]);
+  /* ranges */
+  for (int i = 0; i < m->nq; i++) {
+    if (which == P_ANGLES && !P->slide[i]) plot_axes_extend(&a, T, nc, R + tr->col_q + i, nc, n);
+    if (which == P_RATES && !P->slide[i]) plot_axes_extend(&a, T, nc, R + tr->col_qd + i, nc, n);
+    if (which == P_HIP && P->slide[i]) plot_axes_extend(&a, T, nc, R + tr->col_q + i, nc, n);
+  }
+  if (which == P_FORCES) {
+    for (int k = 0; k < m->ncomp; k++) plot_axes_extend(&a, T, nc, R + tr->col_f + k, nc, n);
+    plot_axes_extend_xy(&a, NAN, 0.0);
+  }
+  if (which == P_GAPS) {
+    for (int c = 0; c < m->nc; c++) plot_axes_extend(&a, T, nc, R + tr->col_gap + c, nc, n);
+    plot_axes_extend_xy(&a, NAN, 0.0);
+  }
+  if (which == P_ENERGY) {
+    plot_axes_extend(&a, T, nc, R + tr->col_ke, nc, n);
+    plot_axes_extend(&a, T, nc, R + tr->col_pe, nc, n);
+    for (int i = 0; i < n; i++)
+      plot_axes_extend_xy(&a, NAN, R[(size_t)i * nc + tr->col_ke] + R[(size_t)i * nc + tr->col_pe]);
+    plot_axes_extend_xy(&a, NAN, 0.0);
+  }
+  if (n > 0) plot_axes_set_x(&a, T[0], T[(size_t)(n - 1) * nc] > T[0] ? T[(size_t)(n - 1) * nc] : T[0] + 1);
+  plot_axes_begin(&a);
+  mark_impacts(&a, tr);
+  int col = 0;
+  if (which == P_ANGLES || which == P_RATES || which == P_HIP) {
+    for (int i = 0; i < m->nq; i++) {
+      int want = which == P_HIP ? P->slide[i] : !P->slide[i];
+      if (!want) continue;
+      snprintf(lab, sizeof lab, "%s%s", m->q_names[i], which == P_RATES ? "'" : "");
+      plot_line(&a, T, nc, R + (which == P_RATES ? tr->col_qd : tr->col_q) + i, nc, n, plot_style_color(col++), lab);
+    }
+  } else if (which == P_FORCES) {
+    plot_style z = plot_style_color(7);
+    z.width = 0.6;
+    plot_hline(&a, 0, z, NULL);
+    for (int c = 0; c < m->nc; c++) {
+      const mbd_contact *ct = &m->contacts[c];
+      snprintf(lab, sizeof lab, "%s normal", ct->name);
+      plot_line(&a, T, nc, R + tr->col_f + ct->comp0, nc, n, plot_style_color(c), lab);
+      if (ct->ncomp > 1) {
+        snprintf(lab, sizeof lab, "%s tangential", ct->name);
+        plot_line(&a, T, nc, R + tr->col_f + ct->comp0 + 1, nc, n, plot_style_dashed(c), lab);
+      }
+    }
+  } else if (which == P_GAPS) {
+    plot_style z = plot_style_color(7);
+    z.width = 0.6;
+    plot_hline(&a, 0, z, NULL);
+    for (int c = 0; c < m->nc; c++)
+      plot_line(&a, T, nc, R + tr->col_gap + c, nc, n, plot_style_color(c), m->contacts[c].name);
+  } else if (which == P_ENERGY) {
+    double *tot = malloc((size_t)(n > 0 ? n : 1) * sizeof *tot);
+    plot_line(&a, T, nc, R + tr->col_ke, nc, n, plot_style_color(0), "kinetic");
+    plot_line(&a, T, nc, R + tr->col_pe, nc, n, plot_style_color(1), "potential");
+    if (tot) {
+      for (int i = 0; i < n; i++) tot[i] = R[(size_t)i * nc + tr->col_ke] + R[(size_t)i * nc + tr->col_pe];
+      plot_line(&a, T, nc, tot, 1, n, plot_style_color(2), "total");
+      free(tot);
+    }
+  }
+  plot_axes_end(&a);
+}
+
+/* keep at most ~max rows, always the rows at events (before and after) and
+ * the last one */
+static double *decimate(const plot_trace *tr, int max, int *nout)
+{
+  int nc = tr->ncol, k = tr->n > max ? (tr->n + max - 1) / max : 1, n = 0;
+  double *out = malloc((size_t)(tr->n > 0 ? tr->n : 1) * (size_t)nc * sizeof *out);
+  if (!out) return NULL;
+  for (int i = 0; i < tr->n; i++) {
+    const double *r = tr->rows + (size_t)i * nc;
+    int keep = (i % k) == 0 || i == tr->n - 1;
+    if (!keep && i + 1 < tr->n && tr->rows[(size_t)(i + 1) * nc] == r[0]) keep = 1;
+    if (!keep && i > 0 && tr->rows[(size_t)(i - 1) * nc] == r[0]) keep = 1;
+    if (keep) memcpy(out + (size_t)n++ * nc, r, (size_t)nc * sizeof *out);
+  }
+  *nout = n;
+  return out;
+}
+
+static int ensure_dir(const char *dir)
+{
+  struct stat st;
+  if (stat(dir, &st) == 0) {
+    if (S_ISDIR(st.st_mode)) return 0;
+    cli_error("plot: --out %s: not a directory", dir);
+    return -1;
+  }
+  if (mkdir(dir, 0777) != 0) {
+    cli_error("plot: --out %s: cannot create the directory: %s", dir, strerror(errno));
+    return -1;
+  }
+  return 0;
+}
+
+int cmd_plot(int argc, char **argv)
+{
+  cli_opts o;
+  plot_cli pc;
+  plot_format fmt = PLOT_SVG;
+  mbd_model *m = NULL;
+  plot_trace tr = {0};
+  mbd_sim_result res;
+  double *rows = NULL;
+  int *slide = NULL, rc = 1;
+  char path[4096], title[256];
+  argc = plot_cli_extract(argc, argv, "plot", &pc);
+  if (argc < 0) return 2;
+  if (pc.slope_param) {
+    cli_error("plot: unknown option '--slope-param' (see mbd-run --help)");
+    return 2;
+  }
+  if (pc.format && plot_format_parse(pc.format, &fmt)) {
+    cli_error("plot: --format %s: expected svg, png or pdf", pc.format);
+    return 2;
+  }
+  if (cli_parse(argc, argv, "plot", "set method dt tol steps tmax out guess jacobian map-steps max-iter", &o))
+    return 2;
+  if (o.steps < 0) o.steps = 4;
+  const char *dir = o.out ? o.out : ".";
+  if (!(m = cli_load(&o))) return 1;
+  if (!(slide = calloc((size_t)m->nq + 1, sizeof *slide))) goto done;
+  plot_joint_types(cli_model_path(&o), m, slide, NULL, 0);
+  if (plot_trace_run(&o, &pc, m, &tr, &res, "plot: simulating")) goto done;
+  int n = 0;
+  if (!(rows = decimate(&tr, 400, &n))) {
+    cli_error("out of memory");
+    goto done;
+  }
+  if (ensure_dir(dir)) goto done;
+  panels P = {m, &tr, rows, n, slide};
+  const double pw = 560, ph = 300;
+  /* one file per panel, then all six in one page (the paper's Figure 4) */
+  for (int p = 0; p <= P_N; p++) {
+    snprintf(path, sizeof path, "%s/%s.%s", dir, p < P_N ? panel_file[p] : "walk", plot_format_ext(fmt));
+    plot_doc *doc = p < P_N ? plot_doc_open(path, fmt, pw, ph) : plot_doc_open(path, fmt, 2 * pw, 3 * ph);
+    if (!doc) goto done;
+    snprintf(title, sizeof title, "%s: %s", m->name, p < P_N ? panel_file[p] : "walking cycle");
+    plot_doc_title(doc, title);
+    if (p < P_N) panel(doc, &P, p, 0, 0, pw, ph);
+    else
+      for (int q = 0; q < P_N; q++) panel(doc, &P, q, (q % 2) * pw, (q / 2) * ph, pw, ph);
+    if (plot_doc_close(doc, 1)) goto done;
+    printf("%s\n", path);
+  }
+  const char *outcome = mbd_outcome_name(res.outcome);
+  if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
+  printf("%s: %s at t = %.6f s after %d steps (%d samples)\n", m->name, outcome,
+          res.t, res.steps, tr.n);
+  rc = 0;
+done:
+  free(rows);
+  free(slide);
+  plot_trace_free(&tr);
+  mbd_model_free(m);
+  return rc;
+}

@@ -1,0 +1,81 @@
+#!/bin/sh
+# tests/cli/animate.sh — `mbd-run animate`: one self-contained HTML file
+# that plays offline; then headless Chromium loads it (no JS errors, a
+# non-blank picture that changes with time #t=...).  Without Chromium (and
+# not root to install it) the browser checks are skipped.
+run="$MBD_BUILDDIR/mbd-run/mbd-run"
+models="$MBD_SRCDIR/models"
+tmp=$(mktemp -d) || exit 1
+trap 'rm -rf "$tmp"' EXIT
+n=0
+ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+skip() { n=$((n + 1)); echo "ok $n # SKIP $1"; }
+size() { wc -c <"$1" | tr -d ' '; }
+
+html="$tmp/walk.html"
+"$run" animate "$models/compass.xml" --steps 4 --out "$html" >"$tmp/out" 2>"$tmp/err"
+ok $? "animate exits 0"
+[ -s "$html" ] && [ "$(ls "$tmp")" = "$(printf 'err\nout\nwalk.html')" ]; ok $? "exactly one HTML file is written (no temporary files left)"
+! grep -qi 'https\?://' "$html"; ok $? "no http(s):// references in the page"
+! grep -qiE '<(script|img|link|iframe)[^>]* (src|href)=' "$html"; ok $? "no external scripts, images or style sheets"
+grep -q '<canvas' "$html" && grep -q '^var FRAMES = \[' "$html"; ok $? "a canvas and the frames as a JSON array"
+nf=$(grep -c '^\[[0-9.]*,[0-9]*,' "$html")
+# 4 steps of about 0.45 s at 60 frames per simulated second
+[ "$nf" -ge 100 ] && [ "$nf" -le 115 ]; ok $? "about 60 frames per simulated second ($nf frames for 1.8 s)"
+grep -q '"name": "foot1"' "$html" && grep -q '"name": "leg2"' "$html"; ok $? "the model's geometry (bodies, contacts) is embedded"
+grep -q 'id="play"' "$html" && grep -q 'id="speed"' "$html" && grep -q 'id="slider"' "$html"
+ok $? "play/pause, speed selector and time slider"
+grep -q "frames written to $html" "$tmp/out"; ok $? "animate reports the file"
+"$run" animate "$models/goswami.xml" --steps 2 --out "$tmp/g.html" >/dev/null 2>&1 && grep -q '"masses": \[{"body"' "$tmp/g.html"
+ok $? "animate goswami.xml: the point masses are embedded"
+rm -f "$tmp/g.html"
+"$run" animate "$models/compass.xml" --slope-param nosuch --out "$tmp/x.html" >/dev/null 2>&1
+[ $? = 2 ] && [ ! -e "$tmp/x.html" ]; ok $? "--slope-param with an unknown parameter is a usage error"
+"$run" animate "$models/compass.xml" --format svg --out "$tmp/x.html" >/dev/null 2>&1
+[ $? = 2 ]; ok $? "animate --format is a usage error"
+
+# ---- the browser ----
+chromium=""
+for c in /usr/bin/chromium /usr/bin/chromium-browser; do [ -x "$c" ] && chromium=$c && break; done
+if [ -z "$chromium" ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+  echo "# installing chromium (apt-get install -y chromium) ..."
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >"$tmp/apt.log" 2>&1 ||
+    { DEBIAN_FRONTEND=noninteractive apt-get update -qq >>"$tmp/apt.log" 2>&1 &&
+      DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >>"$tmp/apt.log" 2>&1; }
+  [ -x /usr/bin/chromium ] && chromium=/usr/bin/chromium
+fi
+if [ -z "$chromium" ]; then
+  for i in 1 2 3 4 5; do skip "chromium not available"; done
+  echo "1..$n"
+  exit 0
+fi
+
+browse() {   # browse URL OUTPUT-ARGS...
+  url=$1
+  shift
+  prof=$(mktemp -d "$tmp/prof.XXXXXX")
+  HOME="$prof" timeout 120 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+    --disable-background-networking --disable-component-update --disable-sync \
+    --user-data-dir="$prof" --window-size=800,600 --virtual-time-budget=1500 "$@" "$url" 2>>"$tmp/chromium.log"
+  r=$?
+  rm -rf "$prof"
+  return $r
+}
+
+browse "file://$html#t=0.5" --dump-dom >"$tmp/dom.html"
+grep -q 'id="status" data-state="ready"' "$tmp/dom.html" && ! grep -q '<title>JS-ERROR' "$tmp/dom.html"
+ok $? "the page loads without JavaScript errors (status: $(sed -n 's/.*id="status"[^>]*>\([^<]*\)<.*/\1/p' "$tmp/dom.html"))"
+
+# a blank page for comparison
+printf '<!DOCTYPE html><html><body></body></html>\n' >"$tmp/blank.html"
+browse "file://$tmp/blank.html" --screenshot="$tmp/blank.png" >/dev/null
+browse "file://$html#t=0.2" --screenshot="$tmp/a.png" >/dev/null
+browse "file://$html#t=1.0" --screenshot="$tmp/b.png" >/dev/null
+[ -s "$tmp/a.png" ] && [ -s "$tmp/b.png" ]; ok $? "screenshots at t = 0.2 s and t = 1.0 s are taken"
+sb=$(size "$tmp/blank.png" 2>/dev/null || echo 0)
+sa=$(size "$tmp/a.png" 2>/dev/null || echo 0)
+[ "$sb" -gt 0 ] && [ "$sa" -gt $((4 * sb)) ]; ok $? "the walker's picture is not blank ($sa bytes against $sb for a blank page)"
+! cmp -s "$tmp/a.png" "$tmp/b.png"; ok $? "the pictures at t = 0.2 s and t = 1.0 s differ"
+browse "file://$html#t=0.2" --screenshot="$tmp/a2.png" >/dev/null
+cmp -s "$tmp/a.png" "$tmp/a2.png"; ok $? "the picture at t = 0.2 s is reproducible (#t= pauses at that time)"
+echo "1..$n"
