@@ -11,3 +11,4 @@ include tests/harden.mk
 include tests/plot.mk
 include tests/basin.mk
 include tests/exact.mk
+include tests/sweep.mk

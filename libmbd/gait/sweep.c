@@ -42,22 +42,44 @@ static int solve_at(mbd_gait *g, int ip, double p, double *v, mbd_sweep_point *p
 }
 
 /* Test functions whose sign changes at a bifurcation:
- * fold det(I − J), flip det(I + J), Neimark–Sacker Π (|λ|² − 1) over pairs. */
+ *   fold  det(I − J) = Π (1 − λ)            (a real eigenvalue crosses +1)
+ *   flip  det(I + J) = Π (1 + λ)            (a real eigenvalue crosses −1)
+ *   NS    Π_{i<j} (λ_i λ_j − 1)             (the bialternate product: zero when
+ *         a complex pair reaches |λ| = 1 — or a real pair λ_i λ_j = 1, a
+ *         neutral saddle, which classify_ns rejects).  Continuous across the
+ *         collision of a complex pair on the real axis, unlike Π (|λ|² − 1). */
 static void tests_of(int n, const mbd_sweep_point *pt, double t[3])
 {
-  double fold = 1.0, flip = 1.0, ns = 1.0;
+  double fold = 1.0, flip = 1.0, nsr = 1.0, nsi = 0.0;
   for (int i = 0; i < n; i++) {
+    double ar = 1.0 - pt->re[i], br = 1.0 + pt->re[i];
     if (pt->im[i] == 0.0) {
-      fold *= 1.0 - pt->re[i];
-      flip *= 1.0 + pt->re[i];
+      fold *= ar;
+      flip *= br;
     } else if (pt->im[i] > 0.0) {
-      ns *= pt->re[i] * pt->re[i] + pt->im[i] * pt->im[i] - 1.0;
-      /* a pair contributes |1 − λ|² > 0 to both determinants */
+      /* a pair contributes |1 − λ|² and |1 + λ|² > 0 */
+      fold *= ar * ar + pt->im[i] * pt->im[i];
+      flip *= br * br + pt->im[i] * pt->im[i];
+    }
+    for (int j = i + 1; j < n; j++) {
+      double pr = pt->re[i] * pt->re[j] - pt->im[i] * pt->im[j] - 1.0;
+      double pi = pt->re[i] * pt->im[j] + pt->im[i] * pt->re[j];
+      double r = nsr * pr - nsi * pi, im = nsr * pi + nsi * pr;
+      nsr = r;
+      nsi = im;
     }
   }
   t[0] = fold;
   t[1] = flip;
-  t[2] = ns;
+  t[2] = nsr;
+}
+
+/* A Neimark–Sacker point has a complex pair on the unit circle. */
+static int classify_ns(int n, const mbd_sweep_point *pt)
+{
+  for (int i = 0; i < n; i++)
+    if (pt->im[i] > 1e-8 && fabs(hypot(pt->re[i], pt->im[i]) - 1.0) < 1e-3) return 1;
+  return 0;
 }
 
 static int locate(mbd_gait *g, int ip, int kind, const mbd_sweep_point *a, const mbd_sweep_point *b,
@@ -85,6 +107,7 @@ static int locate(mbd_gait *g, int ip, int kind, const mbd_sweep_point *a, const
   out->kind = (mbd_bif_kind)(kind + 1);
   out->param = 0.5 * (lo.param + hi.param);
   for (int i = 0; i < n; i++) out->v[i] = 0.5 * (lo.v[i] + hi.v[i]);
+  if (kind == 2 && !classify_ns(n, &hi) && !classify_ns(n, &lo)) return 1;   /* neutral saddle */
   return 0;
 }
 
@@ -123,9 +146,10 @@ int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double 
         tests_of(nv, &pts[i], t1);
         for (int k = 0; k < 3; k++)
           if ((t0[k] > 0) != (t1[k] > 0) && *n_bifs < max_bifs) {
-            locate(g, ip, k, &pts[last], &pts[i], &bifs[*n_bifs]);
-            bifs[*n_bifs].index = i;
-            (*n_bifs)++;
+            if (locate(g, ip, k, &pts[last], &pts[i], &bifs[*n_bifs]) == 0) {
+              bifs[*n_bifs].index = i;
+              (*n_bifs)++;
+            }
           }
       }
       prev = last;

@@ -1,0 +1,120 @@
+/* tests/test_sweep.c — continuation along a parameter and bifurcations:
+ * the simplest walker loses stability by period doubling as the slope grows
+ * (Garcia et al. 1998: near gamma = 0.0151); the located flip must agree with
+ * a brute-force scan done here, and the compass walker must stay stable and
+ * bifurcation-free over the slopes of the paper's neighbourhood. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "libmbd/mbd.h"
+#include "tests/tap.h"
+
+static mbd_model *load(const char *name)
+{
+  char path[4096];
+  mbd_err err;
+  const char *src = getenv("MBD_SRCDIR");
+  snprintf(path, sizeof path, "%s/models/%s", src ? src : MBD_SRCDIR, name);
+  mbd_model *m = mbd_model_load(path, 0, NULL, &err);
+  if (!m) tap_diag("load %s: %s", name, err.msg);
+  return m;
+}
+
+static double min_real_eig(const mbd_fp_result *r, int n)
+{
+  double lo = INFINITY;
+  for (int i = 0; i < n; i++)
+    if (r->im[i] == 0.0 && r->re[i] < lo) lo = r->re[i];
+  return lo;
+}
+
+int main(void)
+{
+  mbd_err err;
+  mbd_gait_opts o;
+  enum { N = 12 };
+  mbd_sweep_point pts[N];
+  mbd_bifurcation bifs[8];
+  int nb = 0;
+
+  mbd_model *m = load("simplest.xml");
+  if (!tap_ok(m != NULL, "simplest walker loads")) return tap_done();
+  mbd_gait_opts_default(&o);
+  o.sim.dt = 0.005;   /* units g = l = 1: a step lasts about 3.9 */
+  mbd_gait *g = mbd_gait_alloc(m, &o, &err);
+  int ip = mbd_model_find_p(m, "gamma");
+  tap_ok(g && ip >= 0, "gait and parameter gamma");
+  double v[3];
+  tap_ok(mbd_gait_initial_v(g, v, &err) == MBD_OK, "the model's initial state");
+  double saved = mbd_gait_data(g)->p[ip];
+  int rc = mbd_gait_sweep(g, ip, 0.009, 0.02, N, v, pts, bifs, 8, &nb, NULL, NULL, &err);
+  tap_ok(rc == MBD_OK, "sweep gamma 0.009 .. 0.02 in %d points", N);
+  int all = 1;
+  for (int i = 0; i < N; i++) all &= pts[i].ok;
+  tap_ok(all, "a fixed point at every point (parameters are tape inputs: no recompilation)");
+  tap_ok(mbd_gait_data(g)->p[ip] == saved, "the parameter is restored after the sweep");
+  tap_ok(pts[0].stable && !pts[N - 1].stable, "stable at 0.009, unstable at 0.02");
+  tap_ok(nb == 1 && bifs[0].kind == MBD_BIF_FLIP, "exactly one bifurcation, a flip (found %d%s%s)", nb,
+         nb ? ": " : "", nb ? mbd_bif_name(bifs[0].kind) : "");
+  if (nb >= 1) {
+    double gf = bifs[0].param;
+    tap_diag("flip located at gamma = %.10f", gf);
+    tap_ok(fabs(gf - 0.0151) < 2e-4, "flip at gamma = %.6f, near Garcia et al.'s 0.0151", gf);
+    /* brute force: march the fixed point in steps of 1e-4 between the two
+     * sweep points that bracket the flip; the real eigenvalue passes -1
+     * between the same two scan points that bracket the located value */
+    int k = bifs[0].index;
+    double a = pts[k - 1].param, b = pts[k].param, w[3], prev_g = a, prev_e = 0;
+    memcpy(w, pts[k - 1].v, sizeof w);
+    int found = 0;
+    double cross_lo = NAN, cross_hi = NAN;
+    for (double gg = a; gg <= b + 1e-12; gg += 1e-4) {
+      mbd_fp_result r;
+      mbd_gait_data(g)->p[ip] = gg;
+      if (mbd_gait_fixedpoint(g, w, &r, NULL, NULL, &err) != MBD_OK) break;
+      double e = min_real_eig(&r, 3);
+      if (gg > a && (prev_e + 1.0) * (e + 1.0) < 0.0 && !found) {
+        cross_lo = prev_g;
+        cross_hi = gg;
+        found = 1;
+      }
+      prev_g = gg;
+      prev_e = e;
+    }
+    tap_ok(found && gf >= cross_lo - 1e-12 && gf <= cross_hi + 1e-12,
+           "brute-force scan: lambda crosses -1 in [%.4f, %.4f], located %.6f", cross_lo, cross_hi, gf);
+    /* at the located value an eigenvalue is -1 */
+    mbd_fp_result r;
+    mbd_gait_data(g)->p[ip] = gf;
+    memcpy(w, bifs[0].v, sizeof w);
+    rc = mbd_gait_fixedpoint(g, w, &r, NULL, NULL, &err);
+    tap_ok(rc == MBD_OK && fabs(min_real_eig(&r, 3) + 1.0) < 1e-6,
+           "at the flip the real eigenvalue is %.9f (-1)", rc == MBD_OK ? min_real_eig(&r, 3) : NAN);
+  }
+  mbd_gait_free(g);
+  mbd_model_free(m);
+
+  /* the compass walker: stable and no bifurcation for gamma in 0.005 .. 0.03 */
+  m = load("compass.xml");
+  mbd_gait_opts_default(&o);
+  g = m ? mbd_gait_alloc(m, &o, &err) : NULL;
+  ip = m ? mbd_model_find_p(m, "gamma") : -1;
+  if (g && ip >= 0 && mbd_gait_initial_v(g, v, &err) == MBD_OK) {
+    enum { NC = 6 };
+    mbd_sweep_point pc[NC];
+    rc = mbd_gait_sweep(g, ip, 0.005, 0.03, NC, v, pc, bifs, 8, &nb, NULL, NULL, &err);
+    int st = rc == MBD_OK;
+    for (int i = 0; i < NC; i++) st &= pc[i].ok && pc[i].stable;
+    tap_ok(st && nb == 0, "compass: stable at every slope 0.005 .. 0.03, no bifurcation (%d)", nb);
+    tap_ok(pc[1].ok && fabs(pc[1].v[0] - 0.2015) < 1e-4, "compass at gamma = 0.01 is Table 2's gait");
+    tap_ok(pc[0].length < pc[NC - 1].length, "steeper slope, longer steps (%.4f < %.4f)", pc[0].length,
+           pc[NC - 1].length);
+  } else {
+    tap_ok(0, "compass sweep set-up");
+  }
+  mbd_gait_free(g);
+  mbd_model_free(m);
+  return tap_done();
+}
