@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "mbd-run/cli.h"
+#include "mbd-run/progress.h"
 
 typedef struct rec {
   const mbd_model *m;
@@ -16,6 +17,7 @@ typedef struct rec {
   mbd_event *steps;       /* foot impacts */
   int n_steps, cap;
   int oom;                /* the step log could not grow: the run was stopped */
+  cli_progress progress;  /* on stderr when it is a terminal */
 } rec;
 
 static void csv_header(const mbd_model *m, FILE *f)
@@ -46,6 +48,7 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
       r->cap = cap;
     }
     r->steps[r->n_steps++] = *ev;
+    cli_progress_update(&r->progress, r->n_steps);
   }
   if (ev && ev->phase == 1 && ev->kind == MBD_EV_IMPACT && !ev->is_step) {
     /* non-step impacts (e.g. a knee) are logged in the text output */
@@ -119,7 +122,9 @@ int cmd_simulate(int argc, char **argv)
   if (r.text)
     printf("simulating %s: %d steps, %s%s\n", m->name, o.steps,
            mbd_integ_name(o.gait.sim.method), o.gait.sim.method == MBD_INTEG_RK4 ? "" : " (adaptive)");
+  cli_progress_init(&r.progress, "simulating", o.steps > 0 ? o.steps : 1);
   int src = mbd_sim_run(sim, d, o.steps, tend, &res, &err);
+  cli_progress_done(&r.progress);
   if (src == MBD_OK && r.oom) src = mbd_err_set(&err, MBD_ENOMEM, "out of memory logging the steps");
   const char *outcome = mbd_outcome_name(res.outcome);
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];

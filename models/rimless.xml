@@ -37,7 +37,7 @@
   <param name="l"     value="1"    unit="m"      desc="spoke length"/>
   <param name="n"     value="8"    unit=""       desc="number of spokes (the contact list below has 8)"/>
   <param name="M"     value="1"    unit="kg"     desc="hub mass"/>
-  <param name="J"     value="0"    unit="kg m^2" desc="hub moment of inertia (0: point-mass hub)"/>
+  <param name="J"     value="0.05" unit="kg m^2" desc="hub moment of inertia (the literature's point-mass hub, J = 0, has a singular mass matrix, which the compiler refuses)"/>
 
   <world gravity="g" slope="gamma"/>
 

@@ -132,7 +132,7 @@ static void test_gaits(void)
   static const struct { const char *name; int steps; const char *todo; } lib[] = {
     {"compass", 1, NULL},           {"simplest", 1, NULL},   {"goswami", 1, NULL},
     {"roundfoot-hipmass", 1, NULL}, {"kneed", 1, KNEED_WHY}, {"asymmetric", 2, NULL},
-    {"hipspring", 1, NULL},         {"rimless", 1, RIMLESS_WHY},
+    {"hipspring", 1, NULL},         {"rimless", 1, NULL},
   };
   for (size_t i = 0; i < sizeof lib / sizeof lib[0]; i++) {
     mbd_err err;
