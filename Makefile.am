@@ -22,7 +22,7 @@ EXTRA_PROGRAMS =
 mbd_bench_list =
 BUILT_SOURCES =
 CLEANFILES =
-EXTRA_DIST = bootstrap README.md .ci/run
+EXTRA_DIST = bootstrap README.md .ci/run tests/lsan.supp
 dist_man_MANS = doc/mbd-run.1
 dist_doc_DATA =
 pkgconfigdir = $(libdir)/pkgconfig
@@ -46,7 +46,9 @@ include tests/local.mk
 # Tests print TAP (one line per check); the driver counts every check.
 TESTS = $(check_PROGRAMS) $(dist_check_SCRIPTS)
 LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver.sh
-TESTS_ENVIRONMENT = MBD_SRCDIR='$(abs_top_srcdir)' MBD_BUILDDIR='$(abs_top_builddir)'; export MBD_SRCDIR MBD_BUILDDIR;
+TESTS_ENVIRONMENT = MBD_SRCDIR='$(abs_top_srcdir)' MBD_BUILDDIR='$(abs_top_builddir)' \
+	LSAN_OPTIONS='suppressions=$(abs_top_srcdir)/tests/lsan.supp:print_suppressions=0'; \
+	export MBD_SRCDIR MBD_BUILDDIR LSAN_OPTIONS;
 
 # Benchmarks: built and run by `make bench`, never by `make check`.
 bench: $(mbd_bench_list)
