@@ -33,8 +33,14 @@
      klock > 0 it keeps the swing knee locked, and the walker is a compass
      walker with two point masses per leg (the locked-knee limit).
 
-     STATUS: this walker does not walk in the current engine (unilateral
-     stops cannot keep the stance knee locked); see doc/models.md.
+     kstance (default 0) adds a lock spring on the leg-1 (stance) knee only.
+
+     STATUS: this walker does not walk in the current engine: with these
+     parameters the stance knee stop force is tensile at t = 0 (-0.0746 N m)
+     and the knee-strike impulse on the stance knee is tensile, so unilateral
+     stops release it; with a bilateral stop (engine gap 3, liftoff="hold",
+     initial active="foot1 knee1" touching="foot2 knee2") it walks; see
+     doc/models.md.
 
      Initial state: Hsu Chen's period-one gait, stance angle 0.1877 rad and
      swing angle -0.2884 rad from the vertical (phi1 = -phi2 = 0.2381 from the
@@ -51,6 +57,7 @@
   <param name="b2"    value="0.325"  unit="m"     desc="thigh mass to hip"/>
   <param name="d"     value="0"      unit="m"     desc="forward offset of the foot in the shank frame"/>
   <param name="klock" value="0"      unit="N m/rad" desc="knee lock spring (rest 1 rad; 0: free knees)"/>
+  <param name="kstance" value="0"    unit="N m/rad" desc="extra lock spring on the leg-1 (stance) knee only"/>
 
   <world gravity="g" slope="gamma"/>
 
@@ -80,7 +87,7 @@
     </body>
   </body>
 
-  <spring name="kneelock1" body1="thigh1" body2="shank1" stiffness="klock" rest="1"/>
+  <spring name="kneelock1" body1="thigh1" body2="shank1" stiffness="klock + kstance" rest="1"/>
   <spring name="kneelock2" body1="thigh2" body2="shank2" stiffness="klock" rest="1"/>
 
   <!-- Heel strike: past mid-stance, legs spread, swing knee locked (a foot

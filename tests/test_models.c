@@ -124,8 +124,8 @@ static int eig_finite(const fp *f)
 
 #define RIMLESS_WHY "engine: a point-mass hub (J = 0) has a singular mass matrix, which the " \
                     "compiler refuses"
-#define KNEED_WHY "engine: unilateral knee stops cannot hold a stance knee locked " \
-                  "(no bilateral lock); the knee impulses turn tensile"
+#define KNEED_WHY "engine gap 3: no bilateral stop (liftoff=hold); the stance knee stop force is " \
+                  "tensile at t = 0 and the knee-strike / heel-strike knee impulses are tensile"
 
 static void test_gaits(void)
 {
@@ -318,6 +318,88 @@ static void test_kneed_locked(void)
           a.converged && b.converged ? vdist(3, a.v, b.v) : NAN);
 }
 
+/* The kneed walker's step phases with the thesis' initial state (d = 0).
+ * Without a lock the stance knee's stop force is tensile at t = 0; with a
+ * torque pressing only the stance knee into its stop (kstance, which does no
+ * work while the knee is locked) the swing knee unlocks at t = 0, swings and
+ * strikes its stop, as in Hsu Chen (2007). */
+typedef struct kneed_obs {
+  int knee1, knee2, foot1;
+  double f_min3;          /* min stance-knee stop force in the three-link phase */
+  double t_release2;      /* lift-off of the swing knee */
+  double t_strike2;       /* knee strike */
+  int stance_after_strike; /* knee1 enforced just after the knee strike */
+} kneed_obs;
+
+static int kneed_observer(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_event *ev)
+{
+  kneed_obs *o = ctx;
+  if (!ev) {
+    if (d->active[o->foot1] && d->active[o->knee1] && !d->active[o->knee2]) {
+      double f = d->lambda[m->contacts[o->knee1].comp0];
+      if (f < o->f_min3) o->f_min3 = f;
+    }
+    return 0;
+  }
+  if (ev->phase != 1) return 0;
+  if (ev->kind == MBD_EV_LIFTOFF && ev->contact == o->knee2 && !(o->t_release2 >= 0))
+    o->t_release2 = ev->t;
+  if (ev->kind == MBD_EV_IMPACT && ev->contact == o->knee2 && !(o->t_strike2 >= 0)) {
+    o->t_strike2 = ev->t;
+    o->stance_after_strike = d->active[o->knee1];
+    return 1;
+  }
+  return 0;
+}
+
+static void test_kneed_phases(void)
+{
+  mbd_err err;
+  mbd_model *m = load("kneed", 0, NULL, &err);
+  mbd_data *d = m ? mbd_data_alloc(m, &err) : NULL;
+  int rc = d ? mbd_initial_state(m, d, &err) : -1;
+  if (rc == MBD_OK) rc = mbd_forward(m, d, &err);
+  int k1 = m ? mbd_model_find_contact(m, "knee1") : -1;
+  double f0 = rc == MBD_OK && k1 >= 0 ? d->lambda[m->contacts[k1].comp0] : NAN;
+  tap_ok(f0 < -0.05 && f0 > -0.1,
+         "kneed (thesis state, no lock): stance-knee stop force at t = 0 is tensile, "
+         "%.6f N m (the knee would flex: the thesis' gait needs a bilateral stance lock)", f0);
+  mbd_data_free(d);
+  mbd_model_free(m);
+
+  static const char *const set[] = {"kstance=1"};
+  m = load("kneed", 1, set, &err);
+  d = m ? mbd_data_alloc(m, &err) : NULL;
+  mbd_sim_opts so;
+  mbd_sim_opts_default(&so);
+  mbd_sim *s = d ? mbd_sim_alloc(m, &so, &err) : NULL;
+  kneed_obs o = {-1, -1, -1, INFINITY, -1, -1, -1};
+  mbd_sim_result r;
+  memset(&r, 0, sizeof r);
+  rc = s ? mbd_initial_state(m, d, &err) : -1;
+  if (rc == MBD_OK) {
+    o.knee1 = mbd_model_find_contact(m, "knee1");
+    o.knee2 = mbd_model_find_contact(m, "knee2");
+    o.foot1 = mbd_model_find_contact(m, "foot1");
+    mbd_sim_set_observer(s, kneed_observer, &o);
+    rc = mbd_sim_run(s, d, 1, 2.0, &r, &err);
+  }
+  tap_diag("kneed kstance=1: swing knee released at t = %.6f, knee strike at t = %.6f, "
+           "min stance-knee force %.6f N m (lock torque 1 N m)", o.t_release2, o.t_strike2, o.f_min3);
+  tap_ok(rc == MBD_OK && o.t_release2 == 0.0,
+         "kneed kstance=1: the swing knee unlocks at t = 0 (its stop force is tensile)");
+  tap_ok(rc == MBD_OK && o.t_strike2 > 0.3 && o.t_strike2 < 0.4 && o.f_min3 > 0.5,
+         "kneed kstance=1: the swing knee strikes its stop at t = %.4f s, the stance knee "
+         "compressive throughout (min %.4f N m)", o.t_strike2, o.f_min3);
+  todo_ok(o.stance_after_strike == 1,
+          "engine: the knee-strike impulse on the stance knee is tensile; a unilateral stop "
+          "releases it (needs liftoff=\"hold\")",
+          "kneed kstance=1: the stance knee stays locked through the knee strike");
+  mbd_sim_free(s);
+  mbd_data_free(d);
+  mbd_model_free(m);
+}
+
 /* Rimless wheel vs its closed form. */
 static double rimless_closed(double g, double l, double M, double J, double alpha, double gam,
                              double *eig)
@@ -425,6 +507,7 @@ int main(void)
   test_hipmass_zero();
   test_equal_legs();
   test_kneed_locked();
+  test_kneed_phases();
   test_rimless();
   test_energy();
   return tap_done();
