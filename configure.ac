@@ -46,6 +46,57 @@ CPPFLAGS=$mbd_save_CPPFLAGS
 # --- OpenMP (optional; parallel sweeps and basins) ---
 AC_OPENMP
 
+# --- MPI (optional: ./configure --with-mpi; mbd-run basin over MPI ranks) ---
+AC_ARG_WITH([mpi],
+  [AS_HELP_STRING([--with-mpi@<:@=MPICC@:>@],
+    [distribute mbd-run basin over MPI ranks (Open MPI or MPICH; MPICC is the
+     compiler wrapper to ask for the flags, default mpicc; or set MPI_CFLAGS
+     and MPI_LIBS) @<:@default=no@:>@])],
+  [], [with_mpi=no])
+AC_ARG_VAR([MPI_CFLAGS], [C preprocessor flags for MPI (default: from mpicc or pkg-config ompi)])
+AC_ARG_VAR([MPI_LIBS], [linker flags for MPI (default: from mpicc or pkg-config ompi)])
+mbd_mpi=no
+AS_IF([test "x$with_mpi" != xno], [
+  AS_IF([test "x$with_mpi" = xyes], [mbd_mpicc=mpicc], [mbd_mpicc=$with_mpi])
+  AS_IF([test "x${MPI_CFLAGS+set}${MPI_LIBS+set}" != xsetset], [
+    AC_PATH_PROG([MBD_MPICC], [$mbd_mpicc])
+    AC_MSG_CHECKING([for the MPI compiler and linker flags])
+    AS_IF([test -n "$MBD_MPICC" && mbd_mpi_c=`$MBD_MPICC --showme:compile 2>/dev/null` &&
+           mbd_mpi_l=`$MBD_MPICC --showme:link 2>/dev/null`],
+      [mbd_mpi_how="$MBD_MPICC --showme"],
+      [AS_IF([test -n "$PKG_CONFIG" && mbd_mpi_c=`$PKG_CONFIG --cflags ompi 2>/dev/null` &&
+              mbd_mpi_l=`$PKG_CONFIG --libs ompi 2>/dev/null`],
+        [mbd_mpi_how="pkg-config ompi"],
+        [AS_IF([test -n "$PKG_CONFIG" && mbd_mpi_c=`$PKG_CONFIG --cflags mpich 2>/dev/null` &&
+                mbd_mpi_l=`$PKG_CONFIG --libs mpich 2>/dev/null`],
+          [mbd_mpi_how="pkg-config mpich"],
+          [AC_MSG_RESULT([not found])
+           AC_MSG_ERROR([--with-mpi: no MPI found (neither $mbd_mpicc --showme nor pkg-config ompi/mpich). On Debian install it with: apt-get install libopenmpi-dev openmpi-bin; or set MPI_CFLAGS and MPI_LIBS])])])])
+    AC_MSG_RESULT([$mbd_mpi_how])
+    AS_IF([test "x${MPI_CFLAGS+set}" != xset], [MPI_CFLAGS=$mbd_mpi_c])
+    AS_IF([test "x${MPI_LIBS+set}" != xset], [MPI_LIBS=$mbd_mpi_l])
+  ])
+  mbd_save_CPPFLAGS=$CPPFLAGS
+  mbd_save_LIBS=$LIBS
+  CPPFLAGS="$CPPFLAGS $MPI_CFLAGS"
+  LIBS="$MPI_LIBS $LIBS"
+  AC_CHECK_HEADER([mpi.h], [],
+    [AC_MSG_ERROR([--with-mpi: mpi.h was not found with MPI_CFLAGS='$MPI_CFLAGS'. On Debian install it with: apt-get install libopenmpi-dev])])
+  AC_MSG_CHECKING([whether a program calling MPI_Init_thread links])
+  AC_LINK_IFELSE([AC_LANG_PROGRAM([[#include <mpi.h>]],
+      [[int p; MPI_Init_thread(0, 0, MPI_THREAD_SERIALIZED, &p); MPI_Finalize();]])],
+    [AC_MSG_RESULT([yes])],
+    [AC_MSG_RESULT([no])
+     AC_MSG_ERROR([--with-mpi: cannot link an MPI program with MPI_LIBS='$MPI_LIBS'])])
+  CPPFLAGS=$mbd_save_CPPFLAGS
+  LIBS=$mbd_save_LIBS
+  mbd_mpi=yes
+  AC_DEFINE([MBD_HAVE_MPI], [1], [Define to 1 when mbd-run is built with MPI (--with-mpi).])
+])
+AC_SUBST([MPI_CFLAGS])
+AC_SUBST([MPI_LIBS])
+AM_CONDITIONAL([MBD_MPI], [test "x$mbd_mpi" = xyes])
+
 # --- warnings and sanitizers ---
 WARN_CFLAGS="-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes"
 AC_ARG_ENABLE([werror],

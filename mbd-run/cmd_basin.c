@@ -25,6 +25,12 @@
  * --tol here is the basin's convergence tolerance, not the integrator's.
  * A progress bar goes to stderr when it is a terminal.
  *
+ * Built with ./configure --with-mpi and started by mpirun, the cells are
+ * distributed over the ranks (cell k = j·nx + i on rank k % size; mpi.h):
+ * rank 0 finds v*, reads --resume, prints, shows the progress of all ranks,
+ * handles SIGINT (the other ranks ignore it and are told) and writes the
+ * CSV, which is the serial file byte for byte.
+ *
  * TODO(issue 7): --plot basin.png through the plotting layer. */
 #include <errno.h>
 #include <math.h>
@@ -37,7 +43,31 @@
 #include "libmbd/gait/basin.h"
 #include "mbd-run/cli.h"
 
+#ifdef MBD_HAVE_MPI
+#include "mbd-run/mpi.h"
+#else
+/* the serial program: no MPI at all */
+#define mbdmpi_start() 1
+#define mbdmpi_rank() 0
+#define mbdmpi_stop() ((void)0)
+#define mbdmpi_all_ok(ok) (ok)
+#define mbdmpi_bcast_doubles(x, n) 0
+#define mbdmpi_bcast_cells(c, n) 0
+#define mbdmpi_basin mbd_basin
+#endif
+
 int cmd_basin(int argc, char **argv);
+int cmd_basin_mpi(void);
+
+/* 1 when built with MPI (mbd-run --version says "features: mpi") */
+int cmd_basin_mpi(void)
+{
+#ifdef MBD_HAVE_MPI
+  return 1;
+#else
+  return 0;
+#endif
+}
 
 static volatile sig_atomic_t interrupted;
 
@@ -262,12 +292,18 @@ int cmd_basin(int argc, char **argv)
   int have_x = 0, have_y = 0, resume = 0, rc = 1, nv;
   double v[MBD_GAIT_MAX_NV];
   char nb[160], list[512];
-  char **rest = calloc((size_t)argc + 1, sizeof *rest);
-  int nrest = 0;
+  char **rest = NULL;
+  int nrest = 0, rank = 0, sync_pending = 0;
 
-  if (!rest) {
+  /* under mpirun: every rank runs this; a failure before the one agreement
+   * point below makes every rank stop there (see done:) */
+  if (mbdmpi_start() < 0) return 1;
+  rank = mbdmpi_rank();
+  sync_pending = 1;
+  if (rank > 0 && !freopen("/dev/null", "w", stdout)) goto done;   /* rank 0 prints */
+  if (!(rest = calloc((size_t)argc + 1, sizeof *rest))) {
     cli_error("out of memory");
-    return 1;
+    goto done;
   }
   mbd_basin_spec_default(&s);
   /* the basin's own options; the rest go to cli_parse */
@@ -370,7 +406,7 @@ int cmd_basin(int argc, char **argv)
   }
   struct sigaction sa;
   memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_sigint;
+  sa.sa_handler = rank == 0 ? on_sigint : SIG_IGN;   /* SIGINT is rank 0's */
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = SA_RESETHAND;   /* a second SIGINT kills */
   sigaction(SIGINT, &sa, NULL);
@@ -402,8 +438,9 @@ int cmd_basin(int argc, char **argv)
   s.y1 = ay.b;
   s.ny = ay.n;
 
-  /* v*: Newton from --guess, the model's guess or its initial state */
-  if (o.have_vec) {
+  /* v*: Newton from --guess, the model's guess or its initial state (rank 0) */
+  if (rank != 0) {
+  } else if (o.have_vec) {
     if (cli_parse_vec(o.vec, nv, v, "--guess")) {
       rc = 2;
       goto done;
@@ -414,11 +451,11 @@ int cmd_basin(int argc, char **argv)
     cli_error("%s", err.msg);
     goto done;
   }
-  if (mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &err) != MBD_OK || !fp.converged) {
+  if (rank == 0 && (mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &err) != MBD_OK || !fp.converged)) {
     cli_error("basin: no fixed point: %s", err.msg);
     goto done;
   }
-  printf("fixed point v* (%d Newton iterations, %s):\n", fp.iterations, fp.stable ? "stable" : "unstable");
+  if (rank == 0) printf("fixed point v* (%d Newton iterations, %s):\n", fp.iterations, fp.stable ? "stable" : "unstable");
   for (int i = 0; i < nv; i++)
     printf("  %-10s = %15.10f\n", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb), v[i]);
 
@@ -427,7 +464,7 @@ int cmd_basin(int argc, char **argv)
     cli_error("out of memory");
     goto done;
   }
-  if (resume) {
+  if (resume && rank == 0) {
     long kept;
     int r = read_csv(out, m, &s, cells, &kept);
     if (r < 0) goto done;
@@ -435,14 +472,26 @@ int cmd_basin(int argc, char **argv)
     else printf("resuming %s: %ld of %ld cells kept\n", out, kept, (long)s.nx * s.ny);
   }
 
-  bar b = {isatty(2), -1};
+  /* the agreement point: every rank set up, v* and the resumed cells known */
+  sync_pending = 0;
+  if (!mbdmpi_all_ok(1)) goto done;
+  if (mbdmpi_bcast_doubles(v, nv) || mbdmpi_bcast_cells(cells, (long)s.nx * s.ny)) {
+    cli_error("basin: MPI broadcast failed");
+    goto done;
+  }
+
+  bar b = {rank == 0 && isatty(2), -1};
   long ndone = 0;
-  if (mbd_basin(m, &o.gait, mbd_gait_data(g)->p, v, &s, cells, show, &b, &interrupted, &ndone,
+  if (mbdmpi_basin(m, &o.gait, mbd_gait_data(g)->p, v, &s, cells, show, &b, &interrupted, &ndone,
                 &err) != MBD_OK) {
     cli_error("%s", err.msg);
     goto done;
   }
   if (b.tty && interrupted) fputc('\n', stderr);
+  if (rank != 0) {   /* rank 0 writes */
+    rc = 0;
+    goto done;
+  }
 
   cli_file cf;
   if (cli_file_open(&cf, out)) goto done;
@@ -465,6 +514,8 @@ int cmd_basin(int argc, char **argv)
   }
   rc = 0;
 done:
+  if (sync_pending) (void)mbdmpi_all_ok(0);   /* failed before the agreement: release the others */
+  mbdmpi_stop();
   free(rest);
   free(cells);
   mbd_gait_free(g);

@@ -8,6 +8,9 @@
 #include <unistd.h>
 
 #include "mbd-run/cli.h"
+#include "mbd-run/plot.h"
+
+#define MAX_BIFS 32
 
 typedef struct progress {
   int tty;
@@ -25,13 +28,103 @@ static int show(void *ctx, int i, int n, const mbd_sweep_point *pt)
   return 0;
 }
 
+static const char *branch_name(int b)
+{
+  return b == 2 ? "period-2" : "period-1";
+}
+
+/* The bifurcation diagram: the first section variable against the parameter,
+ * stable solid, unstable dashed, bifurcations marked. */
+static int write_plot(const char *path, const mbd_model *m, const char *pname, const mbd_sweep_point *pts, int n,
+                      const mbd_bifurcation *bifs, int nb, mbd_gait *g, int ip)
+{
+  plot_format pf;
+  char yl[160], title[240];
+  if (plot_format_from_path(path, &pf)) return 1;
+  plot_doc *doc = plot_doc_open(path, pf, 640, 420);
+  if (!doc) return 1;
+  mbd_model_state_name(m, m->section.indep[0], yl, sizeof yl);
+  snprintf(title, sizeof title, "%s: bifurcation diagram in %s", m->name, pname);
+  plot_doc_title(doc, title);
+  plot_axes a;
+  plot_axes_init(&a, doc, 0, 0, 640, 420, title, pname, yl);
+  double *x = malloc(sizeof(double) * (size_t)(n + 1)), *y = malloc(sizeof(double) * (size_t)(n + 1));
+  double *y2 = malloc(sizeof(double) * (size_t)(n + 1));
+  if (!x || !y || !y2) {
+    free(x);
+    free(y);
+    free(y2);
+    plot_doc_close(doc, 0);
+    return 1;
+  }
+  /* the period-2 orbit's other point, S(v), drawn as the second arm */
+  double saved = mbd_gait_data(g)->p[ip];
+  for (int i = 0; i < n; i++) {
+    double sv[MBD_GAIT_MAX_NV];
+    mbd_step_info info;
+    mbd_err e;
+    y2[i] = NAN;
+    if (!pts[i].ok || pts[i].branch != 2) continue;
+    mbd_gait_data(g)->p[ip] = pts[i].param;
+    if (mbd_gait_map(g, pts[i].v, sv, &info, &e) == MBD_OK && info.outcome == MBD_OUT_COMPLETED) y2[i] = sv[0];
+  }
+  mbd_gait_data(g)->p[ip] = saved;
+  for (int i = 0; i < n; i++)
+    if (pts[i].ok) {
+      plot_axes_extend_xy(&a, pts[i].param, pts[i].v[0]);
+      if (isfinite(y2[i])) plot_axes_extend_xy(&a, pts[i].param, y2[i]);
+    }
+  plot_axes_begin(&a);
+  int legend[2][2] = {{0, 0}, {0, 0}};
+  /* runs of equal (branch, stability) */
+  for (int i = 0; i < n;) {
+    if (!pts[i].ok) {
+      i++;
+      continue;
+    }
+    int b = pts[i].branch == 2, st = pts[i].stable, k = 0, j = i, i0 = i;
+    while (j < n && pts[j].ok && (pts[j].branch == 2) == b && pts[j].stable == st) {
+      x[k] = pts[j].param;
+      y[k++] = pts[j].v[0];
+      j++;
+    }
+    /* join to the next point of the same branch */
+    if (j < n && pts[j].ok && (pts[j].branch == 2) == b) {
+      x[k] = pts[j].param;
+      y[k++] = pts[j].v[0];
+    }
+    plot_style s = st ? plot_style_color(b) : plot_style_dashed(b);
+    if (b) plot_line(&a, x, 1, y2 + i0, 1, k, s, NULL);
+    char lab[64];
+    snprintf(lab, sizeof lab, "%s %s", branch_name(b ? 2 : 1), st ? "stable" : "unstable");
+    plot_line(&a, x, 1, y, 1, k, s, legend[b][st] ? NULL : lab);
+    legend[b][st] = 1;
+    i = j;
+  }
+  for (int k = 0; k < nb; k++) {
+    plot_style s = plot_style_color(2 + (int)bifs[k].kind);
+    s.width = 0;
+    s.marker = bifs[k].kind == MBD_BIF_FOLD ? PLOT_MARK_SQUARE : bifs[k].kind == MBD_BIF_FLIP ? PLOT_MARK_CIRCLE
+                                                                                              : PLOT_MARK_CROSS;
+    s.marker_size = 5;
+    int first = 1;
+    for (int j = 0; j < k; j++) first &= bifs[j].kind != bifs[k].kind;
+    plot_line(&a, &bifs[k].param, 1, &bifs[k].v[0], 1, 1, s, first ? mbd_bif_name(bifs[k].kind) : NULL);
+  }
+  plot_axes_end(&a);
+  free(x);
+  free(y);
+  free(y2);
+  return plot_doc_close(doc, 1);
+}
+
 static void write_csv(FILE *f, const mbd_model *m, const char *pname, int nv, const mbd_sweep_point *pts, int n)
 {
   char nb[160];
   fprintf(f, "%s,ok", pname);
   for (int i = 0; i < nv; i++) fprintf(f, ",%s", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
   for (int i = 0; i < nv; i++) fprintf(f, ",re%d,im%d", i + 1, i + 1);
-  fprintf(f, ",max_abs,stable,iterations,step_period,step_length,speed\n");
+  fprintf(f, ",max_abs,stable,iterations,step_period,step_length,speed,branch\n");
   for (int k = 0; k < n; k++) {
     const mbd_sweep_point *p = &pts[k];
     fprintf(f, "%.12g,%d", p->param, p->ok);
@@ -44,10 +137,10 @@ static void write_csv(FILE *f, const mbd_model *m, const char *pname, int nv, co
       else fprintf(f, ",,");
     }
     if (p->ok)
-      fprintf(f, ",%.10g,%d,%d,%.10g,%.10g,%.10g\n", p->max_abs, p->stable, p->iterations, p->period,
-              p->length, p->period > 0 ? p->length / p->period : 0.0);
+      fprintf(f, ",%.10g,%d,%d,%.10g,%.10g,%.10g,%s\n", p->max_abs, p->stable, p->iterations, p->period,
+              p->length, p->period > 0 ? p->length / p->period : 0.0, branch_name(p->branch));
     else
-      fprintf(f, ",,,,,,\n");
+      fprintf(f, ",,,,,,,%s\n", branch_name(p->branch));
   }
 }
 
@@ -58,10 +151,44 @@ int cmd_sweep(int argc, char **argv)
   mbd_gait *g = NULL;
   mbd_err err;
   mbd_sweep_point *pts = NULL;
-  mbd_bifurcation bifs[32];
-  int nb = 0, rc = 1, ip, nv;
-  double v[MBD_GAIT_MAX_NV];
+  mbd_bifurcation bifs[MAX_BIFS];
+  int nb = 0, rc = 1, ip, nv, npts = 0, arclength = 0;
+  double v[MBD_GAIT_MAX_NV], ds = 0;
   char nbuf[160];
+  const char *plot_path = NULL;
+  /* --arclength, --ds X, --plot FILE are taken out before the common parser */
+  {
+    int k = 0;
+    for (int i = 0; i < argc; i++) {
+      if (strcmp(argv[i], "--arclength") == 0) {
+        arclength = 1;
+      } else if (strcmp(argv[i], "--plot") == 0 || strcmp(argv[i], "--ds") == 0) {
+        if (i + 1 >= argc) {
+          cli_error("sweep: option '%s' needs a value", argv[i]);
+          return 2;
+        }
+        if (argv[i][2] == 'p') plot_path = argv[++i];
+        else {
+          char *end;
+          ds = strtod(argv[++i], &end);
+          if (*end || !(ds > 0)) {
+            cli_error("sweep: --ds must be a positive number");
+            return 2;
+          }
+        }
+      } else if (strncmp(argv[i], "--plot=", 7) == 0) {
+        plot_path = argv[i] + 7;
+      } else {
+        argv[k++] = argv[i];
+      }
+    }
+    argc = k;
+    plot_format pf;
+    if (plot_path && plot_format_from_path(plot_path, &pf)) {
+      cli_error("sweep: --plot %s: the file name must end in .svg, .png or .pdf", plot_path);
+      return 2;
+    }
+  }
   if (cli_parse(argc, argv, "sweep",
                 "set method dt tol format guess jacobian map-steps max-iter param from to points out", &o))
     return 2;
@@ -87,25 +214,58 @@ int cmd_sweep(int argc, char **argv)
     cli_error("%s", err.msg);
     goto done;
   }
-  pts = calloc((size_t)o.points, sizeof *pts);
+  pts = calloc((size_t)o.points * 2, sizeof *pts);   /* period-1, then period-2 branches */
   if (!pts) {
     cli_error("out of memory");
     goto done;
   }
   progress pr = {isatty(2)};
-  if (mbd_gait_sweep(g, ip, o.from, o.to, o.points, v, pts, bifs, 32, &nb, show, &pr, &err) != MBD_OK) {
-    cli_error("%s", err.msg);
-    goto done;
+  if (arclength) {
+    mbd_arc_opts ao;
+    mbd_arc_opts_default(&ao);
+    ao.pmin = fmin(o.from, o.to);
+    ao.pmax = fmax(o.from, o.to);
+    ao.dir = o.to >= o.from ? 1 : -1;
+    ao.ds = ds;   /* 0: automatic, p advances by (B − A)/(points − 1) at first */
+    ao.max_points = o.points;
+    mbd_gait_data(g)->p[ip] = o.from;
+    if (mbd_gait_arclength(g, ip, &ao, v, pts, &npts, bifs, MAX_BIFS, &nb, show, &pr, &err) != MBD_OK) {
+      cli_error("%s", err.msg);
+      goto done;
+    }
+    if (pr.tty) fputc('\n', stderr);
+  } else {
+    if (mbd_gait_sweep(g, ip, o.from, o.to, o.points, v, pts, bifs, MAX_BIFS, &nb, show, &pr, &err) != MBD_OK) {
+      cli_error("%s", err.msg);
+      goto done;
+    }
+    npts = o.points;
   }
+  /* branch switching at the first flip: the period-2 gait */
+  for (int k = 0, n1 = nb; k < n1; k++) {
+    if (bifs[k].kind != MBD_BIF_FLIP) continue;
+    int n2 = 0, nb2 = 0, room = o.points;
+    double pend = o.to;
+    if (arclength && npts > 0) pend = fmin(fmax(pts[npts - 1].param, fmin(o.from, o.to)), fmax(o.from, o.to));
+    if (room > 2 * o.points - npts) room = 2 * o.points - npts;
+    if (mbd_gait_period2_branch(g, ip, &bifs[k], pend, o.from, room, pts + npts, &n2, bifs + nb, MAX_BIFS - nb,
+                                &nb2, &err) != MBD_OK) {
+      cli_error("sweep: period-2 branch: %s", err.msg);
+    }
+    npts += n2;
+    nb += nb2;
+    break;
+  }
+  if (plot_path && write_plot(plot_path, m, o.param, pts, npts, bifs, nb, g, ip)) goto done;
   int json = strcmp(o.format, "json") == 0, csv = strcmp(o.format, "csv") == 0;
   if (o.out) {
     cli_file cf;
     if (cli_file_open(&cf, o.out)) goto done;
-    write_csv(cf.f, m, o.param, nv, pts, o.points);
+    write_csv(cf.f, m, o.param, nv, pts, npts);
     if (cli_file_commit(&cf)) goto done;
   }
   if (csv) {
-    write_csv(stdout, m, o.param, nv, pts, o.points);
+    write_csv(stdout, m, o.param, nv, pts, npts);
   } else if (json) {
     printf("{\"model\": ");
     json_str(stdout, m->name);
@@ -117,10 +277,12 @@ int cmd_sweep(int argc, char **argv)
       json_str(stdout, mbd_model_state_name(m, m->section.indep[i], nbuf, sizeof nbuf));
     }
     printf("], \"points\": [");
-    for (int k = 0; k < o.points; k++) {
+    for (int k = 0; k < npts; k++) {
       const mbd_sweep_point *p = &pts[k];
       printf("%s{\"param\": ", k ? ", " : "");
       json_num(stdout, p->param);
+      printf(", \"branch\": ");
+      json_str(stdout, branch_name(p->branch));
       printf(", \"ok\": %s", p->ok ? "true" : "false");
       if (p->ok) {
         printf(", \"fixed_point\": [");
@@ -156,8 +318,8 @@ int cmd_sweep(int argc, char **argv)
   } else {
     printf("%12s", o.param);
     for (int i = 0; i < nv; i++) printf(" %12s", mbd_model_state_name(m, m->section.indep[i], nbuf, sizeof nbuf));
-    printf(" %10s %8s %10s %10s\n", "max|lam|", "stable", "period", "length");
-    for (int k = 0; k < o.points; k++) {
+    printf(" %10s %8s %10s %10s %9s\n", "max|lam|", "stable", "period", "length", "branch");
+    for (int k = 0; k < npts; k++) {
       const mbd_sweep_point *p = &pts[k];
       printf("%12.6g", p->param);
       if (!p->ok) {
@@ -165,7 +327,8 @@ int cmd_sweep(int argc, char **argv)
         continue;
       }
       for (int i = 0; i < nv; i++) printf(" %12.8f", p->v[i]);
-      printf(" %10.6f %8s %10.6f %10.6f\n", p->max_abs, p->stable ? "yes" : "no", p->period, p->length);
+      printf(" %10.6f %8s %10.6f %10.6f %9s\n", p->max_abs, p->stable ? "yes" : "no", p->period, p->length,
+             branch_name(p->branch));
     }
     for (int k = 0; k < nb; k++)
       printf("bifurcation: %s at %s = %.10g\n", mbd_bif_name(bifs[k].kind), o.param, bifs[k].param);

@@ -8,3 +8,9 @@ mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \
 	-DMBD_SRC_MODELDIR='"$(abs_top_srcdir)/models"' $(CAIRO_CFLAGS)
 mbd_run_mbd_run_LDADD = libmbd/libmbd.la $(CAIRO_LIBS)
 dist_models_DATA += models/compass.xml
+# ./configure --with-mpi: mbd-run basin distributes its cells over MPI ranks
+if MBD_MPI
+mbd_run_mbd_run_SOURCES += mbd-run/mpi.c mbd-run/mpi.h
+mbd_run_mbd_run_CPPFLAGS += -DMBD_HAVE_MPI=1 $(MPI_CFLAGS)
+mbd_run_mbd_run_LDADD += $(MPI_LIBS)
+endif

@@ -17,7 +17,8 @@ static void usage(FILE *f)
         "       mbd-run stability MODEL --at a,b,c [same options as fixedpoint]\n"
         "                        (fixedpoint, stability: [--plot eig.svg|png|pdf])\n"
         "       mbd-run sweep MODEL --param NAME --from A --to B [--points N] [--guess a,b,c]\n"
-        "                        [--format text|csv|json] [--out FILE] [fixedpoint options]\n"
+        "                        [--arclength [--ds X]] [--plot FILE] [--format text|csv|json]\n"
+        "                        [--out FILE] [fixedpoint options]\n"
         "       mbd-run basin MODEL --x VAR:A:B:NX --y VAR:C:D:NY [--steps 30] [--tol 1e-6] [--guess a,b,c]\n"
         "                        [--out basin.csv] [--resume] [--threads N] [--set p=v]... [--method ...]\n"
         "       mbd-run plot MODEL [--steps N] [--out DIR] [--format svg|png|pdf] [--fixedpoint]\n"
@@ -38,6 +39,7 @@ int main(int argc, char **argv)
     }
     if (strcmp(c, "--version") == 0) {
       printf("mbd-run (libmbd) %s\n", MBD_VERSION);
+      if (cmd_basin_mpi()) puts("features: mpi");
       return 0;
     }
     if (strcmp(c, "info") == 0) return cmd_info(argc - 2, argv + 2);

@@ -35,12 +35,13 @@
 
      kstance (default 0) adds a lock spring on the leg-1 (stance) knee only.
 
-     STATUS: this walker does not walk in the current engine: with these
-     parameters the stance knee stop force is tensile at t = 0 (-0.0746 N m)
-     and the knee-strike impulse on the stance knee is tensile, so unilateral
-     stops release it; with a bilateral stop (engine gap 3, liftoff="hold",
-     initial active="foot1 knee1" touching="foot2 knee2") it walks; see
-     doc/models.md.
+     The knees are latches (liftoff="hold"): with these parameters the stance
+     knee's stop force is tensile at t = 0 (-0.0746 N m) and the knee-strike
+     impulse on the stance knee pulls, so a one-way stop would let the stance
+     knee flex; a latch holds it, and opens when its foot leaves the ground
+     (release="foot1").  Fixed point (RK4 dt = 1e-3): 0.2385854603,
+     -1.1095873312, -0.0571481063; eigenvalues 0.352574 +- 0.552211i,
+     0.143823 (stable); see doc/models.md.
 
      Initial state: Hsu Chen's period-one gait, stance angle 0.1877 rad and
      swing angle -0.2884 rad from the vertical (phi1 = -phi2 = 0.2381 from the
@@ -72,7 +73,7 @@
         <joint name="k1" type="hinge"/>
         <mass name="shankmass1" mass="ms" pos="0, -b1"/>
         <contact name="foot1" shape="circle" center="d, -(a1+b1)" radius="0" liftoff="fail"/>
-        <stop name="knee1" joint="k1" max="0"/>
+        <stop name="knee1" joint="k1" max="0" liftoff="hold" release="foot1"/>
       </body>
     </body>
     <body name="thigh2">
@@ -82,7 +83,7 @@
         <joint name="k2" type="hinge"/>
         <mass name="shankmass2" mass="ms" pos="0, -b1"/>
         <contact name="foot2" shape="circle" center="d, -(a1+b1)" radius="0" liftoff="fail"/>
-        <stop name="knee2" joint="k2" max="0"/>
+        <stop name="knee2" joint="k2" max="0" liftoff="hold" release="foot2"/>
       </body>
     </body>
   </body>
@@ -104,7 +105,7 @@
     <swap a="knee1" b="knee2"/>
   </section>
 
-  <initial active="foot1 knee1 knee2" touching="foot2">
+  <initial active="foot1 knee1" touching="foot2 knee2">
     <coordinate name="phi1" value="0.2381" rate="-1.1014"/>
     <coordinate name="phi2" value="-phi1"  rate="-0.0399"/>
     <coordinate name="k1" value="0"/>

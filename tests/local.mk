@@ -12,3 +12,4 @@ include tests/plot.mk
 include tests/basin.mk
 include tests/exact.mk
 include tests/sweep.mk
+include tests/mpi.mk

@@ -7,3 +7,4 @@ check_PROGRAMS += tests/test_models
 tests_test_models_SOURCES = tests/test_models.c
 tests_test_models_LDADD = libmbd/libmbd.la
 tests_test_models_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+EXTRA_DIST += tests/models/tk-locked.xml

@@ -124,14 +124,12 @@ static int eig_finite(const fp *f)
 
 #define RIMLESS_WHY "engine: a point-mass hub (J = 0) has a singular mass matrix, which the " \
                     "compiler refuses"
-#define KNEED_WHY "engine gap 3: no bilateral stop (liftoff=hold); the stance knee stop force is " \
-                  "tensile at t = 0 and the knee-strike / heel-strike knee impulses are tensile"
 
 static void test_gaits(void)
 {
   static const struct { const char *name; int steps; const char *todo; } lib[] = {
     {"compass", 1, NULL},           {"simplest", 1, NULL},   {"goswami", 1, NULL},
-    {"roundfoot-hipmass", 1, NULL}, {"kneed", 1, KNEED_WHY}, {"asymmetric", 2, NULL},
+    {"roundfoot-hipmass", 1, NULL}, {"kneed", 1, NULL}, {"asymmetric", 2, NULL},
     {"hipspring", 1, NULL},         {"rimless", 1, NULL},
   };
   for (size_t i = 0; i < sizeof lib / sizeof lib[0]; i++) {
@@ -297,7 +295,6 @@ static void test_equal_legs(void)
  * distribution (roundfoot-hipmass with r = 0 and the legs' m, c, I). */
 static void test_kneed_locked(void)
 {
-  static const char *const kset[] = {"klock=10", "d=0"};
   const double mt = 0.5, ms = 0.05, b2 = 0.325, lt = 0.5, b1 = 0.125;
   double m = mt + ms, c = (mt * b2 + ms * (lt + b1)) / m;
   double I = mt * (b2 - c) * (b2 - c) + ms * (lt + b1 - c) * (lt + b1 - c);
@@ -309,13 +306,14 @@ static void test_kneed_locked(void)
   fp a, b;
   const double guess[3] = {0.2381, -1.1014, -0.0399};
   find_fp("roundfoot-hipmass", 8, cset, 1, guess, &a);
-  find_fp("kneed", 2, kset, 1, guess, &b);
+  /* both knees latched for good (liftoff="hold" without release) */
+  find_fp("../tests/models/tk-locked", 0, NULL, 1, guess, &b);
   diag_fp("compass with the kneed walker's legs", &a);
   diag_fp("kneed, knees locked", &b);
   tap_ok(a.converged, "compass walker with the kneed walker's mass distribution walks");
-  todo_ok(a.converged && b.converged && vdist(3, a.v, b.v) < 1e-8, KNEED_WHY,
-          "kneed walker with locked knees reproduces the compass walker (|dv| = %.3g, tol 1e-8)",
-          a.converged && b.converged ? vdist(3, a.v, b.v) : NAN);
+  tap_ok(a.converged && b.converged && vdist(3, a.v, b.v) < 1e-8,
+         "kneed walker with locked knees reproduces the compass walker (|dv| = %.3g, tol 1e-8)",
+         a.converged && b.converged ? vdist(3, a.v, b.v) : NAN);
 }
 
 /* The kneed walker's step phases with the thesis' initial state (d = 0).
@@ -367,8 +365,10 @@ static void test_kneed_phases(void)
   mbd_data_free(d);
   mbd_model_free(m);
 
-  static const char *const set[] = {"kstance=1"};
-  m = load("kneed", 1, set, &err);
+  /* with the knee latches of the model (liftoff="hold", released with the
+   * foot of their leg): the swing knee is free after heel strike, strikes its
+   * stop and latches; the stance knee stays latched through the knee strike */
+  m = load("kneed", 0, NULL, &err);
   d = m ? mbd_data_alloc(m, &err) : NULL;
   mbd_sim_opts so;
   mbd_sim_opts_default(&so);
@@ -377,24 +377,21 @@ static void test_kneed_phases(void)
   mbd_sim_result r;
   memset(&r, 0, sizeof r);
   rc = s ? mbd_initial_state(m, d, &err) : -1;
+  int free_at_start = 0;
   if (rc == MBD_OK) {
     o.knee1 = mbd_model_find_contact(m, "knee1");
     o.knee2 = mbd_model_find_contact(m, "knee2");
     o.foot1 = mbd_model_find_contact(m, "foot1");
+    free_at_start = d->active[o.knee1] && !d->active[o.knee2];
     mbd_sim_set_observer(s, kneed_observer, &o);
     rc = mbd_sim_run(s, d, 1, 2.0, &r, &err);
   }
-  tap_diag("kneed kstance=1: swing knee released at t = %.6f, knee strike at t = %.6f, "
-           "min stance-knee force %.6f N m (lock torque 1 N m)", o.t_release2, o.t_strike2, o.f_min3);
-  tap_ok(rc == MBD_OK && o.t_release2 == 0.0,
-         "kneed kstance=1: the swing knee unlocks at t = 0 (its stop force is tensile)");
-  tap_ok(rc == MBD_OK && o.t_strike2 > 0.3 && o.t_strike2 < 0.4 && o.f_min3 > 0.5,
-         "kneed kstance=1: the swing knee strikes its stop at t = %.4f s, the stance knee "
-         "compressive throughout (min %.4f N m)", o.t_strike2, o.f_min3);
-  todo_ok(o.stance_after_strike == 1,
-          "engine: the knee-strike impulse on the stance knee is tensile; a unilateral stop "
-          "releases it (needs liftoff=\"hold\")",
-          "kneed kstance=1: the stance knee stays locked through the knee strike");
+  tap_diag("kneed: knee strike at t = %.6f, stance knee latched after it: %d", o.t_strike2,
+           o.stance_after_strike);
+  tap_ok(rc == MBD_OK && free_at_start, "kneed: after heel strike the stance knee is latched, the swing knee free");
+  tap_ok(rc == MBD_OK && o.t_strike2 > 0.3 && o.t_strike2 < 0.4,
+         "kneed: the swing knee strikes its stop at t = %.4f s", o.t_strike2);
+  tap_ok(o.stance_after_strike == 1, "kneed: the stance knee stays latched through the knee strike");
   mbd_sim_free(s);
   mbd_data_free(d);
   mbd_model_free(m);
@@ -482,7 +479,6 @@ static void energy_case(const char *name, size_t nset, const char *const *set, i
 static void test_energy(void)
 {
   static const char *const none[] = {NULL};
-  static const char *const locked[] = {"d=0", "klock=10"};
   static const char *const rim[] = {"J=0.05"};
   energy_case("compass", 0, none, 3, INFINITY, 3, NULL);
   energy_case("simplest", 0, none, 3, INFINITY, 3, NULL);
@@ -490,10 +486,9 @@ static void test_energy(void)
   energy_case("roundfoot-hipmass", 0, none, 3, INFINITY, 3, NULL);
   energy_case("asymmetric", 0, none, 3, INFINITY, 3, NULL);
   energy_case("hipspring", 0, none, 3, INFINITY, 3, NULL);
-  energy_case("kneed", 2, locked, 1, INFINITY, 1, NULL);
-  /* the default kneed walker falls in its first step (KNEED_WHY), but its
-   * knee releases and knee strikes conserve energy between the impacts */
-  energy_case("kneed", 0, none, 3, INFINITY, 0, NULL);
+  energy_case("../tests/models/tk-locked", 0, none, 3, INFINITY, 3, NULL);
+  /* knee strikes and latch releases conserve energy between the impacts */
+  energy_case("kneed", 0, none, 3, INFINITY, 3, NULL);
   /* the rimless wheel up to (not through) its first impact (RIMLESS_WHY) */
   energy_case("rimless", 1, rim, 0, 0.9, 0, NULL);
 }

@@ -92,6 +92,84 @@ int main(void)
     rc = mbd_gait_fixedpoint(g, w, &r, NULL, NULL, &err);
     tap_ok(rc == MBD_OK && fabs(min_real_eig(&r, 3) + 1.0) < 1e-6,
            "at the flip the real eigenvalue is %.9f (-1)", rc == MBD_OK ? min_real_eig(&r, 3) : NAN);
+
+    /* pseudo-arclength continuation over the same range: its points lie on
+     * the natural continuation's branch, and it locates the same flip */
+    {
+      mbd_arc_opts ao;
+      enum { NA = 40 };
+      mbd_sweep_point pa[NA];
+      mbd_bifurcation ba[4];
+      int na = 0, nba = 0;
+      mbd_arc_opts_default(&ao);
+      ao.pmin = 0.009;
+      ao.pmax = 0.02;
+      ao.ds = 0.003;
+      ao.max_points = NA;
+      mbd_gait_data(g)->p[ip] = saved;
+      memcpy(w, pts[0].v, sizeof w);
+      rc = mbd_gait_arclength(g, ip, &ao, w, pa, &na, ba, 4, &nba, NULL, NULL, &err);
+      tap_ok(rc == MBD_OK && na >= 5 && pa[na - 1].param > 0.02, "arclength: %d points from 0.009 past 0.02", na);
+      double dmax = 0, dg = INFINITY;
+      int all_ok = 1;
+      for (int i = 1; i < na; i += 3) {
+        mbd_fp_result rr;
+        memcpy(w, pa[i].v, sizeof w);
+        mbd_gait_data(g)->p[ip] = pa[i].param;
+        /* Newton from the natural branch's neighbouring point */
+        int kk = 0;
+        while (kk < N - 1 && pts[kk + 1].param < pa[i].param) kk++;
+        memcpy(w, pts[kk].v, sizeof w);
+        if (mbd_gait_fixedpoint(g, w, &rr, NULL, NULL, &err) != MBD_OK || !rr.converged) {
+          all_ok = 0;
+          continue;
+        }
+        for (int j = 0; j < 3; j++) dmax = fmax(dmax, fabs(w[j] - pa[i].v[j]));
+        if (pa[i].stable != rr.stable) all_ok = 0;
+      }
+      mbd_gait_data(g)->p[ip] = saved;
+      tap_ok(all_ok && dmax < 1e-8, "arclength points are the natural branch's fixed points (max |dv| = %.2e)", dmax);
+      if (nba >= 1) dg = fabs(ba[0].param - gf);
+      tap_ok(nba == 1 && ba[0].kind == MBD_BIF_FLIP && dg < 1e-8,
+             "arclength locates the same flip (|dgamma| = %.2e)", dg);
+      tap_ok(mbd_gait_data(g)->p[ip] == saved, "arclength restores the parameter");
+    }
+
+    /* branch switching: the period-2 gait beyond the flip */
+    {
+      enum { N2 = 16 };
+      mbd_sweep_point p2[N2];
+      mbd_bifurcation b2[4];
+      int n2 = 0, nb2 = 0;
+      rc = mbd_gait_period2_branch(g, ip, &bifs[0], 0.0162, 0.009, N2, p2, &n2, b2, 4, &nb2, &err);
+      tap_ok(rc == MBD_OK && n2 >= 4 && p2[n2 - 1].param >= 0.0162,
+             "period-2 branch from the flip to 0.0162: %d points (%s)", n2, rc ? err.msg : "ok");
+      if (n2 >= 4) {
+        int ok2 = 1, conv = 1;
+        double sep[N2];
+        for (int i = 0; i < n2; i++) {
+          mbd_step_info inf;
+          double sv[3];
+          ok2 &= p2[i].ok && p2[i].branch == 2 && p2[i].param > gf;
+          mbd_gait_data(g)->p[ip] = p2[i].param;
+          sep[i] = NAN;
+          if (p2[i].ok && mbd_gait_map(g, p2[i].v, sv, &inf, &err) == MBD_OK)
+            sep[i] = fabs(sv[0] - p2[i].v[0]) + fabs(sv[1] - p2[i].v[1]) + fabs(sv[2] - p2[i].v[2]);
+          if (i > 0) conv &= sep[i] > sep[i - 1];
+        }
+        mbd_gait_data(g)->p[ip] = saved;
+        tap_ok(ok2, "period-2 points are found, beyond the flip, on branch 2");
+        tap_ok(p2[0].stable && p2[0].max_abs < 1.0,
+               "just after the flip the two-step eigenvalues are inside the unit circle (%.4f at %.5f)",
+               p2[0].max_abs, p2[0].param);
+        tap_ok(sep[0] > 1e-5, "the orbit's two points differ: |S(v) - v| = %.3e at gamma = %.5f", sep[0],
+               p2[0].param);
+        tap_ok(conv, "they converge together towards the flip (|S(v)-v| %.3e .. %.3e)", sep[0], sep[n2 - 1]);
+        /* pitchfork of S^2: the separation grows like sqrt(gamma - gamma_flip) */
+        double r1 = sep[n2 - 1] / sep[0], r2 = sqrt((p2[n2 - 1].param - gf) / (p2[0].param - gf));
+        tap_ok(fabs(r1 / r2 - 1.0) < 0.25, "separation ~ sqrt(gamma - flip): ratio %.3f vs %.3f", r1, r2);
+      }
+    }
   }
   mbd_gait_free(g);
   mbd_model_free(m);

@@ -537,6 +537,16 @@ static int compile_contacts(compiler *c, mbd_node **gout)
     }
   }
   m->ncomp = ncomp;
+  for (size_t i = 0; i < s->n_contacts; i++) {
+    const mbd_spec_contact *sc = &s->contacts[i];
+    m->contacts[i].release_with = -1;
+    if (!sc->release) continue;
+    int r = mbd_model_find_contact(m, sc->release);
+    if (r < 0 || r == (int)i)
+      return loc_err(c, MBD_ENAME, &sc->loc, "stop '%s': release names no other contact ('%s')",
+                     sc->name, sc->release);
+    m->contacts[i].release_with = r;
+  }
   return graph_status(c);
 }
 

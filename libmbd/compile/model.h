@@ -37,6 +37,7 @@ typedef struct mbd_contact {
   int is_foot;         /* circle contacts are feet: their impacts are steps */
   mbd_liftoff liftoff;
   int guard;           /* index into the guard outputs, or -1 (no guard) */
+  int release_with;    /* hold: released with this contact (-1: never) */
 } mbd_contact;
 
 typedef struct mbd_body_info {

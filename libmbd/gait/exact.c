@@ -744,12 +744,17 @@ static int impact_tangent(mbd_gait_exact *x, size_t ie, size_t i1, mbd_err *err)
   if ((rc = mbd_project_tangent_q(m, wa, x->tw, n, x->rows, x->dep, nv, x->Y, (size_t)nin, err)) !=
       MBD_OK)
     return rc;
-  /* eq (6) with the final contact set */
+  /* eq (6) with the final contact set, plus the latches (liftoff="hold")
+   * that took the impact and opened after it with their release contact */
   if (rec_active(x, i1, c)) {
     int nf = 0;
-    for (int k = 0; k < m->nc; k++)
-      if (rec_active(x, i1, k))
+    for (int k = 0; k < m->nc; k++) {
+      int r = m->contacts[k].release_with;
+      int latch = m->contacts[k].liftoff == MBD_LIFTOFF_HOLD && wa->active[k] && r >= 0 &&
+                  wa->active[r] && !rec_active(x, i1, r);
+      if (rec_active(x, i1, k) || latch)
         for (int j = 0; j < m->contacts[k].ncomp; j++) x->rows2[nf++] = m->contacts[k].comp0 + j;
+    }
     memcpy(x->qdm, wa->qd, (size_t)nq * sizeof(double));
     if ((rc = mbd_impact(m, wa, nf, x->rows2, x->imp, err)) != MBD_OK) return rc;
     for (int j = 0; j < nv; j++) {

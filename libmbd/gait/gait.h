@@ -119,6 +119,8 @@ typedef struct mbd_sweep_point {
   int stable;
   int iterations;
   double period, length;
+  int branch;              /* 1: period-one branch, 2: period-two (map_steps = 2) */
+  double ds;               /* arclength: the step that reached this point (else 0) */
 } mbd_sweep_point;
 
 typedef struct mbd_bifurcation {
@@ -142,5 +144,52 @@ typedef int (*mbd_sweep_observer)(void *ctx, int i, int n, const mbd_sweep_point
 int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double *v,
                    mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
                    mbd_sweep_observer obs, void *ctx, mbd_err *err);
+
+/* Pseudo-arclength continuation: unknowns x = (v, p) on the curve
+ * G(v, p) = S(v; p) − v = 0, each point from the predictor x + ds t and
+ * Newton on [G; tᵀ(x − x_pred)] (Jacobian [J − I, G_p; tᵀ], G_p = ∂S/∂p by
+ * central differences).  The tangent t is the null vector of [J − I, G_p],
+ * oriented like the previous one (the first along `dir` in p).  ds adapts to
+ * the Newton iteration count (×1.5 after ≤ 3, ×0.5 after ≥ 6; halved on
+ * failure, down to ds_min).  Passes
+ * folds.  Stops when p leaves [pmin, pmax] or max_points are made.
+ * Bifurcations (test functions as mbd_gait_sweep) are located by bisection
+ * along the arclength step. */
+typedef struct mbd_arc_opts {
+  double ds;               /* first step in the (v, p) norm (default 1e-3); 0: the
+                            * step that advances p by (pmax − pmin)/(max_points − 1) */
+  double ds_min, ds_max;   /* defaults ds/1000, 10 ds */
+  double pmin, pmax;
+  int dir;                 /* +1 / −1: initial direction in p */
+  int max_points;
+  int max_newton;          /* corrector iterations (default 8) */
+  double tol;              /* |Δx| (default 1e-10) */
+  /* optional: a corrected point (x = (v, p)) is rejected (the step halved)
+   * when accept returns 0 — e.g. to stay off another branch */
+  int (*accept)(void *ctx, const double *x);
+  void *accept_ctx;
+} mbd_arc_opts;
+
+void mbd_arc_opts_default(mbd_arc_opts *o);
+
+/* Starts with a Newton search at p = d->p[ip] (pmin if dir > 0 and the
+ * current value is outside [pmin, pmax], else pmax) from v. pts[max_points]. */
+int mbd_gait_arclength(mbd_gait *g, int ip, const mbd_arc_opts *o, const double *v, mbd_sweep_point *pts,
+                       int *n_pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
+                       mbd_sweep_observer obs, void *ctx, mbd_err *err);
+
+/* Branch switching at a flip: from the flip point, v* ± ε e (e the
+ * eigenvector of λ = −1), solve the two-step map (a gait with map_steps = 2,
+ * the same options and parameters) just beyond the flip towards p_end and
+ * follow it by pseudo-arclength continuation (mbd_gait_arclength on the
+ * two-step map; ds from the range / n) until the parameter passes p_end or n
+ * points are made (a subcritical flip: tried on the other side, towards
+ * p_other, when p_end fails).  The
+ * points have branch = 2, v one point of the period-2 orbit and the
+ * eigenvalues those of the two-step map.  *n_pts = 0 when no period-two
+ * solution distinct from the period-one gait is found. */
+int mbd_gait_period2_branch(mbd_gait *g, int ip, const mbd_bifurcation *flip, double p_end, double p_other,
+                            int n, mbd_sweep_point *pts, int *n_pts, mbd_bifurcation *bifs, int max_bifs,
+                            int *n_bifs, mbd_err *err);
 
 #endif

@@ -4,6 +4,7 @@
  * Parameters are inputs of the model's tapes, so a sweep only writes d->p:
  * nothing is recompiled. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "libmbd/gait/gait.h"
@@ -139,6 +140,7 @@ int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double 
       solve_at(g, ip, p, v, &pts[i]);
     }
     pts[i].param = p;
+    pts[i].branch = 1;
     if (pts[i].ok) {
       if (last >= 0 && last == i - 1) {
         double t0[3], t1[3];
@@ -161,4 +163,423 @@ int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double 
   }
   d->p[ip] = saved;
   return MBD_OK;
+}
+
+/* ---- pseudo-arclength continuation ---- */
+
+void mbd_arc_opts_default(mbd_arc_opts *o)
+{
+  memset(o, 0, sizeof *o);
+  o->ds = 1e-3;
+  o->pmin = -INFINITY;
+  o->pmax = INFINITY;
+  o->dir = 1;
+  o->max_points = 100;
+  o->max_newton = 8;
+  o->tol = 1e-10;
+}
+
+/* Dense solve A x = b (n ≤ 17, column-major A, overwritten), partial pivoting. */
+static int dense_solve(int n, double *A, double *b)
+{
+  for (int k = 0; k < n; k++) {
+    int piv = k;
+    for (int i = k + 1; i < n; i++)
+      if (fabs(A[i + k * n]) > fabs(A[piv + k * n])) piv = i;
+    if (A[piv + k * n] == 0.0 || !isfinite(A[piv + k * n])) return -1;
+    if (piv != k) {
+      for (int j = 0; j < n; j++) {
+        double t = A[k + j * n];
+        A[k + j * n] = A[piv + j * n];
+        A[piv + j * n] = t;
+      }
+      double t = b[k];
+      b[k] = b[piv];
+      b[piv] = t;
+    }
+    for (int i = k + 1; i < n; i++) {
+      double f = A[i + k * n] / A[k + k * n];
+      if (f == 0.0) continue;
+      for (int j = k; j < n; j++) A[i + j * n] -= f * A[k + j * n];
+      b[i] -= f * b[k];
+    }
+  }
+  for (int k = n - 1; k >= 0; k--) {
+    double s = b[k];
+    for (int j = k + 1; j < n; j++) s -= A[k + j * n] * b[j];
+    b[k] = s / A[k + k * n];
+  }
+  return 0;
+}
+
+typedef struct arc_eval {
+  double sv[MBD_GAIT_MAX_NV];      /* S(v; p) */
+  double J[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV];
+  double Gp[MBD_GAIT_MAX_NV];      /* ∂S/∂p */
+  mbd_step_info info;
+} arc_eval;
+
+/* S, J and G_p at (v, p). */
+static int arc_eval_at(mbd_gait *g, int ip, const double *v, double p, arc_eval *e, mbd_err *err)
+{
+  int n = mbd_gait_nv(g), rc;
+  double *P = &mbd_gait_data(g)->p[ip];
+  double h = 1e-6 * fmax(1e-2, fabs(p)), sp[MBD_GAIT_MAX_NV], sm[MBD_GAIT_MAX_NV];
+  mbd_step_info inf;
+  *P = p;
+  rc = mbd_gait_map(g, v, e->sv, &e->info, err);
+  if (rc != MBD_OK) return rc;
+  if (e->info.outcome != MBD_OUT_COMPLETED) return mbd_err_set(err, MBD_ENOCONV, "arclength: the step does not complete");
+  if ((rc = mbd_gait_jacobian(g, v, e->sv, e->J, err)) != MBD_OK) return rc;
+  *P = p + h;
+  rc = mbd_gait_map(g, v, sp, &inf, err);
+  if (rc == MBD_OK && inf.outcome == MBD_OUT_COMPLETED) {
+    *P = p - h;
+    rc = mbd_gait_map(g, v, sm, &inf, err);
+  }
+  *P = p;
+  if (rc != MBD_OK) return rc;
+  if (inf.outcome != MBD_OUT_COMPLETED) return mbd_err_set(err, MBD_ENOCONV, "arclength: a perturbed step does not complete");
+  for (int i = 0; i < n; i++) e->Gp[i] = (sp[i] - sm[i]) / (2 * h);
+  return MBD_OK;
+}
+
+/* Unit null vector of [J − I, G_p] (n × n+1), oriented so that t·tref > 0. */
+static int arc_tangent(int n, const arc_eval *e, const double *tref, double *t)
+{
+  int m = n + 1;
+  double A[(MBD_GAIT_MAX_NV + 1) * (MBD_GAIT_MAX_NV + 1)], b[MBD_GAIT_MAX_NV + 1], nn = 0;
+  for (int j = 0; j < m; j++)
+    for (int i = 0; i < n; i++)
+      A[i + j * m] = j < n ? e->J[i + j * n] - (i == j) : e->Gp[i];
+  for (int j = 0; j < m; j++) A[n + j * m] = tref[j];
+  for (int i = 0; i < n; i++) b[i] = 0;
+  b[n] = 1;
+  if (dense_solve(m, A, b) != 0) return -1;
+  for (int i = 0; i < m; i++) nn += b[i] * b[i];
+  nn = sqrt(nn);
+  if (!(nn > 0) || !isfinite(nn)) return -1;
+  double dot = 0;
+  for (int i = 0; i < m; i++) dot += b[i] * tref[i];
+  for (int i = 0; i < m; i++) t[i] = (dot < 0 ? -b[i] : b[i]) / nn;
+  return 0;
+}
+
+/* Fill a point from x = (v, p) and its evaluation. */
+static int arc_point(int n, const double *x, const arc_eval *e, int iters, mbd_sweep_point *pt)
+{
+  memset(pt, 0, sizeof *pt);
+  pt->param = x[n];
+  pt->ok = 1;
+  pt->branch = 1;
+  memcpy(pt->v, x, (size_t)n * sizeof(double));
+  if (mbd_eig(n, e->J, pt->re, pt->im, NULL, NULL) != MBD_OK) return -1;
+  pt->max_abs = 0;
+  for (int i = 0; i < n; i++) pt->max_abs = fmax(pt->max_abs, hypot(pt->re[i], pt->im[i]));
+  pt->stable = pt->max_abs < 1.0;
+  pt->iterations = iters;
+  pt->period = e->info.period;
+  pt->length = e->info.length;
+  return 0;
+}
+
+/* Newton on [S(v;p) − v; tᵀ(x − xp)] from xp; x out, e the evaluation at x. */
+static int arc_correct(mbd_gait *g, int ip, const mbd_arc_opts *o, const double *xp, const double *t,
+                       double *x, arc_eval *e, int *iters, mbd_err *err)
+{
+  int n = mbd_gait_nv(g), m = n + 1;
+  memcpy(x, xp, (size_t)m * sizeof(double));
+  for (int it = 0; it <= o->max_newton; it++) {
+    double A[(MBD_GAIT_MAX_NV + 1) * (MBD_GAIT_MAX_NV + 1)], b[MBD_GAIT_MAX_NV + 1], st = 0, res = 0;
+    if (arc_eval_at(g, ip, x, x[n], e, err) != MBD_OK) return -1;
+    for (int i = 0; i < n; i++) {
+      b[i] = -(e->sv[i] - x[i]);
+      res = fmax(res, fabs(b[i]));
+    }
+    b[n] = 0;
+    for (int i = 0; i < m; i++) b[n] -= t[i] * (x[i] - xp[i]);
+    *iters = it;
+    if (it == o->max_newton) break;
+    for (int j = 0; j < m; j++) {
+      for (int i = 0; i < n; i++) A[i + j * m] = j < n ? e->J[i + j * n] - (i == j) : e->Gp[i];
+      A[n + j * m] = t[j];
+    }
+    if (dense_solve(m, A, b) != 0) return -1;
+    for (int i = 0; i < m; i++) {
+      x[i] += b[i];
+      st = fmax(st, fabs(b[i]));
+    }
+    if (!isfinite(st)) return -1;
+    if (st < o->tol || (it > 0 && res < 1e-11 && st < 100 * o->tol)) {
+      /* the evaluation (eigenvalues, tangent) at the accepted point */
+      if (arc_eval_at(g, ip, x, x[n], e, err) != MBD_OK) return -1;
+      *iters = it + 1;
+      return 0;
+    }
+  }
+  return -1;
+}
+
+int mbd_gait_arclength(mbd_gait *g, int ip, const mbd_arc_opts *oin, const double *v0, mbd_sweep_point *pts,
+                       int *n_pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
+                       mbd_sweep_observer obs, void *ctx, mbd_err *err)
+{
+  const int n = mbd_gait_nv(g), m = n + 1;
+  mbd_data *d = mbd_gait_data(g);
+  mbd_arc_opts o = *oin;
+  double saved, x[MBD_GAIT_MAX_NV + 1], t[MBD_GAIT_MAX_NV + 1], tref[MBD_GAIT_MAX_NV + 1];
+  double xn[MBD_GAIT_MAX_NV + 1], xp[MBD_GAIT_MAX_NV + 1], tn[MBD_GAIT_MAX_NV + 1];
+  arc_eval e;
+  mbd_fp_result r;
+  int np = 0, its;
+  *n_pts = 0;
+  *n_bifs = 0;
+  if (ip < 0 || o.max_points < 1 || !(o.ds >= 0) || (o.ds == 0 && !(isfinite(o.pmin) && isfinite(o.pmax))))
+    return mbd_err_set(err, MBD_EINVAL, "arclength: bad options");
+  if (o.max_newton <= 0) o.max_newton = 8;
+  if (o.tol <= 0) o.tol = 1e-10;
+  saved = d->p[ip];
+  double p0 = saved;
+  if (!(p0 >= o.pmin && p0 <= o.pmax)) p0 = o.dir >= 0 ? o.pmin : o.pmax;
+  memcpy(x, v0, (size_t)n * sizeof(double));
+  x[n] = p0;
+  d->p[ip] = p0;
+  int rc = mbd_gait_fixedpoint(g, x, &r, NULL, NULL, err);
+  /* a start that is already a solution (at S's noise floor) may not be
+   * re-detected as converged by the stall test: accept a tiny residual */
+  if (rc != MBD_OK || !r.converged) {
+    double sv[MBD_GAIT_MAX_NV], res = INFINITY;
+    mbd_step_info inf;
+    memcpy(x, v0, (size_t)n * sizeof(double));
+    r.iterations = 0;
+    if (mbd_gait_map(g, x, sv, &inf, NULL) == MBD_OK && inf.outcome == MBD_OUT_COMPLETED) {
+      res = 0;
+      for (int i = 0; i < n; i++) res = fmax(res, fabs(sv[i] - x[i]));
+    }
+    if (res < 1e-9) rc = MBD_OK, r.converged = 1;
+  }
+  if (rc != MBD_OK || !r.converged) {
+    d->p[ip] = saved;
+    return rc != MBD_OK ? rc : mbd_err_set(err, MBD_ENOCONV, "arclength: no fixed point at the start");
+  }
+  if (arc_eval_at(g, ip, x, p0, &e, err) != MBD_OK) goto fail;
+  for (int i = 0; i < m; i++) tref[i] = i == n ? (o.dir >= 0 ? 1.0 : -1.0) : 0.0;
+  if (arc_tangent(n, &e, tref, t) != 0) {
+    mbd_err_set(err, MBD_ENOCONV, "arclength: singular tangent system at the start");
+    goto fail;
+  }
+  if (o.ds == 0) {
+    /* automatic: the first step advances p by (pmax − pmin)/(max_points − 1) */
+    o.ds = (o.pmax - o.pmin) / (o.max_points > 1 ? o.max_points - 1 : 1) / fmax(fabs(t[n]), 1e-3);
+    if (!(o.ds > 0)) o.ds = 1e-3;
+  }
+  if (o.ds_min <= 0) o.ds_min = o.ds / 1000;
+  if (o.ds_max <= 0) o.ds_max = 10 * o.ds;
+  arc_point(n, x, &e, r.iterations, &pts[np++]);
+  if (obs && obs(ctx, 0, o.max_points, &pts[0])) goto out;
+  double ds = o.ds;
+  while (np < o.max_points) {
+    int ok = 0;
+    while (ds >= o.ds_min) {
+      for (int i = 0; i < m; i++) xp[i] = x[i] + ds * t[i];
+      if (arc_correct(g, ip, &o, xp, t, xn, &e, &its, NULL) == 0 && arc_tangent(n, &e, t, tn) == 0 &&
+          (!o.accept || o.accept(o.accept_ctx, xn))) {
+        ok = 1;
+        break;
+      }
+      ds *= 0.5;
+    }
+    if (!ok) break;
+    mbd_sweep_point *pt = &pts[np];
+    arc_point(n, xn, &e, its, pt);
+    pt->ds = ds;
+    /* bifurcations between the last two points: bisection along the step */
+    double t0[3], t1[3];
+    tests_of(n, &pts[np - 1], t0);
+    tests_of(n, pt, t1);
+    for (int k = 0; k < 3; k++) {
+      if ((t0[k] > 0) == (t1[k] > 0) || *n_bifs >= max_bifs) continue;
+      double lo = 0, hi = ds, tl = t0[k];
+      double xb[MBD_GAIT_MAX_NV + 1], xm[MBD_GAIT_MAX_NV + 1];
+      mbd_sweep_point pm, plo = pts[np - 1], phi = *pt;
+      arc_eval em;
+      int im;
+      memcpy(xb, xn, sizeof xb);
+      for (int it = 0; it < 50 && hi - lo > 1e-12 * fmax(1.0, ds); it++) {
+        double s = 0.5 * (lo + hi), tm[3];
+        for (int i = 0; i < m; i++) xp[i] = x[i] + s * t[i];
+        if (arc_correct(g, ip, &o, xp, t, xm, &em, &im, NULL) != 0) break;
+        arc_point(n, xm, &em, im, &pm);
+        tests_of(n, &pm, tm);
+        if ((tm[k] > 0) == (tl > 0)) {
+          lo = s;
+          plo = pm;
+        } else {
+          hi = s;
+          phi = pm;
+          memcpy(xb, xm, sizeof xb);
+        }
+      }
+      if (k == 2 && !classify_ns(n, &plo) && !classify_ns(n, &phi)) continue;
+      mbd_bifurcation *b = &bifs[(*n_bifs)++];
+      b->kind = (mbd_bif_kind)(k + 1);
+      b->param = 0.5 * (plo.param + phi.param);
+      for (int i = 0; i < n; i++) b->v[i] = 0.5 * (plo.v[i] + phi.v[i]);
+      b->index = np;
+    }
+    memcpy(x, xn, sizeof x);
+    memcpy(t, tn, sizeof t);
+    np++;
+    if (obs && obs(ctx, np - 1, o.max_points, pt)) break;
+    if (!(x[n] >= o.pmin && x[n] <= o.pmax)) break;
+    /* three corrector iterations is the aim (tol 1e-10 from a good predictor) */
+    if (its <= 3) ds = fmin(o.ds_max, ds * 1.5);
+    else if (its >= 6) ds = fmax(o.ds_min, ds * 0.5);
+  }
+out:
+  *n_pts = np;
+  d->p[ip] = saved;
+  return MBD_OK;
+fail:
+  d->p[ip] = saved;
+  return err ? err->code : MBD_ENOCONV;
+}
+
+/* ---- branch switching at a flip ---- */
+
+/* Try to start the period-2 branch on the side of `target`; 0 and pts filled
+ * on success, P2_NONE when no distinct period-2 point is found. */
+#define P2_NONE 1000
+
+typedef struct p2_ctx {
+  mbd_gait *g;             /* the one-step map */
+  int ip, nv;
+  double scale;
+} p2_ctx;
+
+/* distinct from the period-one gait: v ≠ S(v) */
+static int p2_distinct(void *ctx, const double *x)
+{
+  p2_ctx *c = ctx;
+  double sv[MBD_GAIT_MAX_NV], dd = 0, saved = mbd_gait_data(c->g)->p[c->ip];
+  mbd_step_info info;
+  mbd_gait_data(c->g)->p[c->ip] = x[c->nv];
+  int rc = mbd_gait_map(c->g, x, sv, &info, NULL);
+  mbd_gait_data(c->g)->p[c->ip] = saved;
+  if (rc != MBD_OK || info.outcome != MBD_OUT_COMPLETED) return 0;
+  for (int j = 0; j < c->nv; j++) dd = fmax(dd, fabs(sv[j] - x[j]));
+  return dd >= 1e-7 * fmax(1.0, c->scale);
+}
+static int p2_side(mbd_gait *g, mbd_gait *g2, int ip, const double *vstar, const double *e, double pf,
+                   double target, int n, mbd_sweep_point *pts, int *n_pts, mbd_bifurcation *bifs,
+                   int max_bifs, int *n_bifs, mbd_err *err)
+{
+  const int nv = mbd_gait_nv(g);
+  mbd_data *d2 = mbd_gait_data(g2);
+  static const double eps[] = {1e-2, 3e-3, 3e-2, 1e-3, 1e-1, 3e-4};
+  double span = target - pf;
+  if (span == 0.0 || n < 1) return P2_NONE;
+  /* the first point a little beyond the flip */
+  for (int kd = 0; kd < 3; kd++) {
+    double dp = span * (kd == 0 ? 0.01 : kd == 1 ? 0.03 : 0.1), p1 = pf + dp;
+    for (size_t ke = 0; ke < sizeof eps / sizeof eps[0]; ke++)
+      for (int sg = -1; sg <= 1; sg += 2) {
+        double v[MBD_GAIT_MAX_NV], sv[MBD_GAIT_MAX_NV], dist = 0, scale = 0;
+        mbd_fp_result r;
+        mbd_step_info info;
+        mbd_err e2;
+        for (int i = 0; i < nv; i++) v[i] = vstar[i] + sg * eps[ke] * e[i];
+        d2->p[ip] = p1;
+        if (mbd_gait_fixedpoint(g2, v, &r, NULL, NULL, &e2) != MBD_OK || !r.converged) continue;
+        /* distinct from the period-one gait: v ≠ S(v) */
+        mbd_gait_data(g)->p[ip] = p1;
+        if (mbd_gait_map(g, v, sv, &info, &e2) != MBD_OK || info.outcome != MBD_OUT_COMPLETED) continue;
+        for (int i = 0; i < nv; i++) {
+          dist = fmax(dist, fabs(sv[i] - v[i]));
+          scale = fmax(scale, fabs(v[i]));
+        }
+        if (dist < 1e-7 * fmax(1.0, scale)) continue;
+        /* follow it from p1 to target by pseudo-arclength continuation (the
+         * branch leaves the flip like sqrt(p - pf): a fold in p at pf) */
+        mbd_arc_opts ao;
+        int np2 = 0;
+        mbd_arc_opts_default(&ao);
+        ao.pmin = fmin(pf, target);
+        ao.pmax = fmax(pf, target);
+        ao.dir = target > pf ? 1 : -1;
+        /* the length of the branch to target: |Δp| plus the amplitude's growth */
+        ao.ds = (fabs(target - p1) + dist * sqrt(fabs(target - pf) / fabs(p1 - pf))) / (n > 3 ? n - 2 : 1);
+        ao.max_points = n;
+        ao.tol = 1e-9;   /* the two-step map's noise floor is higher */
+        p2_ctx pc = {g, ip, nv, scale};
+        ao.accept = p2_distinct;
+        ao.accept_ctx = &pc;
+        d2->p[ip] = p1;
+        int rc = mbd_gait_arclength(g2, ip, &ao, v, pts, &np2, bifs, max_bifs, n_bifs, NULL, NULL, err);
+        if (rc != MBD_OK) return rc;
+        for (int i = 0; i < np2; i++) {
+          pts[i].branch = 2;
+          /* a point that fell back onto the period-one gait is not on this branch */
+          mbd_gait_data(g)->p[ip] = pts[i].param;
+          double dd = 0;
+          if (mbd_gait_map(g, pts[i].v, sv, &info, &e2) != MBD_OK || info.outcome != MBD_OUT_COMPLETED) continue;
+          for (int j = 0; j < nv; j++) dd = fmax(dd, fabs(sv[j] - pts[i].v[j]));
+          if (dd < 1e-7 * fmax(1.0, scale)) pts[i].ok = 0;
+        }
+        *n_pts = np2;
+        return 0;
+      }
+  }
+  return P2_NONE;
+}
+
+int mbd_gait_period2_branch(mbd_gait *g, int ip, const mbd_bifurcation *flip, double p_end, double p_other,
+                            int n, mbd_sweep_point *pts, int *n_pts, mbd_bifurcation *bifs, int max_bifs,
+                            int *n_bifs, mbd_err *err)
+{
+  const int nv = mbd_gait_nv(g);
+  const mbd_model *m = mbd_gait_model(g);
+  mbd_data *d = mbd_gait_data(g);
+  mbd_gait_opts o2 = *mbd_gait_options(g);
+  double saved = d->p[ip], vstar[MBD_GAIT_MAX_NV], e[MBD_GAIT_MAX_NV], best = INFINITY, nn = 0;
+  mbd_fp_result r;
+  mbd_gait *g2;
+  int rc, col = -1;
+  *n_pts = 0;
+  *n_bifs = 0;
+  if (!flip || flip->kind != MBD_BIF_FLIP) return mbd_err_set(err, MBD_EINVAL, "period-2: not a flip");
+  memcpy(vstar, flip->v, (size_t)nv * sizeof(double));
+  d->p[ip] = flip->param;
+  rc = mbd_gait_fixedpoint(g, vstar, &r, NULL, NULL, err);
+  if (rc != MBD_OK || !r.converged) {
+    d->p[ip] = saved;
+    return rc != MBD_OK ? rc : mbd_err_set(err, MBD_ENOCONV, "period-2: no fixed point at the flip");
+  }
+  for (int i = 0; i < nv; i++)
+    if (r.im[i] == 0.0 && fabs(r.re[i] + 1.0) < best) {
+      best = fabs(r.re[i] + 1.0);
+      col = i;
+    }
+  if (col < 0) {
+    d->p[ip] = saved;
+    return mbd_err_set(err, MBD_ENOCONV, "period-2: no real eigenvalue near -1 at the flip");
+  }
+  for (int i = 0; i < nv; i++) nn += r.vecs[i + col * nv] * r.vecs[i + col * nv];
+  nn = sqrt(nn);
+  for (int i = 0; i < nv; i++) e[i] = r.vecs[i + col * nv] / nn;
+  o2.map_steps = 2 * (o2.map_steps > 0 ? o2.map_steps : 1);
+  if (!(g2 = mbd_gait_alloc(m, &o2, err))) {
+    d->p[ip] = saved;
+    return err ? err->code : MBD_ENOMEM;
+  }
+  memcpy(mbd_gait_data(g2)->p, d->p, (size_t)m->np * sizeof(double));
+  rc = p2_side(g, g2, ip, vstar, e, flip->param, p_end, n, pts, n_pts, bifs, max_bifs, n_bifs, err);
+  if (rc != MBD_OK && rc != P2_NONE) goto out;
+  if (rc == P2_NONE && isfinite(p_other))
+    rc = p2_side(g, g2, ip, vstar, e, flip->param, p_other, n, pts, n_pts, bifs, max_bifs, n_bifs, err);
+  if (rc == P2_NONE) rc = MBD_OK;   /* none found: *n_pts = 0 */
+out:
+  mbd_gait_free(g2);
+  d->p[ip] = saved;
+  return rc;
 }

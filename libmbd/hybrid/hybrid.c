@@ -374,6 +374,8 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
   for (int k = 0; k < m->nc; k++) {
     zero[k] = s->cand[k] && !(d->active[k] && k != c);   /* 1: struck */
     if (d->active[k] && k != c) zero[k] = 2;             /* 2: at zero gap */
+    /* a latch (liftoff="hold") that is engaged takes part in the impact */
+    if (d->active[k] && m->contacts[k].liftoff == MBD_LIFTOFF_HOLD) zero[k] = 1;
     s->cand[k] = zero[k] == 1;
   }
   int iter;
@@ -401,6 +403,7 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
       int k = -1;
       for (int q = 0; q < m->nc; q++)
         if (m->contacts[q].comp0 == s->rows[i]) k = q;
+      if (k >= 0 && m->contacts[k].liftoff == MBD_LIFTOFF_HOLD) continue;   /* latches pull too */
       if (k >= 0 && s->imp[i] < wv && s->imp[i] < -1e-12 * scale) {
         wv = s->imp[i];
         worst = k;
@@ -447,6 +450,13 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
     }
   }
   if (vmax < 1e-12) *outcome = MBD_OUT_STOPPED;
+  /* a latch opens when the contact it is released with leaves the ground */
+  for (int k = 0; k < m->nc; k++) {
+    int r = m->contacts[k].release_with;
+    if (s->cand[k] && m->contacts[k].liftoff == MBD_LIFTOFF_HOLD && r >= 0 && d->active[r] &&
+        !s->cand[r])
+      s->cand[k] = 0;
+  }
   memcpy(d->active, s->cand, (size_t)m->nc);
   ev->energy_loss = e0 - mbd_energy(m, d);
   ev->step_length = prev_foot >= 0 ? d->anchor[c] - d->anchor[prev_foot] : 0.0;
@@ -575,7 +585,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       }
       /* lift-off: normal force of an enforced contact turns tensile */
       for (int c = 0; c < m->nc; c++) {
-        if (!d->active[c]) continue;
+        if (!d->active[c] || m->contacts[c].liftoff == MBD_LIFTOFF_HOLD) continue;
         int k = m->contacts[c].comp0;
         double l0 = s->lam0[k], l1 = d->lambda[k];
         if (!(l1 < 0.0)) continue;

@@ -63,7 +63,7 @@ static const rule rules[E_COUNT] = {
   [E_INERTIAL] = {"inertial",   {"mass", "inertia"},             {"name", "com"}},
   [E_MASS]     = {"mass",       {"mass"},                        {"name", "pos"}},
   [E_CONTACT]  = {"contact",    {"name", "shape", "center", "radius"}, {"liftoff"}},
-  [E_STOP]     = {"stop",       {"name", "joint"},               {"min", "max", "liftoff"}},
+  [E_STOP]     = {"stop",       {"name", "joint"},               {"min", "max", "liftoff", "release"}},
   [E_SPRING]   = {"spring",     {"name", "body2", "stiffness"},  {"body1", "damping", "rest"}},
   [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {0}},
   [E_GUARD]    = {"guard",      {"contact", "when"},             {0}},
@@ -466,8 +466,9 @@ static int get_liftoff(loader *ld, const xmlNode *n, mbd_liftoff *out)
   if (!a) return 0;
   if ((rc = get(ld, n, "liftoff", NULL, &v)) != 0) return rc;
   if (strcmp(v, "fail") == 0) *out = MBD_LIFTOFF_FAIL;
+  else if (strcmp(v, "hold") == 0) *out = MBD_LIFTOFF_HOLD;
   else if (strcmp(v, "release") != 0)
-    rc = fail(ld, n, MBD_ESCHEMA, "attribute liftoff must be release or fail, not \"%s\"", v);
+    rc = fail(ld, n, MBD_ESCHEMA, "attribute liftoff must be release, fail or hold, not \"%s\"", v);
   mbd_free(v);
   return rc;
 }
@@ -625,6 +626,9 @@ static int walk_contact(loader *ld, const xmlNode *n, int k, int body)
     return fail(ld, n, MBD_ESCHEMA, "exactly one of the attributes min and max is required");
   if ((rc = get(ld, n, "joint", NULL, &c->joint)) != 0) return rc;
   if ((rc = get(ld, n, "min", NULL, &c->min)) != 0) return rc;
+  if ((rc = get(ld, n, "release", NULL, &c->release)) != 0) return rc;
+  if (c->release && c->liftoff != MBD_LIFTOFF_HOLD)
+    return fail(ld, n, MBD_ESCHEMA, "attribute release needs liftoff=\"hold\"");
   return get(ld, n, "max", NULL, &c->max);
 }
 

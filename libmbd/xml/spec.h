@@ -47,7 +47,10 @@ typedef struct mbd_spec_mass {    /* <inertial> or <mass> (point mass) */
 } mbd_spec_mass;
 
 typedef enum { MBD_CONTACT_CIRCLE = 0, MBD_CONTACT_STOP } mbd_contact_kind;
-typedef enum { MBD_LIFTOFF_RELEASE = 0, MBD_LIFTOFF_FAIL } mbd_liftoff;
+/* What a tensile constraint force means: release the contact, end the run
+ * (fail), or nothing — a stop that holds both ways, a latch such as a locked
+ * knee, released only when its `release` contact leaves the ground (hold). */
+typedef enum { MBD_LIFTOFF_RELEASE = 0, MBD_LIFTOFF_FAIL, MBD_LIFTOFF_HOLD } mbd_liftoff;
 
 typedef struct mbd_spec_contact {
   char *name;
@@ -59,6 +62,7 @@ typedef struct mbd_spec_contact {
   char *min, *max;         /* stop: one of them: gap = q - min or max - q */
   mbd_liftoff liftoff;     /* what a tensile force means (attribute liftoff) */
   mbd_loc loc;
+  char *release;           /* hold: the contact whose release frees it (NULL: never) */
 } mbd_spec_contact;
 
 typedef struct mbd_spec_body {

@@ -31,7 +31,9 @@ printf '#include <stddef.h>\n#include <stdint.h>\nint LLVMFuzzerTestOneInput(con
 rm -f "$fdir/probe" "$fdir/probe.c"
 [ -f "$BUILDDIR/libmbd/xml/schema.c" ] || { echo "fuzz: $BUILDDIR/libmbd/xml/schema.c missing"; exit 1; }
 
-libsrc=$(ls "$SRCDIR"/libmbd/*/*.c)
+# the library sources (the generated schema.c is added from the build dir;
+# in an in-tree build it is also among them: leave it out here)
+libsrc=$(ls "$SRCDIR"/libmbd/*/*.c | grep -v "/libmbd/xml/schema\.c$")
 cflags="-g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -std=c11 -D_POSIX_C_SOURCE=200809L -I$SRCDIR -I$BUILDDIR $xml2_cflags"
 
 "$SRCDIR/tests/fuzz/seeds.sh" "$SRCDIR" "$fdir/seeds" || exit 1

@@ -1,0 +1,52 @@
+/* mbd-run/mpi.h — the optional MPI layer of mbd-run (./configure --with-mpi;
+ * compiled only then, with MBD_HAVE_MPI defined).  Every MPI call of the
+ * program lives in mpi.c.
+ *
+ * MPI is started only when the process was launched by an MPI launcher
+ * (mpirun/mpiexec: OMPI_COMM_WORLD_SIZE, PMIX_RANK or PMI_SIZE in the
+ * environment); a plain `mbd-run basin ...` of an MPI build runs exactly as
+ * the serial program and never touches MPI.
+ *
+ * The basin is distributed by cells: rank r of size computes the cells
+ * k = j·nx + i with k % size == r (OpenMP threads within each rank, as
+ * before), and the cells are gathered to rank 0, which alone prints, shows
+ * the progress bar (all ranks' cells) and writes the CSV.  Every cell is
+ * deterministic, so the file equals the serial one byte for byte.  SIGINT is
+ * handled by rank 0 (the other ranks ignore it): it sends a cancel to the
+ * others, every rank finishes the cells it is computing, the partial result
+ * is gathered and written as in the serial program (exit 130). */
+#ifndef MBD_RUN_MPI_H
+#define MBD_RUN_MPI_H
+
+#include <signal.h>
+
+#include "libmbd/gait/basin.h"
+
+/* Start MPI if launched by an MPI launcher.  Returns the number of ranks
+ * (1: not under MPI, or a single rank), or −1 (with a message) on failure. */
+int mbdmpi_start(void);
+int mbdmpi_rank(void);   /* 0 when not under MPI */
+int mbdmpi_size(void);   /* 1 when not under MPI */
+/* Finalize MPI if it was started (idempotent). */
+void mbdmpi_stop(void);
+
+/* Collective: 1 if ok is non-zero on every rank, else 0. */
+int mbdmpi_all_ok(int ok);
+/* Collective: broadcast n doubles / n ints from rank 0. */
+int mbdmpi_bcast_doubles(double *x, int n);
+int mbdmpi_bcast_ints(int *x, long n);
+/* Collective: broadcast the cells (nx·ny) from rank 0 (e.g. after --resume). */
+int mbdmpi_bcast_cells(mbd_basin_cell *cells, long n);
+
+/* Collective: mbd_basin distributed over the ranks (same arguments).  The
+ * cells on entry must be the same on every rank (mbdmpi_bcast_cells).  On
+ * rank 0 the cells on return are the complete result and *n_done counts the
+ * cells computed or kept on all ranks; progress is called on rank 0 only,
+ * with the totals of all ranks; cancel is looked at on rank 0 only (other
+ * ranks are told).  On other ranks the cells on return hold their own part.
+ * An error on any rank is an error on every rank. */
+int mbdmpi_basin(const mbd_model *m, const mbd_gait_opts *o, const double *p, const double *vstar,
+                 const mbd_basin_spec *s, mbd_basin_cell *cells, mbd_basin_progress progress,
+                 void *ctx, volatile sig_atomic_t *cancel, long *n_done, mbd_err *err);
+
+#endif

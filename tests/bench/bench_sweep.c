@@ -1,0 +1,92 @@
+/* tests/bench/bench_sweep.c — a 100-point slope sweep of the compass walker
+ * (gamma 0.005 .. 0.03) by natural continuation (secant predictor, Newton
+ * with the exact Jacobian), timed, with the share of the time spent in step
+ * maps and Jacobians measured separately; and the same range by
+ * pseudo-arclength continuation.  Target: < 2 s for the sweep. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "libmbd/mbd.h"
+
+static double now(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+int main(void)
+{
+  char path[4096];
+  mbd_err err;
+  mbd_gait_opts o;
+  const char *src = getenv("MBD_SRCDIR");
+  snprintf(path, sizeof path, "%s/models/compass.xml", src ? src : MBD_SRCDIR);
+  mbd_model *m = mbd_model_load(path, 0, NULL, &err);
+  if (!m) {
+    fprintf(stderr, "bench_sweep: %s\n", err.msg);
+    return 1;
+  }
+  mbd_gait_opts_default(&o);
+  mbd_gait *g = mbd_gait_alloc(m, &o, &err);
+  int ip = mbd_model_find_p(m, "gamma");
+  double v[MBD_GAIT_MAX_NV], sv[MBD_GAIT_MAX_NV], J[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV];
+  if (!g || ip < 0 || mbd_gait_initial_v(g, v, &err) != MBD_OK) {
+    fprintf(stderr, "bench_sweep: set-up failed\n");
+    return 1;
+  }
+  enum { N = 100 };
+  static mbd_sweep_point pts[N];
+  mbd_bifurcation bifs[8];
+  int nb = 0, iters = 0, ok = 0;
+  double t0 = now();
+  if (mbd_gait_sweep(g, ip, 0.005, 0.03, N, v, pts, bifs, 8, &nb, NULL, NULL, &err) != MBD_OK) {
+    fprintf(stderr, "bench_sweep: %s\n", err.msg);
+    return 1;
+  }
+  double t_sweep = now() - t0;
+  for (int i = 0; i < N; i++) {
+    iters += pts[i].iterations;
+    ok += pts[i].ok;
+  }
+  /* what dominates: one map and one exact Jacobian at the middle point */
+  mbd_step_info info;
+  int reps = 20;
+  mbd_gait_data(g)->p[ip] = pts[N / 2].param;
+  t0 = now();
+  for (int r = 0; r < reps; r++) mbd_gait_map(g, pts[N / 2].v, sv, &info, &err);
+  double t_map = (now() - t0) / reps;
+  t0 = now();
+  for (int r = 0; r < reps; r++) mbd_gait_jacobian(g, pts[N / 2].v, sv, J, &err);
+  double t_jac = (now() - t0) / reps;
+  /* per Newton iteration mbd_gait_fixedpoint evaluates S and J; per point a
+   * final J for the eigenvalues */
+  double est = iters * (t_map + t_jac) + N * t_jac;
+  printf("bench_sweep: compass, gamma 0.005 .. 0.03, %d points (%d ok), %d Newton iterations, %d bifurcations\n",
+         N, ok, iters, nb);
+  printf("  natural continuation: %.3f s (%.2f ms/point; target < 2 s: %s)\n", t_sweep, 1e3 * t_sweep / N,
+         t_sweep < 2.0 ? "met" : "NOT met");
+  printf("  one step map %.3f ms, one exact Jacobian %.3f ms: maps+Jacobians account for ~%.0f%% "
+         "(Jacobians %.0f%%)\n",
+         1e3 * t_map, 1e3 * t_jac, 100 * est / t_sweep, 100 * (iters + N) * t_jac / t_sweep);
+  /* pseudo-arclength over the same range */
+  mbd_arc_opts ao;
+  int na = 0;
+  mbd_arc_opts_default(&ao);
+  ao.pmin = 0.005;
+  ao.pmax = 0.03;
+  ao.ds = 0.0025;
+  ao.max_points = N;
+  mbd_gait_data(g)->p[ip] = 0.005;
+  t0 = now();
+  mbd_gait_arclength(g, ip, &ao, pts[0].v, pts, &na, bifs, 8, &nb, NULL, NULL, &err);
+  double t_arc = now() - t0;
+  printf("  pseudo-arclength (ds 0.0025, adaptive): %d points to gamma = %.4f in %.3f s (%.2f ms/point)\n", na,
+         na ? pts[na - 1].param : NAN, t_arc, na ? 1e3 * t_arc / na : 0.0);
+  mbd_gait_free(g);
+  mbd_model_free(m);
+  return 0;
+}
