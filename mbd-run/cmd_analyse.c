@@ -88,6 +88,15 @@ int cmd_analyse(int argc, char **argv)
     cli_error("%s", err.msg);
     goto done;
   }
+  /* the whole state at the fixed point: the independent values and the
+   * dependent ones from the constraints (the paper's Table 2) */
+  printf("\nstate at the fixed point (dependent values from the constraints):\n");
+  for (int i = 0; i < 2 * m->nq; i++) {
+    int indep = 0;
+    for (int k = 0; k < nv; k++) indep |= m->section.indep[k] == i;
+    printf("  %-10s = %12.4f   %s\n", mbd_model_state_name(m, i, nb, sizeof nb), d->q[i],
+           indep ? "independent" : "dependent");
+  }
   mbd_sim_opts so = o.gait.sim;
   so.energy = 1;
   mbd_sim *sim = mbd_sim_alloc(m, &so, &err);
