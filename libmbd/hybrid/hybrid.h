@@ -14,11 +14,15 @@
  *            then rises within a step its minimum on the interpolant is
  *            searched) — and refined to 1e-14 s.  At phase 0 the observer
  *            sees the state and forces at the event.
- *            Eq (6) is solved with the struck contact and every enforced one;
- *            a contact whose normal impulse would pull is left out and the
- *            system solved again; a left-out contact must then separate
- *            (normal velocity upward), otherwise the walker has stopped.
- *   lift-off the normal force of an enforced contact turns tensile: the
+ *            Eq (6) is solved first with the struck contact(s) and the
+ *            engaged latches (liftoff="hold") alone; a contact enforced
+ *            before (at zero gap) whose normal velocity would then close
+ *            joins the set, a member whose normal impulse would pull (not a
+ *            latch) leaves it, and the system is solved again.  If the
+ *            contacts needed are redundant, or a left-out one cannot
+ *            separate, the walker has stopped.  A latch opens when its
+ *            `release` contact leaves the ground at the impact.
+ *   lift-off the normal force of an enforced contact (not a latch) turns tensile: the
  *            contact is released, or, with liftoff="fail", the run ends with
  *            outcome "lost contact".
  *   fail     a model fail condition becomes true: the run ends, named.
