@@ -468,6 +468,47 @@ int mbd_project_active(const mbd_model *m, mbd_data *d, mbd_err *err)
   return mbd_project(m, d, n, rows, n, rows, NULL, err);
 }
 
+void mbd_section_relabel(const mbd_model *m, mbd_data *d)
+{
+  const int *sq = m->section.swap_q, *sc = m->section.swap_c;
+  int nq = m->nq;
+  /* the swaps are pairs (an involution): exchange each pair once */
+  for (int i = 0; i < nq; i++) {
+    int j = sq[i];
+    if (j <= i) continue;
+    double t = d->q[i];
+    d->q[i] = d->q[j];
+    d->q[j] = t;
+    t = d->qd[i];
+    d->qd[i] = d->qd[j];
+    d->qd[j] = t;
+  }
+  for (int c = 0; c < m->nc; c++) {
+    int e = sc[c];
+    if (e <= c) continue;
+    double t = d->anchor[c];
+    d->anchor[c] = d->anchor[e];
+    d->anchor[e] = t;
+    unsigned char a = d->active[c];
+    d->active[c] = d->active[e];
+    d->active[e] = a;
+  }
+  d->dyn_valid = 0;
+}
+
+int mbd_section_check(const mbd_model *m, const mbd_data *d, int *contact, mbd_err *err)
+{
+  for (int c = 0; c < m->nc; c++)
+    if (!d->active[c] != !m->init_active[c]) {
+      if (contact) *contact = c;
+      return mbd_err_set(err, MBD_ENOCONV,
+                         "the step ends with contact '%s' %s, but the section (<initial>) has it %s",
+                         m->contacts[c].name, d->active[c] ? "active" : "inactive",
+                         m->init_active[c] ? "active" : "inactive");
+    }
+  return MBD_OK;
+}
+
 int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err)
 {
   return mbd_section_state(m, d, 0, NULL, NULL, err);

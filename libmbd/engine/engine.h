@@ -104,6 +104,13 @@ int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err);
  * idx into [q | qd]): as mbd_initial_state, with those values fixed. */
 int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
                       mbd_err *err);
+/* Relabel the state by the section's swaps (the paper's mirroring):
+ * coordinates, rates, anchors and the enforced flags of swapped pairs. */
+void mbd_section_relabel(const mbd_model *m, mbd_data *d);
+/* MBD_OK when the enforced contacts are those the section is defined with
+ * (<initial active>), else MBD_ENOCONV naming the first that differs. */
+int mbd_section_check(const mbd_model *m, const mbd_data *d, int *contact, mbd_err *err);
+
 /* Parameters to the model's defaults. */
 void mbd_data_default_params(const mbd_model *m, mbd_data *d);
 

@@ -93,7 +93,7 @@ struct mbd_gait_exact {
   double *tmp;             /* (2nq + nin) (nv + 2) */
   double *qdm, *imp, *gap, *gapd;
   int *rows, *rows2, *dep;
-  unsigned char *act, *fixed, *cand, *tmpa;
+  unsigned char *act, *fixed, *cand;
   mbd_gait_exact_stats st;
 };
 
@@ -182,10 +182,9 @@ mbd_gait_exact *mbd_gait_exact_alloc(const mbd_model *m, const mbd_gait_opts *o,
   x->act = mbd_calloc(nc + 1, 1);
   x->fixed = mbd_calloc(n2 + 1, 1);
   x->cand = mbd_calloc(nc + 1, 1);
-  x->tmpa = mbd_calloc(nc + 1, 1);
   if (!x->Y || !x->dY0 || !x->y0 || !x->y1 || !x->ys || !x->yI || !x->ydI || !x->dys ||
       !x->dyI || !x->din || !x->dinall || !x->dqall || !x->tmp || !x->qdm || !x->imp || !x->gap || !x->gapd || !x->rows ||
-      !x->rows2 || !x->dep || !x->act || !x->fixed || !x->cand || !x->tmpa)
+      !x->rows2 || !x->dep || !x->act || !x->fixed || !x->cand)
     goto oom;
   for (int i = 0; i < MAX_STAGE; i++) {
     x->ks[i] = mbd_calloc(n2 + 1, sizeof(double));
@@ -246,7 +245,6 @@ void mbd_gait_exact_free(mbd_gait_exact *x)
   mbd_free(x->act);
   mbd_free(x->fixed);
   mbd_free(x->cand);
-  mbd_free(x->tmpa);
   for (int i = 0; i < MAX_STAGE; i++) {
     mbd_free(x->ks[i]);
     mbd_free(x->dks[i]);
@@ -313,26 +311,6 @@ static int rec_active(const mbd_gait_exact *x, size_t i, int c)
 
 /* ---- the map (as mbd_gait_map) ---- */
 
-static void relabel(mbd_gait_exact *x, mbd_data *d)
-{
-  const mbd_model *m = x->m;
-  const int *sq = m->section.swap_q, *sc = m->section.swap_c;
-  int nq = m->nq;
-  double *t = x->tmp;
-  memcpy(t, d->q, 2 * (size_t)nq * sizeof(double));
-  for (int i = 0; i < nq; i++) {
-    d->q[i] = t[sq[i]];
-    d->qd[i] = t[nq + sq[i]];
-  }
-  memcpy(t, d->anchor, (size_t)m->nc * sizeof(double));
-  memcpy(x->tmpa, d->active, (size_t)m->nc);
-  for (int c = 0; c < m->nc; c++) {
-    d->anchor[c] = t[sc[c]];
-    d->active[c] = x->tmpa[sc[c]];
-  }
-  d->dyn_valid = 0;
-}
-
 static void relabel_tangent(mbd_gait_exact *x)
 {
   const mbd_model *m = x->m;
@@ -393,18 +371,13 @@ static int run_map(mbd_gait_exact *x, const double *v, double *sv, mbd_step_info
     }
     info->period += r.last.period;
     info->length += r.last.step_length;
-    if (k % 2 == 1) relabel(x, d);
+    if (k % 2 == 1) mbd_section_relabel(m, d);
     d->t = 0.0;
   }
-  for (int c = 0; c < m->nc; c++)
-    if (!d->active[c] != !m->init_active[c]) {
-      info->outcome = MBD_OUT_STOPPED;
-      info->fail = c;
-      return mbd_err_set(err, MBD_ENOCONV,
-                         "the step ends with contact '%s' %s, but the section (<initial>) has it %s",
-                         m->contacts[c].name, d->active[c] ? "active" : "inactive",
-                         m->init_active[c] ? "active" : "inactive");
-    }
+  if ((rc = mbd_section_check(m, d, &info->fail, err)) != MBD_OK) {
+    info->outcome = MBD_OUT_STOPPED;
+    return rc;
+  }
   for (int i = 0; i < x->nv; i++) sv[i] = d->q[m->section.indep[i]];
   info->outcome = MBD_OUT_COMPLETED;
   return MBD_OK;

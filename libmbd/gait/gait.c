@@ -14,8 +14,6 @@ struct mbd_gait {
   mbd_sim *sim;
   mbd_data *d;
   int nv;
-  double *tmp_q;           /* 2nq + nc: relabelling scratch */
-  unsigned char *tmp_a;    /* nc */
   mbd_gait_exact *exact;   /* the exact Jacobian's buffers (lazily) */
 };
 
@@ -64,13 +62,6 @@ mbd_gait *mbd_gait_alloc(const mbd_model *m, const mbd_gait_opts *o, mbd_err *er
   if (g->o.max_iter < 1) g->o.max_iter = 30;
   if (!(g->o.tol > 0.0)) g->o.tol = 1e-12;
   g->nv = m->section.n_indep;
-  g->tmp_q = mbd_calloc(2 * (size_t)m->nq + (size_t)m->nc + 1, sizeof(double));
-  g->tmp_a = mbd_calloc((size_t)m->nc + 1, 1);
-  if (!g->tmp_q || !g->tmp_a) {
-    mbd_err_set(err, MBD_ENOMEM, "out of memory");
-    mbd_gait_free(g);
-    return NULL;
-  }
   if (!(g->sim = mbd_sim_alloc(m, &g->o.sim, err)) || !(g->d = mbd_data_alloc(m, err))) {
     mbd_gait_free(g);
     return NULL;
@@ -84,8 +75,6 @@ void mbd_gait_free(mbd_gait *g)
   mbd_sim_free(g->sim);
   mbd_data_free(g->d);
   mbd_gait_exact_free(g->exact);
-  mbd_free(g->tmp_q);
-  mbd_free(g->tmp_a);
   mbd_free(g);
 }
 
@@ -109,27 +98,6 @@ int mbd_gait_initial_v(mbd_gait *g, double *v, mbd_err *err)
   if (rc != MBD_OK) return rc;
   for (int i = 0; i < g->nv; i++) v[i] = g->d->q[g->m->section.indep[i]];
   return MBD_OK;
-}
-
-/* Relabel the state by the section's swaps (the paper's mirroring). */
-static void relabel(mbd_gait *g, mbd_data *d)
-{
-  const mbd_model *m = g->m;
-  const int *sq = m->section.swap_q, *sc = m->section.swap_c;
-  int nq = m->nq;
-  double *t = g->tmp_q;
-  memcpy(t, d->q, 2 * (size_t)nq * sizeof(double));
-  for (int i = 0; i < nq; i++) {
-    d->q[i] = t[sq[i]];
-    d->qd[i] = t[nq + sq[i]];
-  }
-  memcpy(t, d->anchor, (size_t)m->nc * sizeof(double));
-  memcpy(g->tmp_a, d->active, (size_t)m->nc);
-  for (int c = 0; c < m->nc; c++) {
-    d->anchor[c] = t[sc[c]];
-    d->active[c] = g->tmp_a[sc[c]];
-  }
-  d->dyn_valid = 0;
 }
 
 int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err)
@@ -164,21 +132,16 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
     }
     info->period += r.last.period;
     info->length += r.last.step_length;
-    if (k % 2 == 1) relabel(g, d);
+    if (k % 2 == 1) mbd_section_relabel(m, d);
     /* the next step starts at time 0 from the new foothold */
     d->t = 0.0;
   }
   /* the step must end in the contact state the section is defined with;
    * otherwise S(v) would silently impose the wrong constraints */
-  for (int c = 0; c < m->nc; c++)
-    if (!d->active[c] != !m->init_active[c]) {
-      info->outcome = MBD_OUT_STOPPED;
-      info->fail = c;
-      return mbd_err_set(err, MBD_ENOCONV,
-                         "the step ends with contact '%s' %s, but the section (<initial>) has it %s",
-                         m->contacts[c].name, d->active[c] ? "active" : "inactive",
-                         m->init_active[c] ? "active" : "inactive");
-    }
+  if ((rc = mbd_section_check(m, d, &info->fail, err)) != MBD_OK) {
+    info->outcome = MBD_OUT_STOPPED;
+    return rc;
+  }
   for (int i = 0; i < g->nv; i++) sv[i] = d->q[m->section.indep[i]];
   info->outcome = MBD_OUT_COMPLETED;
   return MBD_OK;
