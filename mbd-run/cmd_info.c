@@ -69,6 +69,9 @@ int cmd_info(int argc, char **argv)
          m->nodes_dag, m->graph_nodes);
   printf("  dynamics tape: %zu instructions, %zu work slots; linear algebra: %s\n",
          m->tape_dyn_instr, mbd_tape_work_size(m->tape_dyn), mbd_la_name(mbd_la_backend(d->la)));
+  if (m->mass_singular)
+    printf("  M̄ is singular ('%s' has no inertia): solved as M̄ + s DᵀD over the enforced "
+           "constraints (dense)\n", m->q_names[m->mass_free]);
   printf("  generation time: %.2f ms\n", 1e3 * m->gen_seconds);
 
   if (mbd_initial_state(m, d, &err) != MBD_OK) {

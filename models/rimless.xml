@@ -6,8 +6,10 @@
      9(2):62-82, 1990).
 
      One rigid body, the hub (slides xh, yh and a hinge theta), with its mass
-     M at the centre, moment of inertia J about it (the literature's wheel:
-     J = 0) and n = 8 massless spokes of length l, ending in point feet
+     M at the centre, moment of inertia J about it (default J = 0, the
+     literature's wheel: the mass matrix is singular, theta has no inertia,
+     and the engine relies on the stance spoke's constraint to fix it) and
+     n = 8 massless spokes of length l, ending in point feet
      (circles of radius 0) at the angles 2 pi k / n from the downward
      direction; the half-angle between spokes is alpha = pi / n.  The wheel
      rolls downhill, theta decreasing.
@@ -37,7 +39,7 @@
   <param name="l"     value="1"    unit="m"      desc="spoke length"/>
   <param name="n"     value="8"    unit=""       desc="number of spokes (the contact list below has 8)"/>
   <param name="M"     value="1"    unit="kg"     desc="hub mass"/>
-  <param name="J"     value="0.05" unit="kg m^2" desc="hub moment of inertia (the literature's point-mass hub, J = 0, has a singular mass matrix, which the compiler refuses)"/>
+  <param name="J"     value="0"    unit="kg m^2" desc="hub moment of inertia (0: the literature's point-mass hub; the stance spoke fixes theta)"/>
 
   <world gravity="g" slope="gamma"/>
 

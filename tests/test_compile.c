@@ -735,6 +735,86 @@ static void test_backends(void)
   mbd_model_free(m);
 }
 
+/* ------------------------------------------------- singular mass matrix */
+
+/* A body whose angle has no inertia: refused without a contact that could
+ * fix it; accepted with one, and the engine's M̄ + s DᵀD solve then gives
+ * the dynamics of the constrained system (checked against the same wheel
+ * with a tiny hub inertia), refusing a state that leaves theta free. */
+static mbd_model *compile_str(const char *xml, mbd_err *err)
+{
+  mbd_spec *s = mbd_xml_load_memory(xml, strlen(xml), "mem.xml", err);
+  if (!s) return NULL;
+  mbd_model *m = mbd_compile(s, err);
+  mbd_spec_free(s);
+  return m;
+}
+
+static void test_singular_mass(void)
+{
+  mbd_err err;
+  static const char free_hub[] =
+      "<model name=\"hub\"><param name=\"J\" value=\"0\"/><world gravity=\"9.81\" slope=\"0\"/>\n"
+      "<body name=\"hub\"><joint name=\"x\" type=\"slide\" axis=\"1 0\"/>"
+      "<joint name=\"y\" type=\"slide\" axis=\"0 1\"/>\n"
+      "<joint name=\"theta\" type=\"hinge\"/>\n"
+      "<inertial mass=\"1\" inertia=\"J\" com=\"0, 0\"/></body></model>\n";
+  mbd_model *m = compile_str(free_hub, &err);
+  tap_ok(!m && err.code == MBD_ESINGULAR && strstr(err.msg, "mem.xml:3") &&
+             strstr(err.msg, "'theta' has no inertia"),
+         "a massless angle no constraint can fix is refused, naming file, line and joint (%s)",
+         m ? "accepted" : err.msg);
+  mbd_model_free(m);
+
+  char wheel[2048];
+  for (int k = 0; k < 2; k++) {
+    const double J = k == 0 ? 0.0 : 1e-3, mass = 2.0, g = 9.81, gam = 0.1, th = 0.3;
+    snprintf(wheel, sizeof wheel,
+             "<model name=\"spoke\"><param name=\"J\" value=\"%.17g\"/>"
+             "<world gravity=\"9.81\" slope=\"0.1\"/>\n"
+             "<body name=\"hub\"><joint name=\"x\" type=\"slide\" axis=\"1 0\"/>"
+             "<joint name=\"y\" type=\"slide\" axis=\"0 1\"/><joint name=\"theta\" type=\"hinge\"/>\n"
+             "<inertial mass=\"2\" inertia=\"J\" com=\"0, 0\"/>\n"
+             "<contact name=\"s0\" shape=\"circle\" center=\"0, -1\" radius=\"0\"/></body>\n"
+             "<initial active=\"s0\"><coordinate name=\"theta\" value=\"0.3\" rate=\"-1.2\"/></initial>\n"
+             "</model>\n", J);
+    m = compile_str(wheel, &err);
+    if (!m) {
+      tap_ok(0, "spoke wheel J=%g compiles: %s", J, err.msg);
+      return;
+    }
+    tap_ok(m->mass_singular == (k == 0), "spoke wheel J=%g: mass_singular = %d", J, m->mass_singular);
+    mbd_data *d = mbd_data_alloc(m, &err);
+    int rc = d ? mbd_initial_state(m, d, &err) : -1;
+    if (rc == MBD_OK) rc = mbd_forward(m, d, &err);
+    tap_ok(rc == MBD_OK, "spoke wheel J=%g: forward dynamics in stance (%s)", J,
+           rc == MBD_OK ? "ok" : err.msg);
+    if (rc == MBD_OK) {
+      /* an inverted pendulum about the foot (hub at angle -theta from the
+       * normal): (m l² + J) theta'' = m g l sin(theta - gamma), l = 1 */
+      double want = mass * g * sin(th - gam) / (mass + J), res = 0.0;
+      const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2;
+      for (int i = 0; i < 2; i++) {
+        double r = D2[i];
+        for (int j = 0; j < 3; j++) r += D[i * 3 + j] * d->qdd[j];
+        res = fmax(res, fabs(r));
+      }
+      /* J = 1e-3 goes through M̄ itself, of condition 2e3: 1e-10 */
+      double tol = k == 0 ? 1e-12 : 1e-10;
+      tap_ok(fabs(d->qdd[2] - want) < tol, "spoke wheel J=%g: theta'' = m g l sin(theta - gamma) / (m l^2 + J): %.15g vs %.15g", J, d->qdd[2], want);
+      tap_ok(res < tol, "spoke wheel J=%g: D qdd + D2 = 0 (%.2g)", J, res);
+    }
+    if (k == 0 && d) {
+      d->active[0] = 0;
+      rc = mbd_forward(m, d, &err);
+      tap_ok(rc == MBD_ESINGULAR && strstr(err.msg, "'theta'"),
+             "spoke wheel J=0 in flight: MBD_ESINGULAR naming theta (%s)", rc ? err.msg : "no error");
+    }
+    mbd_data_free(d);
+    mbd_model_free(m);
+  }
+}
+
 int main(void)
 {
   test_compass_tmt();
@@ -745,5 +825,6 @@ int main(void)
   test_jacobians();
   test_table2();
   test_backends();
+  test_singular_mass();
   return tap_done();
 }

@@ -122,9 +122,6 @@ static int eig_finite(const fp *f)
 
 /* ---------------------------------------------------------------- gaits */
 
-#define RIMLESS_WHY "engine: a point-mass hub (J = 0) has a singular mass matrix, which the " \
-                    "compiler refuses"
-
 static void test_gaits(void)
 {
   static const struct { const char *name; int steps; const char *todo; } lib[] = {
@@ -295,25 +292,31 @@ static void test_equal_legs(void)
  * distribution (roundfoot-hipmass with r = 0 and the legs' m, c, I). */
 static void test_kneed_locked(void)
 {
-  const double mt = 0.5, ms = 0.05, b2 = 0.325, lt = 0.5, b1 = 0.125;
-  double m = mt + ms, c = (mt * b2 + ms * (lt + b1)) / m;
-  double I = mt * (b2 - c) * (b2 - c) + ms * (lt + b1 - c) * (lt + b1 - c);
-  char sm[64], sc[64], sI[64];
-  snprintf(sm, sizeof sm, "m=%.17g", m);
-  snprintf(sc, sizeof sc, "c=%.17g", c);
-  snprintf(sI, sizeof sI, "I=%.17g", I);
-  const char *const cset[] = {"r=0", "l=1", "M=0.5", "gamma=0.0504", "w=0", sm, sc, sI};
-  fp a, b;
-  const double guess[3] = {0.2381, -1.1014, -0.0399};
-  find_fp("roundfoot-hipmass", 8, cset, 1, guess, &a);
-  /* both knees latched for good (liftoff="hold" without release) */
-  find_fp("../tests/models/tk-locked", 0, NULL, 1, guess, &b);
-  diag_fp("compass with the kneed walker's legs", &a);
-  diag_fp("kneed, knees locked", &b);
-  tap_ok(a.converged, "compass walker with the kneed walker's mass distribution walks");
-  tap_ok(a.converged && b.converged && vdist(3, a.v, b.v) < 1e-8,
-         "kneed walker with locked knees reproduces the compass walker (|dv| = %.3g, tol 1e-8)",
-         a.converged && b.converged ? vdist(3, a.v, b.v) : NAN);
+  /* massive shanks, then massless ones (M̄ singular: the latched knee stops
+   * fix the shank angles) */
+  for (int k = 0; k < 2; k++) {
+    const double mt = 0.5, ms = k == 0 ? 0.05 : 0.0, b2 = 0.325, lt = 0.5, b1 = 0.125;
+    double m = mt + ms, c = (mt * b2 + ms * (lt + b1)) / m;
+    double I = mt * (b2 - c) * (b2 - c) + ms * (lt + b1 - c) * (lt + b1 - c);
+    char sm[64], sc[64], sI[64], sms[64];
+    snprintf(sm, sizeof sm, "m=%.17g", m);
+    snprintf(sc, sizeof sc, "c=%.17g", c);
+    snprintf(sI, sizeof sI, "I=%.17g", I);
+    snprintf(sms, sizeof sms, "ms=%g", ms);
+    const char *const cset[] = {"r=0", "l=1", "M=0.5", "gamma=0.0504", "w=0", sm, sc, sI};
+    const char *const kset[] = {sms};
+    fp a, b;
+    const double guess[3] = {0.2381, -1.1014, -0.0399};
+    find_fp("roundfoot-hipmass", 8, cset, 1, guess, &a);
+    /* both knees latched for good (liftoff="hold" without release) */
+    find_fp("../tests/models/tk-locked", 1, kset, 1, guess, &b);
+    diag_fp("compass with the kneed walker's legs", &a);
+    diag_fp(sms, &b);
+    tap_ok(a.converged, "compass walker with the kneed walker's mass distribution (%s) walks", sms);
+    tap_ok(a.converged && b.converged && vdist(3, a.v, b.v) < 1e-8,
+           "kneed walker with locked knees (%s) reproduces the compass walker (|dv| = %.3g, tol 1e-8)",
+           sms, a.converged && b.converged ? vdist(3, a.v, b.v) : NAN);
+  }
 }
 
 /* The kneed walker's step phases with the thesis' initial state (d = 0).
@@ -422,22 +425,14 @@ static void test_rimless(void)
     fp f;
     find_fp("rimless", 6, set, 1, NULL, &f);
     diag_fp(sJ, &f);
-    /* J = 0 (a point-mass hub) has a singular M̄, which the compiler
-     * refuses: a known engine gap; J > 0 must match the closed form */
-    const char *why = J == 0.0 ? RIMLESS_WHY : NULL;
+    /* J = 0 (a point-mass hub): M̄ is singular, the stance constraint fixes
+     * theta (the engine's M̄ + s DᵀD path); J > 0: M̄ itself */
     int ok1 = f.converged && fabs(f.v[0] - w) < 1e-8;
     int ok2 = f.converged && fabs(f.res.re[0] - eig) < 1e-6 && fabs(f.res.im[0]) == 0.0;
-    if (why) {
-      todo_ok(ok1, why, "rimless wheel (%s): fixed point %.12g vs closed form %.12g (tol 1e-8)", sJ,
-              f.converged ? f.v[0] : NAN, w);
-      todo_ok(ok2, why, "rimless wheel (%s): eigenvalue %.10g vs eta^2 = %.10g", sJ,
-              f.converged ? f.res.re[0] : NAN, eig);
-    } else {
-      tap_ok(ok1, "rimless wheel (%s): fixed point %.12g vs closed form %.12g (tol 1e-8)", sJ,
-             f.converged ? f.v[0] : NAN, w);
-      tap_ok(ok2, "rimless wheel (%s): eigenvalue %.10g vs eta^2 = %.10g", sJ,
-             f.converged ? f.res.re[0] : NAN, eig);
-    }
+    tap_ok(ok1, "rimless wheel (%s): fixed point %.12g vs closed form %.12g (tol 1e-8)", sJ,
+           f.converged ? f.v[0] : NAN, w);
+    tap_ok(ok2, "rimless wheel (%s): eigenvalue %.10g vs eta^2 = %.10g", sJ,
+           f.converged ? f.res.re[0] : NAN, eig);
   }
 }
 
@@ -480,6 +475,7 @@ static void test_energy(void)
 {
   static const char *const none[] = {NULL};
   static const char *const rim[] = {"J=0.05"};
+  static const char *const rim0[] = {"J=0"};
   energy_case("compass", 0, none, 3, INFINITY, 3, NULL);
   energy_case("simplest", 0, none, 3, INFINITY, 3, NULL);
   energy_case("goswami", 0, none, 3, INFINITY, 3, NULL);
@@ -489,8 +485,8 @@ static void test_energy(void)
   energy_case("../tests/models/tk-locked", 0, none, 3, INFINITY, 3, NULL);
   /* knee strikes and latch releases conserve energy between the impacts */
   energy_case("kneed", 0, none, 3, INFINITY, 3, NULL);
-  /* the rimless wheel up to (not through) its first impact (RIMLESS_WHY) */
-  energy_case("rimless", 1, rim, 0, 0.9, 0, NULL);
+  energy_case("rimless", 1, rim, 3, INFINITY, 3, NULL);
+  energy_case("rimless", 1, rim0, 3, INFINITY, 3, NULL);
 }
 
 int main(void)

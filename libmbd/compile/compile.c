@@ -1133,9 +1133,13 @@ static const mbd_loc *coord_loc(const compiler *c, int iq)
   return NULL;
 }
 
-/* M̄ must be positive definite: check at the default parameters and a generic
- * (high-entropy) configuration, naming the first coordinate without inertia
- * and the file, line and joint element that define it. */
+/* M̄ must be positive definite, or at least M̄ + DᵀD over the contacts
+ * active in <initial> (their constraints fix what has no inertia: a
+ * point-mass hub's angle, a massless link; then m->mass_singular; a later
+ * active set that leaves it free is a run-time error).  Checked at the
+ * default parameters and a generic (high-entropy) configuration; the error
+ * names the first coordinate without inertia and the file, line and joint
+ * element that define it. */
 static int check_mass_matrix(compiler *c)
 {
   mbd_model *m = c->m;
@@ -1144,8 +1148,10 @@ static int check_mass_matrix(compiler *c)
   double *out = mbd_calloc((size_t)m->dyn.n + 1, sizeof *out);
   double *work = mbd_calloc(mbd_tape_work_size(m->tape_dyn) + 1, sizeof *work);
   double *A = mbd_calloc((size_t)nq * nq + 1, sizeof *A);
+  double *A0 = mbd_calloc((size_t)nq * nq + 1, sizeof *A0);
+  int *rows = mbd_calloc((size_t)m->ncomp + 1, sizeof *rows);
   int rc = MBD_OK;
-  if (!in || !out || !work || !A) {
+  if (!in || !out || !work || !A || !A0 || !rows) {
     rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     goto done;
   }
@@ -1162,17 +1168,46 @@ static int check_mass_matrix(compiler *c)
       }
       A[m->mbar_rowidx[k] + j * nq] = v;
     }
+  memcpy(A0, A, (size_t)nq * nq * sizeof *A);
   bad = mbd_dense_chol(nq, A, nq);
-  if (bad)
-    rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, bad - 1),
-                 "the mass matrix is singular: coordinate '%s' has no inertia "
-                 "(give the bodies it moves a positive mass or moment of inertia)",
-                 m->q_names[bad - 1]);
+  if (!bad) goto done;
+  /* Singular M̄: do the constraints of all contacts fix the massless
+   * directions?  (Scaled as the engine does: s = max diag M̄ / max |D_i|².) */
+  {
+    const double *D = out + m->dyn.D;
+    double dmax = 0.0, dn = 0.0, s;
+    int bad2;
+    for (int j = 0; j < nq; j++) dmax = fmax(dmax, A0[j + j * nq]);
+    int n = 0;
+    for (int k = 0; k < m->nc; k++)
+      if (m->init_active[k])
+        for (int j = 0; j < m->contacts[k].ncomp; j++) rows[n++] = m->contacts[k].comp0 + j;
+    for (int i = 0; i < n; i++) dn = fmax(dn, mbd_dense_norm2(nq, D + (size_t)rows[i] * nq));
+    s = dn > 0.0 ? (dmax > 0.0 ? dmax : 1.0) / (dn * dn) : 0.0;
+    for (int i = 0; i < n; i++) {
+      const double *Di = D + (size_t)rows[i] * nq;
+      for (int b = 0; b < nq; b++)
+        for (int a = b; a < nq; a++) A0[a + b * nq] += s * Di[a] * Di[b];
+    }
+    bad2 = s > 0.0 && isfinite(s) ? mbd_dense_chol(nq, A0, nq) : bad;
+    if (!bad2) {
+      m->mass_singular = 1;
+      m->mass_free = bad - 1;
+      goto done;
+    }
+  }
+  rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, bad - 1),
+               "the mass matrix is singular: coordinate '%s' has no inertia and no contact "
+               "active in <initial> fixes it (give the bodies it moves a positive mass or "
+               "moment of inertia)",
+               m->q_names[bad - 1]);
 done:
   mbd_free(in);
   mbd_free(out);
   mbd_free(work);
   mbd_free(A);
+  mbd_free(A0);
+  mbd_free(rows);
   return rc;
 }
 

@@ -99,6 +99,13 @@ typedef struct mbd_model {
   /* M̄ sparsity (lower triangle, CSC) */
   int mbar_nnz;
   int *mbar_colptr, *mbar_rowidx;
+  /* M̄ alone is singular (a coordinate without inertia, e.g. a point-mass
+   * hub's angle) but M̄ + DᵀD over all contacts is not: the engine then
+   * solves the saddle systems through M̄ + s DᵀD over the enforced rows
+   * (libmbd/engine/engine.c), and a state whose enforced constraints leave a
+   * massless direction free is refused at run time.  mass_free names the
+   * first coordinate without inertia. */
+  int mass_singular, mass_free;
 
   mbd_dyn_layout dyn;
   mbd_aux_layout aux;

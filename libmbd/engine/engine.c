@@ -47,6 +47,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   d->mask = mbd_calloc(2 * nq + 1, 1);
   d->cols = mbd_calloc(nq + 1, sizeof(int));
   d->tmp = mbd_calloc(2 * nq + ncomp + 1, sizeof(double));
+  if (m->mass_singular && !(d->Mt = mbd_calloc(nq * nq + 1, sizeof(double)))) goto oom;
   if (!d->in || !d->active || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
       !d->work || !d->B || !d->S || !d->r || !d->Dsub || !d->rows || !d->prow || !d->cache_rows[0] || !d->cache_rows[1] || !d->cache_dep || !d->vrow || !d->piv || !d->dep ||
       !d->mask || !d->cols || !d->tmp)
@@ -98,6 +99,7 @@ void mbd_data_free(mbd_data *d)
   mbd_free(d->mask);
   mbd_free(d->cols);
   mbd_free(d->tmp);
+  mbd_free(d->Mt);
   mbd_la_free(d->la);
   mbd_free(d);
 }
@@ -139,12 +141,62 @@ int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows)
   return n;
 }
 
-/* Factorise M̄ from the dynamics outputs. */
-static int factor_mass(const mbd_model *m, mbd_data *d, mbd_err *err)
+/* Factorise the mass part of the saddle system with the enforced rows
+ * (n of them): M̄ itself, or M̃ = M̄ + s D_rowsᵀ D_rows when M̄ is singular
+ * (see mbd_mass_solve in engine.h).  s = max diag M̄ / max |D_i|² keeps the
+ * two terms of one size. */
+static int factor_mass(const mbd_model *m, mbd_data *d, int n, const int *rows, mbd_err *err)
 {
-  int rc = mbd_la_factor(d->la, d->dyn + m->dyn.mbar, err);
-  if (rc != MBD_OK) mbd_err_prefix(err, "t = %.9g: mass matrix: ", d->t);
-  return rc;
+  int rc;
+  if (!m->mass_singular) {
+    d->reg_s = 0.0;
+    rc = mbd_la_factor(d->la, d->dyn + m->dyn.mbar, err);
+    if (rc != MBD_OK) mbd_err_prefix(err, "t = %.9g: mass matrix: ", d->t);
+    return rc;
+  }
+  int nq = m->nq, bad;
+  const double *mv = d->dyn + m->dyn.mbar, *D = d->dyn + m->dyn.D;
+  double *A = d->Mt, dmax = 0.0, dn = 0.0;
+  memset(A, 0, (size_t)nq * nq * sizeof *A);
+  for (int j = 0; j < nq; j++)
+    for (int p = m->mbar_colptr[j]; p < m->mbar_colptr[j + 1]; p++) {
+      A[m->mbar_rowidx[p] + j * nq] = mv[p];
+      if (m->mbar_rowidx[p] == j) dmax = fmax(dmax, mv[p]);
+    }
+  for (int i = 0; i < n; i++) dn = fmax(dn, mbd_dense_norm2(nq, D + (size_t)rows[i] * nq));
+  d->reg_s = dn > 0.0 ? (dmax > 0.0 ? dmax : 1.0) / (dn * dn) : 0.0;
+  for (int i = 0; i < n; i++) {
+    const double *Di = D + (size_t)rows[i] * nq;
+    for (int b = 0; b < nq; b++)
+      for (int a = b; a < nq; a++) A[a + b * nq] += d->reg_s * Di[a] * Di[b];
+  }
+  bad = isfinite(d->reg_s) ? mbd_dense_chol(nq, A, nq) : 1;
+  if (bad)
+    return mbd_err_set(err, MBD_ESINGULAR,
+                       "t = %.9g: the mass matrix is singular (coordinate '%s' has no inertia) "
+                       "and the enforced constraints do not fix coordinate '%s'",
+                       d->t, m->q_names[m->mass_free], m->q_names[bad - 1]);
+  return MBD_OK;
+}
+
+void mbd_mass_reg_rhs(const mbd_model *m, const mbd_data *d, int n, const int *rows,
+                      const double *c, double *b)
+{
+  int nq = m->nq;
+  const double *D = d->dyn + m->dyn.D;
+  if (d->reg_s == 0.0) return;
+  for (int i = 0; i < n; i++) {
+    const double *Di = D + (size_t)rows[i] * nq;
+    double f = d->reg_s * c[i];
+    for (int k = 0; k < nq; k++) b[k] += f * Di[k];
+  }
+}
+
+int mbd_mass_solve(const mbd_model *m, mbd_data *d, int nt, double *b, mbd_err *err)
+{
+  if (!m->mass_singular) return mbd_la_solve(d->la, nt, b, err);
+  mbd_dense_chol_solve(m->nq, d->Mt, m->nq, nt, b, m->nq);
+  return MBD_OK;
 }
 
 /* With M̄ factorised: B = M̄⁻¹ [v | D_rowsᵀ], S = D_rows M̄⁻¹ D_rowsᵀ (Cholesky).
@@ -158,7 +210,7 @@ static int schur(const mbd_model *m, mbd_data *d, int n, const int *rows, const 
   memcpy(d->B, v, (size_t)nq * sizeof(double));
   for (int i = 0; i < n; i++)
     memcpy(d->B + (size_t)(1 + i) * nq, D + (size_t)rows[i] * nq, (size_t)nq * sizeof(double));
-  rc = mbd_la_solve(d->la, 1 + n, d->B, err);
+  rc = mbd_mass_solve(m, d, 1 + n, d->B, err);
   if (rc != MBD_OK) return rc;
   for (int i = 0; i < n; i++)
     for (int j = 0; j <= i; j++) {
@@ -202,11 +254,18 @@ int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
   mbd_tape_eval(m->tape_dyn, d->in, d->dyn, d->work);
   d->dyn_valid = 1;
   if ((rc = check_finite(m, d, d->in, 2 * nq, "the state", err))) return rc;
-  if ((rc = factor_mass(m, d, err))) return rc;
   n = mbd_active_rows(m, d, d->rows);
-  if ((rc = schur(m, d, n, d->rows, d->dyn + m->dyn.fbar, err))) return rc;
+  if ((rc = factor_mass(m, d, n, d->rows, err))) return rc;
+  const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2, *v = d->dyn + m->dyn.fbar;
+  if (d->reg_s != 0.0) {   /* f̄ + s Dᵀ(−D2) */
+    double *c = d->tmp + nq;
+    for (int i = 0; i < n; i++) c[i] = -D2[d->rows[i]];
+    memcpy(d->tmp, v, (size_t)nq * sizeof(double));
+    mbd_mass_reg_rhs(m, d, n, d->rows, c, d->tmp);
+    v = d->tmp;
+  }
+  if ((rc = schur(m, d, n, d->rows, v, err))) return rc;
   /* S λ = −D2 − D a0 */
-  const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2;
   for (int i = 0; i < n; i++) {
     double s = -D2[d->rows[i]];
     for (int k = 0; k < nq; k++) s -= D[(size_t)d->rows[i] * nq + k] * d->B[k];
@@ -229,21 +288,25 @@ int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *
   int nq = m->nq, rc;
   mbd_tape_eval(m->tape_dyn, d->in, d->dyn, d->work);
   d->dyn_valid = 0;
-  if ((rc = factor_mass(m, d, err))) return rc;
-  memset(d->tmp, 0, (size_t)nq * sizeof(double));
-  if ((rc = schur(m, d, n, rows, d->tmp, err))) {
-    if (rc == MBD_ESINGULAR) mbd_err_prefix(err, "impact: ");
-    return rc;
-  }
+  if ((rc = factor_mass(m, d, n, rows, err))) return rc;
   const double *D = d->dyn + m->dyn.D;
+  /* M̄ Δ − Dᵀ Λ = 0, D Δ = −D qd⁻ (r); with M̃ the first right-hand side is s Dᵀ r */
   for (int i = 0; i < n; i++) {
     double s = 0.0;
     for (int k = 0; k < nq; k++) s -= D[(size_t)rows[i] * nq + k] * d->qd[k];
     d->r[i] = s;
   }
+  memset(d->tmp, 0, (size_t)nq * sizeof(double));
+  mbd_mass_reg_rhs(m, d, n, rows, d->r, d->tmp);
+  if ((rc = schur(m, d, n, rows, d->tmp, err))) {
+    if (rc == MBD_ESINGULAR) mbd_err_prefix(err, "impact: ");
+    return rc;
+  }
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k < nq; k++) d->r[i] -= D[(size_t)rows[i] * nq + k] * d->B[k];
   mbd_dense_chol_solve(n, d->S, n, 1, d->r, n);
   for (int k = 0; k < nq; k++) {
-    double s = 0.0;
+    double s = d->B[k];
     for (int i = 0; i < n; i++) s += d->B[(size_t)(1 + i) * nq + k] * d->r[i];
     d->qd[k] += s;
   }

@@ -34,6 +34,8 @@ typedef struct mbd_data {
   /* workspaces (no allocation after mbd_data_alloc) */
   double *work;             /* tape work, the largest of the model's tapes */
   mbd_la *la;
+  double *Mt;               /* nq × nq: Cholesky of M̄ + s DᵀD (m->mass_singular) */
+  double reg_s;             /* that s; 0 when M̄ itself is factorised in la */
   double *B;                /* nq × (1+ncomp) right-hand sides */
   double *S;                /* ncomp × ncomp */
   double *r;                /* ncomp */
@@ -70,6 +72,18 @@ int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err);
  * qd by the post-impact velocity; impulse[n] receives Λ. */
 int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *impulse,
                mbd_err *err);
+
+/* The saddle systems M̄ x − D_rowsᵀ μ = b, D_rows x = c.  After
+ * mbd_forward or mbd_impact the mass part is factorised: either M̄ itself
+ * (d->reg_s = 0) or, for a model with a singular M̄ (m->mass_singular),
+ * M̃ = M̄ + s D_rowsᵀ D_rows over the rows of that call, which is positive
+ * definite when the enforced constraints fix every massless direction and
+ * leaves the solution unchanged once b is replaced by b + s D_rowsᵀ c.
+ * mbd_mass_reg_rhs adds that term (nothing when reg_s = 0); mbd_mass_solve
+ * solves with the factorised matrix (nt columns of nq, in place). */
+void mbd_mass_reg_rhs(const mbd_model *m, const mbd_data *d, int n, const int *rows,
+                      const double *c, double *b);
+int mbd_mass_solve(const mbd_model *m, mbd_data *d, int nt, double *b, mbd_err *err);
 
 /* Evaluate g and D at the current q into d->pos (g: ncomp, then D row-major). */
 void mbd_positions(const mbd_model *m, mbd_data *d);

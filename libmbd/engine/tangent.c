@@ -74,7 +74,8 @@ void mbd_mbar_matvec(const mbd_model *m, const double *mbar, const double *x, do
     }
 }
 
-/* With M̄ factorised in d->la, Y = d->B columns 1..n (M̄⁻¹ D_rowsᵀ) and the
+/* With the mass part factorised for these rows (M̄, or M̃: see
+ * mbd_mass_solve), Y = d->B columns 1..n (its inverse times D_rowsᵀ) and the
  * Cholesky factor of S in d->S: solve M̄ x − D_rowsᵀ μ = b, D_rows x = c for
  * nt right-hand sides at once (b: nq × nt, c: n × nt, column-major), in
  * place: b becomes x, c becomes μ.  When base is not NULL, column k of base
@@ -83,7 +84,20 @@ static int saddle(const mbd_model *m, mbd_data *d, int n, const int *rows, const
                   int nt, const double *base, size_t ldbase, double *b, double *c, mbd_err *err)
 {
   int nq = m->nq, rc;
-  if ((rc = mbd_la_solve(d->la, nt, b, err)) != MBD_OK) return rc;
+  if (d->reg_s != 0.0)   /* M̃ = M̄ + s DᵀD factorised: b += s Dᵀ (c − D base) */
+    for (int t = 0; t < nt; t++) {
+      double *bt = b + (size_t)t * nq;
+      const double *ct = c + (size_t)t * n, *bs = base ? base + (size_t)t * ldbase : NULL;
+      for (int i = 0; i < n; i++) {
+        const double *Di = D + (size_t)rows[i] * nq;
+        double ce = ct[i];
+        if (bs)
+          for (int k = 0; k < nq; k++) ce -= Di[k] * bs[k];
+        ce *= d->reg_s;
+        for (int k = 0; k < nq; k++) bt[k] += ce * Di[k];
+      }
+    }
+  if ((rc = mbd_mass_solve(m, d, nt, b, err)) != MBD_OK) return rc;
   for (int t = 0; t < nt; t++) {
     double *bt = b + (size_t)t * nq, *ct = c + (size_t)t * n;
     if (base)
