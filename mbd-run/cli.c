@@ -12,6 +12,9 @@
 #ifndef MBD_MODELDIR
 #define MBD_MODELDIR "/usr/local/share/libmbd/models"
 #endif
+#ifndef MBD_DEFAULT_MODEL   /* a file of the models directory, set by the build */
+#error "MBD_DEFAULT_MODEL is not defined (see mbd-run/local.mk)"
+#endif
 
 void cli_error(const char *fmt, ...)
 {
@@ -199,10 +202,10 @@ const char *cli_model_path(const cli_opts *o)
 #endif
   for (int i = 0; i < 3; i++) {
     if (!dirs[i]) continue;
-    snprintf(buf, sizeof buf, "%s/compass.xml", dirs[i]);
+    snprintf(buf, sizeof buf, "%s/%s", dirs[i], MBD_DEFAULT_MODEL);
     if (access(buf, R_OK) == 0) return buf;
   }
-  snprintf(buf, sizeof buf, "%s/compass.xml", MBD_MODELDIR);
+  snprintf(buf, sizeof buf, "%s/%s", MBD_MODELDIR, MBD_DEFAULT_MODEL);
   return buf;
 }
 

@@ -32,7 +32,7 @@ typedef struct cli_opts {
  * (without dashes, space separated). */
 int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_opts *o);
 
-/* The model path given, or the bundled compass model. */
+/* The model path given, or the bundled default model (MBD_DEFAULT_MODEL). */
 const char *cli_model_path(const cli_opts *o);
 
 /* Load and compile; prints the error and returns NULL on failure. */

@@ -1,5 +1,5 @@
 /* mbd-run/cmd_analyse.c — the main job: the paper's analysis of a model
- * (default: the bundled compass walker).  Model summary, fixed point from the
+ * (default: the bundled default model, the paper's walker).  Model summary, fixed point from the
  * paper's guess with its iteration history, eigenvalues and verdict, gait
  * figures, then simulated steps written to a CSV. */
 #include <math.h>
@@ -59,8 +59,8 @@ int cmd_analyse(int argc, char **argv)
     goto done;
   }
   nv = mbd_gait_nv(g);
-  /* --guess, else the model's suggested guess (the compass model: the
-   * paper's {0.15, -1, -1}), else its initial state */
+  /* --guess, else the model's suggested guess (<section guess>; for the
+   * paper's walker its {0.15, -1, -1}), else its initial state */
   if (o.have_vec) {
     if (cli_parse_vec(o.vec, nv, v, "--guess")) { rc = 2; goto done; }
   } else if (m->section.has_guess) {

@@ -7,7 +7,7 @@
 
 static void usage(FILE *f)
 {
-  fputs("usage: mbd-run [MODEL]                      the paper's analysis (default: bundled compass model)\n"
+  fputs("usage: mbd-run [MODEL]                      the paper's analysis (default: bundled model)\n"
         "       mbd-run info MODEL [--set p=v]...\n"
         "       mbd-run simulate MODEL [--steps N] [--method rk4|dopri] [--dt DT] [--tol TOL]\n"
         "                        [--tmax T] [--set p=v]... [--out traj.csv] [--format text|json]\n"

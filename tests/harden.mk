@@ -11,7 +11,8 @@ tests_test_fuzz_replay_expr_LDADD = libmbd/libmbd.la
 tests_test_fuzz_replay_expr_CPPFLAGS = $(AM_CPPFLAGS) -DREPLAY_EXPR -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_test_fuzz_replay_cli_SOURCES = tests/test_fuzz_replay.c tests/fuzz/fuzz_cli.c mbd-run/cli.c
 tests_test_fuzz_replay_cli_LDADD = libmbd/libmbd.la
-tests_test_fuzz_replay_cli_CPPFLAGS = $(AM_CPPFLAGS) -DREPLAY_CLI -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_test_fuzz_replay_cli_CPPFLAGS = $(AM_CPPFLAGS) -DREPLAY_CLI -DMBD_SRCDIR='"$(abs_top_srcdir)"' \
+	-DMBD_DEFAULT_MODEL='"compass.xml"'
 
 check_PROGRAMS += tests/test_alloc
 tests_test_alloc_SOURCES = tests/test_alloc.c

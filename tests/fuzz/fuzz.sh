@@ -41,7 +41,7 @@ status=0
 run_one() {
   h=$1
   extra=""
-  [ "$h" = cli ] && extra="$SRCDIR/mbd-run/cli.c"
+  [ "$h" = cli ] && extra="$SRCDIR/mbd-run/cli.c -DMBD_DEFAULT_MODEL=\"compass.xml\""
   echo "fuzz: building fuzz_$h"
   # shellcheck disable=SC2086
   "$cc" $cflags -o "$fdir/fuzz_$h" "$SRCDIR/tests/fuzz/fuzz_$h.c" $extra $libsrc \
