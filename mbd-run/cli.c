@@ -117,6 +117,7 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
       }
       o->set[o->n_set++] = val;
     } else if (strcmp(name, "method") == 0) {
+      o->have_method = 1;
       if (strcmp(val, "rk4") == 0) o->gait.sim.method = MBD_INTEG_RK4;
       else if (strcmp(val, "dopri") == 0 || strcmp(val, "dopri5") == 0) {
         o->gait.sim.method = MBD_INTEG_DOPRI5;
@@ -126,6 +127,7 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
         return -1;
       }
     } else if (strcmp(name, "dt") == 0) {
+      o->have_dt = 1;
       if (parse_double(val, &o->gait.sim.dt, "--dt")) return -1;
       if (!(o->gait.sim.dt > 0.0) || o->gait.sim.dt > 1.0) {
         cli_error("%s: --dt %s: expected 0 < dt <= 1", cmd, val);

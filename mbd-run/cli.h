@@ -14,6 +14,7 @@ typedef struct cli_opts {
   const char *set[CLI_MAX_SET];    /* name=value overrides */
   int n_set;
   mbd_gait_opts gait;              /* includes the simulation options */
+  int have_method, have_dt;        /* --method / --dt given */
   const char *out;                 /* output file */
   const char *format;              /* "text" (default), "json", "csv" */
   int steps;                       /* simulate / analysis steps */

@@ -42,6 +42,7 @@
 
 #include "libmbd/gait/basin.h"
 #include "mbd-run/cli.h"
+#include "mbd-run/plot.h"
 
 #ifdef MBD_HAVE_MPI
 #include "mbd-run/mpi.h"
@@ -169,6 +170,125 @@ static int show(void *ctx, long done, long total)
   return 0;
 }
 
+/* ---- the basin image: one colour per class (per fail condition, per
+ * period), runs of equal cells in a row drawn as one rectangle, v* marked ---- */
+
+#define PLOT_KINDS 20
+
+typedef struct kind {
+  int cls;
+  char label[96];
+  long n;
+} kind;
+
+static int kind_of(kind *k, int *nk, const mbd_model *m, const mbd_basin_cell *c)
+{
+  char lab[96];
+  mbd_basin_fail_label(m, c, lab, sizeof lab);
+  for (int i = 0; i < *nk; i++)
+    if (k[i].cls == c->cls && strcmp(k[i].label, lab) == 0) return i;
+  if (*nk == PLOT_KINDS) return -1;   /* drawn in the class's first colour, unlabelled */
+  k[*nk].cls = c->cls;
+  snprintf(k[*nk].label, sizeof k[*nk].label, "%s", lab);
+  k[*nk].n = 0;
+  return (*nk)++;
+}
+
+static plot_style kind_style(const kind *k, int i)
+{
+  static const double conv[3] = {0.173, 0.627, 0.173}, undec[3] = {0.75, 0.75, 0.75},
+                      error[3] = {0.1, 0.1, 0.1};
+  static const double fell[][3] = {{0.839, 0.153, 0.157}, {1.0, 0.498, 0.055}, {0.549, 0.337, 0.294},
+                                   {0.890, 0.467, 0.761}, {0.737, 0.741, 0.133}};
+  static const double cyc[][3] = {{0.122, 0.467, 0.706}, {0.580, 0.404, 0.741}, {0.090, 0.745, 0.812}};
+  const double *rgb = undec;
+  int rank = 0;   /* the how-many-th kind of this class */
+  for (int j = 0; j < i; j++) rank += k[j].cls == k[i].cls;
+  switch (k[i].cls) {
+  case MBD_BASIN_CONVERGED: rgb = conv; break;
+  case MBD_BASIN_FELL: rgb = fell[rank % 5]; break;
+  case MBD_BASIN_OTHER_CYCLE: rgb = cyc[rank % 3]; break;
+  case MBD_BASIN_ERROR: rgb = error; break;
+  default: break;
+  }
+  plot_style st = plot_style_color(0);
+  st.r = rgb[0];
+  st.g = rgb[1];
+  st.b = rgb[2];
+  return st;
+}
+
+static int write_plot(const char *path, const mbd_model *m, const mbd_basin_spec *s,
+                      const mbd_basin_cell *cells, const double *vstar, const char *xname,
+                      const char *yname)
+{
+  plot_format pf;
+  kind k[PLOT_KINDS];
+  int nk = 0;
+  char title[256], lab[PLOT_KINDS][128];
+  if (plot_format_from_path(path, &pf)) {
+    cli_error("basin: --plot %s: the file name must end in .svg, .png or .pdf", path);
+    return -1;
+  }
+  long total = (long)s->nx * s->ny;
+  int *ki = malloc(sizeof(int) * (size_t)total);
+  if (!ki) {
+    cli_error("out of memory");
+    return -1;
+  }
+  /* kinds in a fixed order: converged first, then by class, then first appearance */
+  for (int cls = MBD_BASIN_CONVERGED; cls <= MBD_BASIN_ERROR; cls++)
+    for (long c = 0; c < total; c++)
+      if (cells[c].cls == cls) kind_of(k, &nk, m, &cells[c]);
+  for (long c = 0; c < total; c++) {
+    ki[c] = cells[c].cls == MBD_BASIN_NOT_COMPUTED ? -2 : kind_of(k, &nk, m, &cells[c]);
+    if (ki[c] >= 0) k[ki[c]].n++;
+  }
+  plot_doc *doc = plot_doc_open(path, pf, 640, 520);
+  if (!doc) {
+    free(ki);
+    return -1;
+  }
+  snprintf(title, sizeof title, "%s: basin of attraction (%d x %d cells, at most %d steps, tol %g)",
+           m->name, s->nx, s->ny, s->steps, s->tol);
+  plot_doc_title(doc, title);
+  plot_axes a;
+  plot_axes_init(&a, doc, 0, 0, 640, 520, title, xname, yname);
+  plot_axes_set_x(&a, fmin(s->x0, s->x1), fmax(s->x0, s->x1));
+  plot_axes_set_y(&a, fmin(s->y0, s->y1), fmax(s->y0, s->y1));
+  plot_axes_begin(&a);
+  double dx = (s->x1 - s->x0) / s->nx, dy = (s->y1 - s->y0) / s->ny;
+  for (int j = 0; j < s->ny; j++)
+    for (int i = 0; i < s->nx;) {
+      int kk = ki[(long)j * s->nx + i], i1 = i + 1;
+      while (i1 < s->nx && ki[(long)j * s->nx + i1] == kk) i1++;
+      if (kk != -2) {
+        plot_style st = kk >= 0 ? kind_style(k, kk) : plot_style_color(7);
+        plot_rect(&a, s->x0 + i * dx, s->y0 + j * dy, s->x0 + i1 * dx, s->y0 + (j + 1) * dy, st, NULL);
+      }
+      i = i1;
+    }
+  for (int i = 0; i < nk; i++) {
+    if (k[i].label[0]) snprintf(lab[i], sizeof lab[i], "%s: %s (%ld)", mbd_basin_class_name(k[i].cls), k[i].label, k[i].n);
+    else snprintf(lab[i], sizeof lab[i], "%s (%ld)", mbd_basin_class_name(k[i].cls), k[i].n);
+    plot_style st = kind_style(k, i);
+    st.width = 0;
+    st.marker = PLOT_MARK_SQUARE;
+    st.marker_size = 4.5;
+    plot_legend_add(&a, st, lab[i]);
+  }
+  plot_style mk = plot_style_color(0);
+  mk.r = mk.g = mk.b = 0.0;
+  mk.width = 0;
+  mk.marker = PLOT_MARK_CROSS;
+  mk.marker_size = 5;
+  double px = vstar[s->ix], py = vstar[s->iy];
+  plot_line(&a, &px, 1, &py, 1, 1, mk, "fixed point");
+  plot_axes_end(&a);
+  free(ki);
+  return plot_doc_close(doc, 1) ? -1 : 0;
+}
+
 static const char header[] = "ix,iy,x,y,class,fail,steps";
 
 static void write_csv(FILE *f, const mbd_model *m, const mbd_basin_spec *s, const mbd_basin_cell *c)
@@ -288,7 +408,7 @@ int cmd_basin(int argc, char **argv)
   mbd_fp_result fp;
   mbd_err err;
   axis ax = {0}, ay = {0};
-  const char *out = "basin.csv";
+  const char *out = "basin.csv", *plot_path = NULL;
   int have_x = 0, have_y = 0, resume = 0, rc = 1, nv;
   double v[MBD_GAIT_MAX_NV];
   char nb[160], list[512];
@@ -317,7 +437,7 @@ int cmd_basin(int argc, char **argv)
       len = eq ? (size_t)(eq - a - 2) : strlen(a + 2);
       for (int w = 0; w < (int)(sizeof own / sizeof own[0]); w++)
         if (strlen(own[w]) == len && strncmp(a + 2, own[w], len) == 0) which = w;
-      if (which >= 0 && which != 6) {
+      if (which >= 0 && which != 6) {   /* all but --resume take a value */
         if (eq) val = eq + 1;
         else if (i + 1 < argc) val = argv[++i];
         else {
@@ -384,10 +504,8 @@ int cmd_basin(int argc, char **argv)
       resume = 1;
       break;
     case 7:
-      /* TODO(issue 7): render the basin image through the plotting layer */
-      cli_error("basin: --plot is not available yet (issue 7's plotting layer); plot the CSV");
-      rc = 2;
-      goto done;
+      plot_path = val;
+      break;
     }
   }
   if (cli_parse(nrest, rest, "basin", "set method dt guess jacobian map-steps max-iter", &o)) {
@@ -482,7 +600,14 @@ int cmd_basin(int argc, char **argv)
 
   bar b = {rank == 0 && isatty(2), -1};
   long ndone = 0;
-  if (mbdmpi_basin(m, &o.gait, mbd_gait_data(g)->p, v, &s, cells, show, &b, &interrupted, &ndone,
+  /* the cells: dopri at tol/100 unless --method or --dt chose otherwise */
+  mbd_gait_opts co = o.gait;
+  if (!o.have_method && !o.have_dt) mbd_basin_integrator_default(&co.sim, s.tol);
+  if (co.sim.method == MBD_INTEG_DOPRI5)
+    printf("cells: %s, rtol = atol = %g\n", mbd_integ_name(co.sim.method), co.sim.rtol);
+  else
+    printf("cells: %s, dt = %g\n", mbd_integ_name(co.sim.method), co.sim.dt);
+  if (mbdmpi_basin(m, &co, mbd_gait_data(g)->p, v, &s, cells, show, &b, &interrupted, &ndone,
                 &err) != MBD_OK) {
     cli_error("%s", err.msg);
     goto done;
@@ -497,6 +622,11 @@ int cmd_basin(int argc, char **argv)
   if (cli_file_open(&cf, out)) goto done;
   write_csv(cf.f, m, &s, cells);
   if (cli_file_commit(&cf)) goto done;
+  char xl[160], yl[160];
+  if (plot_path && write_plot(plot_path, m, &s, cells, v,
+                              mbd_model_state_name(m, m->section.indep[s.ix], xl, sizeof xl),
+                              mbd_model_state_name(m, m->section.indep[s.iy], yl, sizeof yl)))
+    goto done;
 
   long count[6] = {0};
   for (long k = 0; k < (long)s.nx * s.ny; k++)
@@ -505,7 +635,7 @@ int cmd_basin(int argc, char **argv)
   for (int c = MBD_BASIN_CONVERGED; c <= MBD_BASIN_ERROR; c++)
     printf("  %-12s %ld\n", mbd_basin_class_name(c), count[c]);
   if (count[0]) printf("  %-12s %ld\n", mbd_basin_class_name(MBD_BASIN_NOT_COMPUTED), count[0]);
-  printf("written to %s\n", out);
+  printf("written to %s%s%s\n", out, plot_path ? " and " : "", plot_path ? plot_path : "");
   if (interrupted) {
     fprintf(stderr, "mbd-run: basin: interrupted: %ld of %ld cells computed; rerun with --resume to finish\n",
             ndone, (long)s.nx * s.ny);

@@ -549,6 +549,23 @@ void plot_circle(plot_axes *a, double cx, double cy, double r, plot_style s, con
   plot_line(a, xs, 1, ys, 1, N, s, label);
 }
 
+void plot_rect(plot_axes *a, double x0, double y0, double x1, double y1, plot_style s,
+               const char *label)
+{
+  cairo_t *cr = a->cr;
+  double u0 = X(a, x0), u1 = X(a, x1), w0 = Y(a, y0), w1 = Y(a, y1);
+  cairo_save(cr);
+  cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);   /* no seams between neighbours */
+  cairo_set_source_rgb(cr, s.r, s.g, s.b);
+  cairo_rectangle(cr, fmin(u0, u1), fmin(w0, w1), fabs(u1 - u0), fabs(w1 - w0));
+  cairo_fill(cr);
+  cairo_restore(cr);
+  s.width = 0;
+  s.marker = PLOT_MARK_SQUARE;
+  s.marker_size = 4.5;
+  plot_legend_add(a, s, label);
+}
+
 void plot_axes_end(plot_axes *a)
 {
   cairo_t *cr = a->cr;

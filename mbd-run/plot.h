@@ -88,6 +88,10 @@ void plot_line(plot_axes *a, const double *x, int xs, const double *y, int ys, i
 void plot_vline(plot_axes *a, double x, plot_style s, const char *label);
 void plot_hline(plot_axes *a, double y, plot_style s, const char *label);
 void plot_circle(plot_axes *a, double cx, double cy, double r, plot_style s, const char *label);
+/* a filled rectangle [x0, x1] x [y0, y1] in data coordinates, no outline;
+ * its legend entry is a filled square swatch */
+void plot_rect(plot_axes *a, double x0, double y0, double x1, double y1, plot_style s,
+               const char *label);
 void plot_legend_add(plot_axes *a, plot_style s, const char *label);
 void plot_axes_end(plot_axes *a);
 

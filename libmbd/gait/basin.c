@@ -43,6 +43,13 @@ void mbd_basin_spec_default(mbd_basin_spec *s)
   s->max_period = 4;
 }
 
+void mbd_basin_integrator_default(mbd_sim_opts *o, double tol)
+{
+  double r = 1e-2 * (tol > 0.0 && isfinite(tol) ? tol : 1e-6);
+  o->method = MBD_INTEG_DOPRI5;
+  o->rtol = o->atol = fmax(1e-12, fmin(1e-8, r));
+}
+
 double mbd_basin_x(const mbd_basin_spec *s, int i)
 {
   return s->x0 + ((double)i + 0.5) * (s->x1 - s->x0) / (double)s->nx;

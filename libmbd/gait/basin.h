@@ -70,6 +70,14 @@ typedef struct mbd_basin_spec {
 } mbd_basin_spec;
 
 void mbd_basin_spec_default(mbd_basin_spec *s);
+/* The integrator for the cells when the user chose none: Dormand–Prince
+ * with rtol = atol = tol / 100 (clamped to [1e-12, 1e-8]), so that the
+ * integration error of a map stays well below the basin tolerance — a basin
+ * needs the class of a cell, not the paper's RK4 at dt = 1e-3, and this is
+ * 3–5 times cheaper per map.  v* itself should come from the model's usual
+ * (tighter) settings; the map's own fixed point is then within the
+ * integration error of it. */
+void mbd_basin_integrator_default(mbd_sim_opts *o, double tol);
 double mbd_basin_x(const mbd_basin_spec *s, int i);   /* cell centre of column i */
 double mbd_basin_y(const mbd_basin_spec *s, int j);   /* cell centre of row j */
 

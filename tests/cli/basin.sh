@@ -52,12 +52,17 @@ printf 'ix,iy,x,y,class,fail,steps\n0,0,0.5,0.5,converged,,0\n' >"$tmp/other.csv
 [ $? = 1 ] && grep -q "not the same" "$tmp/err" && grep -q "0.5,0.5" "$tmp/other.csv"
 ok $? "--resume refuses a file of another grid and leaves it alone"
 
-# SIGINT and --resume on a larger basin (16 x 10, 30 maps per cell)
+# SIGINT and --resume on a larger basin (16 x 10, 30 maps per cell; RK4 at
+# dt = 2e-4 so that one thread needs several seconds: the SIGINT after 1 s
+# lands mid-run)
 X="phi1:0.1:0.3:16"
 Y="phi1':-2:-0.8:10"
-"$run" basin "$model" --x "$X" --y "$Y" --out "$tmp/full.csv" >/dev/null 2>&1
+slow="--method rk4 --dt 2e-4"
+# shellcheck disable=SC2086
+"$run" basin "$model" --x "$X" --y "$Y" $slow --out "$tmp/full.csv" >/dev/null 2>&1
 ok $? "uninterrupted 16 x 10 basin exits 0"
-"$run" basin "$model" --x "$X" --y "$Y" --threads 1 --out "$tmp/part.csv" >/dev/null 2>"$tmp/int.err" &
+# shellcheck disable=SC2086
+"$run" basin "$model" --x "$X" --y "$Y" $slow --threads 1 --out "$tmp/part.csv" >/dev/null 2>"$tmp/int.err" &
 pid=$!
 sleep 1
 kill -INT $pid
@@ -73,10 +78,25 @@ ok $? "some cells done ($(grep -vc not-computed "$tmp/part.csv") lines), the res
 awk -F, 'NR == FNR { a[FNR] = $0; next } $5 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' "$tmp/full.csv" "$tmp/part.csv"
 ok $? "the cells done equal the uninterrupted run"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT"
-"$run" basin "$model" --x "$X" --y "$Y" --out "$tmp/part.csv" --resume >"$tmp/res.txt" 2>&1
+# shellcheck disable=SC2086
+"$run" basin "$model" --x "$X" --y "$Y" $slow --out "$tmp/part.csv" --resume >"$tmp/res.txt" 2>&1
 ok $? "--resume exits 0"
 grep -q "cells kept" "$tmp/res.txt"; ok $? "--resume reports the cells kept: $(grep kept "$tmp/res.txt")"
 cmp -s "$tmp/full.csv" "$tmp/part.csv"; ok $? "interrupted + --resume equals the uninterrupted file byte for byte"
 "$run" basin "$model" --x "phi1:0.19:0.21:2" --y "$Y" --steps 1 --resume --out "$tmp/new.csv" >/dev/null 2>&1
 [ $? = 0 ] && [ "$(wc -l <"$tmp/new.csv")" = 21 ]; ok $? "--resume without a file computes everything"
+
+# the image: PNG and SVG with a legend naming the classes and the fail conditions
+"$run" basin "$model" --x "phi1:0.1:0.3:10" --y "phi1':-2:-0.8:8" --steps 30 --out "$tmp/p.csv" \
+  --plot "$tmp/p.png" >"$tmp/p.txt" 2>&1
+[ $? = 0 ] && [ "$(head -c 8 "$tmp/p.png" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ]
+ok $? "--plot basin.png writes a PNG"
+grep -q "written to .*p.csv and .*p.png" "$tmp/p.txt"; ok $? "and says so"
+"$run" basin "$model" --x "phi1:0.1:0.3:10" --y "phi1':-2:-0.8:8" --steps 30 --out "$tmp/p.csv" \
+  --plot "$tmp/p.svg" >/dev/null 2>&1
+grep -q "legend:.*converged ([0-9]*).*fell: fell-backward ([0-9]*).*fixed point" "$tmp/p.svg"
+ok $? "the SVG's legend lists the classes with counts, falls by fail name, and the fixed point"
+"$run" basin "$model" --x "phi1:0.1:0.3:2" --y "$Y" --steps 1 --out "$tmp/q.csv" --plot "$tmp/q.gif" >/dev/null 2>"$tmp/err"
+[ $? != 0 ] && grep -q "svg, .png or .pdf" "$tmp/err"; ok $? "--plot with an unknown extension is refused"
+grep -q "^cells: dopri5, rtol = atol = 1e-08" "$tmp/p.txt"; ok $? "cells default to dopri at tol/100"
 echo "1..$n"
