@@ -1,7 +1,10 @@
 /* mbd-run/cmd_sweep.c — `mbd-run sweep`: the fixed point followed along a
  * parameter, its eigenvalues and stability per point, and the bifurcations
  * (fold, flip, Neimark–Sacker) located between points. */
+#define _GNU_SOURCE   /* fmemopen */
+#include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -128,20 +131,150 @@ static void write_csv(FILE *f, const mbd_model *m, const char *pname, int nv, co
   for (int k = 0; k < n; k++) {
     const mbd_sweep_point *p = &pts[k];
     fprintf(f, "%.12g,%d", p->param, p->ok);
+    /* the fixed point, the eigenvalues, the period and the length to the
+     * last bit (%.17g): what --resume reads back to continue exactly where
+     * the run stopped and to write the same file */
     for (int i = 0; i < nv; i++) {
-      if (p->ok) fprintf(f, ",%.12g", p->v[i]);
+      if (p->ok) fprintf(f, ",%.17g", p->v[i]);
       else fprintf(f, ",");
     }
     for (int i = 0; i < nv; i++) {
-      if (p->ok) fprintf(f, ",%.10g,%.10g", p->re[i], p->im[i]);
+      if (p->ok) fprintf(f, ",%.17g,%.17g", p->re[i], p->im[i]);
       else fprintf(f, ",,");
     }
     if (p->ok)
-      fprintf(f, ",%.10g,%d,%d,%.10g,%.10g,%.10g,%s\n", p->max_abs, p->stable, p->iterations, p->period,
+      fprintf(f, ",%.10g,%d,%d,%.17g,%.17g,%.10g,%s\n", p->max_abs, p->stable, p->iterations, p->period,
               p->length, p->period > 0 ? p->length / p->period : 0.0, branch_name(p->branch));
     else
       fprintf(f, ",,,,,,,%s\n", branch_name(p->branch));
   }
+}
+
+/* ---- SIGINT and --resume (natural continuation) ---- */
+
+static volatile sig_atomic_t interrupted;
+
+static void on_sigint(int sig)
+{
+  (void)sig;
+  interrupted = 1;
+}
+
+static double grid_value(const cli_opts *o, int i)
+{
+  return o->points == 1 ? o->from : o->from + (o->to - o->from) * i / (o->points - 1);
+}
+
+static int split(char *line, char **fld, int max)
+{
+  int nf = 0;
+  for (char *p = line;; p++) {
+    if (nf == max) return max + 1;
+    fld[nf++] = p;
+    p = strchr(p, ',');
+    if (!p) break;
+    *p = '\0';
+  }
+  return nf;
+}
+
+static int num(const char *s, double *x)
+{
+  char *end;
+  errno = 0;
+  *x = strtod(s, &end);
+  return end == s || *end || errno == ERANGE || !isfinite(*x);
+}
+
+/* Read the period-one rows of a sweep CSV written by this command with the
+ * same model, parameter and grid: 1 if the file does not exist, -1 on a
+ * mismatch (the file is left alone), else 0 with *kept rows in pts. */
+static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, int nv, mbd_sweep_point *pts,
+                    int *kept)
+{
+  FILE *f = fopen(path, "r");
+  char line[8192], head[8192], want[64];
+  long lineno = 0;
+  *kept = 0;
+  if (!f) {
+    if (errno == ENOENT) return 1;
+    cli_error("sweep: --resume: %s: %s", path, strerror(errno));
+    return -1;
+  }
+  /* the header this run would write */
+  FILE *hf = fmemopen(head, sizeof head, "w");
+  if (!hf) {
+    fclose(f);
+    cli_error("sweep: --resume: out of memory");
+    return -1;
+  }
+  write_csv(hf, m, o->param, nv, pts, 0);
+  fclose(hf);
+  head[strcspn(head, "\n")] = '\0';
+  int nfield = 2 + 3 * nv + 7;
+  while (fgets(line, sizeof line, f)) {
+    size_t n = strlen(line);
+    lineno++;
+    if (n == 0 || line[n - 1] != '\n') {
+      cli_error("sweep: --resume: %s:%ld: line too long or not terminated", path, lineno);
+      goto bad;
+    }
+    line[--n] = '\0';
+    if (lineno == 1) {
+      if (strcmp(line, head) != 0) {
+        cli_error("sweep: --resume: %s: not a sweep of %s in '%s' (header '%s')", path, m->name, o->param, line);
+        goto bad;
+      }
+      continue;
+    }
+    char *fld[64];
+    if (split(line, fld, 64) != nfield) {
+      cli_error("sweep: --resume: %s:%ld: expected %d fields", path, lineno, nfield);
+      goto bad;
+    }
+    if (strcmp(fld[nfield - 1], "period-1") != 0) break;   /* the period-2 branch follows */
+    int i = *kept;
+    if (i >= o->points) {
+      cli_error("sweep: --resume: %s:%ld: more points than --points %d", path, lineno, o->points);
+      goto bad;
+    }
+    snprintf(want, sizeof want, "%.12g", grid_value(o, i));
+    if (strcmp(fld[0], want) != 0) {
+      cli_error("sweep: --resume: %s:%ld: %s = %s is not point %d of --from %g --to %g --points %d "
+                "(expected %s): not the same sweep", path, lineno, o->param, fld[0], i, o->from, o->to,
+                o->points, want);
+      goto bad;
+    }
+    mbd_sweep_point *p = &pts[i];
+    memset(p, 0, sizeof *p);
+    p->param = grid_value(o, i);
+    p->branch = 1;
+    p->ok = strcmp(fld[1], "1") == 0;
+    if (!p->ok && strcmp(fld[1], "0") != 0) goto badrow;
+    if (p->ok) {
+      double x;
+      for (int k = 0; k < nv; k++)
+        if (num(fld[2 + k], &p->v[k])) goto badrow;
+      for (int k = 0; k < nv; k++)
+        if (num(fld[2 + nv + 2 * k], &p->re[k]) || num(fld[3 + nv + 2 * k], &p->im[k])) goto badrow;
+      int b = 2 + 3 * nv;
+      if (num(fld[b], &p->max_abs) || num(fld[b + 1], &x)) goto badrow;
+      p->stable = x != 0.0;
+      if (num(fld[b + 2], &x)) goto badrow;
+      p->iterations = (int)x;
+      if (num(fld[b + 3], &p->period) || num(fld[b + 4], &p->length)) goto badrow;
+    }
+    (*kept)++;
+    continue;
+  badrow:
+    cli_error("sweep: --resume: %s:%ld: a malformed value", path, lineno);
+    goto bad;
+  }
+  fclose(f);
+  return 0;
+bad:
+  fclose(f);
+  return -1;
 }
 
 int cmd_sweep(int argc, char **argv)
@@ -156,12 +289,24 @@ int cmd_sweep(int argc, char **argv)
   double v[MBD_GAIT_MAX_NV], ds = 0;
   char nbuf[160];
   const char *plot_path = NULL;
-  /* --arclength, --ds X, --plot FILE are taken out before the common parser */
+  int threads = 0, resume = 0, ndone = 0, kept = 0;
+  /* --arclength, --ds X, --plot FILE, --threads N, --resume are taken out
+   * before the common parser */
   {
     int k = 0;
     for (int i = 0; i < argc; i++) {
       if (strcmp(argv[i], "--arclength") == 0) {
         arclength = 1;
+      } else if (strcmp(argv[i], "--resume") == 0) {
+        resume = 1;
+      } else if (strcmp(argv[i], "--threads") == 0) {
+        char *end;
+        long t = i + 1 < argc ? strtol(argv[++i], &end, 10) : 0;
+        if (t < 1 || t > 1024 || *end) {
+          cli_error("sweep: --threads: expected an integer in [1, 1024]");
+          return 2;
+        }
+        threads = (int)t;
       } else if (strcmp(argv[i], "--plot") == 0 || strcmp(argv[i], "--ds") == 0) {
         if (i + 1 >= argc) {
           cli_error("sweep: option '%s' needs a value", argv[i]);
@@ -197,6 +342,17 @@ int cmd_sweep(int argc, char **argv)
     return 2;
   }
   if (o.points == 0) o.points = 11;
+  if (resume && (arclength || !o.out)) {
+    cli_error("sweep: --resume continues a natural-continuation sweep written with --out FILE "
+              "(not --arclength)");
+    return 2;
+  }
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;   /* a second SIGINT kills */
+  sigaction(SIGINT, &sa, NULL);
   if (!(m = cli_load(&o))) return 1;
   ip = mbd_model_find_p(m, o.param);
   if (ip < 0) {
@@ -220,6 +376,12 @@ int cmd_sweep(int argc, char **argv)
     goto done;
   }
   progress pr = {isatty(2)};
+  if (resume) {
+    int r = read_csv(o.out, m, &o, nv, pts, &kept);
+    if (r < 0) goto done;
+    if (r == 1) fprintf(stderr, "mbd-run: sweep: --resume: %s does not exist yet: computing every point\n", o.out);
+    else fprintf(stderr, "mbd-run: sweep: resuming %s: %d of %d points kept\n", o.out, kept, o.points);
+  }
   if (arclength) {
     mbd_arc_opts ao;
     mbd_arc_opts_default(&ao);
@@ -235,14 +397,18 @@ int cmd_sweep(int argc, char **argv)
     }
     if (pr.tty) fputc('\n', stderr);
   } else {
-    if (mbd_gait_sweep(g, ip, o.from, o.to, o.points, v, pts, bifs, MAX_BIFS, &nb, show, &pr, &err) != MBD_OK) {
+    mbd_sweep_opts so = {threads, kept, &interrupted};
+    if (mbd_gait_sweep_run(g, &so, ip, o.from, o.to, o.points, v, pts, bifs, MAX_BIFS, &nb, show, &pr, &ndone,
+                           &err) != MBD_OK) {
       cli_error("%s", err.msg);
       goto done;
     }
-    npts = o.points;
+    npts = ndone;
+    if (pr.tty && interrupted) fputc('\n', stderr);
   }
+  int cut = !arclength && npts < o.points;   /* interrupted: no period-2 branch */
   /* branch switching at the first flip: the period-2 gait */
-  for (int k = 0, n1 = nb; k < n1; k++) {
+  for (int k = 0, n1 = cut ? 0 : nb; k < n1; k++) {
     if (bifs[k].kind != MBD_BIF_FLIP) continue;
     int n2 = 0, nb2 = 0, room = o.points;
     double pend = o.to;
@@ -334,6 +500,11 @@ int cmd_sweep(int argc, char **argv)
       printf("bifurcation: %s at %s = %.10g\n", mbd_bif_name(bifs[k].kind), o.param, bifs[k].param);
   }
   rc = 0;
+  if (cut) {
+    fprintf(stderr, "mbd-run: sweep: interrupted: %d of %d points computed%s\n", npts, o.points,
+            o.out ? "; rerun with --resume to finish" : "");
+    rc = 130;
+  }
 done:
   free(pts);
   mbd_gait_free(g);

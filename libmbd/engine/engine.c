@@ -132,6 +132,11 @@ void mbd_data_copy_state(const mbd_model *m, mbd_data *dst, const mbd_data *src)
   dst->dyn_valid = 0;
 }
 
+void mbd_data_forget_choices(mbd_data *d)
+{
+  d->cache_n[0] = d->cache_n[1] = -1;
+}
+
 int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows)
 {
   int n = 0;

@@ -60,6 +60,12 @@ int mbd_data_set_backend(const mbd_model *m, mbd_data *d, mbd_la_kind kind, mbd_
 /* Copy state (t, q, qd, p, anchors, active) from src to dst. */
 void mbd_data_copy_state(const mbd_model *m, mbd_data *dst, const mbd_data *src);
 
+/* Forget the dependent-coordinate choices remembered per mode (cache_*), so
+ * that what follows depends on the state alone, not on earlier calls: a step
+ * map starts with it, which makes its result the same on every mbd_data (a
+ * parallel sweep or basin gives the same numbers on any thread). */
+void mbd_data_forget_choices(mbd_data *d);
+
 /* Component rows of the enforced constraints (active contacts), in order. */
 int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows);
 

@@ -826,6 +826,8 @@ int mbd_gait_exact_jacobian(mbd_gait_exact *x, const double *v, double *sv, doub
   mbd_step_info inf;
   int rc, nv = x->nv;
   memset(&x->st, 0, sizeof x->st);
+  mbd_data *all[] = {x->d, x->wf, x->wa, x->wb, x->wr};
+  for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) mbd_data_forget_choices(all[k]);
   if ((rc = run_map(x, v, sv, info ? info : &inf, err)) != MBD_OK) return rc;
   if ((rc = tangent_pass(x, v, err)) != MBD_OK) {
     mbd_err_prefix(err, "exact Jacobian: ");
@@ -839,15 +841,7 @@ int mbd_gait_exact_jacobian(mbd_gait_exact *x, const double *v, double *sv, doub
   return MBD_OK;
 }
 
-/* ---- over an mbd_gait ----
- *
- * HOOK: mbd_gait keeps its model and options private (gait.c) and gait.h has
- * no accessors for them yet.  Until it has
- *     const mbd_model *mbd_gait_model(const mbd_gait *g);
- *     const mbd_gait_opts *mbd_gait_options(const mbd_gait *g);
- * this reads the leading members of struct mbd_gait as gait.c declares them
- * (m, o, sim, d, nv) and checks the view against the public accessors
- * mbd_gait_data() and mbd_gait_nv() before trusting it. */
+/* ---- over an mbd_gait (its model and options through the accessors) ---- */
 static int gait_view(mbd_gait *g, const mbd_model **m, const mbd_gait_opts **o, mbd_err *err)
 {
   if (!g) return mbd_err_set(err, MBD_EINVAL, "exact Jacobian: no gait");

@@ -108,6 +108,7 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
   int rc, k = g->o.map_steps;
   memset(info, 0, sizeof *info);
   info->fail = -1;
+  mbd_data_forget_choices(d);   /* S(v) depends on v alone */
   rc = mbd_section_state(m, d, g->nv, m->section.indep, v, err);
   if (rc != MBD_OK) return rc;
   for (int i = 0; i < k; i++) {

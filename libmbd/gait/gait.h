@@ -12,6 +12,8 @@
 #ifndef MBD_GAIT_GAIT_H
 #define MBD_GAIT_GAIT_H
 
+#include <signal.h>
+
 #include "libmbd/hybrid/hybrid.h"
 
 /* The step-map Jacobian: exact (sensitivities through the hybrid flow with
@@ -134,16 +136,34 @@ typedef struct mbd_bifurcation {
 typedef int (*mbd_sweep_observer)(void *ctx, int i, int n, const mbd_sweep_point *pt);
 
 /* Follow the fixed point from v (a guess at the first value) along
- * parameter `ip` (index into d->p) at n equally spaced values from a to b:
- * each point starts from the extrapolation of the previous two (secant
- * predictor).  A point where Newton fails is marked !ok and the next one
- * starts from the last good solution.  Between two points where an
- * eigenvalue crosses the unit circle, the crossing is located by bisection on
- * the parameter (to 1e-10 relative) and classified.  pts[n]; bifs up to
- * max_bifs.  The parameter is restored afterwards. */
+ * parameter `ip` (index into d->p) at n equally spaced values from a to b.
+ * The points are solved in pairs (MBD_SWEEP_PAIR), both from the secant
+ * extrapolation of the last two solutions before the pair, so that the two
+ * can be solved at the same time (OpenMP, mbd_sweep_opts.threads) and the
+ * numbers do not depend on the thread count.  A point where Newton fails is
+ * retried from the last good solution and else marked !ok.  Between two
+ * consecutive points where an eigenvalue crosses the unit circle, the
+ * crossing is located by bisection on the parameter (to 1e-10 relative) and
+ * classified.  pts[n]; bifs up to max_bifs.  The parameter is restored
+ * afterwards.  mbd_gait_sweep is mbd_gait_sweep_run with one thread. */
+#define MBD_SWEEP_PAIR 2
 int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double *v,
                    mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
                    mbd_sweep_observer obs, void *ctx, mbd_err *err);
+
+typedef struct mbd_sweep_opts {
+  int threads;             /* 0: OpenMP's default; at most MBD_SWEEP_PAIR are used */
+  int start;               /* pts[0 .. start-1] are given (a resumed sweep): continue
+                            * after them, bifurcations between them located again */
+  volatile sig_atomic_t *cancel;   /* non-zero (e.g. from a signal handler): stop
+                                    * after the pair in progress */
+} mbd_sweep_opts;
+
+/* *n_done: the points computed or given (pts[0 .. n_done-1] are valid;
+ * n_done < n after a cancel or an observer's stop). */
+int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, double b, int n,
+                       const double *v, mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs,
+                       int *n_bifs, mbd_sweep_observer obs, void *ctx, int *n_done, mbd_err *err);
 
 /* Pseudo-arclength continuation: unknowns x = (v, p) on the curve
  * G(v, p) = S(v; p) − v = 0, each point from the predictor x + ds t and

@@ -9,6 +9,10 @@
 
 #include "libmbd/gait/gait.h"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 const char *mbd_bif_name(mbd_bif_kind k)
 {
   switch (k) {
@@ -112,57 +116,123 @@ static int locate(mbd_gait *g, int ip, int kind, const mbd_sweep_point *a, const
   return 0;
 }
 
+static double grid(double a, double b, int n, int i) { return n == 1 ? a : a + (b - a) * i / (n - 1); }
+
+/* The guess for the point at p from the last two good solutions (secant),
+ * the last one alone, or v0. */
+static void predict(int nv, const mbd_sweep_point *pts, int last, int prev, double p, const double *v0,
+                    double *v)
+{
+  if (last >= 0 && prev >= 0) {
+    double s = (p - pts[last].param) / (pts[last].param - pts[prev].param);
+    for (int k = 0; k < nv; k++) v[k] = pts[last].v[k] + s * (pts[last].v[k] - pts[prev].v[k]);
+  } else if (last >= 0) {
+    memcpy(v, pts[last].v, (size_t)nv * sizeof(double));
+  } else {
+    memcpy(v, v0, (size_t)nv * sizeof(double));
+  }
+}
+
+/* Point i after the points before it: locate the bifurcations between it and
+ * its predecessor, advance last/prev. */
+static void advance(mbd_gait *g, int ip, int nv, mbd_sweep_point *pts, int i, int *last, int *prev,
+                    mbd_bifurcation *bifs, int max_bifs, int *n_bifs)
+{
+  if (!pts[i].ok) {
+    *prev = -1;   /* restart the predictor after a gap (from the last good point) */
+    return;
+  }
+  if (*last >= 0 && *last == i - 1) {
+    double t0[3], t1[3];
+    tests_of(nv, &pts[*last], t0);
+    tests_of(nv, &pts[i], t1);
+    for (int k = 0; k < 3; k++)
+      if ((t0[k] > 0) != (t1[k] > 0) && *n_bifs < max_bifs) {
+        if (locate(g, ip, k, &pts[*last], &pts[i], &bifs[*n_bifs]) == 0) {
+          bifs[*n_bifs].index = i;
+          (*n_bifs)++;
+        }
+      }
+  }
+  *prev = *last;
+  *last = i;
+}
+
+int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, double b, int n,
+                       const double *v0, mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs,
+                       int *n_bifs, mbd_sweep_observer obs, void *ctx, int *n_done, mbd_err *err)
+{
+  const int nv = mbd_gait_nv(g);
+  const mbd_model *m = mbd_gait_model(g);
+  mbd_data *d = mbd_gait_data(g);
+  mbd_gait *gg[MBD_SWEEP_PAIR] = {g, NULL};
+  double saved;
+  int last = -1, prev = -1, nt = 1, start = so ? so->start : 0, done, rc = MBD_OK, stop = 0;
+  if (n_done) *n_done = 0;
+  *n_bifs = 0;
+  if (ip < 0 || ip >= m->np || n < 1 || !isfinite(a) || !isfinite(b) || start < 0 || start > n)
+    return mbd_err_set(err, MBD_EINVAL, "sweep: bad parameter index, range or start");
+#ifdef _OPENMP
+  nt = so && so->threads > 0 ? so->threads : omp_get_max_threads();
+#endif
+  if (nt > MBD_SWEEP_PAIR) nt = MBD_SWEEP_PAIR;
+  if (nt < 1) nt = 1;
+  for (int t = 1; t < nt; t++) {
+    if (!(gg[t] = mbd_gait_alloc(m, mbd_gait_options(g), err))) {
+      rc = err ? err->code : MBD_ENOMEM;
+      goto out;
+    }
+    memcpy(mbd_gait_data(gg[t])->p, d->p, (size_t)m->np * sizeof(double));
+  }
+  saved = d->p[ip];
+  /* the given points: the predictor state and their bifurcations, as if
+   * they had just been computed */
+  for (int i = 0; i < start; i++) advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
+  done = start;
+  for (int i0 = start; i0 < n && !stop; i0 += MBD_SWEEP_PAIR) {
+    int cnt = n - i0 < MBD_SWEEP_PAIR ? n - i0 : MBD_SWEEP_PAIR;
+    if (so && so->cancel && *so->cancel) break;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static, 1) num_threads(nt) if (nt > 1 && cnt > 1)
+#endif
+    for (int j = 0; j < cnt; j++) {
+      int t = 0;
+#ifdef _OPENMP
+      t = omp_get_thread_num();
+#endif
+      int i = i0 + j;
+      double p = grid(a, b, n, i), v[MBD_GAIT_MAX_NV];
+      double keep = mbd_gait_data(gg[t])->p[ip];
+      predict(nv, pts, last, prev, p, v0, v);
+      if (solve_at(gg[t], ip, p, v, &pts[i]) != 0 && last >= 0) {
+        /* retry from the last solution itself */
+        memcpy(v, pts[last].v, (size_t)nv * sizeof(double));
+        solve_at(gg[t], ip, p, v, &pts[i]);
+      }
+      mbd_gait_data(gg[t])->p[ip] = keep;
+      pts[i].param = p;
+      pts[i].branch = 1;
+    }
+    for (int j = 0; j < cnt && !stop; j++) {
+      int i = i0 + j;
+      advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
+      done = i + 1;
+      if (obs && obs(ctx, i, n, &pts[i])) stop = 1;
+    }
+  }
+  d->p[ip] = saved;
+  if (n_done) *n_done = done;
+out:
+  for (int t = 1; t < nt; t++) mbd_gait_free(gg[t]);
+  return rc;
+}
+
 int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double *v0,
                    mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
                    mbd_sweep_observer obs, void *ctx, mbd_err *err)
 {
-  const int nv = mbd_gait_nv(g);
-  mbd_data *d = mbd_gait_data(g);
-  double saved, v[MBD_GAIT_MAX_NV];
-  int last = -1, prev = -1;
-  if (ip < 0 || n < 1 || !isfinite(a) || !isfinite(b))
-    return mbd_err_set(err, MBD_EINVAL, "sweep: bad parameter index or range");
-  saved = d->p[ip];
-  *n_bifs = 0;
-  memcpy(v, v0, (size_t)nv * sizeof(double));
-  for (int i = 0; i < n; i++) {
-    double p = n == 1 ? a : a + (b - a) * i / (n - 1);
-    /* secant predictor from the last two solutions */
-    if (last >= 0 && prev >= 0) {
-      double s = (p - pts[last].param) / (pts[last].param - pts[prev].param);
-      for (int k = 0; k < nv; k++) v[k] = pts[last].v[k] + s * (pts[last].v[k] - pts[prev].v[k]);
-    } else if (last >= 0) {
-      memcpy(v, pts[last].v, (size_t)nv * sizeof(double));
-    }
-    if (solve_at(g, ip, p, v, &pts[i]) != 0 && last >= 0) {
-      /* retry from the last solution itself */
-      memcpy(v, pts[last].v, (size_t)nv * sizeof(double));
-      solve_at(g, ip, p, v, &pts[i]);
-    }
-    pts[i].param = p;
-    pts[i].branch = 1;
-    if (pts[i].ok) {
-      if (last >= 0 && last == i - 1) {
-        double t0[3], t1[3];
-        tests_of(nv, &pts[last], t0);
-        tests_of(nv, &pts[i], t1);
-        for (int k = 0; k < 3; k++)
-          if ((t0[k] > 0) != (t1[k] > 0) && *n_bifs < max_bifs) {
-            if (locate(g, ip, k, &pts[last], &pts[i], &bifs[*n_bifs]) == 0) {
-              bifs[*n_bifs].index = i;
-              (*n_bifs)++;
-            }
-          }
-      }
-      prev = last;
-      last = i;
-    } else {
-      prev = -1;   /* restart the predictor after a gap */
-    }
-    if (obs && obs(ctx, i, n, &pts[i])) break;
-  }
-  d->p[ip] = saved;
-  return MBD_OK;
+  mbd_sweep_opts so = {1, 0, NULL};
+  return mbd_gait_sweep_run(g, &so, ip, a, b, n, v0, pts, bifs, max_bifs, n_bifs, obs, ctx, NULL, err);
 }
 
 /* ---- pseudo-arclength continuation ---- */

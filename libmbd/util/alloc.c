@@ -1,19 +1,20 @@
 /* libmbd/util/alloc.c — malloc wrappers with a failure-injection counter. */
 #include "libmbd/util/alloc.h"
 
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
 static long fail_at;     /* 0: never; else fail when count reaches it */
 static int fail_sticky;
-static long count;
+static _Atomic long count;   /* atomic: parallel sweeps allocate lazily in threads */
 
 static int should_fail(void)
 {
-  count++;
+  long c = ++count;
   if (fail_at == 0) return 0;
-  if (count == fail_at) return 1;
-  return fail_sticky && count > fail_at;
+  if (c == fail_at) return 1;
+  return fail_sticky && c > fail_at;
 }
 
 long mbd_alloc_fail_after(long n, int sticky)

@@ -47,9 +47,13 @@ ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is l
 
 # SIGINT to rank 0 (mpirun itself aborts the job on SIGINT): exit 130, the
 # other rank is cancelled too, and --resume over MPI on 3 ranks (160 cells:
-# an uneven share, 2 threads each) completes the file
+# an uneven share, 2 threads each) completes the file.  RK4 at dt = 4e-4 so
+# that the 2 ranks need about 2 s: the default dopri cells take 0.05 s, done
+# before the SIGINT lands
 X="phi1:0.1:0.3:16"; Y="phi1':-2:-0.8:10"
-"$run" basin "$model" --x "$X" --y "$Y" --out "$tmp/full.csv" >/dev/null 2>&1
+slow="--method rk4 --dt 4e-4"
+# shellcheck disable=SC2086
+"$run" basin "$model" --x "$X" --y "$Y" $slow --threads 2 --out "$tmp/full.csv" >/dev/null 2>&1
 ok $? "serial 16 x 10 basin (30 maps) exits 0"
 cat >"$tmp/wrap.sh" <<'EOS'
 #!/bin/sh
@@ -61,11 +65,12 @@ exec "$@"
 EOS
 chmod +x "$tmp/wrap.sh"
 PIDFILE="$tmp/pid"; export PIDFILE
-"$mpirun" $mpiflags -x PIDFILE -n 2 "$tmp/wrap.sh" "$run" basin "$model" --x "$X" --y "$Y" --threads 1 \
+# shellcheck disable=SC2086
+"$mpirun" $mpiflags -x PIDFILE -n 2 "$tmp/wrap.sh" "$run" basin "$model" --x "$X" --y "$Y" $slow --threads 1 \
   --out "$tmp/part.csv" >"$tmp/int.txt" 2>"$tmp/int.err" &
 pid=$!
 i=0
-while ! grep -q '^fixed point' "$tmp/int.txt" 2>/dev/null && [ $i -lt 300 ]; do sleep 0.1; i=$((i + 1)); done
+while ! grep -q '^fixed point' "$tmp/int.txt" 2>/dev/null && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done
 sleep 0.5
 [ -s "$tmp/pid" ] && kill -INT "$(cat "$tmp/pid")"
 wait $pid
@@ -76,7 +81,8 @@ grep -q "interrupted" "$tmp/int.err"; ok $? "rank 0 says it was interrupted"
 ok $? "the partial CSV has every cell; those done equal the serial run"
 awk -F, 'NR > 1 && $5 == "not-computed" { c[($2 * 16 + $1) % 2]++ } END { exit !(c[0] > 0 && c[1] > 0) }' "$tmp/part.csv"
 ok $? "cells of both ranks are left not-computed (rank 1 was cancelled too)"
-OMP_NUM_THREADS=2 mpi 3 basin "$model" --x "$X" --y "$Y" --out "$tmp/part.csv" --resume >/dev/null 2>&1
+# shellcheck disable=SC2086
+OMP_NUM_THREADS=2 mpi 3 basin "$model" --x "$X" --y "$Y" $slow --out "$tmp/part.csv" --resume >/dev/null 2>&1
 ok $? "mpirun -n 3 --resume of the interrupted file exits 0"
 cmp -s "$tmp/full.csv" "$tmp/part.csv"; ok $? "interrupted + --resume over MPI equals the serial file byte for byte"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT"
