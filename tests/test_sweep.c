@@ -194,5 +194,120 @@ int main(void)
   }
   mbd_gait_free(g);
   mbd_model_free(m);
+
+  /* a fold: the compass walker's gait as its legs' CoM moves forward off the
+   * leg axis (w).  Pseudo-arclength passes the turning point, the located
+   * fold has an eigenvalue at +1, and a brute-force scan in w finds two
+   * fixed points (one stable, one unstable) just below it and none just
+   * above it. */
+  m = load("compass.xml");
+  mbd_gait_opts_default(&o);
+  o.sim.method = MBD_INTEG_DOPRI5;
+  o.sim.rtol = o.sim.atol = 1e-11;
+  g = m ? mbd_gait_alloc(m, &o, &err) : NULL;
+  ip = m ? mbd_model_find_p(m, "w") : -1;
+  if (g && ip >= 0) {
+    enum { NF = 60 };
+    mbd_sweep_point pf[NF];
+    mbd_bifurcation bf[4];
+    mbd_arc_opts ao;
+    int nf = 0, nbf = 0, ifold = -1;
+    double w[3] = {0.2015, -1.4052, -1.1205};
+    mbd_arc_opts_default(&ao);
+    ao.pmin = 0.0;
+    ao.pmax = 0.002;
+    ao.max_points = NF;
+    mbd_gait_data(g)->p[ip] = 0.0;
+    rc = mbd_gait_arclength(g, ip, &ao, w, pf, &nf, bf, 4, &nbf, NULL, NULL, &err);
+    for (int i = 0; i < nbf; i++)
+      if (bf[i].kind == MBD_BIF_FOLD && ifold < 0) ifold = i;
+    tap_ok(rc == MBD_OK && ifold >= 0, "compass, CoM offset w from 0: pseudo-arclength finds a fold (%d points)", nf);
+    if (ifold >= 0) {
+      double wf = bf[ifold].param, pmax = 0.0;
+      int imax = 0;
+      for (int i = 0; i < nf; i++)
+        if (pf[i].param > pmax) pmax = pf[i].param, imax = i;
+      tap_diag("fold located at w = %.10g; the branch reaches w = %.10g at point %d of %d", wf, pmax, imax, nf);
+      tap_ok(fabs(wf - 4.0274e-4) < 1e-7, "fold at w = %.8f (4.0274e-4)", wf);
+      tap_ok(imax > 0 && imax < nf - 1 && pf[nf - 1].param < pmax && wf >= pmax - 1e-12 && wf - pmax < 5e-6,
+             "the branch turns back at the fold (max w %.8f, last %.8f)", pmax, pf[nf - 1].param);
+      tap_ok(pf[0].stable && !pf[nf - 1].stable, "stable before the fold, unstable after it");
+      /* an eigenvalue +1 at the fold */
+      mbd_fp_result r;
+      double lam = 0;
+      mbd_gait_data(g)->p[ip] = wf;
+      memcpy(w, bf[ifold].v, sizeof w);
+      if (mbd_gait_stability(g, w, &r, &err) == MBD_OK)
+        for (int i = 0; i < 3; i++)
+          if (r.im[i] == 0.0 && fabs(r.re[i] - 1.0) < fabs(lam - 1.0)) lam = r.re[i];
+      tap_ok(fabs(lam - 1.0) < 1e-3, "at the located fold a real eigenvalue is %.6f (+1)", lam);
+      /* brute force: Newton at w_f - 2e-6 from a point of each side of the
+       * turn, and at w_f + 2e-6 from the fold point */
+      double below = wf - 2e-6, above = wf + 2e-6, ws[3], wu[3];
+      int is = -1, iu = -1;
+      for (int i = 0; i < nf; i++) {
+        if (i < imax && fabs(pf[i].param - below) < 5e-5) is = i;
+        if (i > imax && iu < 0 && fabs(pf[i].param - below) < 5e-5) iu = i;
+      }
+      mbd_fp_result rs, ru;
+      int cs = 0, cu = 0;
+      mbd_gait_data(g)->p[ip] = below;
+      if (is >= 0) {
+        memcpy(ws, pf[is].v, sizeof ws);
+        cs = mbd_gait_fixedpoint(g, ws, &rs, NULL, NULL, &err) == MBD_OK && rs.converged;
+      }
+      if (iu >= 0) {
+        memcpy(wu, pf[iu].v, sizeof wu);
+        cu = mbd_gait_fixedpoint(g, wu, &ru, NULL, NULL, &err) == MBD_OK && ru.converged;
+      }
+      double sepv = cs && cu ? fabs(ws[0] - wu[0]) + fabs(ws[1] - wu[1]) + fabs(ws[2] - wu[2]) : 0.0;
+      tap_ok(cs && cu && rs.stable && !ru.stable && sepv > 1e-5,
+             "brute force at w_f - 2e-6: two fixed points, stable and unstable (|dv| = %.2e)", sepv);
+      mbd_gait_data(g)->p[ip] = above;
+      memcpy(w, bf[ifold].v, sizeof w);
+      int ca = mbd_gait_fixedpoint(g, w, &r, NULL, NULL, &err) == MBD_OK && r.converged;
+      tap_ok(!ca, "brute force at w_f + 2e-6: Newton from the fold point finds none");
+    }
+  } else {
+    tap_ok(0, "compass fold set-up");
+  }
+  mbd_gait_free(g);
+
+  /* the parallel sweep: the same points with 1 and 2 threads, bit for bit */
+  mbd_model_free(m);
+  m = load("compass.xml");
+  mbd_gait_opts_default(&o);
+  g = m ? mbd_gait_alloc(m, &o, &err) : NULL;
+  ip = m ? mbd_model_find_p(m, "gamma") : -1;
+  if (g && ip >= 0 && mbd_gait_initial_v(g, v, &err) == MBD_OK) {
+    enum { NT = 7 };
+    mbd_sweep_point t1[NT], t2[NT];
+    int n1 = 0, n2 = 0, nb1 = 0, nb2 = 0;
+    mbd_sweep_opts so1 = {1, 0, NULL}, so2 = {2, 0, NULL};
+    memset(t1, 0, sizeof t1);
+    memset(t2, 0, sizeof t2);
+    int r1 = mbd_gait_sweep_run(g, &so1, ip, 0.005, 0.02, NT, v, t1, bifs, 8, &nb1, NULL, NULL, &n1, &err);
+    int r2 = mbd_gait_sweep_run(g, &so2, ip, 0.005, 0.02, NT, v, t2, bifs, 8, &nb2, NULL, NULL, &n2, &err);
+    int same = r1 == MBD_OK && r2 == MBD_OK && n1 == NT && n2 == NT;
+    for (int i = 0; i < NT && same; i++) {
+      same &= t1[i].ok && t2[i].ok && t1[i].iterations == t2[i].iterations;
+      same &= memcmp(t1[i].v, t2[i].v, sizeof t1[i].v) == 0 && memcmp(t1[i].re, t2[i].re, sizeof t1[i].re) == 0;
+    }
+    tap_ok(same, "sweep with 1 and 2 threads: the same fixed points and eigenvalues bit for bit");
+    /* resumed after 3 points: the same as the whole run */
+    mbd_sweep_point t3[NT];
+    int n3 = 0, nb3 = 0;
+    memset(t3, 0, sizeof t3);
+    memcpy(t3, t1, 3 * sizeof t1[0]);
+    mbd_sweep_opts so3 = {2, 3, NULL};
+    int r3 = mbd_gait_sweep_run(g, &so3, ip, 0.005, 0.02, NT, v, t3, bifs, 8, &nb3, NULL, NULL, &n3, &err);
+    same = r3 == MBD_OK && n3 == NT;
+    for (int i = 0; i < NT && same; i++) same &= memcmp(t1[i].v, t3[i].v, sizeof t1[i].v) == 0;
+    tap_ok(same, "a sweep resumed after 3 points equals the whole sweep bit for bit");
+  } else {
+    tap_ok(0, "parallel sweep set-up");
+  }
+  mbd_gait_free(g);
+  mbd_model_free(m);
   return tap_done();
 }

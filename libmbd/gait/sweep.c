@@ -186,10 +186,12 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
   }
   saved = d->p[ip];
   /* the given points: the predictor state and their bifurcations, as if
-   * they had just been computed */
-  for (int i = 0; i < start; i++) advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
+   * they had just been computed; pairs stay aligned to even indices, so the
+   * pair a resumed sweep starts in is predicted from the points before it */
+  int p0 = start - start % MBD_SWEEP_PAIR;
+  for (int i = 0; i < p0; i++) advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
   done = start;
-  for (int i0 = start; i0 < n && !stop; i0 += MBD_SWEEP_PAIR) {
+  for (int i0 = p0; i0 < n && !stop; i0 += MBD_SWEEP_PAIR) {
     int cnt = n - i0 < MBD_SWEEP_PAIR ? n - i0 : MBD_SWEEP_PAIR;
     if (so && so->cancel && *so->cancel) break;
 #ifdef _OPENMP
@@ -201,6 +203,7 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
       t = omp_get_thread_num();
 #endif
       int i = i0 + j;
+      if (i < start) continue;   /* given */
       double p = grid(a, b, n, i), v[MBD_GAIT_MAX_NV];
       double keep = mbd_gait_data(gg[t])->p[ip];
       predict(nv, pts, last, prev, p, v0, v);
@@ -216,6 +219,7 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
     for (int j = 0; j < cnt && !stop; j++) {
       int i = i0 + j;
       advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
+      if (i < start) continue;
       done = i + 1;
       if (obs && obs(ctx, i, n, &pts[i])) stop = 1;
     }
