@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "libmbd/mbd.h"
@@ -39,18 +40,27 @@ int main(void)
     return 1;
   }
   enum { N = 100 };
-  static mbd_sweep_point pts[N];
+  static mbd_sweep_point pts[N], pts2[N];
   mbd_bifurcation bifs[8];
-  int nb = 0, iters = 0, ok = 0;
+  int nb = 0, nb2 = 0, iters = 0, ok = 0, nd = 0;
+  mbd_sweep_opts s1 = {1, 0, NULL}, s2 = {2, 0, NULL};
   double t0 = now();
-  if (mbd_gait_sweep(g, ip, 0.005, 0.03, N, v, pts, bifs, 8, &nb, NULL, NULL, &err) != MBD_OK) {
+  if (mbd_gait_sweep_run(g, &s1, ip, 0.005, 0.03, N, v, pts, bifs, 8, &nb, NULL, NULL, &nd, &err) != MBD_OK) {
     fprintf(stderr, "bench_sweep: %s\n", err.msg);
     return 1;
   }
   double t_sweep = now() - t0;
+  t0 = now();
+  if (mbd_gait_sweep_run(g, &s2, ip, 0.005, 0.03, N, v, pts2, bifs, 8, &nb2, NULL, NULL, &nd, &err) != MBD_OK) {
+    fprintf(stderr, "bench_sweep: %s\n", err.msg);
+    return 1;
+  }
+  double t_sweep2 = now() - t0;
+  int same = 1;
   for (int i = 0; i < N; i++) {
     iters += pts[i].iterations;
     ok += pts[i].ok;
+    same &= memcmp(pts[i].v, pts2[i].v, sizeof pts[i].v) == 0;
   }
   /* what dominates: one map and one exact Jacobian at the middle point */
   mbd_step_info info;
@@ -62,13 +72,14 @@ int main(void)
   t0 = now();
   for (int r = 0; r < reps; r++) mbd_gait_jacobian(g, pts[N / 2].v, sv, J, &err);
   double t_jac = (now() - t0) / reps;
-  /* per Newton iteration mbd_gait_fixedpoint evaluates S and J; per point a
-   * final J for the eigenvalues */
-  double est = iters * (t_map + t_jac) + N * t_jac;
+  /* per point mbd_gait_fixedpoint evaluates S once, then S and J per
+   * Newton step, and J at the converged point (whose eigenvalues are kept) */
+  double est = (iters + N) * (t_map + t_jac);
   printf("bench_sweep: compass, gamma 0.005 .. 0.03, %d points (%d ok), %d Newton iterations, %d bifurcations\n",
          N, ok, iters, nb);
-  printf("  natural continuation: %.3f s (%.2f ms/point; target < 2 s: %s)\n", t_sweep, 1e3 * t_sweep / N,
-         t_sweep < 2.0 ? "met" : "NOT met");
+  printf("  natural continuation, 1 thread : %.3f s (%.2f ms/point)\n", t_sweep, 1e3 * t_sweep / N);
+  printf("  natural continuation, 2 threads: %.3f s, speed-up %.2f (target < 2 s: %s); %s points\n", t_sweep2,
+         t_sweep / t_sweep2, t_sweep2 < 2.0 ? "met" : "NOT met", same ? "identical" : "DIFFERENT");
   printf("  one step map %.3f ms, one exact Jacobian %.3f ms: maps+Jacobians account for ~%.0f%% "
          "(Jacobians %.0f%%)\n",
          1e3 * t_map, 1e3 * t_jac, 100 * est / t_sweep, 100 * (iters + N) * t_jac / t_sweep);
