@@ -122,6 +122,12 @@ static int build_corpus(corpus *c)
   add(c, "(x*y - z)/(u*u + x) - y^7", mbd_sym_sub(g, mbd_sym_div(g, mbd_sym_sub(g, mbd_sym_mul(g, x, y), z),
                                                                    mbd_sym_add(g, mbd_sym_mul(g, u, u), x)),
                                                   mbd_sym_pow(g, y, C(g, 7))));
+  /* SIN and COS of one operand fuse into SINCOS (SIN first, then COS first) */
+  add(c, "sin(z*u) - cos(z*u)*y", mbd_sym_sub(g, U(g, MBD_OP_SIN, mbd_sym_mul(g, z, u)),
+                                              mbd_sym_mul(g, U(g, MBD_OP_COS, mbd_sym_mul(g, z, u)), y)));
+  add(c, "cos(y + u)^2 + sin(y + u)",
+      mbd_sym_add(g, mbd_sym_pow(g, U(g, MBD_OP_COS, mbd_sym_add(g, y, u)), C(g, 2)),
+                  U(g, MBD_OP_SIN, mbd_sym_add(g, y, u))));
   return mbd_sym_status(g, NULL);
 }
 
@@ -296,9 +302,9 @@ static void test_structure(void)
   (void)dead;
 
   t = mbd_tape_compile(g, 3, in, 1, &f, &err);
-  tap_ok(t && mbd_tape_n_instr(t) == 6,
-         "dead code: x*y + z next to unused sin(x)*exp(y) is 3 LOAD + MUL + ADD + STORE = 6 "
-         "instructions (got %zu)", t ? mbd_tape_n_instr(t) : 0);
+  tap_ok(t && mbd_tape_n_instr(t) == 2,
+         "dead code: x*y + z next to unused sin(x)*exp(y) is MUL + ADD = 2 instructions "
+         "(inputs and outputs are copies, not instructions; got %zu)", t ? mbd_tape_n_instr(t) : 0);
   mbd_tape_free(t);
 
   /* Same node twice, a constant and an input as outputs. */
@@ -322,8 +328,8 @@ static void test_structure(void)
     tap_ok(d[1] == 0.0 && d[2] == dv[1] && d[5] == dv[1] && d[4] == -dv[2] &&
            d[0] == d[3] && fabs(d[0] - (dv[0] * v[1] + v[0] * dv[1] + dv[2])) <= 1e-15 * 4,
            "outputs: tangents of constant (0), input (din) and repeated outputs");
-    tap_ok(mbd_tape_n_instr(t) == 3 + 2 + 1 + 1 + 6,
-           "outputs: 3 LOAD + MUL ADD CONST NEG + 6 STORE = 13 instructions (got %zu)",
+    tap_ok(mbd_tape_n_instr(t) == 3,
+           "outputs: MUL ADD NEG = 3 instructions; constant, inputs and repeats are copies (got %zu)",
            mbd_tape_n_instr(t));
     free(w);
   }
@@ -334,8 +340,8 @@ static void test_structure(void)
     mbd_node two[2] = { f, mbd_sym_mul(g, U(g, MBD_OP_COS, f), f) };
     mbd_sym_size(g, 2, two, &dag, &tree);
     t = mbd_tape_compile(g, 3, in, 2, two, &err);
-    tap_ok(t && mbd_tape_n_instr(t) == dag + 2,
-           "dead code: shared cone of 2 outputs gives DAG size %zu + 2 stores (got %zu)", dag,
+    tap_ok(t && mbd_tape_n_instr(t) == dag - 3,
+           "dead code: shared cone of 2 outputs gives DAG size %zu - 3 variables (got %zu)", dag,
            t ? mbd_tape_n_instr(t) : 0);
     mbd_tape_free(t);
   }
@@ -348,8 +354,9 @@ static void test_structure(void)
       s = mbd_sym_add(g, s, mbd_sym_mul(g, U(g, MBD_OP_SIN, mbd_sym_add(g, C(g, 0.37 * k), x)), y));
     t = mbd_tape_compile(g, 3, in, 1, &s, &err);
     if (tap_ok(t != NULL, "slot reuse: sum of 1000 terms compiles")) {
-      tap_ok(mbd_tape_n_instr(t) > 4000 && mbd_tape_work_size(t) <= 8,
-             "slot reuse: %zu instructions run in %zu work slots", mbd_tape_n_instr(t),
+      /* 3 inputs, 1 output and 1000 constants have fixed slots */
+      tap_ok(mbd_tape_n_instr(t) >= 3999 && mbd_tape_work_size(t) <= 3 + 1 + 1000 + 4,
+             "slot reuse: %zu instructions run in %zu work slots (1004 fixed)", mbd_tape_n_instr(t),
              mbd_tape_work_size(t));
       w = malloc((mbd_tape_work_size(t) + 1) * sizeof *w);
       mbd_tape_eval(t, v, &o, w);
@@ -359,6 +366,106 @@ static void test_structure(void)
     }
     mbd_tape_free(t);
   }
+  mbd_sym_free(g);
+}
+
+/* ---- fused SIN/COS, outputs read later, fixed slots, work reuse ---- */
+
+static void test_fused(void)
+{
+  enum { NO = 12 };
+  mbd_sym *g = mbd_sym_alloc();
+  mbd_node x = mbd_sym_var(g, "x"), y = mbd_sym_var(g, "y"), z = mbd_sym_var(g, "z");
+  mbd_node in[3] = { x, y, z }, out[NO], s1 = mbd_sym_add(g, x, y), xy = mbd_sym_mul(g, x, y);
+  mbd_node chain, jac[NO * 3];
+  mbd_tape *t, *t2;
+  mbd_err err;
+  int k, i;
+
+  out[0] = U(g, MBD_OP_SIN, s1);                                     /* SIN first */
+  out[1] = mbd_sym_mul(g, U(g, MBD_OP_COS, s1), z);
+  out[2] = mbd_sym_add(g, mbd_sym_pow(g, U(g, MBD_OP_COS, z), C(g, 2)), U(g, MBD_OP_SIN, z));
+  out[3] = U(g, MBD_OP_SIN, y);                                      /* lone SIN */
+  out[4] = U(g, MBD_OP_COS, mbd_sym_mul(g, x, z));                   /* lone COS */
+  out[5] = out[0];                                                   /* repeated */
+  out[6] = xy;                          /* an output that later instructions read */
+  chain = xy;
+  for (k = 1; k <= 12; k++) chain = mbd_sym_add(g, mbd_sym_mul(g, chain, z), C(g, 0.25 * k));
+  out[7] = mbd_sym_add(g, mbd_sym_mul(g, U(g, MBD_OP_SIN, xy), U(g, MBD_OP_COS, xy)),
+                       mbd_sym_mul(g, chain, xy));
+  out[8] = x;
+  out[9] = C(g, 3.25);
+  out[10] = C(g, 3.25);
+  out[11] = mbd_sym_sub(g, xy, out[3]);
+  for (i = 0; i < NO; i++)
+    for (k = 0; k < 3; k++) jac[3 * i + k] = mbd_sym_diff(g, out[i], in[k]);
+  if (!tap_ok(mbd_sym_status(g, NULL) == MBD_OK, "fused: graph built")) { mbd_sym_free(g); return; }
+  t = mbd_tape_compile(g, 3, in, NO, out, &err);
+  if (!tap_ok(t != NULL, "fused: compiles (%zu instructions, %zu slots)", t ? mbd_tape_n_instr(t) : 0,
+              t ? mbd_tape_work_size(t) : 0)) {
+    mbd_sym_free(g);
+    return;
+  }
+  /* ADD SINCOS MUL | SINCOS POWI ADD | SIN | MUL COS | MUL | 12 x (MUL ADD) |
+   * SINCOS MUL MUL ADD | SUB: three SIN/COS pairs, each one instruction */
+  tap_ok(mbd_tape_n_instr(t) == 3 + 3 + 1 + 2 + 1 + 24 + 4 + 1,
+         "fused: 39 instructions, each SIN/COS pair of an operand is one SINCOS (got %zu)",
+         mbd_tape_n_instr(t));
+  {
+    size_t ws = mbd_tape_work_size(t);
+    double *w = malloc((2 * ws + 1) * sizeof *w), o[NO], o2[NO], o3[NO], d[NO], ref[NO], dref[NO * 3];
+    double v[3] = { 0.7163, -1.2209, 1.0871 }, dv[3] = { 0.391, -0.877, 1.213 };
+    int exact, same, okd = 1, okv = 1;
+    double worst = 0.0;
+    for (i = 0; i < (int)(2 * ws + 1); i++) w[i] = NAN;   /* nothing may rely on work contents */
+    mbd_tape_eval(t, v, o, w);
+    mbd_sym_eval(g, NO, out, v, ref);
+    mbd_sym_eval(g, NO * 3, jac, v, dref);
+    exact = o[0] == sin(v[0] + v[1]) && o[1] == cos(v[0] + v[1]) * v[2] &&
+            o[2] == cos(v[2]) * cos(v[2]) + sin(v[2]) && o[3] == sin(v[1]) &&
+            o[4] == cos(v[0] * v[2]) && o[5] == o[0] && o[6] == v[0] * v[1] && o[8] == v[0] &&
+            o[9] == 3.25 && o[10] == 3.25 && o[11] == v[0] * v[1] - sin(v[1]);
+    tap_ok(exact, "fused: SINCOS results equal sin() and cos() exactly; repeated, input and "
+                  "constant outputs are copies");
+    for (i = 0; i < NO; i++) {
+      double e = rel_err(o[i], ref[i], fabs(ref[i]));
+      if (!(e <= 1e-15)) okv = 0;
+      if (e > worst) worst = e;
+    }
+    tap_ok(okv, "fused: all %d outputs equal mbd_sym_eval (max rel %.1e; output 6 is read by "
+                "later instructions)", NO, worst);
+    mbd_tape_eval_tangent(t, v, dv, o2, d, w);
+    same = memcmp(o, o2, sizeof o) == 0;
+    for (i = 0; i < NO; i++) {
+      double ds = 0.0, sc = 0.0;
+      for (k = 0; k < 3; k++) {
+        ds += dref[3 * i + k] * dv[k];
+        sc += fabs(dref[3 * i + k] * dv[k]);
+      }
+      if (!(rel_err(d[i], ds, sc) <= 1e-13)) okd = 0;
+    }
+    tap_ok(same, "fused: tangent mode gives the same values bit for bit");
+    tap_ok(okd && d[0] == cos(v[0] + v[1]) * (dv[0] + dv[1]) && d[8] == dv[0] && d[9] == 0.0 &&
+               d[10] == 0.0 && d[5] == d[0],
+           "fused: tangents equal the symbolic directional derivatives; SINCOS gives cos(a) a'");
+
+    /* The same work array used by another tape in between (its constants and
+     * inputs sit in the same slots). */
+    t2 = mbd_tape_compile(g, 3, in, 2, &out[6], &err);
+    if (t2 && mbd_tape_work_size(t2) <= ws) {
+      double o4[2];
+      for (i = 0; i < (int)(2 * ws + 1); i++) w[i] = -1e300;
+      mbd_tape_eval(t2, v, o4, w);
+      mbd_tape_eval(t, v, o3, w);
+      tap_ok(memcmp(o, o3, sizeof o) == 0 && o4[0] == o[6] && o4[1] == o[7],
+             "fused: results do not depend on what the work array held before");
+    } else {
+      tap_ok(0, "fused: second tape compiles (%s)", t2 ? "too large" : err.msg);
+    }
+    mbd_tape_free(t2);
+    free(w);
+  }
+  mbd_tape_free(t);
   mbd_sym_free(g);
 }
 
@@ -411,8 +518,8 @@ static void test_powi(void)
 
   /* x^3 is LOAD, POWI, STORE: the exponent is an immediate, not a CONST. */
   t = mbd_tape_compile(g, 1, &x, 1, &out[8], &err);
-  tap_ok(ns[8] == 3 && t && mbd_tape_n_instr(t) == 3,
-         "powi: x^3 compiles to 3 instructions (got %zu)", t ? mbd_tape_n_instr(t) : 0);
+  tap_ok(ns[8] == 3 && t && mbd_tape_n_instr(t) == 1,
+         "powi: x^3 compiles to 1 instruction (got %zu)", t ? mbd_tape_n_instr(t) : 0);
   mbd_tape_free(t);
 
   /* Real POW with a non-constant exponent that is integer-valued at the point:
@@ -458,7 +565,8 @@ static void test_deep(void)
       dref = 0.99991 * dref + ds;
     }
     mbd_tape_eval_tangent(t, v, dv, &o, &d, w);
-    tap_ok(mbd_tape_work_size(t) <= 4 && rel_err(o, ref, fabs(ref)) <= 1e-15 &&
+    /* fixed slots: 2 inputs, 1 output, 1 constant */
+    tap_ok(mbd_tape_work_size(t) <= 4 + 3 && rel_err(o, ref, fabs(ref)) <= 1e-15 &&
                rel_err(d, dref, fabs(dref)) <= 1e-15,
            "deep: value %.17g and tangent %.17g match the C loop", o, d);
     free(w);
@@ -591,8 +699,8 @@ static void test_errors(void)
   if (tap_ok(t != NULL, "inputs: an unused input is accepted")) {
     double v[3] = { -0.7713, 123.0, 1.9051 }, o, *w = malloc((mbd_tape_work_size(t) + 1) * sizeof *w);
     mbd_tape_eval(t, v, &o, w);
-    tap_ok(o == 1.9051 * -0.7713 && mbd_tape_n_instr(t) == 4,
-           "inputs: x*y with inputs (y, ghost, x) reads positions 2 and 0; the unused one is not loaded");
+    tap_ok(o == 1.9051 * -0.7713 && mbd_tape_n_instr(t) == 1,
+           "inputs: x*y with inputs (y, ghost, x) reads positions 2 and 0 (one MUL)");
     free(w);
   }
   mbd_tape_free(t);
@@ -622,6 +730,7 @@ int main(void)
 {
   test_corpus();
   test_structure();
+  test_fused();
   test_powi();
   test_deep();
   test_compass();

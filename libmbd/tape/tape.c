@@ -3,17 +3,37 @@
  * Compilation: an iterative DFS (explicit stack, so expression depth is not
  * limited by the C stack) lists the cone of the outputs in post-order, which
  * is a topological order (operands before users) that also keeps few values
- * live at a time.  Each reachable node becomes one instruction on "virtual
- * registers" (its position in that order); a STORE follows the instruction of
- * every node that is an output.  A second pass finds the last use of every
- * register, and a third maps registers to work slots with a free list: a slot
+ * live at a time.  Each reachable node is a "virtual register" (its position
+ * in that order).  VAR and CONST nodes and outputs get fixed work slots
+ * (below); every node other than VAR and CONST becomes one instruction,
+ * except that a SIN and a COS of the same operand become one SINCOS at the
+ * position of the first.  A second pass finds the last use of every other
+ * register, and a third maps those to work slots with a free list: a slot
  * whose value is dead after instruction k is reused from instruction k on
  * (dst may equal an operand; the interpreter reads operands first).
  *
- * Evaluation: a switch loop over a compact instruction array; no allocation,
- * no global state.  The op semantics are those of mbd_sym_eval (same library
- * calls), so tape and graph agree to rounding (exactly except POWI, which
- * uses repeated squaring where the graph calls pow()). */
+ * Work layout (work_size doubles):
+ *   w[0, n_in)                  the inputs, in order
+ *   w[n_in + i], i < n_out      output i: the result of its node's instruction
+ *                               if i is the first output of that node, the
+ *                               constant if the node is a CONST, else unused
+ *   w[n_in + n_out, n_in+n_imm) the other constants
+ *   then                        temporaries (reused)
+ * Evaluation copies in to w[0, n_in) and the template imm (output constants,
+ * zeros, other constants) to w[n_in, n_in + n_imm), runs the instructions,
+ * copies w[n_in, n_in + n_out) to out and applies the few fixups (outputs that
+ * are inputs or repeat a computed node).  So inputs, constants and outputs
+ * cost no dispatch, the values do not depend on what the work array held, and
+ * out is written only after in has been read completely.
+ *
+ * Dispatch: direct threading with GCC's labels-as-values where available
+ * (each handler jumps to the next; the tape ends with an END instruction, so
+ * there is no bounds test), a switch loop otherwise (or with
+ * -DMBD_TAPE_SWITCH).  No allocation, no global state.  The op semantics are
+ * those of mbd_sym_eval (same library calls), so tape and graph agree to
+ * rounding (exactly except POWI, which uses repeated squaring where the graph
+ * calls pow(); SINCOS calls sin and cos, which GCC fuses into glibc sincos,
+ * bit-identical to them). */
 #include "libmbd/tape/tape.h"
 
 #include <math.h>
@@ -31,15 +51,13 @@
  * 1.0/0.0; any non-zero value (NaN included, as in C) is true.  IF evaluates
  * both branches (the tape has no jumps), as mbd_sym_eval does.
  *
- * Mapping from the graph: VAR -> LOAD from its position among the inputs,
- * CONST -> CONST (value in the immediate pool), POW with a constant integer
- * exponent |n| <= 64 -> POWI, every other op -> the opcode of the same name.
- * Each output is a STORE right after the instruction of its node, so output
- * values need not stay live; in and out therefore must not overlap. */
+ * Mapping from the graph: VAR and CONST are not instructions (their values
+ * are copied to fixed slots before the loop, see the top of the file), POW
+ * with a constant integer exponent |n| <= 64 -> POWI, a SIN and a COS of the
+ * same operand -> one SINCOS (two results: w[dst] and w[b]), every other op
+ * -> the opcode of the same name.  END closes every tape. */
 #define MBD_TAPE_OPS(X)                                                        \
-  X(LOAD,  "w[dst] = in[a]                      ; t[dst] = din[a]")          \
-  X(CONST, "w[dst] = imm[a]                     ; t[dst] = 0")               \
-  X(STORE, "out[dst] = w[a]                     ; dout[dst] = t[a]")         \
+  X(END,   "stop                                ; stop")                     \
   X(ADD,   "a + b                               ; a' + b'")                  \
   X(SUB,   "a - b                               ; a' - b'")                  \
   X(MUL,   "a * b                               ; a'b + ab'")                \
@@ -50,6 +68,7 @@
   X(POWI,  "a^n, n = b (|n| <= 64), by squaring ; n a^(n-1) a'")             \
   X(SIN,   "sin(a)                              ; cos(a) a'")                \
   X(COS,   "cos(a)                              ; -sin(a) a'")               \
+  X(SINCOS,"w[dst] = sin(a), w[b] = cos(a)      ; cos(a) a', -sin(a) a'")    \
   X(TAN,   "tan(a)                              ; (1 + v^2) a'")             \
   X(EXP,   "exp(a)                              ; v a'")                     \
   X(LOG,   "log(a)                              ; a' / a")                   \
@@ -74,16 +93,26 @@ enum tape_op {
   T_COUNT
 };
 
-/* 20 bytes; dst/a/b/c are slot numbers except as documented above. */
+/* Direct threading (GCC labels as values) unless -DMBD_TAPE_SWITCH. */
+#if defined(__GNUC__) && !defined(MBD_TAPE_SWITCH)
+#define TAPE_THREADED 1
+#endif
+
+/* dst/a/b/c are slot numbers except as documented above.  h is the address
+ * of op's handler in mbd_tape_eval (32 bytes in all). */
 typedef struct tape_instr {
-  uint8_t op;
+#ifdef TAPE_THREADED
+  const void *h;
+#endif
   int32_t dst, a, b, c;
+  uint8_t op;
 } tape_instr;
 
 struct mbd_tape {
-  size_t n_in, n_out, n_instr, work_size;
-  tape_instr *ins;
-  double *imm;       /* constants, indexed by CONST's a */
+  size_t n_in, n_out, n_instr, n_imm, n_fix, work_size;
+  tape_instr *ins;   /* n_instr instructions, then END */
+  double *imm;       /* n_imm values copied to w[n_in + i] (outputs, constants) */
+  int32_t *fix;      /* n_fix pairs (i, s): out[i] = w[s] after the block copy */
 };
 
 #define POWI_MAX 64
@@ -98,6 +127,7 @@ void mbd_tape_free(mbd_tape *t)
   if (!t) return;
   mbd_free(t->ins);
   mbd_free(t->imm);
+  mbd_free(t->fix);
   mbd_free(t);
 }
 
@@ -255,8 +285,8 @@ static uint8_t tape_op_of(int op)
 static int slot_operands(uint8_t op)
 {
   switch (op) {
-  case T_LOAD: case T_CONST: return 0;
-  case T_STORE: case T_NEG: case T_POWI: case T_SIN: case T_COS: case T_TAN:
+  case T_END: return 0;
+  case T_NEG: case T_POWI: case T_SIN: case T_COS: case T_SINCOS: case T_TAN:
   case T_EXP: case T_LOG: case T_SQRT: case T_ABS: case T_NOT:
     return 1;
   case T_IF: return 3;
@@ -264,13 +294,27 @@ static int slot_operands(uint8_t op)
   }
 }
 
+static void tape_run(const mbd_tape *t, const double *in, double *out, double *w,
+                     const void *const **labels);
+
+/* last[] value of registers that are never freed: inputs, constants, outputs. */
+#define PINNED INT32_MAX
+
+/* Slot for a new register r defined by instruction k (from the free list or a
+ * new one). */
+static int32_t take_slot(int32_t *freel, size_t *n_free, size_t *n_slots)
+{
+  return *n_free ? freel[--*n_free] : (int32_t)(*n_slots)++;
+}
+
 mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs,
                            size_t n_out, const mbd_node *outputs, mbd_err *err)
 {
   compile_ctx cx;
   mbd_tape *t = NULL;
-  int32_t *out_head = NULL, *out_next = NULL, *last = NULL, *slot = NULL, *freel = NULL;
-  size_t i, k, n_const = 0, n_instr, n_free = 0, n_slots = 0;
+  int32_t *last = NULL, *slot = NULL, *freel = NULL, *sin_at = NULL, *cos_at = NULL;
+  size_t i, k, n_const = 0, n_imm, n_instr = 0, n_free = 0, n_slots;
+  size_t n_reg;
   int nvars;
 
   memset(&cx, 0, sizeof cx);
@@ -279,7 +323,7 @@ mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs
     mbd_err_set(err, MBD_EINVAL, "tape: NULL input or output list");
     return NULL;
   }
-  if (n_in > (size_t)INT32_MAX || n_out > (size_t)MBD_TAPE_MAX_INSTR) {
+  if (n_in > (size_t)(INT32_MAX - MBD_TAPE_MAX_INSTR) || n_out > (size_t)MBD_TAPE_MAX_INSTR) {
     mbd_err_set(err, MBD_ELIMIT, "tape: too many inputs (%zu) or outputs (%zu)", n_in, n_out);
     return NULL;
   }
@@ -316,7 +360,8 @@ mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs
     }
   }
 
-  /* Cone of the outputs in post-order. */
+  /* Cone of the outputs in post-order.  The limit counts one instruction per
+   * node and per output, as a tape with explicit loads and stores would. */
   cx.pos = mbd_malloc((cx.n_nodes ? cx.n_nodes : 1) * sizeof *cx.pos);
   if (!cx.pos) goto nomem;
   for (i = 0; i < cx.n_nodes; i++) cx.pos[i] = -1;
@@ -327,48 +372,107 @@ mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs
       goto fail;
     }
   }
-  n_instr = cx.n_order + n_out;
+  n_reg = cx.n_order;
 
-  /* Outputs grouped by the position of their node (linked lists). */
-  out_head = mbd_malloc((cx.n_order ? cx.n_order : 1) * sizeof *out_head);
-  out_next = mbd_malloc((n_out ? n_out : 1) * sizeof *out_next);
-  last = mbd_malloc((cx.n_order ? cx.n_order : 1) * sizeof *last);
+  last = mbd_malloc((n_reg ? n_reg : 1) * sizeof *last);
+  slot = mbd_malloc((n_reg ? n_reg : 1) * sizeof *slot);
+  freel = mbd_malloc((n_reg ? n_reg : 1) * sizeof *freel);
+  sin_at = mbd_malloc((n_reg ? n_reg : 1) * sizeof *sin_at);
+  cos_at = mbd_malloc((n_reg ? n_reg : 1) * sizeof *cos_at);
   t = mbd_calloc(1, sizeof *t);
-  if (!out_head || !out_next || !last || !t) goto nomem;
-  for (k = 0; k < cx.n_order; k++) out_head[k] = -1;
-  for (i = n_out; i-- > 0;) {   /* reverse, so each list is in output order */
-    int32_t p = cx.pos[outputs[i]];
-    out_next[i] = out_head[p];
-    out_head[p] = (int32_t)i;
+  if (!last || !slot || !freel || !sin_at || !cos_at || !t) goto nomem;
+
+  /* Count instructions and constants; note the first SIN and COS of each
+   * operand register (a pair becomes one SINCOS at the first of the two). */
+  for (k = 0; k < n_reg; k++) sin_at[k] = cos_at[k] = -1;
+  for (k = 0; k < n_reg; k++) {
+    mbd_node n = cx.order[k];
+    int op = (int)mbd_sym_node_op(g, n);
+    if (op == MBD_OP_CONST) n_const++;
+    if (op == MBD_OP_SIN || op == MBD_OP_COS) {
+      int32_t *at = op == MBD_OP_SIN ? sin_at : cos_at;
+      int32_t r = cx.pos[mbd_sym_node_arg(g, n, 0)];
+      if (at[r] < 0) at[r] = (int32_t)k;
+    }
   }
-  for (k = 0; k < cx.n_order; k++)
-    if (mbd_sym_node_op(g, cx.order[k]) == MBD_OP_CONST) n_const++;
-  t->ins = mbd_malloc((n_instr ? n_instr : 1) * sizeof *t->ins);
-  t->imm = mbd_malloc((n_const ? n_const : 1) * sizeof *t->imm);
-  if (!t->ins || !t->imm) goto nomem;
+  for (k = 0; k < n_reg; k++) {
+    int op = (int)mbd_sym_node_op(g, cx.order[k]);
+    if (op == MBD_OP_VAR || op == MBD_OP_CONST) continue;
+    if (op == MBD_OP_SIN || op == MBD_OP_COS) {
+      int32_t r = cx.pos[mbd_sym_node_arg(g, cx.order[k], 0)];
+      if (sin_at[r] >= 0 && cos_at[r] >= 0 && (int32_t)k == (sin_at[r] > cos_at[r] ? sin_at[r] : cos_at[r]))
+        continue;   /* the second of a pair */
+    }
+    n_instr++;
+  }
+
+  t->ins = mbd_malloc((n_instr + 1) * sizeof *t->ins);
+  t->imm = mbd_malloc((n_out + n_const ? n_out + n_const : 1) * sizeof *t->imm);
+  t->fix = mbd_malloc((n_out ? 2 * n_out : 1) * sizeof *t->fix);
+  if (!t->ins || !t->imm || !t->fix) goto nomem;
   t->n_in = n_in;
   t->n_out = n_out;
   t->n_instr = n_instr;
 
+  /* Fixed slots (see the top of the file), pinned: never reused.  VAR ->
+   * its input position; the first output of a node that is not a VAR ->
+   * w[n_in + i]; any other CONST -> the constant area after the outputs.
+   * imm[i] for i < n_out is the value of output i if it is a CONST, else 0. */
+  for (k = 0; k < n_reg; k++) {
+    mbd_node n = cx.order[k];
+    last[k] = -1;
+    if (mbd_sym_node_op(g, n) == MBD_OP_VAR) {
+      slot[k] = cx.var_input[mbd_sym_var_index(g, n)];
+      last[k] = PINNED;
+    }
+  }
+  for (i = 0; i < n_out; i++) {
+    int32_t r = cx.pos[outputs[i]];
+    mbd_node n = outputs[i];
+    int is_const = mbd_sym_node_op(g, n) == MBD_OP_CONST;
+    /* every output of a CONST is set by the template, so never a fixup */
+    t->imm[i] = is_const ? mbd_sym_node_value(g, n) : 0.0;
+    if (last[r] == PINNED) continue;
+    last[r] = PINNED;
+    slot[r] = (int32_t)(n_in + i);
+  }
+  n_imm = n_out;
+  for (k = 0; k < n_reg; k++) {
+    mbd_node n = cx.order[k];
+    if (last[k] == PINNED || mbd_sym_node_op(g, n) != MBD_OP_CONST) continue;
+    last[k] = PINNED;
+    slot[k] = (int32_t)(n_in + n_imm);
+    t->imm[n_imm++] = mbd_sym_node_value(g, n);
+  }
+  t->n_imm = n_imm;
+  n_slots = n_in + n_imm;
+
   /* Pass 1: instructions on virtual registers (= order positions). */
   {
-    size_t ni = 0, nc = 0;
-    for (k = 0; k < cx.n_order; k++) {
+    size_t ni = 0;
+    for (k = 0; k < n_reg; k++) {
       mbd_node n = cx.order[k];
       int op = (int)mbd_sym_node_op(g, n);
-      tape_instr *I = &t->ins[ni++];
-      int32_t o;
+      tape_instr *I;
       int e;
+      if (op == MBD_OP_VAR || op == MBD_OP_CONST) continue;
+      if (op == MBD_OP_SIN || op == MBD_OP_COS) {
+        int32_t r = cx.pos[mbd_sym_node_arg(g, n, 0)];
+        if (sin_at[r] >= 0 && cos_at[r] >= 0) {
+          if ((int32_t)k != (sin_at[r] < cos_at[r] ? sin_at[r] : cos_at[r])) continue;
+          I = &t->ins[ni++];
+          I->op = T_SINCOS;
+          I->dst = sin_at[r];
+          I->a = r;
+          I->b = cos_at[r];
+          I->c = 0;
+          continue;
+        }
+      }
+      I = &t->ins[ni++];
       I->dst = (int32_t)k;
       I->a = I->b = I->c = 0;
-      if (op == MBD_OP_VAR) {
-        I->op = T_LOAD;
-        I->a = cx.var_input[mbd_sym_var_index(g, n)];
-      } else if (op == MBD_OP_CONST) {
-        I->op = T_CONST;
-        t->imm[nc] = mbd_sym_node_value(g, n);
-        I->a = (int32_t)nc++;
-      } else if (op == MBD_OP_POW && powi_exponent(g, mbd_sym_node_arg(g, n, 1), &e)) {
+      if (op == MBD_OP_POW && powi_exponent(g, mbd_sym_node_arg(g, n, 1), &e)) {
         I->op = T_POWI;
         I->a = cx.pos[mbd_sym_node_arg(g, n, 0)];
         I->b = e;
@@ -384,31 +488,22 @@ mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs
         if (ar > 1) I->b = cx.pos[mbd_sym_node_arg(g, n, 1)];
         if (ar > 2) I->c = cx.pos[mbd_sym_node_arg(g, n, 2)];
       }
-      for (o = out_head[k]; o >= 0; o = out_next[o]) {
-        tape_instr *S = &t->ins[ni++];
-        S->op = T_STORE;
-        S->dst = o;
-        S->a = (int32_t)k;
-        S->b = S->c = 0;
-      }
     }
+    t->ins[ni].op = T_END;
+    t->ins[ni].dst = t->ins[ni].a = t->ins[ni].b = t->ins[ni].c = 0;
   }
 
-  /* Pass 2: last instruction reading each register. */
-  for (k = 0; k < cx.n_order; k++) last[k] = -1;
+  /* Pass 2: last instruction reading each register that is not pinned. */
   for (k = 0; k < n_instr; k++) {
     const tape_instr *I = &t->ins[k];
     int no = slot_operands(I->op);
-    if (no > 0) last[I->a] = (int32_t)k;
-    if (no > 1) last[I->b] = (int32_t)k;
-    if (no > 2) last[I->c] = (int32_t)k;
+    if (no > 0 && last[I->a] != PINNED) last[I->a] = (int32_t)k;
+    if (no > 1 && last[I->b] != PINNED) last[I->b] = (int32_t)k;
+    if (no > 2 && last[I->c] != PINNED) last[I->c] = (int32_t)k;
   }
 
   /* Pass 3: registers -> slots.  Operands dying at k are freed before dst is
    * taken, so dst may reuse one of them. */
-  slot = mbd_malloc((cx.n_order ? cx.n_order : 1) * sizeof *slot);
-  freel = mbd_malloc((cx.n_order ? cx.n_order : 1) * sizeof *freel);
-  if (!slot || !freel) goto nomem;
   for (k = 0; k < n_instr; k++) {
     tape_instr *I = &t->ins[k];
     int32_t *opnd[3] = { &I->a, &I->b, &I->c };
@@ -421,32 +516,51 @@ mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs
         last[r] = -2;   /* freed once even if read twice by this instruction */
       }
     }
-    if (I->op != T_STORE) {
-      int32_t r = I->dst, s;
-      s = n_free ? freel[--n_free] : (int32_t)n_slots++;
-      slot[r] = s;
-      I->dst = s;
-      if (last[r] == -1) freel[n_free++] = s;   /* never read: free at once */
+    {
+      int32_t r = I->dst, r2 = I->b;
+      if (last[r] != PINNED) slot[r] = take_slot(freel, &n_free, &n_slots);
+      I->dst = slot[r];
+      if (I->op == T_SINCOS) {
+        if (last[r2] != PINNED) slot[r2] = take_slot(freel, &n_free, &n_slots);
+        I->b = slot[r2];
+      }
+      /* a result never read is dead at once (both of SINCOS are taken first) */
+      if (last[r] == -1) freel[n_free++] = slot[r];
+      if (I->op == T_SINCOS && last[r2] == -1) freel[n_free++] = slot[r2];
     }
   }
+  for (i = 0; i < n_out; i++) {
+    int32_t s = slot[cx.pos[outputs[i]]];
+    if (s == (int32_t)(n_in + i) || mbd_sym_node_op(g, outputs[i]) == MBD_OP_CONST) continue;
+    t->fix[2 * t->n_fix] = (int32_t)i;
+    t->fix[2 * t->n_fix + 1] = s;
+    t->n_fix++;
+  }
   t->work_size = n_slots;
+#ifdef TAPE_THREADED
+  {
+    const void *const *lbl;
+    tape_run(NULL, NULL, NULL, NULL, &lbl);
+    for (k = 0; k <= n_instr; k++) t->ins[k].h = lbl[t->ins[k].op];
+  }
+#endif
 
-  mbd_free(out_head);
-  mbd_free(out_next);
   mbd_free(last);
   mbd_free(slot);
   mbd_free(freel);
+  mbd_free(sin_at);
+  mbd_free(cos_at);
   ctx_free(&cx);
   return t;
 
 nomem:
   mbd_err_set(err, MBD_ENOMEM, "tape: out of memory");
 fail:
-  mbd_free(out_head);
-  mbd_free(out_next);
   mbd_free(last);
   mbd_free(slot);
   mbd_free(freel);
+  mbd_free(sin_at);
+  mbd_free(cos_at);
   ctx_free(&cx);
   mbd_tape_free(t);
   return NULL;
@@ -467,116 +581,195 @@ static inline double powi(double x, int n)
   return n < 0 ? 1.0 / r : r;
 }
 
+/* Dispatch: OP(name) starts a handler, NEXT ends it, DISPATCH enters the
+ * first.  Threaded code needs every opcode to have a handler (the tables are
+ * generated from MBD_TAPE_OPS).  mbd_tape_eval jumps through I->h;
+ * mbd_tape_eval_tangent, used less, through its table indexed by op. */
+#ifdef TAPE_THREADED
+#define OP(name) L_##name:
+#define NEXT goto *(++I)->h
+#define DISPATCH goto *I->h;
+#define NEXT_OP goto *lbl[(++I)->op]
+#define DISPATCH_OP goto *lbl[I->op];
+#define DISPATCH_END
+#define TAPE_X_LBL(name, sem) &&L_##name,
+#else
+#define NEXT_OP NEXT
+#define DISPATCH_OP DISPATCH
+#define OP(name) case T_##name:
+#define NEXT break
+#define DISPATCH for (;; I++) { switch (I->op) {
+#define DISPATCH_END default: goto done; } }
+#endif
+
+/* Inputs and constants into their slots (the caller's work memory may have
+ * served another tape since). */
+static inline void tape_prologue(const mbd_tape *t, const double *in, double *w)
+{
+  if (t->n_in) memcpy(w, in, t->n_in * sizeof *w);
+  if (t->n_imm) memcpy(w + t->n_in, t->imm, t->n_imm * sizeof *w);
+}
+
+/* The interpreter of mbd_tape_eval.  With labels != NULL it only reports its
+ * handler addresses (indexed by op) for mbd_tape_compile to store in I->h.
+ * It must exist once: GCC neither inlines nor clones a function that keeps
+ * label addresses in a static table, and noinline says so for others. */
+#ifdef TAPE_THREADED
+__attribute__((noinline))
+#endif
+static void tape_run(const mbd_tape *t, const double *in, double *out, double *w,
+                     const void *const **labels)
+{
+  const tape_instr *I;
+  const int32_t *fix;
+  size_t i, n_fix;
+#ifdef TAPE_THREADED
+  static const void *const lbl[T_COUNT] = { MBD_TAPE_OPS(TAPE_X_LBL) };
+  if (labels) { *labels = lbl; return; }
+#else
+  (void)labels;
+#endif
+  I = t->ins;
+  fix = t->fix;
+  n_fix = t->n_fix;
+  tape_prologue(t, in, w);
+  DISPATCH
+  OP(END)   goto done;
+  OP(ADD)   w[I->dst] = w[I->a] + w[I->b]; NEXT;
+  OP(SUB)   w[I->dst] = w[I->a] - w[I->b]; NEXT;
+  OP(MUL)   w[I->dst] = w[I->a] * w[I->b]; NEXT;
+  OP(DIV)   w[I->dst] = w[I->a] / w[I->b]; NEXT;
+  OP(NEG)   w[I->dst] = -w[I->a]; NEXT;
+  OP(POW)   w[I->dst] = pow(w[I->a], w[I->b]); NEXT;
+  OP(POWI)  w[I->dst] = powi(w[I->a], I->b); NEXT;
+  OP(SIN)   w[I->dst] = sin(w[I->a]); NEXT;
+  OP(COS)   w[I->dst] = cos(w[I->a]); NEXT;
+  OP(SINCOS) {
+    double x = w[I->a], s = sin(x), c = cos(x);
+    w[I->dst] = s;
+    w[I->b] = c;
+    NEXT;
+  }
+  OP(TAN)   w[I->dst] = tan(w[I->a]); NEXT;
+  OP(EXP)   w[I->dst] = exp(w[I->a]); NEXT;
+  OP(LOG)   w[I->dst] = log(w[I->a]); NEXT;
+  OP(SQRT)  w[I->dst] = sqrt(w[I->a]); NEXT;
+  OP(ATAN2) w[I->dst] = atan2(w[I->a], w[I->b]); NEXT;
+  OP(ABS)   w[I->dst] = fabs(w[I->a]); NEXT;
+  OP(LT)    w[I->dst] = w[I->a] < w[I->b] ? 1.0 : 0.0; NEXT;
+  OP(LE)    w[I->dst] = w[I->a] <= w[I->b] ? 1.0 : 0.0; NEXT;
+  OP(GT)    w[I->dst] = w[I->a] > w[I->b] ? 1.0 : 0.0; NEXT;
+  OP(GE)    w[I->dst] = w[I->a] >= w[I->b] ? 1.0 : 0.0; NEXT;
+  OP(EQ)    w[I->dst] = w[I->a] == w[I->b] ? 1.0 : 0.0; NEXT;
+  OP(NE)    w[I->dst] = w[I->a] != w[I->b] ? 1.0 : 0.0; NEXT;
+  OP(AND)   w[I->dst] = (w[I->a] != 0.0 && w[I->b] != 0.0) ? 1.0 : 0.0; NEXT;
+  OP(OR)    w[I->dst] = (w[I->a] != 0.0 || w[I->b] != 0.0) ? 1.0 : 0.0; NEXT;
+  OP(NOT)   w[I->dst] = w[I->a] == 0.0 ? 1.0 : 0.0; NEXT;
+  OP(IF)    w[I->dst] = w[I->a] != 0.0 ? w[I->b] : w[I->c]; NEXT;
+  DISPATCH_END
+done:
+  if (t->n_out) memcpy(out, w + t->n_in, t->n_out * sizeof *out);
+  for (i = 0; i < n_fix; i++) out[fix[2 * i]] = w[fix[2 * i + 1]];
+}
+
 void mbd_tape_eval(const mbd_tape *t, const double *in, double *out, double *w)
 {
-  const tape_instr *I = t->ins, *end = t->ins + t->n_instr;
-  const double *imm = t->imm;
-  for (; I < end; I++) {
-    switch (I->op) {
-    case T_LOAD:  w[I->dst] = in[I->a]; break;
-    case T_CONST: w[I->dst] = imm[I->a]; break;
-    case T_STORE: out[I->dst] = w[I->a]; break;
-    case T_ADD:   w[I->dst] = w[I->a] + w[I->b]; break;
-    case T_SUB:   w[I->dst] = w[I->a] - w[I->b]; break;
-    case T_MUL:   w[I->dst] = w[I->a] * w[I->b]; break;
-    case T_DIV:   w[I->dst] = w[I->a] / w[I->b]; break;
-    case T_NEG:   w[I->dst] = -w[I->a]; break;
-    case T_POW:   w[I->dst] = pow(w[I->a], w[I->b]); break;
-    case T_POWI:  w[I->dst] = powi(w[I->a], I->b); break;
-    case T_SIN:   w[I->dst] = sin(w[I->a]); break;
-    case T_COS:   w[I->dst] = cos(w[I->a]); break;
-    case T_TAN:   w[I->dst] = tan(w[I->a]); break;
-    case T_EXP:   w[I->dst] = exp(w[I->a]); break;
-    case T_LOG:   w[I->dst] = log(w[I->a]); break;
-    case T_SQRT:  w[I->dst] = sqrt(w[I->a]); break;
-    case T_ATAN2: w[I->dst] = atan2(w[I->a], w[I->b]); break;
-    case T_ABS:   w[I->dst] = fabs(w[I->a]); break;
-    case T_LT:    w[I->dst] = w[I->a] < w[I->b] ? 1.0 : 0.0; break;
-    case T_LE:    w[I->dst] = w[I->a] <= w[I->b] ? 1.0 : 0.0; break;
-    case T_GT:    w[I->dst] = w[I->a] > w[I->b] ? 1.0 : 0.0; break;
-    case T_GE:    w[I->dst] = w[I->a] >= w[I->b] ? 1.0 : 0.0; break;
-    case T_EQ:    w[I->dst] = w[I->a] == w[I->b] ? 1.0 : 0.0; break;
-    case T_NE:    w[I->dst] = w[I->a] != w[I->b] ? 1.0 : 0.0; break;
-    case T_AND:   w[I->dst] = (w[I->a] != 0.0 && w[I->b] != 0.0) ? 1.0 : 0.0; break;
-    case T_OR:    w[I->dst] = (w[I->a] != 0.0 || w[I->b] != 0.0) ? 1.0 : 0.0; break;
-    case T_NOT:   w[I->dst] = w[I->a] == 0.0 ? 1.0 : 0.0; break;
-    case T_IF:    w[I->dst] = w[I->a] != 0.0 ? w[I->b] : w[I->c]; break;
-    default: break;
-    }
-  }
+  tape_run(t, in, out, w, NULL);
 }
 
 void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *din,
                            double *out, double *dout, double *w)
 {
-  const tape_instr *I = t->ins, *end = t->ins + t->n_instr;
-  const double *imm = t->imm;
+  const tape_instr *I = t->ins;
+  const int32_t *fix = t->fix;
+  size_t i, n_fix = t->n_fix;
   double *d = w + t->work_size;
-  /* Each case computes value v and tangent dv from its operands before either
-   * is written, because dst may share a slot with an operand. */
+  double v, dv, x, y;
+#ifdef TAPE_THREADED
+  static const void *const lbl[T_COUNT] = { MBD_TAPE_OPS(TAPE_X_LBL) };
+#endif
+  tape_prologue(t, in, w);
+  if (t->n_in) memcpy(d, din, t->n_in * sizeof *d);
+  if (t->n_imm) memset(d + t->n_in, 0, t->n_imm * sizeof *d);
+  /* Each handler computes value v and tangent dv from its operands before
+   * either is written (PUT), because dst may share a slot with an operand. */
 #define A  w[I->a]
 #define B  w[I->b]
 #define DA d[I->a]
 #define DB d[I->b]
-  for (; I < end; I++) {
-    double v, dv, x, y;
-    switch (I->op) {
-    case T_LOAD:  v = in[I->a]; dv = din[I->a]; break;
-    case T_CONST: v = imm[I->a]; dv = 0.0; break;
-    case T_STORE: out[I->dst] = A; dout[I->dst] = DA; continue;
-    case T_ADD:   v = A + B; dv = DA + DB; break;
-    case T_SUB:   v = A - B; dv = DA - DB; break;
-    case T_MUL:   v = A * B; dv = DA * B + A * DB; break;
-    case T_DIV:   v = A / B; dv = (DA - v * DB) / B; break;
-    case T_NEG:   v = -A; dv = -DA; break;
-    case T_POW: {
-      double dx = DA, dy = DB;
-      x = A; y = B;
-      v = pow(x, y);
-      /* A constant exponent must stay finite for x <= 0 (integer y), and a
-       * constant base must not divide by x. */
-      if (dy == 0.0) dv = dx == 0.0 ? 0.0 : y * pow(x, y - 1.0) * dx;
-      else if (dx == 0.0) dv = v * log(x) * dy;
-      else dv = v * (dy * log(x) + y * dx / x);
-      break;
-    }
-    case T_POWI:
-      x = A;
-      v = powi(x, I->b);
-      dv = I->b == 0 ? 0.0 : I->b * powi(x, I->b - 1) * DA;
-      break;
-    case T_SIN:   x = A; v = sin(x); dv = cos(x) * DA; break;
-    case T_COS:   x = A; v = cos(x); dv = -sin(x) * DA; break;
-    case T_TAN:   v = tan(A); dv = (1.0 + v * v) * DA; break;
-    case T_EXP:   v = exp(A); dv = v * DA; break;
-    case T_LOG:   x = A; v = log(x); dv = DA / x; break;
-    case T_SQRT:  v = sqrt(A); dv = 0.5 * DA / v; break;
-    case T_ATAN2:
-      x = A; y = B;
-      v = atan2(x, y);
-      dv = (y * DA - x * DB) / (x * x + y * y);
-      break;
-    case T_ABS:   x = A; v = fabs(x); dv = x < 0.0 ? -DA : DA; break;
-    case T_LT:    v = A < B ? 1.0 : 0.0; dv = 0.0; break;
-    case T_LE:    v = A <= B ? 1.0 : 0.0; dv = 0.0; break;
-    case T_GT:    v = A > B ? 1.0 : 0.0; dv = 0.0; break;
-    case T_GE:    v = A >= B ? 1.0 : 0.0; dv = 0.0; break;
-    case T_EQ:    v = A == B ? 1.0 : 0.0; dv = 0.0; break;
-    case T_NE:    v = A != B ? 1.0 : 0.0; dv = 0.0; break;
-    case T_AND:   v = (A != 0.0 && B != 0.0) ? 1.0 : 0.0; dv = 0.0; break;
-    case T_OR:    v = (A != 0.0 || B != 0.0) ? 1.0 : 0.0; dv = 0.0; break;
-    case T_NOT:   v = A == 0.0 ? 1.0 : 0.0; dv = 0.0; break;
-    case T_IF:
-      if (A != 0.0) { v = B; dv = DB; }
-      else { v = w[I->c]; dv = d[I->c]; }
-      break;
-    default: continue;
-    }
-    w[I->dst] = v;
-    d[I->dst] = dv;
+#define PUT w[I->dst] = v; d[I->dst] = dv; NEXT_OP
+  DISPATCH_OP
+  OP(END)   goto done;
+  OP(ADD)   v = A + B; dv = DA + DB; PUT;
+  OP(SUB)   v = A - B; dv = DA - DB; PUT;
+  OP(MUL)   v = A * B; dv = DA * B + A * DB; PUT;
+  OP(DIV)   v = A / B; dv = (DA - v * DB) / B; PUT;
+  OP(NEG)   v = -A; dv = -DA; PUT;
+  OP(POW) {
+    double dx = DA, dy = DB;
+    x = A; y = B;
+    v = pow(x, y);
+    /* A constant exponent must stay finite for x <= 0 (integer y), and a
+     * constant base must not divide by x. */
+    if (dy == 0.0) dv = dx == 0.0 ? 0.0 : y * pow(x, y - 1.0) * dx;
+    else if (dx == 0.0) dv = v * log(x) * dy;
+    else dv = v * (dy * log(x) + y * dx / x);
+    PUT;
   }
+  OP(POWI)
+    x = A;
+    v = powi(x, I->b);
+    dv = I->b == 0 ? 0.0 : I->b * powi(x, I->b - 1) * DA;
+    PUT;
+  OP(SIN)   x = A; v = sin(x); dv = cos(x) * DA; PUT;
+  OP(COS)   x = A; v = cos(x); dv = -sin(x) * DA; PUT;
+  OP(SINCOS) {
+    double s, c, dx = DA;
+    x = A;
+    s = sin(x);
+    c = cos(x);
+    w[I->dst] = s;
+    d[I->dst] = c * dx;
+    w[I->b] = c;
+    d[I->b] = -s * dx;
+    NEXT_OP;
+  }
+  OP(TAN)   v = tan(A); dv = (1.0 + v * v) * DA; PUT;
+  OP(EXP)   v = exp(A); dv = v * DA; PUT;
+  OP(LOG)   x = A; v = log(x); dv = DA / x; PUT;
+  OP(SQRT)  v = sqrt(A); dv = 0.5 * DA / v; PUT;
+  OP(ATAN2)
+    x = A; y = B;
+    v = atan2(x, y);
+    dv = (y * DA - x * DB) / (x * x + y * y);
+    PUT;
+  OP(ABS)   x = A; v = fabs(x); dv = x < 0.0 ? -DA : DA; PUT;
+  OP(LT)    v = A < B ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(LE)    v = A <= B ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(GT)    v = A > B ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(GE)    v = A >= B ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(EQ)    v = A == B ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(NE)    v = A != B ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(AND)   v = (A != 0.0 && B != 0.0) ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(OR)    v = (A != 0.0 || B != 0.0) ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(NOT)   v = A == 0.0 ? 1.0 : 0.0; dv = 0.0; PUT;
+  OP(IF)
+    if (A != 0.0) { v = B; dv = DB; }
+    else { v = w[I->c]; dv = d[I->c]; }
+    PUT;
+  DISPATCH_END
 #undef A
 #undef B
 #undef DA
 #undef DB
+#undef PUT
+done:
+  if (t->n_out) {
+    memcpy(out, w + t->n_in, t->n_out * sizeof *out);
+    memcpy(dout, d + t->n_in, t->n_out * sizeof *dout);
+  }
+  for (i = 0; i < n_fix; i++) {
+    out[fix[2 * i]] = w[fix[2 * i + 1]];
+    dout[fix[2 * i]] = d[fix[2 * i + 1]];
+  }
 }

@@ -4,8 +4,9 @@
  * VAR nodes that are the tape's inputs, in the order of the input vector
  * (coordinates, velocities, parameters, ... as the caller declares).  It emits
  * the reachable nodes once each in topological order (dead code removed),
- * assigns work slots with reuse (a slot is freed after its last use), and
- * stores the result as an immutable tape.  Parameters stay inputs, so changing
+ * assigns work slots with reuse (a slot is freed after its last use; inputs,
+ * constants and outputs have fixed slots), and stores the result as an
+ * immutable tape.  Parameters stay inputs, so changing
  * a parameter never recompiles.
  *
  * Evaluation uses caller-owned work memory (mbd_tape_work_size() doubles for
@@ -13,10 +14,13 @@
  * may be evaluated by several threads with separate work arrays.
  *
  * Instruction set (declared in tape.c next to the interpreter; documented
- * there): one instruction per graph node, `dst = op(a, b, c)` on work slots,
- * plus LOAD (input -> slot), CONST (immediate -> slot), POWI (integer power,
- * exponent immediate) and STORE (slot -> output).  The tangent mode runs the
- * same instructions and propagates directional derivatives alongside. */
+ * there): one instruction per graph node other than VAR and CONST,
+ * `dst = op(a, b, c)` on work slots, plus POWI (integer power, exponent
+ * immediate) and SINCOS (a SIN and a COS of the same operand).  Inputs and
+ * constants are copied into the work array before the instructions run and
+ * the outputs out of it afterwards, so they are not instructions.  The
+ * tangent mode runs the same instructions and propagates directional
+ * derivatives alongside.  Results are those of mbd_sym_eval (see tape.c). */
 #ifndef MBD_TAPE_TAPE_H
 #define MBD_TAPE_TAPE_H
 
@@ -38,7 +42,7 @@ void mbd_tape_free(mbd_tape *t);
 
 size_t mbd_tape_n_in(const mbd_tape *t);
 size_t mbd_tape_n_out(const mbd_tape *t);
-size_t mbd_tape_n_instr(const mbd_tape *t);     /* instructions on the tape */
+size_t mbd_tape_n_instr(const mbd_tape *t);     /* instructions (operations) on the tape */
 size_t mbd_tape_work_size(const mbd_tape *t);   /* doubles needed by eval */
 
 /* out[n_out] = f(in[n_in]).  work: mbd_tape_work_size() doubles. */
