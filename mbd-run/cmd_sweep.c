@@ -13,6 +13,19 @@
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
 
+#ifdef MBD_HAVE_MPI
+#include "mbd-run/mpi.h"
+#else
+/* the serial program: no MPI at all */
+#define mbdmpi_start() 1
+#define mbdmpi_rank() 0
+#define mbdmpi_size() 1
+#define mbdmpi_stop() ((void)0)
+#define mbdmpi_all_ok(ok) (ok)
+#define mbdmpi_bcast_bytes(x, n) 0
+#define mbdmpi_sweep_share NULL
+#endif
+
 #define MAX_BIFS 32
 
 typedef struct progress {
@@ -289,7 +302,7 @@ int cmd_sweep(int argc, char **argv)
   double v[MBD_GAIT_MAX_NV], ds = 0;
   char nbuf[160];
   const char *plot_path = NULL;
-  int threads = 0, resume = 0, ndone = 0, kept = 0;
+  int threads = 0, resume = 0, ndone = 0, kept = 0, block = 0, rank = 0, size = 1, sync_pending = 0;
   /* --arclength, --ds X, --plot FILE, --threads N, --resume are taken out
    * before the common parser */
   {
@@ -299,14 +312,17 @@ int cmd_sweep(int argc, char **argv)
         arclength = 1;
       } else if (strcmp(argv[i], "--resume") == 0) {
         resume = 1;
-      } else if (strcmp(argv[i], "--threads") == 0) {
-        char *end;
-        long t = i + 1 < argc ? strtol(argv[++i], &end, 10) : 0;
-        if (t < 1 || t > 1024 || *end) {
-          cli_error("sweep: --threads: expected an integer in [1, 1024]");
+      } else if (strcmp(argv[i], "--threads") == 0 || strcmp(argv[i], "--block") == 0) {
+        char *end = NULL;
+        int thr = argv[i][2] == 't';
+        long t = i + 1 < argc ? strtol(argv[i + 1], &end, 10) : 0;
+        i++;
+        if (t < 1 || t > (thr ? 1024 : 64) || !end || *end) {
+          cli_error("sweep: %s: expected an integer in [1, %d]", thr ? "--threads" : "--block", thr ? 1024 : 64);
           return 2;
         }
-        threads = (int)t;
+        if (thr) threads = (int)t;
+        else block = (int)t;
       } else if (strcmp(argv[i], "--plot") == 0 || strcmp(argv[i], "--ds") == 0) {
         if (i + 1 >= argc) {
           cli_error("sweep: option '%s' needs a value", argv[i]);
@@ -347,13 +363,26 @@ int cmd_sweep(int argc, char **argv)
               "(not --arclength)");
     return 2;
   }
+  /* under mpirun every rank runs this; a failure before the agreement point
+   * below makes every rank stop there (see done:) */
+  if (mbdmpi_start() < 0) return 1;
+  rank = mbdmpi_rank();
+  size = mbdmpi_size();
+  sync_pending = 1;
+  m = NULL;
+  if (rank > 0 && !freopen("/dev/null", "w", stdout)) goto done;   /* rank 0 prints */
+  if (size > 1 && arclength) {
+    cli_error("sweep: --arclength is not distributed over MPI ranks; run it without mpirun");
+    rc = 2;
+    goto done;
+  }
   struct sigaction sa;
   memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_sigint;
+  sa.sa_handler = rank == 0 ? on_sigint : SIG_IGN;   /* SIGINT is rank 0's */
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = SA_RESETHAND;   /* a second SIGINT kills */
   sigaction(SIGINT, &sa, NULL);
-  if (!(m = cli_load(&o))) return 1;
+  if (!(m = cli_load(&o))) goto done;
   ip = mbd_model_find_p(m, o.param);
   if (ip < 0) {
     cli_error("sweep: %s has no (free) parameter named '%s'", m->file, o.param);
@@ -375,12 +404,19 @@ int cmd_sweep(int argc, char **argv)
     cli_error("out of memory");
     goto done;
   }
-  progress pr = {isatty(2)};
-  if (resume) {
+  progress pr = {rank == 0 && isatty(2)};
+  if (resume && rank == 0) {
     int r = read_csv(o.out, m, &o, nv, pts, &kept);
     if (r < 0) goto done;
     if (r == 1) fprintf(stderr, "mbd-run: sweep: --resume: %s does not exist yet: computing every point\n", o.out);
     else fprintf(stderr, "mbd-run: sweep: resuming %s: %d of %d points kept\n", o.out, kept, o.points);
+  }
+  /* the agreement point: every rank set up, the resumed points known */
+  sync_pending = 0;
+  if (!mbdmpi_all_ok(1)) goto done;
+  if (mbdmpi_bcast_bytes(&kept, sizeof kept) || mbdmpi_bcast_bytes(pts, (size_t)kept * sizeof *pts)) {
+    cli_error("sweep: MPI broadcast failed");
+    goto done;
   }
   if (arclength) {
     mbd_arc_opts ao;
@@ -397,7 +433,14 @@ int cmd_sweep(int argc, char **argv)
     }
     if (pr.tty) fputc('\n', stderr);
   } else {
-    mbd_sweep_opts so = {threads, kept, &interrupted};
+    mbd_sweep_opts so = {.threads = threads, .start = kept, .cancel = &interrupted, .block = block};
+    if (size > 1) {   /* the points of each block over the ranks; the cancel travels with them */
+      so.rank = rank;
+      so.nranks = size;
+      so.share = mbdmpi_sweep_share;
+      so.share_ctx = (void *)&interrupted;
+      so.cancel = NULL;
+    }
     if (mbd_gait_sweep_run(g, &so, ip, o.from, o.to, o.points, v, pts, bifs, MAX_BIFS, &nb, show, &pr, &ndone,
                            &err) != MBD_OK) {
       cli_error("%s", err.msg);
@@ -405,6 +448,10 @@ int cmd_sweep(int argc, char **argv)
     }
     npts = ndone;
     if (pr.tty && interrupted) fputc('\n', stderr);
+  }
+  if (rank > 0) {   /* rank 0 writes */
+    rc = 0;
+    goto done;
   }
   int cut = !arclength && npts < o.points;   /* interrupted: no period-2 branch */
   /* branch switching at the first flip: the period-2 gait */
@@ -506,6 +553,8 @@ int cmd_sweep(int argc, char **argv)
     rc = 130;
   }
 done:
+  if (sync_pending) (void)mbdmpi_all_ok(0);   /* failed before the agreement: release the others */
+  mbdmpi_stop();
   free(pts);
   mbd_gait_free(g);
   mbd_model_free(m);

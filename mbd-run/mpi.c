@@ -99,6 +99,31 @@ int mbdmpi_bcast_ints(int *x, long n)
   return 0;
 }
 
+int mbdmpi_bcast_bytes(void *x, size_t n)
+{
+  const size_t chunk = (size_t)1 << 30;
+  if (!started) return 0;
+  for (size_t k = 0; k < n; k += chunk) {
+    int c = (int)(n - k < chunk ? n - k : chunk);
+    if (MPI_Bcast((char *)x + k, c, MPI_BYTE, 0, MPI_COMM_WORLD) != MPI_SUCCESS) return -1;
+  }
+  return 0;
+}
+
+int mbdmpi_sweep_share(void *ctx, mbd_sweep_point *pts, int i0, int cnt)
+{
+  volatile sig_atomic_t *cancel = ctx;
+  int stop = 0;
+  if (!started) return cancel && *cancel ? 1 : 0;
+  /* same binary on every rank: the points travel as bytes */
+  for (int j = 0; j < cnt; j++)
+    if (MPI_Bcast(&pts[i0 + j], (int)sizeof pts[0], MPI_BYTE, j % size_, MPI_COMM_WORLD) != MPI_SUCCESS)
+      return -1;
+  if (rank_ == 0) stop = cancel && *cancel;
+  if (MPI_Bcast(&stop, 1, MPI_INT, 0, MPI_COMM_WORLD) != MPI_SUCCESS) return -1;
+  return stop;
+}
+
 enum { CELL_INTS = 5 };
 
 static void pack(const mbd_basin_cell *c, int *q)

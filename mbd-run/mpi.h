@@ -14,7 +14,13 @@
  * deterministic, so the file equals the serial one byte for byte.  SIGINT is
  * handled by rank 0 (the other ranks ignore it): it sends a cancel to the
  * others, every rank finishes the cells it is computing, the partial result
- * is gathered and written as in the serial program (exit 130). */
+ * is gathered and written as in the serial program (exit 130).
+ *
+ * A sweep (natural continuation) is distributed by the points of each block
+ * (mbd_sweep_opts.block): point j of a block is solved by rank j % size and
+ * broadcast from it after the block (mbdmpi_sweep_share), so every rank
+ * follows the same branch and rank 0 prints and writes.  Rank 0's SIGINT
+ * flag travels with the same broadcast: every rank stops after that block. */
 #ifndef MBD_RUN_MPI_H
 #define MBD_RUN_MPI_H
 
@@ -37,6 +43,13 @@ int mbdmpi_bcast_doubles(double *x, int n);
 int mbdmpi_bcast_ints(int *x, long n);
 /* Collective: broadcast the cells (nx·ny) from rank 0 (e.g. after --resume). */
 int mbdmpi_bcast_cells(mbd_basin_cell *cells, long n);
+
+/* Collective: broadcast n bytes from rank 0. */
+int mbdmpi_bcast_bytes(void *x, size_t n);
+
+/* An mbd_sweep_share for mbd_gait_sweep_run (ctx: rank 0's SIGINT flag, a
+ * volatile sig_atomic_t *): collective over the ranks. */
+int mbdmpi_sweep_share(void *ctx, mbd_sweep_point *pts, int i0, int cnt);
 
 /* Collective: mbd_basin distributed over the ranks (same arguments).  The
  * cells on entry must be the same on every rank (mbdmpi_bcast_cells).  On

@@ -283,7 +283,7 @@ int main(void)
     enum { NT = 7 };
     mbd_sweep_point t1[NT], t2[NT];
     int n1 = 0, n2 = 0, nb1 = 0, nb2 = 0;
-    mbd_sweep_opts so1 = {1, 0, NULL}, so2 = {2, 0, NULL};
+    mbd_sweep_opts so1 = {.threads = 1}, so2 = {.threads = 2};
     memset(t1, 0, sizeof t1);
     memset(t2, 0, sizeof t2);
     int r1 = mbd_gait_sweep_run(g, &so1, ip, 0.005, 0.02, NT, v, t1, bifs, 8, &nb1, NULL, NULL, &n1, &err);
@@ -299,7 +299,7 @@ int main(void)
     int n3 = 0, nb3 = 0;
     memset(t3, 0, sizeof t3);
     memcpy(t3, t1, 3 * sizeof t1[0]);
-    mbd_sweep_opts so3 = {2, 3, NULL};
+    mbd_sweep_opts so3 = {.threads = 2, .start = 3};
     int r3 = mbd_gait_sweep_run(g, &so3, ip, 0.005, 0.02, NT, v, t3, bifs, 8, &nb3, NULL, NULL, &n3, &err);
     same = r3 == MBD_OK && n3 == NT;
     for (int i = 0; i < NT && same; i++) same &= memcmp(t1[i].v, t3[i].v, sizeof t1[i].v) == 0;

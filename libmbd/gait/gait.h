@@ -137,26 +137,39 @@ typedef int (*mbd_sweep_observer)(void *ctx, int i, int n, const mbd_sweep_point
 
 /* Follow the fixed point from v (a guess at the first value) along
  * parameter `ip` (index into d->p) at n equally spaced values from a to b.
- * The points are solved in pairs (MBD_SWEEP_PAIR), both from the secant
- * extrapolation of the last two solutions before the pair, so that the two
- * can be solved at the same time (OpenMP, mbd_sweep_opts.threads) and the
- * numbers do not depend on the thread count.  A point where Newton fails is
- * retried from the last good solution and else marked !ok.  Between two
- * consecutive points where an eigenvalue crosses the unit circle, the
- * crossing is located by bisection on the parameter (to 1e-10 relative) and
- * classified.  pts[n]; bifs up to max_bifs.  The parameter is restored
- * afterwards.  mbd_gait_sweep is mbd_gait_sweep_run with one thread. */
+ * The points are solved in blocks (mbd_sweep_opts.block, default
+ * MBD_SWEEP_PAIR = 2 consecutive points), all from the secant extrapolation
+ * of the last two solutions before the block, so that the points of a block
+ * can be solved at the same time (OpenMP threads, MPI ranks); the numbers
+ * depend on the block size only, never on the thread or rank count.  A point
+ * where Newton fails is retried from the last good solution and else marked
+ * !ok.  Between two consecutive points where an eigenvalue crosses the unit
+ * circle, the crossing is located by bisection on the parameter (to 1e-10
+ * relative) and classified.  pts[n]; bifs up to max_bifs.  The parameter is
+ * restored afterwards.  mbd_gait_sweep is mbd_gait_sweep_run with one thread
+ * and the default block. */
 #define MBD_SWEEP_PAIR 2
 int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double *v,
                    mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
                    mbd_sweep_observer obs, void *ctx, mbd_err *err);
 
+/* Called after every block with the block's points (pts[i0 .. i0+cnt-1]);
+ * a distributed sweep makes every point known on every process here (each
+ * was solved by its owner).  0: go on, 1: stop after this block (e.g. an
+ * agreed cancel), negative: an error. */
+typedef int (*mbd_sweep_share)(void *ctx, mbd_sweep_point *pts, int i0, int cnt);
+
 typedef struct mbd_sweep_opts {
-  int threads;             /* 0: OpenMP's default; at most MBD_SWEEP_PAIR are used */
+  int threads;             /* 0: OpenMP's default; at most `block` are used */
   int start;               /* pts[0 .. start-1] are given (a resumed sweep): continue
                             * after them, bifurcations between them located again */
   volatile sig_atomic_t *cancel;   /* non-zero (e.g. from a signal handler): stop
-                                    * after the pair in progress */
+                                    * after the block in progress */
+  int block;               /* points per block (0: MBD_SWEEP_PAIR; at most 64) */
+  int rank, nranks;        /* distributed: this process solves the points j of a
+                            * block with j % nranks == rank (0, 0: all of them) */
+  mbd_sweep_share share;   /* required when nranks > 1 */
+  void *share_ctx;
 } mbd_sweep_opts;
 
 /* *n_done: the points computed or given (pts[0 .. n_done-1] are valid;

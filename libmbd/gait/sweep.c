@@ -158,6 +158,8 @@ static void advance(mbd_gait *g, int ip, int nv, mbd_sweep_point *pts, int i, in
   *last = i;
 }
 
+#define SWEEP_MAX_BLOCK 64
+
 int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, double b, int n,
                        const double *v0, mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs,
                        int *n_bifs, mbd_sweep_observer obs, void *ctx, int *n_done, mbd_err *err)
@@ -165,17 +167,24 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
   const int nv = mbd_gait_nv(g);
   const mbd_model *m = mbd_gait_model(g);
   mbd_data *d = mbd_gait_data(g);
-  mbd_gait *gg[MBD_SWEEP_PAIR] = {g, NULL};
+  mbd_gait *gg[SWEEP_MAX_BLOCK] = {g};
   double saved;
   int last = -1, prev = -1, nt = 1, start = so ? so->start : 0, done, rc = MBD_OK, stop = 0;
+  int bs = so && so->block > 0 ? so->block : MBD_SWEEP_PAIR;
+  int rank = so && so->nranks > 1 ? so->rank : 0, nranks = so && so->nranks > 1 ? so->nranks : 1;
   if (n_done) *n_done = 0;
   *n_bifs = 0;
   if (ip < 0 || ip >= m->np || n < 1 || !isfinite(a) || !isfinite(b) || start < 0 || start > n)
     return mbd_err_set(err, MBD_EINVAL, "sweep: bad parameter index, range or start");
+  if (bs > SWEEP_MAX_BLOCK || rank < 0 || rank >= nranks || (nranks > 1 && !so->share))
+    return mbd_err_set(err, MBD_EINVAL, "sweep: bad block size (1..%d) or ranks", SWEEP_MAX_BLOCK);
 #ifdef _OPENMP
   nt = so && so->threads > 0 ? so->threads : omp_get_max_threads();
 #endif
-  if (nt > MBD_SWEEP_PAIR) nt = MBD_SWEEP_PAIR;
+  {
+    int own = (bs + nranks - 1 - rank) / nranks;   /* points of a block this process solves */
+    if (nt > own) nt = own;
+  }
   if (nt < 1) nt = 1;
   for (int t = 1; t < nt; t++) {
     if (!(gg[t] = mbd_gait_alloc(m, mbd_gait_options(g), err))) {
@@ -186,24 +195,25 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
   }
   saved = d->p[ip];
   /* the given points: the predictor state and their bifurcations, as if
-   * they had just been computed; pairs stay aligned to even indices, so the
-   * pair a resumed sweep starts in is predicted from the points before it */
-  int p0 = start - start % MBD_SWEEP_PAIR;
+   * they had just been computed; blocks stay aligned to multiples of bs, so
+   * the block a resumed sweep starts in is predicted from the points before it */
+  int p0 = start - start % bs;
   for (int i = 0; i < p0; i++) advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
   done = start;
-  for (int i0 = p0; i0 < n && !stop; i0 += MBD_SWEEP_PAIR) {
-    int cnt = n - i0 < MBD_SWEEP_PAIR ? n - i0 : MBD_SWEEP_PAIR;
+  for (int i0 = p0; i0 < n && !stop; i0 += bs) {
+    int cnt = n - i0 < bs ? n - i0 : bs, mine[SWEEP_MAX_BLOCK], nm = 0;
     if (so && so->cancel && *so->cancel) break;
+    for (int j = 0; j < cnt; j++)
+      if (i0 + j >= start && j % nranks == rank) mine[nm++] = j;
 #ifdef _OPENMP
-#pragma omp parallel for schedule(static, 1) num_threads(nt) if (nt > 1 && cnt > 1)
+#pragma omp parallel for schedule(static, 1) num_threads(nt) if (nt > 1 && nm > 1)
 #endif
-    for (int j = 0; j < cnt; j++) {
+    for (int jj = 0; jj < nm; jj++) {
       int t = 0;
 #ifdef _OPENMP
       t = omp_get_thread_num();
 #endif
-      int i = i0 + j;
-      if (i < start) continue;   /* given */
+      int i = i0 + mine[jj];
       double p = grid(a, b, n, i), v[MBD_GAIT_MAX_NV];
       double keep = mbd_gait_data(gg[t])->p[ip];
       predict(nv, pts, last, prev, p, v0, v);
@@ -216,7 +226,15 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
       pts[i].param = p;
       pts[i].branch = 1;
     }
-    for (int j = 0; j < cnt && !stop; j++) {
+    if (so && so->share) {
+      int r = so->share(so->share_ctx, pts, i0, cnt);
+      if (r < 0) {
+        rc = mbd_err_set(err, MBD_EINVAL, "sweep: sharing the points %d..%d failed", i0, i0 + cnt - 1);
+        break;
+      }
+      if (r > 0) stop = 2;   /* after this block */
+    }
+    for (int j = 0; j < cnt && stop != 1; j++) {
       int i = i0 + j;
       advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
       if (i < start) continue;
@@ -235,7 +253,7 @@ int mbd_gait_sweep(mbd_gait *g, int ip, double a, double b, int n, const double 
                    mbd_sweep_point *pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
                    mbd_sweep_observer obs, void *ctx, mbd_err *err)
 {
-  mbd_sweep_opts so = {1, 0, NULL};
+  mbd_sweep_opts so = {.threads = 1};
   return mbd_gait_sweep_run(g, &so, ip, a, b, n, v0, pts, bifs, max_bifs, n_bifs, obs, ctx, NULL, err);
 }
 

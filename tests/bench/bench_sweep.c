@@ -43,7 +43,7 @@ int main(void)
   static mbd_sweep_point pts[N], pts2[N];
   mbd_bifurcation bifs[8];
   int nb = 0, nb2 = 0, iters = 0, ok = 0, nd = 0;
-  mbd_sweep_opts s1 = {1, 0, NULL}, s2 = {2, 0, NULL};
+  mbd_sweep_opts s1 = {.threads = 1}, s2 = {.threads = 2};
   double t0 = now();
   if (mbd_gait_sweep_run(g, &s1, ip, 0.005, 0.03, N, v, pts, bifs, 8, &nb, NULL, NULL, &nd, &err) != MBD_OK) {
     fprintf(stderr, "bench_sweep: %s\n", err.msg);

@@ -1,9 +1,10 @@
 #!/bin/sh
-# tests/cli/mpi.sh — `mbd-run basin` over MPI (./configure --with-mpi): the
-# cells distributed over 2 ranks by mpirun give the serial CSV byte for byte;
-# SIGINT to rank 0 stops every rank cleanly (exit 130) and --resume on 3
-# ranks (an uneven share) completes the file.  Skipped when mbd-run was built
-# without MPI.
+# tests/cli/mpi.sh — `mbd-run basin` and `mbd-run sweep` over MPI
+# (./configure --with-mpi): the cells distributed over 2 ranks by mpirun give
+# the serial CSV byte for byte; SIGINT to rank 0 stops every rank cleanly
+# (exit 130) and --resume on 3 ranks (an uneven share) completes the file;
+# the sweep's points distributed over 2 and 3 ranks give the serial output.
+# Skipped when mbd-run was built without MPI.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 model="$MBD_SRCDIR/models/compass.xml"
 if ! "$run" --version 2>/dev/null | grep -q '^features:.*mpi'; then
@@ -91,4 +92,20 @@ ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is l
 mpi 2 basin "$model" --x "foo:0:1:2" --y "$Y" --out "$tmp/bad.csv" >/dev/null 2>"$tmp/err5"
 [ $? != 0 ] && grep -q "not an independent variable" "$tmp/err5" && [ ! -e "$tmp/bad.csv" ]
 ok $? "a usage error under mpirun fails without writing a file"
+
+# the sweep: the points of each block over the ranks
+sw="sweep $model --param gamma --from 0.005 --to 0.03 --points 12"
+# shellcheck disable=SC2086
+"$run" $sw --block 3 --threads 1 --out "$tmp/sw0.csv" >"$tmp/sw0.txt" 2>/dev/null
+ok $? "serial sweep (12 points, blocks of 3) exits 0"
+# shellcheck disable=SC2086
+mpi 3 $sw --block 3 --out "$tmp/sw3.csv" >"$tmp/sw3.txt" 2>/dev/null
+cmp -s "$tmp/sw0.csv" "$tmp/sw3.csv" && cmp -s "$tmp/sw0.txt" "$tmp/sw3.txt"
+ok $? "mpirun -n 3 sweep writes the serial CSV and table byte for byte"
+# shellcheck disable=SC2086
+mpi 2 $sw --block 3 --out "$tmp/sw2.csv" >/dev/null 2>&1
+cmp -s "$tmp/sw0.csv" "$tmp/sw2.csv"; ok $? "mpirun -n 2 with blocks of 3 (an uneven share) too"
+# shellcheck disable=SC2086
+mpi 2 $sw --arclength >/dev/null 2>"$tmp/err"
+[ $? != 0 ] && grep -q "not distributed" "$tmp/err"; ok $? "--arclength under mpirun is refused"
 echo "1..$n"
