@@ -90,6 +90,7 @@ static int write_plot(const char *path, const mbd_model *m, const char *pname, c
       plot_axes_extend_xy(&a, pts[i].param, pts[i].v[0]);
       if (isfinite(y2[i])) plot_axes_extend_xy(&a, pts[i].param, y2[i]);
     }
+  for (int k = 0; k < nb; k++) plot_axes_extend_xy(&a, bifs[k].param, bifs[k].v[0]);   /* a fold lies beyond the points */
   plot_axes_begin(&a);
   int legend[2][2] = {{0, 0}, {0, 0}};
   /* runs of equal (branch, stability) */
