@@ -312,6 +312,33 @@ void cli_file_abort(cli_file *cf)
   memset(cf, 0, sizeof *cf);
 }
 
+int cli_csv_line(FILE *f, char *line, size_t size, const char *cmd, const char *path, long *lineno)
+{
+  size_t n;
+  if (!fgets(line, (int)size, f)) return 0;
+  n = strlen(line);
+  ++*lineno;
+  if (n == 0 || line[n - 1] != '\n') {
+    cli_error("%s: --resume: %s:%ld: line too long or not terminated", cmd, path, *lineno);
+    return -1;
+  }
+  line[n - 1] = '\0';
+  return 1;
+}
+
+int cli_csv_split(char *line, char **fld, int max)
+{
+  int nf = 0;
+  for (char *p = line;; p++) {
+    if (nf == max) return max + 1;
+    fld[nf++] = p;
+    p = strchr(p, ',');
+    if (!p) break;
+    *p = '\0';
+  }
+  return nf;
+}
+
 void json_str(FILE *f, const char *s)
 {
   fputc('"', f);

@@ -52,6 +52,14 @@ int cli_file_open(cli_file *cf, const char *path);
 int cli_file_commit(cli_file *cf);
 void cli_file_abort(cli_file *cf);
 
+/* CSV reading for --resume: the next line of f without its newline (1), or
+ * 0 at the end of the file, or -1 (with a message naming cmd, path and the
+ * line) for a line that is too long or not terminated. */
+int cli_csv_line(FILE *f, char *line, size_t size, const char *cmd, const char *path, long *lineno);
+/* Split line at the commas in place: returns the number of fields (max + 1
+ * when there are more than max). */
+int cli_csv_split(char *line, char **fld, int max);
+
 /* JSON helpers */
 void json_str(FILE *f, const char *s);
 void json_num(FILE *f, double x);

@@ -324,14 +324,10 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     cli_error("out of memory");
     return -1;
   }
-  while (fgets(line, sizeof line, f)) {
-    size_t n = strlen(line);
-    lineno++;
-    if (n == 0 || line[n - 1] != '\n') {
-      cli_error("basin: --resume: %s:%ld: line too long or not terminated", path, lineno);
-      goto bad;
-    }
-    line[--n] = '\0';
+  for (;;) {
+    int got = cli_csv_line(f, line, sizeof line, "basin", path, &lineno);
+    if (got < 0) goto bad;
+    if (got == 0) break;
     if (lineno == 1) {
       if (strcmp(line, header) != 0) {
         cli_error("basin: --resume: %s: not a basin CSV (header '%s')", path, line);
@@ -340,14 +336,7 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
       continue;
     }
     char *fld[8];
-    int nf = 0;
-    for (char *p = line;; p++) {
-      if (nf == 8) break;
-      fld[nf++] = p;
-      p = strchr(p, ',');
-      if (!p) break;
-      *p = '\0';
-    }
+    int nf = cli_csv_split(line, fld, 7);
     if (nf != 7) {
       cli_error("basin: --resume: %s:%ld: expected 7 fields", path, lineno);
       goto bad;

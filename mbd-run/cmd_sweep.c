@@ -179,19 +179,6 @@ static double grid_value(const cli_opts *o, int i)
   return o->points == 1 ? o->from : o->from + (o->to - o->from) * i / (o->points - 1);
 }
 
-static int split(char *line, char **fld, int max)
-{
-  int nf = 0;
-  for (char *p = line;; p++) {
-    if (nf == max) return max + 1;
-    fld[nf++] = p;
-    p = strchr(p, ',');
-    if (!p) break;
-    *p = '\0';
-  }
-  return nf;
-}
-
 static int num(const char *s, double *x)
 {
   char *end;
@@ -226,14 +213,10 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, int
   fclose(hf);
   head[strcspn(head, "\n")] = '\0';
   int nfield = 2 + 3 * nv + 7;
-  while (fgets(line, sizeof line, f)) {
-    size_t n = strlen(line);
-    lineno++;
-    if (n == 0 || line[n - 1] != '\n') {
-      cli_error("sweep: --resume: %s:%ld: line too long or not terminated", path, lineno);
-      goto bad;
-    }
-    line[--n] = '\0';
+  for (;;) {
+    int got = cli_csv_line(f, line, sizeof line, "sweep", path, &lineno);
+    if (got < 0) goto bad;
+    if (got == 0) break;
     if (lineno == 1) {
       if (strcmp(line, head) != 0) {
         cli_error("sweep: --resume: %s: not a sweep of %s in '%s' (header '%s')", path, m->name, o->param, line);
@@ -242,7 +225,7 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, int
       continue;
     }
     char *fld[64];
-    if (split(line, fld, 64) != nfield) {
+    if (cli_csv_split(line, fld, 64) != nfield) {
       cli_error("sweep: --resume: %s:%ld: expected %d fields", path, lineno, nfield);
       goto bad;
     }

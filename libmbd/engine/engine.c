@@ -353,47 +353,8 @@ void mbd_anchor_contact(const mbd_model *m, mbd_data *d, int c)
  * d->Dsub (row-major) by complete pivoting; writes them to d->dep. */
 static int choose_dependent(const mbd_model *m, mbd_data *d, int n, const unsigned char *fixed)
 {
-  int nq = m->nq, nfree = 0;
-  double *A = d->S;   /* n × nfree copy, column-major, ld n */
-  for (int j = 0; j < nq; j++)
-    if (!fixed || !fixed[j]) d->cols[nfree++] = j;
-  if (nfree < n) return MBD_ESINGULAR;
-  for (int jj = 0; jj < nfree; jj++)
-    for (int i = 0; i < n; i++) A[i + jj * n] = d->Dsub[(size_t)i * nq + d->cols[jj]];
-  for (int k = 0; k < n; k++) {
-    int bi = k, bj = k;
-    double best = -1.0;
-    for (int jj = k; jj < nfree; jj++)
-      for (int i = k; i < n; i++)
-        if (fabs(A[i + jj * n]) > best) {
-          best = fabs(A[i + jj * n]);
-          bi = i;
-          bj = jj;
-        }
-    if (!(best > 1e-12)) return MBD_ESINGULAR;
-    if (bj != k) {
-      int t = d->cols[k];
-      d->cols[k] = d->cols[bj];
-      d->cols[bj] = t;
-      for (int i = 0; i < n; i++) {
-        double x = A[i + k * n];
-        A[i + k * n] = A[i + bj * n];
-        A[i + bj * n] = x;
-      }
-    }
-    if (bi != k)
-      for (int jj = 0; jj < nfree; jj++) {
-        double x = A[k + jj * n];
-        A[k + jj * n] = A[bi + jj * n];
-        A[bi + jj * n] = x;
-      }
-    for (int i = k + 1; i < n; i++) {
-      double l = A[i + k * n] / A[k + k * n];
-      for (int jj = k; jj < nfree; jj++) A[i + jj * n] -= l * A[k + jj * n];
-    }
-  }
-  for (int k = 0; k < n; k++) d->dep[k] = d->cols[k];
-  return MBD_OK;
+  return mbd_dense_pick_columns(n, m->nq, d->Dsub, m->nq, fixed, d->S, d->cols, d->dep) ? MBD_ESINGULAR
+                                                                                      : MBD_OK;
 }
 
 /* Dsub = D[rows, :], r = -g[rows] (or the velocity residual). */

@@ -205,59 +205,22 @@ int mbd_impact_tangent(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int n
   return MBD_OK;
 }
 
-/* The same complete pivoting as engine.c's choose_dependent (kept identical
- * on purpose: the tangent must use the projection's own dependent set). */
+/* The projection's own choice (mbd_dense_pick_columns, as engine.c). */
 int mbd_project_choose(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int n,
                        const int *rows, const unsigned char *fixed, int *dep, mbd_err *err)
 {
   int nq = m->nq, nfree = 0;
-  double *A = w->A;
   if (n == 0) return MBD_OK;
   mbd_positions(m, d);
   const double *Dall = d->pos + m->ncomp;
   for (int i = 0; i < n; i++)
     memcpy(w->Dsub + (size_t)i * nq, Dall + (size_t)rows[i] * nq, (size_t)nq * sizeof(double));
-  for (int j = 0; j < nq; j++)
-    if (!fixed || !fixed[j]) w->cols[nfree++] = j;
+  for (int j = 0; j < nq; j++) nfree += !fixed || !fixed[j];
   if (nfree < n)
     return mbd_err_set(err, MBD_ESINGULAR, "projection tangent: fewer free coordinates than rows");
-  for (int jj = 0; jj < nfree; jj++)
-    for (int i = 0; i < n; i++) A[i + jj * n] = w->Dsub[(size_t)i * nq + w->cols[jj]];
-  for (int k = 0; k < n; k++) {
-    int bi = k, bj = k;
-    double best = -1.0;
-    for (int jj = k; jj < nfree; jj++)
-      for (int i = k; i < n; i++)
-        if (fabs(A[i + jj * n]) > best) {
-          best = fabs(A[i + jj * n]);
-          bi = i;
-          bj = jj;
-        }
-    if (!(best > 1e-12))
-      return mbd_err_set(err, MBD_ESINGULAR,
-                         "projection tangent: the constraints are degenerate at t = %.9g", d->t);
-    if (bj != k) {
-      int t = w->cols[k];
-      w->cols[k] = w->cols[bj];
-      w->cols[bj] = t;
-      for (int i = 0; i < n; i++) {
-        double x = A[i + k * n];
-        A[i + k * n] = A[i + bj * n];
-        A[i + bj * n] = x;
-      }
-    }
-    if (bi != k)
-      for (int jj = 0; jj < nfree; jj++) {
-        double x = A[k + jj * n];
-        A[k + jj * n] = A[bi + jj * n];
-        A[bi + jj * n] = x;
-      }
-    for (int i = k + 1; i < n; i++) {
-      double l = A[i + k * n] / A[k + k * n];
-      for (int jj = k; jj < nfree; jj++) A[i + jj * n] -= l * A[k + jj * n];
-    }
-  }
-  for (int k = 0; k < n; k++) dep[k] = w->cols[k];
+  if (mbd_dense_pick_columns(n, nq, w->Dsub, nq, fixed, w->A, w->cols, dep))
+    return mbd_err_set(err, MBD_ESINGULAR,
+                       "projection tangent: the constraints are degenerate at t = %.9g", d->t);
   return MBD_OK;
 }
 

@@ -2,6 +2,7 @@
 #include "libmbd/util/dense.h"
 
 #include <math.h>
+#include <stddef.h>
 
 int mbd_dense_chol(int n, double *A, int lda)
 {
@@ -88,6 +89,52 @@ void mbd_dense_lu_solve(int n, const double *LU, int lda, const int *piv, int nr
       b[i] = s / LU[i + i * lda];
     }
   }
+}
+
+int mbd_dense_pick_columns(int n, int ncol, const double *D, int ldd, const unsigned char *fixed,
+                           double *work, int *cols, int *pick)
+{
+  int nfree = 0;
+  double *A = work;   /* n × nfree copy, column-major, ld n */
+  for (int j = 0; j < ncol; j++)
+    if (!fixed || !fixed[j]) cols[nfree++] = j;
+  if (nfree < n) return -1;
+  for (int jj = 0; jj < nfree; jj++)
+    for (int i = 0; i < n; i++) A[i + jj * n] = D[(size_t)i * ldd + cols[jj]];
+  for (int k = 0; k < n; k++) {
+    int bi = k, bj = k;
+    double best = -1.0;
+    for (int jj = k; jj < nfree; jj++)
+      for (int i = k; i < n; i++)
+        if (fabs(A[i + jj * n]) > best) {
+          best = fabs(A[i + jj * n]);
+          bi = i;
+          bj = jj;
+        }
+    if (!(best > 1e-12)) return -1;
+    if (bj != k) {
+      int t = cols[k];
+      cols[k] = cols[bj];
+      cols[bj] = t;
+      for (int i = 0; i < n; i++) {
+        double x = A[i + k * n];
+        A[i + k * n] = A[i + bj * n];
+        A[i + bj * n] = x;
+      }
+    }
+    if (bi != k)
+      for (int jj = 0; jj < nfree; jj++) {
+        double x = A[k + jj * n];
+        A[k + jj * n] = A[bi + jj * n];
+        A[bi + jj * n] = x;
+      }
+    for (int i = k + 1; i < n; i++) {
+      double l = A[i + k * n] / A[k + k * n];
+      for (int jj = k; jj < nfree; jj++) A[i + jj * n] -= l * A[k + jj * n];
+    }
+  }
+  for (int k = 0; k < n; k++) pick[k] = cols[k];
+  return 0;
 }
 
 double mbd_dense_norm2(int n, const double *x)

@@ -17,6 +17,16 @@ int mbd_dense_lu(int n, double *A, int lda, int *piv);
 void mbd_dense_lu_solve(int n, const double *LU, int lda, const int *piv, int nrhs,
                         double *B, int ldb);
 
+/* Choose n independent columns of the n × ncol matrix D (row-major, row
+ * stride ldd) among those not marked in fixed (may be NULL) by complete
+ * pivoting (Gaussian elimination on a copy): pick[0..n) receives the column
+ * indices in pivot order.  work: n·ncol doubles; cols: ncol ints.  Returns 0,
+ * or −1 when fewer than n free columns remain or a pivot is ≤ 1e-12 (the
+ * rows are degenerate).  The engine's projections and their tangents both
+ * use it, so they pick the same dependent coordinates. */
+int mbd_dense_pick_columns(int n, int ncol, const double *D, int ldd, const unsigned char *fixed,
+                           double *work, int *cols, int *pick);
+
 /* Euclidean and max norms. */
 double mbd_dense_norm2(int n, const double *x);
 double mbd_dense_norminf(int n, const double *x);
