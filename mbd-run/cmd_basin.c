@@ -596,6 +596,7 @@ int cmd_basin(int argc, char **argv)
     printf("cells: %s, rtol = atol = %g\n", mbd_integ_name(co.sim.method), co.sim.rtol);
   else
     printf("cells: %s, dt = %g\n", mbd_integ_name(co.sim.method), co.sim.dt);
+  fflush(stdout);   /* the cells start now (a script may wait for this line) */
   if (mbdmpi_basin(m, &co, mbd_gait_data(g)->p, v, &s, cells, show, &b, &interrupted, &ndone,
                 &err) != MBD_OK) {
     cli_error("%s", err.msg);

@@ -273,6 +273,69 @@ int main(void)
   }
   mbd_gait_free(g);
 
+  /* a Neimark–Sacker bifurcation: the hip-spring walker with light legs
+   * (I = 0.001) and a negative (destabilising) spring k: a complex pair
+   * leaves the unit circle; located, it agrees with a brute-force scan in
+   * steps of 1e-3, and at the located value the pair has modulus 1 */
+  {
+    char path[4096];
+    const char *src = getenv("MBD_SRCDIR");
+    const char *set[] = {"I=0.001"};
+    snprintf(path, sizeof path, "%s/models/hipspring.xml", src ? src : MBD_SRCDIR);
+    m = mbd_model_load(path, 1, set, &err);
+  }
+  mbd_gait_opts_default(&o);
+  o.sim.method = MBD_INTEG_DOPRI5;
+  o.sim.rtol = o.sim.atol = 1e-11;
+  g = m ? mbd_gait_alloc(m, &o, &err) : NULL;
+  ip = m ? mbd_model_find_p(m, "k") : -1;
+  if (g && ip >= 0) {
+    enum { NN = 9 };
+    mbd_sweep_point pn[NN];
+    mbd_bifurcation bn[4];
+    int nbn = 0, ins = -1;
+    double w[3] = {0.19708801, -1.43012539, -0.90980245};
+    rc = mbd_gait_sweep(g, ip, -0.72, -0.76, NN, w, pn, bn, 4, &nbn, NULL, NULL, &err);
+    for (int i = 0; i < nbn; i++)
+      if (bn[i].kind == MBD_BIF_NS && ins < 0) ins = i;
+    tap_ok(rc == MBD_OK && ins >= 0, "hipspring (I = 0.001), k from -0.72 to -0.76: a Neimark-Sacker bifurcation");
+    if (ins >= 0) {
+      double kn = bn[ins].param;
+      int k1 = bn[ins].index;
+      tap_diag("neimark-sacker located at k = %.10f", kn);
+      tap_ok(fabs(kn + 0.73679) < 1e-4, "at k = %.8f (-0.73679)", kn);
+      /* brute force: the complex pair's modulus along k in steps of 1e-3 */
+      double a = pn[k1 - 1].param, b = pn[k1].param, lo = NAN, hi = NAN, prev_k = a, prev_m = 0;
+      memcpy(w, pn[k1 - 1].v, sizeof w);
+      for (int j = 0; j <= 5; j++) {
+        double kk = a + (b - a) * j / 5.0, mod = 0;
+        mbd_fp_result r;
+        mbd_gait_data(g)->p[ip] = kk;
+        if (mbd_gait_fixedpoint(g, w, &r, NULL, NULL, &err) != MBD_OK || !r.converged) break;
+        for (int i = 0; i < 3; i++)
+          if (r.im[i] != 0.0) mod = fmax(mod, hypot(r.re[i], r.im[i]));
+        if (j > 0 && (prev_m - 1.0) * (mod - 1.0) < 0.0 && isnan(lo)) lo = prev_k, hi = kk;
+        prev_k = kk;
+        prev_m = mod;
+      }
+      tap_ok(!isnan(lo) && kn <= fmax(lo, hi) + 1e-12 && kn >= fmin(lo, hi) - 1e-12,
+             "brute-force scan: the complex pair's |lambda| crosses 1 in [%.4f, %.4f], located %.6f", lo, hi, kn);
+      mbd_fp_result r;
+      double mod = 0, im = 0;
+      mbd_gait_data(g)->p[ip] = kn;
+      memcpy(w, bn[ins].v, sizeof w);
+      if (mbd_gait_fixedpoint(g, w, &r, NULL, NULL, &err) == MBD_OK && r.converged)
+        for (int i = 0; i < 3; i++)
+          if (r.im[i] > 0.0) mod = hypot(r.re[i], r.im[i]), im = r.im[i];
+      tap_ok(fabs(mod - 1.0) < 1e-6 && im > 0.5, "at the located value the complex pair has |lambda| = %.9f (Im %.4f)",
+             mod, im);
+    }
+  } else {
+    tap_ok(0, "hipspring Neimark-Sacker set-up");
+  }
+  mbd_gait_free(g);
+  mbd_model_free(m);
+
   /* the parallel sweep: the same points with 1 and 2 threads, bit for bit */
   mbd_model_free(m);
   m = load("compass.xml");

@@ -62,13 +62,17 @@ slow="--method rk4 --dt 2e-4"
 "$run" basin "$model" --x "$X" --y "$Y" $slow --out "$tmp/full.csv" >/dev/null 2>&1
 ok $? "uninterrupted 16 x 10 basin exits 0"
 # shellcheck disable=SC2086
-"$run" basin "$model" --x "$X" --y "$Y" $slow --threads 1 --out "$tmp/part.csv" >/dev/null 2>"$tmp/int.err" &
+"$run" basin "$model" --x "$X" --y "$Y" $slow --threads 1 --out "$tmp/part.csv" >"$tmp/int.out" 2>"$tmp/int.err" &
 pid=$!
-sleep 1
+# the SIGINT half a second after the cells started (the fixed point comes
+# first and takes a while in a sanitizer build)
+i=0
+while ! grep -q '^cells:' "$tmp/int.out" 2>/dev/null && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done
+sleep 0.5
 kill -INT $pid
 wait $pid
 st=$?
-[ $st = 130 ]; ok $? "SIGINT after 1 s: exit status 130 (got $st)"
+[ $st = 130 ]; ok $? "SIGINT 0.5 s into the cells: exit status 130 (got $st)"
 grep -q "interrupted" "$tmp/int.err"; ok $? "and a message: $(head -c 100 "$tmp/int.err")"
 [ -f "$tmp/part.csv" ] && [ "$(wc -l <"$tmp/part.csv")" = 161 ] && [ "$(head -n 1 "$tmp/part.csv")" = "ix,iy,x,y,class,fail,steps" ]
 ok $? "the partial CSV has the header and all 160 cells"

@@ -71,7 +71,7 @@ PIDFILE="$tmp/pid"; export PIDFILE
   --out "$tmp/part.csv" >"$tmp/int.txt" 2>"$tmp/int.err" &
 pid=$!
 i=0
-while ! grep -q '^fixed point' "$tmp/int.txt" 2>/dev/null && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done
+while ! grep -q '^cells:' "$tmp/int.txt" 2>/dev/null && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done
 sleep 0.5
 [ -s "$tmp/pid" ] && kill -INT "$(cat "$tmp/pid")"
 wait $pid

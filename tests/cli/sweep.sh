@@ -22,34 +22,35 @@ ok $? "CSV header: parameter, ok, the section variables, eigenvalues, max_abs, s
 ok $? "30 period-1 rows, then the period-2 branch after the flip"
 grep -q "bifurcation: flip at gamma = 0.0150882" "$tmp/t1.txt"; ok $? "the flip near gamma = 0.01509 is reported"
 
-# SIGINT mid-sweep, then --resume: slopes below the flip with RK4 at
-# dt = 0.002, which takes one thread about 4 s here
+# SIGINT mid-sweep, then --resume: 40 slopes below the flip with RK4 at
+# dt = 0.002, which takes one thread about 5 s here; the SIGINT after 0.5 s
+# (the pair in progress is finished: at least 2 points are kept)
 slow="--method rk4 --dt 0.002"
-sw() { "$run" sweep "$model" --param gamma --from 0.009 --to 0.014 --points 30 "$@"; }
+sw() { "$run" sweep "$model" --param gamma --from 0.009 --to 0.014 --points 40 "$@"; }
 # shellcheck disable=SC2086
 sw $slow --out "$tmp/full.csv" >"$tmp/full.txt" 2>/dev/null
 ok $? "uninterrupted sweep (RK4, dt 0.002) exits 0"
 # (mbd-run itself in the background, not a function: $! must be its pid)
 # shellcheck disable=SC2086
-"$run" sweep "$model" --param gamma --from 0.009 --to 0.014 --points 30 $slow --threads 1 \
+"$run" sweep "$model" --param gamma --from 0.009 --to 0.014 --points 40 $slow --threads 1 \
   --out "$tmp/part.csv" >/dev/null 2>"$tmp/int.err" &
 pid=$!
-sleep 1
+sleep 0.5
 kill -INT $pid
 wait $pid
 st=$?
-[ $st = 130 ]; ok $? "SIGINT after 1 s: exit status 130 (got $st)"
-grep -q "interrupted: [0-9]* of 30 points computed; rerun with --resume" "$tmp/int.err"
+[ $st = 130 ]; ok $? "SIGINT after 0.5 s: exit status 130 (got $st)"
+grep -q "interrupted: [0-9]* of 40 points computed; rerun with --resume" "$tmp/int.err"
 ok $? "and a message: $(head -c 120 "$tmp/int.err")"
 k=$(($(wc -l <"$tmp/part.csv") - 1))
-[ "$k" -gt 0 ] && [ "$k" -lt 30 ] && ! grep -q period-2 "$tmp/part.csv"
+[ "$k" -ge 2 ] && [ "$k" -lt 40 ] && ! grep -q period-2 "$tmp/part.csv"
 ok $? "the partial CSV keeps the $k points done (no period-2 branch yet)"
 head -n $((k + 1)) "$tmp/full.csv" | cmp -s - "$tmp/part.csv"; ok $? "the points done equal the uninterrupted run's"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT"
 # shellcheck disable=SC2086
 sw $slow --out "$tmp/part.csv" --resume >"$tmp/res.txt" 2>"$tmp/res.err"
 ok $? "--resume exits 0"
-grep -q "resuming .*part.csv: $k of 30 points kept" "$tmp/res.err"; ok $? "--resume reports the points kept: $(cat "$tmp/res.err")"
+grep -q "resuming .*part.csv: $k of 40 points kept" "$tmp/res.err"; ok $? "--resume reports the points kept: $(cat "$tmp/res.err")"
 cmp -s "$tmp/full.csv" "$tmp/part.csv" && cmp -s "$tmp/full.txt" "$tmp/res.txt"
 ok $? "interrupted + --resume equals the uninterrupted CSV and table byte for byte"
 
@@ -58,7 +59,7 @@ cp "$tmp/t1.csv" "$tmp/keep.csv"
 "$run" sweep "$model" --param gamma --from 0.009 --to 0.015 --points 30 --out "$tmp/t1.csv" --resume >/dev/null 2>"$tmp/err"
 [ $? = 1 ] && grep -q "not the same sweep" "$tmp/err" && cmp -s "$tmp/t1.csv" "$tmp/keep.csv"
 ok $? "--resume refuses a file of another grid and leaves it alone"
-"$run" sweep "$model" --param beta --from 0.009 --to 0.014 --points 30 --out "$tmp/t1.csv" --resume >/dev/null 2>"$tmp/err"
+"$run" sweep "$model" --param beta --from 0.009 --to 0.02 --points 30 --out "$tmp/t1.csv" --resume >/dev/null 2>"$tmp/err"
 [ $? = 1 ] && grep -q "not a sweep of" "$tmp/err"; ok $? "--resume refuses a sweep of another parameter"
 sw --resume >/dev/null 2>"$tmp/err"
 [ $? = 2 ] && grep -q "with --out FILE" "$tmp/err"; ok $? "--resume needs --out"
