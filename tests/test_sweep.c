@@ -272,6 +272,7 @@ int main(void)
     tap_ok(0, "compass fold set-up");
   }
   mbd_gait_free(g);
+  mbd_model_free(m);
 
   /* a Neimark–Sacker bifurcation: the hip-spring walker with light legs
    * (I = 0.001) and a negative (destabilising) spring k: a complex pair
@@ -337,7 +338,6 @@ int main(void)
   mbd_model_free(m);
 
   /* the parallel sweep: the same points with 1 and 2 threads, bit for bit */
-  mbd_model_free(m);
   m = load("compass.xml");
   mbd_gait_opts_default(&o);
   g = m ? mbd_gait_alloc(m, &o, &err) : NULL;
