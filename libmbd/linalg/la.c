@@ -85,6 +85,7 @@ struct mbd_la {
   int *rowidx;
   /* dense */
   double *a;           /* n×n column-major; lower triangle holds the factor */
+  double *dinv;        /* n: 1 / L_jj (the small solves multiply, not divide) */
   /* cholmod */
   int cm_started;
   cholmod_common cm;
@@ -173,6 +174,7 @@ void mbd_la_free(mbd_la *la)
     cholmod_finish(&la->cm);
   }
   mbd_free(la->a);
+  mbd_free(la->dinv);
   mbd_free(la->values);
   mbd_free(la->colptr);
   mbd_free(la->rowidx);
@@ -249,7 +251,8 @@ mbd_la *mbd_la_alloc(mbd_la_kind kind, int n, const int *colptr, const int *rowi
 
   if (kind == MBD_LA_DENSE) {
     la->a = mbd_calloc((size_t)n * (size_t)n, sizeof *la->a);
-    rc = la->a ? MBD_OK : mbd_err_set(err, MBD_ENOMEM, "mbd_la_alloc: out of memory (%d×%d)", n, n);
+    la->dinv = mbd_calloc((size_t)n + 1, sizeof *la->dinv);
+    rc = la->a && la->dinv ? MBD_OK : mbd_err_set(err, MBD_ENOMEM, "mbd_la_alloc: out of memory (%d×%d)", n, n);
   } else {
     rc = cholmod_setup(la, err);
   }
@@ -273,7 +276,7 @@ int mbd_la_reserve(mbd_la *la, int nrhs, mbd_err *err)
 /* In-place Cholesky of the lower triangle; returns the failing column or -1.
  * Left-looking with contiguous axpy updates (column j -= l_jk * column k), so
  * the inner loop runs down a column and vectorises. */
-static int chol_small(int n, double *a)
+static int chol_small(int n, double *a, double *dinv)
 {
   int i, j, k;
   for (j = 0; j < n; j++) {
@@ -288,17 +291,18 @@ static int chol_small(int n, double *a)
     d = sqrt(d);
     cj[j] = d;
     d = 1.0 / d;
+    dinv[j] = d;
     for (i = j + 1; i < n; i++) cj[i] *= d;
   }
   return -1;
 }
 
-static void solve_small(int n, const double *a, double *b)
+static void solve_small(int n, const double *a, const double *dinv, double *b)
 {
   int i, k;
   for (k = 0; k < n; k++) {            /* L y = b, column oriented */
     const double *ck = a + (size_t)k * n;
-    double y = b[k] / ck[k];
+    double y = b[k] * dinv[k];
     b[k] = y;
     for (i = k + 1; i < n; i++) b[i] -= ck[i] * y;
   }
@@ -306,7 +310,7 @@ static void solve_small(int n, const double *a, double *b)
     const double *ck = a + (size_t)k * n;
     double s = b[k];
     for (i = k + 1; i < n; i++) s -= ck[i] * b[i];
-    b[k] = s / ck[k];
+    b[k] = s * dinv[k];
   }
 }
 
@@ -319,7 +323,7 @@ static int factor_dense(mbd_la *la, const double *values, mbd_err *err)
     for (p = la->colptr[j]; p < la->colptr[j + 1]; p++) a[la->rowidx[p] + (size_t)j * n] = values[p];
   }
   if (n <= MBD_LA_SMALL_MAX) {
-    int col = chol_small(n, a);
+    int col = chol_small(n, a, la->dinv);
     if (col >= 0) info = col + 1;
   } else {
     dpotrf_("L", &n, a, &n, &info);
@@ -405,7 +409,7 @@ int mbd_la_solve(mbd_la *la, int nrhs, double *B, mbd_err *err)
   if (nrhs == 0) return MBD_OK;
   if (la->kind == MBD_LA_DENSE) {
     if (n <= MBD_LA_SMALL_MAX) {
-      for (c = 0; c < nrhs; c++) solve_small(n, la->a, B + (size_t)c * n);
+      for (c = 0; c < nrhs; c++) solve_small(n, la->a, la->dinv, B + (size_t)c * n);
     } else {
       int info = 0;
       dpotrs_("L", &n, &nrhs, la->a, &n, B, &n, &info);
