@@ -275,15 +275,28 @@ int mbd_la_reserve(mbd_la *la, int nrhs, mbd_err *err)
 
 /* In-place Cholesky of the lower triangle; returns the failing column or -1.
  * Left-looking with contiguous axpy updates (column j -= l_jk * column k), so
- * the inner loop runs down a column and vectorises. */
-static int chol_small(int n, double *a, double *dinv)
+ * the inner loop runs down a column and vectorises.  For n <= 8 (a walker's
+ * M̄) the kernels below are instantiated with n a constant, so the compiler
+ * unrolls them: the loop overhead was most of their cost. */
+#if defined(__clang__)
+#define LA_UNROLL _Pragma("unroll")
+#elif defined(__GNUC__)
+#define LA_UNROLL _Pragma("GCC unroll 8")
+#else
+#define LA_UNROLL
+#endif
+
+static inline int chol_kernel(int n, double *a, double *dinv)
 {
   int i, j, k;
+  LA_UNROLL
   for (j = 0; j < n; j++) {
     double *cj = a + (size_t)j * n, d;
+    LA_UNROLL
     for (k = 0; k < j; k++) {
       const double *ck = a + (size_t)k * n;
       double ljk = ck[j];
+      LA_UNROLL
       for (i = j; i < n; i++) cj[i] -= ljk * ck[i];
     }
     d = cj[j];
@@ -292,25 +305,77 @@ static int chol_small(int n, double *a, double *dinv)
     cj[j] = d;
     d = 1.0 / d;
     dinv[j] = d;
+    LA_UNROLL
     for (i = j + 1; i < n; i++) cj[i] *= d;
   }
   return -1;
 }
 
-static void solve_small(int n, const double *a, const double *dinv, double *b)
+static inline void solve_kernel(int n, const double *a, const double *dinv, double *b)
 {
   int i, k;
+  LA_UNROLL
   for (k = 0; k < n; k++) {            /* L y = b, column oriented */
     const double *ck = a + (size_t)k * n;
     double y = b[k] * dinv[k];
     b[k] = y;
+    LA_UNROLL
     for (i = k + 1; i < n; i++) b[i] -= ck[i] * y;
   }
+  LA_UNROLL
   for (k = n - 1; k >= 0; k--) {       /* L' x = y, dot products of columns */
     const double *ck = a + (size_t)k * n;
     double s = b[k];
+    LA_UNROLL
     for (i = k + 1; i < n; i++) s -= ck[i] * b[i];
     b[k] = s * dinv[k];
+  }
+}
+
+#define LA_FIXED(N)                                                              \
+  static int chol_##N(double *a, double *dinv) { return chol_kernel(N, a, dinv); } \
+  static void solve_##N(const double *a, const double *dinv, int nrhs, double *b)   \
+  {                                                                              \
+    for (int c = 0; c < nrhs; c++) solve_kernel(N, a, dinv, b + (size_t)c * N);  \
+  }
+LA_FIXED(1)
+LA_FIXED(2)
+LA_FIXED(3)
+LA_FIXED(4)
+LA_FIXED(5)
+LA_FIXED(6)
+LA_FIXED(7)
+LA_FIXED(8)
+#undef LA_FIXED
+
+static int chol_small(int n, double *a, double *dinv)
+{
+  switch (n) {
+  case 1: return chol_1(a, dinv);
+  case 2: return chol_2(a, dinv);
+  case 3: return chol_3(a, dinv);
+  case 4: return chol_4(a, dinv);
+  case 5: return chol_5(a, dinv);
+  case 6: return chol_6(a, dinv);
+  case 7: return chol_7(a, dinv);
+  case 8: return chol_8(a, dinv);
+  default: return chol_kernel(n, a, dinv);
+  }
+}
+
+static void solve_small(int n, const double *a, const double *dinv, int nrhs, double *b)
+{
+  switch (n) {
+  case 1: solve_1(a, dinv, nrhs, b); return;
+  case 2: solve_2(a, dinv, nrhs, b); return;
+  case 3: solve_3(a, dinv, nrhs, b); return;
+  case 4: solve_4(a, dinv, nrhs, b); return;
+  case 5: solve_5(a, dinv, nrhs, b); return;
+  case 6: solve_6(a, dinv, nrhs, b); return;
+  case 7: solve_7(a, dinv, nrhs, b); return;
+  case 8: solve_8(a, dinv, nrhs, b); return;
+  default:
+    for (int c = 0; c < nrhs; c++) solve_kernel(n, a, dinv, b + (size_t)c * n);
   }
 }
 
@@ -318,8 +383,9 @@ static int factor_dense(mbd_la *la, const double *values, mbd_err *err)
 {
   int n = la->n, j, p, info = 0;
   double *a = la->a;
+  if (n <= 8) memset(a, 0, (size_t)n * n * sizeof *a);   /* one call for a small matrix */
   for (j = 0; j < n; j++) {            /* zero the lower triangle, then scatter */
-    memset(a + (size_t)j * n + j, 0, (size_t)(n - j) * sizeof *a);
+    if (n > 8) memset(a + (size_t)j * n + j, 0, (size_t)(n - j) * sizeof *a);
     for (p = la->colptr[j]; p < la->colptr[j + 1]; p++) a[la->rowidx[p] + (size_t)j * n] = values[p];
   }
   if (n <= MBD_LA_SMALL_MAX) {
@@ -409,7 +475,7 @@ int mbd_la_solve(mbd_la *la, int nrhs, double *B, mbd_err *err)
   if (nrhs == 0) return MBD_OK;
   if (la->kind == MBD_LA_DENSE) {
     if (n <= MBD_LA_SMALL_MAX) {
-      for (c = 0; c < nrhs; c++) solve_small(n, la->a, la->dinv, B + (size_t)c * n);
+      solve_small(n, la->a, la->dinv, nrhs, B);
     } else {
       int info = 0;
       dpotrs_("L", &n, &nrhs, la->a, &n, B, &n, &info);
