@@ -278,9 +278,9 @@ int mbd_la_reserve(mbd_la *la, int nrhs, mbd_err *err)
  * the inner loop runs down a column and vectorises.  For n <= 8 (a walker's
  * M̄) the kernels below are instantiated with n a constant, so the compiler
  * unrolls them: the loop overhead was most of their cost. */
-#if defined(__clang__)
-#define LA_UNROLL _Pragma("unroll")
-#elif defined(__GNUC__)
+/* GCC at -O2 does not peel these loops by itself; clang does (and warns
+ * about a pragma it cannot honour on the variable-n instance) */
+#if defined(__GNUC__) && !defined(__clang__)
 #define LA_UNROLL _Pragma("GCC unroll 8")
 #else
 #define LA_UNROLL
