@@ -515,7 +515,7 @@ int cmd_sweep(int argc, char **argv)
   } else {
     printf("%12s", o.param);
     for (int i = 0; i < nv; i++) printf(" %12s", mbd_model_state_name(m, m->section.indep[i], nbuf, sizeof nbuf));
-    printf(" %10s %8s %10s %10s %9s\n", "max|lam|", "stable", "period", "length", "branch");
+    printf(" %10s %8s %10s %10s %10s %9s\n", "max|lam|", "stable", "period", "length", "speed", "branch");
     for (int k = 0; k < npts; k++) {
       const mbd_sweep_point *p = &pts[k];
       printf("%12.6g", p->param);
@@ -524,8 +524,8 @@ int cmd_sweep(int argc, char **argv)
         continue;
       }
       for (int i = 0; i < nv; i++) printf(" %12.8f", p->v[i]);
-      printf(" %10.6f %8s %10.6f %10.6f %9s\n", p->max_abs, p->stable ? "yes" : "no", p->period, p->length,
-             branch_name(p->branch));
+      printf(" %10.6f %8s %10.6f %10.6f %10.6f %9s\n", p->max_abs, p->stable ? "yes" : "no", p->period, p->length,
+             p->period > 0 ? p->length / p->period : 0.0, branch_name(p->branch));
     }
     for (int k = 0; k < nb; k++)
       printf("bifurcation: %s at %s = %.10g\n", mbd_bif_name(bifs[k].kind), o.param, bifs[k].param);
