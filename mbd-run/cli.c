@@ -312,6 +312,24 @@ void cli_file_abort(cli_file *cf)
   memset(cf, 0, sizeof *cf);
 }
 
+volatile sig_atomic_t cli_interrupted;
+
+static void on_sigint(int sig)
+{
+  (void)sig;
+  cli_interrupted = 1;
+}
+
+void cli_catch_sigint(int rank0)
+{
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = rank0 ? on_sigint : SIG_IGN;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;   /* a second SIGINT kills */
+  sigaction(SIGINT, &sa, NULL);
+}
+
 int cli_csv_line(FILE *f, char *line, size_t size, const char *cmd, const char *path, long *lineno)
 {
   size_t n;

@@ -3,6 +3,7 @@
 #ifndef MBD_RUN_CLI_H
 #define MBD_RUN_CLI_H
 
+#include <signal.h>
 #include <stdio.h>
 
 #include "libmbd/mbd.h"
@@ -51,6 +52,12 @@ typedef struct cli_file {
 int cli_file_open(cli_file *cf, const char *path);
 int cli_file_commit(cli_file *cf);
 void cli_file_abort(cli_file *cf);
+
+/* SIGINT for the long runs (sweep, basin): cli_interrupted is set by the
+ * handler, which cli_catch_sigint installs on rank 0 (on other MPI ranks
+ * SIGINT is ignored: rank 0 tells them); a second SIGINT kills. */
+extern volatile sig_atomic_t cli_interrupted;
+void cli_catch_sigint(int rank0);
 
 /* CSV reading for --resume: the next line of f without its newline (1), or
  * 0 at the end of the file, or -1 (with a message naming cmd, path and the

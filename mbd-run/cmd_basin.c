@@ -70,14 +70,6 @@ int cmd_basin_mpi(void)
 #endif
 }
 
-static volatile sig_atomic_t interrupted;
-
-static void on_sigint(int sig)
-{
-  (void)sig;
-  interrupted = 1;
-}
-
 typedef struct axis {
   const char *text;
   char name[128];
@@ -511,12 +503,7 @@ int cmd_basin(int argc, char **argv)
     rc = 2;
     goto done;
   }
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = rank == 0 ? on_sigint : SIG_IGN;   /* SIGINT is rank 0's */
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESETHAND;   /* a second SIGINT kills */
-  sigaction(SIGINT, &sa, NULL);
+  cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
 
   if (!(m = cli_load(&o))) goto done;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
@@ -597,12 +584,12 @@ int cmd_basin(int argc, char **argv)
   else
     printf("cells: %s, dt = %g\n", mbd_integ_name(co.sim.method), co.sim.dt);
   fflush(stdout);   /* the cells start now (a script may wait for this line) */
-  if (mbdmpi_basin(m, &co, mbd_gait_data(g)->p, v, &s, cells, show, &b, &interrupted, &ndone,
+  if (mbdmpi_basin(m, &co, mbd_gait_data(g)->p, v, &s, cells, show, &b, &cli_interrupted, &ndone,
                 &err) != MBD_OK) {
     cli_error("%s", err.msg);
     goto done;
   }
-  if (b.tty && interrupted) fputc('\n', stderr);
+  if (b.tty && cli_interrupted) fputc('\n', stderr);
   if (rank != 0) {   /* rank 0 writes */
     rc = 0;
     goto done;
@@ -626,7 +613,7 @@ int cmd_basin(int argc, char **argv)
     printf("  %-12s %ld\n", mbd_basin_class_name(c), count[c]);
   if (count[0]) printf("  %-12s %ld\n", mbd_basin_class_name(MBD_BASIN_NOT_COMPUTED), count[0]);
   printf("written to %s%s%s\n", out, plot_path ? " and " : "", plot_path ? plot_path : "");
-  if (interrupted) {
+  if (cli_interrupted) {
     fprintf(stderr, "mbd-run: basin: interrupted: %ld of %ld cells computed; rerun with --resume to finish\n",
             ndone, (long)s.nx * s.ny);
     rc = 130;

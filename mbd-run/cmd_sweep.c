@@ -166,14 +166,6 @@ static void write_csv(FILE *f, const mbd_model *m, const char *pname, int nv, co
 
 /* ---- SIGINT and --resume (natural continuation) ---- */
 
-static volatile sig_atomic_t interrupted;
-
-static void on_sigint(int sig)
-{
-  (void)sig;
-  interrupted = 1;
-}
-
 static double grid_value(const cli_opts *o, int i)
 {
   return o->points == 1 ? o->from : o->from + (o->to - o->from) * i / (o->points - 1);
@@ -360,12 +352,7 @@ int cmd_sweep(int argc, char **argv)
     rc = 2;
     goto done;
   }
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = rank == 0 ? on_sigint : SIG_IGN;   /* SIGINT is rank 0's */
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESETHAND;   /* a second SIGINT kills */
-  sigaction(SIGINT, &sa, NULL);
+  cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
   if (!(m = cli_load(&o))) goto done;
   ip = mbd_model_find_p(m, o.param);
   if (ip < 0) {
@@ -417,12 +404,12 @@ int cmd_sweep(int argc, char **argv)
     }
     if (pr.tty) fputc('\n', stderr);
   } else {
-    mbd_sweep_opts so = {.threads = threads, .start = kept, .cancel = &interrupted, .block = block};
+    mbd_sweep_opts so = {.threads = threads, .start = kept, .cancel = &cli_interrupted, .block = block};
     if (size > 1) {   /* the points of each block over the ranks; the cancel travels with them */
       so.rank = rank;
       so.nranks = size;
       so.share = mbdmpi_sweep_share;
-      so.share_ctx = (void *)&interrupted;
+      so.share_ctx = (void *)&cli_interrupted;
       so.cancel = NULL;
     }
     if (mbd_gait_sweep_run(g, &so, ip, o.from, o.to, o.points, v, pts, bifs, MAX_BIFS, &nb, show, &pr, &ndone,
@@ -431,7 +418,7 @@ int cmd_sweep(int argc, char **argv)
       goto done;
     }
     npts = ndone;
-    if (pr.tty && interrupted) fputc('\n', stderr);
+    if (pr.tty && cli_interrupted) fputc('\n', stderr);
   }
   if (rank > 0) {   /* rank 0 writes */
     rc = 0;
