@@ -111,8 +111,11 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
         cli_error("%s: at most %d --set options", cmd, CLI_MAX_SET);
         return -1;
       }
-      if (!strchr(val, '=')) {
-        cli_error("%s: --set %s: expected name=value", cmd, val);
+      /* name=value with a name and a value: "=1" or "gamma=" is bad usage
+       * (an unknown name is found when the model is read: cli_load) */
+      const char *veq = strchr(val, '=');
+      if (!veq || veq == val || veq[1] == '\0' || strspn(veq + 1, " \t") == strlen(veq + 1)) {
+        cli_error("%s: --set %s: expected name=value (a parameter name and a value)", cmd, val);
         return -1;
       }
       o->set[o->n_set++] = val;
@@ -129,8 +132,11 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
     } else if (strcmp(name, "dt") == 0) {
       o->have_dt = 1;
       if (parse_double(val, &o->gait.sim.dt, "--dt")) return -1;
-      if (!(o->gait.sim.dt > 0.0) || o->gait.sim.dt > 1.0) {
-        cli_error("%s: --dt %s: expected 0 < dt <= 1", cmd, val);
+      /* a step that can finish: RK4 at 1e-6 s takes seconds per step of a
+       * walker (and a 10 s timeout 1e7 steps); below that it never ends in
+       * practice, and dopri refuses a first step below its hmin */
+      if (!(o->gait.sim.dt >= CLI_DT_MIN) || o->gait.sim.dt > 1.0) {
+        cli_error("%s: --dt %s: expected %g <= dt <= 1", cmd, val, CLI_DT_MIN);
         return -1;
       }
     } else if (strcmp(name, "tol") == 0) {
@@ -142,7 +148,9 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
       }
       o->gait.sim.rtol = o->gait.sim.atol = t;
     } else if (strcmp(name, "steps") == 0) {
-      if (parse_int(val, &o->steps, 0, 1000000, "--steps")) return -1;
+      /* at least one step: there is no "no limit" (the output would grow
+       * without bound) */
+      if (parse_int(val, &o->steps, 1, CLI_MAX_STEPS, "--steps")) return -1;
     } else if (strcmp(name, "tmax") == 0) {
       if (parse_double(val, &o->tmax, "--tmax")) return -1;
       if (!(o->tmax > 0.0)) {
@@ -211,12 +219,32 @@ const char *cli_model_path(const cli_opts *o)
   return buf;
 }
 
-mbd_model *cli_load(const cli_opts *o)
+int cli_format_ok(const cli_opts *o, const char *cmd, const char *formats)
+{
+  if (has_word(formats, o->format)) return 0;
+  cli_error("%s: --format %s: expected one of: %s", cmd, o->format, formats);
+  return -1;
+}
+
+mbd_model *cli_load_status(const cli_opts *o, int *status)
 {
   mbd_err err;
-  mbd_model *m = mbd_model_load(cli_model_path(o), (size_t)o->n_set, o->set, &err);
+  mbd_model *m = NULL;
+  /* the stages of mbd_model_load, to tell a bad --set (usage) from a bad
+   * model file */
+  mbd_spec *s = mbd_xml_load(cli_model_path(o), &err);
+  *status = 1;
+  if (s && mbd_spec_apply_sets(s, (size_t)o->n_set, o->set, &err) != MBD_OK) *status = 2;
+  else if (s) m = mbd_compile(s, &err);
+  mbd_spec_free(s);
   if (!m) cli_error("%s", err.msg);
   return m;
+}
+
+mbd_model *cli_load(const cli_opts *o)
+{
+  int status;
+  return cli_load_status(o, &status);
 }
 
 int cli_parse_vec(const char *text, int n, double *v, const char *what)

@@ -9,6 +9,8 @@
 #include "libmbd/mbd.h"
 
 #define CLI_MAX_SET 64
+#define CLI_MAX_STEPS 1000000   /* --steps: 1 ... CLI_MAX_STEPS */
+#define CLI_DT_MIN 1e-6         /* --dt: CLI_DT_MIN ... 1 */
 
 typedef struct cli_opts {
   const char *model;               /* path */
@@ -37,8 +39,15 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
 /* The model path given, or the bundled default model (MBD_DEFAULT_MODEL). */
 const char *cli_model_path(const cli_opts *o);
 
-/* Load and compile; prints the error and returns NULL on failure. */
+/* Load and compile; prints the error and returns NULL on failure.
+ * cli_load_status also says why: *status = 2 when a --set names no
+ * parameter of the model (bad usage), 1 for an error in the model. */
 mbd_model *cli_load(const cli_opts *o);
+mbd_model *cli_load_status(const cli_opts *o, int *status);
+
+/* --format is one of the space-separated words of formats (else a message:
+ * bad usage). */
+int cli_format_ok(const cli_opts *o, const char *cmd, const char *formats);
 
 /* Parse "a,b,c" into exactly n finite numbers. */
 int cli_parse_vec(const char *text, int n, double *v, const char *what);

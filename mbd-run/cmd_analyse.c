@@ -38,6 +38,7 @@ static int observe(void *ctx, const mbd_model *mm, const mbd_data *dd, const mbd
 int cmd_analyse(int argc, char **argv)
 {
   cli_opts o;
+  int load_rc;
   mbd_model *m;
   mbd_gait *g = NULL;
   mbd_err err;
@@ -47,7 +48,7 @@ int cmd_analyse(int argc, char **argv)
   char nb[160];
   if (cli_parse(argc, argv, "analyse", "set method dt tol guess steps out jacobian map-steps", &o))
     return 2;
-  if (!(m = cli_load(&o))) return 1;
+  if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   printf("== model %s (%s)\n", m->name, m->file);
   printf("   %d coordinates, %d parameters, %d unilateral constraints; equations generated in %.1f ms\n",
          m->nq, m->np, m->nc, 1e3 * m->gen_seconds);

@@ -236,6 +236,7 @@ static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double 
 int cmd_animate(int argc, char **argv)
 {
   cli_opts o;
+  int load_rc;
   plot_cli pc;
   mbd_model *m = NULL;
   plot_trace tr = {0};
@@ -253,7 +254,7 @@ int cmd_animate(int argc, char **argv)
     return 2;
   if (o.steps < 0) o.steps = 4;
   const char *out = o.out ? o.out : "walk.html";
-  if (!(m = cli_load(&o))) return 1;
+  if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   if (!(slide = calloc((size_t)m->nq + 1, sizeof *slide))) goto done;
   plot_joint_types(cli_model_path(&o), m, slide, slope_name, sizeof slope_name);
   /* the view is rotated by the slope: --slope-param NAME, else the
@@ -288,7 +289,7 @@ int cmd_animate(int argc, char **argv)
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
   printf("%s: %s at t = %.6f s after %d steps; %d frames written to %s\n", m->name, outcome, res.t,
          res.steps, (int)floor((tr.rows[(size_t)(tr.n - 1) * tr.ncol] - tr.rows[0]) * FPS + 1e-9) + 1, out);
-  rc = 0;
+  rc = res.outcome == MBD_OUT_COMPLETED ? 0 : 3;   /* a fall is written and exits 3, as simulate */
 done:
   if (open) cli_file_abort(&cf);
   free(slide);

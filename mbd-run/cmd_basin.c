@@ -505,7 +505,7 @@ int cmd_basin(int argc, char **argv)
   }
   cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
 
-  if (!(m = cli_load(&o))) goto done;
+  if (!(m = cli_load_status(&o, &rc))) goto done;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
     cli_error("%s", err.msg);
     goto done;

@@ -109,6 +109,7 @@ static void report_json(const mbd_model *m, const double *v, const mbd_fp_result
 static int run(int argc, char **argv, int fixed)
 {
   cli_opts o;
+  int load_rc;
   mbd_model *m;
   mbd_gait *g = NULL;
   mbd_err err;
@@ -144,14 +145,15 @@ static int run(int argc, char **argv, int fixed)
   if (cli_parse(argc, argv, cmd,
                 fixed ? "set method dt tol format guess jacobian map-steps max-iter"
                       : "set method dt tol format at jacobian map-steps",
-                &o))
+                &o) ||
+      cli_format_ok(&o, cmd, "text json"))
     return 2;
   if (!fixed && !o.have_vec) {
     cli_error("stability: --at a,b,c is required");
     return 2;
   }
   json = strcmp(o.format, "json") == 0;
-  if (!(m = cli_load(&o))) return 1;
+  if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
     cli_error("%s", err.msg);
     goto done;

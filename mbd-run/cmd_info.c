@@ -14,12 +14,13 @@ static const char *kind_name(const mbd_contact *c)
 int cmd_info(int argc, char **argv)
 {
   cli_opts o;
+  int load_rc;
   mbd_model *m;
   mbd_data *d;
   mbd_err err;
   char nb[160];
   if (cli_parse(argc, argv, "info", "set", &o)) return 2;
-  if (!(m = cli_load(&o))) return 1;
+  if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   if (!(d = mbd_data_alloc(m, &err))) {
     cli_error("%s", err.msg);
     mbd_model_free(m);

@@ -369,6 +369,7 @@ static int ensure_dir(const char *dir)
 int cmd_plot(int argc, char **argv)
 {
   cli_opts o;
+  int load_rc;
   plot_cli pc;
   plot_format fmt = PLOT_SVG;
   mbd_model *m = NULL;
@@ -391,7 +392,7 @@ int cmd_plot(int argc, char **argv)
     return 2;
   if (o.steps < 0) o.steps = 4;
   const char *dir = o.out ? o.out : ".";
-  if (!(m = cli_load(&o))) return 1;
+  if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   if (!(slide = calloc((size_t)m->nq + 1, sizeof *slide))) goto done;
   plot_joint_types(cli_model_path(&o), m, slide, NULL, 0);
   if (plot_trace_run(&o, &pc, m, &tr, &res, "plot: simulating")) goto done;
@@ -420,7 +421,9 @@ int cmd_plot(int argc, char **argv)
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
   printf("%s: %s at t = %.6f s after %d steps (%d samples)\n", m->name, outcome,
           res.t, res.steps, tr.n);
-  rc = 0;
+  /* the panels are drawn whatever the outcome; a run that ends before the
+   * steps asked for exits 3, as simulate */
+  rc = res.outcome == MBD_OUT_COMPLETED ? 0 : 3;
 done:
   free(rows);
   free(slide);

@@ -84,6 +84,7 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
 int cmd_simulate(int argc, char **argv)
 {
   cli_opts o;
+  int load_rc;
   mbd_model *m;
   mbd_data *d = NULL;
   mbd_sim *sim = NULL;
@@ -98,7 +99,7 @@ int cmd_simulate(int argc, char **argv)
     return 2;
   }
   if (o.steps < 0) o.steps = 10;
-  if (!(m = cli_load(&o))) return 1;
+  if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   o.gait.sim.energy = 1;
   if (!(d = mbd_data_alloc(m, &err)) || !(sim = mbd_sim_alloc(m, &o.gait.sim, &err)) ||
       !(r.scratch = mbd_data_alloc(m, &err))) {

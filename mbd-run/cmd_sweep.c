@@ -353,7 +353,7 @@ int cmd_sweep(int argc, char **argv)
     goto done;
   }
   cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
-  if (!(m = cli_load(&o))) goto done;
+  if (!(m = cli_load_status(&o, &rc))) goto done;
   ip = mbd_model_find_p(m, o.param);
   if (ip < 0) {
     cli_error("sweep: %s has no (free) parameter named '%s'", m->file, o.param);
@@ -518,6 +518,15 @@ int cmd_sweep(int argc, char **argv)
       printf("bifurcation: %s at %s = %.10g\n", mbd_bif_name(bifs[k].kind), o.param, bifs[k].param);
   }
   rc = 0;
+  {
+    /* a sweep in which no point has a fixed point found nothing: exit 1 */
+    int found = 0;
+    for (int k = 0; k < npts; k++) found += pts[k].ok != 0;
+    if (npts > 0 && !found) {
+      cli_error("sweep: no fixed point was found at any of the %d points", npts);
+      rc = 1;
+    }
+  }
   if (cut) {
     fprintf(stderr, "mbd-run: sweep: interrupted: %d of %d points computed%s\n", npts, o.points,
             o.out ? "; rerun with --resume to finish" : "");

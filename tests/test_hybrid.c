@@ -478,12 +478,20 @@ static void test_timeout(void)
          ok ? mbd_outcome_name(res.outcome) : "-");
   tap_ok(ok && res.t > 1.37 && res.t <= 1.37 + o.dt + 1e-12,
          "timeout: at the first step after step_time_max (t %.6f)", ok ? res.t : NAN);
-  /* t_end before the timeout: completed */
+  /* t_end before the timeout and before the 5 steps asked for: the run is
+   * cut short (time-limit, not completed); without a step limit t_end is
+   * the end asked for (completed) */
   ok = ok && mbd_initial_state(m, d, &err) == MBD_OK;
   rc = ok ? mbd_sim_run(s, d, 5, 0.853, &res, &err) : -1;
+  tap_ok(ok && rc == MBD_OK && res.outcome == MBD_OUT_TIME_LIMIT && fabs(res.t - 0.853) < 1e-12 &&
+             strcmp(mbd_outcome_name(res.outcome), "time-limit") == 0,
+         "timeout: t_end = 0.853 s before 5 steps ends the run as time-limit at t_end (%s, t %.15f)",
+         ok ? mbd_outcome_name(res.outcome) : "-", ok ? res.t : NAN);
+  ok = ok && mbd_initial_state(m, d, &err) == MBD_OK;
+  rc = ok ? mbd_sim_run(s, d, 0, 0.853, &res, &err) : -1;
   tap_ok(ok && rc == MBD_OK && res.outcome == MBD_OUT_COMPLETED && fabs(res.t - 0.853) < 1e-12,
-         "timeout: t_end = 0.853 s before it ends the run as completed at t_end (t %.15f)",
-         ok ? res.t : NAN);
+         "timeout: without a step limit t_end = 0.853 s completes the run (%s, t %.15f)",
+         ok ? mbd_outcome_name(res.outcome) : "-", ok ? res.t : NAN);
   mbd_sim_free(s);
   mbd_data_free(d);
   mbd_model_free(m);

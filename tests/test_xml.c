@@ -266,6 +266,7 @@ static const bad_case bad_cases[] = {
   {"bad-two-sections.xml", MBD_ESCHEMA, 6, "element section", "second section"},
   {"bad-primes.xml", MBD_ESCHEMA, 5, "element section", "q''"},
   {"bad-liftoff.xml", MBD_ESCHEMA, 6, "element contact", "\"stick\""},
+  {"bad-liftoff-hold.xml", MBD_ESCHEMA, 6, "element contact", "liftoff=\"hold\" (a latch) is for a <stop>"},
   {"bad-shape.xml", MBD_ESCHEMA, 6, "element contact", "\"box\""},
   {"bad-empty-attr.xml", MBD_ESCHEMA, 5, "element guard", "when is empty"},
   {"bad-text.xml", MBD_ESCHEMA, 5, "element fail", "text"},

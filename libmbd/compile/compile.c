@@ -1256,36 +1256,34 @@ void mbd_model_free(mbd_model *m)
   mbd_free(m);
 }
 
-mbd_model *mbd_model_load(const char *path, size_t n_set, const char *const *set, mbd_err *err)
+int mbd_spec_apply_sets(mbd_spec *s, size_t n_set, const char *const *set, mbd_err *err)
 {
-  mbd_spec *s = mbd_xml_load(path, err);
-  mbd_model *m;
-  if (!s) return NULL;
   for (size_t i = 0; i < n_set; i++) {
     const char *eq = strchr(set[i], '=');
     char name[256];
     size_t len;
-    if (!eq || eq == set[i] || !eq[1]) {
-      mbd_err_set(err, MBD_EINVAL, "--set %s: expected name=value", set[i]);
-      mbd_spec_free(s);
-      return NULL;
-    }
+    if (!eq || eq == set[i] || !eq[1])
+      return mbd_err_set(err, MBD_EINVAL, "--set %s: expected name=value", set[i]);
     len = (size_t)(eq - set[i]);
     if (len >= sizeof name) len = sizeof name - 1;
     memcpy(name, set[i], len);
     name[len] = '\0';
-    if (mbd_spec_set_param(s, name, eq + 1, err) != MBD_OK) {
-      mbd_err_prefix(err, "--set %s: ", set[i]);
-      mbd_spec_free(s);
-      return NULL;
-    }
+    if (mbd_spec_set_param(s, name, eq + 1, err) != MBD_OK) return mbd_err_prefix(err, "--set %s: ", set[i]);
     /* an error in the new value is reported at the param's line, saying
      * that the value came from the command line, not from the file */
     for (size_t k = 0; k < s->n_params; k++)
       if (s->params[k].name && strcmp(s->params[k].name, name) == 0)
         s->params[k].loc.element = "param (value from --set)";
   }
-  m = mbd_compile(s, err);
+  return MBD_OK;
+}
+
+mbd_model *mbd_model_load(const char *path, size_t n_set, const char *const *set, mbd_err *err)
+{
+  mbd_spec *s = mbd_xml_load(path, err);
+  mbd_model *m = NULL;
+  if (!s) return NULL;
+  if (mbd_spec_apply_sets(s, n_set, set, err) == MBD_OK) m = mbd_compile(s, err);
   mbd_spec_free(s);
   return m;
 }

@@ -36,6 +36,7 @@ const char *mbd_outcome_name(mbd_outcome o)
   case MBD_OUT_STOPPED: return "stopped";
   case MBD_OUT_TIMEOUT: return "timeout";
   case MBD_OUT_ERROR: return "error";
+  case MBD_OUT_TIME_LIMIT: return "time-limit";
   }
   return "unknown";
 }
@@ -521,7 +522,11 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
 
   for (;;) {
     double t0 = d->t, t1;
-    if (d->t >= t_end) goto completed;
+    if (d->t >= t_end) {
+      if (steps <= 0) goto completed;
+      res->outcome = MBD_OUT_TIME_LIMIT;   /* cut short before the steps asked for */
+      break;
+    }
     if (d->t - s->t_last_impact > s->o.step_time_max) {
       res->outcome = MBD_OUT_TIMEOUT;
       break;

@@ -36,12 +36,14 @@
 
 typedef enum {
   MBD_OUT_RUNNING = 0,     /* not finished (internal) */
-  MBD_OUT_COMPLETED,       /* the requested number of steps or time */
+  MBD_OUT_COMPLETED,       /* the requested number of steps (without a
+                              step limit: the time t_end) */
   MBD_OUT_FAIL,            /* a fail condition of the model (see fail) */
   MBD_OUT_LOST_CONTACT,    /* a liftoff="fail" contact turned tensile */
   MBD_OUT_STOPPED,         /* an impact left no motion / hind foot stays */
   MBD_OUT_TIMEOUT,         /* no impact within the time limit */
-  MBD_OUT_ERROR            /* numerical failure (see the error) */
+  MBD_OUT_ERROR,           /* numerical failure (see the error) */
+  MBD_OUT_TIME_LIMIT       /* t_end came before the requested steps */
 } mbd_outcome;
 
 const char *mbd_outcome_name(mbd_outcome o);   /* "completed", "lost-contact", ... */
@@ -93,7 +95,10 @@ typedef struct mbd_sim_result {
 } mbd_sim_result;
 
 /* Simulate from the state in d until `steps` foot impacts have happened
- * (steps <= 0: no limit), a terminal outcome, or time t_end.  d holds the
+ * (steps <= 0: no limit), a terminal outcome, or time t_end.  Reaching
+ * t_end is MBD_OUT_TIME_LIMIT when steps > 0 were asked for (the run was cut
+ * short), MBD_OUT_COMPLETED when there is no step limit.  An observer that
+ * stops the run ends it as MBD_OUT_COMPLETED.  d holds the
  * state at the end (just after the last impact when steps are reached).
  * Returns MBD_OK (look at res->outcome) or a negative error code with err
  * filled (res->outcome = MBD_OUT_ERROR). */

@@ -613,6 +613,11 @@ static int walk_contact(loader *ld, const xmlNode *n, int k, int body)
   if ((rc = get_liftoff(ld, n, &c->liftoff)) != 0) return rc;
   if (k == E_CONTACT) {
     c->kind = MBD_CONTACT_CIRCLE;
+    /* a latch holds a joint stop; a rolling foot that could pull on the
+     * ground has no meaning in the hybrid simulation (it never lifts) */
+    if (c->liftoff == MBD_LIFTOFF_HOLD)
+      return fail(ld, n, MBD_ESCHEMA, "liftoff=\"hold\" (a latch) is for a <stop>; a circle contact "
+                                      "takes liftoff=\"release\" or \"fail\"");
     if ((rc = get(ld, n, "shape", NULL, &shape)) != 0) return rc;
     if (strcmp(shape, "circle") != 0)
       rc = fail(ld, n, MBD_ESCHEMA, "attribute shape must be circle, not \"%s\"", shape);

@@ -37,6 +37,7 @@ EXTRA_DIST += \
 	tests/xml/bad-entity-undeclared.xml \
 	tests/xml/bad-hinge-axis.xml \
 	tests/xml/bad-initial-child.xml \
+	tests/xml/bad-liftoff-hold.xml \
 	tests/xml/bad-joint-type.xml \
 	tests/xml/bad-laughs.xml \
 	tests/xml/bad-liftoff.xml \
