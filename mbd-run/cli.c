@@ -385,6 +385,8 @@ int cli_csv_split(char *line, char **fld, int max)
   return nf;
 }
 
+const char *cli_impulse_unit(const mbd_contact *c) { return c->angular ? "N m s" : "N s"; }
+
 void json_str(FILE *f, const char *s)
 {
   fputc('"', f);

@@ -76,6 +76,10 @@ int cli_csv_line(FILE *f, char *line, size_t size, const char *cmd, const char *
  * when there are more than max). */
 int cli_csv_split(char *line, char **fld, int max);
 
+/* Unit of a contact's impulse: "N s", or "N m s" for a stop on a hinge (an
+ * angle, mbd_contact.angular). */
+const char *cli_impulse_unit(const mbd_contact *c);
+
 /* JSON helpers */
 void json_str(FILE *f, const char *s);
 void json_num(FILE *f, double x);

@@ -41,9 +41,15 @@ int cmd_info(int argc, char **argv)
   printf("\n\nunilateral constraints (%d):\n", m->nc);
   for (int i = 0; i < m->nc; i++) {
     const mbd_contact *c = &m->contacts[i];
-    printf("  %-10s %-15s on %-8s %d equation%s, lift-off %s%s\n", c->name, kind_name(c),
-           m->bodies[c->body].name, c->ncomp, c->ncomp > 1 ? "s (gap, rolling)" : " (gap)",
-           c->liftoff == MBD_LIFTOFF_FAIL ? "fails the run" : "releases",
+    char how[160];
+    /* a latch (liftoff="hold") holds both ways once struck: it is not
+     * released by a tensile force */
+    if (c->liftoff == MBD_LIFTOFF_HOLD && c->release_with >= 0)
+      snprintf(how, sizeof how, "latch, opens when %s lifts off", m->contacts[c->release_with].name);
+    else if (c->liftoff == MBD_LIFTOFF_HOLD) snprintf(how, sizeof how, "latch, never opens");
+    else snprintf(how, sizeof how, "lift-off %s", c->liftoff == MBD_LIFTOFF_FAIL ? "fails the run" : "releases");
+    printf("  %-10s %-15s on %-8s %d equation%s, %s%s\n", c->name, kind_name(c),
+           m->bodies[c->body].name, c->ncomp, c->ncomp > 1 ? "s (gap, rolling)" : " (gap)", how,
            c->guard >= 0 ? ", guarded" : "");
   }
   if (m->n_fails) {
@@ -89,7 +95,11 @@ int cmd_info(int argc, char **argv)
            indep ? "independent" : "dependent");
   }
   printf("  active:");
-  for (int i = 0; i < m->nc; i++) if (d->active[i]) printf(" %s (foothold %.4f)", m->contacts[i].name, d->anchor[i]);
+  /* a rolling contact has a foothold (its anchor on the ground); a stop has none */
+  for (int i = 0; i < m->nc; i++)
+    if (d->active[i] && m->contacts[i].kind == MBD_CONTACT_CIRCLE)
+      printf(" %s (foothold %.4f)", m->contacts[i].name, d->anchor[i]);
+    else if (d->active[i]) printf(" %s", m->contacts[i].name);
   printf("\n");
   mbd_aux(m, d);
   printf("  energy: kinetic %.6f J, potential %.6f J\n", d->aux[m->aux.kinetic], d->aux[m->aux.potential]);

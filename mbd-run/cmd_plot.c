@@ -268,7 +268,14 @@ static void panel(plot_doc *doc, const panels *P, int which, double x, double y,
                                     "Contact forces", "Clearance (normal gaps)", "Energy"};
   static const char *ylabels[P_N] = {"angle [rad]", "angular velocity [rad/s]", "position [m]",
                                      "force [N]", "gap [m]", "energy [J]"};
-  plot_axes_init(&a, doc, x, y, w, h, titles[which], "t [s]", ylabels[which]);
+  /* a stop on a hinge: its gap is an angle and its force a torque */
+  const char *ylabel = ylabels[which];
+  int n_stop = 0;
+  for (int c = 0; c < m->nc; c++) n_stop += m->contacts[c].angular;
+  if (which == P_FORCES && n_stop)
+    ylabel = n_stop == m->nc ? "torque [N m]" : "force [N], stop torque [N m]";
+  if (which == P_GAPS && n_stop) ylabel = n_stop == m->nc ? "gap [rad]" : "gap [m], stop gap [rad]";
+  plot_axes_init(&a, doc, x, y, w, h, titles[which], "t [s]", ylabel);
   /* ranges */
   for (int i = 0; i < m->nq; i++) {
     if (which == P_ANGLES && !P->slide[i]) plot_axes_extend(&a, T, nc, R + tr->col_q + i, nc, n);
@@ -307,7 +314,8 @@ static void panel(plot_doc *doc, const panels *P, int which, double x, double y,
     plot_hline(&a, 0, z, NULL);
     for (int c = 0; c < m->nc; c++) {
       const mbd_contact *ct = &m->contacts[c];
-      snprintf(lab, sizeof lab, "%s normal", ct->name);
+      if (ct->angular) snprintf(lab, sizeof lab, "%s torque [N m]", ct->name);
+      else snprintf(lab, sizeof lab, "%s normal", ct->name);
       plot_line(&a, T, nc, R + tr->col_f + ct->comp0, nc, n, plot_style_color(c), lab);
       if (ct->ncomp > 1) {
         snprintf(lab, sizeof lab, "%s tangential", ct->name);
@@ -318,8 +326,11 @@ static void panel(plot_doc *doc, const panels *P, int which, double x, double y,
     plot_style z = plot_style_color(7);
     z.width = 0.6;
     plot_hline(&a, 0, z, NULL);
-    for (int c = 0; c < m->nc; c++)
-      plot_line(&a, T, nc, R + tr->col_gap + c, nc, n, plot_style_color(c), m->contacts[c].name);
+    for (int c = 0; c < m->nc; c++) {
+      /* the axis says m; a stop's gap (an angle) is marked in its legend */
+      snprintf(lab, sizeof lab, "%s%s", m->contacts[c].name, m->contacts[c].angular ? " [rad]" : "");
+      plot_line(&a, T, nc, R + tr->col_gap + c, nc, n, plot_style_color(c), lab);
+    }
   } else if (which == P_ENERGY) {
     double *tot = malloc((size_t)(n > 0 ? n : 1) * sizeof *tot);
     plot_line(&a, T, nc, R + tr->col_ke, nc, n, plot_style_color(0), "kinetic");

@@ -14,9 +14,11 @@ typedef struct rec {
   FILE *csv;
   int json;
   int text;
-  mbd_event *steps;       /* foot impacts */
-  int n_steps, cap;
-  int oom;                /* the step log could not grow: the run was stopped */
+  mbd_event *ev;          /* every impact (steps and others, e.g. a knee) */
+  int n_ev, cap;
+  int n_steps;
+  double drift_since;     /* energy drift of the modes ended by lift-offs since the last impact */
+  int oom;                /* the event log could not grow: the run was stopped */
   cli_progress progress;  /* on stderr when it is a terminal */
 } rec;
 
@@ -36,25 +38,28 @@ static void csv_header(const mbd_model *m, FILE *f)
 static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_event *ev)
 {
   rec *r = ctx;
-  if (ev && ev->kind == MBD_EV_IMPACT && ev->phase == 1 && ev->is_step) {
-    if (r->n_steps == r->cap) {
+  (void)m;
+  if (ev && ev->kind == MBD_EV_LIFTOFF && ev->phase == 1 && ev->drift > r->drift_since)
+    r->drift_since = ev->drift;
+  if (ev && ev->kind == MBD_EV_IMPACT && ev->phase == 1) {
+    /* every impact is logged, the steps and the others (a knee striking
+     * its stop); its energy drift covers every mode since the last impact,
+     * also those that lift-offs ended */
+    if (r->n_ev == r->cap) {
       int cap = r->cap ? 2 * r->cap : 64;
-      mbd_event *n = realloc(r->steps, (size_t)cap * sizeof *n);
+      mbd_event *n = realloc(r->ev, (size_t)cap * sizeof *n);
       if (!n) {
         r->oom = 1;
         return 1;
       }
-      r->steps = n;
+      r->ev = n;
       r->cap = cap;
     }
-    r->steps[r->n_steps++] = *ev;
-    cli_progress_update(&r->progress, r->n_steps);
-  }
-  if (ev && ev->phase == 1 && ev->kind == MBD_EV_IMPACT && !ev->is_step) {
-    /* non-step impacts (e.g. a knee) are logged in the text output */
-    if (r->text)
-      printf("  t = %.6f s  impact of %s  impulse %.6g N s\n", ev->t, m->contacts[ev->contact].name,
-             ev->impulse);
+    mbd_event *e = &r->ev[r->n_ev++];
+    *e = *ev;
+    if (r->drift_since > e->drift) e->drift = r->drift_since;
+    r->drift_since = 0.0;
+    if (ev->is_step) cli_progress_update(&r->progress, ++r->n_steps);
   }
   if (!r->csv) return 0;
   /* one row per sample; at an impact a row before and one after */
@@ -126,7 +131,7 @@ int cmd_simulate(int argc, char **argv)
   cli_progress_init(&r.progress, "simulating", o.steps > 0 ? o.steps : 1);
   int src = mbd_sim_run(sim, d, o.steps, tend, &res, &err);
   cli_progress_done(&r.progress);
-  if (src == MBD_OK && r.oom) src = mbd_err_set(&err, MBD_ENOMEM, "out of memory logging the steps");
+  if (src == MBD_OK && r.oom) src = mbd_err_set(&err, MBD_ENOMEM, "out of memory logging the impacts");
   const char *outcome = mbd_outcome_name(res.outcome);
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
   /* the trajectory is kept whenever the simulation itself worked (a fall is
@@ -147,9 +152,10 @@ int cmd_simulate(int argc, char **argv)
     printf(", \"t_end\": ");
     json_num(stdout, res.t);
     printf(", \"steps\": [");
-    for (int i = 0; i < r.n_steps; i++) {
-      const mbd_event *e = &r.steps[i];
-      printf("%s{\"t\": ", i ? ", " : "");
+    for (int i = 0, k = 0; i < r.n_ev; i++) {
+      const mbd_event *e = &r.ev[i];
+      if (!e->is_step) continue;
+      printf("%s{\"t\": ", k++ ? ", " : "");
       json_num(stdout, e->t);
       printf(", \"event\": ");
       json_str(stdout, m->contacts[e->contact].name);
@@ -165,17 +171,40 @@ int cmd_simulate(int argc, char **argv)
       json_num(stdout, e->drift);
       printf("}");
     }
+    /* the other impacts (a knee striking its stop), in time order */
+    printf("], \"impacts\": [");
+    for (int i = 0, k = 0; i < r.n_ev; i++) {
+      const mbd_event *e = &r.ev[i];
+      const mbd_contact *c = &m->contacts[e->contact];
+      if (e->is_step) continue;
+      printf("%s{\"t\": ", k++ ? ", " : "");
+      json_num(stdout, e->t);
+      printf(", \"event\": ");
+      json_str(stdout, c->name);
+      printf(", \"contact\": \"%s\", \"impulse\": ", c->kind == MBD_CONTACT_STOP ? "stop" : "circle");
+      json_num(stdout, e->impulse);
+      printf(", \"impulse_unit\": \"%s\", \"energy_loss\": ", cli_impulse_unit(c));
+      json_num(stdout, e->energy_loss);
+      printf(", \"energy_drift\": ");
+      json_num(stdout, e->drift);
+      printf("}");
+    }
     printf("], \"energy_drift_max\": ");
     json_num(stdout, res.drift_max);
     printf("}\n");
   } else {
     printf("%4s %12s %8s %12s %12s %12s %12s %10s\n", "step", "t [s]", "foot", "impulse [Ns]",
            "length [m]", "period [s]", "E lost [J]", "drift [J]");
-    for (int i = 0; i < r.n_steps; i++) {
-      const mbd_event *e = &r.steps[i];
-      printf("%4d %12.6f %8s %12.6f %12.6f %12.6f %12.4e %10.2e\n", i + 1, e->t,
-             m->contacts[e->contact].name, e->impulse, e->step_length, e->period, e->energy_loss,
-             e->drift);
+    for (int i = 0, k = 0; i < r.n_ev; i++) {
+      const mbd_event *e = &r.ev[i];
+      const mbd_contact *c = &m->contacts[e->contact];
+      if (e->is_step)
+        printf("%4d %12.6f %8s %12.6f %12.6f %12.6f %12.4e %10.2e\n", ++k, e->t, c->name, e->impulse,
+               e->step_length, e->period, e->energy_loss, e->drift);
+      else   /* another impact: no step length or period; a stop's impulse in N m s */
+        printf("%4s %12.6f %8s %12.6f %12s %12s %12.4e %10.2e  %s, impulse [%s]\n", "-", e->t, c->name,
+               e->impulse, "-", "-", e->energy_loss, e->drift,
+               c->kind == MBD_CONTACT_STOP ? "stop" : "no step", cli_impulse_unit(c));
     }
     if (src != MBD_OK) printf("outcome: error: %s\n", err.msg);
     else printf("outcome: %s at t = %.6f s after %d steps; max energy drift %.3e J\n", outcome,
@@ -189,7 +218,7 @@ int cmd_simulate(int argc, char **argv)
   rc = (res.outcome == MBD_OUT_COMPLETED) ? 0 : 3;
 done:
   if (r.csv) cli_file_abort(&cf);
-  free(r.steps);
+  free(r.ev);
   mbd_data_free(r.scratch);
   mbd_sim_free(sim);
   mbd_data_free(d);

@@ -1,3 +1,4 @@
 # tests/cli.mk — mbd-run command-line contracts
 dist_check_SCRIPTS += tests/cli/fixedpoint.sh
 dist_check_SCRIPTS += tests/cli/exit_status.sh
+dist_check_SCRIPTS += tests/cli/units.sh

@@ -529,6 +529,11 @@ static int compile_contacts(compiler *c, mbd_node **gout)
         return rc;
       gc[ncomp++] = sc->min ? mbd_sym_sub(g, c->q[e->index], lim)
                             : mbd_sym_sub(g, lim, c->q[e->index]);
+      /* the gap is the joint's coordinate: an angle for a hinge */
+      for (size_t b = 0; b < s->n_bodies; b++)
+        for (size_t j = 0; j < s->bodies[b].n_joints; j++)
+          if (s->bodies[b].joints[j].name && strcmp(s->bodies[b].joints[j].name, sc->joint) == 0)
+            mc->angular = s->bodies[b].joints[j].type == MBD_JOINT_HINGE;
       mc->ncomp = 1;
       mc->is_foot = 0;
       c->dc[3 * i] = c->ox[sc->body];

@@ -38,6 +38,8 @@ typedef struct mbd_contact {
   mbd_liftoff liftoff;
   int guard;           /* index into the guard outputs, or -1 (no guard) */
   int release_with;    /* hold: released with this contact (-1: never) */
+  int angular;         /* a stop on a hinge: its gap is an angle (rad), its
+                          force a torque (N m), its impulse N m s; else m, N, N s */
 } mbd_contact;
 
 typedef struct mbd_body_info {

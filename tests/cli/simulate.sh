@@ -168,5 +168,36 @@ ok $([ $rc -eq 2 ]; echo $?) "--format csv is refused (status $rc: the CSV goes 
 rc=$?
 ok $([ $rc -ne 0 ]; echo $?) "an --out in a missing directory fails (status $rc)"
 
+# ---- every impact in the output (issue 20, item 5) --------------------------
+# kneed.xml: a knee strikes its stop between the heel strikes.  The text table
+# lists it after the header (not before), with its impulse in N m s; the JSON
+# has the steps in "steps" and the other impacts in "impacts"; each impact's
+# energy_drift covers the modes since the previous impact, so
+# energy_drift_max (the run ends at a step) equals the largest of them and is
+# never below one.
+KNEED="$MBD_SRCDIR/models/kneed.xml"
+"$RUN" simulate "$KNEED" --steps 3 >"$W/k.txt" 2>"$W/k.err"
+ok $? "kneed: simulate --steps 3 exits 0"
+awk '/^step /{h=NR} /knee[12] .*stop, impulse \[N m s\]/{ if (h && NR > h) k++; else bad++ }
+     END { exit !(k == 3 && !bad) }' "$W/k.txt"
+ok $? "kneed: the 3 knee strikes are rows of the table, after its header, impulses in N m s"
+awk '/^step /{h=1; next} h && /^ *[0-9-]/{ t = $2 + 0; if (t < last) bad = 1; last = t } END { exit bad }' "$W/k.txt"
+ok $? "kneed: the table's rows are in time order"
+"$RUN" simulate "$KNEED" --steps 3 --format json >"$W/k.json" 2>/dev/null
+ok $? "kneed: simulate --format json exits 0"
+# the drifts of "steps" and "impacts" and the maximum, by awk on the one-line JSON
+sed 's/"impacts": \[/\n&/' "$W/k.json" | tr '{' '\n' | awk '
+  /^"impacts"/ { in_imp = 1 }
+  /"event": / { match($0, /"energy_drift": [^,}]*/); d = substr($0, RSTART + 16, RLENGTH - 16) + 0;
+                n++; if (d > dmax) dmax = d
+                if (in_imp && /"event": "knee/ && /"contact": "stop"/ && /"impulse_unit": "N m s"/) knees++
+                if (!in_imp && /"event": "foot/) steps++ }
+  /"energy_drift_max"/ { match($0, /"energy_drift_max": [^,}]*/); mx = substr($0, RSTART + 20, RLENGTH - 20) + 0 }
+  END { printf "# impacts %d (knees %d, steps %d), largest energy_drift %.17g, energy_drift_max %.17g\n", n, knees, steps, dmax, mx;
+        exit !(knees == 3 && steps == 3 && n == 6 && mx >= dmax && mx == dmax) }'
+ok $? "kneed: JSON \"impacts\" holds the 3 knee strikes (N m s), \"steps\" the 3 steps; energy_drift_max is the largest energy_drift"
+"$RUN" simulate "$MODEL" --steps 2 --format json | grep -q '"impacts": \[\], "energy_drift_max"'
+ok $? "compass: no other impacts (\"impacts\": [])"
+
 echo "1..$n"
 [ $fails -eq 0 ]
