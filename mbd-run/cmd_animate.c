@@ -15,6 +15,20 @@
 #include "mbd-run/plot.h"
 
 #define FPS 60
+/* at most this many frames (10 minutes at 60 per second): a longer walk is
+ * played from fewer frames per simulated second (the player reads M.fps) */
+#define MAX_FRAMES 36000
+
+/* frames per simulated second and the number of frames for the recorded
+ * time span */
+static double frame_rate(const plot_trace *tr, int *nf)
+{
+  double span = tr->rows[(size_t)(tr->n - 1) * tr->ncol] - tr->rows[0], fps = FPS;
+  if (span * FPS + 1 > MAX_FRAMES) fps = (MAX_FRAMES - 1) / span;
+  *nf = (int)floor(span * fps + 1e-9) + 1;
+  if (*nf > MAX_FRAMES) *nf = MAX_FRAMES;
+  return fps;
+}
 
 static const char page_head[] =
     "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
@@ -172,7 +186,11 @@ static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double 
   fputs(page_body, f);
   fputs("<script>\nvar MODEL = {\"name\": ", f);
   json_name(f, m->name);
-  fprintf(f, ", \"fps\": %d, \"slope\": ", FPS);
+  int nf;
+  double fps = frame_rate(tr, &nf);
+  fputs(", \"fps\": ", f);
+  json_num(f, fps);
+  fputs(", \"slope\": ", f);
   json_num(f, slope);
   fputs(", \"slope_param\": ", f);
   if (slope_name) json_name(f, slope_name);
@@ -207,9 +225,9 @@ static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double 
   /* frames: [t, active bits, draw outputs...] at FPS per simulated second */
   fputs("var FRAMES = [\n", f);
   double t0 = tr->rows[0], t1 = tr->rows[(size_t)(tr->n - 1) * nc];
-  int nf = (int)floor((t1 - t0) * FPS + 1e-9) + 1, j = 0;
+  int j = 0;
   for (int k = 0; k < nf; k++) {
-    double t = t0 + (double)k / FPS;
+    double t = t0 + (double)k / fps;
     if (k == nf - 1 && t > t1) t = t1;
     while (j + 1 < tr->n && tr->rows[(size_t)(j + 1) * nc] <= t) j++;
     const double *a = tr->rows + (size_t)j * nc, *b = j + 1 < tr->n ? a + nc : a;
@@ -287,8 +305,12 @@ int cmd_animate(int argc, char **argv)
   if (cli_file_commit(&cf)) goto done;
   const char *outcome = mbd_outcome_name(res.outcome);
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
+  int nf;
+  double fps = frame_rate(&tr, &nf);
   printf("%s: %s at t = %.6f s after %d steps; %d frames written to %s\n", m->name, outcome, res.t,
-         res.steps, (int)floor((tr.rows[(size_t)(tr.n - 1) * tr.ncol] - tr.rows[0]) * FPS + 1e-9) + 1, out);
+         res.steps, nf, out);
+  plot_trace_note(&tr);
+  if (fps < FPS) printf("(at most %d frames: %.4g per simulated second instead of %d)\n", MAX_FRAMES, fps, FPS);
   rc = res.outcome == MBD_OUT_COMPLETED ? 0 : 3;   /* a fall is written and exits 3, as simulate */
 done:
   if (open) cli_file_abort(&cf);

@@ -75,40 +75,76 @@ int plot_joint_types(const char *path, const mbd_model *m, int *slide, char *slo
 
 /* ---- the recorder ---- */
 
+/* drop every other group of rows: those whose group is not a multiple of
+ * 2 stride */
+static void trace_thin(plot_trace *tr)
+{
+  int k = 0;
+  long st = 2 * tr->stride;
+  for (int i = 0; i < tr->n; i++) {
+    if (tr->gid[i] % st != 0) continue;
+    if (k != i) {
+      memcpy(tr->rows + (size_t)k * tr->ncol, tr->rows + (size_t)i * tr->ncol, (size_t)tr->ncol * sizeof(double));
+      tr->gid[k] = tr->gid[i];
+    }
+    k++;
+  }
+  tr->n = k;
+  tr->stride = st;
+}
+
+/* append the row tr->last (room for PLOT_TRACE_MAX_ROWS + 1 rows: the
+ * last sample always fits) */
+static int trace_append(plot_trace *tr, long g)
+{
+  if (tr->n == tr->cap) {
+    int cap = tr->cap ? 2 * tr->cap : 4096;
+    if (cap > PLOT_TRACE_MAX_ROWS + 1) cap = PLOT_TRACE_MAX_ROWS + 1;
+    double *n = realloc(tr->rows, (size_t)cap * (size_t)tr->ncol * sizeof *n);
+    if (!n) return -1;
+    tr->rows = n;
+    long *gi = realloc(tr->gid, (size_t)cap * sizeof *gi);
+    if (!gi) return -1;
+    tr->gid = gi;
+    tr->cap = cap;
+  }
+  memcpy(tr->rows + (size_t)tr->n * tr->ncol, tr->last, (size_t)tr->ncol * sizeof(double));
+  tr->gid[tr->n++] = g;
+  return 0;
+}
+
 static int record(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_event *ev)
 {
   plot_trace *tr = ctx;
   if (ev && ev->kind == MBD_EV_IMPACT && ev->phase == 1) {
-    if (tr->nev == tr->capev) {
-      int cap = tr->capev ? 2 * tr->capev : 32;
-      plot_event *n = realloc(tr->ev, (size_t)cap * sizeof *n);
-      if (!n) {
-        tr->oom = 1;
-        return 1;
-      }
-      tr->ev = n;
-      tr->capev = cap;
-    }
-    tr->ev[tr->nev].t = ev->t;
-    tr->ev[tr->nev].contact = ev->contact;
-    tr->ev[tr->nev].is_step = ev->is_step;
-    tr->nev++;
+    tr->nev_total++;
     if (ev->is_step) {
       tr->steps_done++;
       if (tr->progress) cli_progress_update(tr->progress, tr->steps_done);
     }
-  }
-  if (tr->n == tr->cap) {
-    int cap = tr->cap ? 2 * tr->cap : 4096;
-    double *n = realloc(tr->rows, (size_t)cap * (size_t)tr->ncol * sizeof *n);
-    if (!n) {
-      tr->oom = 1;
-      return 1;
+    if (tr->nev < PLOT_TRACE_MAX_EVENTS) {
+      if (tr->nev == tr->capev) {
+        int cap = tr->capev ? 2 * tr->capev : 32;
+        plot_event *n = realloc(tr->ev, (size_t)cap * sizeof *n);
+        if (!n) {
+          tr->oom = 1;
+          return 1;
+        }
+        tr->ev = n;
+        tr->capev = cap;
+      }
+      tr->ev[tr->nev].t = ev->t;
+      tr->ev[tr->nev].contact = ev->contact;
+      tr->ev[tr->nev].is_step = ev->is_step;
+      tr->nev++;
     }
-    tr->rows = n;
-    tr->cap = cap;
   }
-  double *r = tr->rows + (size_t)tr->n * (size_t)tr->ncol;
+  /* the samples at one time (before and after an event) are one group */
+  if (tr->n_in == 0 || d->t != tr->t_in) tr->group++;
+  tr->t_in = d->t;
+  tr->n_in++;
+  long g = tr->group - 1;
+  double *r = tr->last;
   mbd_data *s = tr->scratch;
   mbd_data_copy_state(m, s, d);
   mbd_positions(m, s);
@@ -127,13 +163,32 @@ static int record(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_ev
   r[tr->col_ke] = s->aux[m->aux.kinetic];
   r[tr->col_pe] = s->aux[m->aux.potential];
   mbd_tape_eval(m->tape_draw, s->in, r + tr->col_draw, tr->draw_work);
-  tr->n++;
+  tr->last_kept = 0;
+  if (g % tr->stride != 0) return 0;
+  if (tr->n >= PLOT_TRACE_MAX_ROWS) {
+    trace_thin(tr);
+    if (g % tr->stride != 0) return 0;
+  }
+  if (trace_append(tr, g)) {
+    tr->oom = 1;
+    return 1;
+  }
+  tr->last_kept = 1;
   return 0;
+}
+
+void plot_trace_note(const plot_trace *tr)
+{
+  if (tr->stride > 1)
+    printf("(memory bound: %d of the %ld samples kept, one time in %ld)\n", tr->n, tr->n_in, tr->stride);
+  if (tr->nev_total > tr->nev) printf("(memory bound: the first %d of %ld impacts marked)\n", tr->nev, tr->nev_total);
 }
 
 void plot_trace_free(plot_trace *tr)
 {
   free(tr->rows);
+  free(tr->gid);
+  free(tr->last);
   free(tr->ev);
   free(tr->draw_work);
   mbd_data_free(tr->scratch);
@@ -165,7 +220,9 @@ int plot_trace_run(const cli_opts *o, const plot_cli *pc, mbd_model *m, plot_tra
    * dynamics, position, auxiliary and initial tapes) */
   size_t ws = mbd_tape_work_size(m->tape_draw);
   tr->draw_work = calloc(ws ? ws : 1, sizeof(double));
-  if (!tr->draw_work) {
+  tr->last = calloc((size_t)tr->ncol, sizeof(double));
+  tr->stride = 1;
+  if (!tr->draw_work || !tr->last) {
     cli_error("out of memory");
     return 1;
   }
@@ -214,6 +271,8 @@ int plot_trace_run(const cli_opts *o, const plot_cli *pc, mbd_model *m, plot_tra
   int src = mbd_sim_run(sim, d, o->steps, o->tmax > 0 ? o->tmax : INFINITY, res, &err);
   cli_progress_done(&prog);
   tr->progress = NULL;
+  /* the end of the run is always drawn */
+  if (!tr->oom && tr->n_in > 0 && !tr->last_kept && trace_append(tr, tr->group - 1)) tr->oom = 1;
   if (src != MBD_OK) {
     cli_error("%s", err.msg);
     goto done;
@@ -430,8 +489,9 @@ int cmd_plot(int argc, char **argv)
   }
   const char *outcome = mbd_outcome_name(res.outcome);
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
-  printf("%s: %s at t = %.6f s after %d steps (%d samples)\n", m->name, outcome,
-          res.t, res.steps, tr.n);
+  printf("%s: %s at t = %.6f s after %d steps (%ld samples)\n", m->name, outcome,
+          res.t, res.steps, tr.n_in);
+  plot_trace_note(&tr);
   /* the panels are drawn whatever the outcome; a run that ends before the
    * steps asked for exits 3, as simulate */
   rc = res.outcome == MBD_OUT_COMPLETED ? 0 : 3;

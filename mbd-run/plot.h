@@ -107,20 +107,39 @@ typedef struct plot_event {
  * every event):  t | q (nq) | qd (nq) | force per component (ncomp; NaN when
  * the contact is not enforced) | normal gap per contact (nc) | kinetic |
  * potential | draw outputs (m->n_draw) | active flags per contact (nc). */
+/* What a trace holds in memory is bounded whatever --steps asks for: at
+ * most PLOT_TRACE_MAX_ROWS rows (when full, every other group of samples is
+ * dropped — a group is the samples at one time, e.g. before and after an
+ * impact — and from then on one group in `stride` is kept; the last sample
+ * is always kept) and the first PLOT_TRACE_MAX_EVENTS impacts (nev_total
+ * counts them all). */
+#define PLOT_TRACE_MAX_ROWS 65536
+#define PLOT_TRACE_MAX_EVENTS 4096
 typedef struct plot_trace {
   const mbd_model *m;
   int ncol;
   int col_q, col_qd, col_f, col_gap, col_ke, col_pe, col_draw, col_act;
   double *rows;
+  long *gid;               /* the group of each row */
   int n, cap;
+  long n_in, group;        /* samples seen, groups seen */
+  long stride;             /* one group in stride is kept */
+  double t_in;             /* time of the last sample seen */
+  double *last;            /* the last sample seen (ncol) */
+  int last_kept;
   plot_event *ev;
   int nev, capev;
+  long nev_total;
   int steps_done, steps_goal;
   int oom;
   mbd_data *scratch;
   double *draw_work;
   void *progress;          /* cli_progress or NULL */
 } plot_trace;
+
+/* Say on stdout what the memory bound left out (nothing when it was not
+ * reached). */
+void plot_trace_note(const plot_trace *tr);
 
 /* Options shared by plot and animate (pulled out of argv before cli_parse). */
 typedef struct plot_cli {

@@ -34,6 +34,23 @@ rm -f "$tmp/g.html"
 "$run" animate "$models/compass.xml" --format svg --out "$tmp/x.html" >/dev/null 2>&1
 [ $? = 2 ]; ok $? "animate --format is a usage error"
 
+# ---- bounded memory and frames (issue 21, item 12) -------------------------
+# 1400 steps (630 s) at RK4 dt = 0.01: the recorder keeps at most 65536
+# samples (thinned, said on stdout), and the page at most 36000 frames at a
+# lower frame rate (the player reads it from M.fps)
+"$run" animate "$models/compass.xml" --steps 1400 --dt 0.01 --out "$tmp/long.html" >"$tmp/long.out" 2>&1
+ok $? "animate --steps 1400 exits 0"
+nf=$(grep -c '^\[[0-9.]*,[0-9]*,' "$tmp/long.html")
+[ "$nf" = 36000 ] && grep -q '36000 frames written to' "$tmp/long.out"
+ok $? "a 630 s walk is written as 36000 frames, the most there are ($nf)"
+grep -q '"fps": 57\.1' "$tmp/long.html" && grep -q '^(at most 36000 frames: 57.11 per simulated second instead of 60)$' "$tmp/long.out"
+ok $? "...at 57.1 frames per simulated second, and animate says so"
+kept=$(sed -n 's/^(memory bound: \([0-9]*\) of the \([0-9]*\) samples kept, one time in \([0-9]*\))$/\1 \2 \3/p' "$tmp/long.out")
+set -- $kept
+[ $# = 3 ] && [ "$1" -le 65537 ] && [ "$2" -gt 65536 ] && [ "$3" -ge 2 ]
+ok $? "the samples held in memory are thinned to at most 65536 and animate says so ($kept)"
+rm -f "$tmp/long.html" "$tmp/long.out"
+
 # ---- the browser ----
 chromium=""
 for c in /usr/bin/chromium /usr/bin/chromium-browser; do [ -x "$c" ] && chromium=$c && break; done

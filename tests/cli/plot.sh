@@ -103,4 +103,30 @@ is_png "$tmp/eig.png"; ok $? "eig.png has the PNG signature"
 "$run" stability "$model" --at "$fp" --plot >/dev/null 2>&1
 [ $? = 2 ]; ok $? "--plot without a file name is a usage error"
 
+# ---- bounded memory (issue 21, item 12) --------------------------------------
+# 160 steps at RK4 dt = 1e-4: 720 640 samples, of which at most 65536 are held
+# (thinned, said on stdout); the maximum resident size stays far below the
+# 230 MB that every sample would take
+mem=""
+if [ -x /usr/bin/time ]; then
+  /usr/bin/time -f '%M' -o "$tmp/rss" "$run" plot "$model" --steps 160 --dt 1e-4 --out "$tmp/long" >"$tmp/long.out" 2>&1
+  rc=$?
+  mem=$(tail -n 1 "$tmp/rss")
+else
+  "$run" plot "$model" --steps 160 --dt 1e-4 --out "$tmp/long" >"$tmp/long.out" 2>&1
+  rc=$?
+fi
+ok $rc "plot --steps 160 --dt 1e-4 exits 0"
+grep -q 'after 160 steps (720640 samples)' "$tmp/long.out" &&
+  sed -n 's/^(memory bound: \([0-9]*\) of the 720640 samples kept, one time in \([0-9]*\))$/\1 \2/p' "$tmp/long.out" |
+  awk '{ exit !($1 <= 65537 && $1 > 32768 && $2 >= 2) }'
+ok $? "720640 samples are thinned to at most 65536 in memory, and plot says so: $(grep 'memory bound' "$tmp/long.out")"
+if [ -n "$mem" ]; then
+  [ "$mem" -lt 120000 ]; ok $? "plot of 720640 samples stays below 120 MB resident ($mem kB)"
+else
+  n=$((n + 1)); echo "ok $n # SKIP /usr/bin/time is not installed"
+fi
+[ -s "$tmp/long/walk.svg" ]; ok $? "the panels of the thinned trace are drawn"
+rm -rf "$tmp/long"
+
 echo "1..$n"
