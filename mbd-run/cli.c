@@ -340,6 +340,28 @@ void cli_file_abort(cli_file *cf)
   memset(cf, 0, sizeof *cf);
 }
 
+int cli_mpi_launcher(long *size, char *var, size_t var_size)
+{
+  /* the variables Open MPI (mpirun, prterun), PMIx and MPICH's hydra set
+   * in every process they start; the first two give the number of ranks */
+  static const char *const vars[] = {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "PMI_RANK"};
+  int found = 0;
+  if (size) *size = -1;
+  if (var && var_size) var[0] = '\0';
+  for (size_t i = 0; i < sizeof vars / sizeof vars[0]; i++) {
+    const char *v = getenv(vars[i]);
+    if (!v) continue;
+    if (!found && var && var_size) snprintf(var, var_size, "%s=%s", vars[i], v);
+    found = 1;
+    if (size && i < 2 && *size < 0) {
+      char *end;
+      long n = strtol(v, &end, 10);
+      if (end != v && *end == '\0' && n >= 1) *size = n;
+    }
+  }
+  return found;
+}
+
 volatile sig_atomic_t cli_interrupted;
 
 static void on_sigint(int sig)

@@ -62,6 +62,13 @@ int cli_file_open(cli_file *cf, const char *path);
 int cli_file_commit(cli_file *cf);
 void cli_file_abort(cli_file *cf);
 
+/* 1 when the environment says the process was started by an MPI launcher
+ * (mpirun/mpiexec: OMPI_COMM_WORLD_SIZE, PMI_SIZE, PMIX_RANK or PMI_RANK),
+ * with *size the number of ranks it gives (-1 when none of them says) and
+ * var the first variable found as NAME=VALUE; else 0.  size and var may be
+ * NULL. */
+int cli_mpi_launcher(long *size, char *var, size_t var_size);
+
 /* SIGINT for the long runs (sweep, basin): cli_interrupted is set by the
  * handler, which cli_catch_sigint installs on rank 0 (on other MPI ranks
  * SIGINT is ignored: rank 0 tells them); a second SIGINT kills. */

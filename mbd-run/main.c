@@ -43,6 +43,22 @@ int main(int argc, char **argv)
       if (cmd_basin_mpi()) puts("features: mpi");
       return 0;
     }
+  }
+  {
+    /* a build without MPI started by mpirun would run the whole job once
+     * per rank, every copy writing the same files */
+    long size;
+    char var[96];
+    if (!cmd_basin_mpi() && cli_mpi_launcher(&size, var, sizeof var) && size != 1) {
+      cli_error("started by an MPI launcher (%s), but this mbd-run was built without MPI: every rank "
+                "would run the whole job and write the same files.  Reconfigure with "
+                "./configure --with-mpi and rebuild, or run mbd-run without mpirun",
+                var);
+      return 2;
+    }
+  }
+  if (argc >= 2) {
+    const char *c = argv[1];
     if (strcmp(c, "info") == 0) return cmd_info(argc - 2, argv + 2);
     if (strcmp(c, "simulate") == 0) return cmd_simulate(argc - 2, argv + 2);
     if (strcmp(c, "fixedpoint") == 0) return cmd_fixedpoint(argc - 2, argv + 2);

@@ -22,19 +22,14 @@
 
 #include <mpi.h>
 
+#include "mbd-run/cli.h"
 #include "mbd-run/mpi.h"
 
 enum { TAG_PROGRESS = 7101, TAG_CANCEL = 7102 };
 
 static int started, rank_, size_ = 1;
 
-static int launched_by_mpi(void)
-{
-  static const char *const vars[] = {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE", "PMI_RANK"};
-  for (size_t i = 0; i < sizeof vars / sizeof vars[0]; i++)
-    if (getenv(vars[i])) return 1;
-  return 0;
-}
+static int launched_by_mpi(void) { return cli_mpi_launcher(NULL, NULL, 0); }
 
 int mbdmpi_start(void)
 {

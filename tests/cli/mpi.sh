@@ -4,12 +4,33 @@
 # the serial CSV byte for byte; SIGINT to rank 0 stops every rank cleanly
 # (exit 130) and --resume on 3 ranks (an uneven share) completes the file;
 # the sweep's points distributed over 2 and 3 ranks give the serial output.
-# Skipped when mbd-run was built without MPI.
+# Without MPI: the serial build refuses to run under a launcher (else skipped).
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 model="$MBD_SRCDIR/models/compass.xml"
 if ! "$run" --version 2>/dev/null | grep -q '^features:.*mpi'; then
-  echo "ok 1 # SKIP mbd-run built without MPI (./configure --with-mpi)"
-  echo "1..1"
+  # A build without MPI started by mpirun (seen in the launcher's
+  # variables) refuses with exit 2 instead of running the whole job once per
+  # rank, every copy writing the same file; one rank, or no launcher, runs.
+  tmp=$(mktemp -d) || exit 1
+  trap 'rm -rf "$tmp"' EXIT
+  n=0
+  ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+  for v in OMPI_COMM_WORLD_SIZE=4 PMI_SIZE=2 PMIX_RANK=0 PMI_RANK=1; do
+    env "$v" "$run" simulate "$model" --steps 1 --out "$tmp/T.csv" >"$tmp/out" 2>"$tmp/err"
+    rc=$?
+    [ $rc = 2 ] && [ ! -e "$tmp/T.csv" ] && [ ! -s "$tmp/out" ] &&
+      grep -q "started by an MPI launcher ($v), but this mbd-run was built without MPI" "$tmp/err" &&
+      grep -q -- '--with-mpi' "$tmp/err"
+    ok $? "serial build under a launcher ($v): refused with exit 2 ($rc), nothing written, reconfigure --with-mpi"
+  done
+  env OMPI_COMM_WORLD_SIZE=2 "$run" "$model" --steps 1 --out "$tmp/w.csv" >/dev/null 2>&1
+  [ $? = 2 ] && [ ! -e "$tmp/w.csv" ]; ok $? "serial build under a launcher: the main job is refused too"
+  env OMPI_COMM_WORLD_SIZE=1 OMPI_COMM_WORLD_RANK=0 "$run" simulate "$model" --steps 1 --out "$tmp/T.csv" >/dev/null 2>&1
+  [ $? = 0 ] && [ -s "$tmp/T.csv" ]; ok $? "serial build under a launcher of one rank: runs"
+  env OMPI_COMM_WORLD_SIZE=4 "$run" --version >/dev/null 2>&1
+  ok $? "serial build under a launcher: --version still answers"
+  echo "ok $((n + 1)) # SKIP mbd-run built without MPI (./configure --with-mpi)"
+  echo "1..$((n + 1))"
   exit 0
 fi
 mpirun=${MPIRUN:-mpirun}
