@@ -119,7 +119,7 @@ fi
 ok $rc "plot --steps 160 --dt 1e-4 exits 0"
 grep -q 'after 160 steps (720640 samples)' "$tmp/long.out" &&
   sed -n 's/^(memory bound: \([0-9]*\) of the 720640 samples kept, one time in \([0-9]*\))$/\1 \2/p' "$tmp/long.out" |
-  awk '{ exit !($1 <= 65537 && $1 > 32768 && $2 >= 2) }'
+  awk '{ n++; k = $1; s = $2 } END { exit !(n == 1 && k <= 65537 && k > 32768 && s >= 2) }'
 ok $? "720640 samples are thinned to at most 65536 in memory, and plot says so: $(grep 'memory bound' "$tmp/long.out")"
 if [ -n "$mem" ]; then
   [ "$mem" -lt 120000 ]; ok $? "plot of 720640 samples stays below 120 MB resident ($mem kB)"
