@@ -1261,6 +1261,18 @@ void mbd_model_free(mbd_model *m)
   mbd_free(m);
 }
 
+/* a --set value may name the model's parameters only */
+static int set_resolve(void *ctx, mbd_sym *g, const char *name, mbd_node *out)
+{
+  const mbd_spec *s = ctx;
+  for (size_t k = 0; k < s->n_params; k++)
+    if (s->params[k].name && strcmp(s->params[k].name, name) == 0) {
+      *out = mbd_sym_var(g, name);
+      return 0;
+    }
+  return 1;
+}
+
 int mbd_spec_apply_sets(mbd_spec *s, size_t n_set, const char *const *set, mbd_err *err)
 {
   for (size_t i = 0; i < n_set; i++) {
@@ -1274,11 +1286,22 @@ int mbd_spec_apply_sets(mbd_spec *s, size_t n_set, const char *const *set, mbd_e
     memcpy(name, set[i], len);
     name[len] = '\0';
     if (mbd_spec_set_param(s, name, eq + 1, err) != MBD_OK) return mbd_err_prefix(err, "--set %s: ", set[i]);
-    /* an error in the new value is reported at the param's line, saying
-     * that the value came from the command line, not from the file */
-    for (size_t k = 0; k < s->n_params; k++)
-      if (s->params[k].name && strcmp(s->params[k].name, name) == 0)
-        s->params[k].loc.element = "param (value from --set)";
+    for (size_t k = 0; k < s->n_params; k++) {
+      mbd_spec_param *sp = &s->params[k];
+      if (!sp->name || strcmp(sp->name, name) != 0) continue;
+      /* an error in the new value is reported at the param's line, saying
+       * that the value came from the command line, not from the file */
+      sp->loc.element = "param (value from --set)";
+      /* the value is an expression of the parameters: checked here, so
+       * that a bad value is told from a bad model file */
+      mbd_sym *g = mbd_sym_alloc();
+      if (!g) return mbd_err_set(err, MBD_ENOMEM, "out of memory checking --set %s", set[i]);
+      mbd_node r = mbd_sym_parse(g, eq + 1, set_resolve, s, NULL, err);
+      mbd_sym_free(g);
+      if (r == MBD_NODE_ERR)
+        return mbd_err_prefix(err, "%s:%d: element %s: attribute value=\"%s\": ", sp->loc.file ? sp->loc.file : "model",
+                              sp->loc.line, sp->loc.element, eq + 1);
+    }
   }
   return MBD_OK;
 }

@@ -140,8 +140,10 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err);
 void mbd_model_free(mbd_model *m);
 
 /* Apply overrides "name=value" (n_set of them) to a spec: MBD_EINVAL for a
- * text that is not name=value, MBD_ENAME for a name that is no parameter
- * (the spec may then hold the overrides before it). */
+ * text that is not name=value, MBD_ENAME for a name that is no parameter,
+ * MBD_ESYNTAX or MBD_ENAME for a value that is no expression of the
+ * model's parameters (on an error the spec may hold the overrides before
+ * it). */
 int mbd_spec_apply_sets(mbd_spec *s, size_t n_set, const char *const *set, mbd_err *err);
 
 /* Load (mbd_xml_load), apply overrides (mbd_spec_apply_sets), compile. */

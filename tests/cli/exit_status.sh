@@ -3,7 +3,8 @@
 # page's EXIT STATUS (doc/mbd-run.1): 0 on success, 1 on an error (a model
 # file that is missing or bad, a sweep that finds no fixed point), 2 on bad
 # usage (an unknown option, a bad value, --set without a name or a value or
-# with a name that is no parameter, --steps 0, a --dt or --tol that cannot
+# with a name that is no parameter or a value that is no expression of the
+# parameters, --steps 0, a --dt or --tol that cannot
 # finish, a --format the command does not write), 3 when a simulation ends
 # before the requested steps (a fall, or the --tmax limit: outcome
 # "time-limit", also before the first step) — simulate, plot and animate
@@ -73,6 +74,11 @@ for cmd in info simulate fixedpoint stability sweep basin plot animate; do
     ok $? "$cmd --set nosuch=1: the message names the parameter"
   }
 done
+st 2 "simulate --set gamma=0.0.1 (a value that does not parse)" simulate "$MODEL" --steps 1 --set gamma=0.0.1
+grep -q "compass.xml:10: element param (value from --set): .*malformed number '0.0.1'" "$W/err"
+ok $? "simulate --set gamma=0.0.1: the message gives gamma's line and the fault"
+st 2 "simulate --set gamma=abc (a name that is no parameter)" simulate "$MODEL" --steps 1 --set gamma=abc
+st 0 "simulate --set gamma=l/40 (an expression of the parameters)" simulate "$MODEL" --steps 1 --set gamma=l/40
 for a in "--set gamma=" "--set =1" "--set nosuch=1" "--steps 0" "--dt 1e-300" "--dt 0"; do
   # shellcheck disable=SC2086
   st 2 "the main job $a" "$MODEL" $a --out "$W/walk2.csv"
