@@ -180,6 +180,12 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
       o->have_to = 1;
     } else if (strcmp(name, "points") == 0) {
       if (parse_int(val, &o->points, 1, 100000, "--points")) return -1;
+    } else if (strcmp(name, "fp-tol") == 0) {
+      if (parse_double(val, &o->gait.fp_tol, "--fp-tol")) return -1;
+      if (!(o->gait.fp_tol > 0.0 && o->gait.fp_tol <= 1.0)) {
+        cli_error("%s: --fp-tol %s: expected 0 < fp-tol <= 1", cmd, val);
+        return -1;
+      }
     } else if (strcmp(name, "max-iter") == 0) {
       if (parse_int(val, &o->gait.max_iter, 1, 1000, "--max-iter")) return -1;
     } else {
@@ -211,11 +217,16 @@ const char *cli_model_path(const cli_opts *o)
   return buf;
 }
 
-mbd_model *cli_load(const cli_opts *o)
+mbd_model *cli_load(const cli_opts *o) { return cli_load_as(o, NULL); }
+
+mbd_model *cli_load_as(const cli_opts *o, const char *json_cmd)
 {
   mbd_err err;
   mbd_model *m = mbd_model_load(cli_model_path(o), (size_t)o->n_set, o->set, &err);
-  if (!m) cli_error("%s", err.msg);
+  if (!m) {
+    cli_error("%s", err.msg);
+    if (json_cmd) cli_json_error(json_cmd, err.code, err.msg);
+  }
   return m;
 }
 
@@ -367,6 +378,18 @@ void json_str(FILE *f, const char *s)
     else fputc(ch, f);
   }
   fputc('"', f);
+}
+
+void cli_json_error(const char *cmd, int code, const char *msg)
+{
+  printf("{\"command\": ");
+  json_str(stdout, cmd);
+  printf(", \"error\": ");
+  json_str(stdout, msg);
+  printf(", \"code\": %d, \"code_name\": ", code);
+  json_str(stdout, mbd_strerror(code));
+  printf("}\n");
+  fflush(stdout);
 }
 
 void json_num(FILE *f, double x)

@@ -39,6 +39,8 @@ const char *cli_model_path(const cli_opts *o);
 
 /* Load and compile; prints the error and returns NULL on failure. */
 mbd_model *cli_load(const cli_opts *o);
+/* As cli_load; with json_cmd (not NULL) the error also as cli_json_error. */
+mbd_model *cli_load_as(const cli_opts *o, const char *json_cmd);
 
 /* Parse "a,b,c" into exactly n finite numbers. */
 int cli_parse_vec(const char *text, int n, double *v, const char *what);
@@ -77,7 +79,13 @@ void cli_error(const char *fmt, ...)
 #endif
     ;
 
-/* Human-readable report of a fixed point / stability result. */
+/* A failure as a JSON object on stdout (with --format json; the message goes
+ * to stderr as well, by cli_error):
+ * {"command": cmd, "error": msg, "code": code, "code_name": mbd_strerror(code)} */
+void cli_json_error(const char *cmd, int code, const char *msg);
+
+/* Human-readable report of a fixed point / stability result (r->fixed: the
+ * verdict, else the eigenvalues at a point that is not a fixed point). */
 void cli_report_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv);
 
 int cmd_info(int argc, char **argv);

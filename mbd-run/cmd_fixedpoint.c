@@ -32,17 +32,22 @@ static int record_iter(void *ctx, const mbd_fp_iter *it)
 void cli_report_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv)
 {
   char nb[160];
-  printf("fixed point:\n");
+  printf("%s\n", r->fixed ? "fixed point:" : "the point (not a fixed point):");
   for (int i = 0; i < nv; i++)
     printf("  %-10s = %15.10f\n", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb), v[i]);
-  printf("eigenvalues of the step-to-step Jacobian:\n");
+  printf("eigenvalues of the step-to-step Jacobian%s\n",
+         r->fixed ? ":" : " at this point (no stability verdict: not a fixed point):");
   for (int i = 0; i < nv; i++) {
     if (r->im[i] == 0.0) printf("  %10.6f            |%.6f|\n", r->re[i], fabs(r->re[i]));
     else printf("  %10.6f %+10.6fi  |%.6f|\n", r->re[i], r->im[i], hypot(r->re[i], r->im[i]));
   }
-  printf("verdict: %s (max |lambda| = %.6f)\n", r->stable ? "stable" : "unstable", r->max_abs);
-  printf("step period %.6f s, step length %.6f m, speed %.6f m/s\n", r->info.period,
-         r->info.length, r->info.period > 0 ? r->info.length / r->info.period : 0.0);
+  if (r->fixed)
+    printf("verdict: %s (max |lambda| = %.6f)\n", r->stable ? "stable" : "unstable", r->max_abs);
+  else
+    printf("max |lambda| = %.6f (not a verdict)\n", r->max_abs);
+  printf("step period %.6f s, step length %.6f m, speed %.6f m/s%s\n", r->info.period,
+         r->info.length, r->info.period > 0 ? r->info.length / r->info.period : 0.0,
+         r->fixed ? "" : " (the step from this point)");
 }
 
 static void report_json(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv,
@@ -61,7 +66,12 @@ static void report_json(const mbd_model *m, const double *v, const mbd_fp_result
     printf("%s", i ? ", " : "");
     json_num(stdout, v[i]);
   }
-  printf("]");
+  printf("], \"is_fixed_point\": %s", r->fixed ? "true" : "false");
+  printf(", \"section_difference\": ");
+  json_num(stdout, r->info.section_diff);
+  printf(", \"section_variable\": ");
+  if (r->info.section_var >= 0) json_str(stdout, mbd_model_state_name(m, r->info.section_var, nb, sizeof nb));
+  else printf("null");
   if (with_iter) {
     printf(", \"converged\": %s, \"iterations\": %d", r->converged ? "true" : "false", r->iterations);
     printf(", \"history\": [");
@@ -97,13 +107,21 @@ static void report_json(const mbd_model *m, const double *v, const mbd_fp_result
   }
   printf("], \"max_abs_eigenvalue\": ");
   json_num(stdout, r->max_abs);
-  printf(", \"stable\": %s, \"step_period\": ", r->stable ? "true" : "false");
+  printf(", \"stable\": %s, \"step_period\": ", !r->fixed ? "null" : r->stable ? "true" : "false");
   json_num(stdout, r->info.period);
   printf(", \"step_length\": ");
   json_num(stdout, r->info.length);
   printf(", \"speed\": ");
   json_num(stdout, r->info.period > 0 ? r->info.length / r->info.period : 0.0);
   printf("}\n");
+}
+
+/* an error: the message on stderr, and with --format json the JSON error
+ * object on stdout */
+static void fail(const char *cmd, int json, const mbd_err *err)
+{
+  cli_error("%s", err->msg);
+  if (json) cli_json_error(cmd, err->code, err->msg);
 }
 
 static int run(int argc, char **argv, int fixed)
@@ -142,8 +160,8 @@ static int run(int argc, char **argv, int fixed)
     }
   }
   if (cli_parse(argc, argv, cmd,
-                fixed ? "set method dt tol format guess jacobian map-steps max-iter"
-                      : "set method dt tol format at jacobian map-steps",
+                fixed ? "set method dt tol format guess jacobian map-steps max-iter fp-tol"
+                      : "set method dt tol format at jacobian map-steps fp-tol",
                 &o))
     return 2;
   if (!fixed && !o.have_vec) {
@@ -151,16 +169,20 @@ static int run(int argc, char **argv, int fixed)
     return 2;
   }
   json = strcmp(o.format, "json") == 0;
-  if (!(m = cli_load(&o))) return 1;
+  if (!json && strcmp(o.format, "text") != 0) {
+    cli_error("%s: --format %s: expected text or json", cmd, o.format);
+    return 2;
+  }
+  if (!(m = cli_load_as(&o, json ? cmd : NULL))) return 1;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
-    cli_error("%s", err.msg);
+    fail(cmd, json, &err);
     goto done;
   }
   nv = mbd_gait_nv(g);
   if (o.have_vec) {
     if (cli_parse_vec(o.vec, nv, v, fixed ? "--guess" : "--at")) { rc = 2; goto done; }
   } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
-    cli_error("%s", err.msg);
+    fail(cmd, json, &err);
     goto done;
   }
   if (fixed) {
@@ -175,7 +197,7 @@ static int run(int argc, char **argv, int fixed)
     int src = json ? mbd_gait_fixedpoint(g, v, &res, record_iter, &h, &err)
                    : mbd_gait_fixedpoint(g, v, &res, print_iter, &nv, &err);
     if (src != MBD_OK) {
-      cli_error("%s", err.msg);
+      fail(cmd, json, &err);
       goto done;
     }
     /* the final values and step of v* */
@@ -186,21 +208,34 @@ static int run(int argc, char **argv, int fixed)
       for (int i = 0; i < nv; i++) r2 += (sv[i] - v[i]) * (sv[i] - v[i]);
       res.residual = sqrt(r2);
       res.info = info;
+      res.fixed = res.residual <= o.gait.fp_tol && info.section_diff <= o.gait.fp_tol;
     }
   } else {
     if (mbd_gait_stability(g, v, &res, &err) != MBD_OK) {
-      cli_error("%s", err.msg);
+      fail(cmd, json, &err);
       goto done;
     }
   }
   if (json) report_json(m, v, &res, nv, &h, fixed);
   else {
     if (fixed) printf("converged in %d iterations, |S(v*) - v*| = %.3e\n", res.iterations, res.residual);
-    else printf("|S(v) - v| = %.3e at the given point\n", res.residual);
+    else if (res.fixed) printf("|S(v) - v| = %.3e at the given point\n", res.residual);
+    else {
+      printf("|S(v) - v| = %.3e at the given point: not a fixed point (--fp-tol %g)\n",
+             res.residual, o.gait.fp_tol);
+      if (!(res.info.section_diff <= o.gait.fp_tol)) {
+        char nb[160];
+        printf("the state after the step is not the section's completion of S(v): %s = %.10g "
+               "after the step, %.10g completed (the section does not hold it)\n",
+               mbd_model_state_name(m, res.info.section_var, nb, sizeof nb), res.info.section_after,
+               res.info.section_completed);
+      }
+    }
     cli_report_fixedpoint(m, v, &res, nv);
   }
   if (plot_path) {
-    if (plot_eigenvalues(plot_path, m, nv, res.re, res.im, res.max_abs, res.stable)) goto done;
+    if (plot_eigenvalues(plot_path, m, nv, res.re, res.im, res.max_abs, res.fixed ? res.stable : -1))
+      goto done;
     if (!json) printf("eigenvalue plot written to %s\n", plot_path);
   }
   rc = 0;

@@ -621,7 +621,8 @@ int plot_eigenvalues(const char *path, const mbd_model *m, int n, const double *
   plot_doc_title(doc, title);
   plot_axes a;
   char sub[200];
-  snprintf(sub, sizeof sub, "%s: max |\xce\xbb| = %.4f, %s", m->name, max_abs, stable ? "stable" : "unstable");
+  snprintf(sub, sizeof sub, "%s: max |\xce\xbb| = %.4f, %s", m->name, max_abs,
+           stable < 0 ? "not a fixed point (no verdict)" : stable ? "stable" : "unstable");
   plot_axes_init(&a, doc, 0, 0, 460, 460, sub, "Re \xce\xbb", "Im \xce\xbb");
   a.equal = 1;
   plot_axes_extend_xy(&a, -1.15, -1.15);
@@ -635,7 +636,7 @@ int plot_eigenvalues(const char *path, const mbd_model *m, int n, const double *
   plot_style uc = plot_style_dashed(7);
   uc.r = uc.g = uc.b = 0.2;
   plot_circle(&a, 0, 0, 1, uc, "unit circle |\xce\xbb| = 1");
-  plot_style ms = plot_style_color(stable ? 0 : 1);
+  plot_style ms = plot_style_color(stable > 0 ? 0 : 1);
   ms.width = 0;
   ms.marker = PLOT_MARK_CROSS;
   ms.marker_size = 5;

@@ -150,6 +150,6 @@ int cmd_animate(int argc, char **argv);
 
 /* the eigenvalue plot of `stability --plot` / `fixedpoint --plot` */
 int plot_eigenvalues(const char *path, const mbd_model *m, int n, const double *re, const double *im,
-                     double max_abs, int stable);
+                     double max_abs, int stable);   /* stable < 0: not a fixed point, no verdict */
 
 #endif

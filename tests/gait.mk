@@ -3,3 +3,10 @@ check_PROGRAMS += tests/test_gait
 tests_test_gait_SOURCES = tests/test_gait.c
 tests_test_gait_LDADD = libmbd/libmbd.la
 tests_test_gait_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+
+# the section check, the fixed-point flag and Newton's failure message (issue 20)
+check_PROGRAMS += tests/test_section
+tests_test_section_SOURCES = tests/test_section.c
+tests_test_section_LDADD = libmbd/libmbd.la
+tests_test_section_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+EXTRA_DIST += tests/models/kneed-roundfoot.xml

@@ -543,15 +543,51 @@ int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err)
   return mbd_section_state(m, d, 0, NULL, NULL, err);
 }
 
+/* The section's fixed flags (the given values, else the section's
+ * independent variables, else what the model file gives) and its
+ * projection rows: positions on the active contacts (all their equations)
+ * and the touching ones (their gap), rates on the active ones. */
+static void section_rows(const mbd_model *m, int nv, const int *idx, unsigned char *fixed,
+                         int *prows, int *np_, int *vrows, int *nvel)
+{
+  int nq = m->nq;
+  memset(fixed, 0, 2 * (size_t)(unsigned)nq);
+  if (nv > 0) {
+    for (int i = 0; i < nv; i++) fixed[idx[i]] = 1;
+  } else if (m->section.present && m->section.n_indep > 0) {
+    for (int i = 0; i < m->section.n_indep; i++) fixed[m->section.indep[i]] = 1;
+  } else {
+    for (int i = 0; i < nq; i++) {
+      fixed[i] = m->init_has_value[i];
+      fixed[nq + i] = m->init_has_rate[i];
+    }
+  }
+  *np_ = *nvel = 0;
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_contact *mc = &m->contacts[c];
+    if (m->init_active[c])
+      for (int k = 0; k < mc->ncomp; k++) prows[(*np_)++] = vrows[(*nvel)++] = mc->comp0 + k;
+    else if (m->init_touching[c])
+      prows[(*np_)++] = mc->comp0;   /* at zero gap, not enforced */
+  }
+}
+
 int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
                       mbd_err *err)
+{
+  return mbd_section_complete(m, d, nv, idx, v, NULL, err);
+}
+
+int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
+                         const double *anchor, mbd_err *err)
 {
   int nq = m->nq;
   double *out = d->tmp;
   unsigned char *fixed = d->mask;
   d->t = 0.0;
   memset(d->q, 0, 2 * (size_t)(unsigned)nq * sizeof(double));
-  memset(d->anchor, 0, (size_t)m->nc * sizeof(double));
+  if (anchor) memcpy(d->anchor, anchor, (size_t)m->nc * sizeof(double));
+  else memset(d->anchor, 0, (size_t)m->nc * sizeof(double));
   memcpy(d->active, m->init_active, (size_t)m->nc);
   for (int i = 0; i < nv; i++) {
     if (idx[i] < 0 || idx[i] >= 2 * nq) return mbd_err_set(err, MBD_EINVAL, "bad state index");
@@ -574,29 +610,36 @@ int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, c
     if (!isfinite(d->q[i]))
       return mbd_err_set(err, MBD_ENONFINITE, "%s: initial value of %s%s is not finite", m->file,
                          m->q_names[i % nq], i < nq ? "" : "'");
-  /* fixed: the given section values, else the section's independent
-   * variables, else what the model file gives */
-  memset(fixed, 0, 2 * (size_t)(unsigned)nq);
-  if (nv > 0) {
-    for (int i = 0; i < nv; i++) fixed[idx[i]] = 1;
-  } else if (m->section.present && m->section.n_indep > 0) {
-    for (int i = 0; i < m->section.n_indep; i++) fixed[m->section.indep[i]] = 1;
-  } else {
-    for (int i = 0; i < nq; i++) {
-      fixed[i] = m->init_has_value[i];
-      fixed[nq + i] = m->init_has_rate[i];
-    }
-  }
-  int *prows = d->prow, *vrows = d->vrow, np_ = 0, nvel = 0;
-  for (int c = 0; c < m->nc; c++) {
-    const mbd_contact *mc = &m->contacts[c];
-    if (m->init_active[c])
-      for (int k = 0; k < mc->ncomp; k++) prows[np_++] = vrows[nvel++] = mc->comp0 + k;
-    else if (m->init_touching[c])
-      prows[np_++] = mc->comp0;   /* at zero gap, not enforced */
-  }
+  int *prows = d->prow, *vrows = d->vrow, np_, nvel;
+  section_rows(m, nv, idx, fixed, prows, &np_, vrows, &nvel);
   int rc = mbd_project(m, d, np_, prows, nvel, vrows, fixed, err);
   if (rc) mbd_err_prefix(err, "%s: state at the section: ", m->file);
   d->dyn_valid = 0;
   return rc;
+}
+
+int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_err *err)
+{
+  int nq = m->nq, *prows = d->prow, *vrows = d->vrow, np_, nvel;
+  unsigned char *fixed = d->mask;
+  section_rows(m, m->section.present ? m->section.n_indep : 0,
+               m->section.present ? m->section.indep : NULL, fixed, prows, &np_, vrows, &nvel);
+  for (int i = 0; i < 2 * nq; i++) held[i] = fixed[i] ? MBD_HELD_INDEP : MBD_HELD_INITIAL;
+  mbd_positions(m, d);
+  d->dyn_valid = 0;
+  if (np_ > 0) {
+    gather_rows(m, d, np_, prows);
+    if (choose_dependent(m, d, np_, fixed) != MBD_OK)
+      return mbd_err_set(err, MBD_ESINGULAR, "%s: the section's constraints cannot be satisfied by "
+                         "the free coordinates", m->file);
+    for (int k = 0; k < np_; k++) held[d->dep[k]] = MBD_HELD_CONSTRAINT;
+  }
+  if (nvel > 0) {
+    gather_rows(m, d, nvel, vrows);
+    if (choose_dependent(m, d, nvel, fixed + nq) != MBD_OK)
+      return mbd_err_set(err, MBD_ESINGULAR, "%s: the section's velocity constraints cannot be "
+                         "satisfied by the free rates", m->file);
+    for (int k = 0; k < nvel; k++) held[nq + d->dep[k]] = MBD_HELD_CONSTRAINT;
+  }
+  return MBD_OK;
 }

@@ -124,6 +124,20 @@ int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err);
  * idx into [q | qd]): as mbd_initial_state, with those values fixed. */
 int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
                       mbd_err *err);
+/* As mbd_section_state, with the anchors (footholds) of the rolling
+ * constraints taken from anchor[nc] (NULL: 0) instead of 0: the completion
+ * of a state that is somewhere else along the slope (mbd_gait_map compares
+ * the state after a step with the completion of its own independent
+ * variables). */
+int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
+                         const double *anchor, mbd_err *err);
+/* How the section holds each state variable ([q | qd], 2 nq of them) at the
+ * section state in d (from mbd_initial_state): an independent variable, a
+ * dependent one solved from the constraints of <initial> (the choice
+ * mbd_section_state makes), or neither (MBD_HELD_INITIAL: its value is
+ * the <coordinate> value or rate, 0 without one, whatever v is). */
+enum { MBD_HELD_INITIAL = 0, MBD_HELD_INDEP = 1, MBD_HELD_CONSTRAINT = 2 };
+int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_err *err);
 /* Relabel the state by the section's swaps (the paper's mirroring):
  * coordinates, rates, anchors and the enforced flags of swapped pairs. */
 void mbd_section_relabel(const mbd_model *m, mbd_data *d);

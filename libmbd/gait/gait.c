@@ -3,6 +3,7 @@
 #include "libmbd/gait/exact.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "libmbd/util/alloc.h"
@@ -13,6 +14,8 @@ struct mbd_gait {
   mbd_gait_opts o;
   mbd_sim *sim;
   mbd_data *d;
+  mbd_data *dc;            /* the section's completion of S(v) (the section check) */
+  unsigned char *held;     /* 2 nq: how the completion holds each variable */
   int nv;
   mbd_gait_exact *exact;   /* the exact Jacobian's buffers (lazily) */
 };
@@ -35,6 +38,7 @@ void mbd_gait_opts_default(mbd_gait_opts *o)
   o->jac = MBD_JAC_EXACT;
   o->max_iter = 30;
   o->tol = 1e-12;
+  o->fp_tol = 1e-8;
 }
 
 mbd_gait *mbd_gait_alloc(const mbd_model *m, const mbd_gait_opts *o, mbd_err *err)
@@ -61,8 +65,11 @@ mbd_gait *mbd_gait_alloc(const mbd_model *m, const mbd_gait_opts *o, mbd_err *er
   if (g->o.map_steps < 1) g->o.map_steps = 1;
   if (g->o.max_iter < 1) g->o.max_iter = 30;
   if (!(g->o.tol > 0.0)) g->o.tol = 1e-12;
+  if (!(g->o.fp_tol > 0.0)) g->o.fp_tol = 1e-8;
   g->nv = m->section.n_indep;
-  if (!(g->sim = mbd_sim_alloc(m, &g->o.sim, err)) || !(g->d = mbd_data_alloc(m, err))) {
+  if (!(g->sim = mbd_sim_alloc(m, &g->o.sim, err)) || !(g->d = mbd_data_alloc(m, err)) ||
+      !(g->dc = mbd_data_alloc(m, err)) || !(g->held = mbd_calloc(2 * (size_t)m->nq + 1, 1))) {
+    if (!g->held && g->dc) mbd_err_set(err, MBD_ENOMEM, "out of memory");
     mbd_gait_free(g);
     return NULL;
   }
@@ -74,6 +81,8 @@ void mbd_gait_free(mbd_gait *g)
   if (!g) return;
   mbd_sim_free(g->sim);
   mbd_data_free(g->d);
+  mbd_data_free(g->dc);
+  mbd_free(g->held);
   mbd_gait_exact_free(g->exact);
   mbd_free(g);
 }
@@ -108,6 +117,7 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
   int rc, k = g->o.map_steps;
   memset(info, 0, sizeof *info);
   info->fail = -1;
+  info->section_var = -1;
   mbd_data_forget_choices(d);   /* S(v) depends on v alone */
   rc = mbd_section_state(m, d, g->nv, m->section.indep, v, err);
   if (rc != MBD_OK) return rc;
@@ -145,7 +155,49 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
   }
   for (int i = 0; i < g->nv; i++) sv[i] = d->q[m->section.indep[i]];
   info->outcome = MBD_OUT_COMPLETED;
+  /* the section check: the state after the step against the completion of
+   * its own independent variables at the same footholds, over the variables
+   * the completion does not hold (neither independent nor solved from a
+   * constraint: they are their <coordinate> values whatever v is).  Those
+   * solved from the constraints follow from v and the contact state, which
+   * mbd_section_check has compared (a wheel's symmetric spokes may be
+   * touched by another one than <initial> names: models/rimless.xml). */
+  mbd_data *c = g->dc;
+  memcpy(c->p, d->p, (size_t)m->np * sizeof(double));
+  if ((rc = mbd_section_complete(m, c, g->nv, m->section.indep, sv, d->anchor, err)) != MBD_OK ||
+      (rc = mbd_section_roles(m, c, g->held, err)) != MBD_OK)
+    return rc;
+  for (int i = 0; i < 2 * m->nq; i++) {
+    if (g->held[i] != MBD_HELD_INITIAL) continue;
+    double e = fabs(d->q[i] - c->q[i]) / fmax(1.0, fabs(c->q[i]));
+    if (!(e <= info->section_diff)) {
+      info->section_diff = isnan(e) ? INFINITY : e;
+      info->section_var = i;
+      info->section_after = d->q[i];
+      info->section_completed = c->q[i];
+    }
+  }
   return MBD_OK;
+}
+
+/* res->fixed from the residual and the section check of res->info */
+static void fixed_flag(const mbd_gait *g, mbd_fp_result *res)
+{
+  res->fixed = res->residual <= g->o.fp_tol && res->info.section_diff <= g->o.fp_tol;
+}
+
+/* "fell-forward", "lost-contact (foot1)", "stopped", ... */
+static const char *outcome_text(const mbd_gait *g, const mbd_step_info *info, char *buf, size_t size)
+{
+  const mbd_model *m = g->m;
+  const char *name = mbd_outcome_name(info->outcome);
+  if (info->outcome == MBD_OUT_FAIL && info->fail >= 0 && info->fail < m->n_fails)
+    return m->fail_names[info->fail];
+  if (info->outcome == MBD_OUT_LOST_CONTACT && info->fail >= 0 && info->fail < m->nc) {
+    snprintf(buf, size, "%s (%s)", name, m->contacts[info->fail].name);
+    return buf;
+  }
+  return name;
 }
 
 static int map_ok(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, const char *what,
@@ -154,11 +206,9 @@ static int map_ok(mbd_gait *g, const double *v, double *sv, mbd_step_info *info,
   int rc = mbd_gait_map(g, v, sv, info, err);
   if (rc != MBD_OK) return rc;
   if (info->outcome != MBD_OUT_COMPLETED) {
-    const mbd_model *m = g->m;
-    const char *name = mbd_outcome_name(info->outcome);
-    if (info->outcome == MBD_OUT_FAIL && info->fail >= 0) name = m->fail_names[info->fail];
+    char b[160];
     return mbd_err_set(err, MBD_ENOCONV, "%s: the step does not complete (%s at t = %.6g)", what,
-                       name, info->t_fail);
+                       outcome_text(g, info, b, sizeof b), info->t_fail);
   }
   return MBD_OK;
 }
@@ -235,10 +285,44 @@ int mbd_gait_stability(mbd_gait *g, const double *v, mbd_fp_result *res, mbd_err
   double r[MBD_GAIT_MAX_NV];
   for (int i = 0; i < n; i++) r[i] = sv[i] - v[i];
   res->residual = mbd_dense_norm2(n, r);
+  fixed_flag(g, res);
   if ((rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
   if ((rc = mbd_eig(n, res->J, res->re, res->im, res->vecs, err)) != MBD_OK) return rc;
   verdict(n, res);
   return MBD_OK;
+}
+
+/* "(0.2015, -1.405, -1.12)" */
+static const char *vec_text(int n, const double *v, char *buf, size_t size)
+{
+  size_t k = 0;
+  for (int i = 0; i < n && k + 1 < size; i++) {
+    int w = snprintf(buf + k, size - k, "%s%.10g", i ? ", " : "(", v[i]);
+    if (w < 0) break;
+    k += (size_t)w;
+  }
+  if (k + 1 < size) snprintf(buf + k, size - k, ")");
+  return buf;
+}
+
+/* The point converged in v, but the full state after the step is not the
+ * section's completion of S(v): name the variable, both values and how the
+ * section holds it. */
+static int section_error(mbd_gait *g, const mbd_fp_result *res, mbd_err *err)
+{
+  const mbd_model *m = g->m;
+  const mbd_step_info *in = &res->info;
+  char nb[160];
+  int i = in->section_var, nq = m->nq;
+  const char *name = i >= 0 ? mbd_model_state_name(m, i, nb, sizeof nb) : "?";
+  return mbd_err_set(err, MBD_EMODEL,
+                     "fixed point: |S(v) - v| = %.3g, but v is not a fixed point of the full "
+                     "state: after the step %s = %.10g, the section's completion of S(v) has "
+                     "%s = %.10g (%s is neither independent nor solved from a constraint at the "
+                     "section, so the completion takes its <coordinate> %s); make it independent "
+                     "or hold it by a constraint in <initial>",
+                     res->residual, name, in->section_after, name, in->section_completed, name,
+                     i >= 0 && i < nq ? "value" : "rate");
 }
 
 int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_observer obs,
@@ -286,31 +370,50 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
       if (obs) obs(ctx, &it);
       if ((rc = mbd_eig(n, res->J, res->re, res->im, res->vecs, err)) != MBD_OK) return rc;
       verdict(n, res);
+      fixed_flag(g, res);
+      if (!(res->info.section_diff <= g->o.fp_tol)) return section_error(g, res, err);
       return MBD_OK;
     }
     if (k == g->o.max_iter) break;
     /* safeguard: halve the step while the trial falls or the residual grows */
-    double lam = 1.0;
+    double lam = 1.0, v_full[MBD_GAIT_MAX_NV];
     int accepted = 0;
+    char why_full[400] = "", why_last[400] = "";
     for (int half = 0; half <= 12; half++, lam *= 0.5) {
       for (int i = 0; i < n; i++) vt[i] = v[i] + lam * dv[i];
       rc = mbd_gait_map(g, vt, svt, &infot, err);
       if (rc != MBD_OK && rc != MBD_ENOCONV) return rc;
+      char *why = half == 0 ? why_full : why_last;
       if (rc == MBD_OK && infot.outcome == MBD_OUT_COMPLETED) {
         double rt[MBD_GAIT_MAX_NV];
         for (int i = 0; i < n; i++) rt[i] = svt[i] - vt[i];
-        if (lam == 1.0 || mbd_dense_norm2(n, rt) < res_norm) {
+        double rtn = mbd_dense_norm2(n, rt);
+        if (lam == 1.0 || rtn < res_norm) {
           accepted = 1;
           break;
         }
+        snprintf(why, sizeof why_full, "completes, but |S(v) - v| = %.3g is not below %.3g", rtn,
+                 res_norm);
+      } else if (rc != MBD_OK) {
+        snprintf(why, sizeof why_full, "%.300s", err ? err->msg : mbd_strerror(rc));
+      } else {
+        char b[160];
+        snprintf(why, sizeof why_full, "ends in %s at t = %.6g s",
+                 outcome_text(g, &infot, b, sizeof b), infot.t_fail);
       }
+      if (half == 0) memcpy(v_full, vt, (size_t)n * sizeof(double));
     }
     it.damping = lam;
     if (obs && obs(ctx, &it)) break;
-    if (!accepted)
+    if (!accepted) {
+      char b0[400], b1[400], b2[400];
       return mbd_err_set(err, MBD_ENOCONV,
                          "fixed point: no step along the Newton direction completes a step "
-                         "(iteration %d, residual %.3g)", k, res_norm);
+                         "(iteration %d at v = %s, residual %.3g): the full Newton step to %s %s; "
+                         "the last trial (1/4096 of it) to %s %s",
+                         k, vec_text(n, v, b0, sizeof b0), res_norm, vec_text(n, v_full, b1, sizeof b1),
+                         why_full, vec_text(n, vt, b2, sizeof b2), why_last);
+    }
     memcpy(v, vt, (size_t)n * sizeof(double));
     memcpy(sv, svt, (size_t)n * sizeof(double));
     info = infot;

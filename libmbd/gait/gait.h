@@ -30,6 +30,9 @@ typedef struct mbd_gait_opts {
   double fd_step;          /* 0: automatic (see mbd_gait_fd_step) */
   int max_iter;            /* Newton iterations (default 30) */
   double tol;              /* |Δv| for convergence (default 1e-12) */
+  double fp_tol;           /* a point is a fixed point when |S(v) − v| and the
+                            * section difference (mbd_step_info) are at most
+                            * this (default 1e-8) */
 } mbd_gait_opts;
 
 void mbd_gait_opts_default(mbd_gait_opts *o);
@@ -40,6 +43,14 @@ typedef struct mbd_step_info {
   double period;           /* time of the k steps */
   double length;           /* distance between footholds over the k steps */
   double t_fail;           /* time of a terminal outcome */
+  /* The section check: the full state x after the step against the section's
+   * completion x̂ of its own independent variables S(v) (same footholds).  A
+   * variable the section does not hold (neither independent nor solved from
+   * a constraint: its <coordinate> value or rate) that the step changes
+   * makes them differ, and then S(v) = v is not a periodic gait. */
+  double section_diff;     /* max |x_i − x̂_i| / max(1, |x̂_i|) (0 if not checked) */
+  int section_var;         /* its i, into [q | qd] (−1: none) */
+  double section_after, section_completed;   /* x_i and x̂_i */
 } mbd_step_info;
 
 typedef struct mbd_gait mbd_gait;
@@ -82,6 +93,9 @@ typedef int (*mbd_fp_observer)(void *ctx, const mbd_fp_iter *it);
 
 typedef struct mbd_fp_result {
   int converged;
+  int fixed;               /* a fixed point: |S(v) − v| <= fp_tol and the section
+                            * difference of info <= fp_tol (the eigenvalues and
+                            * `stable` are a verdict only then) */
   int iterations;          /* Newton updates made */
   double residual;         /* |S(v*) − v*| */
   double step;             /* last |Δv| */
@@ -104,7 +118,8 @@ typedef struct mbd_fp_result {
 int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_observer obs,
                         void *ctx, mbd_err *err);
 
-/* Jacobian, eigenvalues and verdict at v (no iteration). */
+/* Jacobian, eigenvalues and verdict at v (no iteration); res->fixed says
+ * whether v is a fixed point. */
 int mbd_gait_stability(mbd_gait *g, const double *v, mbd_fp_result *res, mbd_err *err);
 
 /* ---- continuation along a parameter (libmbd/gait/sweep.c) ---- */
