@@ -87,6 +87,13 @@ void cli_json_error(const char *cmd, int code, const char *msg);
 /* Human-readable report of a fixed point / stability result (r->fixed: the
  * verdict, else the eigenvalues at a point that is not a fixed point). */
 void cli_report_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv);
+/* The JSON fields of a fixed point / stability result, without the braces:
+ * "independent", "fixed_point" (with_iter) or "at", "is_fixed_point",
+ * "section_difference", "section_variable", ["converged", "iterations",
+ * "history"], "residual", "eigenvalues", "jacobian", "max_abs_eigenvalue",
+ * "stable", "step_period", "step_length", "speed". */
+void cli_json_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv,
+                         const mbd_fp_iter *its, int n_its, int with_iter);
 
 int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);

@@ -50,13 +50,11 @@ void cli_report_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_res
          r->fixed ? "" : " (the step from this point)");
 }
 
-static void report_json(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv,
-                        const hist *h, int with_iter)
+void cli_json_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv,
+                         const mbd_fp_iter *its, int n_its, int with_iter)
 {
   char nb[160];
-  printf("{\"model\": ");
-  json_str(stdout, m->name);
-  printf(", \"independent\": [");
+  printf("\"independent\": [");
   for (int i = 0; i < nv; i++) {
     printf("%s", i ? ", " : "");
     json_str(stdout, mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
@@ -75,13 +73,13 @@ static void report_json(const mbd_model *m, const double *v, const mbd_fp_result
   if (with_iter) {
     printf(", \"converged\": %s, \"iterations\": %d", r->converged ? "true" : "false", r->iterations);
     printf(", \"history\": [");
-    for (int k = 0; h && k < h->n; k++) {
-      printf("%s{\"iter\": %d, \"residual\": ", k ? ", " : "", h->it[k].iter);
-      json_num(stdout, h->it[k].residual);
+    for (int k = 0; its && k < n_its; k++) {
+      printf("%s{\"iter\": %d, \"residual\": ", k ? ", " : "", its[k].iter);
+      json_num(stdout, its[k].residual);
       printf(", \"step\": ");
-      json_num(stdout, h->it[k].step);
+      json_num(stdout, its[k].step);
       printf(", \"damping\": ");
-      json_num(stdout, h->it[k].damping);
+      json_num(stdout, its[k].damping);
       printf("}");
     }
     printf("]");
@@ -113,6 +111,15 @@ static void report_json(const mbd_model *m, const double *v, const mbd_fp_result
   json_num(stdout, r->info.length);
   printf(", \"speed\": ");
   json_num(stdout, r->info.period > 0 ? r->info.length / r->info.period : 0.0);
+}
+
+static void report_json(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv,
+                        const hist *h, int with_iter)
+{
+  printf("{\"model\": ");
+  json_str(stdout, m->name);
+  printf(", ");
+  cli_json_fixedpoint(m, v, r, nv, h ? h->it : NULL, h ? h->n : 0, with_iter);
   printf("}\n");
 }
 

@@ -2,6 +2,7 @@
  * generated from it, and the complete (dependent) initial state. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "mbd-run/cli.h"
@@ -80,13 +81,44 @@ int cmd_info(int argc, char **argv)
     mbd_model_free(m);
     return 1;
   }
-  printf("\ninitial state (dependent values computed from the constraints):\n");
-  for (int i = 0; i < 2 * m->nq; i++) {
-    int indep = 0;
-    for (int k = 0; k < m->section.n_indep; k++) indep |= m->section.indep[k] == i;
-    printf("  %-10s = %12.4f   %s\n", mbd_model_state_name(m, i, nb, sizeof nb), d->q[i],
-           indep ? "independent" : "dependent");
+  /* how the section (the initial state's contact state) holds each variable */
+  unsigned char *held = calloc(2 * (size_t)m->nq + 1, 1);
+  if (!held || mbd_section_roles(m, d, held, &err) != MBD_OK) {
+    cli_error("%s", held ? err.msg : "out of memory");
+    free(held);
+    mbd_data_free(d);
+    mbd_model_free(m);
+    return 1;
   }
+  if (m->section.present) {
+    printf("\nthe section holds:");
+    for (int i = 0; i < 2 * m->nq; i++)
+      if (held[i] == MBD_HELD_INDEP) printf(" %s", mbd_model_state_name(m, i, nb, sizeof nb));
+    printf(" independent;");
+    for (int i = 0; i < 2 * m->nq; i++)
+      if (held[i] == MBD_HELD_CONSTRAINT) printf(" %s", mbd_model_state_name(m, i, nb, sizeof nb));
+    printf(" solved from the constraints (active");
+    for (int c = 0; c < m->nc; c++) if (m->init_active[c]) printf(" %s", m->contacts[c].name);
+    printf("; touching");
+    int any = 0;
+    for (int c = 0; c < m->nc; c++)
+      if (m->init_touching[c] && !m->init_active[c]) { printf(" %s", m->contacts[c].name); any = 1; }
+    printf("%s)\n  not held (taken from <initial> at every section point):", any ? "" : " none");
+    any = 0;
+    for (int i = 0; i < 2 * m->nq; i++)
+      if (held[i] == MBD_HELD_INITIAL) {
+        printf(" %s = %g", mbd_model_state_name(m, i, nb, sizeof nb), d->q[i]);
+        any = 1;
+      }
+    printf("%s\n", any ? "" : " none");
+  }
+  printf("\ninitial state (dependent values computed from the constraints):\n");
+  for (int i = 0; i < 2 * m->nq; i++)
+    printf("  %-10s = %12.4f   %s\n", mbd_model_state_name(m, i, nb, sizeof nb), d->q[i],
+           held[i] == MBD_HELD_CONSTRAINT ? "dependent"
+           : !m->section.present ? "given"
+           : held[i] == MBD_HELD_INDEP ? "independent" : "not held by the section (from <initial>)");
+  free(held);
   printf("  active:");
   for (int i = 0; i < m->nc; i++) if (d->active[i]) printf(" %s (foothold %.4f)", m->contacts[i].name, d->anchor[i]);
   printf("\n");

@@ -7,14 +7,19 @@
 
 static void usage(FILE *f)
 {
-  fputs("usage: mbd-run [MODEL]                      the paper's analysis (default: bundled model)\n"
+  fputs("usage: mbd-run [MODEL] [--guess a,b,c] [--method rk4|dopri] [--dt DT] [--tol TOL]\n"
+        "                        [--jacobian exact|forward|central] [--map-steps K] [--steps N]\n"
+        "                        [--out walk.csv] [--set p=v]... [--format text|json]\n"
+        "                        the paper's analysis (default: bundled model; also: mbd-run analyse)\n"
         "       mbd-run info MODEL [--set p=v]...\n"
         "       mbd-run simulate MODEL [--steps N] [--method rk4|dopri] [--dt DT] [--tol TOL]\n"
         "                        [--tmax T] [--set p=v]... [--out traj.csv] [--format text|json]\n"
-        "       mbd-run fixedpoint MODEL [--guess a,b,c] [--method ...] [--dt DT] [--tol TOL]\n"
-        "                        [--jacobian forward|central] [--map-steps K] [--max-iter N]\n"
+        "       mbd-run fixedpoint MODEL [--guess a,b,c] [--method rk4|dopri] [--dt DT] [--tol TOL]\n"
+        "                        [--jacobian exact|forward|central] [--map-steps K] [--max-iter N]\n"
+        "                        [--fp-tol R] [--set p=v]... [--format text|json]\n"
+        "       mbd-run stability MODEL --at a,b,c [--method rk4|dopri] [--dt DT] [--tol TOL]\n"
+        "                        [--jacobian exact|forward|central] [--map-steps K] [--fp-tol R]\n"
         "                        [--set p=v]... [--format text|json]\n"
-        "       mbd-run stability MODEL --at a,b,c [same options as fixedpoint]\n"
         "                        (fixedpoint, stability: [--plot eig.svg|png|pdf])\n"
         "       mbd-run sweep MODEL --param NAME --from A --to B [--points N] [--guess a,b,c]\n"
         "                        [--arclength [--ds X]] [--plot FILE] [--format text|csv|json]\n"

@@ -1,2 +1,3 @@
 # tests/cli.mk — mbd-run command-line contracts
 dist_check_SCRIPTS += tests/cli/fixedpoint.sh
+dist_check_SCRIPTS += tests/cli/fixedpoint_truth.sh
