@@ -390,6 +390,20 @@ static void test_io_and_limits(void)
   mbd_spec_free(s);
   s = mbd_xml_load_memory("<model/>", 8, "n.xml", NULL);
   tap_ok(!s, "a failing load with err == NULL returns NULL");
+
+  /* a raw '<' inside an attribute value: named at the element that holds
+   * it (not at the open parent, <model>), on the line of the '<' */
+  static const char lt[] = "<model name=\"m\">\n  <param name=\"a\" value=\"1\"/>\n"
+                           "  <fail name=\"low\"\n    when=\"yh < 0.2\"/>\n</model>\n";
+  s = mbd_xml_load_memory(lt, strlen(lt), "lt.xml", &e);
+  tap_ok(!s && e.code == MBD_EXML && strstr(e.msg, "lt.xml:4: element fail: malformed XML: ") &&
+             strstr(e.msg, "'<'"),
+         "raw '<' in an attribute: at the element that holds it (%s)", e.msg);
+  static const char lt2[] = "<model name=\"m\"><param name=\"a\" value=\"1\"/>"
+                            "<param name=\"b\" value=\"1\" desc=\"a<b\"/></model>";
+  s = mbd_xml_load_memory(lt2, strlen(lt2), "lt2.xml", &e);
+  tap_ok(!s && e.code == MBD_EXML && strstr(e.msg, "lt2.xml:1: element param: "),
+         "raw '<' before a name in an attribute: still its element (%s)", e.msg);
 }
 
 /* a generated document: `n` nested bodies, or `n` params */

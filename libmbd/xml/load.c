@@ -159,6 +159,12 @@ static void on_parser_error(void *ctx, xmlErrorPtr e)
     const xmlChar *b = ctxt->input->base, *p = ctxt->input->cur;
     const xmlChar *stop = p - b > 4096 ? p - 4096 : b;
     while (p > stop && *p != '<') p--;
+    /* a raw '<' inside an attribute value: that is the '<' found; the tag
+     * of the element that holds the attribute begins at the one before */
+    if (e && e->code == XML_ERR_LT_IN_ATTRIBUTE && *p == '<' && p > stop) {
+      p--;
+      while (p > stop && *p != '<') p--;
+    }
     if (*p == '<') {
       size_t n = 0;
       p++;
