@@ -766,6 +766,26 @@ static void test_singular_mass(void)
          m ? "accepted" : err.msg);
   mbd_model_free(m);
 
+  /* two coordinates without inertia, the hub angle (fixed by the active
+   * spoke) and a massless arm's angle psi (fixed by nothing): the message
+   * names psi and the active contacts, not theta (the first without
+   * inertia) */
+  static const char arm[] =
+      "<model name=\"arm\"><world gravity=\"9.81\" slope=\"0\"/>\n"
+      "<body name=\"hub\"><joint name=\"x\" type=\"slide\" axis=\"1 0\"/>"
+      "<joint name=\"y\" type=\"slide\" axis=\"0 1\"/><joint name=\"theta\" type=\"hinge\"/>\n"
+      "<inertial mass=\"2\" inertia=\"0\" com=\"0, 0\"/>\n"
+      "<contact name=\"s0\" shape=\"circle\" center=\"0, -1\" radius=\"0\"/>\n"
+      "<body name=\"arm\"><joint name=\"psi\" type=\"hinge\"/></body></body>\n"
+      "<initial active=\"s0\"><coordinate name=\"theta\" value=\"0.3\"/></initial></model>\n";
+  m = compile_str(arm, &err);
+  tap_ok(!m && err.code == MBD_ESINGULAR && strstr(err.msg, "mem.xml:5: element joint") &&
+             strstr(err.msg, "coordinate 'psi' has no inertia and the contacts active in <initial> "
+                             "('s0') do not fix it"),
+         "the coordinate that is really free is named, with the active contacts (%s)",
+         m ? "accepted" : err.msg);
+  mbd_model_free(m);
+
   char wheel[2048];
   for (int k = 0; k < 2; k++) {
     const double J = k == 0 ? 0.0 : 1e-3, mass = 2.0, g = 9.81, gam = 0.1, th = 0.3;
@@ -809,6 +829,10 @@ static void test_singular_mass(void)
       rc = mbd_forward(m, d, &err);
       tap_ok(rc == MBD_ESINGULAR && strstr(err.msg, "'theta'"),
              "spoke wheel J=0 in flight: MBD_ESINGULAR naming theta (%s)", rc ? err.msg : "no error");
+      tap_ok(rc == MBD_ESINGULAR &&
+                 strstr(err.msg, "coordinate 'theta' has no inertia and no constraint is enforced "
+                                 "(a flight phase) to fix it"),
+             "spoke wheel J=0 in flight: the message says no constraint is enforced");
     }
     mbd_data_free(d);
     mbd_model_free(m);

@@ -1195,12 +1195,26 @@ static int check_mass_matrix(compiler *c)
       m->mass_free = bad - 1;
       goto done;
     }
+    /* the coordinate that is really free: the one that moves most along the
+     * null direction of M̄ + s DᵀD (of M̄ without active contacts), not the
+     * first without inertia (the active contacts may fix that one) */
+    int q_free = mbd_dense_chol_null(nq, s > 0.0 && isfinite(s) ? A0 : A, nq, bad2, in);
+    char names[256];
+    size_t k = 0;
+    names[0] = '\0';
+    for (int j = 0; j < m->nc && k + 1 < sizeof names; j++)
+      if (m->init_active[j]) {
+        int w = snprintf(names + k, sizeof names - k, "%s'%s'", k ? ", " : "", m->contacts[j].name);
+        if (w < 0) break;
+        k += (size_t)w;
+      }
+    rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, q_free),
+                 "the mass matrix is singular: coordinate '%s' has no inertia and %s%s%s fix it "
+                 "(give the bodies it moves a positive mass or moment of inertia)",
+                 m->q_names[q_free], n ? "the contacts active in <initial> (" : "no contact is active in <initial> to",
+                 n ? names : "", n ? ") do not" : "");
+    goto done;
   }
-  rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, bad - 1),
-               "the mass matrix is singular: coordinate '%s' has no inertia and no contact "
-               "active in <initial> fixes it (give the bodies it moves a positive mass or "
-               "moment of inertia)",
-               m->q_names[bad - 1]);
 done:
   mbd_free(in);
   mbd_free(out);

@@ -2,6 +2,7 @@
 #include "libmbd/engine/engine.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "libmbd/util/alloc.h"
@@ -150,7 +151,24 @@ int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows)
  * (n of them): M̄ itself, or M̃ = M̄ + s D_rowsᵀ D_rows when M̄ is singular
  * (see mbd_mass_solve in engine.h).  s = max diag M̄ / max |D_i|² keeps the
  * two terms of one size. */
-static int factor_mass(const mbd_model *m, mbd_data *d, int n, const int *rows, mbd_err *err)
+/* "s0, knee1": the contacts of the constraint rows (each once), or "" */
+static void rows_contacts(const mbd_model *m, int n, const int *rows, char *buf, size_t size)
+{
+  size_t k = 0;
+  buf[0] = '\0';
+  for (int i = 0; i < n; i++) {
+    const char *name = comp_contact(m, rows[i]);
+    int seen = 0;
+    for (int j = 0; j < i; j++) seen |= strcmp(comp_contact(m, rows[j]), name) == 0;
+    if (seen || k + 1 >= size) continue;
+    int w = snprintf(buf + k, size - k, "%s'%s'", k ? ", " : "", name);
+    if (w < 0) break;
+    k += (size_t)w;
+  }
+}
+
+static int factor_mass(const mbd_model *m, mbd_data *d, int n, const int *rows, int impact,
+                       mbd_err *err)
 {
   int rc;
   if (!m->mass_singular) {
@@ -176,11 +194,22 @@ static int factor_mass(const mbd_model *m, mbd_data *d, int n, const int *rows, 
       for (int a = b; a < nq; a++) A[a + b * nq] += d->reg_s * Di[a] * Di[b];
   }
   bad = isfinite(d->reg_s) ? mbd_dense_chol(nq, A, nq) : 1;
-  if (bad)
+  if (bad) {
+    /* the free coordinate: the one that moves most along the direction
+     * that has neither inertia nor a constraint (the null direction of M̃) */
+    char names[256];
+    int free_q = isfinite(d->reg_s) ? mbd_dense_chol_null(nq, A, nq, bad, d->tmp) : bad - 1;
+    rows_contacts(m, n, rows, names, sizeof names);
+    if (n == 0)
+      return mbd_err_set(err, MBD_ESINGULAR,
+                         "t = %.9g: the mass matrix is singular: coordinate '%s' has no inertia and "
+                         "no constraint is %s to fix it", d->t, m->q_names[free_q],
+                         impact ? "in the impact" : "enforced (a flight phase)");
     return mbd_err_set(err, MBD_ESINGULAR,
-                       "t = %.9g: the mass matrix is singular (coordinate '%s' has no inertia) "
-                       "and the enforced constraints do not fix coordinate '%s'",
-                       d->t, m->q_names[m->mass_free], m->q_names[bad - 1]);
+                       "t = %.9g: the mass matrix is singular: coordinate '%s' has no inertia and "
+                       "the %s (%s) leave it free", d->t, m->q_names[free_q],
+                       impact ? "constraints of the impact" : "enforced constraints", names);
+  }
   return MBD_OK;
 }
 
@@ -260,7 +289,7 @@ int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
   d->dyn_valid = 1;
   if ((rc = check_finite(m, d, d->in, 2 * nq, "the state", err))) return rc;
   n = mbd_active_rows(m, d, d->rows);
-  if ((rc = factor_mass(m, d, n, d->rows, err))) return rc;
+  if ((rc = factor_mass(m, d, n, d->rows, 0, err))) return rc;
   const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2, *v = d->dyn + m->dyn.fbar;
   if (d->reg_s != 0.0) {   /* f̄ + s Dᵀ(−D2) */
     double *c = d->tmp + nq;
@@ -293,7 +322,7 @@ int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *
   int nq = m->nq, rc;
   mbd_tape_eval(m->tape_dyn, d->in, d->dyn, d->work);
   d->dyn_valid = 0;
-  if ((rc = factor_mass(m, d, n, rows, err))) return rc;
+  if ((rc = factor_mass(m, d, n, rows, 1, err))) return rc;
   const double *D = d->dyn + m->dyn.D;
   /* M̄ Δ − Dᵀ Λ = 0, D Δ = −D qd⁻ (r); with M̃ the first right-hand side is s Dᵀ r */
   for (int i = 0; i < n; i++) {

@@ -21,6 +21,24 @@ int mbd_dense_chol(int n, double *A, int lda)
   return 0;
 }
 
+int mbd_dense_chol_null(int n, const double *L, int lda, int bad, double *x)
+{
+  int j = bad - 1, imax = j;
+  for (int i = 0; i < n; i++) x[i] = 0.0;
+  if (j < 0 || j >= n) return 0;
+  x[j] = 1.0;
+  /* the leading block is L11 L11ᵀ with its column j = L11 l (l: row j of
+   * L so far): L11ᵀ y = −l, x = [y; 1] */
+  for (int i = j - 1; i >= 0; i--) {
+    double s = -L[j + i * lda];
+    for (int k = i + 1; k < j; k++) s -= L[k + i * lda] * x[k];
+    x[i] = s / L[i + i * lda];
+  }
+  for (int i = 0; i < j; i++)
+    if (fabs(x[i]) > fabs(x[imax])) imax = i;
+  return imax;
+}
+
 void mbd_dense_chol_solve(int n, const double *L, int lda, int nrhs, double *B, int ldb)
 {
   for (int r = 0; r < nrhs; r++) {

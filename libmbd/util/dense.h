@@ -8,6 +8,12 @@
 /* In-place Cholesky A = L Lᵀ (lower triangle used and overwritten).
  * Returns 0, or j+1 if the leading minor of order j+1 is not positive. */
 int mbd_dense_chol(int n, double *A, int lda);
+/* After mbd_dense_chol(n, A, lda) returned bad > 0 (the leading bad × bad
+ * block of a positive semidefinite A is singular): a null direction x[n] of
+ * that block (x[bad−1] = 1, zero beyond it; for a semidefinite A also
+ * A x ≈ 0) from the columns factored so far.  Returns the index of its
+ * largest component: the coordinate that moves most along the direction. */
+int mbd_dense_chol_null(int n, const double *L, int lda, int bad, double *x);
 /* Solve L Lᵀ X = B in place (B: n × nrhs, leading dimension ldb). */
 void mbd_dense_chol_solve(int n, const double *L, int lda, int nrhs, double *B, int ldb);
 
