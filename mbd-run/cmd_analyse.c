@@ -144,6 +144,7 @@ int cmd_analyse(int argc, char **argv)
   }
   cli_file cf;
   if (cli_file_open(&cf, out)) {
+    if (json) cli_json_error("analyse", MBD_EIO, "cannot create the trajectory file (see stderr)");
     mbd_sim_free(sim);
     goto done;
   }
@@ -168,7 +169,10 @@ int cmd_analyse(int argc, char **argv)
     fail(json, &err);
     goto done;
   }
-  if (cli_file_commit(&cf)) goto done;
+  if (cli_file_commit(&cf)) {
+    if (json) cli_json_error("analyse", MBD_EIO, "cannot write the trajectory file (see stderr)");
+    goto done;
+  }
   if (json) {
     printf("{\"model\": ");
     json_str(stdout, m->name);
