@@ -786,6 +786,35 @@ static void test_singular_mass(void)
          m ? "accepted" : err.msg);
   mbd_model_free(m);
 
+  /* the same arm held by an active stop: accepted; a state that enforces
+   * s0 alone leaves psi free, and the message names psi and s0 */
+  static const char arm_stop[] =
+      "<model name=\"arm\"><world gravity=\"9.81\" slope=\"0\"/>\n"
+      "<body name=\"hub\"><joint name=\"x\" type=\"slide\" axis=\"1 0\"/>"
+      "<joint name=\"y\" type=\"slide\" axis=\"0 1\"/><joint name=\"theta\" type=\"hinge\"/>\n"
+      "<inertial mass=\"2\" inertia=\"0\" com=\"0, 0\"/>\n"
+      "<contact name=\"s0\" shape=\"circle\" center=\"0, -1\" radius=\"0\"/>\n"
+      "<body name=\"arm\"><joint name=\"psi\" type=\"hinge\"/>"
+      "<stop name=\"lock\" joint=\"psi\" max=\"0\"/></body></body>\n"
+      "<initial active=\"s0 lock\"><coordinate name=\"theta\" value=\"0.3\"/></initial></model>\n";
+  m = compile_str(arm_stop, &err);
+  tap_ok(m != NULL, "a massless arm held by an active stop compiles (%s)", m ? "ok" : err.msg);
+  if (m) {
+    mbd_data *d = mbd_data_alloc(m, &err);
+    int rc = d ? mbd_initial_state(m, d, &err) : -1;
+    if (rc == MBD_OK) rc = mbd_forward(m, d, &err);
+    tap_ok(rc == MBD_OK, "arm with s0 and lock enforced: forward dynamics (%s)", rc ? err.msg : "ok");
+    for (int c = 0; d && c < m->nc; c++) d->active[c] = strcmp(m->contacts[c].name, "s0") == 0;
+    rc = d ? mbd_forward(m, d, &err) : -1;
+    tap_ok(rc == MBD_ESINGULAR &&
+               strstr(err.msg, "coordinate 'psi' has no inertia and the enforced constraints ('s0') "
+                               "leave it free"),
+           "arm with s0 alone enforced: names psi and the enforced constraints (%s)",
+           rc ? err.msg : "no error");
+    mbd_data_free(d);
+  }
+  mbd_model_free(m);
+
   char wheel[2048];
   for (int k = 0; k < 2; k++) {
     const double J = k == 0 ? 0.0 : 1e-3, mass = 2.0, g = 9.81, gam = 0.1, th = 0.3;
