@@ -113,8 +113,12 @@ typedef struct mbd_fp_result {
  * re-estimated every iteration, step halved (up to 12 times) when the trial
  * step falls or the residual grows.  Converged when |Δv| < tol, or when |Δv|
  * stalls below 1000 tol (the noise floor of S; res->step says what was
- * reached).  Returns MBD_OK (see res->converged) or
- * an error (MBD_ENOCONV when it cannot continue, with the reason). */
+ * reached).  Returns MBD_OK (see res->converged, res->fixed) or
+ * an error: MBD_ENOCONV when it cannot continue (the message names the
+ * iteration, the point, and the outcome and time of the full and the
+ * smallest trial step), MBD_EMODEL when it converges in v but the section
+ * check fails (a variable the section does not hold changes over the step:
+ * the message names it and both values; res is filled). */
 int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_observer obs,
                         void *ctx, mbd_err *err);
 
