@@ -188,6 +188,12 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
       o->have_to = 1;
     } else if (strcmp(name, "points") == 0) {
       if (parse_int(val, &o->points, 1, 100000, "--points")) return -1;
+    } else if (strcmp(name, "fp-tol") == 0) {
+      if (parse_double(val, &o->gait.fp_tol, "--fp-tol")) return -1;
+      if (!(o->gait.fp_tol > 0.0 && o->gait.fp_tol <= 1.0)) {
+        cli_error("%s: --fp-tol %s: expected 0 < fp-tol <= 1", cmd, val);
+        return -1;
+      }
     } else if (strcmp(name, "max-iter") == 0) {
       if (parse_int(val, &o->gait.max_iter, 1, 1000, "--max-iter")) return -1;
     } else {
@@ -226,7 +232,7 @@ int cli_format_ok(const cli_opts *o, const char *cmd, const char *formats)
   return -1;
 }
 
-mbd_model *cli_load_status(const cli_opts *o, int *status)
+mbd_model *cli_load_as(const cli_opts *o, const char *json_cmd, int *status)
 {
   mbd_err err;
   mbd_model *m = NULL;
@@ -237,9 +243,14 @@ mbd_model *cli_load_status(const cli_opts *o, int *status)
   if (s && mbd_spec_apply_sets(s, (size_t)o->n_set, o->set, &err) != MBD_OK) *status = 2;
   else if (s) m = mbd_compile(s, &err);
   mbd_spec_free(s);
-  if (!m) cli_error("%s", err.msg);
+  if (!m) {
+    cli_error("%s", err.msg);
+    if (json_cmd) cli_json_error(json_cmd, err.code, err.msg);
+  }
   return m;
 }
+
+mbd_model *cli_load_status(const cli_opts *o, int *status) { return cli_load_as(o, NULL, status); }
 
 mbd_model *cli_load(const cli_opts *o)
 {
@@ -419,6 +430,18 @@ void json_str(FILE *f, const char *s)
     else fputc(ch, f);
   }
   fputc('"', f);
+}
+
+void cli_json_error(const char *cmd, int code, const char *msg)
+{
+  printf("{\"command\": ");
+  json_str(stdout, cmd);
+  printf(", \"error\": ");
+  json_str(stdout, msg);
+  printf(", \"code\": %d, \"code_name\": ", code);
+  json_str(stdout, mbd_strerror(code));
+  printf("}\n");
+  fflush(stdout);
 }
 
 void json_num(FILE *f, double x)

@@ -44,6 +44,9 @@ const char *cli_model_path(const cli_opts *o);
  * parameter of the model (bad usage), 1 for an error in the model. */
 mbd_model *cli_load(const cli_opts *o);
 mbd_model *cli_load_status(const cli_opts *o, int *status);
+/* As cli_load_status; with json_cmd (not NULL) the error also as
+ * cli_json_error. */
+mbd_model *cli_load_as(const cli_opts *o, const char *json_cmd, int *status);
 
 /* --format is one of the space-separated words of formats (else a message:
  * bad usage). */
@@ -97,8 +100,21 @@ void cli_error(const char *fmt, ...)
 #endif
     ;
 
-/* Human-readable report of a fixed point / stability result. */
+/* A failure as a JSON object on stdout (with --format json; the message goes
+ * to stderr as well, by cli_error):
+ * {"command": cmd, "error": msg, "code": code, "code_name": mbd_strerror(code)} */
+void cli_json_error(const char *cmd, int code, const char *msg);
+
+/* Human-readable report of a fixed point / stability result (r->fixed: the
+ * verdict, else the eigenvalues at a point that is not a fixed point). */
 void cli_report_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv);
+/* The JSON fields of a fixed point / stability result, without the braces:
+ * "independent", "fixed_point" (with_iter) or "at", "is_fixed_point",
+ * "section_difference", "section_variable", ["converged", "iterations",
+ * "history"], "residual", "eigenvalues", "jacobian", "max_abs_eigenvalue",
+ * "stable", "step_period", "step_length", "speed". */
+void cli_json_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv,
+                         const mbd_fp_iter *its, int n_its, int with_iter);
 
 int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);
