@@ -1,7 +1,12 @@
 /* mbd-run/cli.c — option parsing, loading, atomic files, JSON. */
+#define _XOPEN_SOURCE 700   /* realpath, lstat, pthread_sigmask */
+#define _DEFAULT_SOURCE
 #include "mbd-run/cli.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -247,26 +252,150 @@ int cli_parse_vec(const char *text, int n, double *v, const char *what)
   return 0;
 }
 
+/* ---- output files ----
+ *
+ * The temporary files being written are listed here so that a fatal signal
+ * (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE) removes them before the
+ * process dies: unlink() is async-signal-safe and the slots are lock-free
+ * atomics, so the handler may run on any thread at any time. */
+#define CLI_MAX_TMP 16
+static _Atomic(char *) tmp_live[CLI_MAX_TMP];
+static const int fatal_sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE};
+
+static void remove_tmps(void)
+{
+  for (int i = 0; i < CLI_MAX_TMP; i++) {
+    char *p = atomic_load(&tmp_live[i]);
+    if (p) unlink(p);
+  }
+}
+
+/* remove the temporary files, then die of sig as if it had not been caught */
+static void die_of(int sig)
+{
+  remove_tmps();
+  signal(sig, SIG_DFL);
+  raise(sig);   /* blocked while in the handler: delivered when it returns */
+}
+
+static void on_fatal(int sig) { die_of(sig); }
+
+/* the cleanup handler for every fatal signal still at its default action
+ * (an ignored signal, e.g. under nohup, stays ignored; cli_catch_sigint's
+ * handler stays and calls die_of itself) */
+static void catch_fatal(void)
+{
+  static int done;
+  if (done) return;
+  done = 1;
+  for (size_t i = 0; i < sizeof fatal_sigs / sizeof fatal_sigs[0]; i++) {
+    struct sigaction old, sa;
+    if (sigaction(fatal_sigs[i], NULL, &old) != 0 || old.sa_handler != SIG_DFL) continue;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_fatal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(fatal_sigs[i], &sa, NULL);
+  }
+}
+
+static int tmp_register(char *tmp)
+{
+  for (int i = 0; i < CLI_MAX_TMP; i++) {
+    char *expect = NULL;
+    if (atomic_compare_exchange_strong(&tmp_live[i], &expect, tmp)) return 0;
+  }
+  return -1;
+}
+
+static void tmp_unregister(const char *tmp)
+{
+  for (int i = 0; i < CLI_MAX_TMP && tmp; i++) {
+    char *p = (char *)tmp;
+    if (atomic_compare_exchange_strong(&tmp_live[i], &p, NULL)) return;
+  }
+}
+
+static const char *file_kind(mode_t mode)
+{
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+
 int cli_file_open(cli_file *cf, const char *path)
 {
-  size_t n = strlen(path);
+  struct stat st;
+  char *real = NULL;
+  const char *target = path;
+  size_t n;
   int fd;
   memset(cf, 0, sizeof *cf);
+  /* a symbolic link is followed (the file it names is written, the link
+   * stays); a dangling one is refused */
+  if (lstat(path, &st) == 0 && S_ISLNK(st.st_mode)) {
+    if (!(real = realpath(path, NULL))) {
+      cli_error("%s: a symbolic link that does not lead to a file (%s): not written", path, strerror(errno));
+      return -1;
+    }
+    target = real;
+  }
+  if (stat(target, &st) == 0 && !S_ISREG(st.st_mode)) {
+    /* a character device (/dev/null, a terminal) or a FIFO is written
+     * through, never replaced; anything else is refused */
+    if (!S_ISCHR(st.st_mode) && !S_ISFIFO(st.st_mode)) {
+      cli_error("%s: %s: not written", path, file_kind(st.st_mode));
+      free(real);
+      return -1;
+    }
+    fd = open(target, O_WRONLY | O_NOCTTY);
+    cf->path = strdup(path);
+    if (fd < 0 || !cf->path || !(cf->f = fdopen(fd, "w"))) {
+      cli_error("%s: %s", path, fd < 0 || cf->path ? strerror(errno) : "out of memory");
+      if (fd >= 0) close(fd);
+      free(real);
+      cli_file_abort(cf);
+      return -1;
+    }
+    cf->direct = 1;
+    free(real);
+    return 0;
+  }
+  n = strlen(target);
   cf->path = strdup(path);
+  cf->dest = strdup(target);
   cf->tmp = malloc(n + 16);
-  if (!cf->path || !cf->tmp) {
+  free(real);
+  if (!cf->path || !cf->dest || !cf->tmp) {
     cli_error("out of memory");
     cli_file_abort(cf);
     return -1;
   }
-  snprintf(cf->tmp, n + 16, "%s.tmp.XXXXXX", path);
-  fd = mkstemp(cf->tmp);
-  if (fd < 0) {
-    cli_error("%s: cannot create a temporary file: %s", path, strerror(errno));
-    free(cf->tmp);
-    cf->tmp = NULL;
-    cli_file_abort(cf);
-    return -1;
+  snprintf(cf->tmp, n + 16, "%s.tmp.XXXXXX", cf->dest);
+  catch_fatal();
+  {
+    /* no fatal signal between the file's creation and its registration */
+    sigset_t all, old;
+    sigfillset(&all);
+    pthread_sigmask(SIG_BLOCK, &all, &old);
+    fd = mkstemp(cf->tmp);
+    int reg = fd >= 0 ? tmp_register(cf->tmp) : 0;
+    int e = errno;
+    pthread_sigmask(SIG_SETMASK, &old, NULL);
+    errno = e;
+    if (fd < 0) {
+      cli_error("%s: cannot create a temporary file: %s", path, strerror(errno));
+      free(cf->tmp);
+      cf->tmp = NULL;
+      cli_file_abort(cf);
+      return -1;
+    }
+    if (reg) {
+      close(fd);
+      cli_error("%s: more than %d output files open at once", path, CLI_MAX_TMP);
+      cli_file_abort(cf);
+      return -1;
+    }
   }
   {
     /* mkstemp makes the file 0600; the result should look like any file
@@ -285,30 +414,55 @@ int cli_file_open(cli_file *cf, const char *path)
   return 0;
 }
 
+int cli_file_check(const char *path)
+{
+  cli_file cf;
+  struct stat st;
+  /* a device or FIFO: only that it can be opened for writing (opening a
+   * FIFO here would wait for its reader) */
+  if (stat(path, &st) == 0 && (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode))) {
+    if (access(path, W_OK) != 0) {
+      cli_error("%s: %s", path, strerror(errno));
+      return -1;
+    }
+    return 0;
+  }
+  if (cli_file_open(&cf, path)) return -1;
+  cli_file_abort(&cf);
+  return 0;
+}
+
 int cli_file_commit(cli_file *cf)
 {
-  int bad = ferror(cf->f);
-  if (fflush(cf->f) != 0) bad = 1;
-  if (fsync(fileno(cf->f)) != 0) bad = 1;
-  if (fclose(cf->f) != 0) bad = 1;
+  int bad = ferror(cf->f), e = 0;
+  if (fflush(cf->f) != 0) bad = 1, e = errno;
+  if (!cf->direct && fsync(fileno(cf->f)) != 0) bad = 1, e = e ? e : errno;
+  if (fclose(cf->f) != 0) bad = 1, e = e ? e : errno;
   cf->f = NULL;
-  if (bad || rename(cf->tmp, cf->path) != 0) {
-    cli_error("%s: cannot write: %s", cf->path, strerror(errno));
+  if (!bad && !cf->direct && rename(cf->tmp, cf->dest) != 0) bad = 1, e = errno;
+  if (bad) {
+    cli_error("%s: cannot write: %s", cf->path, e ? strerror(e) : "write error");
     cli_file_abort(cf);
     return -1;
   }
+  tmp_unregister(cf->tmp);
   free(cf->tmp);
   free(cf->path);
-  cf->tmp = cf->path = NULL;
+  free(cf->dest);
+  memset(cf, 0, sizeof *cf);
   return 0;
 }
 
 void cli_file_abort(cli_file *cf)
 {
   if (cf->f) fclose(cf->f);
-  if (cf->tmp) unlink(cf->tmp);
+  if (cf->tmp) {
+    unlink(cf->tmp);
+    tmp_unregister(cf->tmp);
+  }
   free(cf->tmp);
   free(cf->path);
+  free(cf->dest);
   memset(cf, 0, sizeof *cf);
 }
 
@@ -316,7 +470,7 @@ volatile sig_atomic_t cli_interrupted;
 
 static void on_sigint(int sig)
 {
-  (void)sig;
+  if (cli_interrupted) die_of(sig);   /* the second SIGINT: the temporary files go, then the process */
   cli_interrupted = 1;
 }
 
@@ -326,48 +480,128 @@ void cli_catch_sigint(int rank0)
   memset(&sa, 0, sizeof sa);
   sa.sa_handler = rank0 ? on_sigint : SIG_IGN;
   sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESETHAND;   /* a second SIGINT kills */
   sigaction(SIGINT, &sa, NULL);
+  catch_fatal();   /* SIGTERM and the others remove the temporary files */
+}
+
+/* ---- CSV (RFC 4180: a field with a comma, a quote or a line break is
+ * quoted, quotes doubled; lines end in LF, CRLF is read too) ---- */
+
+void cli_csv_field(FILE *f, const char *s)
+{
+  if (!s) s = "";
+  if (!s[strcspn(s, ",\"\r\n")]) {
+    fputs(s, f);
+    return;
+  }
+  fputc('"', f);
+  for (; *s; s++) {
+    if (*s == '"') fputc('"', f);
+    fputc(*s, f);
+  }
+  fputc('"', f);
 }
 
 int cli_csv_line(FILE *f, char *line, size_t size, const char *cmd, const char *path, long *lineno)
 {
-  size_t n;
-  if (!fgets(line, (int)size, f)) return 0;
-  n = strlen(line);
-  ++*lineno;
-  if (n == 0 || line[n - 1] != '\n') {
-    cli_error("%s: --resume: %s:%ld: line too long or not terminated", cmd, path, *lineno);
-    return -1;
+  size_t len = 0;
+  int quoted = 0;
+  for (;;) {
+    size_t n;
+    if (!fgets(line + len, (int)(size - len), f)) {
+      if (len == 0) return 0;
+      cli_error("%s: --resume: %s:%ld: a quoted field is not closed", cmd, path, *lineno);
+      return -1;
+    }
+    n = strlen(line + len);
+    ++*lineno;
+    if (n == 0 || line[len + n - 1] != '\n') {
+      cli_error("%s: --resume: %s:%ld: line too long or not terminated", cmd, path, *lineno);
+      return -1;
+    }
+    n--;
+    if (n > 0 && line[len + n - 1] == '\r') n--;   /* CRLF */
+    for (size_t i = len; i < len + n; i++) quoted ^= line[i] == '"';
+    len += n;
+    line[len] = '\0';
+    if (!quoted) return 1;
+    if (len + 2 >= size) {
+      cli_error("%s: --resume: %s:%ld: line too long or not terminated", cmd, path, *lineno);
+      return -1;
+    }
+    line[len++] = '\n';   /* a line break inside quotes: part of the field */
+    line[len] = '\0';
   }
-  line[n - 1] = '\0';
-  return 1;
 }
 
 int cli_csv_split(char *line, char **fld, int max)
 {
   int nf = 0;
-  for (char *p = line;; p++) {
+  char *p = line;
+  for (;;) {
     if (nf == max) return max + 1;
+    if (*p == '"') {   /* quoted: unquote in place */
+      char *w = p;
+      fld[nf++] = w;
+      for (p++;; p++) {
+        if (*p == '\0') return -1;
+        if (*p == '"') {
+          if (p[1] != '"') break;
+          p++;
+        }
+        *w++ = *p;
+      }
+      p++;
+      if (*p != ',' && *p != '\0') return -1;   /* text after the closing quote */
+      int last = *p == '\0';
+      *w = '\0';
+      if (last) break;
+      p++;
+      continue;
+    }
     fld[nf++] = p;
     p = strchr(p, ',');
     if (!p) break;
-    *p = '\0';
+    *p++ = '\0';
   }
   return nf;
 }
 
-void json_str(FILE *f, const char *s)
+void cli_text_quote(const char *s, char *buf, size_t size)
+{
+  size_t k = 0;
+  for (; s && *s && k + 5 < size; s++) {
+    unsigned char ch = (unsigned char)*s;
+    if (ch < 0x20 || ch == 0x7f) k += (size_t)snprintf(buf + k, size - k, "\\x%02x", ch);
+    else buf[k++] = (char)ch;
+  }
+  if (s && *s && k + 4 < size) {
+    memcpy(buf + k, "...", 3);
+    k += 3;
+  }
+  buf[k] = '\0';
+}
+
+static void json_esc(FILE *f, const char *s, int script)
 {
   fputc('"', f);
   for (; s && *s; s++) {
     unsigned char ch = (unsigned char)*s;
     if (ch == '"' || ch == '\\') fprintf(f, "\\%c", ch);
-    else if (ch < 0x20) fprintf(f, "\\u%04x", ch);
-    else fputc(ch, f);
+    else if (ch < 0x20 || ch == 0x7f) fprintf(f, "\\u%04x", ch);
+    else if (script && (ch == '<' || ch == '>' || ch == '&')) fprintf(f, "\\u%04x", ch);
+    else if (script && ch == 0xe2 && (unsigned char)s[1] == 0x80 &&
+             ((unsigned char)s[2] == 0xa8 || (unsigned char)s[2] == 0xa9)) {
+      fprintf(f, "\\u%04x", 0x2028 + ((unsigned char)s[2] - 0xa8));   /* U+2028, U+2029 */
+      s += 2;
+    } else fputc(ch, f);
   }
   fputc('"', f);
 }
+
+void json_str(FILE *f, const char *s) { json_esc(f, s, 0); }
+
+void json_str_script(FILE *f, const char *s) { json_esc(f, s, 1); }
 
 void json_num(FILE *f, double x)
 {

@@ -43,32 +43,57 @@ mbd_model *cli_load(const cli_opts *o);
 /* Parse "a,b,c" into exactly n finite numbers. */
 int cli_parse_vec(const char *text, int n, double *v, const char *what);
 
-/* Atomic output: write to PATH.tmp.XXXXXX in the same directory, rename on
- * commit, remove on abort.  Returns NULL (with a message) on failure. */
+/* Output files.  A regular file (or a new one) is written atomically: to
+ * PATH.tmp.XXXXXX in the same directory, renamed over PATH on commit,
+ * removed on abort and when a fatal signal (SIGINT, SIGTERM, SIGHUP,
+ * SIGQUIT, SIGPIPE) ends the process.  A symbolic link is followed (the file
+ * it leads to is written; the link stays), a dangling one is refused.  A
+ * character device (/dev/null, /dev/full, a terminal) or a FIFO is written
+ * through (no temporary file, no rename; commit reports a write error such
+ * as ENOSPC); a directory, a block device or a socket is refused.  open
+ * returns -1 with a message on failure. */
 typedef struct cli_file {
   FILE *f;
-  char *path, *tmp;
+  char *path;   /* as given (for messages) */
+  char *dest;   /* the file renamed over: PATH with its symbolic links resolved */
+  char *tmp;    /* the temporary file; NULL when written through */
+  int direct;   /* written through (a device or a FIFO) */
 } cli_file;
 int cli_file_open(cli_file *cf, const char *path);
 int cli_file_commit(cli_file *cf);
 void cli_file_abort(cli_file *cf);
+/* Before the work: can PATH be written as cli_file_open would?  (A regular
+ * target: a temporary file is created and removed again; a device or FIFO:
+ * write permission.)  -1 with a message if not. */
+int cli_file_check(const char *path);
 
 /* SIGINT for the long runs (sweep, basin): cli_interrupted is set by the
  * handler, which cli_catch_sigint installs on rank 0 (on other MPI ranks
- * SIGINT is ignored: rank 0 tells them); a second SIGINT kills. */
+ * SIGINT is ignored: rank 0 tells them); a second SIGINT removes the
+ * temporary files and kills. */
 extern volatile sig_atomic_t cli_interrupted;
 void cli_catch_sigint(int rank0);
 
-/* CSV reading for --resume: the next line of f without its newline (1), or
- * 0 at the end of the file, or -1 (with a message naming cmd, path and the
- * line) for a line that is too long or not terminated. */
+/* CSV, RFC 4180: cli_csv_field writes one field, quoted ("...", quotes
+ * doubled) when it holds a comma, a quote or a line break.
+ * cli_csv_line reads the next record of f for --resume: 1 with the record
+ * in line (without its line end; CRLF or LF; a line break inside quotes
+ * kept as LF), 0 at the end of the file, or -1 (with a message naming cmd,
+ * path and the line) for a line that is too long or not terminated or an
+ * unclosed quote.  cli_csv_split splits a record at the commas outside
+ * quotes, in place, unquoting: the number of fields (max + 1 when there are
+ * more than max), -1 for text after a closing quote. */
+void cli_csv_field(FILE *f, const char *s);
 int cli_csv_line(FILE *f, char *line, size_t size, const char *cmd, const char *path, long *lineno);
-/* Split line at the commas in place: returns the number of fields (max + 1
- * when there are more than max). */
 int cli_csv_split(char *line, char **fld, int max);
+/* s for a message: control characters as \xHH, cut to size with "..." */
+void cli_text_quote(const char *s, char *buf, size_t size);
 
 /* JSON helpers */
 void json_str(FILE *f, const char *s);
+/* a JSON string that may stand inside an HTML <script>: also <, >, & and
+ * U+2028/U+2029 as \u escapes (no "</script>", "<!--" or line break) */
+void json_str_script(FILE *f, const char *s);
 void json_num(FILE *f, double x);
 
 void cli_error(const char *fmt, ...)

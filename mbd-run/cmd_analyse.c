@@ -47,6 +47,8 @@ int cmd_analyse(int argc, char **argv)
   char nb[160];
   if (cli_parse(argc, argv, "analyse", "set method dt tol guess steps out jacobian map-steps", &o))
     return 2;
+  const char *out = o.out ? o.out : "walk.csv";
+  if (cli_file_check(out)) return 1;   /* before the work */
   if (!(m = cli_load(&o))) return 1;
   printf("== model %s (%s)\n", m->name, m->file);
   printf("   %d coordinates, %d parameters, %d unilateral constraints; equations generated in %.1f ms\n",
@@ -82,7 +84,6 @@ int cmd_analyse(int argc, char **argv)
 
   /* simulate steps from the fixed point and write the trajectory */
   int steps = o.steps >= 0 ? o.steps : 10;
-  const char *out = o.out ? o.out : "walk.csv";
   mbd_data *d = mbd_gait_data(g);
   if (mbd_section_state(m, d, nv, m->section.indep, v, &err) != MBD_OK) {
     cli_error("%s", err.msg);

@@ -149,7 +149,9 @@ static const char page_script[] =
     "})();\n"
     "</script>\n";
 
-static void json_name(FILE *f, const char *s) { json_str(f, s); }
+/* every string inside the <script>: a name cannot close the script element
+ * (json_str_script escapes <, >, & and U+2028/2029) */
+static void json_name(FILE *f, const char *s) { json_str_script(f, s); }
 
 static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double slope, const char *slope_name)
 {
@@ -253,6 +255,7 @@ int cmd_animate(int argc, char **argv)
     return 2;
   if (o.steps < 0) o.steps = 4;
   const char *out = o.out ? o.out : "walk.html";
+  if (cli_file_check(out)) return 1;   /* before the work */
   if (!(m = cli_load(&o))) return 1;
   if (!(slide = calloc((size_t)m->nq + 1, sizeof *slide))) goto done;
   plot_joint_types(cli_model_path(&o), m, slide, slope_name, sizeof slope_name);

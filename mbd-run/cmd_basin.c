@@ -218,10 +218,7 @@ static int write_plot(const char *path, const mbd_model *m, const mbd_basin_spec
   kind k[PLOT_KINDS];
   int nk = 0;
   char title[256], lab[PLOT_KINDS][128];
-  if (plot_format_from_path(path, &pf)) {
-    cli_error("basin: --plot %s: the file name must end in .svg, .png or .pdf", path);
-    return -1;
-  }
+  if (plot_format_from_path(path, &pf)) return -1;   /* checked before the work */
   long total = (long)s->nx * s->ny;
   int *ki = malloc(sizeof(int) * (size_t)total);
   if (!ki) {
@@ -503,6 +500,14 @@ int cmd_basin(int argc, char **argv)
     rc = 2;
     goto done;
   }
+  plot_format pf;
+  if (plot_path && plot_format_from_path(plot_path, &pf)) {
+    cli_error("basin: --plot %s: the file name must end in .svg, .png or .pdf", plot_path);
+    rc = 2;
+    goto done;
+  }
+  /* the output files can be written: checked before the work (rank 0 writes) */
+  if (rank == 0 && (cli_file_check(out) || (plot_path && cli_file_check(plot_path)))) goto done;
   cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
 
   if (!(m = cli_load(&o))) goto done;

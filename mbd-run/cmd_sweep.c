@@ -347,6 +347,8 @@ int cmd_sweep(int argc, char **argv)
   sync_pending = 1;
   m = NULL;
   if (rank > 0 && !freopen("/dev/null", "w", stdout)) goto done;   /* rank 0 prints */
+  /* the output files can be written: checked before the work (rank 0 writes) */
+  if (rank == 0 && ((o.out && cli_file_check(o.out)) || (plot_path && cli_file_check(plot_path)))) goto done;
   if (size > 1 && arclength) {
     cli_error("sweep: --arclength is not distributed over MPI ranks; run it without mpirun");
     rc = 2;

@@ -2,3 +2,4 @@
 dist_check_SCRIPTS += tests/cli/plot.sh tests/cli/animate.sh
 EXTRA_DIST += doc/tutorial.md doc/figures/compass-walk.svg doc/figures/eigenvalues.svg doc/figures/animation.png \
 	doc/figures/fold.svg doc/figures/basin.png
+EXTRA_DIST += tests/models/hostile-names.xml

@@ -1,7 +1,8 @@
 #!/bin/sh
 # tests/cli/animate.sh — `mbd-run animate`: one self-contained HTML file
 # that plays offline; then headless Chromium loads it (no JS errors, a
-# non-blank picture that changes with time #t=...).  Without Chromium (and
+# non-blank picture that changes with time #t=...); a model whose names try
+# to inject a script (tests/models/hostile-names.xml) must not.  Without Chromium (and
 # not root to install it) the browser checks are skipped.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 models="$MBD_SRCDIR/models"
@@ -34,6 +35,37 @@ rm -f "$tmp/g.html"
 "$run" animate "$models/compass.xml" --format svg --out "$tmp/x.html" >/dev/null 2>&1
 [ $? = 2 ]; ok $? "animate --format is a usage error"
 
+# ---- hostile names (issue 21): the model, a body, a contact, a joint and a
+# parameter (the --slope-param, embedded as slope_param) named
+# '...</script><script>console.log("INJECTED");...</script><!--...' ----
+hostile="$MBD_SRCDIR/tests/models/hostile-names.xml"
+hp='s</script><script>console.log("INJECTED");document.title="INJECTED"</script><!--'
+hh="$tmp/hostile.html"
+"$run" animate "$hostile" --steps 2 --slope-param "$hp" --out "$hh" >"$tmp/hout" 2>"$tmp/herr"
+ok $? "animate of a model with hostile names exits 0 ($(head -c 80 "$tmp/herr"))"
+[ "$(grep -o '<script' "$hh" | wc -l | tr -d ' ')" = 3 ] && [ "$(grep -o '</script' "$hh" | wc -l | tr -d ' ')" = 3 ]
+ok $? "the page has exactly its own 3 script elements (no name opens or closes one)"
+sed -n '/^var MODEL = /,/^var FRAMES/p' "$hh" | grep -q '[<>&]'
+ok $((1 - $?)) "no <, > or & in the embedded JSON: every name is \\u-escaped"
+grep -qF '"name": "x\u003c/script\u003e\u003cscript\u003econsole.log(\"INJECTED\");' "$hh" &&
+  grep -qF "\u003c!--\u0026'\u2028\u2029\"" "$hh"
+ok $? "the model's name is written with \\u003c, \\u003e, \\u0026 and U+2028/2029 escapes"
+if command -v python3 >/dev/null 2>&1; then
+  python3 - "$hh" "$hp" <<'PY'
+import json, re, sys
+page = open(sys.argv[1], encoding="utf-8").read()
+m = json.loads(re.search(r"var MODEL = (.*?);\nvar FRAMES", page, re.S).group(1))
+p = '</script><script>console.log("INJECTED");document.title="INJECTED"</script>'
+assert m["name"] == "x" + p + "<!--&'\u2028\u2029", m["name"]
+assert m["bodies"][0]["name"] == "hip" + p + "\u2028", m["bodies"][0]["name"]
+assert m["contacts"][0]["name"] == "foot1" + p, m["contacts"][0]["name"]
+assert m["slope_param"] == sys.argv[2], m["slope_param"]
+PY
+  ok $? "the JSON decodes to the names as written (model, body, contact, parameter)"
+else
+  skip "python3 not available to decode the JSON"
+fi
+
 # ---- the browser ----
 chromium=""
 for c in /usr/bin/chromium /usr/bin/chromium-browser; do [ -x "$c" ] && chromium=$c && break; done
@@ -45,7 +77,7 @@ if [ -z "$chromium" ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&
   [ -x /usr/bin/chromium ] && chromium=/usr/bin/chromium
 fi
 if [ -z "$chromium" ]; then
-  for i in 1 2 3 4 5; do skip "chromium not available"; done
+  for i in 1 2 3 4 5 6 7; do skip "chromium not available"; done
   echo "1..$n"
   exit 0
 fi
@@ -65,6 +97,21 @@ browse() {   # browse URL OUTPUT-ARGS...
 browse "file://$html#t=0.5" --dump-dom >"$tmp/dom.html"
 grep -q 'id="status" data-state="ready"' "$tmp/dom.html" && ! grep -q '<title>JS-ERROR' "$tmp/dom.html"
 ok $? "the page loads without JavaScript errors (status: $(sed -n 's/.*id="status"[^>]*>\([^<]*\)<.*/\1/p' "$tmp/dom.html"))"
+
+# the console: a control page proves that console messages are captured;
+# the hostile page must leave it silent and run no injected script
+console() {   # console URL: the page's console messages, one per line
+  browse "$1" --enable-logging=stderr --v=0 --dump-dom >"$tmp/cdom.html" 2>/dev/null
+}
+printf '<!DOCTYPE html><html><body><script>console.log("CONTROL-MSG")</script></body></html>\n' >"$tmp/ctl.html"
+: >"$tmp/chromium.log"
+console "file://$tmp/ctl.html"
+grep -q 'CONSOLE.*CONTROL-MSG' "$tmp/chromium.log"; ok $? "a console message of a page is seen (control)"
+: >"$tmp/chromium.log"
+console "file://$hh#t=0.5"
+! grep -q 'CONSOLE' "$tmp/chromium.log" && grep -q 'id="status" data-state="ready"' "$tmp/cdom.html" &&
+  ! grep -q 'INJECTED</title>\|<title>JS-ERROR' "$tmp/cdom.html"
+ok $? "the page with hostile names plays with a silent console ($(grep CONSOLE "$tmp/chromium.log" | head -n 1 | cut -c1-120))"
 
 # a blank page for comparison
 printf '<!DOCTYPE html><html><body></body></html>\n' >"$tmp/blank.html"

@@ -10,7 +10,12 @@
 #     file has the permissions any new file gets (umask), not mkstemp's 0600;
 #   * a run that fails (step-size underflow) leaves T.csv intact and removes
 #     its temporary file;
-#   * the main job (`analyse --out`) writes atomically too.
+#   * the main job (`analyse --out`) writes atomically too;
+#   * a target that is not a regular file is never replaced: a device or a
+#     FIFO is written through, a symbolic link followed, a directory or a
+#     dangling link refused;
+#   * SIGINT, SIGTERM, SIGHUP remove the temporary file (simulate, analyse);
+#   * every output path (and --plot format) is checked before the work.
 # TAP; POSIX sh, grep, awk, sed, cmp only.
 : "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
 RUN="$MBD_BUILDDIR/mbd-run/mbd-run"
@@ -104,5 +109,111 @@ rc=$?
 ok $rc "analyse --steps 2 --out T.csv completes (exit $rc)"
 head -n 1 "$D/T.csv" | grep -q '^t,' && [ "$(tmps "$D")" -eq 0 ]
 ok $? "analyse replaced T.csv and left no temporary file"
+
+# ---- targets that are not regular files (issue 21) ---------------------------
+# a character device or a FIFO is written through (never replaced by a
+# regular file), a symbolic link is followed (the link stays, its file is
+# written), a dangling link and a directory are refused.  Device nodes need
+# root (mknod); without it those checks are skipped.
+S="$W/special"
+mkdir "$S"
+kind() { ls -ld "$1" | cut -c1; }
+if mknod "$S/full" c 1 7 2>/dev/null && mknod "$S/null" c 1 3 2>/dev/null; then
+  "$RUN" simulate "$MODEL" --steps 2 --out "$S/null" >"$W/sp.out" 2>"$W/sp.err"
+  rc=$?
+  [ $rc -eq 0 ] && [ "$(kind "$S/null")" = c ] && [ ! -s "$S/null" ]
+  ok $? "--out a copy of /dev/null: written through, still a device (exit $rc, kind $(kind "$S/null"))"
+  "$RUN" simulate "$MODEL" --steps 2 --out "$S/full" >"$W/sp.out" 2>"$W/sp.err"
+  rc=$?
+  [ $rc -eq 1 ] && [ "$(kind "$S/full")" = c ] && grep -q 'No space left' "$W/sp.err"
+  ok $? "--out a copy of /dev/full: exit 1 with the write error, still a device (exit $rc: $(head -c 100 "$W/sp.err"))"
+  "$RUN" animate "$MODEL" --steps 1 --out "$S/null" >/dev/null 2>&1
+  rc=$?
+  [ $rc -eq 0 ] && [ "$(kind "$S/null")" = c ]
+  ok $? "animate --out a copy of /dev/null: still a device (exit $rc)"
+else
+  n=$((n + 1)); echo "ok $n # SKIP mknod needs root"
+  n=$((n + 1)); echo "ok $n # SKIP mknod needs root"
+  n=$((n + 1)); echo "ok $n # SKIP mknod needs root"
+fi
+mkfifo "$S/fifo"
+cat "$S/fifo" >"$W/fifo.got" &
+cpid=$!
+"$RUN" simulate "$MODEL" --steps 2 --out "$S/fifo" >"$W/sp.out" 2>"$W/sp.err"
+rc=$?
+wait $cpid
+[ $rc -eq 0 ] && [ "$(kind "$S/fifo")" = p ] && head -n 1 "$W/fifo.got" | grep -q '^t,' &&
+  [ "$(wc -l <"$W/fifo.got")" -gt 100 ]
+ok $? "--out a FIFO: the CSV goes through it to its reader, the FIFO stays (exit $rc, kind $(kind "$S/fifo"), $(wc -l <"$W/fifo.got") lines)"
+cp "$W/T.orig" "$S/real.csv"
+ln -s real.csv "$S/link.csv"
+"$RUN" simulate "$MODEL" --steps 2 --out "$S/link.csv" >"$W/sp.out" 2>"$W/sp.err"
+rc=$?
+[ $rc -eq 0 ] && [ "$(kind "$S/link.csv")" = l ] && [ "$(readlink "$S/link.csv")" = real.csv ] &&
+  head -n 1 "$S/real.csv" | grep -q '^t,'
+ok $? "--out a symbolic link: the link stays, the file it names gets the CSV (exit $rc)"
+[ "$(ls "$S" | grep -c '\.tmp\.')" -eq 0 ]
+ok $? "no temporary file beside the link or its file"
+ln -s nowhere/x.csv "$S/dangling.csv"
+"$RUN" simulate "$MODEL" --steps 2 --out "$S/dangling.csv" >"$W/sp.out" 2>"$W/sp.err"
+rc=$?
+[ $rc -eq 1 ] && [ "$(kind "$S/dangling.csv")" = l ] && grep -q 'symbolic link' "$W/sp.err"
+ok $? "--out a dangling symbolic link: refused, the link stays (exit $rc: $(head -c 100 "$W/sp.err"))"
+mkdir "$S/dir.csv"
+"$RUN" simulate "$MODEL" --steps 2 --out "$S/dir.csv" >"$W/sp.out" 2>"$W/sp.err"
+rc=$?
+[ $rc -eq 1 ] && [ -d "$S/dir.csv" ] && grep -q 'a directory' "$W/sp.err"
+ok $? "--out a directory: refused (exit $rc: $(head -c 100 "$W/sp.err"))"
+
+# ---- fatal signals remove the temporary file (issue 21) ----------------------
+# SIGINT, SIGTERM and SIGHUP during simulate and the main job: the process
+# dies of the signal, the target is untouched and no T.csv.tmp.* is left.
+# (A shell starts background jobs with SIGINT ignored; env --default-signal
+# gives the program the interactive default back.)
+dflt=
+env --default-signal=INT true 2>/dev/null && dflt="env --default-signal=INT"
+for sig in INT TERM HUP; do
+  for cmd in simulate analyse; do
+    if [ "$sig" = INT ] && [ -z "$dflt" ]; then
+      n=$((n + 1)); echo "ok $n # SKIP env --default-signal not available"
+      continue
+    fi
+    cp "$W/T.orig" "$D/T.csv"
+    $dflt "$RUN" $cmd "$MODEL" --steps 100000 --out "$D/T.csv" >/dev/null 2>&1 &
+    pid=$!
+    i=0
+    while [ $i -lt 300 ] && [ "$(tmps "$D")" -eq 0 ]; do nap 0.1; i=$((i + 1)); done
+    nap 0.5
+    kill -$sig "$pid"
+    wait "$pid"
+    st=$?
+    pid=
+    t=$(tmps "$D")
+    [ "$st" -gt 128 ] && [ "$t" -eq 0 ] && cmp -s "$D/T.csv" "$W/T.orig"
+    ok $? "$cmd killed by SIG$sig (status $st) leaves no temporary file ($t) and T.csv untouched"
+    rm -f "$D"/T.csv.tmp.*
+  done
+done
+
+# ---- outputs are checked before the work (issue 21) ------------------------
+# jobs that would run for hours: each must stop at once (well within the
+# timeout) because an output cannot be written, and write nothing
+big="--x phi1:0.1:0.3:400 --y phi1':-2:-0.8:400"
+early() {   # early STATUS DESCRIPTION COMMAND...: exits STATUS within 60 s, a message naming nodir
+  want=$1 what=$2
+  shift 2
+  ( cd "$W" && timeout 60 "$RUN" "$@" >"$W/early.out" 2>"$W/early.err" )
+  rc=$?
+  [ $rc -eq "$want" ] && grep -q "nodir\|b\.txt" "$W/early.err" && [ ! -e "$W/basin.csv" ]
+  ok $? "$what: exit $rc at once ($(head -c 100 "$W/early.err"))"
+}
+early 1 "basin --out nodir/b.csv" basin "$MODEL" $big --out nodir/b.csv
+early 1 "basin --plot nodir/b.svg" basin "$MODEL" $big --plot nodir/b.svg
+early 2 "basin --plot b.txt (an unknown format is a usage error)" basin "$MODEL" $big --plot b.txt
+early 1 "sweep --out nodir/s.csv" sweep "$MODEL" --param gamma --from 0.01 --to 0.02 --points 100000 --out nodir/s.csv
+early 1 "sweep --plot nodir/s.svg" sweep "$MODEL" --param gamma --from 0.01 --to 0.02 --points 100000 --plot nodir/s.svg
+early 1 "analyse --out nodir/w.csv" analyse "$MODEL" --dt 1e-7 --out nodir/w.csv
+early 1 "fixedpoint --plot nodir/e.svg" fixedpoint "$MODEL" --dt 1e-7 --plot nodir/e.svg
+early 1 "animate --out nodir/a.html" animate "$MODEL" --dt 1e-7 --out nodir/a.html
 
 echo "1..$n"
