@@ -521,6 +521,10 @@ int cli_csv_line(FILE *f, char *line, size_t size, const char *cmd, const char *
     }
     n--;
     if (n > 0 && line[len + n - 1] == '\r') n--;   /* CRLF */
+    if (len == 0 && line[0] == '#') {   /* a comment line (the run's record): no fields, no quotes */
+      line[n] = '\0';
+      return 1;
+    }
     for (size_t i = len; i < len + n; i++) quoted ^= line[i] == '"';
     len += n;
     line[len] = '\0';

@@ -78,7 +78,8 @@ void cli_catch_sigint(int rank0);
  * doubled) when it holds a comma, a quote or a line break.
  * cli_csv_line reads the next record of f for --resume: 1 with the record
  * in line (without its line end; CRLF or LF; a line break inside quotes
- * kept as LF), 0 at the end of the file, or -1 (with a message naming cmd,
+ * kept as LF; a line that begins with '#' is returned whole, its quotes
+ * not interpreted), 0 at the end of the file, or -1 (with a message naming cmd,
  * path and the line) for a line that is too long or not terminated or an
  * unclosed quote.  cli_csv_split splits a record at the commas outside
  * quotes, in place, unquoting: the number of fields (max + 1 when there are

@@ -111,7 +111,10 @@ int cmd_analyse(int argc, char **argv)
     goto done;
   }
   fprintf(cf.f, "t");
-  for (int i = 0; i < 2 * m->nq; i++) fprintf(cf.f, ",%s", mbd_model_state_name(m, i, nb, sizeof nb));
+  for (int i = 0; i < 2 * m->nq; i++) {
+    fputc(',', cf.f);
+    cli_csv_field(cf.f, mbd_model_state_name(m, i, nb, sizeof nb));   /* quoted if a name needs it */
+  }
   fprintf(cf.f, ",energy\n");
   mbd_sim_result sr;
   /* a light observer: state and energy per sample */

@@ -12,16 +12,19 @@
  * independent variables are held at v*.  The CSV (default basin.csv) has one
  * row per cell, row by row (iy outer, ix inner), at the cell centres:
  *   ix,iy,x,y,class,fail,steps
+ * (RFC 4180: a fail label with a comma or a quote is quoted)
  * class: converged | fell | other-cycle | undecided | error | not-computed;
  * fail: the fail condition's name, lost-contact:CONTACT, stopped[:CONTACT],
  * timeout (fell), period-P (other-cycle), the error code (error), else empty.
  * It is written to a temporary file in the same directory and renamed when
  * complete.  SIGINT stops cleanly: the cells being computed are finished,
  * the file is written with the rest "not-computed", and the exit status is
- * 130 (a second SIGINT kills at once).  --resume reads an existing file of
- * the same grid, keeps its computed cells and computes only the others; the
- * result equals an uninterrupted run byte for byte (it is not checked that
- * --steps, --tol, --set etc. are the same as in the first run: keep them).
+ * 130 (a second SIGINT kills at once).  The file begins with the run's
+ * record (record.h: "# key=value" lines: the model file's SHA-256, the
+ * compiled parameters, the grid, --steps, --tol, the cells' integrator, v*).
+ * --resume reads an existing file whose record equals this run's (else it
+ * is refused, naming the key), keeps its computed cells and computes only
+ * the others; the result equals an uninterrupted run byte for byte.
  * --tol here is the basin's convergence tolerance, not the integrator's.
  * A progress bar goes to stderr when it is a terminal.
  *
@@ -43,6 +46,7 @@
 #include "libmbd/gait/basin.h"
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
+#include "mbd-run/record.h"
 
 #ifdef MBD_HAVE_MPI
 #include "mbd-run/mpi.h"
@@ -280,6 +284,30 @@ static int write_plot(const char *path, const mbd_model *m, const mbd_basin_spec
 
 static const char header[] = "ix,iy,x,y,class,fail,steps";
 
+/* the run's record (record.h): everything that decides the cells */
+static int make_record(cli_record *r, const mbd_model *m, const char *path, const mbd_basin_spec *s,
+                       const char *xname, const char *yname, const mbd_gait_opts *co, const double *vstar,
+                       int nv)
+{
+  char g0[32], g1[32];
+  cli_record_init(r, "basin");
+  if (cli_record_model(r, m, path)) return -1;
+  cli_record_add(r, "x", "%s:%s:%s:%d", xname, cli_record_g(s->x0, g0), cli_record_g(s->x1, g1), s->nx);
+  cli_record_add(r, "y", "%s:%s:%s:%d", yname, cli_record_g(s->y0, g0), cli_record_g(s->y1, g1), s->ny);
+  cli_record_add(r, "steps", "%d", s->steps);
+  cli_record_add(r, "tol", "%s", cli_record_g(s->tol, g0));
+  cli_record_add(r, "max_period", "%d", s->max_period);
+  cli_record_add(r, "cycle_sep", "%s", cli_record_g(s->cycle_sep, g0));
+  cli_record_sim(r, "cells", &co->sim);
+  cli_record_add(r, "map_steps", "%d", co->map_steps);
+  cli_record_vec(r, "vstar", vstar, nv);   /* the fixed point: --guess, Newton's settings */
+  if (r->oom) {
+    cli_error("out of memory");
+    return -1;
+  }
+  return 0;
+}
+
 static void write_csv(FILE *f, const mbd_model *m, const mbd_basin_spec *s, const mbd_basin_cell *c)
 {
   char lab[160];
@@ -287,21 +315,27 @@ static void write_csv(FILE *f, const mbd_model *m, const mbd_basin_spec *s, cons
   for (int j = 0; j < s->ny; j++)
     for (int i = 0; i < s->nx; i++) {
       const mbd_basin_cell *q = &c[(size_t)j * s->nx + i];
-      fprintf(f, "%d,%d,%.12g,%.12g,%s,%s,%d\n", i, j, mbd_basin_x(s, i), mbd_basin_y(s, j),
-              mbd_basin_class_name(q->cls), mbd_basin_fail_label(m, q, lab, sizeof lab), q->steps);
+      fprintf(f, "%d,%d,%.12g,%.12g,%s,", i, j, mbd_basin_x(s, i), mbd_basin_y(s, j),
+              mbd_basin_class_name(q->cls));
+      cli_csv_field(f, mbd_basin_fail_label(m, q, lab, sizeof lab));   /* a name may hold a comma */
+      fprintf(f, ",%d\n", q->steps);
     }
 }
 
-/* Read a (partial) CSV of the same grid into cells.  1: no such file. */
-static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *s,
+/* Read a (partial) CSV of the same run into cells: its record must equal
+ * this run's (rec).  1: no such file. */
+static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *s, const cli_record *rec,
                     mbd_basin_cell *cells, long *kept)
 {
   FILE *f = fopen(path, "r");
-  char line[1024], xs[64], ys[64];
+  char line[4096], xs[64], ys[64], msg[1200], shown[160];
   long lineno = 0, rows = 0;
   unsigned char *seen;
   mbd_err err;
+  cli_record frec;
+  int have_rec = 0, have_head = 0;
   *kept = 0;
+  cli_record_init(&frec, "basin");
   if (!f) {
     if (errno == ENOENT) return 1;
     cli_error("basin: --resume: %s: %s", path, strerror(errno));
@@ -317,17 +351,44 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     int got = cli_csv_line(f, line, sizeof line, "basin", path, &lineno);
     if (got < 0) goto bad;
     if (got == 0) break;
-    if (lineno == 1) {
-      if (strcmp(line, header) != 0) {
-        cli_error("basin: --resume: %s: not a basin CSV (header '%s')", path, line);
+    if (!have_head && line[0] == '#') {   /* the record, before the header */
+      int k = cli_record_parse_line(&frec, line);
+      if (k == 1) have_rec = 1;
+      else if (k < 0 || !have_rec) {
+        cli_text_quote(line, shown, sizeof shown);
+        cli_error("basin: --resume: %s:%ld: not a line of a basin record: '%s'", path, lineno, shown);
         goto bad;
       }
+      continue;
+    }
+    if (!have_head) {
+      if (strcmp(line, header) != 0) {
+        cli_text_quote(line, shown, sizeof shown);
+        cli_error("basin: --resume: %s:%ld: not a basin CSV: the header is '%s', expected '%s'", path, lineno,
+                  shown, header);
+        goto bad;
+      }
+      if (!have_rec) {
+        cli_error("basin: --resume: %s: the file has no record of the run that wrote it (lines \"# key=value\" "
+                  "before the header; written by an older mbd-run?): it cannot be checked to be the same "
+                  "basin, and is left alone", path);
+        goto bad;
+      }
+      if (frec.oom) {
+        cli_error("out of memory");
+        goto bad;
+      }
+      if (cli_record_compare(&frec, rec, msg, sizeof msg)) {
+        cli_error("basin: --resume: %s: not the same basin: %s (the file is left alone)", path, msg);
+        goto bad;
+      }
+      have_head = 1;
       continue;
     }
     char *fld[8];
     int nf = cli_csv_split(line, fld, 7);
     if (nf != 7) {
-      cli_error("basin: --resume: %s:%ld: expected 7 fields", path, lineno);
+      cli_error("basin: --resume: %s:%ld: expected 7 fields%s", path, lineno, nf < 0 ? " (bad quoting)" : "");
       goto bad;
     }
     char *end;
@@ -335,9 +396,14 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     if (*end || end == fld[0]) ix = -1;
     long iy = strtol(fld[1], &end, 10);
     if (*end || end == fld[1]) iy = -1;
+    errno = 0;
     long st = strtol(fld[6], &end, 10);
-    if (*end || end == fld[6] || st < 0 || st > 1000000) st = -1;
-    if (ix < 0 || ix >= s->nx || iy < 0 || iy >= s->ny || st < 0) {
+    if (*end || end == fld[6] || errno == ERANGE || st < 0 || st > 1000000) {
+      cli_text_quote(fld[6], shown, sizeof shown);
+      cli_error("basin: --resume: %s:%ld: steps '%s' is not an integer in [0, 1000000]", path, lineno, shown);
+      goto bad;
+    }
+    if (ix < 0 || ix >= s->nx || iy < 0 || iy >= s->ny) {
       cli_error("basin: --resume: %s:%ld: cell (%s, %s) is not on the %d x %d grid", path, lineno,
                 fld[0], fld[1], s->nx, s->ny);
       goto bad;
@@ -362,17 +428,19 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     if (cells[k].cls != MBD_BASIN_NOT_COMPUTED) (*kept)++;
     rows++;
   }
-  if (ferror(f) || lineno == 0) {
-    cli_error("basin: --resume: %s: %s", path, lineno == 0 ? "empty file" : "read error");
+  if (ferror(f) || !have_head) {
+    cli_error("basin: --resume: %s: %s", path, ferror(f) ? "read error" : lineno == 0 ? "empty file" : "no header");
     goto bad;
   }
   fclose(f);
   free(seen);
+  cli_record_free(&frec);
   (void)rows;
   return 0;
 bad:
   fclose(f);
   free(seen);
+  cli_record_free(&frec);
   return -1;
 }
 
@@ -392,6 +460,8 @@ int cmd_basin(int argc, char **argv)
   char nb[160], list[512];
   char **rest = NULL;
   int nrest = 0, rank = 0, sync_pending = 0;
+  cli_record rec;
+  cli_record_init(&rec, "basin");
 
   /* under mpirun: every rank runs this; a failure before the one agreement
    * point below makes every rank stop there (see done:) */
@@ -500,6 +570,7 @@ int cmd_basin(int argc, char **argv)
     rc = 2;
     goto done;
   }
+  cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
   plot_format pf;
   if (plot_path && plot_format_from_path(plot_path, &pf)) {
     cli_error("basin: --plot %s: the file name must end in .svg, .png or .pdf", plot_path);
@@ -508,7 +579,6 @@ int cmd_basin(int argc, char **argv)
   }
   /* the output files can be written: checked before the work (rank 0 writes) */
   if (rank == 0 && (cli_file_check(out) || (plot_path && cli_file_check(plot_path)))) goto done;
-  cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
 
   if (!(m = cli_load(&o))) goto done;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
@@ -563,9 +633,13 @@ int cmd_basin(int argc, char **argv)
     cli_error("out of memory");
     goto done;
   }
+  /* the cells: dopri at tol/100 unless --method or --dt chose otherwise */
+  mbd_gait_opts co = o.gait;
+  if (!o.have_method && !o.have_dt) mbd_basin_integrator_default(&co.sim, s.tol);
+  if (rank == 0 && make_record(&rec, m, cli_model_path(&o), &s, ax.name, ay.name, &co, v, nv)) goto done;
   if (resume && rank == 0) {
     long kept;
-    int r = read_csv(out, m, &s, cells, &kept);
+    int r = read_csv(out, m, &s, &rec, cells, &kept);
     if (r < 0) goto done;
     if (r == 1) fprintf(stderr, "mbd-run: basin: --resume: %s does not exist yet: computing every cell\n", out);
     else printf("resuming %s: %ld of %ld cells kept\n", out, kept, (long)s.nx * s.ny);
@@ -581,9 +655,6 @@ int cmd_basin(int argc, char **argv)
 
   bar b = {rank == 0 && isatty(2), -1};
   long ndone = 0;
-  /* the cells: dopri at tol/100 unless --method or --dt chose otherwise */
-  mbd_gait_opts co = o.gait;
-  if (!o.have_method && !o.have_dt) mbd_basin_integrator_default(&co.sim, s.tol);
   if (co.sim.method == MBD_INTEG_DOPRI5)
     printf("cells: %s, rtol = atol = %g\n", mbd_integ_name(co.sim.method), co.sim.rtol);
   else
@@ -602,6 +673,7 @@ int cmd_basin(int argc, char **argv)
 
   cli_file cf;
   if (cli_file_open(&cf, out)) goto done;
+  cli_record_write(cf.f, &rec);
   write_csv(cf.f, m, &s, cells);
   if (cli_file_commit(&cf)) goto done;
   char xl[160], yl[160];
@@ -630,6 +702,7 @@ done:
   mbdmpi_stop();
   free(rest);
   free(cells);
+  cli_record_free(&rec);
   mbd_gait_free(g);
   mbd_model_free(m);
   return rc;

@@ -20,16 +20,25 @@ typedef struct rec {
   cli_progress progress;  /* on stderr when it is a terminal */
 } rec;
 
+/* ",PREFIX NAME SUFFIX" as one CSV field (quoted if a name needs it) */
+static void field3(FILE *f, const char *pre, const char *name, const char *suf)
+{
+  char buf[1024];
+  snprintf(buf, sizeof buf, "%s%s%s", pre, name, suf);
+  fputc(',', f);
+  cli_csv_field(f, buf);
+}
+
 static void csv_header(const mbd_model *m, FILE *f)
 {
   fprintf(f, "t");
-  for (int i = 0; i < m->nq; i++) fprintf(f, ",%s", m->q_names[i]);
-  for (int i = 0; i < m->nq; i++) fprintf(f, ",%s'", m->q_names[i]);
+  for (int i = 0; i < m->nq; i++) field3(f, "", m->q_names[i], "");
+  for (int i = 0; i < m->nq; i++) field3(f, "", m->q_names[i], "'");
   for (int c = 0; c < m->nc; c++) {
-    fprintf(f, ",F_%s_n", m->contacts[c].name);
-    if (m->contacts[c].ncomp > 1) fprintf(f, ",F_%s_t", m->contacts[c].name);
+    field3(f, "F_", m->contacts[c].name, "_n");
+    if (m->contacts[c].ncomp > 1) field3(f, "F_", m->contacts[c].name, "_t");
   }
-  for (int c = 0; c < m->nc; c++) fprintf(f, ",gap_%s", m->contacts[c].name);
+  for (int c = 0; c < m->nc; c++) field3(f, "gap_", m->contacts[c].name, "");
   fprintf(f, ",kinetic,potential,energy,active\n");
 }
 
@@ -71,12 +80,22 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
   for (int c = 0; c < m->nc; c++) fprintf(f, ",%.10g", s->pos[m->contacts[c].comp0]);
   double ke = s->aux[m->aux.kinetic], pe = s->aux[m->aux.potential];
   fprintf(f, ",%.12g,%.12g,%.12g,", ke, pe, ke + pe);
-  int first = 1;
+  /* the active contacts joined by '+', one field: quoted only if a name
+   * needs it (the common case stays a plain field, written directly) */
+  int first = 1, quote = 0;
+  for (int c = 0; c < m->nc; c++)
+    if (d->active[c] && m->contacts[c].name[strcspn(m->contacts[c].name, ",\"\r\n")]) quote = 1;
+  if (quote) fputc('"', f);
   for (int c = 0; c < m->nc; c++)
     if (d->active[c]) {
-      fprintf(f, "%s%s", first ? "" : "+", m->contacts[c].name);
+      if (!first) fputc('+', f);
+      for (const char *p = m->contacts[c].name; *p; p++) {
+        if (quote && *p == '"') fputc('"', f);
+        fputc(*p, f);
+      }
       first = 0;
     }
+  if (quote) fputc('"', f);
   fputc('\n', f);
   return 0;
 }

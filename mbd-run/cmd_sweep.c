@@ -12,6 +12,7 @@
 
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
+#include "mbd-run/record.h"
 
 #ifdef MBD_HAVE_MPI
 #include "mbd-run/mpi.h"
@@ -138,8 +139,12 @@ static int write_plot(const char *path, const mbd_model *m, const char *pname, c
 static void write_csv(FILE *f, const mbd_model *m, const char *pname, int nv, const mbd_sweep_point *pts, int n)
 {
   char nb[160];
-  fprintf(f, "%s,ok", pname);
-  for (int i = 0; i < nv; i++) fprintf(f, ",%s", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+  cli_csv_field(f, pname);   /* names quoted when they hold a comma or a quote */
+  fprintf(f, ",ok");
+  for (int i = 0; i < nv; i++) {
+    fputc(',', f);
+    cli_csv_field(f, mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+  }
   for (int i = 0; i < nv; i++) fprintf(f, ",re%d,im%d", i + 1, i + 1);
   fprintf(f, ",max_abs,stable,iterations,step_period,step_length,speed,branch\n");
   for (int k = 0; k < n; k++) {
@@ -179,15 +184,49 @@ static int num(const char *s, double *x)
   return end == s || *end || errno == ERANGE || !isfinite(*x);
 }
 
-/* Read the period-one rows of a sweep CSV written by this command with the
- * same model, parameter and grid: 1 if the file does not exist, -1 on a
+/* the run's record (record.h): everything that decides the points */
+static int make_record(cli_record *r, const mbd_model *m, const char *path, const cli_opts *o, int block,
+                       int arclength, double ds, const double *v0, int nv)
+{
+  char g[32];
+  cli_record_init(r, "sweep");
+  if (cli_record_model(r, m, path)) return -1;
+  cli_record_add(r, "param", "%s", o->param);
+  cli_record_add(r, "from", "%s", cli_record_g(o->from, g));
+  cli_record_add(r, "to", "%s", cli_record_g(o->to, g));
+  cli_record_add(r, "points", "%d", o->points);
+  if (arclength) {
+    cli_record_add(r, "continuation", "arclength");
+    cli_record_add(r, "ds", "%s", cli_record_g(ds, g));
+  } else {
+    cli_record_add(r, "continuation", "natural");
+    cli_record_add(r, "block", "%d", block > 0 ? block : MBD_SWEEP_PAIR);
+  }
+  cli_record_vec(r, "start", v0, nv);   /* --guess or the model's initial state */
+  cli_record_sim(r, "sim", &o->gait.sim);
+  cli_record_add(r, "map_steps", "%d", o->gait.map_steps);
+  cli_record_add(r, "jacobian", "%s", mbd_jac_name(o->gait.jac));
+  cli_record_add(r, "fd_step", "%s", cli_record_g(o->gait.fd_step, g));
+  cli_record_add(r, "max_iter", "%d", o->gait.max_iter);
+  cli_record_add(r, "newton_tol", "%s", cli_record_g(o->gait.tol, g));
+  if (r->oom) {
+    cli_error("out of memory");
+    return -1;
+  }
+  return 0;
+}
+
+/* Read the period-one rows of a sweep CSV written by this command for the
+ * same run (its record equal to rec): 1 if the file does not exist, -1 on a
  * mismatch (the file is left alone), else 0 with *kept rows in pts. */
-static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, int nv, mbd_sweep_point *pts,
-                    int *kept)
+static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, const cli_record *rec, int nv,
+                    mbd_sweep_point *pts, int *kept)
 {
   FILE *f = fopen(path, "r");
-  char line[8192], head[8192], want[64];
+  char line[8192], head[8192], want[64], msg[1200], shown[200];
   long lineno = 0;
+  cli_record frec;
+  int have_rec = 0, have_head = 0;
   *kept = 0;
   if (!f) {
     if (errno == ENOENT) return 1;
@@ -195,6 +234,7 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, int
     return -1;
   }
   /* the header this run would write */
+  cli_record_init(&frec, "sweep");
   FILE *hf = fmemopen(head, sizeof head, "w");
   if (!hf) {
     fclose(f);
@@ -209,16 +249,44 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, int
     int got = cli_csv_line(f, line, sizeof line, "sweep", path, &lineno);
     if (got < 0) goto bad;
     if (got == 0) break;
-    if (lineno == 1) {
-      if (strcmp(line, head) != 0) {
-        cli_error("sweep: --resume: %s: not a sweep of %s in '%s' (header '%s')", path, m->name, o->param, line);
+    if (!have_head && line[0] == '#') {   /* the record, before the header */
+      int k = cli_record_parse_line(&frec, line);
+      if (k == 1) have_rec = 1;
+      else if (k < 0 || !have_rec) {
+        cli_text_quote(line, shown, sizeof shown);
+        cli_error("sweep: --resume: %s:%ld: not a line of a sweep record: '%s'", path, lineno, shown);
         goto bad;
       }
       continue;
     }
+    if (!have_head) {
+      if (!have_rec) {
+        cli_error("sweep: --resume: %s: the file has no record of the run that wrote it (lines \"# key=value\" "
+                  "before the header; written by an older mbd-run?): it cannot be checked to be the same "
+                  "sweep, and is left alone", path);
+        goto bad;
+      }
+      if (frec.oom) {
+        cli_error("out of memory");
+        goto bad;
+      }
+      if (cli_record_compare(&frec, rec, msg, sizeof msg)) {
+        cli_error("sweep: --resume: %s: not the same sweep: %s (the file is left alone)", path, msg);
+        goto bad;
+      }
+      if (strcmp(line, head) != 0) {
+        cli_text_quote(line, shown, sizeof shown);
+        cli_error("sweep: --resume: %s:%ld: not a sweep of %s in '%s': the header is '%s'", path, lineno, m->name,
+                  o->param, shown);
+        goto bad;
+      }
+      have_head = 1;
+      continue;
+    }
     char *fld[64];
-    if (cli_csv_split(line, fld, 64) != nfield) {
-      cli_error("sweep: --resume: %s:%ld: expected %d fields", path, lineno, nfield);
+    int nf = cli_csv_split(line, fld, 64);
+    if (nf != nfield) {
+      cli_error("sweep: --resume: %s:%ld: expected %d fields%s", path, lineno, nfield, nf < 0 ? " (bad quoting)" : "");
       goto bad;
     }
     if (strcmp(fld[nfield - 1], "period-1") != 0) break;   /* the period-2 branch follows */
@@ -247,9 +315,15 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, int
       for (int k = 0; k < nv; k++)
         if (num(fld[2 + nv + 2 * k], &p->re[k]) || num(fld[3 + nv + 2 * k], &p->im[k])) goto badrow;
       int b = 2 + 3 * nv;
-      if (num(fld[b], &p->max_abs) || num(fld[b + 1], &x)) goto badrow;
+      if (num(fld[b], &p->max_abs) || num(fld[b + 1], &x) || (x != 0.0 && x != 1.0)) goto badrow;
       p->stable = x != 0.0;
-      if (num(fld[b + 2], &x)) goto badrow;
+      /* an iteration count: an integer Newton could have made (no float-to-int overflow) */
+      if (num(fld[b + 2], &x) || x != floor(x) || x < 0 || x > 1000000) {
+        cli_text_quote(fld[b + 2], shown, sizeof shown);
+        cli_error("sweep: --resume: %s:%ld: iterations '%s' is not an integer in [0, 1000000]", path, lineno,
+                  shown);
+        goto bad;
+      }
       p->iterations = (int)x;
       if (num(fld[b + 3], &p->period) || num(fld[b + 4], &p->length)) goto badrow;
     }
@@ -259,10 +333,16 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, int
     cli_error("sweep: --resume: %s:%ld: a malformed value", path, lineno);
     goto bad;
   }
+  if (ferror(f) || !have_head) {
+    cli_error("sweep: --resume: %s: %s", path, ferror(f) ? "read error" : lineno == 0 ? "empty file" : "no header");
+    goto bad;
+  }
   fclose(f);
+  cli_record_free(&frec);
   return 0;
 bad:
   fclose(f);
+  cli_record_free(&frec);
   return -1;
 }
 
@@ -279,6 +359,8 @@ int cmd_sweep(int argc, char **argv)
   char nbuf[160];
   const char *plot_path = NULL;
   int threads = 0, resume = 0, ndone = 0, kept = 0, block = 0, rank = 0, size = 1, sync_pending = 0;
+  cli_record rec;
+  cli_record_init(&rec, "sweep");
   /* --arclength, --ds X, --plot FILE, --threads N, --resume are taken out
    * before the common parser */
   {
@@ -347,6 +429,7 @@ int cmd_sweep(int argc, char **argv)
   sync_pending = 1;
   m = NULL;
   if (rank > 0 && !freopen("/dev/null", "w", stdout)) goto done;   /* rank 0 prints */
+  cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
   /* the output files can be written: checked before the work (rank 0 writes) */
   if (rank == 0 && ((o.out && cli_file_check(o.out)) || (plot_path && cli_file_check(plot_path)))) goto done;
   if (size > 1 && arclength) {
@@ -354,7 +437,6 @@ int cmd_sweep(int argc, char **argv)
     rc = 2;
     goto done;
   }
-  cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
   if (!(m = cli_load(&o))) goto done;
   ip = mbd_model_find_p(m, o.param);
   if (ip < 0) {
@@ -378,8 +460,9 @@ int cmd_sweep(int argc, char **argv)
     goto done;
   }
   progress pr = {rank == 0 && isatty(2)};
+  if (rank == 0 && o.out && make_record(&rec, m, cli_model_path(&o), &o, block, arclength, ds, v, nv)) goto done;
   if (resume && rank == 0) {
-    int r = read_csv(o.out, m, &o, nv, pts, &kept);
+    int r = read_csv(o.out, m, &o, &rec, nv, pts, &kept);
     if (r < 0) goto done;
     if (r == 1) fprintf(stderr, "mbd-run: sweep: --resume: %s does not exist yet: computing every point\n", o.out);
     else fprintf(stderr, "mbd-run: sweep: resuming %s: %d of %d points kept\n", o.out, kept, o.points);
@@ -447,6 +530,7 @@ int cmd_sweep(int argc, char **argv)
   if (o.out) {
     cli_file cf;
     if (cli_file_open(&cf, o.out)) goto done;
+    cli_record_write(cf.f, &rec);
     write_csv(cf.f, m, o.param, nv, pts, npts);
     if (cli_file_commit(&cf)) goto done;
   }
@@ -529,6 +613,7 @@ done:
   if (sync_pending) (void)mbdmpi_all_ok(0);   /* failed before the agreement: release the others */
   mbdmpi_stop();
   free(pts);
+  cli_record_free(&rec);
   mbd_gait_free(g);
   mbd_model_free(m);
   return rc;

@@ -34,7 +34,7 @@ X="phi1:0.1765446889:0.2365446889:6"
 Y="phi1':-1.6751631609:-0.9551631609:4"
 "$run" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/serial.csv" >"$tmp/serial.txt" 2>"$tmp/err"
 ok $? "serial basin 6 x 4 exits 0"
-[ "$(wc -l <"$tmp/serial.csv")" = 25 ] && grep -q '^2,1,.*,converged,,0$' "$tmp/serial.csv" &&
+[ "$(grep -vc '^#' "$tmp/serial.csv")" = 25 ] && grep -q '^2,1,.*,converged,,0$' "$tmp/serial.csv" &&
   grep -q ',fell,' "$tmp/serial.csv" && grep -q ',undecided,' "$tmp/serial.csv"
 ok $? "the serial CSV has 24 cells: v*'s cell converged, others fell or are undecided"
 mpi 2 basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/mpi2.csv" >"$tmp/mpi2.txt" 2>"$tmp/err2"
@@ -78,9 +78,9 @@ wait $pid
 st=$?
 [ $st = 130 ]; ok $? "SIGINT to rank 0: mpirun exits 130 (got $st)"
 grep -q "interrupted" "$tmp/int.err"; ok $? "rank 0 says it was interrupted"
-[ "$(wc -l <"$tmp/part.csv")" = 161 ] && awk -F, 'NR == FNR { a[FNR] = $0; next } $5 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' "$tmp/full.csv" "$tmp/part.csv"
+[ "$(grep -vc '^#' "$tmp/part.csv")" = 161 ] && awk -F, 'NR == FNR { a[FNR] = $0; next } $5 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' "$tmp/full.csv" "$tmp/part.csv"
 ok $? "the partial CSV has every cell; those done equal the serial run"
-awk -F, 'NR > 1 && $5 == "not-computed" { c[($2 * 16 + $1) % 2]++ } END { exit !(c[0] > 0 && c[1] > 0) }' "$tmp/part.csv"
+awk -F, '/^#/ { next } $5 == "not-computed" { c[($2 * 16 + $1) % 2]++ } END { exit !(c[0] > 0 && c[1] > 0) }' "$tmp/part.csv"
 ok $? "cells of both ranks are left not-computed (rank 1 was cancelled too)"
 # shellcheck disable=SC2086
 OMP_NUM_THREADS=2 mpi 3 basin "$model" --x "$X" --y "$Y" $slow --out "$tmp/part.csv" --resume >/dev/null 2>&1

@@ -141,6 +141,11 @@ cat "$S/fifo" >"$W/fifo.got" &
 cpid=$!
 "$RUN" simulate "$MODEL" --steps 2 --out "$S/fifo" >"$W/sp.out" 2>"$W/sp.err"
 rc=$?
+# the reader ends when the writer closes; if the FIFO was replaced it waits
+# for ever: stopped after 10 s
+i=0
+while kill -0 $cpid 2>/dev/null && [ $i -lt 100 ]; do nap 0.1; i=$((i + 1)); done
+kill $cpid 2>/dev/null
 wait $cpid
 [ $rc -eq 0 ] && [ "$(kind "$S/fifo")" = p ] && head -n 1 "$W/fifo.got" | grep -q '^t,' &&
   [ "$(wc -l <"$W/fifo.got")" -gt 100 ]

@@ -9,6 +9,7 @@ tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+data() { grep -v '^#' "$1"; }   # the CSV without the run's record (the "# key=value" lines before the header)
 sw() { "$run" sweep "$model" --param gamma --from 0.009 --to 0.02 --points 30 --method dopri "$@"; }
 
 sw --threads 1 --out "$tmp/t1.csv" >"$tmp/t1.txt" 2>/dev/null
@@ -16,7 +17,7 @@ ok $? "a 30-point slope sweep of the simplest walker exits 0"
 sw --threads 2 --out "$tmp/t2.csv" >"$tmp/t2.txt" 2>/dev/null
 cmp -s "$tmp/t1.csv" "$tmp/t2.csv" && cmp -s "$tmp/t1.txt" "$tmp/t2.txt"
 ok $? "1 and 2 threads write the same CSV and the same table byte for byte"
-head -n 1 "$tmp/t1.csv" | grep -q "^gamma,ok,phi1,phi1',phi2',re1,im1,re2,im2,re3,im3,max_abs,stable,iterations,step_period,step_length,speed,branch$"
+data "$tmp/t1.csv" | head -n 1 | grep -q "^gamma,ok,phi1,phi1',phi2',re1,im1,re2,im2,re3,im3,max_abs,stable,iterations,step_period,step_length,speed,branch$"
 ok $? "CSV header: parameter, ok, the section variables, eigenvalues, max_abs, stable, iterations, period, length, speed, branch"
 [ "$(grep -c ',period-1$' "$tmp/t1.csv")" = 30 ] && grep -q ',period-2$' "$tmp/t1.csv"
 ok $? "30 period-1 rows, then the period-2 branch after the flip"
@@ -42,10 +43,12 @@ st=$?
 [ $st = 130 ]; ok $? "SIGINT after 0.5 s: exit status 130 (got $st)"
 grep -q "interrupted: [0-9]* of 40 points computed; rerun with --resume" "$tmp/int.err"
 ok $? "and a message: $(head -c 120 "$tmp/int.err")"
-k=$(($(wc -l <"$tmp/part.csv") - 1))
+k=$(($(data "$tmp/part.csv" | wc -l) - 1))
 [ "$k" -ge 2 ] && [ "$k" -lt 40 ] && ! grep -q period-2 "$tmp/part.csv"
 ok $? "the partial CSV keeps the $k points done (no period-2 branch yet)"
-head -n $((k + 1)) "$tmp/full.csv" | cmp -s - "$tmp/part.csv"; ok $? "the points done equal the uninterrupted run's"
+data "$tmp/full.csv" | head -n $((k + 1)) >"$tmp/full.k"
+data "$tmp/part.csv" | cmp -s - "$tmp/full.k" && [ "$(grep '^#' "$tmp/full.csv")" = "$(grep '^#' "$tmp/part.csv")" ]
+ok $? "the points done and the record equal the uninterrupted run's"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT"
 # shellcheck disable=SC2086
 sw $slow --out "$tmp/part.csv" --resume >"$tmp/res.txt" 2>"$tmp/res.err"
@@ -57,10 +60,11 @@ ok $? "interrupted + --resume equals the uninterrupted CSV and table byte for by
 # refusals
 cp "$tmp/t1.csv" "$tmp/keep.csv"
 "$run" sweep "$model" --param gamma --from 0.009 --to 0.015 --points 30 --out "$tmp/t1.csv" --resume >/dev/null 2>"$tmp/err"
-[ $? = 1 ] && grep -q "not the same sweep" "$tmp/err" && cmp -s "$tmp/t1.csv" "$tmp/keep.csv"
-ok $? "--resume refuses a file of another grid and leaves it alone"
+[ $? = 1 ] && grep -q "not the same sweep: to = 0.02 in the file, 0.015 in this run" "$tmp/err" && cmp -s "$tmp/t1.csv" "$tmp/keep.csv"
+ok $? "--resume refuses a file of another grid, naming it, and leaves it alone"
 "$run" sweep "$model" --param beta --from 0.009 --to 0.02 --points 30 --out "$tmp/t1.csv" --resume >/dev/null 2>"$tmp/err"
-[ $? = 1 ] && grep -q "not a sweep of" "$tmp/err"; ok $? "--resume refuses a sweep of another parameter"
+[ $? = 1 ] && grep -q "not the same sweep: param = gamma in the file, beta in this run" "$tmp/err"
+ok $? "--resume refuses a sweep of another parameter"
 sw --resume >/dev/null 2>"$tmp/err"
 [ $? = 2 ] && grep -q "with --out FILE" "$tmp/err"; ok $? "--resume needs --out"
 sw --arclength --resume --out "$tmp/x.csv" >/dev/null 2>"$tmp/err"
