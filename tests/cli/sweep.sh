@@ -36,6 +36,17 @@ ok $? "uninterrupted sweep (RK4, dt 0.002) exits 0"
 "$run" sweep "$model" --param gamma --from 0.009 --to 0.014 --points 40 $slow --threads 1 \
   --out "$tmp/part.csv" >/dev/null 2>"$tmp/int.err" &
 pid=$!
+# SIGINT is ignored in a background job until mbd-run installs its handler:
+# wait for that (Linux: bit 2 of SigCgt in /proc/PID/status; at most 30 s),
+# then 0.5 s more
+i=0
+while [ -r "/proc/$pid/status" ] && [ $i -lt 600 ]; do
+  case $(sed -n 's/^SigCgt:[[:space:]]*//p' "/proc/$pid/status" | tail -c 2) in
+  2 | 3 | 6 | 7 | a | b | e | f) break ;;
+  esac
+  sleep 0.05
+  i=$((i + 1))
+done
 sleep 0.5
 kill -INT $pid
 wait $pid
