@@ -164,6 +164,14 @@ ln -s nowhere/x.csv "$S/dangling.csv"
 rc=$?
 [ $rc -eq 1 ] && [ "$(kind "$S/dangling.csv")" = l ] && grep -q 'symbolic link' "$W/sp.err"
 ok $? "--out a dangling symbolic link: refused, the link stays (exit $rc: $(head -c 100 "$W/sp.err"))"
+if mknod "$S/blk" b 7 250 2>/dev/null; then   # a loop device number nothing uses: never opened
+  "$RUN" simulate "$MODEL" --steps 2 --out "$S/blk" >"$W/sp.out" 2>"$W/sp.err"
+  rc=$?
+  [ $rc -eq 1 ] && [ "$(kind "$S/blk")" = b ] && grep -q 'a block device' "$W/sp.err"
+  ok $? "--out a block device: refused, still a device (exit $rc: $(head -c 100 "$W/sp.err"))"
+else
+  n=$((n + 1)); echo "ok $n # SKIP mknod needs root"
+fi
 mkdir "$S/dir.csv"
 "$RUN" simulate "$MODEL" --steps 2 --out "$S/dir.csv" >"$W/sp.out" 2>"$W/sp.err"
 rc=$?
