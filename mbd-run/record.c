@@ -103,8 +103,7 @@ static const char *lookup(const cli_record *r, const char *key)
 
 static void put(cli_record *r, const char *key, const char *val)
 {
-  char clean[1024];
-  if (lookup(r, key)) return;
+  char clean[2048];
   if (r->n == r->cap) {
     int cap = r->cap ? 2 * r->cap : 32;
     char **k = realloc(r->key, (size_t)cap * sizeof *k);
@@ -131,7 +130,7 @@ static void put(cli_record *r, const char *key, const char *val)
 
 void cli_record_add(cli_record *r, const char *key, const char *fmt, ...)
 {
-  char buf[1024];
+  char buf[2048];
   va_list ap;
   va_start(ap, fmt);
   vsnprintf(buf, sizeof buf, fmt, ap);
@@ -232,10 +231,19 @@ int cli_record_parse_line(cli_record *r, const char *line)
   return 0;
 }
 
+/* the value of the i-th key of r in f: at the same place when both were
+ * written in the same order (no search: linear in the parameters), else
+ * the first of that name */
+static const char *value_of(const cli_record *f, const cli_record *r, int i)
+{
+  if (i < f->n && strcmp(f->key[i], r->key[i]) == 0) return f->val[i];
+  return lookup(f, r->key[i]);
+}
+
 int cli_record_compare(const cli_record *file, const cli_record *run, char *msg, size_t size)
 {
   for (int i = 0; i < run->n; i++) {
-    const char *fv = lookup(file, run->key[i]);
+    const char *fv = value_of(file, run, i);
     if (!fv) {
       snprintf(msg, size, "%s is not in the file's record (this run: %s)", run->key[i], run->val[i]);
       return -1;
@@ -246,7 +254,7 @@ int cli_record_compare(const cli_record *file, const cli_record *run, char *msg,
     }
   }
   for (int i = 0; i < file->n; i++)
-    if (!lookup(run, file->key[i])) {
+    if (!value_of(run, file, i)) {
       snprintf(msg, size, "the file's record has %s = %s, which this run does not have", file->key[i],
                file->val[i]);
       return -1;

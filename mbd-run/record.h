@@ -5,7 +5,9 @@
  * a file of another experiment is refused naming what differs.  A reader of
  * the CSV skips the lines that begin with '#'.  The first line is
  * "# mbd-run CMD record 1" (CMD: basin or sweep); keys are unique; a value
- * is printable text (control characters are written as \xHH). */
+ * is printable text (control characters are written as \xHH) of at most
+ * 2047 bytes (longer ones are cut, ending in "..."), so that a record line
+ * fits the readers' 4 KiB lines. */
 #ifndef MBD_RUN_RECORD_H
 #define MBD_RUN_RECORD_H
 
@@ -24,7 +26,7 @@ typedef struct cli_record {
 
 void cli_record_init(cli_record *r, const char *cmd);
 void cli_record_free(cli_record *r);
-/* key = printf(fmt, ...); a key given twice keeps its first value */
+/* key = printf(fmt, ...); keys must be unique (a lookup finds the first) */
 void cli_record_add(cli_record *r, const char *key, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
