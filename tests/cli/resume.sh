@@ -156,4 +156,14 @@ cp "$tmp/ns.csv" "$tmp/ns0.csv"
 rc=$?
 [ $rc = 0 ] && grep -q "3 of 3 points kept" "$tmp/err" && cmp -s "$tmp/ns.csv" "$tmp/ns0.csv"
 ok $? "and --resume reads it back (exit $rc)"
+# a line break in a name (&#10;): one quoted field over two lines, read back
+sed 's/<fail name="fell-backward"/<fail name="fell\&#10;\&quot;backward\&quot;"/' "$model" >"$tmp/nl.xml"
+"$run" basin "$tmp/nl.xml" --x "phi1:0.1:0.3:4" --y "phi1':-2.5:-0.8:4" --steps 8 --out "$tmp/nl.csv" >/dev/null 2>&1
+grep -q '^3,3,0.275,-1.0125,fell,"fell$' "$tmp/nl.csv" && grep -q '^""backward""",1$' "$tmp/nl.csv"
+ok $? "a fail name with a line break is one quoted field over two lines"
+cp "$tmp/nl.csv" "$tmp/nl0.csv"
+"$run" basin "$tmp/nl.xml" --x "phi1:0.1:0.3:4" --y "phi1':-2.5:-0.8:4" --steps 8 --out "$tmp/nl.csv" --resume >"$tmp/out" 2>"$tmp/err"
+rc=$?
+[ $rc = 0 ] && grep -q "16 of 16 cells kept" "$tmp/out" && cmp -s "$tmp/nl.csv" "$tmp/nl0.csv"
+ok $? "and --resume reads it back (exit $rc: $(first "$tmp/err"))"
 echo "1..$n"
