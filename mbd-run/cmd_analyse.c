@@ -69,6 +69,8 @@ int cmd_analyse(int argc, char **argv)
                 &o) ||
       cli_format_ok(&o, "analyse", "text json"))
     return 2;
+  const char *out = o.out ? o.out : "walk.csv";
+  if (cli_file_check(out)) return 1;   /* before the work */
   json = strcmp(o.format, "json") == 0;
   memset(&lg, 0, sizeof lg);
   lg.json = json;
@@ -113,7 +115,6 @@ int cmd_analyse(int argc, char **argv)
 
   /* simulate steps from the fixed point and write the trajectory */
   int steps = o.steps >= 0 ? o.steps : 10;
-  const char *out = o.out ? o.out : "walk.csv";
   mbd_data *d = mbd_gait_data(g);
   if (mbd_section_state(m, d, nv, m->section.indep, v, &err) != MBD_OK) {
     fail(json, &err);
@@ -147,7 +148,10 @@ int cmd_analyse(int argc, char **argv)
     goto done;
   }
   fprintf(cf.f, "t");
-  for (int i = 0; i < 2 * m->nq; i++) fprintf(cf.f, ",%s", mbd_model_state_name(m, i, nb, sizeof nb));
+  for (int i = 0; i < 2 * m->nq; i++) {
+    fputc(',', cf.f);
+    cli_csv_field(cf.f, mbd_model_state_name(m, i, nb, sizeof nb));   /* quoted if a name needs it */
+  }
   fprintf(cf.f, ",energy\n");
   mbd_sim_result sr;
   /* a light observer: state and energy per sample */
