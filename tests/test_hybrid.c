@@ -744,6 +744,52 @@ static void test_observer_stop(const mbd_model *m)
   mbd_data_free(d);
 }
 
+/* ---- 9. a NaN fail condition is an error, not "true" ------------------- */
+
+static void nan_fail_run(const char *set, const char *what, double t_lo, double t_hi)
+{
+  const char *sets[] = {set};
+  mbd_model *m = load("tests/models/th-nanfail.xml", set ? 1 : 0, sets);
+  mbd_err err;
+  mbd_sim_opts o;
+  mbd_sim_result res;
+  mbd_data *d = m ? mbd_data_alloc(m, &err) : NULL;
+  mbd_sim *s;
+  mbd_sim_opts_default(&o);
+  s = m ? mbd_sim_alloc(m, &o, &err) : NULL;
+  int ok = m && d && s && mbd_initial_state(m, d, &err) == MBD_OK;
+  int rc = ok ? mbd_sim_run(s, d, 3, INFINITY, &res, &err) : MBD_OK;
+  tap_ok(ok && rc == MBD_ENONFINITE && res.outcome == MBD_OUT_ERROR && res.t >= t_lo && res.t <= t_hi &&
+             strstr(err.msg, "fail condition 'nan-above-h0'") && strstr(err.msg, "NaN"),
+         "NaN fail condition %s: an error naming the fail and the time (%s, t %.4f: %s)", what,
+         ok ? mbd_outcome_name(res.outcome) : "-", ok ? res.t : NAN, ok && rc ? err.msg : "-");
+  mbd_sim_free(s);
+  mbd_data_free(d);
+  mbd_model_free(m);
+}
+
+static void test_nan_fail(void)
+{
+  nan_fail_run("h0=0", "at t = 0", 0.0, 0.0);
+  nan_fail_run(NULL, "during the first step", 0.01, 0.2);
+  /* the same condition where it is defined: the walker walks */
+  {
+    const char *set[] = {"h0=1"};
+    mbd_model *m = load("tests/models/th-nanfail.xml", 1, set);
+    mbd_err err;
+    mbd_sim_result res;
+    mbd_data *d = m ? mbd_data_alloc(m, &err) : NULL;
+    mbd_sim *s = m ? mbd_sim_alloc(m, NULL, &err) : NULL;
+    int ok = m && d && s && mbd_initial_state(m, d, &err) == MBD_OK;
+    int rc = ok ? mbd_sim_run(s, d, 3, INFINITY, &res, &err) : -1;
+    tap_ok(rc == MBD_OK && res.outcome == MBD_OUT_COMPLETED && res.steps == 3,
+           "the condition where it is 0 throughout: 3 steps completed");
+    mbd_sim_free(s);
+    mbd_data_free(d);
+    mbd_model_free(m);
+  }
+}
+
 int main(void)
 {
   mbd_model *m = load("models/compass.xml", 0, NULL);
@@ -760,5 +806,6 @@ int main(void)
   test_timeout();
   test_dip();
   test_simultaneous();
+  test_nan_fail();
   return tap_done();
 }

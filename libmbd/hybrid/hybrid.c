@@ -198,6 +198,20 @@ static double hermite_dip(double g0, double gd0, double g1, double gd1, double h
   return best;
 }
 
+/* A fail condition is true or false; one that evaluates to NaN (0/0, the
+ * square root of a negative number, ...) is neither, and is an error naming
+ * the condition and the time (C would count NaN as true).  x holds the
+ * conditions at time t (mbd_fails or mbd_aux). */
+static int check_fails(const mbd_model *m, const mbd_data *x, double t, mbd_err *err)
+{
+  for (int i = 0; i < m->n_fails; i++)
+    if (isnan(x->aux[m->aux.fails + i]))
+      return mbd_err_set(err, MBD_ENONFINITE,
+                         "t = %.9g: fail condition '%s' is not a number (NaN): it is neither true "
+                         "nor false", t, m->fail_names[i]);
+  return MBD_OK;
+}
+
 /* Event functions evaluated on the interpolant. */
 enum { FN_GAP, FN_FORCE, FN_FAIL };
 
@@ -217,6 +231,7 @@ static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_er
     break;
   case FN_FAIL:
     mbd_fails(m, s->dw);
+    if ((rc = check_fails(m, s->dw, t, err)) != MBD_OK) return rc;
     *val = s->dw->aux[m->aux.fails + idx] != 0.0 ? -1.0 : 1.0;
     break;
   }
@@ -484,6 +499,7 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   gaps(m, d, s->g0, s->gd0);
   if (s->o.energy) mbd_aux(m, d);
   else mbd_fails(m, d);
+  if ((rc = check_fails(m, d, d->t, err)) != MBD_OK) return rc;
   for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
   if (s->o.energy) {
     double e = d->aux[m->aux.kinetic] + d->aux[m->aux.potential];
@@ -603,7 +619,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       if (s->o.energy) mbd_aux(m, d);
       else mbd_fails(m, d);
       for (int i = 0; i < m->n_fails; i++) {
-        if (d->aux[m->aux.fails + i] == 0.0) continue;
+        /* NaN at the end of the step: an error unless an event comes first */
+        if (d->aux[m->aux.fails + i] == 0.0 || isnan(d->aux[m->aux.fails + i])) continue;
         double root;
         if ((rc = locate(s, FN_FAIL, i, t0, 1.0, t1, -1.0, &root, err)) != MBD_OK) goto error;
         if (root < best_t) {
@@ -613,6 +630,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         }
       }
     }
+    if (best_kind < 0 && (rc = check_fails(m, d, t1, err)) != MBD_OK) goto error;
     if (best_kind < 0) {
       /* an ordinary step */
       if (s->o.energy) {
