@@ -815,6 +815,48 @@ static void test_singular_mass(void)
   }
 }
 
+/* ------------------------------------------------------ reserved names */
+
+/* A parameter or coordinate named like a built-in constant, function or
+ * operator word would be listed but never used (pi is always 3.14159...):
+ * refused with file, line and element; a name that merely contains one
+ * (pi2, sinx) is fine. */
+static void test_reserved_names(void)
+{
+  static const struct { const char *param, *joint, *elem; } cases[] = {
+      {"pi", "q", "element param"}, {"sin", "q", "element param"}, {"and", "q", "element param"},
+      {"a", "pi", "element joint"}, {"a", "max", "element joint"}, {"a", "not", "element joint"},
+      {"if", "q", "element param"}, {"atan2", "q", "element param"},
+  };
+  char xml[1024];
+  mbd_err err;
+  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+    snprintf(xml, sizeof xml,
+             "<model name=\"r\">\n<param name=\"%s\" value=\"2\"/>\n"
+             "<world gravity=\"9.81\" slope=\"0\"/>\n<body name=\"b\">\n"
+             "<joint name=\"%s\" type=\"hinge\"/>\n<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/>"
+             "</body></model>\n", cases[k].param, cases[k].joint);
+    mbd_model *m = compile_str(xml, &err);
+    const char *bad = strcmp(cases[k].param, "a") ? cases[k].param : cases[k].joint;
+    char want[64];
+    snprintf(want, sizeof want, "name '%s' is reserved", bad);
+    tap_ok(!m && err.code == MBD_ENAME && strstr(err.msg, want) && strstr(err.msg, cases[k].elem) &&
+               strstr(err.msg, strcmp(cases[k].param, "a") ? "mem.xml:2:" : "mem.xml:5:"),
+           "a %s named '%s' is refused with file:line (%s)", strcmp(cases[k].param, "a") ? "parameter" : "joint",
+           bad, m ? "accepted" : err.msg);
+    mbd_model_free(m);
+  }
+  /* names that contain a reserved word are ordinary */
+  snprintf(xml, sizeof xml,
+           "<model name=\"r\"><param name=\"pi2\" value=\"2\"/><param name=\"sinx\" value=\"pi2*pi\"/>"
+           "<world gravity=\"sinx\" slope=\"0\"/><body name=\"b\"><joint name=\"android\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body></model>\n");
+  mbd_model *m = compile_str(xml, &err);
+  tap_ok(m && m->np == 1 && !strcmp(m->p_names[0], "pi2"), "pi2, sinx and android are ordinary names (%s)",
+         m ? "ok" : err.msg);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   test_compass_tmt();
@@ -826,5 +868,6 @@ int main(void)
   test_table2();
   test_backends();
   test_singular_mass();
+  test_reserved_names();
   return tap_done();
 }

@@ -93,7 +93,11 @@ static const name_entry *find_name(const compiler *c, const char *name)
 
 static int add_name(compiler *c, const char *name, int kind, int index, const mbd_loc *loc)
 {
+  const char *what = mbd_sym_reserved(name);
   if (!name || !*name) return loc_err(c, MBD_ESCHEMA, loc, "empty name");
+  if (what)
+    return loc_err(c, MBD_ENAME, loc, "the name '%s' is reserved: it is %s of the expression "
+                   "language (choose another name)", name, what);
   if (find_name(c, name))
     return loc_err(c, MBD_ENAME, loc, "duplicate name '%s'", name);
   c->names[c->n_names].name = name;

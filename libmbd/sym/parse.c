@@ -67,6 +67,18 @@ static const struct func {
   {"if", F_IF, 3, MBD_OP_IF},
 };
 
+const char *mbd_sym_reserved(const char *name)
+{
+  size_t k;
+  if (!name) return NULL;
+  if (!strcmp(name, "pi")) return "the built-in constant";
+  if (!strcmp(name, "and") || !strcmp(name, "or") || !strcmp(name, "not"))
+    return "an operator word";
+  for (k = 0; k < sizeof funcs / sizeof funcs[0]; k++)
+    if (!strcmp(funcs[k].name, name)) return "a built-in function";
+  return NULL;
+}
+
 static int is_digit(int c) { return c >= '0' && c <= '9'; }
 static int is_alpha(int c)
 {

@@ -163,4 +163,13 @@ typedef int (*mbd_sym_resolver)(void *ctx, mbd_sym *g, const char *name,
 mbd_node mbd_sym_parse(mbd_sym *g, const char *text, mbd_sym_resolver resolve,
                        void *ctx, int *column, mbd_err *err);
 
+/* The words the parser gives a meaning of its own: the constant pi, the
+ * operator words and, or, not, and the function names above.  Returns what
+ * the name is ("the built-in constant", "an operator word", "a built-in
+ * function"), or NULL for a name free for parameters and coordinates.  (pi
+ * is always the constant, and/or/not always operators, and a function name
+ * followed by "(" always the call, so a variable of such a name could not be
+ * referred to consistently: the model compiler refuses them.) */
+const char *mbd_sym_reserved(const char *name);
+
 #endif

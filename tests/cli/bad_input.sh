@@ -56,6 +56,9 @@ refuse spring-body 24 spring "no body named 'leg3'" "a spring on an unknown body
 refuse section-contact 21 section "unknown contact 'foot3'" "a section after an unknown contact"
 refuse section-indep 21 section "independent variable 'phi3''" "a section with an unknown independent variable"
 refuse section-swap 22 swap "unknown name 'phi9'" "a swap with an unknown name"
+# names of the expression language (issue 21 item 7): refused, not shadowed
+refuse reserved-pi 4 param "name 'pi' is reserved" "a parameter named pi (the constant)"
+refuse reserved-joint 16 joint "name 'sqrt' is reserved" "a joint named sqrt (a function)"
 
 # XXE: a SYSTEM entity pointing at a file with a marker
 refuse xxe 2 - "DOCTYPE" "external entity (XXE)"
