@@ -857,6 +857,60 @@ static void test_reserved_names(void)
   mbd_model_free(m);
 }
 
+/* ------------------------------------------ circular parameters, name length */
+
+/* A cycle r = c, c = r with l = c*4 (l first in the file) blames a parameter
+ * on the cycle, with the cycle, not l; a 128-byte name (the documented
+ * limit) is a parameter or a joint whose rate (129 bytes with the prime) is
+ * usable in an expression; a 129-byte name is refused with file and line. */
+static void test_cycle_and_name_length(void)
+{
+  char xml[2048], n128[MBD_SYM_MAX_NAME + 1], n129[MBD_SYM_MAX_NAME + 2];
+  mbd_err err;
+  mbd_model *m;
+  snprintf(xml, sizeof xml,
+           "<model name=\"c\">\n<param name=\"l\" value=\"c*4\"/>\n<param name=\"r\" value=\"c\"/>\n"
+           "<param name=\"c\" value=\"r\"/>\n<world gravity=\"9.81\" slope=\"l\"/>\n"
+           "<body name=\"b\"><joint name=\"q\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body></model>\n");
+  m = compile_str(xml, &err);
+  tap_ok(!m && err.code == MBD_ENAME && !strstr(err.msg, "'l'") &&
+             (strstr(err.msg, "mem.xml:3: element param: parameter 'r'") ||
+              strstr(err.msg, "mem.xml:4: element param: parameter 'c'")) &&
+             (strstr(err.msg, "r -> c -> r") || strstr(err.msg, "c -> r -> c")),
+         "r = c, c = r, l = c*4: the cycle is blamed, not l (%s)", m ? "accepted" : err.msg);
+  mbd_model_free(m);
+
+  memset(n128, 'n', MBD_SYM_MAX_NAME);
+  n128[MBD_SYM_MAX_NAME] = '\0';
+  memset(n129, 'p', MBD_SYM_MAX_NAME + 1);
+  n129[MBD_SYM_MAX_NAME + 1] = '\0';
+  /* the 128-byte joint's rate in a fail condition and in <initial> */
+  snprintf(xml, sizeof xml,
+           "<model name=\"c\">\n<param name=\"%s\" value=\"9.81\"/>\n<world gravity=\"%s\" slope=\"0\"/>\n"
+           "<body name=\"b\"><joint name=\"%s\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body>\n"
+           "<fail name=\"fast\" when=\"%s' > 10\"/>\n"
+           "<initial><coordinate name=\"%s\" value=\"0.3\" rate=\"-0.7\"/></initial></model>\n",
+           n128, n128, n129 + 1, n129 + 1, n129 + 1);
+  m = compile_str(xml, &err);
+  char rate[MBD_SYM_MAX_NAME + 2];
+  snprintf(rate, sizeof rate, "%s'", n129 + 1);
+  tap_ok(m && m->np == 1 && strlen(m->p_names[0]) == MBD_SYM_MAX_NAME && m->nq == 1 &&
+             mbd_model_find_state(m, n129 + 1) == 0 && mbd_model_find_state(m, rate) == 1,
+         "a %d-byte parameter and joint name load, the joint's rate usable in an expression (%s)",
+         MBD_SYM_MAX_NAME, m ? "ok" : err.msg);
+  mbd_model_free(m);
+  snprintf(xml, sizeof xml,
+           "<model name=\"c\">\n<param name=\"g\" value=\"9.81\"/>\n<param name=\"%s\" value=\"1\"/>\n"
+           "<world gravity=\"g\" slope=\"0\"/>\n<body name=\"b\"><joint name=\"q\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body></model>\n", n129);
+  m = compile_str(xml, &err);
+  tap_ok(!m && err.code == MBD_ELIMIT && strstr(err.msg, "mem.xml:3: element param: name of 129 bytes"),
+         "a 129-byte parameter name is refused with file and line (%s)", m ? "accepted" : err.msg);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   test_compass_tmt();
@@ -869,5 +923,6 @@ int main(void)
   test_backends();
   test_singular_mass();
   test_reserved_names();
+  test_cycle_and_name_length();
   return tap_done();
 }

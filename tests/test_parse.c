@@ -526,6 +526,18 @@ static void test_errors(void)
   s = repeat("1 + ", "k", MBD_SYM_MAX_NAME + 1, "");
   err_case(s ? s : "", MBD_ELIMIT, 5, "name longer than 128 bytes");
   free(s);
+  /* one trailing prime (a rate) is not counted */
+  s = repeat("", "k", MBD_SYM_MAX_NAME, "'");
+  tap_ok(s && P(s) == mbd_sym_find_var(G, s) && P(s) != MBD_NODE_ERR,
+         "a name of %d bytes and a prime is accepted (the rate of a %d-byte coordinate)",
+         MBD_SYM_MAX_NAME, MBD_SYM_MAX_NAME);
+  free(s);
+  s = repeat("1 + ", "k", MBD_SYM_MAX_NAME + 1, "'");
+  err_case(s ? s : "", MBD_ELIMIT, 5, "name longer than 128 bytes");
+  free(s);
+  s = repeat("1 + ", "k", MBD_SYM_MAX_NAME, "''");
+  err_case(s ? s : "", MBD_ELIMIT, 5, "name longer than 128 bytes");
+  free(s);
 
   tap_ok(mbd_sym_parse(G, NULL, NULL, NULL, &col, &e) == MBD_NODE_ERR &&
              e.code == MBD_EINVAL,

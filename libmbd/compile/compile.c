@@ -95,6 +95,9 @@ static int add_name(compiler *c, const char *name, int kind, int index, const mb
 {
   const char *what = mbd_sym_reserved(name);
   if (!name || !*name) return loc_err(c, MBD_ESCHEMA, loc, "empty name");
+  if (strlen(name) > MBD_SYM_MAX_NAME)
+    return loc_err(c, MBD_ELIMIT, loc, "name of %zu bytes (limit %d): '%.32s...'", strlen(name),
+                   MBD_SYM_MAX_NAME, name);
   if (what)
     return loc_err(c, MBD_ENAME, loc, "the name '%s' is reserved: it is %s of the expression "
                    "language (choose another name)", name, what);
@@ -220,13 +223,32 @@ static int compile_params(compiler *c)
     if (!progress) break;
   }
   if (norder < np) {
-    for (size_t i = 0; i < np; i++)
-      if (!state[i]) {
-        rc = loc_err(c, MBD_ENAME, &s->params[i].loc,
-                     "parameter '%s' is defined in terms of itself (circular definition)",
-                     s->params[i].name);
-        goto done;
-      }
+    /* What is unordered uses itself or depends on a cycle (l = c*4 with
+     * c = r, r = c): blame a parameter on the cycle.  Walk from the first
+     * unordered one to an unordered parameter it uses (there is one, or it
+     * would be ready) until a parameter repeats; it lies on the cycle. */
+    size_t i = 0, k;
+    while (state[i]) i++;
+    for (k = 0; k < np; k++) order[k] = -1;   /* reused: the successor on the walk */
+    while (order[i] < 0) {
+      size_t j = 0;
+      while (j < np && (state[j] || !uses_var(c->g, raw[i], var[j]))) j++;
+      if (j == np) break;   /* not expected */
+      order[i] = (int)j;
+      i = j;
+    }
+    /* the cycle, from i back to i, for the message */
+    char path[MBD_ERR_MSG_SIZE / 2];
+    size_t len = (size_t)snprintf(path, sizeof path, "%s", s->params[i].name), start = i;
+    for (k = 0; k < np && order[i] >= 0 && len < sizeof path; k++) {
+      i = (size_t)order[i];
+      len += (size_t)snprintf(path + len, sizeof path - len, " -> %s", s->params[i].name);
+      if (i == start) break;
+    }
+    rc = loc_err(c, MBD_ENAME, &s->params[start].loc,
+                 "parameter '%s' is defined in terms of itself (circular definition: %s)",
+                 s->params[start].name, path);
+    goto done;
   }
   /* Leaves: values that fold to a constant.  Derived: expanded in leaves. */
   int np_leaf = 0;
@@ -1324,7 +1346,7 @@ int mbd_model_find_state(const mbd_model *m, const char *name)
   char buf[MBD_SYM_MAX_NAME + 2];
   if (!name) return -1;
   len = strlen(name);
-  if (len > 1 && name[len - 1] == '\'' && len <= MBD_SYM_MAX_NAME) {
+  if (len > 1 && name[len - 1] == '\'' && len <= MBD_SYM_MAX_NAME + 1) {
     int k;
     memcpy(buf, name, len - 1);
     buf[len - 1] = '\0';

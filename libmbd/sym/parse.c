@@ -16,7 +16,7 @@
  * construct being built; a graph that was already in error when the parse
  * started is reported with its own message and *column = 0.
  * Beyond the grammar: the text is limited to PARSE_MAX_TEXT bytes and names
- * to MBD_SYM_MAX_NAME bytes (MBD_ELIMIT); a number running into a letter,
+ * to MBD_SYM_MAX_NAME bytes plus one trailing prime (MBD_ELIMIT); a number running into a letter,
  * digit or '.' ("3x", "1e", "1.2.3", "0x1F") is "malformed number", one that
  * overflows a double ("1e999") is "number out of range" (MBD_ESYNTAX). */
 #include <math.h>
@@ -273,10 +273,11 @@ static mbd_node p_call(parser *p, const char *name, size_t at)
 
 static mbd_node p_name(parser *p)
 {
-  char name[MBD_SYM_MAX_NAME + 1];
+  char name[MBD_SYM_MAX_NAME + 2];
   size_t at = p->at, i = p->pos;
   mbd_node r;
-  if (p->len > MBD_SYM_MAX_NAME)
+  /* the limit does not count one trailing prime (a rate) */
+  if (p->len - (at_(p, at + p->len - 1) == '\'') > MBD_SYM_MAX_NAME)
     return fail(p, MBD_ELIMIT, at, "name longer than %d bytes",
                 MBD_SYM_MAX_NAME);
   memcpy(name, p->s + at, p->len);

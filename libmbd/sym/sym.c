@@ -675,9 +675,9 @@ mbd_node mbd_sym_var(mbd_sym *g, const char *name)
   if (!g || g->status != MBD_OK) return MBD_NODE_ERR;
   if (!name || !*name) return sym_fail(g, MBD_EINVAL, "sym: empty variable name");
   len = strlen(name);
-  if (len > MBD_SYM_MAX_NAME)
-    return sym_fail(g, MBD_ELIMIT, "sym: variable name of %zu bytes (limit %d): "
-                    "%.32s...", len, MBD_SYM_MAX_NAME, name);
+  if (len - (name[len - 1] == '\'') > MBD_SYM_MAX_NAME)
+    return sym_fail(g, MBD_ELIMIT, "sym: variable name of %zu bytes (limit %d, and a "
+                    "trailing prime): %.32s...", len, MBD_SYM_MAX_NAME, name);
   k = name_find(g, name, len, &slot);
   if (k >= 0) return g->var_nodes[k];
   /* Reserve everything that can fail before the graph changes. */
@@ -835,7 +835,7 @@ mbd_node mbd_sym_find_var(const mbd_sym *g, const char *name)
   size_t len;
   if (!g || !name) return MBD_NODE_ERR;
   len = strlen(name);
-  if (len > MBD_SYM_MAX_NAME) return MBD_NODE_ERR;
+  if (len == 0 || len - (name[len - 1] == '\'') > MBD_SYM_MAX_NAME) return MBD_NODE_ERR;
   k = name_find(g, name, len, NULL);
   return k >= 0 ? g->var_nodes[k] : MBD_NODE_ERR;
 }

@@ -72,7 +72,9 @@ typedef struct mbd_sym mbd_sym;
 
 /* Limits (refused with MBD_ELIMIT, never a crash). */
 #define MBD_SYM_MAX_NODES  (1 << 24)   /* nodes per graph */
-#define MBD_SYM_MAX_NAME   128         /* bytes in a variable name */
+#define MBD_SYM_MAX_NAME   128         /* bytes in a variable name, not counting
+                                          one trailing prime (the rate q' of a
+                                          coordinate q of 128 bytes) */
 
 mbd_sym *mbd_sym_alloc(void);          /* NULL when out of memory */
 void mbd_sym_free(mbd_sym *g);
