@@ -15,4 +15,5 @@ EXTRA_DIST += tests/models/bad-malformed.xml tests/models/bad-unknown-element.xm
   tests/models/bad-spring-body.xml tests/models/bad-section-contact.xml \
   tests/models/bad-section-indep.xml tests/models/bad-section-swap.xml \
   tests/models/bad-xxe.xml tests/models/bad-xxe-marker.xml tests/models/bad-bomb.xml
-EXTRA_DIST += tests/models/bad-reserved-pi.xml tests/models/bad-reserved-joint.xml
+EXTRA_DIST += tests/models/bad-reserved-pi.xml tests/models/bad-reserved-joint.xml \
+  tests/models/bad-hinges-series.xml

@@ -765,6 +765,28 @@ static void test_singular_mass(void)
          "a massless angle no constraint can fix is refused, naming file, line and joint (%s)",
          m ? "accepted" : err.msg);
   mbd_model_free(m);
+  /* two hinges in series on one body: M̄ is singular in the direction
+   * b - a at every pose, but rounding leaves a pivot of +-1e-17, so a plain
+   * Cholesky test may pass it; refused, naming the second hinge */
+  static const char *const series[] = {
+      "<model name=\"s\"><world gravity=\"9.81\" slope=\"0\"/>\n"
+      "<body name=\"arm\"><joint name=\"a\" type=\"hinge\"/>\n<joint name=\"b\" type=\"hinge\"/>\n"
+      "<inertial mass=\"1.37\" inertia=\"0.0213\" com=\"0.1, -0.41\"/></body></model>\n",
+      "<model name=\"s\"><param name=\"m\" value=\"1\"/><world gravity=\"9.81\" slope=\"0.01\"/>\n"
+      "<body name=\"hip\"><joint name=\"xh\" type=\"slide\" axis=\"1 0\"/>"
+      "<joint name=\"yh\" type=\"slide\" axis=\"0 1\"/>\n"
+      "<body name=\"leg1\"><joint name=\"phi1\" type=\"hinge\"/>"
+      "<inertial mass=\"m\" inertia=\"0.01\" com=\"0, -0.1\"/></body>\n"
+      "<body name=\"leg2\"><joint name=\"phi2\" type=\"hinge\"/>\n<joint name=\"b\" type=\"hinge\"/>\n"
+      "<inertial mass=\"m\" inertia=\"0.01\" com=\"0, -0.1\"/></body></body></model>\n"};
+  for (int k = 0; k < 2; k++) {
+    m = compile_str(series[k], &err);
+    tap_ok(!m && err.code == MBD_ESINGULAR && strstr(err.msg, k ? "mem.xml:5: element joint" : "mem.xml:3: element joint") &&
+               strstr(err.msg, "coordinate 'b' has no inertia"),
+           "two hinges in series on one body (%s) are refused, naming the second (%s)",
+           k ? "the compass's leg 2" : "a pendulum", m ? "accepted" : err.msg);
+    mbd_model_free(m);
+  }
 
   char wheel[2048];
   for (int k = 0; k < 2; k++) {

@@ -1166,6 +1166,11 @@ static const mbd_loc *coord_loc(const compiler *c, int iq)
  * default parameters and a generic (high-entropy) configuration; the error
  * names the first coordinate without inertia and the file, line and joint
  * element that define it. */
+/* A coordinate whose inertia independent of the coordinates before it is
+ * below this fraction of its diagonal entry has none (what is left is
+ * rounding: two hinges in series on one body give a pivot of +-1e-17). */
+#define MASS_RTOL 1e-10
+
 static int check_mass_matrix(compiler *c)
 {
   mbd_model *m = c->m;
@@ -1195,7 +1200,7 @@ static int check_mass_matrix(compiler *c)
       A[m->mbar_rowidx[k] + j * nq] = v;
     }
   memcpy(A0, A, (size_t)nq * nq * sizeof *A);
-  bad = mbd_dense_chol(nq, A, nq);
+  bad = mbd_dense_chol_rel(nq, A, nq, MASS_RTOL);
   if (!bad) goto done;
   /* Singular M̄: do the constraints of all contacts fix the massless
    * directions?  (Scaled as the engine does: s = max diag M̄ / max |D_i|².) */
@@ -1215,7 +1220,7 @@ static int check_mass_matrix(compiler *c)
       for (int b = 0; b < nq; b++)
         for (int a = b; a < nq; a++) A0[a + b * nq] += s * Di[a] * Di[b];
     }
-    bad2 = s > 0.0 && isfinite(s) ? mbd_dense_chol(nq, A0, nq) : bad;
+    bad2 = s > 0.0 && isfinite(s) ? mbd_dense_chol_rel(nq, A0, nq, MASS_RTOL) : bad;
     if (!bad2) {
       m->mass_singular = 1;
       m->mass_free = bad - 1;
@@ -1225,7 +1230,8 @@ static int check_mass_matrix(compiler *c)
   rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, bad - 1),
                "the mass matrix is singular: coordinate '%s' has no inertia and no contact "
                "active in <initial> fixes it (give the bodies it moves a positive mass or "
-               "moment of inertia)",
+               "moment of inertia, and no two joints that move them alike, e.g. two hinges "
+               "in series on one body)",
                m->q_names[bad - 1]);
 done:
   mbd_free(in);

@@ -4,12 +4,14 @@
 #include <math.h>
 #include <stddef.h>
 
-int mbd_dense_chol(int n, double *A, int lda)
+int mbd_dense_chol(int n, double *A, int lda) { return mbd_dense_chol_rel(n, A, lda, 0.0); }
+
+int mbd_dense_chol_rel(int n, double *A, int lda, double rtol)
 {
   for (int j = 0; j < n; j++) {
-    double d = A[j + j * lda];
+    double d = A[j + j * lda], d0 = d;
     for (int k = 0; k < j; k++) d -= A[j + k * lda] * A[j + k * lda];
-    if (!(d > 0.0)) return j + 1;   /* also catches NaN */
+    if (!(d > 0.0) || !(d > rtol * d0)) return j + 1;   /* also catches NaN */
     d = sqrt(d);
     A[j + j * lda] = d;
     for (int i = j + 1; i < n; i++) {

@@ -8,6 +8,11 @@
 /* In-place Cholesky A = L Lᵀ (lower triangle used and overwritten).
  * Returns 0, or j+1 if the leading minor of order j+1 is not positive. */
 int mbd_dense_chol(int n, double *A, int lda);
+/* The same with a rank test: column j fails (returns j+1) when its pivot is
+ * not above rtol times its own diagonal entry — the part of the column
+ * independent of the earlier ones is rounding (a direction without inertia
+ * whose pivot came out as +1e-17 instead of 0 or -1e-17). */
+int mbd_dense_chol_rel(int n, double *A, int lda, double rtol);
 /* Solve L Lᵀ X = B in place (B: n × nrhs, leading dimension ldb). */
 void mbd_dense_chol_solve(int n, const double *L, int lda, int nrhs, double *B, int ldb);
 

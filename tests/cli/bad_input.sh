@@ -59,6 +59,9 @@ refuse section-swap 22 swap "unknown name 'phi9'" "a swap with an unknown name"
 # names of the expression language (issue 21 item 7): refused, not shadowed
 refuse reserved-pi 4 param "name 'pi' is reserved" "a parameter named pi (the constant)"
 refuse reserved-joint 16 joint "name 'sqrt' is reserved" "a joint named sqrt (a function)"
+# a direction without inertia that rounding makes look positive (issue 21 item 9)
+refuse hinges-series 17 joint "singular" "two hinges in series on one body: singular mass matrix"
+grep -qF "coordinate 'psi2'" "$tmp/err"; ok $? "hinges in series: the message names the coordinate psi2"
 
 # XXE: a SYSTEM entity pointing at a file with a marker
 refuse xxe 2 - "DOCTYPE" "external entity (XXE)"
