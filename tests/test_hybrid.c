@@ -790,6 +790,72 @@ static void test_nan_fail(void)
   }
 }
 
+/* ---- 10. a start that breaks a constraint is refused -------------------- */
+
+static int state_refused(const char *rel, const char *set, int nv, const double *v, const char *want1,
+                         const char *want2, char *msg, size_t size)
+{
+  const char *sets[] = {set};
+  mbd_model *m = load(rel, set ? 1 : 0, sets);
+  mbd_err err;
+  mbd_data *d = m ? mbd_data_alloc(m, &err) : NULL;
+  int rc = -1000;
+  snprintf(msg, size, "-");
+  if (d) {
+    rc = nv ? mbd_section_state(m, d, nv, m->section.indep, v, &err) : mbd_initial_state(m, d, &err);
+    snprintf(msg, size, "%s", rc ? err.msg : "accepted");
+  }
+  mbd_data_free(d);
+  mbd_model_free(m);
+  if (!want1) return rc == MBD_OK;
+  return rc == MBD_EDOMAIN && strstr(msg, want1) && strstr(msg, want2);
+}
+
+static void test_violated_start(void)
+{
+  char msg[MBD_ERR_MSG_SIZE];
+  const double v_in[3] = {0.2015, -1.4052, -1.1205}, v_out[3] = {0.3, -1.4, -1.1};
+  tap_ok(state_refused("tests/models/th-stop-violated.xml", NULL, 0, NULL, "stop 'stop2' is violated",
+                       "gap is -0.2015", msg, sizeof msg),
+         "a stop phi2 >= 0 with phi2 = -0.2015 at the start is refused with the stop and the amount (%s)", msg);
+  tap_ok(state_refused("tests/models/th-stop-violated.xml", "smin=-0.25", 0, NULL, NULL, NULL, msg, sizeof msg),
+         "with the stop at -0.25 the same start is accepted (%s)", msg);
+  tap_ok(state_refused("tests/models/th-stop-violated.xml", "smin=-0.25", 3, v_in, NULL, NULL, msg, sizeof msg),
+         "and the section point of Table 2 (%s)", msg);
+  tap_ok(state_refused("tests/models/th-stop-violated.xml", "smin=-0.25", 3, v_out, "stop 'stop2' is violated",
+                       "gap is -0.05", msg, sizeof msg),
+         "a section point with phi1 = 0.3 (phi2 = -0.3, past the stop at -0.25) is refused (%s)", msg);
+  tap_ok(state_refused("tests/models/th-foot-below.xml", NULL, 0, NULL, "contact 'foot2' is violated",
+                       "inside the floor by 0.00167", msg, sizeof msg),
+         "a foot 1.67 mm inside the floor at the start is refused, guard or not (%s)", msg);
+  tap_ok(state_refused("tests/models/th-foot-below.xml", "dphi=-0.03", 0, NULL, NULL, NULL, msg, sizeof msg),
+         "the foot above the floor is accepted (%s)", msg);
+
+  /* the fixed point from a guess past the stop, and a basin cell there */
+  const char *set[] = {"smin=-0.25"};
+  mbd_model *m = load("tests/models/th-stop-violated.xml", 1, set);
+  mbd_err err;
+  mbd_gait *g = m ? mbd_gait_alloc(m, NULL, &err) : NULL;
+  if (g) {
+    double v[3] = {0.3, -1.4, -1.1};
+    mbd_fp_result r;
+    int rc = mbd_gait_fixedpoint(g, v, &r, NULL, NULL, &err);
+    tap_ok(rc == MBD_EDOMAIN && strstr(err.msg, "stop 'stop2'"),
+           "fixed point from that guess: refused, naming the stop (%s)", rc ? err.msg : "converged");
+    mbd_basin_spec bs;
+    mbd_basin_cell cell;
+    mbd_basin_spec_default(&bs);
+    mbd_basin_cell_run(g, v_out, v_in, &bs, &cell);
+    char lab[64];
+    tap_ok(cell.cls == MBD_BASIN_ERROR && cell.fail == MBD_EDOMAIN,
+           "a basin cell there is an error cell labelled %s", mbd_basin_fail_label(m, &cell, lab, sizeof lab));
+  } else {
+    tap_ok(0, "th-stop-violated with smin=-0.25: %s", err.msg);
+  }
+  mbd_gait_free(g);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   mbd_model *m = load("models/compass.xml", 0, NULL);
@@ -807,5 +873,6 @@ int main(void)
   test_dip();
   test_simultaneous();
   test_nan_fail();
+  test_violated_start();
   return tap_done();
 }

@@ -538,6 +538,42 @@ int mbd_section_check(const mbd_model *m, const mbd_data *d, int *contact, mbd_e
   return MBD_OK;
 }
 
+/* Does the completed state respect the unilateral constraints?  Every
+ * equation of an active contact holds (|g| <= STATE_TOL), and the gap of
+ * every other contact is not negative (g >= -STATE_TOL), guard or not (a
+ * guard decides which crossings during the motion are impacts — it lets a
+ * compass walker's swing foot scuff through the floor at mid-stance — but a
+ * run that starts inside the floor has crossed nothing).  A violation is
+ * MBD_EDOMAIN naming the constraint and the amount: the step map is not
+ * defined there. */
+#define STATE_TOL 1e-9
+
+static int check_state(const mbd_model *m, mbd_data *d, mbd_err *err)
+{
+  mbd_positions(m, d);
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_contact *mc = &m->contacts[c];
+    const char *kind = mc->kind == MBD_CONTACT_STOP ? "stop" : "contact";
+    if (d->active[c]) {
+      for (int k = 0; k < mc->ncomp; k++) {
+        double g = d->pos[mc->comp0 + k];
+        if (!(fabs(g) <= STATE_TOL))
+          return mbd_err_set(err, MBD_EDOMAIN,
+                             "%s '%s' is active but violated by %.3g (equation %d of %d)", kind,
+                             mc->name, g, k + 1, mc->ncomp);
+      }
+      continue;
+    }
+    double g = d->pos[mc->comp0];
+    if (g >= -STATE_TOL) continue;
+    return mbd_err_set(err, MBD_EDOMAIN,
+                       "%s '%s' is violated: its gap is %.6g (%s by %.3g), but it is neither "
+                       "active nor touching", kind, mc->name, g,
+                       mc->kind == MBD_CONTACT_STOP ? "past its limit" : "inside the floor", -g);
+  }
+  return MBD_OK;
+}
+
 int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err)
 {
   return mbd_section_state(m, d, 0, NULL, NULL, err);
@@ -596,7 +632,8 @@ int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, c
       prows[np_++] = mc->comp0;   /* at zero gap, not enforced */
   }
   int rc = mbd_project(m, d, np_, prows, nvel, vrows, fixed, err);
-  if (rc) mbd_err_prefix(err, "%s: state at the section: ", m->file);
+  if (rc == MBD_OK) rc = check_state(m, d, err);
+  if (rc) mbd_err_prefix(err, "%s: %s: ", m->file, nv > 0 ? "state at the section" : "initial state");
   d->dyn_valid = 0;
   return rc;
 }

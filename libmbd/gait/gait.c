@@ -295,7 +295,9 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
     for (int half = 0; half <= 12; half++, lam *= 0.5) {
       for (int i = 0; i < n; i++) vt[i] = v[i] + lam * dv[i];
       rc = mbd_gait_map(g, vt, svt, &infot, err);
-      if (rc != MBD_OK && rc != MBD_ENOCONV) return rc;
+      /* a trial that does not complete a step, or whose state breaks a
+       * constraint (MBD_EDOMAIN: a foot below the floor), is halved */
+      if (rc != MBD_OK && rc != MBD_ENOCONV && rc != MBD_EDOMAIN) return rc;
       if (rc == MBD_OK && infot.outcome == MBD_OUT_COMPLETED) {
         double rt[MBD_GAIT_MAX_NV];
         for (int i = 0; i < n; i++) rt[i] = svt[i] - vt[i];
