@@ -192,6 +192,30 @@ int main(void)
   } else {
     tap_ok(0, "compass sweep set-up");
   }
+  /* a coarse sweep must not jump branches nor report what it has not
+   * located: r from -0.1 to 0.1 in 3 points (r = -0.1 has no gait; from
+   * r = 0 one Newton solve at r = 0.1 lands on an unstable fixed point, and
+   * the old sweep reported a fold at r = 0.05).  From 0 in 11 points the
+   * branch is smooth and stable up to Table 2's gait at r = 0.1. */
+  ip = m ? mbd_model_find_p(m, "r") : -1;
+  if (g && ip >= 0 && mbd_gait_initial_v(g, v, &err) == MBD_OK) {
+    mbd_sweep_point p3[3], p11[11];
+    int nb3 = -1, nb11 = -1;
+    int r3 = mbd_gait_sweep(g, ip, -0.1, 0.1, 3, v, p3, bifs, 8, &nb3, NULL, NULL, &err);
+    int r11 = mbd_gait_sweep(g, ip, 0.0, 0.1, 11, v, p11, bifs, 8, &nb11, NULL, NULL, &err);
+    int smooth = r11 == MBD_OK && nb11 == 0;
+    for (int i = 0; i < 11; i++) smooth &= p11[i].ok && p11[i].stable;
+    tap_ok(smooth, "compass, r from 0 to 0.1 in 11 points: stable throughout, no bifurcation (%d)", nb11);
+    tap_ok(r3 == MBD_OK && nb3 == 0, "r from -0.1 to 0.1 in 3 points: no bifurcation reported (%d%s%s)", nb3,
+           nb3 > 0 ? ", the first a " : "", nb3 > 0 ? mbd_bif_name(bifs[0].kind) : "");
+    double dv = 0.0;
+    for (int k = 0; k < 3; k++) dv = fmax(dv, fabs(p3[2].v[k] - p11[10].v[k]));
+    tap_ok(r3 == MBD_OK && p3[2].ok && p3[2].stable && dv < 1e-8 && fabs(p3[2].v[0] - 0.2015) < 1e-4,
+           "and r = 0.1 is on the stable branch, the 11-point sweep's point (|dv| = %.2e, max|lambda| %.4f)", dv,
+           p3[2].max_abs);
+  } else {
+    tap_ok(0, "compass r sweep set-up");
+  }
   mbd_gait_free(g);
   mbd_model_free(m);
 

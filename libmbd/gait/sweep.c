@@ -87,6 +87,16 @@ static int classify_ns(int n, const mbd_sweep_point *pt)
   return 0;
 }
 
+/* The eigenvalue of a bifurcation of kind k (0 fold, 1 flip, 2 NS) is at the
+ * point: a real one near +1 or -1, or a complex pair on the unit circle. */
+static int critical(int n, int kind, const mbd_sweep_point *pt)
+{
+  if (kind == 2) return classify_ns(n, pt);
+  for (int i = 0; i < n; i++)
+    if (pt->im[i] == 0.0 && fabs(pt->re[i] - (kind == 0 ? 1.0 : -1.0)) < 1e-3) return 1;
+  return 0;
+}
+
 static int locate(mbd_gait *g, int ip, int kind, const mbd_sweep_point *a, const mbd_sweep_point *b,
                   mbd_bifurcation *out)
 {
@@ -112,7 +122,17 @@ static int locate(mbd_gait *g, int ip, int kind, const mbd_sweep_point *a, const
   out->kind = (mbd_bif_kind)(kind + 1);
   out->param = 0.5 * (lo.param + hi.param);
   for (int i = 0; i < n; i++) out->v[i] = 0.5 * (lo.v[i] + hi.v[i]);
-  if (kind == 2 && !classify_ns(n, &hi) && !classify_ns(n, &lo)) return 1;   /* neutral saddle */
+  /* confirmed only if the bracket closed on one branch (its ends came
+   * together as the parameter interval shrank: no jump between branches)
+   * and the critical eigenvalue is there */
+  double gap = 0.0, gap0 = 0.0, scale = 1.0;
+  for (int i = 0; i < n; i++) {
+    gap = fmax(gap, fabs(lo.v[i] - hi.v[i]));
+    gap0 = fmax(gap0, fabs(a->v[i] - b->v[i]));
+    scale = fmax(scale, fabs(lo.v[i]));
+  }
+  if (!(gap <= 1e-3 * gap0 + 1e-8 * scale)) return 1;
+  if (!critical(n, kind, &lo) && !critical(n, kind, &hi)) return 1;   /* e.g. a neutral saddle */
   return 0;
 }
 
@@ -133,8 +153,74 @@ static void predict(int nv, const mbd_sweep_point *pts, int last, int prev, doub
   }
 }
 
+/* Two solutions are the same point of a branch. */
+static int same_point(int n, const mbd_sweep_point *x, const mbd_sweep_point *y)
+{
+  double d = 0.0, scale = 1.0;
+  for (int i = 0; i < n; i++) {
+    d = fmax(d, fabs(x->v[i] - y->v[i]));
+    scale = fmax(scale, fabs(x->v[i]));
+  }
+  return d <= 1e-6 * scale;   /* NaN: not the same */
+}
+
+/* Natural-parameter continuation with step control from point a (ap: the
+ * good point before it, or NULL) to the parameter of *pt: a step is taken
+ * when two half steps (the second predicted by the secant through the
+ * first) reach the same solution as the whole step, else it is halved.
+ * *pt, solved once from a predictor over the whole interval, may have
+ * jumped to another branch: it is replaced by the point the continuation
+ * reaches when that differs.  Returns 0, or -1 when the branch of a cannot
+ * be followed to pt's parameter (it ends: a fold) — *pt is then unchanged. */
+static int bridge(mbd_gait *g, int ip, int nv, const mbd_sweep_point *a, const mbd_sweep_point *ap,
+                  mbd_sweep_point *pt)
+{
+  mbd_sweep_point cur = *a, prv, x1, xm, x2;
+  const double target = pt->param, span = target - a->param;
+  double h = span, v[MBD_GAIT_MAX_NV];
+  int have_prev = ap && ap->ok, first = 1;
+  prv = have_prev ? *ap : *a;
+  for (int it = 0; it < 200 && cur.param != target; it++) {
+    double p1 = fabs(target - cur.param) <= fabs(h) * (1.0 + 1e-12) ? target : cur.param + h;
+    double pm = 0.5 * (cur.param + p1);
+    int ok1, okm, ok2 = 0;
+    if (first && p1 == target) {
+      x1 = *pt;
+      ok1 = pt->ok;
+    } else {
+      predict(nv, (mbd_sweep_point[2]){prv, cur}, 1, have_prev ? 0 : -1, p1, NULL, v);
+      ok1 = solve_at(g, ip, p1, v, &x1) == 0;
+    }
+    first = 0;
+    predict(nv, (mbd_sweep_point[2]){prv, cur}, 1, have_prev ? 0 : -1, pm, NULL, v);
+    okm = solve_at(g, ip, pm, v, &xm) == 0;
+    if (okm) {
+      predict(nv, (mbd_sweep_point[2]){cur, xm}, 1, 0, p1, NULL, v);
+      ok2 = solve_at(g, ip, p1, v, &x2) == 0;
+    }
+    if (ok1 && okm && ok2 && same_point(nv, &x1, &x2)) {
+      prv = cur;
+      have_prev = 1;
+      cur = x2;
+      h *= 2.0;
+      continue;
+    }
+    h *= 0.5;
+    if (!(fabs(h) >= 1e-6 * fabs(span))) return -1;
+  }
+  if (cur.param != target) return -1;
+  if (!same_point(nv, &cur, pt)) {
+    cur.branch = pt->branch;
+    *pt = cur;
+  }
+  return 0;
+}
+
 /* Point i after the points before it: locate the bifurcations between it and
- * its predecessor, advance last/prev. */
+ * its predecessor, advance last/prev.  A test function that changes sign is
+ * first checked by continuation with step control (bridge): the point may
+ * have been solved on another branch, and a bifurcation is only reported
+ * between two points of one branch, located and confirmed (locate). */
 static void advance(mbd_gait *g, int ip, int nv, mbd_sweep_point *pts, int i, int *last, int *prev,
                     mbd_bifurcation *bifs, int max_bifs, int *n_bifs)
 {
@@ -144,7 +230,17 @@ static void advance(mbd_gait *g, int ip, int nv, mbd_sweep_point *pts, int i, in
   }
   if (*last >= 0 && *last == i - 1) {
     double t0[3], t1[3];
+    int change = 0;
     tests_of(nv, &pts[*last], t0);
+    tests_of(nv, &pts[i], t1);
+    for (int k = 0; k < 3; k++) change |= (t0[k] > 0) != (t1[k] > 0);
+    if (change && bridge(g, ip, nv, &pts[*last], *prev >= 0 ? &pts[*prev] : NULL, &pts[i]) != 0) {
+      /* the branch of the last point does not reach this one: no
+       * bifurcation can be confirmed between them; restart the predictor */
+      *prev = -1;
+      *last = i;
+      return;
+    }
     tests_of(nv, &pts[i], t1);
     for (int k = 0; k < 3; k++)
       if ((t0[k] > 0) != (t1[k] > 0) && *n_bifs < max_bifs) {
@@ -512,7 +608,8 @@ int mbd_gait_arclength(mbd_gait *g, int ip, const mbd_arc_opts *oin, const doubl
           memcpy(xb, xm, sizeof xb);
         }
       }
-      if (k == 2 && !classify_ns(n, &plo) && !classify_ns(n, &phi)) continue;
+      /* confirmed: the critical eigenvalue is at the located point */
+      if (!critical(n, k, &plo) && !critical(n, k, &phi)) continue;
       mbd_bifurcation *b = &bifs[(*n_bifs)++];
       b->kind = (mbd_bif_kind)(k + 1);
       b->param = 0.5 * (plo.param + phi.param);
