@@ -11,7 +11,7 @@ int mbd_dense_chol_rel(int n, double *A, int lda, double rtol)
   for (int j = 0; j < n; j++) {
     double d = A[j + j * lda], d0 = d;
     for (int k = 0; k < j; k++) d -= A[j + k * lda] * A[j + k * lda];
-    if (!(d > 0.0) || !(d > rtol * d0)) return j + 1;   /* also catches NaN */
+    if (!(d > 0.0) || (rtol > 0.0 && !(d > rtol * d0))) return j + 1;   /* also catches NaN */
     d = sqrt(d);
     A[j + j * lda] = d;
     for (int i = j + 1; i < n; i++) {
