@@ -868,6 +868,17 @@ static void test_reserved_names(void)
            bad, m ? "accepted" : err.msg);
     mbd_model_free(m);
   }
+  /* a parameter named like a coordinate's rate would shadow it */
+  snprintf(xml, sizeof xml,
+           "<model name=\"r\">\n<param name=\"q'\" value=\"2\"/>\n<world gravity=\"9.81\" slope=\"0\"/>\n"
+           "<body name=\"b\"><joint name=\"q\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body></model>\n");
+  {
+    mbd_model *mr = compile_str(xml, &err);
+    tap_ok(!mr && err.code == MBD_ENAME && strstr(err.msg, "mem.xml:2: element param: duplicate name 'q''"),
+           "a parameter named q' (the rate of joint q) is refused (%s)", mr ? "accepted" : err.msg);
+    mbd_model_free(mr);
+  }
   /* names that contain a reserved word are ordinary */
   snprintf(xml, sizeof xml,
            "<model name=\"r\"><param name=\"pi2\" value=\"2\"/><param name=\"sinx\" value=\"pi2*pi\"/>"

@@ -977,7 +977,14 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
       }
     /* rate names "q'" share the coordinate's entry with kind RATE */
     for (int i = 0; i < nq; i++) {
-      c->names[c->n_names].name = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
+      const char *rn = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
+      const name_entry *dup = rn ? find_name(c, rn) : NULL;
+      if (dup && dup->kind == NAME_PARAM) {   /* a parameter named "q'" would shadow the rate */
+        rc = loc_err(c, MBD_ENAME, &spec->params[dup->index].loc,
+                     "duplicate name '%s' (the rate of coordinate '%s')", rn, m->q_names[i]);
+        goto fail;
+      }
+      c->names[c->n_names].name = rn;
       c->names[c->n_names].kind = NAME_RATE;
       c->names[c->n_names].index = i;
       c->n_names++;
