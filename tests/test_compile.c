@@ -765,6 +765,28 @@ static void test_singular_mass(void)
          "a massless angle no constraint can fix is refused, naming file, line and joint (%s)",
          m ? "accepted" : err.msg);
   mbd_model_free(m);
+  /* two hinges in series on one body: M̄ is singular in the direction
+   * b - a at every pose, but rounding leaves a pivot of +-1e-17, so a plain
+   * Cholesky test may pass it; refused, naming the second hinge */
+  static const char *const series[] = {
+      "<model name=\"s\"><world gravity=\"9.81\" slope=\"0\"/>\n"
+      "<body name=\"arm\"><joint name=\"a\" type=\"hinge\"/>\n<joint name=\"b\" type=\"hinge\"/>\n"
+      "<inertial mass=\"1.37\" inertia=\"0.0213\" com=\"0.1, -0.41\"/></body></model>\n",
+      "<model name=\"s\"><param name=\"m\" value=\"1\"/><world gravity=\"9.81\" slope=\"0.01\"/>\n"
+      "<body name=\"hip\"><joint name=\"xh\" type=\"slide\" axis=\"1 0\"/>"
+      "<joint name=\"yh\" type=\"slide\" axis=\"0 1\"/>\n"
+      "<body name=\"leg1\"><joint name=\"phi1\" type=\"hinge\"/>"
+      "<inertial mass=\"m\" inertia=\"0.01\" com=\"0, -0.1\"/></body>\n"
+      "<body name=\"leg2\"><joint name=\"phi2\" type=\"hinge\"/>\n<joint name=\"b\" type=\"hinge\"/>\n"
+      "<inertial mass=\"m\" inertia=\"0.01\" com=\"0, -0.1\"/></body></body></model>\n"};
+  for (int k = 0; k < 2; k++) {
+    m = compile_str(series[k], &err);
+    tap_ok(!m && err.code == MBD_ESINGULAR && strstr(err.msg, k ? "mem.xml:5: element joint" : "mem.xml:3: element joint") &&
+               strstr(err.msg, "coordinate 'b' has no inertia"),
+           "two hinges in series on one body (%s) are refused, naming the second (%s)",
+           k ? "the compass's leg 2" : "a pendulum", m ? "accepted" : err.msg);
+    mbd_model_free(m);
+  }
 
   /* two coordinates without inertia, the hub angle (fixed by the active
    * spoke) and a massless arm's angle psi (fixed by nothing): the message
@@ -868,6 +890,113 @@ static void test_singular_mass(void)
   }
 }
 
+/* ------------------------------------------------------ reserved names */
+
+/* A parameter or coordinate named like a built-in constant, function or
+ * operator word would be listed but never used (pi is always 3.14159...):
+ * refused with file, line and element; a name that merely contains one
+ * (pi2, sinx) is fine. */
+static void test_reserved_names(void)
+{
+  static const struct { const char *param, *joint, *elem; } cases[] = {
+      {"pi", "q", "element param"}, {"sin", "q", "element param"}, {"and", "q", "element param"},
+      {"a", "pi", "element joint"}, {"a", "max", "element joint"}, {"a", "not", "element joint"},
+      {"if", "q", "element param"}, {"atan2", "q", "element param"},
+  };
+  char xml[1024];
+  mbd_err err;
+  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+    snprintf(xml, sizeof xml,
+             "<model name=\"r\">\n<param name=\"%s\" value=\"2\"/>\n"
+             "<world gravity=\"9.81\" slope=\"0\"/>\n<body name=\"b\">\n"
+             "<joint name=\"%s\" type=\"hinge\"/>\n<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/>"
+             "</body></model>\n", cases[k].param, cases[k].joint);
+    mbd_model *m = compile_str(xml, &err);
+    const char *bad = strcmp(cases[k].param, "a") ? cases[k].param : cases[k].joint;
+    char want[64];
+    snprintf(want, sizeof want, "name '%s' is reserved", bad);
+    tap_ok(!m && err.code == MBD_ENAME && strstr(err.msg, want) && strstr(err.msg, cases[k].elem) &&
+               strstr(err.msg, strcmp(cases[k].param, "a") ? "mem.xml:2:" : "mem.xml:5:"),
+           "a %s named '%s' is refused with file:line (%s)", strcmp(cases[k].param, "a") ? "parameter" : "joint",
+           bad, m ? "accepted" : err.msg);
+    mbd_model_free(m);
+  }
+  /* a parameter named like a coordinate's rate would shadow it */
+  snprintf(xml, sizeof xml,
+           "<model name=\"r\">\n<param name=\"q'\" value=\"2\"/>\n<world gravity=\"9.81\" slope=\"0\"/>\n"
+           "<body name=\"b\"><joint name=\"q\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body></model>\n");
+  {
+    mbd_model *mr = compile_str(xml, &err);
+    tap_ok(!mr && err.code == MBD_ENAME && strstr(err.msg, "mem.xml:2: element param: duplicate name 'q''"),
+           "a parameter named q' (the rate of joint q) is refused (%s)", mr ? "accepted" : err.msg);
+    mbd_model_free(mr);
+  }
+  /* names that contain a reserved word are ordinary */
+  snprintf(xml, sizeof xml,
+           "<model name=\"r\"><param name=\"pi2\" value=\"2\"/><param name=\"sinx\" value=\"pi2*pi\"/>"
+           "<world gravity=\"sinx\" slope=\"0\"/><body name=\"b\"><joint name=\"android\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body></model>\n");
+  mbd_model *m = compile_str(xml, &err);
+  tap_ok(m && m->np == 1 && !strcmp(m->p_names[0], "pi2"), "pi2, sinx and android are ordinary names (%s)",
+         m ? "ok" : err.msg);
+  mbd_model_free(m);
+}
+
+/* ------------------------------------------ circular parameters, name length */
+
+/* A cycle r = c, c = r with l = c*4 (l first in the file) blames a parameter
+ * on the cycle, with the cycle, not l; a 128-byte name (the documented
+ * limit) is a parameter or a joint whose rate (129 bytes with the prime) is
+ * usable in an expression; a 129-byte name is refused with file and line. */
+static void test_cycle_and_name_length(void)
+{
+  char xml[2048], n128[MBD_SYM_MAX_NAME + 1], n129[MBD_SYM_MAX_NAME + 2];
+  mbd_err err;
+  mbd_model *m;
+  snprintf(xml, sizeof xml,
+           "<model name=\"c\">\n<param name=\"l\" value=\"c*4\"/>\n<param name=\"r\" value=\"c\"/>\n"
+           "<param name=\"c\" value=\"r\"/>\n<world gravity=\"9.81\" slope=\"l\"/>\n"
+           "<body name=\"b\"><joint name=\"q\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body></model>\n");
+  m = compile_str(xml, &err);
+  tap_ok(!m && err.code == MBD_ENAME && !strstr(err.msg, "'l'") &&
+             (strstr(err.msg, "mem.xml:3: element param: parameter 'r'") ||
+              strstr(err.msg, "mem.xml:4: element param: parameter 'c'")) &&
+             (strstr(err.msg, "r -> c -> r") || strstr(err.msg, "c -> r -> c")),
+         "r = c, c = r, l = c*4: the cycle is blamed, not l (%s)", m ? "accepted" : err.msg);
+  mbd_model_free(m);
+
+  memset(n128, 'n', MBD_SYM_MAX_NAME);
+  n128[MBD_SYM_MAX_NAME] = '\0';
+  memset(n129, 'p', MBD_SYM_MAX_NAME + 1);
+  n129[MBD_SYM_MAX_NAME + 1] = '\0';
+  /* the 128-byte joint's rate in a fail condition and in <initial> */
+  snprintf(xml, sizeof xml,
+           "<model name=\"c\">\n<param name=\"%s\" value=\"9.81\"/>\n<world gravity=\"%s\" slope=\"0\"/>\n"
+           "<body name=\"b\"><joint name=\"%s\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body>\n"
+           "<fail name=\"fast\" when=\"%s' > 10\"/>\n"
+           "<initial><coordinate name=\"%s\" value=\"0.3\" rate=\"-0.7\"/></initial></model>\n",
+           n128, n128, n129 + 1, n129 + 1, n129 + 1);
+  m = compile_str(xml, &err);
+  char rate[MBD_SYM_MAX_NAME + 2];
+  snprintf(rate, sizeof rate, "%s'", n129 + 1);
+  tap_ok(m && m->np == 1 && strlen(m->p_names[0]) == MBD_SYM_MAX_NAME && m->nq == 1 &&
+             mbd_model_find_state(m, n129 + 1) == 0 && mbd_model_find_state(m, rate) == 1,
+         "a %d-byte parameter and joint name load, the joint's rate usable in an expression (%s)",
+         MBD_SYM_MAX_NAME, m ? "ok" : err.msg);
+  mbd_model_free(m);
+  snprintf(xml, sizeof xml,
+           "<model name=\"c\">\n<param name=\"g\" value=\"9.81\"/>\n<param name=\"%s\" value=\"1\"/>\n"
+           "<world gravity=\"g\" slope=\"0\"/>\n<body name=\"b\"><joint name=\"q\" type=\"hinge\"/>"
+           "<inertial mass=\"1\" inertia=\"1\" com=\"0, -1\"/></body></model>\n", n129);
+  m = compile_str(xml, &err);
+  tap_ok(!m && err.code == MBD_ELIMIT && strstr(err.msg, "mem.xml:3: element param: name of 129 bytes"),
+         "a 129-byte parameter name is refused with file and line (%s)", m ? "accepted" : err.msg);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   test_compass_tmt();
@@ -879,5 +1008,7 @@ int main(void)
   test_table2();
   test_backends();
   test_singular_mass();
+  test_reserved_names();
+  test_cycle_and_name_length();
   return tap_done();
 }

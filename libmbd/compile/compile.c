@@ -93,7 +93,14 @@ static const name_entry *find_name(const compiler *c, const char *name)
 
 static int add_name(compiler *c, const char *name, int kind, int index, const mbd_loc *loc)
 {
+  const char *what = mbd_sym_reserved(name);
   if (!name || !*name) return loc_err(c, MBD_ESCHEMA, loc, "empty name");
+  if (strlen(name) > MBD_SYM_MAX_NAME)
+    return loc_err(c, MBD_ELIMIT, loc, "name of %zu bytes (limit %d): '%.32s...'", strlen(name),
+                   MBD_SYM_MAX_NAME, name);
+  if (what)
+    return loc_err(c, MBD_ENAME, loc, "the name '%s' is reserved: it is %s of the expression "
+                   "language (choose another name)", name, what);
   if (find_name(c, name))
     return loc_err(c, MBD_ENAME, loc, "duplicate name '%s'", name);
   c->names[c->n_names].name = name;
@@ -216,13 +223,32 @@ static int compile_params(compiler *c)
     if (!progress) break;
   }
   if (norder < np) {
-    for (size_t i = 0; i < np; i++)
-      if (!state[i]) {
-        rc = loc_err(c, MBD_ENAME, &s->params[i].loc,
-                     "parameter '%s' is defined in terms of itself (circular definition)",
-                     s->params[i].name);
-        goto done;
-      }
+    /* What is unordered uses itself or depends on a cycle (l = c*4 with
+     * c = r, r = c): blame a parameter on the cycle.  Walk from the first
+     * unordered one to an unordered parameter it uses (there is one, or it
+     * would be ready) until a parameter repeats; it lies on the cycle. */
+    size_t i = 0, k;
+    while (state[i]) i++;
+    for (k = 0; k < np; k++) order[k] = -1;   /* reused: the successor on the walk */
+    while (order[i] < 0) {
+      size_t j = 0;
+      while (j < np && (state[j] || !uses_var(c->g, raw[i], var[j]))) j++;
+      if (j == np) break;   /* not expected */
+      order[i] = (int)j;
+      i = j;
+    }
+    /* the cycle, from i back to i, for the message */
+    char path[MBD_ERR_MSG_SIZE / 2];
+    size_t len = (size_t)snprintf(path, sizeof path, "%s", s->params[i].name), start = i;
+    for (k = 0; k < np && order[i] >= 0 && len < sizeof path; k++) {
+      i = (size_t)order[i];
+      len += (size_t)snprintf(path + len, sizeof path - len, " -> %s", s->params[i].name);
+      if (i == start) break;
+    }
+    rc = loc_err(c, MBD_ENAME, &s->params[start].loc,
+                 "parameter '%s' is defined in terms of itself (circular definition: %s)",
+                 s->params[start].name, path);
+    goto done;
   }
   /* Leaves: values that fold to a constant.  Derived: expanded in leaves. */
   int np_leaf = 0;
@@ -956,7 +982,14 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
       }
     /* rate names "q'" share the coordinate's entry with kind RATE */
     for (int i = 0; i < nq; i++) {
-      c->names[c->n_names].name = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
+      const char *rn = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
+      const name_entry *dup = rn ? find_name(c, rn) : NULL;
+      if (dup && dup->kind == NAME_PARAM) {   /* a parameter named "q'" would shadow the rate */
+        rc = loc_err(c, MBD_ENAME, &spec->params[dup->index].loc,
+                     "duplicate name '%s' (the rate of coordinate '%s')", rn, m->q_names[i]);
+        goto fail;
+      }
+      c->names[c->n_names].name = rn;
       c->names[c->n_names].kind = NAME_RATE;
       c->names[c->n_names].index = i;
       c->n_names++;
@@ -1145,6 +1178,11 @@ static const mbd_loc *coord_loc(const compiler *c, int iq)
  * default parameters and a generic (high-entropy) configuration; the error
  * names the first coordinate without inertia and the file, line and joint
  * element that define it. */
+/* A coordinate whose inertia independent of the coordinates before it is
+ * below this fraction of its diagonal entry has none (what is left is
+ * rounding: two hinges in series on one body give a pivot of +-1e-17). */
+#define MASS_RTOL 1e-10
+
 static int check_mass_matrix(compiler *c)
 {
   mbd_model *m = c->m;
@@ -1174,7 +1212,7 @@ static int check_mass_matrix(compiler *c)
       A[m->mbar_rowidx[k] + j * nq] = v;
     }
   memcpy(A0, A, (size_t)nq * nq * sizeof *A);
-  bad = mbd_dense_chol(nq, A, nq);
+  bad = mbd_dense_chol_rel(nq, A, nq, MASS_RTOL);
   if (!bad) goto done;
   /* Singular M̄: do the constraints of all contacts fix the massless
    * directions?  (Scaled as the engine does: s = max diag M̄ / max |D_i|².) */
@@ -1194,7 +1232,7 @@ static int check_mass_matrix(compiler *c)
       for (int b = 0; b < nq; b++)
         for (int a = b; a < nq; a++) A0[a + b * nq] += s * Di[a] * Di[b];
     }
-    bad2 = s > 0.0 && isfinite(s) ? mbd_dense_chol(nq, A0, nq) : bad;
+    bad2 = s > 0.0 && isfinite(s) ? mbd_dense_chol_rel(nq, A0, nq, MASS_RTOL) : bad;
     if (!bad2) {
       m->mass_singular = 1;
       m->mass_free = bad - 1;
@@ -1215,7 +1253,8 @@ static int check_mass_matrix(compiler *c)
       }
     rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, q_free),
                  "the mass matrix is singular: coordinate '%s' has no inertia and %s%s%s fix it "
-                 "(give the bodies it moves a positive mass or moment of inertia)",
+                 "(give the bodies it moves a positive mass or moment of inertia, and no two joints "
+                 "that move them alike, e.g. two hinges in series on one body)",
                  m->q_names[q_free], n ? "the contacts active in <initial> (" : "no contact is active in <initial> to",
                  n ? names : "", n ? ") do not" : "");
     goto done;
@@ -1360,7 +1399,7 @@ int mbd_model_find_state(const mbd_model *m, const char *name)
   char buf[MBD_SYM_MAX_NAME + 2];
   if (!name) return -1;
   len = strlen(name);
-  if (len > 1 && name[len - 1] == '\'' && len <= MBD_SYM_MAX_NAME) {
+  if (len > 1 && name[len - 1] == '\'' && len <= MBD_SYM_MAX_NAME + 1) {
     int k;
     memcpy(buf, name, len - 1);
     buf[len - 1] = '\0';

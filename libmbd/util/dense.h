@@ -14,6 +14,11 @@ int mbd_dense_chol(int n, double *A, int lda);
  * A x ≈ 0) from the columns factored so far.  Returns the index of its
  * largest component: the coordinate that moves most along the direction. */
 int mbd_dense_chol_null(int n, const double *L, int lda, int bad, double *x);
+/* The same with a rank test: column j fails (returns j+1) when its pivot is
+ * not above rtol times its own diagonal entry — the part of the column
+ * independent of the earlier ones is rounding (a direction without inertia
+ * whose pivot came out as +1e-17 instead of 0 or -1e-17). */
+int mbd_dense_chol_rel(int n, double *A, int lda, double rtol);
 /* Solve L Lᵀ X = B in place (B: n × nrhs, leading dimension ldb). */
 void mbd_dense_chol_solve(int n, const double *L, int lda, int nrhs, double *B, int ldb);
 
