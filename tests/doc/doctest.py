@@ -64,8 +64,11 @@ class Runner:
                 os.symlink(os.path.join(self.srcdir, sub), os.path.join(tmp, sub))
             try:
                 p = subprocess.run([self.prog] + argv[1:], cwd=tmp, stdout=subprocess.PIPE,
-                                   stderr=subprocess.STDOUT, timeout=120)
-                res = (p.returncode, p.stdout.decode("utf-8", "replace"))
+                                   stderr=subprocess.PIPE, timeout=120)
+                out, err = (x.decode("utf-8", "replace") for x in (p.stdout, p.stderr))
+                if out and err and not out.endswith("\n"):
+                    out += "\n"
+                res = (p.returncode, out + err)
             except subprocess.TimeoutExpired:
                 res = (None, "the command did not finish within 120 s")
         finally:
@@ -266,7 +269,9 @@ def check_block(runner, b):
         else:
             new.append(b.body[i])
     if status != b.opts.get("status", 0):
-        probs.append("the command exits with status %d" % status)
+        # an unexpected failure is reported, never pasted over the doc
+        probs.append("the command exits with status %d: %s" % (status, " | ".join(out[-3:])))
+        return probs, None
     return probs, new
 
 
@@ -280,8 +285,9 @@ def select(text, sel):
             raise ValueError("/%s/ does not match the output" % sel[1:-1])
         return float(mo.group(1) if mo.groups() else mo.group(0))
     try:
-        v = json.loads(text)
-    except ValueError:
+        # the JSON object is one line of standard output (warnings may follow)
+        v = json.loads(next(l for l in text.split("\n") if l.startswith("{")))
+    except (ValueError, StopIteration):
         raise ValueError("the output is not JSON (use --format json or a /regex/ selector)")
     for k in sel.split("."):
         if isinstance(v, list):
@@ -301,10 +307,8 @@ def format_like(shown, v):
     mant, exp = mo.group(3), mo.group(4)
     dec = len(mant.split(".", 1)[1]) if "." in mant else 0
     if exp:
-        s = "%.*e" % (dec, v)
-        m, e = s.split("e")
-        e = int(e)
-        s = "%se%d" % (m, e) if exp[1] in "-+\u2212" or e < 0 else "%se%d" % (m, e)
+        m, e = ("%.*e" % (dec, v)).split("e")
+        s = "%se%d" % (m, int(e))
     else:
         s = "%.*f" % (dec, v)
     if s.startswith("-"):
