@@ -126,7 +126,11 @@ def align(doc, out):
     shapes are equal.  Returns the list of operations (op, doc_index,
     out_index): 'eq', 'sub', 'del' (doc line missing from the output), 'ins'
     (output line missing from the doc), 'ell' (an ellipsis and the output
-    lines it stands for, as out_index = (j0, j1))."""
+    lines it stands for, as out_index = (j0, j1)).  An extra output line
+    costs 2, a changed line 3, a doc line missing from the output 4: a
+    changed line is one line, not two; two equal lines and an extra one are
+    a better match than three changed ones; and an ellipsis, which takes any
+    output lines for free, must not make dropping the doc's lines cheap."""
     dshape = [tokens(l)[1] for l in doc]
     oshape = [tokens(l)[1] for l in out]
     n, m = len(doc), len(out)
@@ -135,7 +139,7 @@ def align(doc, out):
     B = [[None] * (m + 1) for _ in range(n + 1)]
     D[0][0] = 0
     for j in range(1, m + 1):
-        D[0][j] = j
+        D[0][j] = 2 * j
         B[0][j] = ("ins",)
     for i in range(1, n + 1):
         ell = doc[i - 1].strip() == ELLIPSIS
@@ -147,13 +151,13 @@ def align(doc, out):
                 D[i][j] = best
                 B[i][j] = ("ell", arg)
                 continue
-            c, b = D[i - 1][j] + 1, ("del",)
+            c, b = D[i - 1][j] + 4, ("del",)
             if j > 0:
-                s = 0 if dshape[i - 1] == oshape[j - 1] else 1
+                s = 0 if dshape[i - 1] == oshape[j - 1] else 3
                 if D[i - 1][j - 1] + s <= c:
                     c, b = D[i - 1][j - 1] + s, ("eq" if s == 0 else "sub",)
-                if D[i][j - 1] + 1 < c:
-                    c, b = D[i][j - 1] + 1, ("ins",)
+                if D[i][j - 1] + 2 < c:
+                    c, b = D[i][j - 1] + 2, ("ins",)
             D[i][j] = c
             B[i][j] = b
     ops = []
