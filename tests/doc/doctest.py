@@ -346,6 +346,12 @@ def process(runner, path, update, report):
         if name in runs:
             fail_usage("%s: doc-run %s defined twice" % (rel, name))
         runs[name] = " ".join(mo.group(2).split())
+    # a mark that follows no number would check nothing: name it
+    used = set(mo.end(1) for mo in VALUE.finditer(text))
+    for k in [mo.start() for mo in re.finditer(r"<!--=", text)]:
+        if k not in used:
+            report("%s:%d: %s" % (rel, text.count("\n", 0, k) + 1, text[k:text.find("-->", k) + 3]),
+                   ["a <!--= mark must follow its number directly (no space)"])
     pieces = []
     last = 0
     for mo in VALUE.finditer(text):

@@ -15,7 +15,7 @@ cp "$MBD_SRCDIR/tests/doc/selftest.md" "$tmp/t.md" && chmod u+w "$tmp/t.md"
 
 python3 "$dt" "$tmp/t.md" >"$tmp/out" 2>"$tmp/err"
 [ $? = 1 ]; ok $? "a doc that differs from the program fails"
-for c in "ok 1 " "not ok 2 " "not ok 3 " "ok 4 " "not ok 5 " "ok 6 " "not ok 7 " "not ok 8 " "1..8"; do
+for c in "ok 1 " "not ok 2 " "not ok 3 " "not ok 4 " "ok 5 " "not ok 6 " "ok 7 " "not ok 8 " "not ok 9 " "1..9"; do
   grep -q "^$c" "$tmp/out"; ok $? "check '$c': $(grep "^$c" "$tmp/out" | head -c 100)"
 done
 grep -q "0.640270 (program: 0.640271)" "$tmp/out"; ok $? "a wrong last digit is named with the program's number"
@@ -33,5 +33,6 @@ sed -n '/^\$ mbd-run fixedpoint models\/rimless.xml$/,/^```$/p' "$tmp/t.md" | se
 (cd "$MBD_SRCDIR" && "$MBD_BUILDDIR/mbd-run/mbd-run" fixedpoint models/rimless.xml) | sed -n '/^fixed point:$/,$p' >"$tmp/rim.out"
 cmp -s "$tmp/rim.doc" "$tmp/rim.out"; ok $? "--update inserts missing lines and replaces changed ones"
 python3 "$dt" "$tmp/t.md" >"$tmp/out2" 2>&1
-[ "$(grep -c '^not ok' "$tmp/out2")" = 1 ] && grep -q "^not ok 8 .*nosuch" "$tmp/out2"; ok $? "after --update only the bad selector fails"
+[ "$(grep -c '^not ok' "$tmp/out2")" = 2 ] && grep -q "^not ok 4 .*<!--=m01 max_abs" "$tmp/out2" &&
+  grep -q "^not ok 9 .*nosuch" "$tmp/out2"; ok $? "after --update only the bad selector and the mark after a space fail"
 echo "1..$n"
