@@ -91,7 +91,7 @@ ok $? "stability takes every option --help lists: $(head -c 160 "$tmp/err")"
 "$run" stability "$model" --at 0.2,-1.4,-1.1 --max-iter 3 >/dev/null 2>"$tmp/err"
 [ $? = 2 ] && grep -q "unknown option '--max-iter'" "$tmp/err"; ok $? "stability refuses --max-iter (Newton's), as documented"
 "$run" stability "$model" --at 0.2,-1.4,-1.1 --format csv >/dev/null 2>"$tmp/err"
-[ $? = 2 ] && grep -q "expected text or json" "$tmp/err"; ok $? "stability --format csv is a usage error"
+[ $? = 2 ] && grep -q "expected one of: text json" "$tmp/err"; ok $? "stability --format csv is a usage error"
 grep -q '^usage: mbd-run \[MODEL\] \[--guess a,b,c\] .*\[--tol TOL\]$' "$tmp/help" &&
   grep -q '^                        \[--out walk.csv\] \[--set p=v\]... \[--format text|json\]$' "$tmp/help"
 ok $? "--help: the main job's synopsis lists its options, --format json included"

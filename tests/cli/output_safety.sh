@@ -225,8 +225,8 @@ early 1 "basin --plot nodir/b.svg" basin "$MODEL" $big --plot nodir/b.svg
 early 2 "basin --plot b.txt (an unknown format is a usage error)" basin "$MODEL" $big --plot b.txt
 early 1 "sweep --out nodir/s.csv" sweep "$MODEL" --param gamma --from 0.01 --to 0.02 --points 100000 --out nodir/s.csv
 early 1 "sweep --plot nodir/s.svg" sweep "$MODEL" --param gamma --from 0.01 --to 0.02 --points 100000 --plot nodir/s.svg
-early 1 "analyse --out nodir/w.csv" analyse "$MODEL" --dt 1e-7 --out nodir/w.csv
-early 1 "fixedpoint --plot nodir/e.svg" fixedpoint "$MODEL" --dt 1e-7 --plot nodir/e.svg
-early 1 "animate --out nodir/a.html" animate "$MODEL" --dt 1e-7 --out nodir/a.html
+early 1 "analyse --out nodir/w.csv" analyse "$MODEL" --dt 1e-6 --steps 1000000 --out nodir/w.csv
+early 1 "fixedpoint --plot nodir/e.svg" fixedpoint "$MODEL" --dt 1e-6 --plot nodir/e.svg
+early 1 "animate --out nodir/a.html" animate "$MODEL" --dt 1e-6 --steps 1000000 --out nodir/a.html
 
 echo "1..$n"
