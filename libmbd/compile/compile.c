@@ -5,12 +5,17 @@
  * force elements are generic; the names come only from the model file. */
 #include "libmbd/compile/model.h"
 
+#include "libmbd/compile/compile_internal.h"
+
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
+#include "libmbd/linalg/la.h"
 #include "libmbd/util/alloc.h"
 #include "libmbd/util/dense.h"
 #include "libmbd/xml/xml.h"
@@ -39,9 +44,13 @@ typedef struct compiler {
   mbd_node *q, *qd, *anchor;   /* VAR nodes */
   mbd_node *pvar;              /* leaf parameter VAR nodes (np) */
   int allow_state;             /* may expressions refer to q and qd? */
+  double *defvals;             /* variable values for eval_many (n_defvals) */
+  int n_defvals;
 
   name_entry *names;
   size_t n_names;
+  int *name_tab;               /* hash index of names (name_cap slots) */
+  size_t name_cap;
 
   /* per body frame */
   mbd_node *ox, *oy, *th;
@@ -49,6 +58,10 @@ typedef struct compiler {
   size_t nx, cap_x;
   mbd_node *x, *mx;
   int *x_kind;                 /* 0 = along slope, 1 = normal, 2 = angle */
+  int *x_body;                 /* the body whose frame x_k is in */
+  /* per constraint component: the body whose frame it is in, or -1 for a
+   * stop, whose function depends on the coordinate gc_q alone */
+  int *gc_body, *gc_q;
   /* drawing: point-mass/CoM positions with their body, contact centres */
   size_t ndm, cap_dm;
   mbd_node *dm;                /* 2 per mass: x, y */
@@ -84,11 +97,38 @@ static int graph_status(compiler *c)
   return rc;
 }
 
+/* The names are also indexed by an open-addressing hash table (name_tab,
+ * name_cap slots, a power of two at least twice the entries; -1 empty), so a
+ * lookup costs O(1) whatever the number of parameters and coordinates.  The
+ * first entry of a name wins, as in a search of the list in order. */
+static size_t name_hash(const char *s)
+{
+  uint64_t h = 1469598103934665603ULL;   /* FNV-1a */
+  for (; *s; s++) h = (h ^ (unsigned char)*s) * 1099511628211ULL;
+  return (size_t)(h ^ (h >> 29));
+}
+
 static const name_entry *find_name(const compiler *c, const char *name)
 {
-  for (size_t i = 0; i < c->n_names; i++)
-    if (strcmp(c->names[i].name, name) == 0) return &c->names[i];
+  if (!c->name_cap) return NULL;
+  for (size_t i = name_hash(name) & (c->name_cap - 1); c->name_tab[i] >= 0;
+       i = (i + 1) & (c->name_cap - 1))
+    if (strcmp(c->names[c->name_tab[i]].name, name) == 0) return &c->names[c->name_tab[i]];
   return NULL;
+}
+
+/* Append an entry (the caller has room in c->names) and index it unless the
+ * name is already there. */
+static void name_insert(compiler *c, const char *name, int kind, int index)
+{
+  size_t i = name_hash(name) & (c->name_cap - 1);
+  c->names[c->n_names].name = name;
+  c->names[c->n_names].kind = kind;
+  c->names[c->n_names].index = index;
+  for (; c->name_tab[i] >= 0; i = (i + 1) & (c->name_cap - 1))
+    if (strcmp(c->names[c->name_tab[i]].name, name) == 0) break;
+  if (c->name_tab[i] < 0) c->name_tab[i] = (int)c->n_names;
+  c->n_names++;
 }
 
 static int add_name(compiler *c, const char *name, int kind, int index, const mbd_loc *loc)
@@ -96,10 +136,7 @@ static int add_name(compiler *c, const char *name, int kind, int index, const mb
   if (!name || !*name) return loc_err(c, MBD_ESCHEMA, loc, "empty name");
   if (find_name(c, name))
     return loc_err(c, MBD_ENAME, loc, "duplicate name '%s'", name);
-  c->names[c->n_names].name = name;
-  c->names[c->n_names].kind = kind;
-  c->names[c->n_names].index = index;
-  c->n_names++;
+  name_insert(c, name, kind, index);
   return MBD_OK;
 }
 
@@ -144,34 +181,203 @@ static int parse(compiler *c, const char *text, const mbd_loc *loc, const char *
   return MBD_OK;
 }
 
-/* Parse and evaluate at the default parameters (for checks). */
-static int eval_default(compiler *c, mbd_node n, double *v)
+/* Evaluate expressions at the default parameters (for checks; every other
+ * variable is 0).  The variable values are kept in c->defvals and extended
+ * (not rebuilt) when the graph has gained variables, so a check costs the
+ * expression's cone, not the number of variables. */
+static int eval_many(compiler *c, size_t n, const mbd_node *roots, double *out)
 {
-  int nv = mbd_sym_var_count(c->g);
-  double *vals = mbd_calloc((size_t)nv, sizeof *vals);
-  int rc;
-  if (!vals) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-  for (int i = 0; i < c->m->np; i++) {
-    int vi = mbd_sym_var_index(c->g, c->pvar[i]);
-    if (vi >= 0) vals[vi] = c->m->p_default[i];
+  int nv = mbd_sym_var_count(c->g), rc;
+  if (nv > c->n_defvals) {
+    double *v = mbd_realloc(c->defvals, ((size_t)nv + 1) * sizeof *v);
+    if (!v) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    memset(v + c->n_defvals, 0, (size_t)(nv - c->n_defvals) * sizeof *v);
+    c->defvals = v;
+    c->n_defvals = nv;
+    for (int i = 0; i < c->m->np; i++) {
+      int vi = mbd_sym_var_index(c->g, c->pvar[i]);
+      if (vi >= 0) v[vi] = c->m->p_default[i];
+    }
   }
-  rc = mbd_sym_eval(c->g, 1, &n, vals, v);
-  mbd_free(vals);
+  rc = mbd_sym_eval(c->g, n, roots, c->defvals, out);
   if (rc != MBD_OK) return mbd_err_set(c->err, rc, "out of memory");
   return MBD_OK;
 }
 
+static int eval_default(compiler *c, mbd_node n, double *v) { return eval_many(c, 1, &n, v); }
+
 /* ----------------------------------------------------------- parameters */
 
-/* Collect indices of the leaf-candidate parameter VARs that `n` uses. */
-static int uses_var(const mbd_sym *g, mbd_node n, mbd_node v) { return mbd_sym_depends(g, n, v); }
+/* The parameters a raw (parsed) value uses, as a CSR list: the uses of
+ * parameter i are dep[ptr[i] .. ptr[i+1]-1], ascending, each once.  While
+ * the values are parsed every parameter is its own VAR, so the cone of raw[i]
+ * is the parsed text's expression and the walk costs its size; `stamp` (one
+ * int per graph node) marks the nodes seen for the current i. */
+static int param_uses(compiler *c, size_t np, const mbd_node *raw, const int *var_param,
+                      int **ptr_out, int **dep_out)
+{
+  mbd_sym *g = c->g;
+  size_t nn = mbd_sym_node_count(g), cap = 2 * np + 16, n = 0;
+  int *stamp = mbd_calloc(nn + 1, sizeof *stamp);
+  int *ptr = mbd_calloc(np + 1, sizeof *ptr);
+  int *dep = mbd_malloc(cap * sizeof *dep);
+  mbd_node *st = mbd_malloc((nn + 1) * sizeof *st);
+  int nv = mbd_sym_var_count(g);
+  if (!stamp || !ptr || !dep || !st) goto nomem;
+  for (size_t i = 0; i < np; i++) {
+    size_t top = 0, first = n;
+    ptr[i] = (int)n;
+    st[top++] = raw[i];
+    stamp[raw[i]] = (int)i + 1;
+    while (top > 0) {
+      mbd_node x = st[--top];
+      mbd_sym_op op = mbd_sym_node_op(g, x);
+      if (op == MBD_OP_VAR) {
+        int vi = mbd_sym_var_index(g, x), p = vi >= 0 && vi < nv ? var_param[vi] : -1;
+        if (p < 0) continue;
+        if (n == cap) {
+          int *nd = mbd_realloc(dep, 2 * cap * sizeof *nd);
+          if (!nd) goto nomem;
+          dep = nd;
+          cap *= 2;
+        }
+        dep[n++] = p;
+        continue;
+      }
+      for (int a = 0; a < mbd_sym_op_arity(op); a++) {
+        mbd_node y = mbd_sym_node_arg(g, x, a);
+        if (y >= 0 && stamp[y] != (int)i + 1) {
+          stamp[y] = (int)i + 1;
+          st[top++] = y;
+        }
+      }
+    }
+    /* ascending (insertion sort: a value uses few parameters) */
+    for (size_t a = first + 1; a < n; a++)
+      for (size_t b = a; b > first && dep[b - 1] > dep[b]; b--) {
+        int t = dep[b];
+        dep[b] = dep[b - 1];
+        dep[b - 1] = t;
+      }
+  }
+  ptr[np] = (int)n;
+  mbd_free(stamp);
+  mbd_free(st);
+  *ptr_out = ptr;
+  *dep_out = dep;
+  return MBD_OK;
+nomem:
+  mbd_free(stamp);
+  mbd_free(st);
+  mbd_free(ptr);
+  mbd_free(dep);
+  return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+}
+
+/* Topological order of the parameters (Kahn, with in-degrees and the
+ * reversed edges): order[0 .. *norder-1]; a parameter is ready when every
+ * parameter it uses is ordered, ties in index order.  What stays unordered
+ * lies on a cycle or uses one (state[i] == 0); the same set the old
+ * repeated-pass search left.  Linear in parameters + uses. */
+static int param_order(compiler *c, size_t np, const int *ptr, const int *dep, int *state,
+                       int *order, size_t *norder)
+{
+  int *indeg = mbd_calloc(np + 1, sizeof *indeg);
+  int *rptr = mbd_calloc(np + 2, sizeof *rptr);
+  int *rdep = mbd_malloc(((size_t)ptr[np] + 1) * sizeof *rdep);
+  size_t head = 0, tail = 0;
+  if (!indeg || !rptr || !rdep) {
+    mbd_free(indeg);
+    mbd_free(rptr);
+    mbd_free(rdep);
+    return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  }
+  for (size_t i = 0; i < np; i++) {
+    indeg[i] = ptr[i + 1] - ptr[i];
+    for (int k = ptr[i]; k < ptr[i + 1]; k++) rptr[dep[k] + 1]++;
+  }
+  for (size_t i = 0; i < np; i++) rptr[i + 1] += rptr[i];
+  for (size_t i = 0; i < np; i++)   /* users of each parameter, ascending */
+    for (int k = ptr[i]; k < ptr[i + 1]; k++) rdep[rptr[dep[k]]++] = (int)i;
+  for (size_t i = np; i > 0; i--) rptr[i] = rptr[i - 1];
+  rptr[0] = 0;
+  for (size_t i = 0; i < np; i++)
+    if (indeg[i] == 0) order[tail++] = (int)i;
+  while (head < tail) {
+    int i = order[head++];
+    state[i] = 1;
+    for (int k = rptr[i]; k < rptr[i + 1]; k++)
+      if (--indeg[rdep[k]] == 0) order[tail++] = rdep[k];
+  }
+  *norder = tail;
+  mbd_free(indeg);
+  mbd_free(rptr);
+  mbd_free(rdep);
+  return MBD_OK;
+}
+
+/* Expand the derived parameters in topological order: each raw value with
+ * the derived parameters it uses replaced at once by their expansions (in
+ * leaf parameters), so the work is the size of the raw value, not of the
+ * expansions; then their values at the defaults, all in one evaluation. */
+static int param_expand(compiler *c, const mbd_node *raw, const mbd_node *var, const int *ptr,
+                        const int *dep, const int *order, size_t norder)
+{
+  const mbd_spec *s = c->spec;
+  size_t np = s->n_params, nd = 0, maxu = 0;
+  mbd_node *from, *to, *roots;
+  double *vals;
+  int rc = MBD_OK;
+  for (size_t i = 0; i < np; i++)
+    if ((size_t)(ptr[i + 1] - ptr[i]) > maxu) maxu = (size_t)(ptr[i + 1] - ptr[i]);
+  from = mbd_malloc((maxu + 1) * sizeof *from);
+  to = mbd_malloc((maxu + 1) * sizeof *to);
+  roots = mbd_malloc((np + 1) * sizeof *roots);
+  vals = mbd_malloc((np + 1) * sizeof *vals);
+  if (!from || !to || !roots || !vals) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
+  }
+  for (size_t oi = 0; oi < norder; oi++) {
+    int i = order[oi];
+    size_t n = 0;
+    if (c->param_leaf[i] >= 0) continue;
+    for (int k = ptr[i]; k < ptr[i + 1]; k++)
+      if (c->param_leaf[dep[k]] < 0 && dep[k] != i) {
+        from[n] = var[dep[k]];
+        to[n++] = c->param_expr[dep[k]];
+      }
+    c->param_expr[i] = n ? mbd_sym_subst(c->g, raw[i], n, from, to) : raw[i];
+    if ((rc = graph_status(c))) goto done;
+  }
+  for (size_t i = 0; i < np; i++)
+    if (c->param_leaf[i] < 0) roots[nd++] = c->param_expr[i];
+  if (nd > 0 && (rc = eval_many(c, nd, roots, vals))) goto done;
+  nd = 0;
+  for (size_t i = 0; i < np; i++) {
+    if (c->param_leaf[i] >= 0) continue;
+    c->param_value[i] = vals[nd++];
+    if (!isfinite(c->param_value[i])) {
+      rc = loc_err(c, MBD_EMODEL, &s->params[i].loc,
+                   "parameter '%s' = %s is not finite at the default values",
+                   s->params[i].name, s->params[i].value);
+      goto done;
+    }
+  }
+done:
+  mbd_free(from);
+  mbd_free(to);
+  mbd_free(roots);
+  mbd_free(vals);
+  return rc;
+}
 
 static int compile_params(compiler *c)
 {
   const mbd_spec *s = c->spec;
   size_t np = s->n_params;
   mbd_node *raw = NULL, *var = NULL;
-  int *state = NULL, *order = NULL;
+  int *state = NULL, *order = NULL, *var_param = NULL, *uptr = NULL, *udep = NULL;
   int rc = MBD_OK;
   size_t norder = 0;
 
@@ -198,23 +404,16 @@ static int compile_params(compiler *c)
     rc = parse(c, s->params[i].value, &s->params[i].loc, "value", &raw[i]);
     if (rc) goto done;
   }
-  /* Topological order (Kahn): a parameter is ready when every parameter it
-   * uses is ordered.  What remains unordered lies on a cycle. */
-  for (;;) {
-    int progress = 0;
-    for (size_t i = 0; i < np; i++) {
-      if (state[i]) continue;
-      int ready = 1;
-      for (size_t j = 0; j < np && ready; j++)
-        if (!state[j] && uses_var(c->g, raw[i], var[j])) ready = 0;
-      if (ready) {
-        state[i] = 1;
-        order[norder++] = (int)i;
-        progress = 1;
-      }
-    }
-    if (!progress) break;
+  /* which parameters each value uses, then a topological order */
+  var_param = mbd_malloc(((size_t)mbd_sym_var_count(c->g) + 1) * sizeof *var_param);
+  if (!var_param) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
   }
+  for (int v = 0; v < mbd_sym_var_count(c->g); v++) var_param[v] = -1;
+  for (size_t i = 0; i < np; i++) var_param[mbd_sym_var_index(c->g, var[i])] = (int)i;
+  if ((rc = param_uses(c, np, raw, var_param, &uptr, &udep))) goto done;
+  if ((rc = param_order(c, np, uptr, udep, state, order, &norder))) goto done;
   if (norder < np) {
     for (size_t i = 0; i < np; i++)
       if (!state[i]) {
@@ -264,39 +463,21 @@ static int compile_params(compiler *c)
     c->param_expr[i] = var[i];
     c->param_value[i] = v;
   }
-  /* Expand derived parameters in order, substituting earlier expansions. */
-  for (size_t oi = 0; oi < norder; oi++) {
-    int i = order[oi];
-    if (c->param_leaf[i] >= 0) continue;
-    mbd_node e = raw[i];
-    for (size_t j = 0; j < np; j++)
-      if (c->param_leaf[j] < 0 && (int)j != i && uses_var(c->g, e, var[j]))
-        e = mbd_sym_subst(c->g, e, 1, &var[j], &c->param_expr[j]);
-    c->param_expr[i] = e;
-    if ((rc = graph_status(c))) goto done;
-  }
-  for (size_t i = 0; i < np; i++) {
-    if (c->param_leaf[i] >= 0) continue;
-    rc = eval_default(c, c->param_expr[i], &c->param_value[i]);
-    if (rc) goto done;
-    if (!isfinite(c->param_value[i])) {
-      rc = loc_err(c, MBD_EMODEL, &s->params[i].loc,
-                   "parameter '%s' = %s is not finite at the default values",
-                   s->params[i].name, s->params[i].value);
-      goto done;
-    }
-  }
+  rc = param_expand(c, raw, var, uptr, udep, order, norder);
 done:
   mbd_free(raw);
   mbd_free(var);
   mbd_free(state);
   mbd_free(order);
+  mbd_free(var_param);
+  mbd_free(uptr);
+  mbd_free(udep);
   return rc;
 }
 
 /* ----------------------------------------------------------- kinematics */
 
-static int push_x(compiler *c, mbd_node x, mbd_node m, int kind)
+static int push_x(compiler *c, mbd_node x, mbd_node m, int kind, int body)
 {
   if (c->nx == c->cap_x) {
     size_t cap = c->cap_x ? 2 * c->cap_x : 16;
@@ -309,11 +490,15 @@ static int push_x(compiler *c, mbd_node x, mbd_node m, int kind)
     int *nk = mbd_realloc(c->x_kind, cap * sizeof *nk);
     if (!nk) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     c->x_kind = nk;
+    int *nb = mbd_realloc(c->x_body, cap * sizeof *nb);
+    if (!nb) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->x_body = nb;
     c->cap_x = cap;
   }
   c->x[c->nx] = x;
   c->mx[c->nx] = m;
   c->x_kind[c->nx] = kind;
+  c->x_body[c->nx] = body;
   c->nx++;
   return MBD_OK;
 }
@@ -456,9 +641,9 @@ static int compile_bodies(compiler *c)
       if ((rc = parse_vec(c, sm->pos, &sm->loc, sm->inertia ? "com" : "pos", 0.0, 0.0, &cx, &cy)))
         return rc;
       frame_point(g, ox, oy, th, cx, cy, &x, &y);
-      if ((rc = push_x(c, x, mass, 0)) || (rc = push_x(c, y, mass, 1))) return rc;
+      if ((rc = push_x(c, x, mass, 0, (int)b)) || (rc = push_x(c, y, mass, 1, (int)b))) return rc;
       if ((rc = push_draw_mass(c, x, y, (int)b, vm))) return rc;
-      if (sm->inertia && (rc = push_x(c, th, inertia, 2))) return rc;
+      if (sm->inertia && (rc = push_x(c, th, inertia, 2, (int)b))) return rc;
     }
     m->bodies[b].has_inertia = n_inertial > 0;
     m->bodies[b].n_masses = (int)sb->n_masses;
@@ -481,7 +666,9 @@ static int compile_contacts(compiler *c, mbd_node **gout)
   gc = mbd_calloc(2 * s->n_contacts + 1, sizeof *gc);
   *gout = gc;
   c->dc = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->dc);
-  if (!m->contacts || !gc || !c->dc) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  c->gc_body = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_body);
+  c->gc_q = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_q);
+  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   for (size_t i = 0; i < s->n_contacts; i++) {
     const mbd_spec_contact *sc = &s->contacts[i];
     mbd_contact *mc = &m->contacts[i];
@@ -512,6 +699,7 @@ static int compile_contacts(compiler *c, mbd_node **gout)
       c->dc[3 * i] = x;
       c->dc[3 * i + 1] = y;
       c->dc[3 * i + 2] = r;
+      c->gc_body[ncomp] = c->gc_body[ncomp + 1] = b;
       gc[ncomp++] = mbd_sym_sub(g, y, r);
       gc[ncomp++] = mbd_sym_sub(g, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), c->anchor[i]);
       mc->ncomp = 2;
@@ -527,6 +715,8 @@ static int compile_contacts(compiler *c, mbd_node **gout)
                        sc->name);
       if ((rc = parse(c, sc->min ? sc->min : sc->max, &sc->loc, sc->min ? "min" : "max", &lim)))
         return rc;
+      c->gc_body[ncomp] = -1;
+      c->gc_q[ncomp] = e->index;
       gc[ncomp++] = sc->min ? mbd_sym_sub(g, c->q[e->index], lim)
                             : mbd_sym_sub(g, lim, c->q[e->index]);
       mc->ncomp = 1;
@@ -552,28 +742,227 @@ static int compile_contacts(compiler *c, mbd_node **gout)
 
 /* ----------------------------------------------------------------- TMT */
 
+/* The TMT quantities.  M̄ is kept sparse, as its lower triangle in CSC
+ * order: every entry that is on the diagonal or not identically 0. */
 typedef struct {
-  mbd_node *mbar;   /* nq*nq (lower used) */
-  mbd_node *fbar;   /* nq */
-  mbd_node *D;      /* ncomp*nq */
-  mbd_node *D2;     /* ncomp */
+  int mbar_nnz;
+  int *mbar_colptr;   /* nq + 1 */
+  int *mbar_rowidx;   /* mbar_nnz, rows ascending in each column */
+  mbd_node *mbar;     /* mbar_nnz */
+  mbd_node *fbar;     /* nq */
+  mbd_node *D;        /* ncomp*nq */
+  mbd_node *D2;       /* ncomp */
   mbd_node kin, pot;
 } tmt;
 
-static mbd_node dot_qd(compiler *c, const mbd_node *row, int stride)
+/* Test hook (libmbd/compile/compile_internal.h): every expression is taken
+ * to depend on every coordinate, which is the dense TMT assembly the sparse
+ * one must reproduce. */
+static int tmt_dense_reference;
+
+void mbd_compile_test_dense_tmt(int on) { tmt_dense_reference = on != 0; }
+
+/* A list of coordinate indices, ascending. */
+typedef struct {
+  const int *q;
+  int n;
+} qlist;
+
+/* The coordinates each body's frame depends on: the body's own joints and
+ * those of its ancestors, ascending (a parent precedes its children in the
+ * spec and joints are numbered in body order).  Body expressions refer to
+ * parameters only, so nothing else of the state enters x(q), the contact
+ * functions or the force elements' angles: every other column of T = dx/dq,
+ * of D and of M̄ is identically 0, and this is the sparsity of the tree
+ * that the assembly below exploits.  CSR: body b has q[ptr[b] .. ptr[b+1]). */
+static int body_coords(compiler *c, size_t **ptr_out, int **q_out)
+{
+  const mbd_spec *s = c->spec;
+  size_t nb = s->n_bodies, total = 0;
+  int nq = c->m->nq, iq = 0;
+  size_t *ptr = mbd_calloc(nb + 1, sizeof *ptr);
+  int *first = mbd_calloc(nb + 1, sizeof *first), *q = NULL;
+  if (!ptr || !first) goto nomem;
+  for (size_t b = 0; b < nb; b++) {
+    int par = s->bodies[b].parent;
+    size_t len = tmt_dense_reference ? (size_t)nq
+                 : (par >= 0 ? ptr[par + 1] - ptr[par] : 0) + s->bodies[b].n_joints;
+    first[b] = iq;
+    iq += (int)s->bodies[b].n_joints;
+    ptr[b] = total;
+    ptr[b + 1] = total + len;   /* the length, for the children */
+    total += len;
+  }
+  if (!(q = mbd_malloc((total + 1) * sizeof *q))) goto nomem;
+  for (size_t b = 0; b < nb; b++) {
+    int par = s->bodies[b].parent;
+    size_t n = ptr[b];
+    if (tmt_dense_reference) {
+      for (int j = 0; j < nq; j++) q[n++] = j;
+      continue;
+    }
+    if (par >= 0)
+      for (size_t k = ptr[par]; k < ptr[par + 1]; k++) q[n++] = q[k];
+    for (size_t k = 0; k < s->bodies[b].n_joints; k++) q[n++] = first[b] + (int)k;
+  }
+  mbd_free(first);
+  *ptr_out = ptr;
+  *q_out = q;
+  return MBD_OK;
+nomem:
+  mbd_free(ptr);
+  mbd_free(first);
+  return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+}
+
+/* sum_j d(e)/dq_j qd_j over the coordinates e depends on: the time
+ * derivative of e(q).  (A coordinate outside the list would add 0.) */
+static mbd_node time_deriv(compiler *c, mbd_node e, qlist deps)
 {
   mbd_node s = mbd_sym_const(c->g, 0.0);
-  for (int j = 0; j < c->m->nq; j++) s = mbd_sym_add(c->g, s, mbd_sym_mul(c->g, row[j * stride], c->qd[j]));
+  for (int k = 0; k < deps.n; k++) {
+    int j = deps.q[k];
+    s = mbd_sym_add(c->g, s, mbd_sym_mul(c->g, mbd_sym_diff(c->g, e, c->q[j]), c->qd[j]));
+  }
   return s;
 }
 
-/* sum_j d(e)/dq_j qd_j : the time derivative of e(q) */
-static mbd_node time_deriv(compiler *c, mbd_node e)
+static int is_zero(const mbd_sym *g, mbd_node n)
 {
-  mbd_node s = mbd_sym_const(c->g, 0.0);
-  for (int j = 0; j < c->m->nq; j++)
-    s = mbd_sym_add(c->g, s, mbd_sym_mul(c->g, mbd_sym_diff(c->g, e, c->q[j]), c->qd[j]));
-  return s;
+  double v;
+  return mbd_sym_is_const(g, n, &v) && v == 0.0;
+}
+
+/* The union of two ascending lists into buf (room for both). */
+static qlist qlist_union(qlist a, qlist b, int *buf)
+{
+  int i = 0, j = 0, n = 0;
+  while (i < a.n || j < b.n) {
+    if (j == b.n || (i < a.n && a.q[i] < b.q[j])) buf[n++] = a.q[i++];
+    else if (i == a.n || b.q[j] < a.q[i]) buf[n++] = b.q[j++];
+    else {
+      buf[n++] = a.q[i++];
+      j++;
+    }
+  }
+  return (qlist){buf, n};
+}
+
+/* One term m_k T_ki T_kj of M̄(i, j): mass coordinate k, positions pi and pj
+ * of T_ki and T_kj in T's rows. */
+typedef struct {
+  int j, k, pi, pj;
+} mbar_term;
+
+static int cmp_term(const void *a, const void *b)
+{
+  const mbar_term *x = a, *y = b;
+  if (x->j != y->j) return x->j < y->j ? -1 : 1;
+  return (x->k > y->k) - (x->k < y->k);
+}
+
+/* M̄ = Tᵀ M T, lower triangle, from the sparse T (row k: columns tcol and
+ * values tval at tptr[k] .. tptr[k+1]).  M̄(i, j) sums, over the mass
+ * coordinates k in ascending order, the terms with T_ki and T_kj both non-zero
+ * (a zero term would add 0): for each row i, the terms come from the k in
+ * column i of T, and each such k contributes its columns j <= i.  The entries
+ * are built row by row, columns and then k ascending (the order of the dense
+ * triple loop, so the graph is the same), and then stored by column.  Work
+ * and memory are the number of terms, sum_k (non-zeros of T's row k)^2, not
+ * nq^2 * nx. */
+static int assemble_mbar(compiler *c, const size_t *tptr, const int *tcol, const mbd_node *tval,
+                         tmt *e)
+{
+  mbd_sym *g = c->g;
+  int nq = c->m->nq, rc = MBD_OK;
+  size_t nx = c->nx, nt = tptr[nx], cap_terms = 64, cap_ent = 2 * (size_t)nq + 16, nent = 0;
+  size_t *kptr = mbd_calloc((size_t)nq + 2, sizeof *kptr);
+  size_t *kpos = mbd_malloc((nt + 1) * sizeof *kpos);
+  int *krow = mbd_malloc((nt + 1) * sizeof *krow);
+  mbar_term *terms = mbd_malloc(cap_terms * sizeof *terms);
+  int *ei = mbd_malloc(cap_ent * sizeof *ei), *ej = mbd_malloc(cap_ent * sizeof *ej);
+  mbd_node *ev = mbd_malloc(cap_ent * sizeof *ev), zero = mbd_sym_const(g, 0.0);
+  if (!kptr || !kpos || !krow || !terms || !ei || !ej || !ev) goto nomem;
+  /* columns of T: the k (ascending) with T_ki != 0, and where T_ki is */
+  for (size_t p = 0; p < nt; p++) kptr[tcol[p] + 2]++;
+  for (int i = 0; i < nq; i++) kptr[i + 2] += kptr[i + 1];
+  for (size_t k = 0; k < nx; k++)
+    for (size_t p = tptr[k]; p < tptr[k + 1]; p++) {
+      size_t at = kptr[tcol[p] + 1]++;
+      krow[at] = (int)k;
+      kpos[at] = p;
+    }
+  for (int i = 0; i < nq; i++) {
+    size_t n = 0, a = 0;
+    for (size_t r = kptr[i]; r < kptr[i + 1]; r++) {
+      int k = krow[r];
+      for (size_t p = tptr[k]; p < tptr[k + 1] && tcol[p] <= i; p++) {
+        if (n == cap_terms) {
+          mbar_term *nt2 = mbd_realloc(terms, 2 * cap_terms * sizeof *nt2);
+          if (!nt2) goto nomem;
+          terms = nt2;
+          cap_terms *= 2;
+        }
+        terms[n++] = (mbar_term){tcol[p], k, (int)kpos[r], (int)p};
+      }
+    }
+    qsort(terms, n, sizeof *terms, cmp_term);
+    int diag = 0;
+    while (a < n || !diag) {
+      int j = a < n ? terms[a].j : i;
+      mbd_node sum = zero;
+      if (a == n || j > i) j = i;   /* no term on the diagonal: 0 */
+      for (; a < n && terms[a].j == j; a++) {
+        const mbar_term *t = &terms[a];
+        sum = mbd_sym_add(g, sum, mbd_sym_mul(g, c->mx[t->k], mbd_sym_mul(g, tval[t->pi], tval[t->pj])));
+      }
+      if (j == i) diag = 1;
+      if (nent == cap_ent) {
+        size_t cap = 2 * cap_ent;
+        int *ni = mbd_realloc(ei, cap * sizeof *ni);
+        if (!ni) goto nomem;
+        ei = ni;
+        int *nj = mbd_realloc(ej, cap * sizeof *nj);
+        if (!nj) goto nomem;
+        ej = nj;
+        mbd_node *nv = mbd_realloc(ev, cap * sizeof *nv);
+        if (!nv) goto nomem;
+        ev = nv;
+        cap_ent = cap;
+      }
+      if (j == i || !is_zero(g, sum)) {   /* the stored pattern */
+        ei[nent] = i;
+        ej[nent] = j;
+        ev[nent++] = sum;
+      }
+    }
+  }
+  if ((rc = graph_status(c))) goto done;
+  /* by column; the rows come out ascending because the entries are by row */
+  e->mbar_colptr = mbd_calloc((size_t)nq + 2, sizeof *e->mbar_colptr);
+  e->mbar_rowidx = mbd_malloc((nent + 1) * sizeof *e->mbar_rowidx);
+  e->mbar = mbd_malloc((nent + 1) * sizeof *e->mbar);
+  if (!e->mbar_colptr || !e->mbar_rowidx || !e->mbar) goto nomem;
+  for (size_t p = 0; p < nent; p++) e->mbar_colptr[ej[p] + 2]++;
+  for (int j = 0; j < nq; j++) e->mbar_colptr[j + 2] += e->mbar_colptr[j + 1];
+  for (size_t p = 0; p < nent; p++) {
+    int at = e->mbar_colptr[ej[p] + 1]++;
+    e->mbar_rowidx[at] = ei[p];
+    e->mbar[at] = ev[p];
+  }
+  e->mbar_nnz = (int)nent;
+  goto done;
+nomem:
+  rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+done:
+  mbd_free(kptr);
+  mbd_free(kpos);
+  mbd_free(krow);
+  mbd_free(terms);
+  mbd_free(ei);
+  mbd_free(ej);
+  mbd_free(ev);
+  return rc;
 }
 
 static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
@@ -582,15 +971,19 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
   mbd_sym *g = c->g;
   const mbd_spec *s = c->spec;
   int nq = m->nq, rc;
-  size_t nx = c->nx;
-  mbd_node *T = mbd_calloc(nx * (size_t)nq + 1, sizeof *T);
-  mbd_node *h = mbd_calloc(nx + 1, sizeof *h);
+  size_t nx = c->nx, cap_t = 4 * nx + 16;
+  size_t *bptr = NULL, *tptr = mbd_calloc(nx + 2, sizeof *tptr);
+  int *bq = NULL, *tcol = mbd_malloc(cap_t * sizeof *tcol), *ubuf = NULL;
+  mbd_node *tval = mbd_malloc(cap_t * sizeof *tval);
+  mbd_node *h = mbd_calloc(nx + 1, sizeof *h), *xdot = mbd_calloc(nx + 1, sizeof *xdot);
   mbd_node grav, slope, gsx, gsy, zero = mbd_sym_const(g, 0.0);
+#define BODY_Q(b) ((qlist){bq + bptr[b], (int)(bptr[(b) + 1] - bptr[b])})
 
-  if (!T || !h) {
-    mbd_free(T);
-    mbd_free(h);
-    return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  if (!tptr || !tcol || !tval || !h || !xdot) { rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory"); goto done; }
+  if ((rc = body_coords(c, &bptr, &bq))) goto done;
+  if (!(ubuf = mbd_malloc((2 * (size_t)nq + 1) * sizeof *ubuf))) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
   }
   if ((rc = parse(c, s->gravity, &s->world_loc, "gravity", &grav)) ||
       (rc = parse(c, s->slope, &s->world_loc, "slope", &slope)))
@@ -599,20 +992,34 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
   gsx = mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_SIN, slope));
   gsy = mbd_sym_neg(g, mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_COS, slope)));
 
+  /* T = dx/dq by rows, its non-zeros only; ẋ = T qd; h = d(T qd)/dq qd */
   for (size_t k = 0; k < nx; k++) {
-    for (int j = 0; j < nq; j++) T[k * nq + j] = mbd_sym_diff(g, c->x[k], c->q[j]);
-    mbd_node xdot = dot_qd(c, &T[k * nq], 1);
-    h[k] = time_deriv(c, xdot);   /* convective acceleration */
-  }
-  /* M̄ = Tᵀ M T (lower triangle) */
-  for (int i = 0; i < nq; i++)
-    for (int j = 0; j <= i; j++) {
-      mbd_node sum = zero;
-      for (size_t k = 0; k < nx; k++)
-        sum = mbd_sym_add(g, sum, mbd_sym_mul(g, c->mx[k],
-                                              mbd_sym_mul(g, T[k * nq + i], T[k * nq + j])));
-      e->mbar[i + j * nq] = sum;
+    qlist dq = BODY_Q(c->x_body[k]);
+    tptr[k + 1] = tptr[k];
+    for (int a = 0; a < dq.n; a++) {
+      mbd_node t = mbd_sym_diff(g, c->x[k], c->q[dq.q[a]]);
+      if (t < 0 || is_zero(g, t)) continue;   /* errors: graph_status below */
+      if (tptr[k + 1] == cap_t) {
+        int *nc = mbd_realloc(tcol, 2 * cap_t * sizeof *nc);
+        if (!nc) { rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory"); goto done; }
+        tcol = nc;
+        mbd_node *nv = mbd_realloc(tval, 2 * cap_t * sizeof *nv);
+        if (!nv) { rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory"); goto done; }
+        tval = nv;
+        cap_t *= 2;
+      }
+      tcol[tptr[k + 1]] = dq.q[a];
+      tval[tptr[k + 1]++] = t;
     }
+    mbd_node sum = zero;
+    for (size_t p = tptr[k]; p < tptr[k + 1]; p++)
+      sum = mbd_sym_add(g, sum, mbd_sym_mul(g, tval[p], c->qd[tcol[p]]));
+    xdot[k] = sum;
+    h[k] = time_deriv(c, sum, dq);   /* convective acceleration */
+  }
+  if ((rc = graph_status(c))) goto done;
+  /* M̄ = Tᵀ M T (lower triangle) */
+  if ((rc = assemble_mbar(c, tptr, tcol, tval, e))) goto done;
   /* f̄ = Tᵀ (f − M h) */
   mbd_node kin = zero, pot = zero;
   for (int j = 0; j < nq; j++) e->fbar[j] = zero;
@@ -626,11 +1033,10 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
       pot = mbd_sym_sub(g, pot, mbd_sym_mul(g, fk, c->x[k]));
     }
     fk = mbd_sym_sub(g, fk, mbd_sym_mul(g, c->mx[k], h[k]));
-    for (int j = 0; j < nq; j++)
-      e->fbar[j] = mbd_sym_add(g, e->fbar[j], mbd_sym_mul(g, T[k * nq + j], fk));
-    mbd_node xdot = dot_qd(c, &T[k * nq], 1);
+    for (size_t p = tptr[k]; p < tptr[k + 1]; p++)
+      e->fbar[tcol[p]] = mbd_sym_add(g, e->fbar[tcol[p]], mbd_sym_mul(g, tval[p], fk));
     kin = mbd_sym_add(g, kin, mbd_sym_mul(g, mbd_sym_mul(g, mbd_sym_const(g, 0.5), c->mx[k]),
-                                         mbd_sym_mul(g, xdot, xdot)));
+                                         mbd_sym_mul(g, xdot[k], xdot[k])));
   }
   /* force elements: generalised forces by virtual power */
   for (size_t i = 0; i < s->n_forces; i++) {
@@ -641,7 +1047,11 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
     if (sf->body1 && b1 < 0)
       { rc = loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body1); goto done; }
     mbd_node angle = c->th[b2], tau;
-    if (b1 >= 0) angle = mbd_sym_sub(g, angle, c->th[b1]);
+    qlist dq = BODY_Q(b2);
+    if (b1 >= 0) {
+      angle = mbd_sym_sub(g, angle, c->th[b1]);
+      dq = qlist_union(dq, BODY_Q(b1), ubuf);
+    }
     if (sf->kind == MBD_FORCE_SPRING) {
       mbd_node k, d = zero, rest = zero;
       if ((rc = parse(c, sf->stiffness, &sf->loc, "stiffness", &k))) goto done;
@@ -649,26 +1059,41 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
       if (sf->rest && (rc = parse(c, sf->rest, &sf->loc, "rest", &rest))) goto done;
       mbd_node dev = mbd_sym_sub(g, angle, rest);
       tau = mbd_sym_neg(g, mbd_sym_add(g, mbd_sym_mul(g, k, dev),
-                                       mbd_sym_mul(g, d, time_deriv(c, angle))));
+                                       mbd_sym_mul(g, d, time_deriv(c, angle, dq))));
       pot = mbd_sym_add(g, pot, mbd_sym_mul(g, mbd_sym_mul(g, mbd_sym_const(g, 0.5), k),
                                             mbd_sym_mul(g, dev, dev)));
     } else {
       if ((rc = parse(c, sf->value, &sf->loc, "value", &tau))) goto done;
     }
-    for (int j = 0; j < nq; j++)
+    for (int a = 0; a < dq.n; a++) {
+      int j = dq.q[a];
       e->fbar[j] = mbd_sym_add(g, e->fbar[j], mbd_sym_mul(g, tau, mbd_sym_diff(g, angle, c->q[j])));
+    }
   }
   e->kin = kin;
   e->pot = pot;
   /* constraints: D = dg/dq, D2 = d(D qd)/dq qd */
   for (int i = 0; i < m->ncomp; i++) {
-    for (int j = 0; j < nq; j++) e->D[i * nq + j] = mbd_sym_diff(g, gc[i], c->q[j]);
-    e->D2[i] = time_deriv(c, dot_qd(c, &e->D[i * nq], 1));
+    qlist dq = c->gc_body[i] >= 0 ? BODY_Q(c->gc_body[i]) : (qlist){&c->gc_q[i], 1};
+    mbd_node dqd = zero;
+    if (tmt_dense_reference) dq = (qlist){bq + bptr[0], nq};
+    for (int j = 0; j < nq; j++) e->D[i * nq + j] = zero;
+    for (int a = 0; a < dq.n; a++) e->D[i * nq + dq.q[a]] = mbd_sym_diff(g, gc[i], c->q[dq.q[a]]);
+    for (int a = 0; a < dq.n; a++)
+      dqd = mbd_sym_add(g, dqd, mbd_sym_mul(g, e->D[i * nq + dq.q[a]], c->qd[dq.q[a]]));
+    e->D2[i] = time_deriv(c, dqd, dq);
   }
   rc = graph_status(c);
 done:
-  mbd_free(T);
+#undef BODY_Q
+  mbd_free(bptr);
+  mbd_free(bq);
+  mbd_free(ubuf);
+  mbd_free(tptr);
+  mbd_free(tcol);
+  mbd_free(tval);
   mbd_free(h);
+  mbd_free(xdot);
   return rc;
 }
 
@@ -883,6 +1308,11 @@ static double now_seconds(void)
 
 static int check_mass_matrix(compiler *c);
 
+/* A singular M̄ that the contacts active in <initial> make regular is solved
+ * densely by the engine (nq^2 memory, nq^3 work per step), and checked
+ * densely here: above this many coordinates a singular M̄ is refused. */
+#define MBD_MASS_SINGULAR_MAX_NQ 2048
+
 mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
 {
   compiler cc, *c = &cc;
@@ -916,12 +1346,17 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   {
     size_t cap = spec->n_params + (size_t)nq * 2 + 1;
     c->names = mbd_calloc(cap, sizeof *c->names);
+    for (c->name_cap = 16; c->name_cap < 2 * cap; c->name_cap *= 2)
+      ;
+    c->name_tab = mbd_malloc(c->name_cap * sizeof *c->name_tab);
+    if (c->name_tab) memset(c->name_tab, 0xff, c->name_cap * sizeof *c->name_tab);
+    else c->name_cap = 0;
   }
   c->q = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
   c->qd = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
   c->anchor = mbd_calloc(spec->n_contacts + 1, sizeof(mbd_node));
   m->q_names = mbd_calloc((size_t)nq + 1, sizeof(char *));
-  if (!c->names || !c->q || !c->qd || !c->anchor || !m->q_names) {
+  if (!c->names || !c->name_tab || !c->q || !c->qd || !c->anchor || !m->q_names) {
     rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
     goto fail;
   }
@@ -950,12 +1385,8 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
         c->qd[iq] = mbd_sym_var(c->g, buf);
       }
     /* rate names "q'" share the coordinate's entry with kind RATE */
-    for (int i = 0; i < nq; i++) {
-      c->names[c->n_names].name = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
-      c->names[c->n_names].kind = NAME_RATE;
-      c->names[c->n_names].index = i;
-      c->n_names++;
-    }
+    for (int i = 0; i < nq; i++)
+      name_insert(c, mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i])), NAME_RATE, i);
   }
   for (size_t i = 0; i < spec->n_contacts; i++) {
     snprintf(buf, sizeof buf, "@anchor%zu", i);   /* not a parsable name */
@@ -968,11 +1399,10 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   if ((rc = compile_bodies(c))) goto fail;
   if ((rc = compile_contacts(c, &gc))) goto fail;
 
-  e.mbar = mbd_calloc((size_t)nq * nq + 1, sizeof(mbd_node));
   e.fbar = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
   e.D = mbd_calloc((size_t)m->ncomp * nq + 1, sizeof(mbd_node));
   e.D2 = mbd_calloc((size_t)m->ncomp + 1, sizeof(mbd_node));
-  if (!e.mbar || !e.fbar || !e.D || !e.D2) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+  if (!e.fbar || !e.D || !e.D2) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
   if ((rc = compile_tmt(c, gc, &e))) goto fail;
   if ((rc = compile_events(c, &guards, &fails))) goto fail;
   if ((rc = compile_section(c))) goto fail;
@@ -980,23 +1410,11 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   if (!init) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
   if ((rc = compile_initial(c, init))) goto fail;
 
-  /* M̄ pattern: structurally non-zero lower entries, CSC */
-  m->mbar_colptr = mbd_calloc((size_t)nq + 1, sizeof(int));
-  m->mbar_rowidx = mbd_calloc((size_t)nq * (nq + 1) / 2 + 1, sizeof(int));
-  if (!m->mbar_colptr || !m->mbar_rowidx) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
-  {
-    int nnz = 0;
-    for (int j = 0; j < nq; j++) {
-      m->mbar_colptr[j] = nnz;
-      for (int i = j; i < nq; i++) {
-        double v;
-        if (i == j || !mbd_sym_is_const(c->g, e.mbar[i + j * nq], &v) || v != 0.0)
-          m->mbar_rowidx[nnz++] = i;
-      }
-    }
-    m->mbar_colptr[nq] = nnz;
-    m->mbar_nnz = nnz;
-  }
+  /* M̄ pattern: structurally non-zero lower entries, CSC (from compile_tmt) */
+  m->mbar_colptr = e.mbar_colptr;
+  m->mbar_rowidx = e.mbar_rowidx;
+  m->mbar_nnz = e.mbar_nnz;
+  e.mbar_colptr = e.mbar_rowidx = NULL;
 
   /* tape inputs: [q | qd | p | anchor] */
   in = mbd_calloc((size_t)m->nin + 1, sizeof(mbd_node));
@@ -1019,7 +1437,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
     m->dyn.mbar = n;
     for (int j = 0; j < nq; j++)
       for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++)
-        out[n++] = e.mbar[m->mbar_rowidx[k] + j * nq];
+        out[n++] = e.mbar[k];
     m->dyn.fbar = n;
     for (int j = 0; j < nq; j++) out[n++] = e.fbar[j];
     m->dyn.g = n;
@@ -1097,23 +1515,30 @@ cleanup:
   mbd_free(out);
   mbd_free(init);
   mbd_free(e.mbar);
+  mbd_free(e.mbar_colptr);
+  mbd_free(e.mbar_rowidx);
   mbd_free(e.fbar);
   mbd_free(e.D);
   mbd_free(e.D2);
   mbd_free(c->param_expr);
   mbd_free(c->param_value);
   mbd_free(c->param_leaf);
+  mbd_free(c->defvals);
   mbd_free(c->q);
   mbd_free(c->qd);
   mbd_free(c->anchor);
   mbd_free(c->pvar);
   mbd_free(c->names);
+  mbd_free(c->name_tab);
   mbd_free(c->ox);
   mbd_free(c->oy);
   mbd_free(c->th);
   mbd_free(c->x);
   mbd_free(c->mx);
   mbd_free(c->x_kind);
+  mbd_free(c->x_body);
+  mbd_free(c->gc_body);
+  mbd_free(c->gc_q);
   mbd_free(c->dm);
   mbd_free(c->dm_body);
   mbd_free(c->dm_mass);
@@ -1147,11 +1572,10 @@ static int check_mass_matrix(compiler *c)
   double *in = mbd_calloc((size_t)m->nin + 1, sizeof *in);
   double *out = mbd_calloc((size_t)m->dyn.n + 1, sizeof *out);
   double *work = mbd_calloc(mbd_tape_work_size(m->tape_dyn) + 1, sizeof *work);
-  double *A = mbd_calloc((size_t)nq * nq + 1, sizeof *A);
-  double *A0 = mbd_calloc((size_t)nq * nq + 1, sizeof *A0);
+  double *A = NULL, *A0 = NULL;
   int *rows = mbd_calloc((size_t)m->ncomp + 1, sizeof *rows);
   int rc = MBD_OK;
-  if (!in || !out || !work || !A || !A0 || !rows) {
+  if (!in || !out || !work || !rows) {
     rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     goto done;
   }
@@ -1159,15 +1583,51 @@ static int check_mass_matrix(compiler *c)
   for (int i = 0; i < m->np; i++) in[2 * nq + i] = m->p_default[i];
   mbd_tape_eval(m->tape_dyn, in, out, work);
   for (int j = 0; j < nq; j++)
-    for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++) {
-      double v = out[m->dyn.mbar + k];
-      if (!isfinite(v)) {
+    for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++)
+      if (!isfinite(out[m->dyn.mbar + k])) {
         rc = loc_err(c, MBD_ENONFINITE, coord_loc(c, j), "the mass matrix is not finite (coordinate '%s')",
                      m->q_names[j]);
         goto done;
       }
-      A[m->mbar_rowidx[k] + j * nq] = v;
+  /* A sparse M̄ (where the engine factorises with CHOLMOD too) is checked
+   * sparsely: a dense copy and factorisation cost nq^2 memory and nq^3 time
+   * (minutes at a few thousand coordinates).  Only a singular one goes on to
+   * the dense check below, which names the coordinate as it always has. */
+  if (mbd_la_choose(nq, m->mbar_nnz) == MBD_LA_CHOLMOD) {
+    mbd_err e;
+    mbd_la *la = mbd_la_alloc(MBD_LA_CHOLMOD, nq, m->mbar_colptr, m->mbar_rowidx, &e);
+    int frc, col;
+    if (!la) {
+      rc = mbd_err_set(c->err, e.code, "%s", e.msg);
+      goto done;
     }
+    frc = mbd_la_factor(la, out + m->dyn.mbar, &e);
+    col = mbd_la_failed_column(la);
+    mbd_la_free(la);
+    if (frc == MBD_OK) goto done;
+    if (frc != MBD_ESINGULAR) {
+      rc = mbd_err_set(c->err, frc, "%s", e.msg);
+      goto done;
+    }
+    if (nq > MBD_MASS_SINGULAR_MAX_NQ) {
+      if (col < 0 || col >= nq) col = 0;
+      rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, col),
+                   "the mass matrix is singular: coordinate '%s' has no inertia (give the bodies it "
+                   "moves a positive mass or moment of inertia; with more than %d coordinates a mass "
+                   "matrix made regular only by the contacts is not supported)",
+                   m->q_names[col], MBD_MASS_SINGULAR_MAX_NQ);
+      goto done;
+    }
+  }
+  A = mbd_calloc((size_t)nq * nq + 1, sizeof *A);
+  A0 = mbd_calloc((size_t)nq * nq + 1, sizeof *A0);
+  if (!A || !A0) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
+  }
+  for (int j = 0; j < nq; j++)
+    for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++)
+      A[m->mbar_rowidx[k] + j * nq] = out[m->dyn.mbar + k];
   memcpy(A0, A, (size_t)nq * nq * sizeof *A);
   bad = mbd_dense_chol(nq, A, nq);
   if (!bad) goto done;

@@ -1,3 +1,3 @@
 # libmbd/compile — spec -> immutable model (TMT equations, tapes)
-libmbd_libmbd_la_SOURCES += libmbd/compile/compile.c
+libmbd_libmbd_la_SOURCES += libmbd/compile/compile.c libmbd/compile/compile_internal.h
 nobase_include_HEADERS += libmbd/compile/model.h

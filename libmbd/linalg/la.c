@@ -81,6 +81,7 @@ struct mbd_la {
   int nnz;
   int maxrhs;
   int factored;
+  int bad_col;         /* column where the last factorisation failed, or -1 */
   int *colptr;
   int *rowidx;
   /* dense */
@@ -115,6 +116,8 @@ const char *mbd_la_name(mbd_la_kind kind)
 }
 
 mbd_la_kind mbd_la_backend(const mbd_la *la) { return la->kind; }
+
+int mbd_la_failed_column(const mbd_la *la) { return la ? la->bad_col : -1; }
 
 static int validate(int n, const int *colptr, const int *rowidx, mbd_err *err)
 {
@@ -235,6 +238,7 @@ mbd_la *mbd_la_alloc(mbd_la_kind kind, int n, const int *colptr, const int *rowi
     mbd_err_set(err, MBD_ENOMEM, "mbd_la_alloc: out of memory");
     return NULL;
   }
+  la->bad_col = -1;
   la->kind = kind;
   la->n = n;
   la->nnz = nnz;
@@ -396,9 +400,11 @@ static int factor_dense(mbd_la *la, const double *values, mbd_err *err)
     if (info < 0)
       return mbd_err_set(err, MBD_ELAPACK, "mbd_la_factor: dpotrf argument %d invalid", -info);
   }
-  if (info > 0)
+  if (info > 0) {
+    la->bad_col = info - 1;
     return mbd_err_set(err, MBD_ESINGULAR, "mbd_la_factor: matrix not positive definite at column %d",
                        info - 1);
+  }
   return MBD_OK;
 }
 
@@ -409,6 +415,7 @@ static int factor_cholmod(mbd_la *la, mbd_err *err)
   if (la->cm.status == CHOLMOD_NOT_POSDEF || (ok && (int)L->minor < la->n)) {
     int k = (int)L->minor, col = k;
     if (L->Perm && k >= 0 && k < la->n) col = ((const int *)L->Perm)[k];
+    la->bad_col = col;
     return mbd_err_set(err, MBD_ESINGULAR,
                        "mbd_la_factor: matrix not positive definite at column %d (CHOLMOD status %d)",
                        col, la->cm.status);
@@ -421,6 +428,7 @@ int mbd_la_factor(mbd_la *la, const double *values, mbd_err *err)
 {
   int j, p, rc;
   la->factored = 0;
+  la->bad_col = -1;
   for (j = 0; j < la->n; j++)
     for (p = la->colptr[j]; p < la->colptr[j + 1]; p++)
       if (!isfinite(values[p]))

@@ -42,6 +42,12 @@ const char *mbd_la_name(mbd_la_kind kind);      /* "dense", "cholmod", "auto" */
  * not positive definite gives MBD_ESINGULAR (message names the column). */
 int mbd_la_factor(mbd_la *la, const double *values, mbd_err *err);
 
+/* After mbd_la_factor returned MBD_ESINGULAR: the column (0-based, the
+ * caller's numbering) where the factorisation found a non-positive pivot;
+ * -1 otherwise.  With CHOLMOD's fill-reducing order this need not be the
+ * column a factorisation in the natural order would stop at. */
+int mbd_la_failed_column(const mbd_la *la);
+
 /* Solve A X = B in place; B is n×nrhs, column-major, leading dimension n.
  * nrhs may be up to the maximum given by mbd_la_reserve (default 1 + n). */
 int mbd_la_solve(mbd_la *la, int nrhs, double *B, mbd_err *err);
