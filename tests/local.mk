@@ -13,3 +13,4 @@ include tests/basin.mk
 include tests/exact.mk
 include tests/sweep.mk
 include tests/mpi.mk
+include tests/scale.mk

@@ -31,7 +31,10 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   d->pos = mbd_calloc(ncomp * (nq + 1) + 1, sizeof(double));
   d->work = mbd_calloc(2 * work, sizeof(double));   /* room for tangent mode */
   d->B = mbd_calloc(nq * (1 + ncomp) + 1, sizeof(double));
-  d->S = mbd_calloc(ncomp * ncomp + nq * nq + 1, sizeof(double));
+  /* the Schur complements (n × n, n <= ncomp enforced rows) and the work of
+   * the column choice (n × nq): never nq × nq, which a model of thousands of
+   * coordinates could not afford */
+  d->S = mbd_calloc(ncomp * ncomp + ncomp * nq + 1, sizeof(double));
   d->r = mbd_calloc(ncomp + nq + 1, sizeof(double));
   d->Dsub = mbd_calloc(ncomp * nq + 1, sizeof(double));
   d->rows = mbd_calloc(ncomp + 1, sizeof(int));

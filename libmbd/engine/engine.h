@@ -37,7 +37,7 @@ typedef struct mbd_data {
   double *Mt;               /* nq × nq: Cholesky of M̄ + s DᵀD (m->mass_singular) */
   double reg_s;             /* that s; 0 when M̄ itself is factorised in la */
   double *B;                /* nq × (1+ncomp) right-hand sides */
-  double *S;                /* ncomp × ncomp */
+  double *S;                /* ncomp × (ncomp + nq): Schur complement, column choice */
   double *r;                /* ncomp */
   double *Dsub;             /* ncomp × nq */
   int *rows;                /* ncomp: enforced rows (mbd_active_rows) */

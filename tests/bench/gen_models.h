@@ -11,6 +11,13 @@
  *          body nested in link K at the end of link K (pos "0, -l"), each with
  *          a hinge phiK and an inertial.  M̄ is dense.
  *
+ *   pchain a parameter chain: n parameters, p1 = 1.37 and
+ *          p_k = p_{k-1} * 1.0001 + 0.5, each defined in terms of the one
+ *          before; with `reverse` written p_n first, so that every value
+ *          uses a parameter defined further down (the order that made the
+ *          old resolution cubic).  One body hangs from the world on a hinge
+ *          q with mass p_n at distance 1 and inertia 0.01, so M̄ = p_n + 0.01.
+ *
  * Files follow doc/model-format.md (the compass walker models/compass.xml is
  * nearly the star with N = 2, no hip hinge, two feet; it has no hip mass). */
 #ifndef MBD_TESTS_BENCH_GEN_MODELS_H
@@ -21,6 +28,9 @@
 /* Write the models to an open stream; 0 on success, -1 on a write error. */
 int gen_star(FILE *f, int nlegs, int hip_hinge, int nfeet);
 int gen_chain(FILE *f, int nlinks);
+int gen_pchain(FILE *f, int nparams, int reverse);
+/* The value of p_n in double, computed as the tapes compute it. */
+double gen_pchain_value(int nparams);
 
 /* The same into dir/name (name e.g. "star-40.xml"); returns a malloc'ed
  * path, or NULL (message on stderr). */
