@@ -5,3 +5,8 @@ check_PROGRAMS += tests/test_scale
 tests_test_scale_SOURCES = tests/test_scale.c tests/bench/gen_models.c tests/bench/gen_models.h
 tests_test_scale_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_test_scale_LDADD = libmbd/libmbd.la -lm
+
+EXTRA_PROGRAMS += tests/bench/bench_load
+mbd_bench_list += tests/bench/bench_load
+tests_bench_bench_load_SOURCES = tests/bench/bench_load.c tests/bench/gen_models.c tests/bench/gen_models.h
+tests_bench_bench_load_LDADD = libmbd/libmbd.la -lm

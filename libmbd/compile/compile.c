@@ -9,6 +9,7 @@
 
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -106,6 +107,34 @@ static size_t name_hash(const char *s)
   uint64_t h = 1469598103934665603ULL;   /* FNV-1a */
   for (; *s; s++) h = (h ^ (unsigned char)*s) * 1099511628211ULL;
   return (size_t)(h ^ (h >> 29));
+}
+
+/* The first index i (in order) whose name equals that of an earlier
+ * element, in an array of n structs of `stride` bytes with the name (a
+ * char *) at `offset`: -1 if the names are distinct, -2 when out of memory.
+ * A hash table, so a model of thousands of bodies, contacts or fails is
+ * checked in linear time (the pairwise check was quadratic). */
+static long first_duplicate(const void *base, size_t n, size_t stride, size_t offset)
+{
+  size_t cap = 16, i;
+  long res = -1;
+  int *tab;
+#define NAME_AT(i) (*(char *const *)((const char *)base + (i) * stride + offset))
+  while (cap < 2 * n) cap *= 2;
+  if (!(tab = mbd_malloc(cap * sizeof *tab))) return -2;
+  memset(tab, 0xff, cap * sizeof *tab);
+  for (i = 0; i < n && res < 0; i++) {
+    const char *name = NAME_AT(i);
+    size_t h;
+    if (!name) continue;
+    for (h = name_hash(name) & (cap - 1); tab[h] >= 0; h = (h + 1) & (cap - 1))
+      if (strcmp(NAME_AT((size_t)tab[h]), name) == 0) break;
+    if (tab[h] >= 0) res = (long)i;
+    else tab[h] = (int)i;
+  }
+#undef NAME_AT
+  mbd_free(tab);
+  return res;
 }
 
 static const name_entry *find_name(const compiler *c, const char *name)
@@ -570,12 +599,13 @@ static int compile_bodies(compiler *c)
   c->th = mbd_calloc(s->n_bodies + 1, sizeof *c->th);
   if (!m->bodies || !c->ox || !c->oy || !c->th)
     return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  long dup = first_duplicate(s->bodies, s->n_bodies, sizeof *s->bodies, offsetof(mbd_spec_body, name));
+  if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
 
   for (size_t b = 0; b < s->n_bodies; b++) {
     const mbd_spec_body *sb = &s->bodies[b];
-    for (size_t j = 0; j < b; j++)
-      if (strcmp(s->bodies[j].name, sb->name) == 0)
-        return loc_err(c, MBD_ENAME, &sb->loc, "duplicate body name '%s'", sb->name);
+    if ((long)b == dup)
+      return loc_err(c, MBD_ENAME, &sb->loc, "duplicate body name '%s'", sb->name);
     m->bodies[b].name = mbd_strdup(sb->name);
     if (!m->bodies[b].name) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     m->bodies[b].parent = sb->parent;
@@ -669,12 +699,14 @@ static int compile_contacts(compiler *c, mbd_node **gout)
   c->gc_body = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_body);
   c->gc_q = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_q);
   if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  long dup = first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
+                             offsetof(mbd_spec_contact, name));
+  if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   for (size_t i = 0; i < s->n_contacts; i++) {
     const mbd_spec_contact *sc = &s->contacts[i];
     mbd_contact *mc = &m->contacts[i];
-    for (size_t j = 0; j < i; j++)
-      if (strcmp(s->contacts[j].name, sc->name) == 0)
-        return loc_err(c, MBD_ENAME, &sc->loc, "duplicate contact name '%s'", sc->name);
+    if ((long)i == dup)
+      return loc_err(c, MBD_ENAME, &sc->loc, "duplicate contact name '%s'", sc->name);
     if (sc->body < 0 || (size_t)sc->body >= s->n_bodies)
       return loc_err(c, MBD_ENAME, &sc->loc, "contact '%s' is not on a known body", sc->name);
     mc->name = mbd_strdup(sc->name);
@@ -1108,6 +1140,8 @@ static int compile_events(compiler *c, mbd_node **guards, mbd_node **fails)
   *fails = mbd_calloc(s->n_fails + 1, sizeof(mbd_node));
   m->fail_names = mbd_calloc(s->n_fails + 1, sizeof(char *));
   if (!*guards || !*fails || !m->fail_names) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  long dup = first_duplicate(s->fails, s->n_fails, sizeof *s->fails, offsetof(mbd_spec_fail, name));
+  if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   c->allow_state = 1;
   for (size_t i = 0; i < s->n_guards; i++) {
     const mbd_spec_guard *sg = &s->guards[i];
@@ -1126,9 +1160,8 @@ static int compile_events(compiler *c, mbd_node **guards, mbd_node **fails)
   m->n_guards = ng;
   for (size_t i = 0; i < s->n_fails; i++) {
     const mbd_spec_fail *sf = &s->fails[i];
-    for (size_t j = 0; j < i; j++)
-      if (strcmp(s->fails[j].name, sf->name) == 0)
-        return loc_err(c, MBD_ENAME, &sf->loc, "duplicate fail name '%s'", sf->name);
+    if ((long)i == dup)
+      return loc_err(c, MBD_ENAME, &sf->loc, "duplicate fail name '%s'", sf->name);
     if ((rc = parse(c, sf->when, &sf->loc, "when", &(*fails)[i]))) return rc;
     m->fail_names[i] = mbd_strdup(sf->name);
     m->n_fails = (int)i + 1;   /* so that mbd_model_free releases what is copied */
