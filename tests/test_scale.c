@@ -11,7 +11,12 @@
  *    auxiliary and drawing tapes at random states;
  *  - a star at the joint limit (hip xh, yh, th and 9 997 legs: 10 000 joints,
  *    9 998 bodies): it loads, M̄ is the arrowhead (gen_star_nnz), and the
- *    engine computes the initial state and one forward dynamics.
+ *    engine computes the initial state and one forward dynamics;
+ *  - a singular M̄ (a massless leg) is refused as before with 104
+ *    coordinates, and above 2 048 coordinates from the sparse factorisation
+ *    with a message naming the coordinate and the limit;
+ *  - a foot on each of 6 000 legs: the dense constraint Jacobian (ncomp × nq
+ *    tape outputs) over the tape limit is refused before it is built.
  * Before the fix the chain took about 800 s and the star far longer than
  * that; the loads are checked against a CPU-time bound of 30 s each (100 s
  * under AddressSanitizer; none with MBD_TEST_LIGHT=1, where the sizes are
@@ -266,6 +271,71 @@ static void test_star_limit(void)
   mbd_model_free(m);
 }
 
+/* ------------------------------------------- a singular M̄, sparse check */
+
+/* A star with n legs and one more leg, "limp", without inertia: M̄ is
+ * singular and no contact fixes the limp coordinate. */
+static mbd_model *compile_limp(int n, mbd_err *err)
+{
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  mbd_model *m;
+  if (!f) {
+    mbd_err_set(err, MBD_ENOMEM, "open_memstream failed");
+    return NULL;
+  }
+  fprintf(f, "<model name=\"limp\"><world gravity=\"9.81\" slope=\"0.01\"/>\n<body name=\"hip\">\n"
+             "<joint name=\"xh\" type=\"slide\" axis=\"1 0\"/><joint name=\"yh\" type=\"slide\" axis=\"0 1\"/>\n"
+             "<joint name=\"th\" type=\"hinge\"/><inertial mass=\"2\" inertia=\"0.05\"/>\n");
+  for (int k = 1; k <= n; k++)
+    fprintf(f, "<body name=\"leg%d\"><joint name=\"phi%d\" type=\"hinge\"/>"
+               "<inertial mass=\"1.3\" inertia=\"0.013\" com=\"0.01, -0.37\"/></body>\n", k, k);
+  fprintf(f, "<body name=\"limp\"><joint name=\"limp\" type=\"hinge\"/></body>\n</body></model>\n");
+  if (fclose(f) != 0) {
+    free(buf);
+    mbd_err_set(err, MBD_EIO, "generating the model failed");
+    return NULL;
+  }
+  m = compile_text(buf, len, "limp.xml", err);
+  free(buf);
+  return m;
+}
+
+static void test_singular_sparse(void)
+{
+  mbd_err err;
+  /* 104 coordinates: CHOLMOD finds it singular, the dense check names it */
+  mbd_model *m = compile_limp(100, &err);
+  tap_ok(!m && err.code == MBD_ESINGULAR && strstr(err.msg, "coordinate 'limp' has no inertia and no contact") &&
+             strstr(err.msg, "limp.xml:"),
+         "a star with 100 legs and a massless one is refused as before: %s", m ? "(loaded)" : err.msg);
+  mbd_model_free(m);
+  /* 2 104 coordinates: refused from the sparse factorisation, no dense copy */
+  double t0 = cpu_now();
+  m = compile_limp(2100, &err);
+  tap_ok(!m && err.code == MBD_ESINGULAR && strstr(err.msg, "coordinate 'limp' has no inertia") &&
+             strstr(err.msg, "more than 2048 coordinates") && strstr(err.msg, "limp.xml:"),
+         "with 2100 legs it is refused naming the coordinate and the limit (%.2f s CPU): %s", cpu_now() - t0,
+         m ? "(loaded)" : err.msg);
+  mbd_model_free(m);
+}
+
+/* A foot on every one of 6000 legs: D would have 12000 x 6003 entries,
+ * more than a tape's outputs; refused before it is built. */
+static void test_jacobian_limit(void)
+{
+  mbd_err err;
+  double cpu = 0.0;
+  mbd_model *m = compile_gen(GEN_STAR, 6000, 6000, &cpu, &err);
+  tap_ok(!m && err.code == MBD_ELIMIT && strstr(err.msg, "12000 constraint components x 6003 coordinates") &&
+             strstr(err.msg, "67108864"),
+         "6000 feet on 6000 legs: the dense constraint Jacobian is refused (%.2f s CPU): %s", cpu,
+         m ? "(loaded)" : err.msg);
+  if (!light()) tap_ok(cpu < cpu_bound(), "... in %.2f s CPU (bound %.0f s)", cpu, cpu_bound());
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   if (!light()) {
@@ -275,5 +345,7 @@ int main(void)
   test_pchain();
   test_dense_reference();
   test_star_limit();
+  test_singular_sparse();
+  test_jacobian_limit();
   return tap_done();
 }

@@ -1431,6 +1431,16 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   m->nin = 2 * nq + m->np + m->nc;
   if ((rc = compile_bodies(c))) goto fail;
   if ((rc = compile_contacts(c, &gc))) goto fail;
+  /* D is stored dense (ncomp × nq outputs of the dynamics tape): refuse
+   * what the tape would refuse before building and allocating it */
+  if ((size_t)m->ncomp * (size_t)nq > (size_t)MBD_TAPE_MAX_INSTR) {
+    rc = mbd_err_set(err, MBD_ELIMIT,
+                     "%s: %d constraint components x %d coordinates = %zu constraint Jacobian entries, "
+                     "more than a tape's %d outputs",
+                     spec->file ? spec->file : "model", m->ncomp, nq, (size_t)m->ncomp * (size_t)nq,
+                     MBD_TAPE_MAX_INSTR);
+    goto fail;
+  }
 
   e.fbar = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
   e.D = mbd_calloc((size_t)m->ncomp * nq + 1, sizeof(mbd_node));
