@@ -147,10 +147,12 @@ static const name_entry *find_name(const compiler *c, const char *name)
 }
 
 /* Append an entry (the caller has room in c->names) and index it unless the
- * name is already there. */
+ * name is already there; a NULL name is skipped. */
 static void name_insert(compiler *c, const char *name, int kind, int index)
 {
-  size_t i = name_hash(name) & (c->name_cap - 1);
+  size_t i;
+  if (!name) return;   /* a variable the graph could not make: graph_status reports it */
+  i = name_hash(name) & (c->name_cap - 1);
   c->names[c->n_names].name = name;
   c->names[c->n_names].kind = kind;
   c->names[c->n_names].index = index;
