@@ -307,9 +307,10 @@ nomem:
 
 /* Topological order of the parameters (Kahn, with in-degrees and the
  * reversed edges): order[0 .. *norder-1]; a parameter is ready when every
- * parameter it uses is ordered, ties in index order.  What stays unordered
- * lies on a cycle or uses one (state[i] == 0); the same set the old
- * repeated-pass search left.  Linear in parameters + uses. */
+ * parameter it uses is ordered (first those that use none, in index order,
+ * then each as it becomes ready).  What stays unordered lies on a cycle or
+ * uses one (state[i] == 0): the same set for any topological search, so the
+ * same parameter is blamed as before.  Linear in parameters + uses. */
 static int param_order(compiler *c, size_t np, const int *ptr, const int *dep, int *state,
                        int *order, size_t *norder)
 {
