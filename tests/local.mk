@@ -14,3 +14,4 @@ include tests/exact.mk
 include tests/sweep.mk
 include tests/mpi.mk
 include tests/doc.mk
+include tests/scale.mk
