@@ -52,7 +52,10 @@ int gen_star(FILE *f, int nlegs, int hip_hinge, int nfeet)
                  "radius=\"r\"/>\n", k);
     fprintf(f, "    </body>\n");
   }
-  fprintf(f, "  </body>\n</model>\n");
+  /* the hip high enough that every foot starts above the floor (a start
+   * inside it is refused) */
+  fprintf(f, "  </body>\n  <initial>\n    <coordinate name=\"yh\" value=\"l + 0.05\"/>\n  </initial>\n"
+             "</model>\n");
   return ferror(f) ? -1 : 0;
 }
 
