@@ -328,7 +328,7 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
                     mbd_basin_cell *cells, long *kept)
 {
   FILE *f = fopen(path, "r");
-  char line[4096], xs[64], ys[64], msg[1200], shown[160];
+  char line[4096], xs[64], ys[64], shown[160];
   long lineno = 0, rows = 0;
   unsigned char *seen;
   mbd_err err;
@@ -368,20 +368,7 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
                   shown, header);
         goto bad;
       }
-      if (!have_rec) {
-        cli_error("basin: --resume: %s: the file has no record of the run that wrote it (lines \"# key=value\" "
-                  "before the header; written by an older mbd-run?): it cannot be checked to be the same "
-                  "basin, and is left alone", path);
-        goto bad;
-      }
-      if (frec.oom) {
-        cli_error("out of memory");
-        goto bad;
-      }
-      if (cli_record_compare(&frec, rec, msg, sizeof msg)) {
-        cli_error("basin: --resume: %s: not the same basin: %s (the file is left alone)", path, msg);
-        goto bad;
-      }
+      if (cli_record_check(&frec, have_rec, rec, path)) goto bad;
       have_head = 1;
       continue;
     }

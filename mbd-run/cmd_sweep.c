@@ -223,7 +223,7 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
                     mbd_sweep_point *pts, int *kept)
 {
   FILE *f = fopen(path, "r");
-  char line[8192], head[8192], want[64], msg[1200], shown[200];
+  char line[8192], head[8192], want[64], shown[200];
   long lineno = 0;
   cli_record frec;
   int have_rec = 0, have_head = 0;
@@ -260,20 +260,7 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
       continue;
     }
     if (!have_head) {
-      if (!have_rec) {
-        cli_error("sweep: --resume: %s: the file has no record of the run that wrote it (lines \"# key=value\" "
-                  "before the header; written by an older mbd-run?): it cannot be checked to be the same "
-                  "sweep, and is left alone", path);
-        goto bad;
-      }
-      if (frec.oom) {
-        cli_error("out of memory");
-        goto bad;
-      }
-      if (cli_record_compare(&frec, rec, msg, sizeof msg)) {
-        cli_error("sweep: --resume: %s: not the same sweep: %s (the file is left alone)", path, msg);
-        goto bad;
-      }
+      if (cli_record_check(&frec, have_rec, rec, path)) goto bad;
       if (strcmp(line, head) != 0) {
         cli_text_quote(line, shown, sizeof shown);
         cli_error("sweep: --resume: %s:%ld: not a sweep of %s in '%s': the header is '%s'", path, lineno, m->name,

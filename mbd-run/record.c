@@ -261,3 +261,23 @@ int cli_record_compare(const cli_record *file, const cli_record *run, char *msg,
     }
   return 0;
 }
+
+int cli_record_check(const cli_record *file, int have, const cli_record *run, const char *path)
+{
+  char msg[1200];
+  if (!have) {
+    cli_error("%s: --resume: %s: the file has no record of the run that wrote it (lines \"# key=value\" "
+              "before the header; written by an older mbd-run?): it cannot be checked to be the same "
+              "%s, and is left alone", run->cmd, path, run->cmd);
+    return -1;
+  }
+  if (file->oom) {
+    cli_error("out of memory");
+    return -1;
+  }
+  if (cli_record_compare(file, run, msg, sizeof msg)) {
+    cli_error("%s: --resume: %s: not the same %s: %s (the file is left alone)", run->cmd, path, run->cmd, msg);
+    return -1;
+  }
+  return 0;
+}

@@ -50,6 +50,10 @@ int cli_record_parse_line(cli_record *r, const char *line);
 /* 0 if the file's record holds the same values as the run's; else -1 with
  * "KEY = A in the file, B in this run" (or "KEY is not in the file") in msg. */
 int cli_record_compare(const cli_record *file, const cli_record *run, char *msg, size_t size);
+/* --resume's check of a file's record (have: the file has one) against the
+ * run's: 0, or -1 with the message printed ("CMD: --resume: PATH: not the
+ * same CMD: ..."; a file without a record is refused too). */
+int cli_record_check(const cli_record *file, int have, const cli_record *run, const char *path);
 
 /* SHA-256 of a buffer, as 64 hex digits */
 void cli_sha256_hex(const void *data, size_t n, char hex[65]);
