@@ -181,13 +181,15 @@ ok $? "--out a directory: refused (exit $rc: $(head -c 100 "$W/sp.err"))"
 # ---- fatal signals remove the temporary file (issue 21) ----------------------
 # SIGINT, SIGTERM and SIGHUP during simulate and the main job: the process
 # dies of the signal, the target is untouched and no T.csv.tmp.* is left.
-# (A shell starts background jobs with SIGINT ignored; env --default-signal
-# gives the program the interactive default back.)
+# (A shell starts background jobs with SIGINT ignored, nohup ignores SIGHUP,
+# and an ignored signal stays ignored in mbd-run; env --default-signal gives
+# the program the default actions back.  A process that outlives its signal
+# by 20 s is killed and the check fails, rather than the test hanging.)
 dflt=
-env --default-signal=INT true 2>/dev/null && dflt="env --default-signal=INT"
+env --default-signal=INT,TERM,HUP true 2>/dev/null && dflt="env --default-signal=INT,TERM,HUP"
 for sig in INT TERM HUP; do
   for cmd in simulate analyse; do
-    if [ "$sig" = INT ] && [ -z "$dflt" ]; then
+    if [ "$sig" != TERM ] && [ -z "$dflt" ]; then
       n=$((n + 1)); echo "ok $n # SKIP env --default-signal not available"
       continue
     fi
@@ -198,8 +200,12 @@ for sig in INT TERM HUP; do
     while [ $i -lt 300 ] && [ "$(tmps "$D")" -eq 0 ]; do nap 0.1; i=$((i + 1)); done
     nap 0.5
     kill -$sig "$pid"
+    i=0
+    while [ $i -lt 200 ] && kill -0 "$pid" 2>/dev/null; do nap 0.1; i=$((i + 1)); done
+    if kill -0 "$pid" 2>/dev/null; then kill -9 "$pid"; echo "# $cmd outlived SIG$sig by 20 s: killed"; fi
     wait "$pid"
     st=$?
+    [ $i -lt 200 ] || st=0
     pid=
     t=$(tmps "$D")
     [ "$st" -gt 128 ] && [ "$t" -eq 0 ] && cmp -s "$D/T.csv" "$W/T.orig"
