@@ -93,6 +93,10 @@ static double t_eval(int t, const double *v)
   case MBD_OP_SQRT: return sqrt(a);
   case MBD_OP_ATAN2: return atan2(a, b);
   case MBD_OP_ABS: return fabs(a);
+  }
+  /* truth values: NaN in, NaN out (for IF only the condition counts) */
+  if (isnan(a) || (n->op != MBD_OP_NOT && n->op != MBD_OP_IF && isnan(b))) return NAN;
+  switch (n->op) {
   case MBD_OP_LT: return a < b;
   case MBD_OP_LE: return a <= b;
   case MBD_OP_GT: return a > b;
@@ -169,6 +173,33 @@ static void simp(const char *what, int t, mbd_node want, int want_op)
   }
   tap_ok(ok, "simplify %s (node %d, want %d, op %s, value diff %g)", what, got, want,
          mbd_sym_op_text(mbd_sym_node_op(G, got)), worst);
+}
+
+/* Equal values, NaN equal to NaN. */
+static int same_value(double a, double b)
+{
+  return isnan(a) ? isnan(b) : !isnan(b) && fabs(a - b) <= 1e-13 * (1 + fabs(b));
+}
+
+/* simp for a rule on comparisons, logical operators or IF, which must be
+ * exact for NaN operands too: also at points where x, y or z is NaN. */
+static void simp_nan(const char *what, int t, mbd_node want, int want_op)
+{
+  mbd_node got = t_build(G, t, VN);
+  int k, ok = 1, nan_out = 0;
+  double va = 0, vb = 0;
+  simp(what, t, want, want_op);
+  for (k = 0; k < 3 * 4; k++) {
+    double v[3];
+    rand_point(v, 3);
+    if (k % 4 < 3) v[k % 4] = NAN;   /* one NaN operand, or none */
+    nan_out += isnan(t_eval(t, v));
+    if (!same_value(ev(G, got, v), t_eval(t, v))) ok = 0, va = ev(G, got, v), vb = t_eval(t, v);
+  }
+  char bad[96] = "";
+  if (!ok) snprintf(bad, sizeof bad, "; graph %g, reference %g", va, vb);
+  tap_ok(ok, "simplify %s: the same value where an operand is NaN (%d of 12 points NaN%s)", what,
+         nan_out, bad);
 }
 
 /* ---- op table, variables, hash-consing ---- */
@@ -289,22 +320,82 @@ static void test_simplify(void)
   simp("tan(-x) -> -tan(x)", TTAN(TNEG(x)), NEG(UN(TAN, X)), MBD_OP_NEG);
   simp("abs(-x) -> abs(x)", TABS(TNEG(x)), UN(ABS, X), MBD_OP_ABS);
   simp("abs(abs(x)) -> abs(x)", TABS(TABS(x)), UN(ABS, X), MBD_OP_ABS);
-  simp("not(not(x<y)) -> x<y", TNOT(TNOT(t2(MBD_OP_LT, x, y))), lt, MBD_OP_LT);
-  simp("not(not(x)) kept (x not 0/1)", TNOT(TNOT(x)), UN(NOT, UN(NOT, X)), MBD_OP_NOT);
-  simp("if(1.3, x, y) -> x", TIF(t_c(1.3), x, y), X, MBD_OP_VAR);
-  simp("if(0, x, y) -> y", TIF(t_c(0), x, y), Y, MBD_OP_VAR);
-  simp("if(x<y, z, z) -> z", TIF(t2(MBD_OP_LT, x, y), z, z), Z, MBD_OP_VAR);
-  simp("if(not(x<y), y, z) -> if(x<y, z, y)", TIF(TNOT(t2(MBD_OP_LT, x, y)), y, z),
-       IF(lt, Z, Y), MBD_OP_IF);
-  simp("x<x -> 0", t2(MBD_OP_LT, x, x), C(0), MBD_OP_CONST);
-  simp("x>=x -> 1", t2(MBD_OP_GE, x, x), C(1), MBD_OP_CONST);
-  simp("x==x -> 1", t2(MBD_OP_EQ, x, x), C(1), MBD_OP_CONST);
-  simp("and(2.5, x<y) -> x<y", t2(MBD_OP_AND, t_c(2.5), t2(MBD_OP_LT, x, y)), lt, MBD_OP_LT);
-  simp("and(2.5, x) kept (x not 0/1)", t2(MBD_OP_AND, t_c(2.5), x), BIN(AND, C(2.5), X),
-       MBD_OP_AND);
-  simp("and(x, 0) -> 0", t2(MBD_OP_AND, x, t_c(0)), C(0), MBD_OP_CONST);
-  simp("or(y, -0.5) -> 1", t2(MBD_OP_OR, y, t_c(-0.5)), C(1), MBD_OP_CONST);
-  simp("or(0, x<y) -> x<y", t2(MBD_OP_OR, t_c(0), t2(MBD_OP_LT, x, y)), lt, MBD_OP_LT);
+  simp_nan("not(not(x<y)) -> x<y", TNOT(TNOT(t2(MBD_OP_LT, x, y))), lt, MBD_OP_LT);
+  simp_nan("not(not(x)) kept (x not 0/1)", TNOT(TNOT(x)), UN(NOT, UN(NOT, X)), MBD_OP_NOT);
+  simp_nan("if(1.3, x, y) -> x", TIF(t_c(1.3), x, y), X, MBD_OP_VAR);
+  simp_nan("if(0, x, y) -> y", TIF(t_c(0), x, y), Y, MBD_OP_VAR);
+  simp_nan("if(not(x<y), y, z) -> if(x<y, z, y)", TIF(TNOT(t2(MBD_OP_LT, x, y)), y, z),
+           IF(lt, Z, Y), MBD_OP_IF);
+  simp_nan("and(2.5, x<y) -> x<y", t2(MBD_OP_AND, t_c(2.5), t2(MBD_OP_LT, x, y)), lt, MBD_OP_LT);
+  simp_nan("and(2.5, x) kept (x not 0/1)", t2(MBD_OP_AND, t_c(2.5), x), BIN(AND, C(2.5), X),
+           MBD_OP_AND);
+  simp_nan("or(0, x<y) -> x<y", t2(MBD_OP_OR, t_c(0), t2(MBD_OP_LT, x, y)), lt, MBD_OP_LT);
+  simp_nan("and(x<y, x<y) -> x<y", t2(MBD_OP_AND, t2(MBD_OP_LT, x, y), t2(MBD_OP_LT, x, y)), lt,
+           MBD_OP_LT);
+  /* rewrites that would drop a NaN operand are not made: each of these is
+   * NaN where x (or y, z) is, so it stays an operation */
+  simp_nan("if(x<y, z, z) kept (NaN where x<y is)", TIF(t2(MBD_OP_LT, x, y), z, z),
+           IF(lt, Z, Z), MBD_OP_IF);
+  simp_nan("x<x kept", t2(MBD_OP_LT, x, x), BIN(LT, X, X), MBD_OP_LT);
+  simp_nan("x>=x kept", t2(MBD_OP_GE, x, x), BIN(GE, X, X), MBD_OP_GE);
+  simp_nan("x==x kept", t2(MBD_OP_EQ, x, x), BIN(EQ, X, X), MBD_OP_EQ);
+  simp_nan("x!=x kept", t2(MBD_OP_NE, x, x), BIN(NE, X, X), MBD_OP_NE);
+  simp_nan("and(x, 0) kept", t2(MBD_OP_AND, x, t_c(0)), BIN(AND, X, C(0)), MBD_OP_AND);
+  simp_nan("and(0, x<y) kept", t2(MBD_OP_AND, t_c(0), t2(MBD_OP_LT, x, y)), BIN(AND, C(0), lt),
+           MBD_OP_AND);
+  simp_nan("or(y, -0.5) kept", t2(MBD_OP_OR, y, t_c(-0.5)), BIN(OR, Y, C(-0.5)), MBD_OP_OR);
+  simp_nan("or(1, x<y) kept", t2(MBD_OP_OR, t_c(1), t2(MBD_OP_LT, x, y)), BIN(OR, C(1), lt),
+           MBD_OP_OR);
+}
+
+/* NaN operands of comparisons, logical operators and IF: NaN, in
+ * mbd_sym_eval and in the graph built by the constructors (nothing is folded
+ * away), against the test-side reference. */
+static void test_nan_truth(void)
+{
+  const double nan = NAN;
+  int nn = TDIV(t_c(0), t_c(0)), one = t_c(1), zero = t_c(0), x = tX, y = tY;
+  struct { const char *what; int t; double want; } c[] = {
+    {"0/0 and 1", t2(MBD_OP_AND, nn, one), nan},
+    {"1 and 0/0", t2(MBD_OP_AND, one, nn), nan},
+    {"0 and 0/0", t2(MBD_OP_AND, zero, nn), nan},
+    {"0/0 and 1 > 0", t2(MBD_OP_AND, nn, t2(MBD_OP_GT, one, zero)), nan},
+    {"1 or 0/0", t2(MBD_OP_OR, one, nn), nan},
+    {"0/0 or 0", t2(MBD_OP_OR, nn, zero), nan},
+    {"not(0/0)", TNOT(nn), nan},
+    {"not(not(0/0 > 1))", TNOT(TNOT(t2(MBD_OP_GT, nn, one))), nan},
+    {"0/0 > 1", t2(MBD_OP_GT, nn, one), nan},
+    {"0/0 >= 1", t2(MBD_OP_GE, nn, one), nan},
+    {"1 < 0/0", t2(MBD_OP_LT, one, nn), nan},
+    {"0/0 <= 1", t2(MBD_OP_LE, nn, one), nan},
+    {"0/0 == 0/0", t2(MBD_OP_EQ, nn, nn), nan},
+    {"0/0 != 0/0", t2(MBD_OP_NE, nn, nn), nan},
+    {"0/0 != 1", t2(MBD_OP_NE, nn, one), nan},
+    {"(0/0 > 1) or 0.3 > 0.1", t2(MBD_OP_OR, t2(MBD_OP_GT, nn, one), t2(MBD_OP_GT, t_c(0.3), t_c(0.1))), nan},
+    {"if(0/0, 1, 2)", TIF(nn, one, t_c(2)), nan},
+    {"if(0/0 > 1, 2, 2)", TIF(t2(MBD_OP_GT, nn, one), t_c(2), t_c(2)), nan},
+    {"min(0/0, 1) = if(0/0 < 1, 0/0, 1)", TIF(t2(MBD_OP_LT, nn, one), nn, one), nan},
+    {"if(1, 2.5, 0/0): the branch not taken does not count", TIF(one, t_c(2.5), nn), 2.5},
+    {"if(x > 9, 0/0, 2.5) at x = 1", TIF(t2(MBD_OP_GT, x, t_c(9)), nn, t_c(2.5)), 2.5},
+    {"1/0 > 1: Inf is ordered", t2(MBD_OP_GT, TDIV(one, zero), one), 1.0},
+    {"-1/0 < 0 and 1/0 != 0", t2(MBD_OP_AND, t2(MBD_OP_LT, TDIV(t_c(-1), zero), zero),
+                                  t2(MBD_OP_NE, TDIV(one, zero), zero)), 1.0},
+    {"x and y at x = 0/0 (a NaN variable)", t2(MBD_OP_AND, x, y), nan},
+    {"x < y at y = 0/0", t2(MBD_OP_LT, y, x), nan},
+  };
+  size_t i;
+  for (i = 0; i < sizeof c / sizeof *c; i++) {
+    double v[3] = {1.0, 0.5, 0.0}, got, ref;
+    mbd_node n = t_build(G, c[i].t, VN);
+    if (strstr(c[i].what, "a NaN variable")) v[0] = NAN;
+    if (strstr(c[i].what, "at y = 0/0")) v[1] = NAN;
+    got = ev(G, n, v);
+    ref = t_eval(c[i].t, v);
+    tap_ok(n >= 0 && same_value(got, c[i].want) && same_value(ref, c[i].want) &&
+               (!isnan(c[i].want) || !mbd_sym_is_const(G, n, NULL)),
+           "NaN truth: %s is %g (graph %g, %s)", c[i].what, c[i].want, got,
+           mbd_sym_is_const(G, n, NULL) ? "folded" : "not folded");
+  }
 }
 
 /* Constant folding of every operator, and refusal to fold to NaN/Inf. */
@@ -1050,6 +1141,7 @@ int main(void)
   test_hashcons();
   test_simplify();
   test_fold();
+  test_nan_truth();
   test_diff_corpus();
   test_diff_second();
   test_memo();

@@ -726,9 +726,97 @@ static void test_errors(void)
   mbd_sym_free(g);
 }
 
+/* ---- NaN in conditions ---- */
+
+/* NaN equal to NaN; otherwise equal. */
+static int same_or_nan(double a, double b)
+{
+  return isnan(a) ? isnan(b) : a == b;
+}
+
+/* Comparisons, logical operators and IF with a NaN operand give NaN in
+ * every evaluator: the tape's value pass and tangent pass, and mbd_sym_eval
+ * (the graph, after the constructors' simplification).  The tangents are
+ * checked against the symbolic directional derivative. */
+static void test_nan_truth(void)
+{
+  static const struct { const char *text; double want; double dwant; } c[] = {
+    {"0/0 and 1", NAN, 0.0},
+    {"1 and 0/0", NAN, 0.0},
+    {"0 and 0/0", NAN, 0.0},
+    {"0/0 and 1 > 0", NAN, 0.0},
+    {"1 or 0/0", NAN, 0.0},
+    {"0/0 or 0", NAN, 0.0},
+    {"not(0/0)", NAN, 0.0},
+    {"!(0/0 > 1)", NAN, 0.0},
+    {"0/0 > 1", NAN, 0.0},
+    {"0/0 >= 1", NAN, 0.0},
+    {"0/0 < 1", NAN, 0.0},
+    {"0/0 <= 1", NAN, 0.0},
+    {"0/0 == 0/0", NAN, 0.0},
+    {"0/0 != 0/0", NAN, 0.0},
+    {"0/0 != 1", NAN, 0.0},
+    {"x and y", NAN, 0.0},          /* x = 0/0 at run time */
+    {"y or x", NAN, 0.0},
+    {"!x", NAN, 0.0},
+    {"x < y", NAN, 0.0},
+    {"y == x", NAN, 0.0},
+    {"x == x", NAN, 0.0},
+    {"(x > 1) or y < 0.1", NAN, 0.0},
+    {"if(x, 1.5, 2.5)", NAN, NAN},
+    {"if(x > 0, 2*y, y*y)", NAN, NAN},
+    {"min(x, y)", NAN, NAN},
+    {"max(y, x)", NAN, NAN},
+    {"if(y > 0, 3*y, x)", 1.5, 6.0},   /* the NaN branch is not taken (dy = 2) */
+    {"y > 0 and 1/0 > y", 1.0, 0.0},  /* Inf is an ordinary value */
+    {"y or 0", 1.0, 0.0},
+  };
+  enum { NC = sizeof c / sizeof *c };
+  mbd_sym *g = mbd_sym_alloc();
+  mbd_err err;
+  mbd_node var[2], f[NC], jac[2 * NC];
+  double in[2] = {NAN, 0.5}, din[2] = {0.75, 2.0}, ref[NC], dref[2 * NC];
+  double out[NC], out2[NC], dout[NC], *w;
+  mbd_tape *t;
+  size_t i;
+  int ok;
+  var[0] = mbd_sym_var(g, "x");
+  var[1] = mbd_sym_var(g, "y");
+  for (i = 0; i < NC; i++) f[i] = mbd_sym_parse(g, c[i].text, NULL, NULL, NULL, &err);
+  for (i = 0; i < NC; i++) {
+    jac[2 * i] = mbd_sym_diff(g, f[i], var[0]);
+    jac[2 * i + 1] = mbd_sym_diff(g, f[i], var[1]);
+  }
+  ok = mbd_sym_status(g, &err) == MBD_OK;
+  t = ok ? mbd_tape_compile(g, 2, var, NC, f, &err) : NULL;
+  if (!tap_ok(t != NULL, "NaN truth: %d expressions parsed and compiled (%s)", (int)NC,
+              t ? "ok" : err.msg)) {
+    mbd_sym_free(g);
+    return;
+  }
+  w = malloc((2 * mbd_tape_work_size(t) + 1) * sizeof *w);
+  mbd_tape_eval(t, in, out, w);
+  mbd_tape_eval_tangent(t, in, din, out2, dout, w);
+  ok = mbd_sym_eval(g, NC, f, in, ref) == MBD_OK && mbd_sym_eval(g, 2 * NC, jac, in, dref) == MBD_OK;
+  for (i = 0; i < NC; i++) {
+    double dsym = din[0] * dref[2 * i] + din[1] * dref[2 * i + 1];
+    tap_ok(ok && same_or_nan(out[i], c[i].want) && same_or_nan(out2[i], c[i].want) &&
+               same_or_nan(ref[i], c[i].want),
+           "NaN truth: %s at x = 0/0, y = 0.5 is %g in the tape, its tangent pass and "
+           "mbd_sym_eval (%g, %g, %g)", c[i].text, c[i].want, out[i], out2[i], ref[i]);
+    tap_ok(ok && same_or_nan(dout[i], c[i].dwant) && same_or_nan(dsym, c[i].dwant),
+           "NaN truth: the tangent of %s is %g, as the symbolic derivative (%g, %g)", c[i].text,
+           c[i].dwant, dout[i], dsym);
+  }
+  free(w);
+  mbd_tape_free(t);
+  mbd_sym_free(g);
+}
+
 int main(void)
 {
   test_corpus();
+  test_nan_truth();
   test_structure();
   test_fused();
   test_powi();

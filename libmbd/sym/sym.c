@@ -308,16 +308,16 @@ static double apply(int op, double x, double y, double z)
   case MBD_OP_SQRT: return sqrt(x);
   case MBD_OP_ATAN2: return atan2(x, y);
   case MBD_OP_ABS: return fabs(x);
-  case MBD_OP_LT: return x < y ? 1.0 : 0.0;
-  case MBD_OP_LE: return x <= y ? 1.0 : 0.0;
-  case MBD_OP_GT: return x > y ? 1.0 : 0.0;
-  case MBD_OP_GE: return x >= y ? 1.0 : 0.0;
-  case MBD_OP_EQ: return x == y ? 1.0 : 0.0;
-  case MBD_OP_NE: return x != y ? 1.0 : 0.0;
-  case MBD_OP_AND: return (x != 0.0 && y != 0.0) ? 1.0 : 0.0;
-  case MBD_OP_OR: return (x != 0.0 || y != 0.0) ? 1.0 : 0.0;
-  case MBD_OP_NOT: return x == 0.0 ? 1.0 : 0.0;
-  case MBD_OP_IF: return x != 0.0 ? y : z;
+  case MBD_OP_LT: return mbd_sym_eval_lt(x, y);
+  case MBD_OP_LE: return mbd_sym_eval_le(x, y);
+  case MBD_OP_GT: return mbd_sym_eval_gt(x, y);
+  case MBD_OP_GE: return mbd_sym_eval_ge(x, y);
+  case MBD_OP_EQ: return mbd_sym_eval_eq(x, y);
+  case MBD_OP_NE: return mbd_sym_eval_ne(x, y);
+  case MBD_OP_AND: return mbd_sym_eval_and(x, y);
+  case MBD_OP_OR: return mbd_sym_eval_or(x, y);
+  case MBD_OP_NOT: return mbd_sym_eval_not(x);
+  case MBD_OP_IF: return mbd_sym_eval_if(x, y, z);
   }
   return NAN;
 }
@@ -334,7 +334,7 @@ static int isc(const mbd_sym *g, mbd_node n, double *v)
   return 1;
 }
 
-/* A node whose value is always 0 or 1. */
+/* A node whose value is always 0 or 1, or NaN where an operand is NaN. */
 static int is_bool(const mbd_sym *g, mbd_node n)
 {
   int32_t op = OP(g, n);
@@ -557,27 +557,21 @@ static mbd_node k_binary(mbd_sym *g, int32_t op, mbd_node a, mbd_node b)
     mbd_node r = fold(g, op, x, y, 0);
     if (r != NOFOLD) return r;
   }
+  /* The rewrites of comparisons and logical operators are exact for every
+   * value of the non-constant operand, NaN included (constants are finite):
+   * a NaN condition must stay NaN so that its consumer reports it (see
+   * mbd_sym_eval_lt).  So x < x, x == x, x and 0, x or 1 are not folded to a
+   * constant (each is NaN when x is), while 1 and b, 0 or b, b and b are b
+   * for a b that is 0, 1 or NaN. */
   switch (op) {
-  case MBD_OP_LT:
-  case MBD_OP_GT:
-  case MBD_OP_NE:
-    if (a == b) return k_const(g, 0.0);
-    break;
-  case MBD_OP_LE:
-  case MBD_OP_GE:
-  case MBD_OP_EQ:
-    if (a == b) return k_const(g, 1.0);
-    break;
   case MBD_OP_AND:
-    if ((ca && x == 0.0) || (cb && y == 0.0)) return k_const(g, 0.0);
-    if (ca && is_bool(g, b)) return b;
-    if (cb && is_bool(g, a)) return a;
+    if (ca && x != 0.0 && is_bool(g, b)) return b;
+    if (cb && y != 0.0 && is_bool(g, a)) return a;
     if (a == b && is_bool(g, a)) return a;
     break;
   case MBD_OP_OR:
-    if ((ca && x != 0.0) || (cb && y != 0.0)) return k_const(g, 1.0);
-    if (ca && is_bool(g, b)) return b;
-    if (cb && is_bool(g, a)) return a;
+    if (ca && x == 0.0 && is_bool(g, b)) return b;
+    if (cb && y == 0.0 && is_bool(g, a)) return a;
     if (a == b && is_bool(g, a)) return a;
     break;
   }
@@ -591,7 +585,7 @@ static mbd_node k_if(mbd_sym *g, mbd_node c, mbd_node a, mbd_node b)
   double x;
   if (a < 0 || b < 0 || c < 0) return MBD_NODE_ERR;
   if (isc(g, c, &x)) return x != 0.0 ? a : b;
-  if (a == b) return a;
+  /* if(c, a, a) is kept: it is NaN when c is (exact, as for the logicals) */
   if (OP(g, c) == MBD_OP_NOT) return k_if(g, ARG(g, c, 0), b, a);
   return make(g, MBD_OP_IF, c, a, b, 0.0);
 }

@@ -5,7 +5,13 @@
  * separate pass.  Node ids are small non-negative integers (indices into the
  * graph; stable across growth).  Constructors fold constants and apply the
  * simplifications that keep TMT expressions small (x*0, x*1, x+0, x-x, -(-x),
- * constant sums/products, sin/cos of constants, ...).  Commutative operations
+ * constant sums/products, sin/cos of constants, ...).  The arithmetic ones
+ * assume finite operands (x*0 is 0 and x-x is 0 even where x is NaN or Inf:
+ * the TMT derivatives are full of such terms, and a NaN that reaches the
+ * state is refused by the integrator); the rewrites of comparisons, logical operators and
+ * IF are exact for NaN operands (a NaN condition stays NaN, see
+ * mbd_sym_eval_lt), so x < x, x == x, x and 0, x or 1 and if(c, a, a) are
+ * kept.  Commutative operations
  * order their operands canonically so that a*b and b*a are one node.
  *
  * Errors are sticky: once an allocation fails or a limit is hit, every
@@ -15,6 +21,7 @@
 #ifndef MBD_SYM_SYM_H
 #define MBD_SYM_SYM_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -24,8 +31,9 @@ typedef int32_t mbd_node;
 #define MBD_NODE_ERR ((mbd_node)-1)
 
 /* The operator table: X(name, arity, infix-or-function text).
- * Comparisons and logical operators yield 1.0 (true) or 0.0 (false); any
- * non-zero value counts as true.  IF(c, a, b) is a if c is true else b.
+ * Comparisons and logical operators yield 1.0 (true) or 0.0 (false), and NaN
+ * when an operand is NaN; any other non-zero value counts as true.  IF(c, a,
+ * b) is a if c is true, b if c is 0, NaN if c is NaN (see mbd_sym_eval_lt).
  * POW is a real power (integer constant exponents are recognised by the tape).
  * The order of this list is part of the canonical ordering (do not reorder
  * without care; append new ops at the end). */
@@ -63,6 +71,57 @@ typedef enum mbd_sym_op {
 #undef MBD_X_OP
   MBD_OP_COUNT
 } mbd_sym_op;
+
+/* Truth values: the semantics of LT ... IF, the one definition that
+ * mbd_sym_eval, constant folding and the tape interpreter all call.  A NaN
+ * is neither true nor false, so every comparison and logical operator with a
+ * NaN operand gives NaN (`0/0 > 1`, `0/0 == 0/0`, `not(0/0)`, `1 or 0/0` and
+ * `0 and 0/0` are all NaN, where C would say false, false, false, true,
+ * false), and IF with a NaN condition gives NaN (a NaN in the branch that is
+ * not taken does not matter: IF(1, 2, 0/0) is 2).  The NaN thus reaches the
+ * consumer of the condition (a fail or a guard: an error there) instead of
+ * silently becoming true or false.  Infinities are ordinary ordered values.
+ * One unordered test per operator; arithmetic is untouched. */
+static inline double mbd_sym_eval_lt(double a, double b)
+{
+  return isunordered(a, b) ? NAN : a < b ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_le(double a, double b)
+{
+  return isunordered(a, b) ? NAN : a <= b ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_gt(double a, double b)
+{
+  return isunordered(a, b) ? NAN : a > b ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_ge(double a, double b)
+{
+  return isunordered(a, b) ? NAN : a >= b ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_eq(double a, double b)
+{
+  return isunordered(a, b) ? NAN : a == b ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_ne(double a, double b)
+{
+  return isunordered(a, b) ? NAN : a != b ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_and(double a, double b)
+{
+  return isunordered(a, b) ? NAN : (a != 0.0 && b != 0.0) ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_or(double a, double b)
+{
+  return isunordered(a, b) ? NAN : (a != 0.0 || b != 0.0) ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_not(double a)
+{
+  return isnan(a) ? NAN : a == 0.0 ? 1.0 : 0.0;
+}
+static inline double mbd_sym_eval_if(double c, double a, double b)
+{
+  return isnan(c) ? NAN : c != 0.0 ? a : b;
+}
 
 /* Arity and text of an operator (from the table above). */
 int mbd_sym_op_arity(mbd_sym_op op);

@@ -48,8 +48,12 @@
  * (w[a], ...) unless noted; operands an opcode does not read are 0.  v is the
  * instruction's result, x' the tangent of operand x (t = d/ds along din; the
  * tangents live in the second half of the work array).  Truth values are
- * 1.0/0.0; any non-zero value (NaN included, as in C) is true.  IF evaluates
- * both branches (the tape has no jumps), as mbd_sym_eval does.
+ * 1.0/0.0, and NaN when an operand is NaN (NaN in the table: the result is
+ * NaN if an operand is; for IF only the condition counts); any other non-zero
+ * value is true.  The handlers call the mbd_sym_eval_* functions of sym.h,
+ * the definition that mbd_sym_eval and constant folding use too: one
+ * unordered test per logical instruction, none in the arithmetic.  IF
+ * evaluates both branches (the tape has no jumps), as mbd_sym_eval does.
  *
  * Mapping from the graph: VAR and CONST are not instructions (their values
  * are copied to fixed slots before the loop, see the top of the file), POW
@@ -75,16 +79,16 @@
   X(SQRT,  "sqrt(a)                             ; a' / (2 v)")               \
   X(ATAN2, "atan2(a, b)                         ; (b a' - a b') / (a^2 + b^2)") \
   X(ABS,   "fabs(a)                             ; a < 0 ? -a' : a'")         \
-  X(LT,    "a <  b                              ; 0")                        \
-  X(LE,    "a <= b                              ; 0")                        \
-  X(GT,    "a >  b                              ; 0")                        \
-  X(GE,    "a >= b                              ; 0")                        \
-  X(EQ,    "a == b                              ; 0")                        \
-  X(NE,    "a != b                              ; 0")                        \
-  X(AND,   "a != 0 && b != 0                    ; 0")                        \
-  X(OR,    "a != 0 || b != 0                    ; 0")                        \
-  X(NOT,   "a == 0                              ; 0")                        \
-  X(IF,    "a != 0 ? b : c                      ; a != 0 ? b' : c'")
+  X(LT,    "a <  b, NaN                         ; 0")                        \
+  X(LE,    "a <= b, NaN                         ; 0")                        \
+  X(GT,    "a >  b, NaN                         ; 0")                        \
+  X(GE,    "a >= b, NaN                         ; 0")                        \
+  X(EQ,    "a == b, NaN                         ; 0")                        \
+  X(NE,    "a != b, NaN                         ; 0")                        \
+  X(AND,   "a != 0 && b != 0, NaN               ; 0")                        \
+  X(OR,    "a != 0 || b != 0, NaN               ; 0")                        \
+  X(NOT,   "a == 0, NaN                         ; 0")                        \
+  X(IF,    "a NaN ? NaN : a != 0 ? b : c        ; a NaN ? NaN : a != 0 ? b' : c'")
 
 enum tape_op {
 #define TAPE_X_ENUM(name, sem) T_##name,
@@ -656,16 +660,16 @@ static void tape_run(const mbd_tape *t, const double *in, double *out, double *w
   OP(SQRT)  w[I->dst] = sqrt(w[I->a]); NEXT;
   OP(ATAN2) w[I->dst] = atan2(w[I->a], w[I->b]); NEXT;
   OP(ABS)   w[I->dst] = fabs(w[I->a]); NEXT;
-  OP(LT)    w[I->dst] = w[I->a] < w[I->b] ? 1.0 : 0.0; NEXT;
-  OP(LE)    w[I->dst] = w[I->a] <= w[I->b] ? 1.0 : 0.0; NEXT;
-  OP(GT)    w[I->dst] = w[I->a] > w[I->b] ? 1.0 : 0.0; NEXT;
-  OP(GE)    w[I->dst] = w[I->a] >= w[I->b] ? 1.0 : 0.0; NEXT;
-  OP(EQ)    w[I->dst] = w[I->a] == w[I->b] ? 1.0 : 0.0; NEXT;
-  OP(NE)    w[I->dst] = w[I->a] != w[I->b] ? 1.0 : 0.0; NEXT;
-  OP(AND)   w[I->dst] = (w[I->a] != 0.0 && w[I->b] != 0.0) ? 1.0 : 0.0; NEXT;
-  OP(OR)    w[I->dst] = (w[I->a] != 0.0 || w[I->b] != 0.0) ? 1.0 : 0.0; NEXT;
-  OP(NOT)   w[I->dst] = w[I->a] == 0.0 ? 1.0 : 0.0; NEXT;
-  OP(IF)    w[I->dst] = w[I->a] != 0.0 ? w[I->b] : w[I->c]; NEXT;
+  OP(LT)    w[I->dst] = mbd_sym_eval_lt(w[I->a], w[I->b]); NEXT;
+  OP(LE)    w[I->dst] = mbd_sym_eval_le(w[I->a], w[I->b]); NEXT;
+  OP(GT)    w[I->dst] = mbd_sym_eval_gt(w[I->a], w[I->b]); NEXT;
+  OP(GE)    w[I->dst] = mbd_sym_eval_ge(w[I->a], w[I->b]); NEXT;
+  OP(EQ)    w[I->dst] = mbd_sym_eval_eq(w[I->a], w[I->b]); NEXT;
+  OP(NE)    w[I->dst] = mbd_sym_eval_ne(w[I->a], w[I->b]); NEXT;
+  OP(AND)   w[I->dst] = mbd_sym_eval_and(w[I->a], w[I->b]); NEXT;
+  OP(OR)    w[I->dst] = mbd_sym_eval_or(w[I->a], w[I->b]); NEXT;
+  OP(NOT)   w[I->dst] = mbd_sym_eval_not(w[I->a]); NEXT;
+  OP(IF)    w[I->dst] = mbd_sym_eval_if(w[I->a], w[I->b], w[I->c]); NEXT;
   DISPATCH_END
 done:
   if (t->n_out) memcpy(out, w + t->n_in, t->n_out * sizeof *out);
@@ -744,18 +748,19 @@ void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *di
     dv = (y * DA - x * DB) / (x * x + y * y);
     PUT;
   OP(ABS)   x = A; v = fabs(x); dv = x < 0.0 ? -DA : DA; PUT;
-  OP(LT)    v = A < B ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(LE)    v = A <= B ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(GT)    v = A > B ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(GE)    v = A >= B ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(EQ)    v = A == B ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(NE)    v = A != B ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(AND)   v = (A != 0.0 && B != 0.0) ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(OR)    v = (A != 0.0 || B != 0.0) ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(NOT)   v = A == 0.0 ? 1.0 : 0.0; dv = 0.0; PUT;
-  OP(IF)
-    if (A != 0.0) { v = B; dv = DB; }
-    else { v = w[I->c]; dv = d[I->c]; }
+  OP(LT)    v = mbd_sym_eval_lt(A, B); dv = 0.0; PUT;
+  OP(LE)    v = mbd_sym_eval_le(A, B); dv = 0.0; PUT;
+  OP(GT)    v = mbd_sym_eval_gt(A, B); dv = 0.0; PUT;
+  OP(GE)    v = mbd_sym_eval_ge(A, B); dv = 0.0; PUT;
+  OP(EQ)    v = mbd_sym_eval_eq(A, B); dv = 0.0; PUT;
+  OP(NE)    v = mbd_sym_eval_ne(A, B); dv = 0.0; PUT;
+  OP(AND)   v = mbd_sym_eval_and(A, B); dv = 0.0; PUT;
+  OP(OR)    v = mbd_sym_eval_or(A, B); dv = 0.0; PUT;
+  OP(NOT)   v = mbd_sym_eval_not(A); dv = 0.0; PUT;
+  OP(IF)    /* as mbd_sym_eval_if, for the value and its tangent */
+    x = A;
+    v = mbd_sym_eval_if(x, B, w[I->c]);
+    dv = mbd_sym_eval_if(x, DB, d[I->c]);
     PUT;
   DISPATCH_END
 #undef A
