@@ -798,6 +798,48 @@ static void test_nan_fail(void)
   }
 }
 
+/* NaN inside and/or/not and comparisons (tests/models/th-nanlogic.xml): the
+ * whole condition is NaN, so a fail and a guard are errors naming the
+ * condition and the time, never silently true or false. */
+static void nan_logic_run(const char *set, const char *what, const char *want, double t_lo,
+                          double t_hi)
+{
+  const char *sets[] = {set};
+  mbd_model *m = load("tests/models/th-nanlogic.xml", set ? 1 : 0, sets);
+  mbd_err err;
+  mbd_sim_result res;
+  mbd_data *d = m ? mbd_data_alloc(m, &err) : NULL;
+  mbd_sim *s = m ? mbd_sim_alloc(m, NULL, &err) : NULL;
+  int ok = m && d && s && mbd_initial_state(m, d, &err) == MBD_OK;
+  int rc = ok ? mbd_sim_run(s, d, 3, INFINITY, &res, &err) : MBD_OK;
+  double tm = NAN;   /* the time in the message */
+  if (ok && rc && strstr(err.msg, "t = ")) sscanf(strstr(err.msg, "t = "), "t = %lf", &tm);
+  if (!want)
+    tap_ok(ok && rc == MBD_OK && res.outcome == MBD_OUT_COMPLETED && res.steps == 3,
+           "%s: 3 steps completed (%s)", what, ok ? (rc ? err.msg : mbd_outcome_name(res.outcome)) : "-");
+  else
+    tap_ok(ok && rc == MBD_ENONFINITE && res.outcome == MBD_OUT_ERROR && tm >= t_lo && tm <= t_hi &&
+               strstr(err.msg, want) && strstr(err.msg, "NaN"),
+           "%s: an error naming it and the time (%s: %s)", what,
+           ok ? mbd_outcome_name(res.outcome) : "-", ok && rc ? err.msg : "no error");
+  mbd_sim_free(s);
+  mbd_data_free(d);
+  mbd_model_free(m);
+}
+
+static void test_nan_logic(void)
+{
+  nan_logic_run(NULL, "NaN terms that stay 0 (the hip below hf and hg)", NULL, 0, 0);
+  nan_logic_run("hf=0", "fail (if(hf > yh, 0, 0/0) > 1) or 0.1 > yh, NaN at t = 0",
+                "fail condition 'fell-or-nan'", 0.0, 0.0);
+  nan_logic_run("hf=0.398", "the same fail, NaN once the hip rises past 0.398 m",
+                "fail condition 'fell-or-nan'", 0.01, 0.2);
+  /* the first crossing of foot2's gap is the scuff at mid-stance (t about
+   * 0.21 s), before the heel strike at 0.45 s: the guard is consulted there */
+  nan_logic_run("hg=0", "guard of foot2 ... and not(if(hg > yh, 0, 0/0) > 1), NaN throughout",
+                "the guard of contact 'foot2'", 0.1, 0.44);
+}
+
 /* ---- 10. a start that breaks a constraint is refused -------------------- */
 
 static int state_refused(const char *rel, const char *set, int nv, const double *v, const char *want1,
@@ -881,6 +923,7 @@ int main(void)
   test_dip();
   test_simultaneous();
   test_nan_fail();
+  test_nan_logic();
   test_violated_start();
   return tap_done();
 }

@@ -366,6 +366,21 @@ void mbd_fails(const mbd_model *m, mbd_data *d)
   mbd_tape_eval(m->tape_fail, d->in, d->aux + m->aux.fails, d->work);
 }
 
+int mbd_guard(const mbd_model *m, const mbd_data *d, int c, int *holds, mbd_err *err)
+{
+  int k = m->contacts[c].guard;
+  double v;
+  *holds = 1;
+  if (k < 0) return MBD_OK;
+  v = d->aux[m->aux.guards + k];
+  if (isnan(v))
+    return mbd_err_set(err, MBD_ENONFINITE,
+                       "t = %.9g: the guard of contact '%s' is not a number (NaN): it is neither "
+                       "true nor false", d->t, m->contacts[c].name);
+  *holds = v != 0.0;
+  return MBD_OK;
+}
+
 double mbd_energy(const mbd_model *m, mbd_data *d)
 {
   mbd_aux(m, d);

@@ -98,6 +98,11 @@ void mbd_aux(const mbd_model *m, mbd_data *d);
 double mbd_energy(const mbd_model *m, mbd_data *d);   /* kinetic + potential */
 /* Evaluate only the fail conditions (into d->aux at m->aux.fails). */
 void mbd_fails(const mbd_model *m, mbd_data *d);
+/* Whether the guard of contact c holds in d->aux (as left by mbd_aux at
+ * time d->t): *holds = 1 without a guard.  A guard that is NaN (a NaN
+ * operand anywhere in it, see mbd_sym_eval_lt) is neither true nor false:
+ * MBD_ENONFINITE naming the contact and the time. */
+int mbd_guard(const mbd_model *m, const mbd_data *d, int c, int *holds, mbd_err *err);
 
 /* Make q satisfy g_rows(q) = 0 (Newton on dependent coordinates) and qd
  * satisfy D_vrows qd = 0 (linear solve), changing only coordinates whose

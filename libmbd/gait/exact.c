@@ -688,9 +688,11 @@ static int impact_tangent(mbd_gait_exact *x, size_t ie, size_t i1, mbd_err *err)
   }
   mbd_aux(m, wa);
   for (int k = 0; k < m->nc; k++) {
+    int holds;
     x->cand[k] = wa->active[k] || k == c;
     if (x->cand[k] || !(fabs(x->gap[k]) <= 1e-10) || !(x->gapd[k] < 0.0)) continue;
-    if (m->contacts[k].guard >= 0 && wa->aux[m->aux.guards + m->contacts[k].guard] == 0.0) continue;
+    if ((rc = mbd_guard(m, wa, k, &holds, err)) != MBD_OK) return rc;
+    if (!holds) continue;
     x->cand[k] = 1;
   }
   /* new footholds: anchor += g_t, so δanchor += δg_t */

@@ -363,9 +363,11 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
   gaps(m, d, s->g0, s->gd0);
   mbd_aux(m, d);
   for (int k = 0; k < m->nc; k++) {
+    int holds;
     s->cand[k] = d->active[k] || k == c;
     if (s->cand[k] || !(fabs(s->g0[k]) <= MBD_SIM_TOUCH) || !(s->gd0[k] < 0.0)) continue;
-    if (m->contacts[k].guard >= 0 && d->aux[m->aux.guards + m->contacts[k].guard] == 0.0) continue;
+    if ((rc = mbd_guard(m, d, k, &holds, err)) != MBD_OK) return rc;
+    if (!holds) continue;
     s->cand[k] = 1;
   }
   for (int k = 0; k < m->nc; k++)
@@ -594,11 +596,13 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         double root;
         if ((rc = locate(s, FN_GAP, c, a, fa, b, fb, &root, err)) != MBD_OK) goto error;
         if (root >= best_t) continue;   /* ties: the lower contact index wins */
-        /* the guard decides whether this crossing is an impact */
+        /* the guard decides whether this crossing is an impact (NaN: an error) */
         if (m->contacts[c].guard >= 0) {
+          int holds;
           if ((rc = interp(s, root, err)) != MBD_OK) goto error;
           mbd_aux(m, s->dw);
-          if (s->dw->aux[m->aux.guards + m->contacts[c].guard] == 0.0) continue;
+          if ((rc = mbd_guard(m, s->dw, c, &holds, err)) != MBD_OK) goto error;
+          if (!holds) continue;
         }
         best_t = root;
         best_kind = MBD_EV_IMPACT;
