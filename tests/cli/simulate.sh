@@ -2,7 +2,8 @@
 # tests/cli/simulate.sh — `mbd-run simulate`: the trajectory CSV (named
 # columns, one row per sample, two rows at every impact), the JSON event log
 # (outcome, 50 steps with t/event/step_length/period/energy_loss, the energy
-# drift), named outcomes and exit status 3 for a fall, and atomic output (an
+# drift), named outcomes and exit status 3 for a fall, exit 1 for a NaN fail
+# or guard condition, and atomic output (an
 # old file survives a failed run, no temporary files are left).  TAP; POSIX
 # sh, grep, awk, sed only.
 
@@ -198,6 +199,21 @@ sed 's/"impacts": \[/\n&/' "$W/k.json" | tr '{' '\n' | awk '
 ok $? "kneed: JSON \"impacts\" holds the 3 knee strikes (N m s), \"steps\" the 3 steps; energy_drift_max is the largest energy_drift"
 "$RUN" simulate "$MODEL" --steps 2 --format json | grep -q '"impacts": \[\], "energy_drift_max"'
 ok $? "compass: no other impacts (\"impacts\": [])"
+
+# ---- a NaN inside a condition (tests/models/th-nanlogic.xml) -------------
+# a NaN operand of or/not makes the whole fail or guard NaN: an error (exit
+# 1) naming it and the time, not a walk that ignores the term
+NANL="$MBD_SRCDIR/tests/models/th-nanlogic.xml"
+"$RUN" simulate "$NANL" --steps 2 >/dev/null 2>"$W/nl.err"
+ok $? "NaN terms that stay 0: simulate exits 0"
+"$RUN" simulate "$NANL" --steps 2 --set hf=0 >/dev/null 2>"$W/nl.err"
+rc=$?
+[ $rc = 1 ] && grep -q "t = 0: fail condition 'fell-or-nan' is not a number (NaN)" "$W/nl.err"
+ok $? "fail (NaN > 1) or 0.1 > yh: exit 1 (got $rc), naming the fail and the time: $(cat "$W/nl.err")"
+"$RUN" simulate "$NANL" --steps 2 --set hg=0 >/dev/null 2>"$W/nl.err"
+rc=$?
+[ $rc = 1 ] && grep -q "t = 0\.2.*: the guard of contact 'foot2' is not a number (NaN)" "$W/nl.err"
+ok $? "guard ... and not(NaN > 1): exit 1 (got $rc), naming the contact and the time: $(cat "$W/nl.err")"
 
 echo "1..$n"
 [ $fails -eq 0 ]
