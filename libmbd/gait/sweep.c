@@ -668,19 +668,51 @@ static int p2_side(mbd_gait *g, mbd_gait *g2, int ip, const double *vstar, const
   static const double eps[] = {1e-2, 3e-3, 3e-2, 1e-3, 1e-1, 3e-4};
   double span = target - pf;
   if (span == 0.0 || n < 1) return P2_NONE;
-  /* the first point a little beyond the flip */
-  for (int kd = 0; kd < 3; kd++) {
-    double dp = span * (kd == 0 ? 0.01 : kd == 1 ? 0.03 : 0.1), p1 = pf + dp;
+  /* The first point a little beyond the flip, by branch switching as in
+   * AUTO (Kuznetsov, Elements of Applied Bifurcation Theory, ch. 10): for S²
+   * the flip is a pitchfork whose new branch leaves tangent to (e, 0), e the
+   * eigenvector of −1.  The corrector on [S²(v; p) − v; eᵀ(v − v*) − ε]
+   * fixes the amplitude ε and solves for p; the period-one branch, which
+   * crosses that hyperplane at |p − pf| = O(ε) instead of O(ε²), is not
+   * reached from p = pf.  The side of the branch is the sign of p − pf (the
+   * same for ±ε); the amplitude is then rescaled by the normal form
+   * p − pf ∝ ε² to put the first point 1% of the way to target, as far from
+   * the flip as the branch's square-root shape allows. */
+  mbd_arc_opts co;
+  double t[MBD_GAIT_MAX_NV + 1];
+  mbd_arc_opts_default(&co);
+  co.tol = 1e-9;   /* the two-step map's noise floor is higher */
+  for (int i = 0; i < nv; i++) t[i] = e[i];
+  t[nv] = 0.0;
+  {
     for (size_t ke = 0; ke < sizeof eps / sizeof eps[0]; ke++)
       for (int sg = -1; sg <= 1; sg += 2) {
-        double v[MBD_GAIT_MAX_NV], sv[MBD_GAIT_MAX_NV], dist = 0, scale = 0;
-        mbd_fp_result r;
+        double v[MBD_GAIT_MAX_NV], sv[MBD_GAIT_MAX_NV], x[MBD_GAIT_MAX_NV + 1], xp[MBD_GAIT_MAX_NV + 1];
+        double dist = 0, scale = 0, amp = eps[ke], p1;
         mbd_step_info info;
         mbd_err e2;
-        for (int i = 0; i < nv; i++) v[i] = vstar[i] + sg * eps[ke] * e[i];
-        d2->p[ip] = p1;
-        if (mbd_gait_fixedpoint(g2, v, &r, NULL, NULL, &e2) != MBD_OK || !r.converged) continue;
-        /* distinct from the period-one gait: v ≠ S(v) */
+        arc_eval ev;
+        int its, found = 0;
+        for (int tries = 0; tries < 4; tries++) {
+          double y[MBD_GAIT_MAX_NV + 1];
+          for (int i = 0; i < nv; i++) xp[i] = vstar[i] + sg * amp * e[i];
+          xp[nv] = pf;
+          if (arc_correct(g2, ip, &co, xp, t, y, &ev, &its, NULL) != 0) break;
+          double dp = y[nv] - pf, scl = 0;
+          for (int i = 0; i < nv; i++) scl = fmax(scl, fabs(y[i]));
+          p2_ctx pc0 = {g, ip, nv, scl};
+          if (!isfinite(dp) || !p2_distinct(&pc0, y)) break;
+          if (dp * span <= 0.0) return P2_NONE;   /* the branch is on the other side */
+          if (dp / span <= 1.0) {
+            memcpy(x, y, sizeof x);
+            found = 1;
+          }
+          if (dp / span >= 0.003 && dp / span <= 0.03) break;
+          amp *= sqrt(0.01 * span / dp);
+        }
+        if (!found) continue;
+        memcpy(v, x, (size_t)nv * sizeof(double));
+        p1 = x[nv];
         mbd_gait_data(g)->p[ip] = p1;
         if (mbd_gait_map(g, v, sv, &info, &e2) != MBD_OK || info.outcome != MBD_OUT_COMPLETED) continue;
         for (int i = 0; i < nv; i++) {
