@@ -170,35 +170,6 @@ int main(void)
         tap_ok(fabs(r1 / r2 - 1.0) < 0.25, "separation ~ sqrt(gamma - flip): ratio %.3f vs %.3f", r1, r2);
       }
     }
-
-    /* a sweep that ends just past the flip (issue 21 item 10's follow-up:
-     * `sweep --from 0.0149 --to 0.0152 --points 2`): the period-2 branch
-     * starts from the flip by the bordered corrector at a fixed amplitude
-     * along the critical eigenvector, however close target is; Newton on S²
-     * alone at 1% of that span (1.1e-6 past the flip) fell back onto the
-     * period-one gait from every guess, for minutes, and found none */
-    {
-      mbd_sweep_point p2[2];
-      mbd_bifurcation b2[4];
-      int n2 = 0, nb2 = 0, ok2 = 1;
-      double pend = gf + 1.1e-4;
-      rc = mbd_gait_period2_branch(g, ip, &bifs[0], pend, 0.0149, 2, p2, &n2, b2, 4, &nb2, &err);
-      for (int i = 0; i < n2; i++) {
-        mbd_step_info inf;
-        double sv[3], sep = 0;
-        mbd_gait_data(g)->p[ip] = p2[i].param;
-        if (!p2[i].ok || mbd_gait_map(g, p2[i].v, sv, &inf, &err) != MBD_OK) {
-          ok2 = 0;
-          continue;
-        }
-        for (int j = 0; j < 3; j++) sep = fmax(sep, fabs(sv[j] - p2[i].v[j]));
-        ok2 &= p2[i].branch == 2 && p2[i].param > gf && sep > 1e-5;
-      }
-      mbd_gait_data(g)->p[ip] = saved;
-      tap_ok(rc == MBD_OK && n2 >= 1 && ok2 && p2[0].param < pend,
-             "period-2 branch to 1.1e-4 past the flip: %d points, the first at %.3e past it (%s)", n2,
-             n2 ? p2[0].param - gf : NAN, rc ? err.msg : "ok");
-    }
   }
   mbd_gait_free(g);
   mbd_model_free(m);

@@ -105,18 +105,42 @@ static int locate(mbd_gait *g, int ip, int kind, const mbd_sweep_point *a, const
   double tl[3], th[3], tm[3];
   tests_of(n, &lo, tl);
   tests_of(n, &hi, th);
+  /* The Illinois variant of regula falsi on the test function, which is
+   * smooth along the branch (superlinear, where bisection gains one bit a
+   * solve): the root of the secant through the bracket's ends, the value
+   * kept at an end that stays twice halved, a step at least tol/2 inside
+   * the bracket (so that a root found to tol closes it); a test value that
+   * is not finite bisects.  Newton starts from the linear interpolation
+   * between the ends' solutions. */
+  double fl = tl[kind], fh = th[kind];
+  int side = 0;
   for (int it = 0; it < 60; it++) {
-    double pm = 0.5 * (lo.param + hi.param), v[MBD_GAIT_MAX_NV];
-    if (fabs(hi.param - lo.param) <= 1e-10 * fmax(1.0, fabs(pm))) break;
-    for (int i = 0; i < n; i++) v[i] = 0.5 * (lo.v[i] + hi.v[i]);
+    double w = hi.param - lo.param, pm = 0.5 * (lo.param + hi.param), v[MBD_GAIT_MAX_NV];
+    double tol = 1e-10 * fmax(1.0, fabs(pm));
+    if (fabs(w) <= tol) break;
+    if (isfinite(fl) && isfinite(fh) && fl != fh) {
+      double s = fl / (fl - fh);
+      if (s > 0.0 && s < 1.0) pm = lo.param + s * w;
+      /* at least tol/2 inside: a root found to tol then closes the bracket */
+      if (fabs(pm - lo.param) < 0.5 * tol) pm = lo.param + copysign(0.5 * tol, w);
+      if (fabs(hi.param - pm) < 0.5 * tol) pm = hi.param - copysign(0.5 * tol, w);
+    }
+    double s = (pm - lo.param) / w;
+    for (int i = 0; i < n; i++) v[i] = lo.v[i] + s * (hi.v[i] - lo.v[i]);
     if (solve_at(g, ip, pm, v, &mid) != 0) break;
     tests_of(n, &mid, tm);
-    if ((tm[kind] > 0) == (tl[kind] > 0)) {
+      if ((tm[kind] > 0) == (tl[kind] > 0)) {
       lo = mid;
       memcpy(tl, tm, sizeof tl);
+      fl = tm[kind];
+      if (side == -1) fh *= 0.5;
+      side = -1;
     } else {
       hi = mid;
       memcpy(th, tm, sizeof th);
+      fh = tm[kind];
+      if (side == 1) fl *= 0.5;
+      side = 1;
     }
   }
   out->kind = (mbd_bif_kind)(kind + 1);

@@ -22,6 +22,14 @@ ok $? "CSV header: parameter, ok, the section variables, eigenvalues, max_abs, s
 [ "$(grep -c ',period-1$' "$tmp/t1.csv")" = 30 ] && grep -q ',period-2$' "$tmp/t1.csv"
 ok $? "30 period-1 rows, then the period-2 branch after the flip"
 grep -q "bifurcation: flip at gamma = 0.0150882" "$tmp/t1.txt"; ok $? "the flip near gamma = 0.01509 is reported"
+# a sweep that ends just past the flip (1.1e-4 beyond it): the period-2 branch
+# is still found, started at a fixed amplitude along the eigenvector of -1 by
+# the bordered corrector; Newton on S^2 at a guessed gamma fell back onto the
+# period-one gait from every guess and found none after minutes
+"$run" sweep "$model" --param gamma --from 0.0149 --to 0.0152 --points 2 >"$tmp/near.txt" 2>/dev/null &&
+  grep -q "bifurcation: flip at gamma = 0.0150882" "$tmp/near.txt" &&
+  awk '$NF == "period-2" && $1 > 0.015088 && $1 <= 0.0152 { k++ } END { exit !(k >= 1) }' "$tmp/near.txt"
+ok $? "a sweep ending 1.1e-4 past the flip reports it and a period-2 point between them"
 
 # SIGINT mid-sweep, then --resume: 40 slopes below the flip with RK4 at
 # dt = 0.002, which takes one thread about 5 s here; the SIGINT after 0.5 s
