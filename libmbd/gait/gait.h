@@ -163,8 +163,10 @@ typedef int (*mbd_sweep_observer)(void *ctx, int i, int n, const mbd_sweep_point
  * depend on the block size only, never on the thread or rank count.  A point
  * where Newton fails is retried from the last good solution and else marked
  * !ok.  Between two consecutive points where an eigenvalue crosses the unit
- * circle, the crossing is located by bisection on the parameter (to 1e-10
- * relative) and classified.  pts[n]; bifs up to max_bifs.  The parameter is
+ * circle, the crossing is located on the parameter (to 1e-10 relative) by
+ * the Illinois variant of regula falsi on the test function, after the
+ * branch has been followed between the two points with step control, and
+ * classified.  pts[n]; bifs up to max_bifs.  The parameter is
  * restored afterwards.  mbd_gait_sweep is mbd_gait_sweep_run with one thread
  * and the default block. */
 #define MBD_SWEEP_PAIR 2
@@ -230,10 +232,12 @@ int mbd_gait_arclength(mbd_gait *g, int ip, const mbd_arc_opts *o, const double 
                        int *n_pts, mbd_bifurcation *bifs, int max_bifs, int *n_bifs,
                        mbd_sweep_observer obs, void *ctx, mbd_err *err);
 
-/* Branch switching at a flip: from the flip point, v* ± ε e (e the
- * eigenvector of λ = −1), solve the two-step map (a gait with map_steps = 2,
- * the same options and parameters) just beyond the flip towards p_end and
- * follow it by pseudo-arclength continuation (mbd_gait_arclength on the
+/* Branch switching at a flip (as in AUTO): from the flip point, the
+ * two-step map (a gait with map_steps = 2, the same options and parameters)
+ * is solved together with the parameter at a fixed amplitude ε along e (the
+ * eigenvector of λ = −1), eᵀ(v − v*) = ±ε, from (v* ± ε e, p_flip); ε is
+ * rescaled by the normal form p − p_flip ∝ ε² so that this first point lies
+ * about 1% of the way towards p_end; the branch is followed by pseudo-arclength continuation (mbd_gait_arclength on the
  * two-step map; ds from the range / n) until the parameter passes p_end or n
  * points are made (a subcritical flip: tried on the other side, towards
  * p_other, when p_end fails).  The
