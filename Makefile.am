@@ -47,8 +47,9 @@ include tests/local.mk
 TESTS = $(check_PROGRAMS) $(dist_check_SCRIPTS)
 LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver.sh
 TESTS_ENVIRONMENT = MBD_SRCDIR='$(abs_top_srcdir)' MBD_BUILDDIR='$(abs_top_builddir)' \
+	MBD_SANITIZERS='$(enable_sanitizers)' \
 	LSAN_OPTIONS='suppressions=$(abs_top_srcdir)/tests/lsan.supp:print_suppressions=0'; \
-	export MBD_SRCDIR MBD_BUILDDIR LSAN_OPTIONS;
+	export MBD_SRCDIR MBD_BUILDDIR MBD_SANITIZERS LSAN_OPTIONS;
 
 # Benchmarks: built and run by `make bench`, never by `make check`.
 bench: $(mbd_bench_list)

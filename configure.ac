@@ -115,6 +115,7 @@ AS_IF([test "x$enable_sanitizers" = xyes], [
   SAN_LDFLAGS="-fsanitize=address,undefined"
 ])
 AC_SUBST([SAN_CFLAGS])
+AC_SUBST([enable_sanitizers])
 AC_SUBST([SAN_LDFLAGS])
 AM_CONDITIONAL([SANITIZERS], [test "x$enable_sanitizers" = xyes])
 

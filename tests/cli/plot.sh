@@ -121,7 +121,9 @@ grep -q 'after 160 steps (720640 samples)' "$tmp/long.out" &&
   sed -n 's/^(memory bound: \([0-9]*\) of the 720640 samples kept, one time in \([0-9]*\))$/\1 \2/p' "$tmp/long.out" |
   awk '{ n++; k = $1; s = $2 } END { exit !(n == 1 && k <= 65537 && k > 32768 && s >= 2) }'
 ok $? "720640 samples are thinned to at most 65536 in memory, and plot says so: $(grep 'memory bound' "$tmp/long.out")"
-if [ -n "$mem" ]; then
+if [ "${MBD_SANITIZERS:-no}" = yes ]; then
+  n=$((n + 1)); echo "ok $n # SKIP resident size under AddressSanitizer (shadow memory, quarantine) is no measure; checked in the plain build"
+elif [ -n "$mem" ]; then
   [ "$mem" -lt 120000 ]; ok $? "plot of 720640 samples stays below 120 MB resident ($mem kB)"
 else
   n=$((n + 1)); echo "ok $n # SKIP /usr/bin/time is not installed"
