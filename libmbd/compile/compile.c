@@ -6,6 +6,7 @@
 #include "libmbd/compile/model.h"
 
 #include "libmbd/compile/compile_internal.h"
+#include "libmbd/compile/compiler.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -21,517 +22,6 @@
 #include "libmbd/util/dense.h"
 #include "libmbd/xml/xml.h"
 
-/* ---------------------------------------------------------------- names */
-
-enum { NAME_PARAM, NAME_COORD, NAME_RATE };
-
-typedef struct {
-  const char *name;
-  int kind, index;
-} name_entry;
-
-typedef struct compiler {
-  const mbd_spec *spec;
-  mbd_model *m;
-  mbd_sym *g;
-  mbd_err *err;
-
-  /* all spec parameters (leaf or derived) */
-  size_t n_all_params;
-  mbd_node *param_expr;   /* expansion in leaf parameters (or the leaf var) */
-  double *param_value;    /* value at the defaults */
-  int *param_leaf;        /* leaf index or -1 */
-
-  mbd_node *q, *qd, *anchor;   /* VAR nodes */
-  mbd_node *pvar;              /* leaf parameter VAR nodes (np) */
-  int allow_state;             /* may expressions refer to q and qd? */
-  double *defvals;             /* variable values for eval_many (n_defvals) */
-  int n_defvals;
-
-  name_entry *names;
-  size_t n_names;
-  int *name_tab;               /* hash index of names (name_cap slots) */
-  size_t name_cap;
-
-  /* per body frame */
-  mbd_node *ox, *oy, *th;
-  /* mass coordinates x_k(q) and their masses */
-  size_t nx, cap_x;
-  mbd_node *x, *mx;
-  int *x_kind;                 /* 0 = along slope, 1 = normal, 2 = angle */
-  int *x_body;                 /* the body whose frame x_k is in */
-  /* per constraint component: the body whose frame it is in, or -1 for a
-   * stop, whose function depends on the coordinate gc_q alone */
-  int *gc_body, *gc_q;
-  /* drawing: point-mass/CoM positions with their body, contact centres */
-  size_t ndm, cap_dm;
-  mbd_node *dm;                /* 2 per mass: x, y */
-  int *dm_body;
-  double *dm_mass;
-  mbd_node *dc;                /* 3 per contact: x, y, r */
-} compiler;
-
-static int loc_err(compiler *c, int code, const mbd_loc *loc, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-
-static int loc_err(compiler *c, int code, const mbd_loc *loc, const char *fmt, ...)
-{
-  char msg[MBD_ERR_MSG_SIZE];
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(msg, sizeof msg, fmt, ap);
-  va_end(ap);
-  if (loc && loc->file)
-    return mbd_err_set(c->err, code, "%s:%d: element %s: %s", loc->file, loc->line,
-                       loc->element ? loc->element : "?", msg);
-  return mbd_err_set(c->err, code, "%s: %s", c->spec->file ? c->spec->file : "model", msg);
-}
-
-static int graph_status(compiler *c)
-{
-  mbd_err e;
-  int rc = mbd_sym_status(c->g, &e);
-  if (rc != MBD_OK) mbd_err_set(c->err, rc, "expression graph: %s", e.msg);
-  return rc;
-}
-
-/* The names are also indexed by an open-addressing hash table (name_tab,
- * name_cap slots, a power of two at least twice the entries; -1 empty), so a
- * lookup costs O(1) whatever the number of parameters and coordinates.  The
- * first entry of a name wins, as in a search of the list in order. */
-static size_t name_hash(const char *s)
-{
-  uint64_t h = 1469598103934665603ULL;   /* FNV-1a */
-  for (; *s; s++) h = (h ^ (unsigned char)*s) * 1099511628211ULL;
-  return (size_t)(h ^ (h >> 29));
-}
-
-/* The first index i (in order) whose name equals that of an earlier
- * element, in an array of n structs of `stride` bytes with the name (a
- * char *) at `offset`: -1 if the names are distinct, -2 when out of memory.
- * A hash table, so a model of thousands of bodies, contacts or fails is
- * checked in linear time (the pairwise check was quadratic). */
-static long first_duplicate(const void *base, size_t n, size_t stride, size_t offset)
-{
-  size_t cap = 16, i;
-  long res = -1;
-  int *tab;
-#define NAME_AT(i) (*(char *const *)((const char *)base + (i) * stride + offset))
-  while (cap < 2 * n) cap *= 2;
-  if (!(tab = mbd_malloc(cap * sizeof *tab))) return -2;
-  memset(tab, 0xff, cap * sizeof *tab);
-  for (i = 0; i < n && res < 0; i++) {
-    const char *name = NAME_AT(i);
-    size_t h;
-    if (!name) continue;
-    for (h = name_hash(name) & (cap - 1); tab[h] >= 0; h = (h + 1) & (cap - 1))
-      if (strcmp(NAME_AT((size_t)tab[h]), name) == 0) break;
-    if (tab[h] >= 0) res = (long)i;
-    else tab[h] = (int)i;
-  }
-#undef NAME_AT
-  mbd_free(tab);
-  return res;
-}
-
-static const name_entry *find_name(const compiler *c, const char *name)
-{
-  if (!c->name_cap) return NULL;
-  for (size_t i = name_hash(name) & (c->name_cap - 1); c->name_tab[i] >= 0;
-       i = (i + 1) & (c->name_cap - 1))
-    if (strcmp(c->names[c->name_tab[i]].name, name) == 0) return &c->names[c->name_tab[i]];
-  return NULL;
-}
-
-/* Append an entry (the caller has room in c->names) and index it unless the
- * name is already there; a NULL name is skipped. */
-static void name_insert(compiler *c, const char *name, int kind, int index)
-{
-  size_t i;
-  if (!name) return;   /* a variable the graph could not make: graph_status reports it */
-  i = name_hash(name) & (c->name_cap - 1);
-  c->names[c->n_names].name = name;
-  c->names[c->n_names].kind = kind;
-  c->names[c->n_names].index = index;
-  for (; c->name_tab[i] >= 0; i = (i + 1) & (c->name_cap - 1))
-    if (strcmp(c->names[c->name_tab[i]].name, name) == 0) break;
-  if (c->name_tab[i] < 0) c->name_tab[i] = (int)c->n_names;
-  c->n_names++;
-}
-
-static int add_name(compiler *c, const char *name, int kind, int index, const mbd_loc *loc)
-{
-  const char *what = mbd_sym_reserved(name);
-  if (!name || !*name) return loc_err(c, MBD_ESCHEMA, loc, "empty name");
-  if (strlen(name) > MBD_SYM_MAX_NAME)
-    return loc_err(c, MBD_ELIMIT, loc, "name of %zu bytes (limit %d): '%.32s...'", strlen(name),
-                   MBD_SYM_MAX_NAME, name);
-  if (what)
-    return loc_err(c, MBD_ENAME, loc, "the name '%s' is reserved: it is %s of the expression "
-                   "language (choose another name)", name, what);
-  if (find_name(c, name))
-    return loc_err(c, MBD_ENAME, loc, "duplicate name '%s'", name);
-  name_insert(c, name, kind, index);
-  return MBD_OK;
-}
-
-/* Parser callback: parameters, and (where allowed) coordinates and rates. */
-static int resolve(void *ctx, mbd_sym *g, const char *name, mbd_node *out)
-{
-  compiler *c = ctx;
-  const name_entry *e = find_name(c, name);
-  (void)g;
-  if (!e) return 1;
-  switch (e->kind) {
-  case NAME_PARAM:
-    if (!c->param_expr) return 1;
-    *out = c->param_expr[e->index];
-    return *out == MBD_NODE_ERR;
-  case NAME_COORD:
-    if (!c->allow_state) return 1;
-    *out = c->q[e->index];
-    return 0;
-  case NAME_RATE:
-    if (!c->allow_state) return 1;
-    *out = c->qd[e->index];
-    return 0;
-  }
-  return 1;
-}
-
-/* Parse the expression text of attribute `attr` of the element at `loc`. */
-static int parse(compiler *c, const char *text, const mbd_loc *loc, const char *attr,
-                 mbd_node *out)
-{
-  mbd_err e;
-  int col = 0;
-  if (!text) return loc_err(c, MBD_ESCHEMA, loc, "missing attribute %s", attr);
-  *out = mbd_sym_parse(c->g, text, resolve, c, &col, &e);
-  if (*out == MBD_NODE_ERR) {
-    if (e.code == MBD_ENAME && !c->allow_state)
-      return loc_err(c, e.code, loc, "attribute %s=\"%s\": %s (only parameters may appear here)",
-                     attr, text, e.msg);
-    return loc_err(c, e.code, loc, "attribute %s=\"%s\": %s", attr, text, e.msg);
-  }
-  return MBD_OK;
-}
-
-/* Evaluate expressions at the default parameters (for checks; every other
- * variable is 0).  The variable values are kept in c->defvals and extended
- * (not rebuilt) when the graph has gained variables, so a check costs the
- * expression's cone, not the number of variables. */
-static int eval_many(compiler *c, size_t n, const mbd_node *roots, double *out)
-{
-  int nv = mbd_sym_var_count(c->g), rc;
-  if (nv > c->n_defvals) {
-    double *v = mbd_realloc(c->defvals, ((size_t)nv + 1) * sizeof *v);
-    if (!v) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-    memset(v + c->n_defvals, 0, (size_t)(nv - c->n_defvals) * sizeof *v);
-    c->defvals = v;
-    c->n_defvals = nv;
-    for (int i = 0; i < c->m->np; i++) {
-      int vi = mbd_sym_var_index(c->g, c->pvar[i]);
-      if (vi >= 0) v[vi] = c->m->p_default[i];
-    }
-  }
-  rc = mbd_sym_eval(c->g, n, roots, c->defvals, out);
-  if (rc != MBD_OK) return mbd_err_set(c->err, rc, "out of memory");
-  return MBD_OK;
-}
-
-static int eval_default(compiler *c, mbd_node n, double *v) { return eval_many(c, 1, &n, v); }
-
-/* ----------------------------------------------------------- parameters */
-
-/* The parameters a raw (parsed) value uses, as a CSR list: the uses of
- * parameter i are dep[ptr[i] .. ptr[i+1]-1], ascending, each once.  While
- * the values are parsed every parameter is its own VAR, so the cone of raw[i]
- * is the parsed text's expression and the walk costs its size; `stamp` (one
- * int per graph node) marks the nodes seen for the current i. */
-static int param_uses(compiler *c, size_t np, const mbd_node *raw, const int *var_param,
-                      int **ptr_out, int **dep_out)
-{
-  mbd_sym *g = c->g;
-  size_t nn = mbd_sym_node_count(g), cap = 2 * np + 16, n = 0;
-  int *stamp = mbd_calloc(nn + 1, sizeof *stamp);
-  int *ptr = mbd_calloc(np + 1, sizeof *ptr);
-  int *dep = mbd_malloc(cap * sizeof *dep);
-  mbd_node *st = mbd_malloc((nn + 1) * sizeof *st);
-  int nv = mbd_sym_var_count(g);
-  if (!stamp || !ptr || !dep || !st) goto nomem;
-  for (size_t i = 0; i < np; i++) {
-    size_t top = 0, first = n;
-    ptr[i] = (int)n;
-    st[top++] = raw[i];
-    stamp[raw[i]] = (int)i + 1;
-    while (top > 0) {
-      mbd_node x = st[--top];
-      mbd_sym_op op = mbd_sym_node_op(g, x);
-      if (op == MBD_OP_VAR) {
-        int vi = mbd_sym_var_index(g, x), p = vi >= 0 && vi < nv ? var_param[vi] : -1;
-        if (p < 0) continue;
-        if (n == cap) {
-          int *nd = mbd_realloc(dep, 2 * cap * sizeof *nd);
-          if (!nd) goto nomem;
-          dep = nd;
-          cap *= 2;
-        }
-        dep[n++] = p;
-        continue;
-      }
-      for (int a = 0; a < mbd_sym_op_arity(op); a++) {
-        mbd_node y = mbd_sym_node_arg(g, x, a);
-        if (y >= 0 && stamp[y] != (int)i + 1) {
-          stamp[y] = (int)i + 1;
-          st[top++] = y;
-        }
-      }
-    }
-    /* ascending (insertion sort: a value uses few parameters) */
-    for (size_t a = first + 1; a < n; a++)
-      for (size_t b = a; b > first && dep[b - 1] > dep[b]; b--) {
-        int t = dep[b];
-        dep[b] = dep[b - 1];
-        dep[b - 1] = t;
-      }
-  }
-  ptr[np] = (int)n;
-  mbd_free(stamp);
-  mbd_free(st);
-  *ptr_out = ptr;
-  *dep_out = dep;
-  return MBD_OK;
-nomem:
-  mbd_free(stamp);
-  mbd_free(st);
-  mbd_free(ptr);
-  mbd_free(dep);
-  return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-}
-
-/* Topological order of the parameters (Kahn, with in-degrees and the
- * reversed edges): order[0 .. *norder-1]; a parameter is ready when every
- * parameter it uses is ordered (first those that use none, in index order,
- * then each as it becomes ready).  What stays unordered lies on a cycle or
- * uses one (state[i] == 0): the same set for any topological search, so the
- * same parameter is blamed as before.  Linear in parameters + uses. */
-static int param_order(compiler *c, size_t np, const int *ptr, const int *dep, int *state,
-                       int *order, size_t *norder)
-{
-  int *indeg = mbd_calloc(np + 1, sizeof *indeg);
-  int *rptr = mbd_calloc(np + 2, sizeof *rptr);
-  int *rdep = mbd_malloc(((size_t)ptr[np] + 1) * sizeof *rdep);
-  size_t head = 0, tail = 0;
-  if (!indeg || !rptr || !rdep) {
-    mbd_free(indeg);
-    mbd_free(rptr);
-    mbd_free(rdep);
-    return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-  }
-  for (size_t i = 0; i < np; i++) {
-    indeg[i] = ptr[i + 1] - ptr[i];
-    for (int k = ptr[i]; k < ptr[i + 1]; k++) rptr[dep[k] + 1]++;
-  }
-  for (size_t i = 0; i < np; i++) rptr[i + 1] += rptr[i];
-  for (size_t i = 0; i < np; i++)   /* users of each parameter, ascending */
-    for (int k = ptr[i]; k < ptr[i + 1]; k++) rdep[rptr[dep[k]]++] = (int)i;
-  for (size_t i = np; i > 0; i--) rptr[i] = rptr[i - 1];
-  rptr[0] = 0;
-  for (size_t i = 0; i < np; i++)
-    if (indeg[i] == 0) order[tail++] = (int)i;
-  while (head < tail) {
-    int i = order[head++];
-    state[i] = 1;
-    for (int k = rptr[i]; k < rptr[i + 1]; k++)
-      if (--indeg[rdep[k]] == 0) order[tail++] = rdep[k];
-  }
-  *norder = tail;
-  mbd_free(indeg);
-  mbd_free(rptr);
-  mbd_free(rdep);
-  return MBD_OK;
-}
-
-/* Expand the derived parameters in topological order: each raw value with
- * the derived parameters it uses replaced at once by their expansions (in
- * leaf parameters), so the work is the size of the raw value, not of the
- * expansions; then their values at the defaults, all in one evaluation. */
-static int param_expand(compiler *c, const mbd_node *raw, const mbd_node *var, const int *ptr,
-                        const int *dep, const int *order, size_t norder)
-{
-  const mbd_spec *s = c->spec;
-  size_t np = s->n_params, nd = 0, maxu = 0;
-  mbd_node *from, *to, *roots;
-  double *vals;
-  int rc = MBD_OK;
-  for (size_t i = 0; i < np; i++)
-    if ((size_t)(ptr[i + 1] - ptr[i]) > maxu) maxu = (size_t)(ptr[i + 1] - ptr[i]);
-  from = mbd_malloc((maxu + 1) * sizeof *from);
-  to = mbd_malloc((maxu + 1) * sizeof *to);
-  roots = mbd_malloc((np + 1) * sizeof *roots);
-  vals = mbd_malloc((np + 1) * sizeof *vals);
-  if (!from || !to || !roots || !vals) {
-    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-    goto done;
-  }
-  for (size_t oi = 0; oi < norder; oi++) {
-    int i = order[oi];
-    size_t n = 0;
-    if (c->param_leaf[i] >= 0) continue;
-    for (int k = ptr[i]; k < ptr[i + 1]; k++)
-      if (c->param_leaf[dep[k]] < 0 && dep[k] != i) {
-        from[n] = var[dep[k]];
-        to[n++] = c->param_expr[dep[k]];
-      }
-    c->param_expr[i] = n ? mbd_sym_subst(c->g, raw[i], n, from, to) : raw[i];
-    if ((rc = graph_status(c))) goto done;
-  }
-  for (size_t i = 0; i < np; i++)
-    if (c->param_leaf[i] < 0) roots[nd++] = c->param_expr[i];
-  if (nd > 0 && (rc = eval_many(c, nd, roots, vals))) goto done;
-  nd = 0;
-  for (size_t i = 0; i < np; i++) {
-    if (c->param_leaf[i] >= 0) continue;
-    c->param_value[i] = vals[nd++];
-    if (!isfinite(c->param_value[i])) {
-      rc = loc_err(c, MBD_EMODEL, &s->params[i].loc,
-                   "parameter '%s' = %s is not finite at the default values",
-                   s->params[i].name, s->params[i].value);
-      goto done;
-    }
-  }
-done:
-  mbd_free(from);
-  mbd_free(to);
-  mbd_free(roots);
-  mbd_free(vals);
-  return rc;
-}
-
-static int compile_params(compiler *c)
-{
-  const mbd_spec *s = c->spec;
-  size_t np = s->n_params;
-  mbd_node *raw = NULL, *var = NULL;
-  int *state = NULL, *order = NULL, *var_param = NULL, *uptr = NULL, *udep = NULL;
-  int rc = MBD_OK;
-  size_t norder = 0;
-
-  c->n_all_params = np;
-  c->param_expr = mbd_calloc(np + 1, sizeof *c->param_expr);
-  c->param_value = mbd_calloc(np + 1, sizeof *c->param_value);
-  c->param_leaf = mbd_calloc(np + 1, sizeof *c->param_leaf);
-  raw = mbd_calloc(np + 1, sizeof *raw);
-  var = mbd_calloc(np + 1, sizeof *var);
-  state = mbd_calloc(np + 1, sizeof *state);
-  order = mbd_calloc(np + 1, sizeof *order);
-  if (!c->param_expr || !c->param_value || !c->param_leaf || !raw || !var || !state || !order) {
-    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-    goto done;
-  }
-  for (size_t i = 0; i < np; i++) {
-    rc = add_name(c, s->params[i].name, NAME_PARAM, (int)i, &s->params[i].loc);
-    if (rc) goto done;
-    var[i] = mbd_sym_var(c->g, s->params[i].name);
-    c->param_expr[i] = var[i];      /* while parsing: each name is its own VAR */
-  }
-  if ((rc = graph_status(c))) goto done;
-  for (size_t i = 0; i < np; i++) {
-    rc = parse(c, s->params[i].value, &s->params[i].loc, "value", &raw[i]);
-    if (rc) goto done;
-  }
-  /* which parameters each value uses, then a topological order */
-  var_param = mbd_malloc(((size_t)mbd_sym_var_count(c->g) + 1) * sizeof *var_param);
-  if (!var_param) {
-    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-    goto done;
-  }
-  for (int v = 0; v < mbd_sym_var_count(c->g); v++) var_param[v] = -1;
-  for (size_t i = 0; i < np; i++) var_param[mbd_sym_var_index(c->g, var[i])] = (int)i;
-  if ((rc = param_uses(c, np, raw, var_param, &uptr, &udep))) goto done;
-  if ((rc = param_order(c, np, uptr, udep, state, order, &norder))) goto done;
-  if (norder < np) {
-    /* What is unordered uses itself or depends on a cycle (l = c*4 with
-     * c = r, r = c): blame a parameter on the cycle.  Walk from the first
-     * unordered one to an unordered parameter it uses (there is one, or it
-     * would be ready) until a parameter repeats; it lies on the cycle. */
-    size_t i = 0, k;
-    while (state[i]) i++;
-    for (k = 0; k < np; k++) order[k] = -1;   /* reused: the successor on the walk */
-    while (order[i] < 0) {
-      int k2 = uptr[i];
-      while (k2 < uptr[i + 1] && state[udep[k2]]) k2++;
-      if (k2 == uptr[i + 1]) break;   /* not expected */
-      order[i] = udep[k2];
-      i = (size_t)udep[k2];
-    }
-    /* the cycle, from i back to i, for the message */
-    char path[MBD_ERR_MSG_SIZE / 2];
-    size_t len = (size_t)snprintf(path, sizeof path, "%s", s->params[i].name), start = i;
-    for (k = 0; k < np && order[i] >= 0 && len < sizeof path; k++) {
-      i = (size_t)order[i];
-      len += (size_t)snprintf(path + len, sizeof path - len, " -> %s", s->params[i].name);
-      if (i == start) break;
-    }
-    rc = loc_err(c, MBD_ENAME, &s->params[start].loc,
-                 "parameter '%s' is defined in terms of itself (circular definition: %s)",
-                 s->params[start].name, path);
-    goto done;
-  }
-  /* Leaves: values that fold to a constant.  Derived: expanded in leaves. */
-  int np_leaf = 0;
-  for (size_t i = 0; i < np; i++) {
-    double v;
-    c->param_leaf[i] = -1;
-    if (mbd_sym_is_const(c->g, raw[i], &v)) c->param_leaf[i] = np_leaf++;
-  }
-  c->m->np = np_leaf;
-  c->m->p_names = mbd_calloc((size_t)np_leaf + 1, sizeof(char *));
-  c->m->p_units = mbd_calloc((size_t)np_leaf + 1, sizeof(char *));
-  c->m->p_desc = mbd_calloc((size_t)np_leaf + 1, sizeof(char *));
-  c->m->p_default = mbd_calloc((size_t)np_leaf + 1, sizeof(double));
-  c->pvar = mbd_calloc((size_t)np_leaf + 1, sizeof(mbd_node));
-  if (!c->m->p_names || !c->m->p_units || !c->m->p_desc || !c->m->p_default || !c->pvar) {
-    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-    goto done;
-  }
-  for (size_t i = 0; i < np; i++) {
-    int k = c->param_leaf[i];
-    if (k < 0) continue;
-    double v = 0.0;
-    mbd_sym_is_const(c->g, raw[i], &v);
-    if (!isfinite(v)) {
-      rc = loc_err(c, MBD_EMODEL, &s->params[i].loc, "parameter '%s' is not finite",
-                   s->params[i].name);
-      goto done;
-    }
-    c->m->p_default[k] = v;
-    c->m->p_names[k] = mbd_strdup(s->params[i].name);
-    c->m->p_units[k] = mbd_strdup(s->params[i].unit);
-    c->m->p_desc[k] = mbd_strdup(s->params[i].desc);
-    if (!c->m->p_names[k] || (s->params[i].unit && !c->m->p_units[k]) ||
-        (s->params[i].desc && !c->m->p_desc[k])) {
-      rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-      goto done;
-    }
-    c->pvar[k] = var[i];
-    c->param_expr[i] = var[i];
-    c->param_value[i] = v;
-  }
-  rc = param_expand(c, raw, var, uptr, udep, order, norder);
-done:
-  mbd_free(raw);
-  mbd_free(var);
-  mbd_free(state);
-  mbd_free(order);
-  mbd_free(var_param);
-  mbd_free(uptr);
-  mbd_free(udep);
-  return rc;
-}
 
 /* ----------------------------------------------------------- kinematics */
 
@@ -600,10 +90,10 @@ static int parse_vec(compiler *c, char *const v[2], const mbd_loc *loc, const ch
   if (!v[0] && !v[1]) {
     *x = mbd_sym_const(c->g, dx);
     *y = mbd_sym_const(c->g, dy);
-    return graph_status(c);
+    return cmp_graph_status(c);
   }
-  if ((rc = parse(c, v[0], loc, attr, x))) return rc;
-  return parse(c, v[1], loc, attr, y);
+  if ((rc = cmp_parse(c, v[0], loc, attr, x))) return rc;
+  return cmp_parse(c, v[1], loc, attr, y);
 }
 
 static int find_body(const mbd_spec *s, const char *name)
@@ -628,13 +118,13 @@ static int compile_bodies(compiler *c)
   c->th = mbd_calloc(s->n_bodies + 1, sizeof *c->th);
   if (!m->bodies || !c->ox || !c->oy || !c->th)
     return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-  long dup = first_duplicate(s->bodies, s->n_bodies, sizeof *s->bodies, offsetof(mbd_spec_body, name));
+  long dup = cmp_first_duplicate(s->bodies, s->n_bodies, sizeof *s->bodies, offsetof(mbd_spec_body, name));
   if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
 
   for (size_t b = 0; b < s->n_bodies; b++) {
     const mbd_spec_body *sb = &s->bodies[b];
     if ((long)b == dup)
-      return loc_err(c, MBD_ENAME, &sb->loc, "duplicate body name '%s'", sb->name);
+      return cmp_loc_err(c, MBD_ENAME, &sb->loc, "duplicate body name '%s'", sb->name);
     m->bodies[b].name = mbd_strdup(sb->name);
     if (!m->bodies[b].name) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     m->bodies[b].parent = sb->parent;
@@ -659,9 +149,9 @@ static int compile_bodies(compiler *c)
         mbd_node ax, ay;
         double vx, vy;
         if ((rc = parse_vec(c, sj->axis, &sj->loc, "axis", 1.0, 0.0, &ax, &ay))) return rc;
-        if ((rc = eval_default(c, ax, &vx)) || (rc = eval_default(c, ay, &vy))) return rc;
+        if ((rc = cmp_eval_default(c, ax, &vx)) || (rc = cmp_eval_default(c, ay, &vy))) return rc;
         if (!(isfinite(vx) && isfinite(vy)) || hypot(vx, vy) < 1e-12)
-          return loc_err(c, MBD_EMODEL, &sj->loc, "slide joint '%s' has a zero or non-finite axis",
+          return cmp_loc_err(c, MBD_EMODEL, &sj->loc, "slide joint '%s' has a zero or non-finite axis",
                          sj->name);
         /* unit direction, in the frame of the body before this joint */
         mbd_node len = mbd_sym_unary(g, MBD_OP_SQRT,
@@ -684,17 +174,17 @@ static int compile_bodies(compiler *c)
       const mbd_spec_mass *sm = &sb->masses[k];
       mbd_node mass, inertia = MBD_NODE_ERR, cx, cy, x, y;
       double vm, vi = 0.0;
-      if ((rc = parse(c, sm->mass, &sm->loc, "mass", &mass))) return rc;
-      if ((rc = eval_default(c, mass, &vm))) return rc;
+      if ((rc = cmp_parse(c, sm->mass, &sm->loc, "mass", &mass))) return rc;
+      if ((rc = cmp_eval_default(c, mass, &vm))) return rc;
       if (!isfinite(vm) || vm < 0.0)
-        return loc_err(c, MBD_EMODEL, &sm->loc, "mass %s = %g must be finite and >= 0",
+        return cmp_loc_err(c, MBD_EMODEL, &sm->loc, "mass %s = %g must be finite and >= 0",
                        sm->mass, vm);
       if (sm->inertia) {
         n_inertial++;
-        if ((rc = parse(c, sm->inertia, &sm->loc, "inertia", &inertia))) return rc;
-        if ((rc = eval_default(c, inertia, &vi))) return rc;
+        if ((rc = cmp_parse(c, sm->inertia, &sm->loc, "inertia", &inertia))) return rc;
+        if ((rc = cmp_eval_default(c, inertia, &vi))) return rc;
         if (!isfinite(vi) || vi < 0.0)
-          return loc_err(c, MBD_EMODEL, &sm->loc, "inertia %s = %g must be finite and >= 0",
+          return cmp_loc_err(c, MBD_EMODEL, &sm->loc, "inertia %s = %g must be finite and >= 0",
                          sm->inertia, vi);
       }
       if ((rc = parse_vec(c, sm->pos, &sm->loc, sm->inertia ? "com" : "pos", 0.0, 0.0, &cx, &cy)))
@@ -707,7 +197,7 @@ static int compile_bodies(compiler *c)
     m->bodies[b].has_inertia = n_inertial > 0;
     m->bodies[b].n_masses = (int)sb->n_masses;
   }
-  return graph_status(c);
+  return cmp_graph_status(c);
 }
 
 /* ------------------------------------------------------------ contacts */
@@ -728,16 +218,16 @@ static int compile_contacts(compiler *c, mbd_node **gout)
   c->gc_body = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_body);
   c->gc_q = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_q);
   if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-  long dup = first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
+  long dup = cmp_first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
                              offsetof(mbd_spec_contact, name));
   if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   for (size_t i = 0; i < s->n_contacts; i++) {
     const mbd_spec_contact *sc = &s->contacts[i];
     mbd_contact *mc = &m->contacts[i];
     if ((long)i == dup)
-      return loc_err(c, MBD_ENAME, &sc->loc, "duplicate contact name '%s'", sc->name);
+      return cmp_loc_err(c, MBD_ENAME, &sc->loc, "duplicate contact name '%s'", sc->name);
     if (sc->body < 0 || (size_t)sc->body >= s->n_bodies)
-      return loc_err(c, MBD_ENAME, &sc->loc, "contact '%s' is not on a known body", sc->name);
+      return cmp_loc_err(c, MBD_ENAME, &sc->loc, "contact '%s' is not on a known body", sc->name);
     mc->name = mbd_strdup(sc->name);
     if (!mc->name) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     mc->kind = sc->kind;
@@ -750,10 +240,10 @@ static int compile_contacts(compiler *c, mbd_node **gout)
       double vr;
       int b = sc->body;
       if ((rc = parse_vec(c, sc->center, &sc->loc, "center", 0.0, 0.0, &cx, &cy))) return rc;
-      if ((rc = parse(c, sc->radius, &sc->loc, "radius", &r))) return rc;
-      if ((rc = eval_default(c, r, &vr))) return rc;
+      if ((rc = cmp_parse(c, sc->radius, &sc->loc, "radius", &r))) return rc;
+      if ((rc = cmp_eval_default(c, r, &vr))) return rc;
       if (!isfinite(vr) || vr < 0.0)
-        return loc_err(c, MBD_EMODEL, &sc->loc, "radius %s = %g must be finite and >= 0",
+        return cmp_loc_err(c, MBD_EMODEL, &sc->loc, "radius %s = %g must be finite and >= 0",
                        sc->radius, vr);
       frame_point(g, c->ox[b], c->oy[b], c->th[b], cx, cy, &x, &y);
       /* normal gap (eq 3) and rolling without slip (eq 4), generalised */
@@ -766,15 +256,15 @@ static int compile_contacts(compiler *c, mbd_node **gout)
       mc->ncomp = 2;
       mc->is_foot = 1;
     } else {
-      const name_entry *e = sc->joint ? find_name(c, sc->joint) : NULL;
+      const name_entry *e = sc->joint ? cmp_find_name(c, sc->joint) : NULL;
       mbd_node lim;
       if (!e || e->kind != NAME_COORD)
-        return loc_err(c, MBD_ENAME, &sc->loc, "stop '%s': no joint named '%s'", sc->name,
+        return cmp_loc_err(c, MBD_ENAME, &sc->loc, "stop '%s': no joint named '%s'", sc->name,
                        sc->joint ? sc->joint : "");
       if ((sc->min != NULL) == (sc->max != NULL))
-        return loc_err(c, MBD_ESCHEMA, &sc->loc, "stop '%s' needs exactly one of min and max",
+        return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "stop '%s' needs exactly one of min and max",
                        sc->name);
-      if ((rc = parse(c, sc->min ? sc->min : sc->max, &sc->loc, sc->min ? "min" : "max", &lim)))
+      if ((rc = cmp_parse(c, sc->min ? sc->min : sc->max, &sc->loc, sc->min ? "min" : "max", &lim)))
         return rc;
       c->gc_body[ncomp] = -1;
       c->gc_q[ncomp] = e->index;
@@ -799,11 +289,11 @@ static int compile_contacts(compiler *c, mbd_node **gout)
     if (!sc->release) continue;
     int r = mbd_model_find_contact(m, sc->release);
     if (r < 0 || r == (int)i)
-      return loc_err(c, MBD_ENAME, &sc->loc, "stop '%s': release names no other contact ('%s')",
+      return cmp_loc_err(c, MBD_ENAME, &sc->loc, "stop '%s': release names no other contact ('%s')",
                      sc->name, sc->release);
     m->contacts[i].release_with = r;
   }
-  return graph_status(c);
+  return cmp_graph_status(c);
 }
 
 /* ----------------------------------------------------------------- TMT */
@@ -1003,7 +493,7 @@ static int assemble_mbar(compiler *c, const size_t *tptr, const int *tcol, const
       }
     }
   }
-  if ((rc = graph_status(c))) goto done;
+  if ((rc = cmp_graph_status(c))) goto done;
   /* by column; the rows come out ascending because the entries are by row */
   e->mbar_colptr = mbd_calloc((size_t)nq + 2, sizeof *e->mbar_colptr);
   e->mbar_rowidx = mbd_malloc((nent + 1) * sizeof *e->mbar_rowidx);
@@ -1051,8 +541,8 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
     rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     goto done;
   }
-  if ((rc = parse(c, s->gravity, &s->world_loc, "gravity", &grav)) ||
-      (rc = parse(c, s->slope, &s->world_loc, "slope", &slope)))
+  if ((rc = cmp_parse(c, s->gravity, &s->world_loc, "gravity", &grav)) ||
+      (rc = cmp_parse(c, s->slope, &s->world_loc, "slope", &slope)))
     goto done;
   /* gravity in the slope frame: x downhill along the slope, y normal */
   gsx = mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_SIN, slope));
@@ -1064,7 +554,7 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
     tptr[k + 1] = tptr[k];
     for (int a = 0; a < dq.n; a++) {
       mbd_node t = mbd_sym_diff(g, c->x[k], c->q[dq.q[a]]);
-      if (t < 0 || is_zero(g, t)) continue;   /* errors: graph_status below */
+      if (t < 0 || is_zero(g, t)) continue;   /* errors: cmp_graph_status below */
       if (tptr[k + 1] == cap_t) {
         int *nc = mbd_realloc(tcol, 2 * cap_t * sizeof *nc);
         if (!nc) { rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory"); goto done; }
@@ -1083,7 +573,7 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
     xdot[k] = sum;
     h[k] = time_deriv(c, sum, dq);   /* convective acceleration */
   }
-  if ((rc = graph_status(c))) goto done;
+  if ((rc = cmp_graph_status(c))) goto done;
   /* M̄ = Tᵀ M T (lower triangle) */
   if ((rc = assemble_mbar(c, tptr, tcol, tval, e))) goto done;
   /* f̄ = Tᵀ (f − M h) */
@@ -1109,9 +599,9 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
     const mbd_spec_force *sf = &s->forces[i];
     int b2 = find_body(s, sf->body2), b1 = find_body(s, sf->body1);
     if (b2 < 0)
-      { rc = loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body2 ? sf->body2 : ""); goto done; }
+      { rc = cmp_loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body2 ? sf->body2 : ""); goto done; }
     if (sf->body1 && b1 < 0)
-      { rc = loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body1); goto done; }
+      { rc = cmp_loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body1); goto done; }
     mbd_node angle = c->th[b2], tau;
     qlist dq = BODY_Q(b2);
     if (b1 >= 0) {
@@ -1120,16 +610,16 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
     }
     if (sf->kind == MBD_FORCE_SPRING) {
       mbd_node k, d = zero, rest = zero;
-      if ((rc = parse(c, sf->stiffness, &sf->loc, "stiffness", &k))) goto done;
-      if (sf->damping && (rc = parse(c, sf->damping, &sf->loc, "damping", &d))) goto done;
-      if (sf->rest && (rc = parse(c, sf->rest, &sf->loc, "rest", &rest))) goto done;
+      if ((rc = cmp_parse(c, sf->stiffness, &sf->loc, "stiffness", &k))) goto done;
+      if (sf->damping && (rc = cmp_parse(c, sf->damping, &sf->loc, "damping", &d))) goto done;
+      if (sf->rest && (rc = cmp_parse(c, sf->rest, &sf->loc, "rest", &rest))) goto done;
       mbd_node dev = mbd_sym_sub(g, angle, rest);
       tau = mbd_sym_neg(g, mbd_sym_add(g, mbd_sym_mul(g, k, dev),
                                        mbd_sym_mul(g, d, time_deriv(c, angle, dq))));
       pot = mbd_sym_add(g, pot, mbd_sym_mul(g, mbd_sym_mul(g, mbd_sym_const(g, 0.5), k),
                                             mbd_sym_mul(g, dev, dev)));
     } else {
-      if ((rc = parse(c, sf->value, &sf->loc, "value", &tau))) goto done;
+      if ((rc = cmp_parse(c, sf->value, &sf->loc, "value", &tau))) goto done;
     }
     for (int a = 0; a < dq.n; a++) {
       int j = dq.q[a];
@@ -1149,7 +639,7 @@ static int compile_tmt(compiler *c, const mbd_node *gc, tmt *e)
       dqd = mbd_sym_add(g, dqd, mbd_sym_mul(g, e->D[i * nq + dq.q[a]], c->qd[dq.q[a]]));
     e->D2[i] = time_deriv(c, dqd, dq);
   }
-  rc = graph_status(c);
+  rc = cmp_graph_status(c);
 done:
 #undef BODY_Q
   mbd_free(bptr);
@@ -1174,15 +664,15 @@ static int compile_events(compiler *c, mbd_node **guards, mbd_node **fails)
   *fails = mbd_calloc(s->n_fails + 1, sizeof(mbd_node));
   m->fail_names = mbd_calloc(s->n_fails + 1, sizeof(char *));
   if (!*guards || !*fails || !m->fail_names) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
-  long dup = first_duplicate(s->fails, s->n_fails, sizeof *s->fails, offsetof(mbd_spec_fail, name));
+  long dup = cmp_first_duplicate(s->fails, s->n_fails, sizeof *s->fails, offsetof(mbd_spec_fail, name));
   if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   c->allow_state = 1;
   for (size_t i = 0; i < s->n_guards; i++) {
     const mbd_spec_guard *sg = &s->guards[i];
     int ci = mbd_model_find_contact(m, sg->contact);
     mbd_node w;
-    if (ci < 0) return loc_err(c, MBD_ENAME, &sg->loc, "guard on unknown contact '%s'", sg->contact ? sg->contact : "");
-    if ((rc = parse(c, sg->when, &sg->loc, "when", &w))) return rc;
+    if (ci < 0) return cmp_loc_err(c, MBD_ENAME, &sg->loc, "guard on unknown contact '%s'", sg->contact ? sg->contact : "");
+    if ((rc = cmp_parse(c, sg->when, &sg->loc, "when", &w))) return rc;
     if (m->contacts[ci].guard >= 0) {   /* several guards on one contact: all must hold */
       int k = m->contacts[ci].guard;
       (*guards)[k] = mbd_sym_binary(c->g, MBD_OP_AND, (*guards)[k], w);
@@ -1195,14 +685,14 @@ static int compile_events(compiler *c, mbd_node **guards, mbd_node **fails)
   for (size_t i = 0; i < s->n_fails; i++) {
     const mbd_spec_fail *sf = &s->fails[i];
     if ((long)i == dup)
-      return loc_err(c, MBD_ENAME, &sf->loc, "duplicate fail name '%s'", sf->name);
-    if ((rc = parse(c, sf->when, &sf->loc, "when", &(*fails)[i]))) return rc;
+      return cmp_loc_err(c, MBD_ENAME, &sf->loc, "duplicate fail name '%s'", sf->name);
+    if ((rc = cmp_parse(c, sf->when, &sf->loc, "when", &(*fails)[i]))) return rc;
     m->fail_names[i] = mbd_strdup(sf->name);
     m->n_fails = (int)i + 1;   /* so that mbd_model_free releases what is copied */
     if (!m->fail_names[i]) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   }
   m->n_fails = (int)s->n_fails;
-  return graph_status(c);
+  return cmp_graph_status(c);
 }
 
 /* The section's guess: expressions of parameters, separated by commas at
@@ -1224,20 +714,20 @@ static int parse_guess(compiler *c, const char *text, const mbd_loc *loc)
       mbd_node e;
       double v;
       if (k >= sec->n_indep)
-        return loc_err(c, MBD_ESCHEMA, loc, "guess=\"%s\": more values than the %d independent variables",
+        return cmp_loc_err(c, MBD_ESCHEMA, loc, "guess=\"%s\": more values than the %d independent variables",
                        text, sec->n_indep);
-      if (len >= sizeof buf) return loc_err(c, MBD_ELIMIT, loc, "guess: value too long");
+      if (len >= sizeof buf) return cmp_loc_err(c, MBD_ELIMIT, loc, "guess: value too long");
       memcpy(buf, start, len);
       buf[len] = '\0';
-      if ((rc = parse(c, buf, loc, "guess", &e)) || (rc = eval_default(c, e, &v))) return rc;
-      if (!isfinite(v)) return loc_err(c, MBD_EMODEL, loc, "guess: value %d is not finite", k + 1);
+      if ((rc = cmp_parse(c, buf, loc, "guess", &e)) || (rc = cmp_eval_default(c, e, &v))) return rc;
+      if (!isfinite(v)) return cmp_loc_err(c, MBD_EMODEL, loc, "guess: value %d is not finite", k + 1);
       sec->guess[k++] = v;
       if (*p == '\0') break;
       start = p + 1;
     }
   }
   if (k != sec->n_indep)
-    return loc_err(c, MBD_ESCHEMA, loc, "guess=\"%s\": %d values for %d independent variables", text, k,
+    return cmp_loc_err(c, MBD_ESCHEMA, loc, "guess=\"%s\": %d values for %d independent variables", text, k,
                    sec->n_indep);
   sec->has_guess = 1;
   return MBD_OK;
@@ -1258,17 +748,17 @@ static int compile_section(compiler *c)
   sec->present = 1;
   sec->after = mbd_model_find_contact(m, ss->after);
   if (sec->after < 0)
-    return loc_err(c, MBD_ENAME, &ss->loc, "section after unknown contact '%s'", ss->after ? ss->after : "");
+    return cmp_loc_err(c, MBD_ENAME, &ss->loc, "section after unknown contact '%s'", ss->after ? ss->after : "");
   sec->indep = mbd_calloc(ss->n_independent + 1, sizeof(int));
   if (!sec->indep) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   for (size_t i = 0; i < ss->n_independent; i++) {
     int k = mbd_model_find_state(m, ss->independent[i]);
     if (k < 0)
-      return loc_err(c, MBD_ENAME, &ss->loc, "independent variable '%s' is not a coordinate or rate",
+      return cmp_loc_err(c, MBD_ENAME, &ss->loc, "independent variable '%s' is not a coordinate or rate",
                      ss->independent[i]);
     for (int j = 0; j < sec->n_indep; j++)
       if (sec->indep[j] == k)
-        return loc_err(c, MBD_ENAME, &ss->loc, "independent variable '%s' listed twice", ss->independent[i]);
+        return cmp_loc_err(c, MBD_ENAME, &ss->loc, "independent variable '%s' listed twice", ss->independent[i]);
     sec->indep[sec->n_indep++] = k;
   }
   if (ss->guess) {
@@ -1281,22 +771,22 @@ static int compile_section(compiler *c)
     int ca = mbd_model_find_contact(m, sw->a), cb = mbd_model_find_contact(m, sw->b);
     if (qa >= 0 && qb >= 0) {
       if (sec->swap_q[qa] != qa || sec->swap_q[qb] != qb)
-        return loc_err(c, MBD_ENAME, &sw->loc, "coordinate swapped twice");
+        return cmp_loc_err(c, MBD_ENAME, &sw->loc, "coordinate swapped twice");
       sec->swap_q[qa] = qb;
       sec->swap_q[qb] = qa;
     } else if (ca >= 0 && cb >= 0) {
       if (sec->swap_c[ca] != ca || sec->swap_c[cb] != cb)
-        return loc_err(c, MBD_ENAME, &sw->loc, "contact swapped twice");
+        return cmp_loc_err(c, MBD_ENAME, &sw->loc, "contact swapped twice");
       if (m->contacts[ca].kind != m->contacts[cb].kind)
-        return loc_err(c, MBD_EMODEL, &sw->loc, "cannot swap contacts of different kinds");
+        return cmp_loc_err(c, MBD_EMODEL, &sw->loc, "cannot swap contacts of different kinds");
       sec->swap_c[ca] = cb;
       sec->swap_c[cb] = ca;
     } else if ((qa < 0 && ca < 0) || (qb < 0 && cb < 0)) {
       const char *u = qa < 0 && ca < 0 ? sw->a : sw->b;
-      return loc_err(c, MBD_ENAME, &sw->loc, "swap: unknown name '%s' (not a coordinate or contact)",
+      return cmp_loc_err(c, MBD_ENAME, &sw->loc, "swap: unknown name '%s' (not a coordinate or contact)",
                      u ? u : "");
     } else {
-      return loc_err(c, MBD_ENAME, &sw->loc,
+      return cmp_loc_err(c, MBD_ENAME, &sw->loc,
                      "swap '%s' '%s': both must name coordinates or both contacts",
                      sw->a ? sw->a : "", sw->b ? sw->b : "");
     }
@@ -1324,36 +814,36 @@ static int compile_initial(compiler *c, mbd_node *init_out)
   c->allow_state = 1;
   for (size_t i = 0; i < si->n_active; i++) {
     int k = mbd_model_find_contact(m, si->active[i]);
-    if (k < 0) return loc_err(c, MBD_ENAME, &si->loc, "active: unknown contact '%s'", si->active[i]);
+    if (k < 0) return cmp_loc_err(c, MBD_ENAME, &si->loc, "active: unknown contact '%s'", si->active[i]);
     m->init_active[k] = 1;
   }
   for (size_t i = 0; i < si->n_touching; i++) {
     int k = mbd_model_find_contact(m, si->touching[i]);
-    if (k < 0) return loc_err(c, MBD_ENAME, &si->loc, "touching: unknown contact '%s'", si->touching[i]);
+    if (k < 0) return cmp_loc_err(c, MBD_ENAME, &si->loc, "touching: unknown contact '%s'", si->touching[i]);
     if (m->init_active[k])
-      return loc_err(c, MBD_EMODEL, &si->loc, "contact '%s' is both active and touching", si->touching[i]);
+      return cmp_loc_err(c, MBD_EMODEL, &si->loc, "contact '%s' is both active and touching", si->touching[i]);
     m->init_touching[k] = 1;
   }
   for (size_t i = 0; i < si->n_coords; i++) {
     const mbd_spec_init_coord *ic = &si->coords[i];
     int k = mbd_model_find_q(m, ic->name);
-    if (k < 0) return loc_err(c, MBD_ENAME, &ic->loc, "unknown coordinate '%s'", ic->name ? ic->name : "");
+    if (k < 0) return cmp_loc_err(c, MBD_ENAME, &ic->loc, "unknown coordinate '%s'", ic->name ? ic->name : "");
     if (m->init_has_value[k] || m->init_has_rate[k])
-      return loc_err(c, MBD_ENAME, &ic->loc, "coordinate '%s' given twice", ic->name);
+      return cmp_loc_err(c, MBD_ENAME, &ic->loc, "coordinate '%s' given twice", ic->name);
     if (ic->value) {
-      if ((rc = parse(c, ic->value, &ic->loc, "value", &init_out[k]))) return rc;
+      if ((rc = cmp_parse(c, ic->value, &ic->loc, "value", &init_out[k]))) return rc;
       if (mbd_sym_depends(c->g, init_out[k], c->q[k]))
-        return loc_err(c, MBD_ENAME, &ic->loc, "initial value of '%s' refers to itself", ic->name);
+        return cmp_loc_err(c, MBD_ENAME, &ic->loc, "initial value of '%s' refers to itself", ic->name);
       m->init_has_value[k] = 1;
     }
     if (ic->rate) {
-      if ((rc = parse(c, ic->rate, &ic->loc, "rate", &init_out[nq + k]))) return rc;
+      if ((rc = cmp_parse(c, ic->rate, &ic->loc, "rate", &init_out[nq + k]))) return rc;
       if (mbd_sym_depends(c->g, init_out[nq + k], c->qd[k]))
-        return loc_err(c, MBD_ENAME, &ic->loc, "initial rate of '%s' refers to itself", ic->name);
+        return cmp_loc_err(c, MBD_ENAME, &ic->loc, "initial rate of '%s' refers to itself", ic->name);
       m->init_has_rate[k] = 1;
     }
   }
-  return graph_status(c);
+  return cmp_graph_status(c);
 }
 
 /* -------------------------------------------------------------- driver */
@@ -1427,7 +917,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
     rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
     goto fail;
   }
-  if ((rc = compile_params(c))) goto fail;
+  if ((rc = cmp_compile_params(c))) goto fail;
 
   /* generalised coordinates: one per joint, named by the joint */
   {
@@ -1437,14 +927,14 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
         const mbd_spec_joint *sj = &spec->bodies[b].joints[k];
         size_t len = sj->name ? strlen(sj->name) : 0;
         if (len == 0 || len > MBD_SYM_MAX_NAME) {
-          rc = loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name missing or too long");
+          rc = cmp_loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name missing or too long");
           goto fail;
         }
         if (strchr(sj->name, '\'')) {
-          rc = loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name '%s' may not contain a prime", sj->name);
+          rc = cmp_loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name '%s' may not contain a prime", sj->name);
           goto fail;
         }
-        if ((rc = add_name(c, sj->name, NAME_COORD, iq, &sj->loc))) goto fail;
+        if ((rc = cmp_add_name(c, sj->name, NAME_COORD, iq, &sj->loc))) goto fail;
         snprintf(buf, sizeof buf, "%s'", sj->name);
         m->q_names[iq] = mbd_strdup(sj->name);
         if (!m->q_names[iq]) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
@@ -1454,20 +944,20 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
     /* rate names "q'" share the coordinate's entry with kind RATE */
     for (int i = 0; i < nq; i++) {
       const char *rn = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
-      const name_entry *dup = rn ? find_name(c, rn) : NULL;
+      const name_entry *dup = rn ? cmp_find_name(c, rn) : NULL;
       if (dup && dup->kind == NAME_PARAM) {   /* a parameter named "q'" would shadow the rate */
-        rc = loc_err(c, MBD_ENAME, &spec->params[dup->index].loc,
+        rc = cmp_loc_err(c, MBD_ENAME, &spec->params[dup->index].loc,
                      "duplicate name '%s' (the rate of coordinate '%s')", rn, m->q_names[i]);
         goto fail;
       }
-      name_insert(c, rn, NAME_RATE, i);
+      cmp_name_insert(c, rn, NAME_RATE, i);
     }
   }
   for (size_t i = 0; i < spec->n_contacts; i++) {
     snprintf(buf, sizeof buf, "@anchor%zu", i);   /* not a parsable name */
     c->anchor[i] = mbd_sym_var(c->g, buf);
   }
-  if ((rc = graph_status(c))) goto fail;
+  if ((rc = cmp_graph_status(c))) goto fail;
 
   m->nc = (int)spec->n_contacts;
   m->nin = 2 * nq + m->np + m->nc;
@@ -1675,7 +1165,7 @@ static int check_mass_matrix(compiler *c)
   for (int j = 0; j < nq; j++)
     for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++)
       if (!isfinite(out[m->dyn.mbar + k])) {
-        rc = loc_err(c, MBD_ENONFINITE, coord_loc(c, j), "the mass matrix is not finite (coordinate '%s')",
+        rc = cmp_loc_err(c, MBD_ENONFINITE, coord_loc(c, j), "the mass matrix is not finite (coordinate '%s')",
                      m->q_names[j]);
         goto done;
       }
@@ -1701,7 +1191,7 @@ static int check_mass_matrix(compiler *c)
     }
     if (nq > MBD_MASS_SINGULAR_MAX_NQ) {
       if (col < 0 || col >= nq) col = 0;
-      rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, col),
+      rc = cmp_loc_err(c, MBD_ESINGULAR, coord_loc(c, col),
                    "the mass matrix is singular: coordinate '%s' has no inertia (give the bodies it "
                    "moves a positive mass or moment of inertia; with more than %d coordinates a mass "
                    "matrix made regular only by the contacts is not supported)",
@@ -1758,7 +1248,7 @@ static int check_mass_matrix(compiler *c)
         if (w < 0) break;
         k += (size_t)w;
       }
-    rc = loc_err(c, MBD_ESINGULAR, coord_loc(c, q_free),
+    rc = cmp_loc_err(c, MBD_ESINGULAR, coord_loc(c, q_free),
                  "the mass matrix is singular: coordinate '%s' has no inertia and %s%s%s fix it "
                  "(give the bodies it moves a positive mass or moment of inertia, and no two joints "
                  "that move them alike, e.g. two hinges in series on one body)",

@@ -1,3 +1,4 @@
 # libmbd/compile — spec -> immutable model (TMT equations, tapes)
-libmbd_libmbd_la_SOURCES += libmbd/compile/compile.c libmbd/compile/compile_internal.h
+libmbd_libmbd_la_SOURCES += libmbd/compile/compile.c libmbd/compile/compile_internal.h \
+	libmbd/compile/compiler.h libmbd/compile/names.c libmbd/compile/params.c
 nobase_include_HEADERS += libmbd/compile/model.h
