@@ -85,4 +85,47 @@ int cmp_eval_default(compiler *c, mbd_node n, double *v);
 
 int cmp_compile_params(compiler *c);
 
+/* ------------------------------------- body frames, joints (kinematics.c) */
+
+/* A joint type: its name in the model format, whether its coordinate is an
+ * angle (a stop on it reports angular gaps), and its step along the chain:
+ * the frame (ox, oy, th) before the joint, moved by the joint's coordinate
+ * qv, in place. */
+typedef struct {
+  const char *name;
+  int angular;
+  int (*chain)(compiler *c, const mbd_spec_joint *sj, mbd_node qv, mbd_node *ox, mbd_node *oy,
+               mbd_node *th);
+} cmp_joint_kind;
+
+/* The table entry of a joint type, NULL if there is none. */
+const cmp_joint_kind *cmp_joint_kind_of(mbd_joint_type type);
+/* (ox, oy) + R(th) (vx, vy) */
+void cmp_frame_point(mbd_sym *g, mbd_node ox, mbd_node oy, mbd_node th, mbd_node vx, mbd_node vy,
+                     mbd_node *px, mbd_node *py);
+/* A 2-vector attribute (both components NULL: the default (dx, dy)). */
+int cmp_parse_vec(compiler *c, char *const v[2], const mbd_loc *loc, const char *attr, double dx,
+                  double dy, mbd_node *x, mbd_node *y);
+/* The index of the spec's body of that name, -1 if none. */
+int cmp_find_body(const mbd_spec *s, const char *name);
+/* Body frames along the joint chain, mass coordinates, drawing masses. */
+int cmp_compile_bodies(compiler *c);
+
+/* ---------------------------------------------- contacts (contacts.c) */
+
+/* A contact kind: its name, and its constraint components: rows appends
+ * them to gc at *ncomp (advancing it), sets the body or coordinate each
+ * depends on (c->gc_body, c->gc_q), mc->ncomp and the kind's flags, and
+ * the drawing c->dc[3 i ..]. */
+typedef struct {
+  const char *name;
+  int (*rows)(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
+              int *ncomp);
+} cmp_contact_kind;
+
+/* The table entry of a contact kind, NULL if there is none. */
+const cmp_contact_kind *cmp_contact_kind_of(mbd_contact_kind kind);
+/* The constraint functions of all contacts (*gout, 2 per contact at most). */
+int cmp_compile_contacts(compiler *c, mbd_node **gout);
+
 #endif

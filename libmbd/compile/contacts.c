@@ -1,0 +1,145 @@
+/* libmbd/compile/contacts.c — contacts and stops: each kind's constraint
+ * components g(q) (one table entry per kind), their drawing, and the
+ * release links between contacts. */
+#include "libmbd/compile/compiler.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "libmbd/util/alloc.h"
+
+/* ------------------------------------------------------ contact kinds */
+
+/* A rolling circle on the slope: the normal gap (eq 3) and rolling without
+ * slip (eq 4), generalised; two components in the body's frame. */
+static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
+                       int *ncomp)
+{
+  mbd_sym *g = c->g;
+  int rc, k = *ncomp;
+  mbd_node cx, cy, r, x, y;
+  double vr;
+  int b = sc->body;
+  if ((rc = cmp_parse_vec(c, sc->center, &sc->loc, "center", 0.0, 0.0, &cx, &cy))) return rc;
+  if ((rc = cmp_parse(c, sc->radius, &sc->loc, "radius", &r))) return rc;
+  if ((rc = cmp_eval_default(c, r, &vr))) return rc;
+  if (!isfinite(vr) || vr < 0.0)
+    return cmp_loc_err(c, MBD_EMODEL, &sc->loc, "radius %s = %g must be finite and >= 0",
+                       sc->radius, vr);
+  cmp_frame_point(g, c->ox[b], c->oy[b], c->th[b], cx, cy, &x, &y);
+  /* normal gap (eq 3) and rolling without slip (eq 4), generalised */
+  c->dc[3 * i] = x;
+  c->dc[3 * i + 1] = y;
+  c->dc[3 * i + 2] = r;
+  c->gc_body[k] = c->gc_body[k + 1] = b;
+  gc[k++] = mbd_sym_sub(g, y, r);
+  gc[k++] = mbd_sym_sub(g, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), c->anchor[i]);
+  mc->ncomp = 2;
+  mc->is_foot = 1;
+  *ncomp = k;
+  return MBD_OK;
+}
+
+/* A joint stop: the gap is the joint's coordinate past its limit (min or
+ * max); one component that depends on that coordinate alone. */
+static int stop_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
+                     int *ncomp)
+{
+  const mbd_spec *s = c->spec;
+  mbd_sym *g = c->g;
+  int rc, k = *ncomp;
+  const name_entry *e = sc->joint ? cmp_find_name(c, sc->joint) : NULL;
+  mbd_node lim;
+  if (!e || e->kind != NAME_COORD)
+    return cmp_loc_err(c, MBD_ENAME, &sc->loc, "stop '%s': no joint named '%s'", sc->name,
+                       sc->joint ? sc->joint : "");
+  if ((sc->min != NULL) == (sc->max != NULL))
+    return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "stop '%s' needs exactly one of min and max",
+                       sc->name);
+  if ((rc = cmp_parse(c, sc->min ? sc->min : sc->max, &sc->loc, sc->min ? "min" : "max", &lim)))
+    return rc;
+  c->gc_body[k] = -1;
+  c->gc_q[k] = e->index;
+  gc[k++] = sc->min ? mbd_sym_sub(g, c->q[e->index], lim)
+                        : mbd_sym_sub(g, lim, c->q[e->index]);
+  /* the gap is the joint's coordinate: an angle for a hinge (an angular joint type) */
+  for (size_t b = 0; b < s->n_bodies; b++)
+    for (size_t j = 0; j < s->bodies[b].n_joints; j++)
+      if (s->bodies[b].joints[j].name && strcmp(s->bodies[b].joints[j].name, sc->joint) == 0) {
+        const cmp_joint_kind *jk = cmp_joint_kind_of(s->bodies[b].joints[j].type);
+        mc->angular = jk && jk->angular;
+      }
+  mc->ncomp = 1;
+  mc->is_foot = 0;
+  c->dc[3 * i] = c->ox[sc->body];
+  c->dc[3 * i + 1] = c->oy[sc->body];
+  c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  *ncomp = k;
+  return MBD_OK;
+}
+
+/* One entry per contact kind, indexed by mbd_contact_kind: a new contact
+ * shape is its rows function and its entry here. */
+static const cmp_contact_kind contact_kinds[] = {
+  [MBD_CONTACT_CIRCLE] = {"circle", circle_rows},
+  [MBD_CONTACT_STOP] = {"stop", stop_rows},
+};
+
+const cmp_contact_kind *cmp_contact_kind_of(mbd_contact_kind kind)
+{
+  if ((unsigned)kind >= sizeof contact_kinds / sizeof contact_kinds[0] || !contact_kinds[kind].rows)
+    return NULL;
+  return &contact_kinds[kind];
+}
+
+/* ------------------------------------------------------------ contacts */
+
+int cmp_compile_contacts(compiler *c, mbd_node **gout)
+{
+  const mbd_spec *s = c->spec;
+  mbd_model *m = c->m;
+  int rc, ncomp = 0;
+  mbd_node *gc;
+
+  m->nc = (int)s->n_contacts;
+  m->contacts = mbd_calloc(s->n_contacts + 1, sizeof *m->contacts);
+  gc = mbd_calloc(2 * s->n_contacts + 1, sizeof *gc);
+  *gout = gc;
+  c->dc = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->dc);
+  c->gc_body = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_body);
+  c->gc_q = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_q);
+  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  long dup = cmp_first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
+                             offsetof(mbd_spec_contact, name));
+  if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  for (size_t i = 0; i < s->n_contacts; i++) {
+    const mbd_spec_contact *sc = &s->contacts[i];
+    mbd_contact *mc = &m->contacts[i];
+    if ((long)i == dup)
+      return cmp_loc_err(c, MBD_ENAME, &sc->loc, "duplicate contact name '%s'", sc->name);
+    if (sc->body < 0 || (size_t)sc->body >= s->n_bodies)
+      return cmp_loc_err(c, MBD_ENAME, &sc->loc, "contact '%s' is not on a known body", sc->name);
+    mc->name = mbd_strdup(sc->name);
+    if (!mc->name) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    mc->kind = sc->kind;
+    mc->body = sc->body;
+    mc->liftoff = sc->liftoff;
+    mc->guard = -1;
+    mc->comp0 = ncomp;
+    const cmp_contact_kind *ck = cmp_contact_kind_of(sc->kind);
+    if (!ck) return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "contact '%s' of unknown kind %d", sc->name, (int)sc->kind);
+    if ((rc = ck->rows(c, sc, i, mc, gc, &ncomp))) return rc;
+  }
+  m->ncomp = ncomp;
+  for (size_t i = 0; i < s->n_contacts; i++) {
+    const mbd_spec_contact *sc = &s->contacts[i];
+    m->contacts[i].release_with = -1;
+    if (!sc->release) continue;
+    int r = mbd_model_find_contact(m, sc->release);
+    if (r < 0 || r == (int)i)
+      return cmp_loc_err(c, MBD_ENAME, &sc->loc, "stop '%s': release names no other contact ('%s')",
+                     sc->name, sc->release);
+    m->contacts[i].release_with = r;
+  }
+  return cmp_graph_status(c);
+}
