@@ -128,4 +128,34 @@ const cmp_contact_kind *cmp_contact_kind_of(mbd_contact_kind kind);
 /* The constraint functions of all contacts (*gout, 2 per contact at most). */
 int cmp_compile_contacts(compiler *c, mbd_node **gout);
 
+/* ---------------------------------------------- TMT equations (tmt.c) */
+
+/* The TMT quantities.  M̄ is kept sparse, as its lower triangle in CSC
+ * order: every entry that is on the diagonal or not identically 0. */
+typedef struct {
+  int mbar_nnz;
+  int *mbar_colptr;   /* nq + 1 */
+  int *mbar_rowidx;   /* mbar_nnz, rows ascending in each column */
+  mbd_node *mbar;     /* mbar_nnz */
+  mbd_node *fbar;     /* nq */
+  mbd_node *D;        /* ncomp*nq */
+  mbd_node *D2;       /* ncomp */
+  mbd_node kin, pot;
+} cmp_tmt;
+
+/* M̄, f̄, D, D2 and the energies from the mass coordinates, the force
+ * elements and the constraint functions gc (e's fbar, D, D2 allocated by
+ * the caller; the M̄ pattern and values allocated here). */
+int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e);
+/* M̄ positive definite (or made so by the contacts active in <initial>),
+ * checked on the compiled dynamics tape. */
+int cmp_check_mass_matrix(compiler *c);
+
+/* ------------------------------ guards, fails, section, initial (events.c) */
+
+int cmp_compile_events(compiler *c, mbd_node **guards, mbd_node **fails);
+int cmp_compile_section(compiler *c);
+/* init_out: 2 nq expressions of the initial state (q, then qd). */
+int cmp_compile_initial(compiler *c, mbd_node *init_out);
+
 #endif
