@@ -19,14 +19,6 @@
 
 /* -------------------------------------------------------------- driver */
 
-static mbd_tape *make_tape(compiler *c, size_t n_out, const mbd_node *out, const mbd_node *in)
-{
-  mbd_err e;
-  mbd_tape *t = mbd_tape_compile(c->g, (size_t)c->m->nin, in, n_out, out, &e);
-  if (!t) mbd_err_set(c->err, e.code, "%s: %s", c->spec->file ? c->spec->file : "model", e.msg);
-  return t;
-}
-
 static double now_seconds(void)
 {
   struct timespec ts;
@@ -39,7 +31,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   compiler cc, *c = &cc;
   mbd_model *m;
   int rc = MBD_OK, nq = 0;
-  mbd_node *gc = NULL, *guards = NULL, *fails = NULL, *in = NULL, *out = NULL, *init = NULL;
+  mbd_node *gc = NULL, *guards = NULL, *fails = NULL, *init = NULL;
   cmp_tmt e = {0};
   double t0 = now_seconds();
   char buf[MBD_SYM_MAX_NAME + 8];
@@ -83,40 +75,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   }
   if ((rc = cmp_compile_params(c))) goto fail;
 
-  /* generalised coordinates: one per joint, named by the joint */
-  {
-    int iq = 0;
-    for (size_t b = 0; b < spec->n_bodies; b++)
-      for (size_t k = 0; k < spec->bodies[b].n_joints; k++, iq++) {
-        const mbd_spec_joint *sj = &spec->bodies[b].joints[k];
-        size_t len = sj->name ? strlen(sj->name) : 0;
-        if (len == 0 || len > MBD_SYM_MAX_NAME) {
-          rc = cmp_loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name missing or too long");
-          goto fail;
-        }
-        if (strchr(sj->name, '\'')) {
-          rc = cmp_loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name '%s' may not contain a prime", sj->name);
-          goto fail;
-        }
-        if ((rc = cmp_add_name(c, sj->name, NAME_COORD, iq, &sj->loc))) goto fail;
-        snprintf(buf, sizeof buf, "%s'", sj->name);
-        m->q_names[iq] = mbd_strdup(sj->name);
-        if (!m->q_names[iq]) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
-        c->q[iq] = mbd_sym_var(c->g, sj->name);
-        c->qd[iq] = mbd_sym_var(c->g, buf);
-      }
-    /* rate names "q'" share the coordinate's entry with kind RATE */
-    for (int i = 0; i < nq; i++) {
-      const char *rn = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
-      const name_entry *dup = rn ? cmp_find_name(c, rn) : NULL;
-      if (dup && dup->kind == NAME_PARAM) {   /* a parameter named "q'" would shadow the rate */
-        rc = cmp_loc_err(c, MBD_ENAME, &spec->params[dup->index].loc,
-                     "duplicate name '%s' (the rate of coordinate '%s')", rn, m->q_names[i]);
-        goto fail;
-      }
-      cmp_name_insert(c, rn, NAME_RATE, i);
-    }
-  }
+  if ((rc = cmp_compile_coords(c))) goto fail;
   for (size_t i = 0; i < spec->n_contacts; i++) {
     snprintf(buf, sizeof buf, "@anchor%zu", i);   /* not a parsable name */
     c->anchor[i] = mbd_sym_var(c->g, buf);
@@ -149,91 +108,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   if (!init) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
   if ((rc = cmp_compile_initial(c, init))) goto fail;
 
-  /* M̄ pattern: structurally non-zero lower entries, CSC (from cmp_compile_tmt) */
-  m->mbar_colptr = e.mbar_colptr;
-  m->mbar_rowidx = e.mbar_rowidx;
-  m->mbar_nnz = e.mbar_nnz;
-  e.mbar_colptr = e.mbar_rowidx = NULL;
-
-  /* tape inputs: [q | qd | p | anchor] */
-  in = mbd_calloc((size_t)m->nin + 1, sizeof(mbd_node));
-  {
-    size_t nout = (size_t)m->mbar_nnz + nq + (size_t)m->ncomp * (nq + 2) + 2 + m->n_guards + m->n_fails;
-    size_t ndraw = 3 * (size_t)m->nbody + 3 * (size_t)m->nc + 2 * c->ndm;
-    if (ndraw > nout) nout = ndraw;
-    out = mbd_calloc(nout + 1, sizeof(mbd_node));
-  }
-  if (!in || !out) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
-  for (int i = 0; i < nq; i++) {
-    in[i] = c->q[i];
-    in[nq + i] = c->qd[i];
-  }
-  for (int i = 0; i < m->np; i++) in[2 * nq + i] = c->pvar[i];
-  for (int i = 0; i < m->nc; i++) in[2 * nq + m->np + i] = c->anchor[i];
-
-  {
-    int n = 0, ncomp = m->ncomp;
-    m->dyn.mbar = n;
-    for (int j = 0; j < nq; j++)
-      for (int k = m->mbar_colptr[j]; k < m->mbar_colptr[j + 1]; k++)
-        out[n++] = e.mbar[k];
-    m->dyn.fbar = n;
-    for (int j = 0; j < nq; j++) out[n++] = e.fbar[j];
-    m->dyn.g = n;
-    for (int i = 0; i < ncomp; i++) out[n++] = gc[i];
-    m->dyn.D = n;
-    for (int i = 0; i < ncomp * nq; i++) out[n++] = e.D[i];
-    m->dyn.D2 = n;
-    for (int i = 0; i < ncomp; i++) out[n++] = e.D2[i];
-    m->dyn.n = n;
-    if (mbd_sym_size(c->g, (size_t)n, out, &m->nodes_dag, &m->nodes_tree) != MBD_OK) {
-      rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
-      goto fail;
-    }
-    if (!(m->tape_dyn = make_tape(c, (size_t)n, out, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
-    /* positions only: g and D, laid out contiguously at dyn.g */
-    if (!(m->tape_pos = make_tape(c, (size_t)ncomp * (nq + 1), out + m->dyn.g, in))) {
-      rc = err ? err->code : MBD_ENOMEM;
-      goto fail;
-    }
-    n = 0;
-    m->aux.kinetic = n;
-    out[n++] = e.kin;
-    m->aux.potential = n;
-    out[n++] = e.pot;
-    m->aux.guards = n;
-    for (int i = 0; i < m->n_guards; i++) out[n++] = guards[i];
-    m->aux.fails = n;
-    for (int i = 0; i < m->n_fails; i++) out[n++] = fails[i];
-    m->aux.n = n;
-    if (!(m->tape_aux = make_tape(c, (size_t)n, out, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
-    if (!(m->tape_fail = make_tape(c, (size_t)m->n_fails, out + m->aux.fails, in))) {
-      rc = err ? err->code : MBD_ENOMEM;
-      goto fail;
-    }
-    if (!(m->tape_init = make_tape(c, 2 * (size_t)nq, init, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
-    /* drawing: body frames, contact circles, masses */
-    n = 0;
-    for (int b = 0; b < m->nbody; b++) {
-      out[n++] = c->ox[b];
-      out[n++] = c->oy[b];
-      out[n++] = c->th[b];
-    }
-    m->draw_contacts = n;
-    for (int k = 0; k < 3 * m->nc; k++) out[n++] = c->dc[k];
-    m->draw_masses = n;
-    for (size_t k = 0; k < 2 * c->ndm; k++) out[n++] = c->dm[k];
-    m->n_draw = n;
-    m->n_masses = (int)c->ndm;
-    m->mass_body = mbd_calloc(c->ndm + 1, sizeof(int));
-    m->mass_value = mbd_calloc(c->ndm + 1, sizeof(double));
-    if (!m->mass_body || !m->mass_value) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
-    for (size_t k = 0; k < c->ndm; k++) {
-      m->mass_body[k] = c->dm_body[k];
-      m->mass_value[k] = c->dm_mass[k];
-    }
-    if (!(m->tape_draw = make_tape(c, (size_t)n, out, in))) { rc = err ? err->code : MBD_ENOMEM; goto fail; }
-  }
+  if ((rc = cmp_compile_tapes(c, &e, gc, guards, fails, init))) goto fail;
   m->nx = (int)c->nx;
   m->graph_nodes = mbd_sym_node_count(c->g);
   m->tape_dyn_instr = mbd_tape_n_instr(m->tape_dyn);
@@ -250,8 +125,6 @@ cleanup:
   mbd_free(gc);
   mbd_free(guards);
   mbd_free(fails);
-  mbd_free(in);
-  mbd_free(out);
   mbd_free(init);
   mbd_free(e.mbar);
   mbd_free(e.mbar_colptr);

@@ -4,7 +4,7 @@
  * parameters (params.c), coordinates and their names (names.c), body frames
  * and the joint chain (kinematics.c), contacts (contacts.c), the TMT
  * equations and the mass check (tmt.c), events, section and initial state
- * (events.c), and last the tapes. */
+ * (events.c), and last the tapes (tapes.c). */
 #ifndef MBD_COMPILE_COMPILER_H
 #define MBD_COMPILE_COMPILER_H
 
@@ -80,6 +80,8 @@ int cmp_add_name(compiler *c, const char *name, int kind, int index, const mbd_l
 int cmp_parse(compiler *c, const char *text, const mbd_loc *loc, const char *attr, mbd_node *out);
 int cmp_eval_many(compiler *c, size_t n, const mbd_node *roots, double *out);
 int cmp_eval_default(compiler *c, mbd_node n, double *v);
+/* The coordinates q and rates qd, one per joint, and their names. */
+int cmp_compile_coords(compiler *c);
 
 /* ------------------------------------------------- parameters (params.c) */
 
@@ -157,5 +159,15 @@ int cmp_compile_events(compiler *c, mbd_node **guards, mbd_node **fails);
 int cmp_compile_section(compiler *c);
 /* init_out: 2 nq expressions of the initial state (q, then qd). */
 int cmp_compile_initial(compiler *c, mbd_node *init_out);
+
+/* ------------------------------------------------------ tapes (tapes.c) */
+
+/* A tape of n_out outputs over the model's inputs in (m->nin). */
+mbd_tape *cmp_make_tape(compiler *c, size_t n_out, const mbd_node *out, const mbd_node *in);
+/* All the model's tapes and their layouts (m->dyn, m->aux, the drawing),
+ * from the TMT quantities e (its M̄ pattern moves to the model), the
+ * constraint functions gc, the guards, fails and the initial state. */
+int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_node *guards,
+                      const mbd_node *fails, const mbd_node *init);
 
 #endif

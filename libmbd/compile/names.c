@@ -176,3 +176,41 @@ int cmp_eval_many(compiler *c, size_t n, const mbd_node *roots, double *out)
 }
 
 int cmp_eval_default(compiler *c, mbd_node n, double *v) { return cmp_eval_many(c, 1, &n, v); }
+
+/* The generalised coordinates: one per joint, named by the joint, with
+ * their VAR nodes q and qd; the rate names "q'" share the coordinate's
+ * entry with kind RATE.  After the parameters (a parameter named "q'" is an
+ * error here). */
+int cmp_compile_coords(compiler *c)
+{
+  const mbd_spec *s = c->spec;
+  mbd_model *m = c->m;
+  int nq = m->nq, rc;
+  char buf[MBD_SYM_MAX_NAME + 8];
+  int iq = 0;
+  for (size_t b = 0; b < s->n_bodies; b++)
+    for (size_t k = 0; k < s->bodies[b].n_joints; k++, iq++) {
+      const mbd_spec_joint *sj = &s->bodies[b].joints[k];
+      size_t len = sj->name ? strlen(sj->name) : 0;
+      if (len == 0 || len > MBD_SYM_MAX_NAME)
+        return cmp_loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name missing or too long");
+      if (strchr(sj->name, '\''))
+        return cmp_loc_err(c, MBD_ESCHEMA, &sj->loc, "joint name '%s' may not contain a prime", sj->name);
+      if ((rc = cmp_add_name(c, sj->name, NAME_COORD, iq, &sj->loc))) return rc;
+      snprintf(buf, sizeof buf, "%s'", sj->name);
+      m->q_names[iq] = mbd_strdup(sj->name);
+      if (!m->q_names[iq]) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+      c->q[iq] = mbd_sym_var(c->g, sj->name);
+      c->qd[iq] = mbd_sym_var(c->g, buf);
+    }
+  /* rate names "q'" share the coordinate's entry with kind RATE */
+  for (int i = 0; i < nq; i++) {
+    const char *rn = mbd_sym_var_name(c->g, mbd_sym_var_index(c->g, c->qd[i]));
+    const name_entry *dup = rn ? cmp_find_name(c, rn) : NULL;
+    if (dup && dup->kind == NAME_PARAM)   /* a parameter named "q'" would shadow the rate */
+      return cmp_loc_err(c, MBD_ENAME, &s->params[dup->index].loc,
+                         "duplicate name '%s' (the rate of coordinate '%s')", rn, m->q_names[i]);
+    cmp_name_insert(c, rn, NAME_RATE, i);
+  }
+  return MBD_OK;
+}

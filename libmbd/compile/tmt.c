@@ -117,7 +117,7 @@ typedef struct {
   int j, k, pi, pj;
 } mbar_term;
 
-static int cmp_term(const void *a, const void *b)
+static int term_order(const void *a, const void *b)
 {
   const mbar_term *x = a, *y = b;
   if (x->j != y->j) return x->j < y->j ? -1 : 1;
@@ -169,7 +169,7 @@ static int assemble_mbar(compiler *c, const size_t *tptr, const int *tcol, const
         terms[n++] = (mbar_term){tcol[p], k, (int)kpos[r], (int)p};
       }
     }
-    qsort(terms, n, sizeof *terms, cmp_term);
+    qsort(terms, n, sizeof *terms, term_order);
     int diag = 0;
     while (a < n || !diag) {
       int j = a < n ? terms[a].j : i;
