@@ -3,8 +3,11 @@
  * libmbd/compile.  mbd_compile (compile.c) drives the passes in order:
  * parameters (params.c), coordinates and their names (names.c), body frames
  * and the joint chain (kinematics.c), contacts (contacts.c), the TMT
- * equations and the mass check (tmt.c), events, section and initial state
- * (events.c), and last the tapes (tapes.c). */
+ * equations (tmt.c), events, section and initial state (events.c), the
+ * tapes (tapes.c), and last the mass check on the dynamics tape (tmt.c).
+ * A new joint type is a chain function and an entry in kinematics.c's
+ * joint_kinds; a new contact kind a rows function and an entry in
+ * contacts.c's contact_kinds. */
 #ifndef MBD_COMPILE_COMPILER_H
 #define MBD_COMPILE_COMPILER_H
 
@@ -75,7 +78,6 @@ int cmp_loc_err(compiler *c, int code, const mbd_loc *loc, const char *fmt, ...)
 int cmp_graph_status(compiler *c);
 long cmp_first_duplicate(const void *base, size_t n, size_t stride, size_t offset);
 const name_entry *cmp_find_name(const compiler *c, const char *name);
-void cmp_name_insert(compiler *c, const char *name, int kind, int index);
 int cmp_add_name(compiler *c, const char *name, int kind, int index, const mbd_loc *loc);
 int cmp_parse(compiler *c, const char *text, const mbd_loc *loc, const char *attr, mbd_node *out);
 int cmp_eval_many(compiler *c, size_t n, const mbd_node *roots, double *out);
@@ -115,18 +117,6 @@ int cmp_compile_bodies(compiler *c);
 
 /* ---------------------------------------------- contacts (contacts.c) */
 
-/* A contact kind: its name, and its constraint components: rows appends
- * them to gc at *ncomp (advancing it), sets the body or coordinate each
- * depends on (c->gc_body, c->gc_q), mc->ncomp and the kind's flags, and
- * the drawing c->dc[3 i ..]. */
-typedef struct {
-  const char *name;
-  int (*rows)(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
-              int *ncomp);
-} cmp_contact_kind;
-
-/* The table entry of a contact kind, NULL if there is none. */
-const cmp_contact_kind *cmp_contact_kind_of(mbd_contact_kind kind);
 /* The constraint functions of all contacts (*gout, 2 per contact at most). */
 int cmp_compile_contacts(compiler *c, mbd_node **gout);
 
@@ -162,8 +152,6 @@ int cmp_compile_initial(compiler *c, mbd_node *init_out);
 
 /* ------------------------------------------------------ tapes (tapes.c) */
 
-/* A tape of n_out outputs over the model's inputs in (m->nin). */
-mbd_tape *cmp_make_tape(compiler *c, size_t n_out, const mbd_node *out, const mbd_node *in);
 /* All the model's tapes and their layouts (m->dyn, m->aux, the drawing),
  * from the TMT quantities e (its M̄ pattern moves to the model), the
  * constraint functions gc, the guards, fails and the initial state. */

@@ -10,6 +10,16 @@
 
 /* ------------------------------------------------------ contact kinds */
 
+/* A contact kind: its name, and its constraint components: rows appends
+ * them to gc at *ncomp (advancing it), sets the body or coordinate each
+ * depends on (c->gc_body, c->gc_q), mc->ncomp and the kind's flags, and
+ * the drawing c->dc[3 i ..]. */
+typedef struct {
+  const char *name;
+  int (*rows)(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
+              int *ncomp);
+} contact_kind;
+
 /* A rolling circle on the slope: the normal gap (eq 3) and rolling without
  * slip (eq 4), generalised; two components in the body's frame. */
 static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
@@ -80,12 +90,13 @@ static int stop_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_cont
 
 /* One entry per contact kind, indexed by mbd_contact_kind: a new contact
  * shape is its rows function and its entry here. */
-static const cmp_contact_kind contact_kinds[] = {
+static const contact_kind contact_kinds[] = {
   [MBD_CONTACT_CIRCLE] = {"circle", circle_rows},
   [MBD_CONTACT_STOP] = {"stop", stop_rows},
 };
 
-const cmp_contact_kind *cmp_contact_kind_of(mbd_contact_kind kind)
+/* The table entry of a contact kind, NULL if there is none. */
+static const contact_kind *contact_kind_of(mbd_contact_kind kind)
 {
   if ((unsigned)kind >= sizeof contact_kinds / sizeof contact_kinds[0] || !contact_kinds[kind].rows)
     return NULL;
@@ -126,7 +137,7 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
     mc->liftoff = sc->liftoff;
     mc->guard = -1;
     mc->comp0 = ncomp;
-    const cmp_contact_kind *ck = cmp_contact_kind_of(sc->kind);
+    const contact_kind *ck = contact_kind_of(sc->kind);
     if (!ck) return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "contact '%s' of unknown kind %d", sc->name, (int)sc->kind);
     if ((rc = ck->rows(c, sc, i, mc, gc, &ncomp))) return rc;
   }

@@ -81,7 +81,7 @@ const name_entry *cmp_find_name(const compiler *c, const char *name)
 
 /* Append an entry (the caller has room in c->names) and index it unless the
  * name is already there; a NULL name is skipped. */
-void cmp_name_insert(compiler *c, const char *name, int kind, int index)
+static void name_insert(compiler *c, const char *name, int kind, int index)
 {
   size_t i;
   if (!name) return;   /* a variable the graph could not make: cmp_graph_status reports it */
@@ -107,7 +107,7 @@ int cmp_add_name(compiler *c, const char *name, int kind, int index, const mbd_l
                    "language (choose another name)", name, what);
   if (cmp_find_name(c, name))
     return cmp_loc_err(c, MBD_ENAME, loc, "duplicate name '%s'", name);
-  cmp_name_insert(c, name, kind, index);
+  name_insert(c, name, kind, index);
   return MBD_OK;
 }
 
@@ -210,7 +210,7 @@ int cmp_compile_coords(compiler *c)
     if (dup && dup->kind == NAME_PARAM)   /* a parameter named "q'" would shadow the rate */
       return cmp_loc_err(c, MBD_ENAME, &s->params[dup->index].loc,
                          "duplicate name '%s' (the rate of coordinate '%s')", rn, m->q_names[i]);
-    cmp_name_insert(c, rn, NAME_RATE, i);
+    name_insert(c, rn, NAME_RATE, i);
   }
   return MBD_OK;
 }

@@ -7,7 +7,7 @@
 
 #include "libmbd/util/alloc.h"
 
-mbd_tape *cmp_make_tape(compiler *c, size_t n_out, const mbd_node *out, const mbd_node *in)
+static mbd_tape *make_tape(compiler *c, size_t n_out, const mbd_node *out, const mbd_node *in)
 {
   mbd_err e;
   mbd_tape *t = mbd_tape_compile(c->g, (size_t)c->m->nin, in, n_out, out, &e);
@@ -63,9 +63,9 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
       rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
       goto done;
     }
-    if (!(m->tape_dyn = cmp_make_tape(c, (size_t)n, out, in))) goto tapefail;
+    if (!(m->tape_dyn = make_tape(c, (size_t)n, out, in))) goto tapefail;
     /* positions only: g and D, laid out contiguously at dyn.g */
-    if (!(m->tape_pos = cmp_make_tape(c, (size_t)ncomp * (nq + 1), out + m->dyn.g, in)))
+    if (!(m->tape_pos = make_tape(c, (size_t)ncomp * (nq + 1), out + m->dyn.g, in)))
       goto tapefail;
     n = 0;
     m->aux.kinetic = n;
@@ -77,10 +77,10 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
     m->aux.fails = n;
     for (int i = 0; i < m->n_fails; i++) out[n++] = fails[i];
     m->aux.n = n;
-    if (!(m->tape_aux = cmp_make_tape(c, (size_t)n, out, in))) goto tapefail;
-    if (!(m->tape_fail = cmp_make_tape(c, (size_t)m->n_fails, out + m->aux.fails, in)))
+    if (!(m->tape_aux = make_tape(c, (size_t)n, out, in))) goto tapefail;
+    if (!(m->tape_fail = make_tape(c, (size_t)m->n_fails, out + m->aux.fails, in)))
       goto tapefail;
-    if (!(m->tape_init = cmp_make_tape(c, 2 * (size_t)nq, init, in))) goto tapefail;
+    if (!(m->tape_init = make_tape(c, 2 * (size_t)nq, init, in))) goto tapefail;
     /* drawing: body frames, contact circles, masses */
     n = 0;
     for (int b = 0; b < m->nbody; b++) {
@@ -101,7 +101,7 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
       m->mass_body[k] = c->dm_body[k];
       m->mass_value[k] = c->dm_mass[k];
     }
-    if (!(m->tape_draw = cmp_make_tape(c, (size_t)n, out, in))) goto tapefail;
+    if (!(m->tape_draw = make_tape(c, (size_t)n, out, in))) goto tapefail;
   }
   goto done;
 tapefail:
