@@ -39,6 +39,15 @@ int cmd_info(int argc, char **argv)
            m->bodies[i].has_inertia ? "rigid body" : (m->bodies[i].n_masses ? "point masses" : "massless frame"));
   printf("\ngeneralized coordinates (%d):", m->nq);
   for (int i = 0; i < m->nq; i++) printf(" %s", m->q_names[i]);
+  {
+    int nc = 0;
+    for (int i = 0; i < m->nq; i++) nc += m->q_cyclic[i];
+    if (nc) {
+      printf("\n  cyclic (the motion does not depend on them):");
+      for (int i = 0; i < m->nq; i++)
+        if (m->q_cyclic[i]) printf(" %s", m->q_names[i]);
+    }
+  }
   printf("\n\nunilateral constraints (%d):\n", m->nc);
   for (int i = 0; i < m->nc; i++) {
     const mbd_contact *c = &m->contacts[i];

@@ -949,6 +949,22 @@ static void test_reserved_names(void)
  * on the cycle, with the cycle, not l; a 128-byte name (the documented
  * limit) is a parameter or a joint whose rate (129 bytes with the prime) is
  * usable in an expression; a 129-byte name is refused with file and line. */
+/* Cyclic coordinates: those no equation of motion, constraint or guard
+ * depends on. */
+static void test_cyclic(void)
+{
+  mbd_model *m = load("tests/models/th-twin.xml");
+  int y = m ? mbd_model_find_q(m, "y") : -1, ok = y >= 0;
+  for (int j = 0; ok && j < m->nq; j++) ok = m->q_cyclic[j] == (j == y);
+  tap_ok(ok, "th-twin (no gravity): the base's slide y is cyclic, the arms' angles are not");
+  mbd_model_free(m);
+  m = load("models/compass.xml");
+  ok = m != NULL;
+  for (int j = 0; ok && j < m->nq; j++) ok = !m->q_cyclic[j];
+  tap_ok(ok, "compass: no coordinate is cyclic (x_h is held by the rolling constraint)");
+  mbd_model_free(m);
+}
+
 static void test_cycle_and_name_length(void)
 {
   char xml[2048], n128[MBD_SYM_MAX_NAME + 1], n129[MBD_SYM_MAX_NAME + 2];
@@ -1010,5 +1026,6 @@ int main(void)
   test_singular_mass();
   test_reserved_names();
   test_cycle_and_name_length();
+  test_cyclic();
   return tap_done();
 }

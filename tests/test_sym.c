@@ -719,6 +719,22 @@ static void test_walker(void)
   tap_ok(mbd_sym_depends(g, f[0], v[PHI1]) == 1 && mbd_sym_depends(g, f[0], v[PHI2]) == 0 &&
          mbd_sym_depends(g, f[5], v[XF]) == 1 && mbd_sym_depends(g, f[4], v[XH]) == 0,
          "depends: leg 1 on phi1 not phi2, rolling on xf, gap not on xh");
+  {
+    unsigned char used[64];
+    int nv = mbd_sym_var_count(g), ok = nv <= 64;
+    if (ok) ok = mbd_sym_vars_used(g, 1, &f[4], used) == MBD_OK;
+    for (int i = 0; ok && i < nv; i++) ok = used[i] == mbd_sym_depends(g, f[4], mbd_sym_var_node(g, i));
+    tap_ok(ok, "vars_used of the gap is what depends says, variable by variable");
+    if (ok) ok = mbd_sym_vars_used(g, 6, f, used) == MBD_OK;
+    for (int i = 0; ok && i < nv; i++) {
+      int any = 0;
+      for (int k = 0; k < 6; k++) any |= mbd_sym_depends(g, f[k], mbd_sym_var_node(g, i));
+      ok = used[i] == any;
+    }
+    tap_ok(ok, "vars_used of six roots is the union of their dependencies");
+    mbd_node bad = 1 << 30;
+    tap_ok(mbd_sym_vars_used(g, 1, &bad, used) == MBD_EINVAL, "vars_used: an invalid root is MBD_EINVAL");
+  }
   tap_ok(d[4][XH] == mbd_sym_const(g, 0) && d[5][XF] == mbd_sym_const(g, -1),
          "d gap/d xh is 0, d roll/d xf is -1 (exact nodes)");
   mbd_sym_free(g);

@@ -190,6 +190,7 @@ void mbd_model_free(mbd_model *m)
   mbd_free(m->init_touching);
   mbd_free(m->init_has_value);
   mbd_free(m->init_has_rate);
+  mbd_free(m->q_cyclic);
   mbd_free(m->mbar_colptr);
   mbd_free(m->mbar_rowidx);
   mbd_tape_free(m->tape_dyn);

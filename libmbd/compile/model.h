@@ -108,6 +108,13 @@ typedef struct mbd_model {
    * massless direction free is refused at run time.  mass_free names the
    * first coordinate without inertia. */
   int mass_singular, mass_free;
+  /* q_cyclic[j] = 1 when no equation of motion, constraint function or guard
+   * depends on coordinate j (M̄, f̄, g, D, D2 and the guards are the same
+   * for every value of it): the motion is invariant under a shift of q_j —
+   * a wheel's rotation angle, the position along the slope of a walker whose
+   * rolling is imposed on velocities only.  The potential energy and the
+   * fail conditions may still depend on it.  (nq entries.) */
+  unsigned char *q_cyclic;
 
   mbd_dyn_layout dyn;
   mbd_aux_layout aux;

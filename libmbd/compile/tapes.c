@@ -5,6 +5,8 @@
  * every tape's inputs are [q | qd | p | anchor]. */
 #include "libmbd/compile/compiler.h"
 
+#include <string.h>
+
 #include "libmbd/util/alloc.h"
 
 static mbd_tape *make_tape(compiler *c, size_t n_out, const mbd_node *out, const mbd_node *in)
@@ -13,6 +15,33 @@ static mbd_tape *make_tape(compiler *c, size_t n_out, const mbd_node *out, const
   mbd_tape *t = mbd_tape_compile(c->g, (size_t)c->m->nin, in, n_out, out, &e);
   if (!t) mbd_err_set(c->err, e.code, "%s: %s", c->spec->file ? c->spec->file : "model", e.msg);
   return t;
+}
+
+/* The coordinates no output of the dynamics (its n outputs in dyn) and no
+ * guard depends on: m->q_cyclic. */
+static int cyclic_coords(compiler *c, size_t n, mbd_node *dyn, const mbd_node *guards)
+{
+  mbd_model *m = c->m;
+  size_t nr = n + (size_t)m->n_guards;
+  int nv = mbd_sym_var_count(c->g), rc;
+  mbd_node *roots = mbd_malloc((nr + 1) * sizeof *roots);
+  unsigned char *used = mbd_calloc((size_t)nv + 1, 1);
+  m->q_cyclic = mbd_calloc((size_t)m->nq + 1, 1);
+  if (!roots || !used || !m->q_cyclic) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
+  }
+  memcpy(roots, dyn, n * sizeof *roots);
+  for (int i = 0; i < m->n_guards; i++) roots[n + (size_t)i] = guards[i];
+  if ((rc = mbd_sym_vars_used(c->g, nr, roots, used))) {
+    rc = mbd_err_set(c->err, rc, "out of memory");
+    goto done;
+  }
+  for (int j = 0; j < m->nq; j++) m->q_cyclic[j] = !used[mbd_sym_var_index(c->g, c->q[j])];
+done:
+  mbd_free(roots);
+  mbd_free(used);
+  return rc;
 }
 
 int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_node *guards,
@@ -64,6 +93,7 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
       goto done;
     }
     if (!(m->tape_dyn = make_tape(c, (size_t)n, out, in))) goto tapefail;
+    if ((rc = cyclic_coords(c, (size_t)n, out, guards))) goto done;
     /* positions only: g and D, laid out contiguously at dyn.g */
     if (!(m->tape_pos = make_tape(c, (size_t)ncomp * (nq + 1), out + m->dyn.g, in)))
       goto tapefail;

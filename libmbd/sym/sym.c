@@ -884,6 +884,32 @@ static int roots_valid(const mbd_sym *g, size_t n, const mbd_node *roots)
   return 1;
 }
 
+/* Operands are made before the nodes that use them, so every operand's id is
+ * below its user's: one sweep from the highest root down marks the cone. */
+int mbd_sym_vars_used(const mbd_sym *g, size_t n, const mbd_node *roots, unsigned char *used)
+{
+  unsigned char *mark;
+  mbd_node top = -1;
+  if (!roots_valid(g, n, roots) || (g->n_vars > 0 && !used)) return MBD_EINVAL;
+  memset(used, 0, (size_t)g->n_vars);
+  for (size_t r = 0; r < n; r++)
+    if (roots[r] > top) top = roots[r];
+  if (top < 0) return MBD_OK;
+  if (!(mark = mbd_calloc((size_t)top + 1, 1))) return MBD_ENOMEM;
+  for (size_t r = 0; r < n; r++) mark[roots[r]] = 1;
+  for (mbd_node k = top; k >= 0; k--) {
+    const sym_node *nd = &g->nodes[k];
+    if (!mark[k]) continue;
+    if (nd->op == MBD_OP_VAR) {
+      used[nd->arg[0]] = 1;
+      continue;
+    }
+    for (int i = 0; i < op_arity[nd->op]; i++) mark[nd->arg[i]] = 1;
+  }
+  mbd_free(mark);
+  return MBD_OK;
+}
+
 int mbd_sym_depends(const mbd_sym *g, mbd_node n, mbd_node v)
 {
   uint64_t bit;

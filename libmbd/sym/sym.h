@@ -171,6 +171,11 @@ const char *mbd_sym_var_name(const mbd_sym *g, int index);
 mbd_node mbd_sym_find_var(const mbd_sym *g, const char *name); /* ERR if none */
 /* 1 if the expression n depends on variable node v. */
 int mbd_sym_depends(const mbd_sym *g, mbd_node n, mbd_node v);
+/* Which variables a set of expressions depends on: used[i] = 1 for every
+ * variable index i (mbd_sym_var_index) some root reaches, else 0 (used has
+ * mbd_sym_var_count entries).  One pass over the graph: O(nodes).  MBD_ENOMEM
+ * or MBD_EINVAL (an invalid root). */
+int mbd_sym_vars_used(const mbd_sym *g, size_t n, const mbd_node *roots, unsigned char *used);
 
 /* Size of a set of expressions: `dag` counts distinct nodes (with sharing),
  * `tree` counts nodes as if every use were a copy (saturates at 1e300). */
