@@ -57,15 +57,15 @@ typedef struct rule {
 static const rule rules[E_COUNT] = {
   [E_MODEL]    = {"model",      {"name"},                        {0}},
   [E_PARAM]    = {"param",      {"name", "value"},               {"unit", "desc"}},
-  [E_WORLD]    = {"world",      {"gravity", "slope"},            {0}},
+  [E_WORLD]    = {"world",      {"gravity", "slope"},            {"dim"}},
   [E_BODY]     = {"body",       {"name"},                        {"pos"}},
   [E_JOINT]    = {"joint",      {"name", "type"},                {"axis"}},
   [E_INERTIAL] = {"inertial",   {"mass", "inertia"},             {"name", "com"}},
   [E_MASS]     = {"mass",       {"mass"},                        {"name", "pos"}},
   [E_CONTACT]  = {"contact",    {"name", "shape", "center", "radius"}, {"liftoff"}},
   [E_STOP]     = {"stop",       {"name", "joint"},               {"min", "max", "liftoff", "release"}},
-  [E_SPRING]   = {"spring",     {"name", "body2", "stiffness"},  {"body1", "damping", "rest"}},
-  [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {0}},
+  [E_SPRING]   = {"spring",     {"name", "stiffness"},           {"body1", "body2", "joint", "damping", "rest"}},
+  [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {"body1", "axis"}},
   [E_GUARD]    = {"guard",      {"contact", "when"},             {0}},
   [E_FAIL]     = {"fail",       {"name", "when"},                {0}},
   [E_SECTION]  = {"section",    {"after", "independent"},        {"guess"}},
@@ -109,6 +109,7 @@ typedef struct loader {
   size_t count[E_COUNT];           /* elements of each kind in the document */
   size_t i_contact, i_force, i_guard, i_fail, i_param;
   int n_world;
+  int dim;                         /* <world dim>: components of a vector */
 } loader;
 
 /* The line of an element.  libxml2 keeps only 16 bits in node->line (and
@@ -402,65 +403,121 @@ static int get(loader *ld, const xmlNode *n, const char *name, const char *dflt,
   return dup_trim(ld, n, t, t + strlen(t), out);
 }
 
-/* A vector attribute: two components split at the one comma at parenthesis
- * depth 0, or (without such a comma) at white space at depth 0.  Absent:
- * both components "0". */
-static int get_vec(loader *ld, const xmlNode *n, const char *name, char *out[2])
+/* Split t into components at the commas at parenthesis depth 0, or (without
+ * such a comma) at white space at depth 0: *parts is their number, the first
+ * `max` are [b[i], e[i]).  Unbalanced parentheses and (with commas) an empty
+ * component are errors; *commas is the number of such commas. */
+static int split_list(loader *ld, const xmlNode *n, const char *name, const char *t, int max,
+                      const char **b, const char **e, int *parts, int *commas)
 {
-  const xmlAttr *a = find_attr(n, name);
-  const char *t, *p, *comma = NULL, *b[2], *e[2];
-  int depth = 0, commas = 0, parts = 0, rc;
-  if (!a) t = "0, 0";
-  else t = attr_text(a);
+  const char *p, *s;
+  int depth = 0;
+  *parts = 0;
+  *commas = 0;
   for (p = t; *p; p++) {
     if (*p == '(') depth++;
     else if (*p == ')' && --depth < 0) break;
-    else if (*p == ',' && depth == 0) {
-      commas++;
-      comma = p;
-    }
+    else if (*p == ',' && depth == 0) (*commas)++;
   }
   if (depth != 0)
     return fail(ld, n, MBD_ESCHEMA, "attribute %s: unbalanced parentheses in \"%s\"", name, t);
-  if (commas > 1)
-    return fail(ld, n, MBD_ESCHEMA,
-                "attribute %s: expected two components \"x, y\", got %d commas in \"%s\"",
-                name, commas, t);
-  if (comma) {
-    b[0] = t;
-    e[0] = comma;
-    b[1] = comma + 1;
-    e[1] = t + strlen(t);
-    parts = 2;
-    for (int i = 0; i < 2; i++)
-      if (blank_range(b[i], e[i]))
-        return fail(ld, n, MBD_ESCHEMA, "attribute %s: empty component in \"%s\"", name, t);
-  } else {
-    p = t;
-    for (;;) {
-      const char *s;
-      while (*p && is_space(*p)) p++;
-      if (!*p) break;
-      s = p;
-      depth = 0;
-      while (*p && (depth > 0 || !is_space(*p))) {
-        if (*p == '(') depth++;
-        else if (*p == ')') depth--;
-        p++;
+  if (*commas) {
+    s = t;
+    for (p = t;; p++) {
+      if (*p == '(') depth++;
+      else if (*p == ')') depth--;
+      else if ((*p == ',' && depth == 0) || !*p) {
+        if (blank_range(s, p))
+          return fail(ld, n, MBD_ESCHEMA, "attribute %s: empty component in \"%s\"", name, t);
+        if (*parts < max) {
+          b[*parts] = s;
+          e[*parts] = p;
+        }
+        (*parts)++;
+        s = p + 1;
+        if (!*p) break;
       }
-      if (parts < 2) {
-        b[parts] = s;
-        e[parts] = p;
-      }
-      parts++;
     }
-    if (parts != 2)
-      return fail(ld, n, MBD_ESCHEMA,
-                  "attribute %s: expected two components \"x, y\" or \"x y\", got %d in \"%s\"",
-                  name, parts, t);
+    return 0;
   }
-  if ((rc = dup_trim(ld, n, b[0], e[0], &out[0])) != 0) return rc;
-  return dup_trim(ld, n, b[1], e[1], &out[1]);
+  p = t;
+  for (;;) {
+    while (*p && is_space(*p)) p++;
+    if (!*p) break;
+    s = p;
+    depth = 0;
+    while (*p && (depth > 0 || !is_space(*p))) {
+      if (*p == '(') depth++;
+      else if (*p == ')') depth--;
+      p++;
+    }
+    if (*parts < max) {
+      b[*parts] = s;
+      e[*parts] = p;
+    }
+    (*parts)++;
+  }
+  return 0;
+}
+
+/* A vector attribute: ld->dim components (two in a planar model, three in
+ * a spatial one), split by split_list.  Absent: every component "0". */
+static int get_vec(loader *ld, const xmlNode *n, const char *name, char *out[3])
+{
+  const xmlAttr *a = find_attr(n, name);
+  const char *t, *b[3], *e[3];
+  int parts, commas, rc, dim = ld->dim;
+  if (!a) t = dim == 3 ? "0, 0, 0" : "0, 0";
+  else t = attr_text(a);
+  if ((rc = split_list(ld, n, name, t, 3, b, e, &parts, &commas)) != 0) return rc;
+  if (parts != dim) {
+    const char *hint = dim == 2 ? (parts == 3 ? " (a three-component vector needs a spatial model: "
+                                                "<world ... dim=\"3\"/>)" : "")
+                                : (parts == 2 ? " (the model is spatial, <world dim=\"3\">: every "
+                                                "vector has x, y and z; a planar model omits dim)" : "");
+    if (dim == 2 && commas > 1)
+      return fail(ld, n, MBD_ESCHEMA,
+                  "attribute %s: expected two components \"x, y\", got %d commas in \"%s\"%s",
+                  name, commas, t, hint);
+    if (dim == 2)
+      return fail(ld, n, MBD_ESCHEMA,
+                  "attribute %s: expected two components \"x, y\" or \"x y\", got %d in \"%s\"%s",
+                  name, parts, t, hint);
+    return fail(ld, n, MBD_ESCHEMA,
+                "attribute %s: expected three components \"x, y, z\" or \"x y z\", got %d in \"%s\"%s",
+                name, parts, t, hint);
+  }
+  for (int i = 0; i < dim; i++)
+    if ((rc = dup_trim(ld, n, b[i], e[i], &out[i])) != 0) return rc;
+  return 0;
+}
+
+/* The inertia of an <inertial>: one expression in a planar model; in a
+ * spatial one three (principal moments along the body axes) or six
+ * (Ixx Iyy Izz Ixy Ixz Iyz), split like a vector. */
+static int get_inertia(loader *ld, const xmlNode *n, mbd_spec_mass *m)
+{
+  const char *t = attr_text(find_attr(n, "inertia")), *b[6], *e[6];
+  int parts, commas, rc;
+  if ((rc = get(ld, n, "inertia", NULL, &m->inertia)) != 0) return rc;
+  if (ld->dim == 2) {
+    m->n_inertia = 1;
+    return get(ld, n, "inertia", NULL, &m->inertia_v[0]);
+  }
+  if ((rc = split_list(ld, n, "inertia", t, 6, b, e, &parts, &commas)) != 0) return rc;
+  if (parts == 1)
+    return fail(ld, n, MBD_ESCHEMA,
+                "attribute inertia: a single value \"%s\" is ambiguous in a spatial model "
+                "(<world dim=\"3\">): give the principal moments \"Ixx Iyy Izz\" or the six "
+                "entries \"Ixx Iyy Izz Ixy Ixz Iyz\" of the tensor about the centre of mass", t);
+  if (parts != 3 && parts != 6)
+    return fail(ld, n, MBD_ESCHEMA,
+                "attribute inertia: expected three values \"Ixx Iyy Izz\" or six \"Ixx Iyy Izz Ixy "
+                "Ixz Iyz\" in a spatial model, got %d in \"%s\"", parts, t);
+  m->n_inertia = parts;
+  for (int i = 0; i < parts; i++)
+    if ((rc = dup_trim(ld, n, b[i], e[i], &m->inertia_v[i])) != 0) return rc;
+  return 0;
 }
 
 static int get_liftoff(loader *ld, const xmlNode *n, mbd_liftoff *out)
@@ -579,7 +636,12 @@ static int walk_joint(loader *ld, const xmlNode *n, mbd_spec_joint *j)
   if ((rc = get(ld, n, "type", NULL, &type)) != 0) return rc;
   if (strcmp(type, "hinge") == 0) {
     j->type = MBD_JOINT_HINGE;
-    if (axis) rc = fail(ld, n, MBD_ESCHEMA, "attribute axis is not allowed for a hinge");
+    if (axis && ld->dim == 2)
+      rc = fail(ld, n, MBD_ESCHEMA, "attribute axis is not allowed for a hinge in a planar model "
+                                    "(every hinge turns about z; a spatial model, <world ... "
+                                    "dim=\"3\"/>, takes a hinge axis)");
+    else if (axis)
+      rc = get_vec(ld, n, "axis", j->axis);
   } else if (strcmp(type, "slide") == 0) {
     j->type = MBD_JOINT_SLIDE;
     if (!axis) rc = fail(ld, n, MBD_ESCHEMA, "missing attribute axis (required for a slide)");
@@ -599,7 +661,7 @@ static int walk_mass(loader *ld, const xmlNode *n, int k, const mbd_spec_body *b
   if ((rc = get(ld, n, "name", k == E_INERTIAL ? b->name : NULL, &m->name)) != 0) return rc;
   if ((rc = get(ld, n, "mass", NULL, &m->mass)) != 0) return rc;
   if (k == E_INERTIAL) {
-    if ((rc = get(ld, n, "inertia", NULL, &m->inertia)) != 0) return rc;
+    if ((rc = get_inertia(ld, n, m)) != 0) return rc;
     return get_vec(ld, n, "com", m->pos);
   }
   return get_vec(ld, n, "pos", m->pos);
@@ -819,13 +881,25 @@ static int walk_top(loader *ld, const xmlNode *c)
     if ((rc = get(ld, c, "name", NULL, &f->name)) != 0) return rc;
     if (k == E_TORQUE) {
       f->kind = MBD_FORCE_TORQUE;
-      if ((rc = get(ld, c, "body", NULL, &f->body2)) ||
+      if ((rc = get(ld, c, "body", NULL, &f->body2)) || (rc = get(ld, c, "body1", NULL, &f->body1)) ||
           (rc = get(ld, c, "value", NULL, &f->value)))
         return rc;
+      if (find_attr(c, "axis")) {
+        if (ld->dim == 2)
+          return fail(ld, c, MBD_ESCHEMA, "attribute axis is not allowed for a torque in a planar "
+                                          "model (torques act about z; a spatial model, <world ... "
+                                          "dim=\"3\"/>, takes an axis)");
+        return get_vec(ld, c, "axis", f->axis);
+      }
       return 0;
     }
     f->kind = MBD_FORCE_SPRING;
-    if ((rc = get(ld, c, "body1", NULL, &f->body1)) || (rc = get(ld, c, "body2", NULL, &f->body2)) ||
+    if (find_attr(c, "joint") && (find_attr(c, "body1") || find_attr(c, "body2")))
+      return fail(ld, c, MBD_ESCHEMA, "a spring takes either joint or body2 (and body1), not both");
+    if (!find_attr(c, "joint") && !find_attr(c, "body2"))
+      return fail(ld, c, MBD_ESCHEMA, "missing attribute body2 (or joint)");
+    if ((rc = get(ld, c, "joint", NULL, &f->joint)) ||
+        (rc = get(ld, c, "body1", NULL, &f->body1)) || (rc = get(ld, c, "body2", NULL, &f->body2)) ||
         (rc = get(ld, c, "stiffness", NULL, &f->stiffness)) ||
         (rc = get(ld, c, "damping", NULL, &f->damping)) ||
         (rc = get(ld, c, "rest", NULL, &f->rest)))
@@ -887,6 +961,23 @@ static int walk(loader *ld, const xmlDoc *doc)
   if ((rc = check_attrs(ld, root, E_MODEL)) != 0) return rc;
   if ((rc = get(ld, root, "name", NULL, &s->name)) != 0) return rc;
   if ((rc = alloc_arrays(ld, root)) != 0) return rc;
+  /* the world's dim first: it decides how many components every vector
+   * has, wherever the world element stands */
+  ld->dim = 2;
+  for (c = root->children; c; c = c->next)
+    if (kind_of(c) == E_WORLD) {
+      const xmlAttr *d = find_attr(c, "dim");
+      char *v = NULL;
+      if (!d) break;
+      if ((rc = get(ld, c, "dim", NULL, &v)) != 0) return rc;
+      if (strcmp(v, "2") == 0) ld->dim = 2;
+      else if (strcmp(v, "3") == 0) ld->dim = 3;
+      else rc = fail(ld, c, MBD_ESCHEMA, "attribute dim must be 2 (planar) or 3 (spatial), not \"%s\"", v);
+      mbd_free(v);
+      if (rc) return rc;
+      break;
+    }
+  s->dim = ld->dim;
   for (c = root->children; c; c = c->next) {
     if (c->type != XML_ELEMENT_NODE) rc = check_other_child(ld, root, c);
     else rc = walk_top(ld, c);

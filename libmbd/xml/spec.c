@@ -21,13 +21,11 @@ static void free_body(mbd_spec_body *b)
 {
   size_t i;
   mbd_free(b->name);
-  mbd_free(b->pos[0]);
-  mbd_free(b->pos[1]);
+  for (i = 0; i < 3; i++) mbd_free(b->pos[i]);
   if (b->joints)
     for (i = 0; i < b->n_joints; i++) {
       mbd_free(b->joints[i].name);
-      mbd_free(b->joints[i].axis[0]);
-      mbd_free(b->joints[i].axis[1]);
+      for (int k = 0; k < 3; k++) mbd_free(b->joints[i].axis[k]);
     }
   mbd_free(b->joints);
   if (b->masses)
@@ -36,8 +34,8 @@ static void free_body(mbd_spec_body *b)
       mbd_free(m->name);
       mbd_free(m->mass);
       mbd_free(m->inertia);
-      mbd_free(m->pos[0]);
-      mbd_free(m->pos[1]);
+      for (int k = 0; k < 6; k++) mbd_free(m->inertia_v[k]);
+      for (int k = 0; k < 3; k++) mbd_free(m->pos[k]);
     }
   mbd_free(b->masses);
 }
@@ -61,8 +59,7 @@ void mbd_spec_free(mbd_spec *s)
     for (i = 0; i < s->n_contacts; i++) {
       mbd_spec_contact *c = &s->contacts[i];
       mbd_free(c->name);
-      mbd_free(c->center[0]);
-      mbd_free(c->center[1]);
+      for (int k = 0; k < 3; k++) mbd_free(c->center[k]);
       mbd_free(c->radius);
       mbd_free(c->joint);
       mbd_free(c->min);
@@ -76,6 +73,8 @@ void mbd_spec_free(mbd_spec *s)
       mbd_free(f->name);
       mbd_free(f->body1);
       mbd_free(f->body2);
+      for (int k = 0; k < 3; k++) mbd_free(f->axis[k]);
+      mbd_free(f->joint);
       mbd_free(f->stiffness);
       mbd_free(f->damping);
       mbd_free(f->rest);

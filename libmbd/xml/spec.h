@@ -34,15 +34,22 @@ typedef enum { MBD_JOINT_HINGE = 0, MBD_JOINT_SLIDE } mbd_joint_type;
 typedef struct mbd_spec_joint {
   char *name;              /* the generalized coordinate's name */
   mbd_joint_type type;
-  char *axis[2];           /* slide: direction in the parent frame ("1 0" or "1, 0") */
+  char *axis[3];           /* slide: direction in the parent frame ("1 0" or "1, 0");
+                              hinge (spatial models only): the rotation axis in
+                              the frame before the joint (NULL: 0 0 1); [2] is
+                              NULL in a planar model */
   mbd_loc loc;
 } mbd_spec_joint;
 
 typedef struct mbd_spec_mass {    /* <inertial> or <mass> (point mass) */
   char *name;              /* optional for <inertial>, defaults to the body's */
   char *mass;
-  char *inertia;           /* NULL for a point mass */
-  char *pos[2];            /* CoM (or point) in the body frame */
+  char *inertia;           /* NULL for a point mass; the attribute's text */
+  int n_inertia;           /* spatial <inertial>: 3 (principal moments) or 6
+                              (Ixx Iyy Izz Ixy Ixz Iyz, the tensor's entries);
+                              planar: 1 (inertia_v[0] is the text too) */
+  char *inertia_v[6];      /* the components of inertia */
+  char *pos[3];            /* CoM (or point) in the body frame ([2]: spatial) */
   mbd_loc loc;
 } mbd_spec_mass;
 
@@ -56,7 +63,7 @@ typedef struct mbd_spec_contact {
   char *name;
   mbd_contact_kind kind;
   int body;                /* index into bodies (the enclosing body) */
-  char *center[2];         /* circle: centre in the body frame */
+  char *center[3];         /* circle: centre in the body frame ([2]: spatial) */
   char *radius;            /* circle: radius >= 0 (0 = point foot) */
   char *joint;             /* stop: name of a hinge/slide coordinate */
   char *min, *max;         /* stop: one of them: gap = q - min or max - q */
@@ -68,7 +75,8 @@ typedef struct mbd_spec_contact {
 typedef struct mbd_spec_body {
   char *name;
   int parent;              /* index of the parent body, -1 for the world */
-  char *pos[2];            /* body frame origin in the parent frame (default 0,0) */
+  char *pos[3];            /* body frame origin in the parent frame (default 0,0);
+                              [2]: spatial models only */
   size_t n_joints;         /* joints in order: applied parent -> body */
   mbd_spec_joint *joints;
   size_t n_masses;         /* <inertial> and <mass> children */
@@ -86,6 +94,10 @@ typedef struct mbd_spec_force {
                               torque: body2 is the body acted on */
   char *stiffness, *damping, *rest;   /* spring (NULL = 0) */
   char *value;             /* torque */
+  char *axis[3];           /* torque in a spatial model: the axis in body2's
+                              frame (NULL: 0 0 1) */
+  char *joint;             /* spring: the hinge or slide coordinate it acts on
+                              (then body1 and body2 are NULL) */
   mbd_loc loc;
 } mbd_spec_force;
 
@@ -137,6 +149,8 @@ typedef struct mbd_spec {
   char *file;              /* path as given to the loader */
   char *name;              /* model name */
   char *gravity, *slope;   /* world: magnitude, slope angle (rad) */
+  int dim;                 /* world dim: 2 (planar, the default) or 3 (spatial):
+                              the number of components of every vector */
   mbd_loc world_loc;
   size_t n_params;    mbd_spec_param *params;
   size_t n_bodies;    mbd_spec_body *bodies;      /* parents before children */
