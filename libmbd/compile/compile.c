@@ -44,6 +44,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   }
   c->spec = spec;
   c->err = err;
+  c->dim = spec->dim == 3 ? 3 : 2;
   m = c->m = mbd_calloc(1, sizeof *m);
   c->g = mbd_sym_alloc();
   if (!m || !c->g) {
@@ -53,6 +54,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   m->name = mbd_strdup(spec->name ? spec->name : "model");
   m->file = mbd_strdup(spec->file ? spec->file : "model");
   if (!m->name || !m->file) { rc = mbd_err_set(err, MBD_ENOMEM, "out of memory"); goto fail; }
+  m->dim = c->dim;
 
   for (size_t b = 0; b < spec->n_bodies; b++) nq += (int)spec->bodies[b].n_joints;
   m->nq = nq;
@@ -145,6 +147,12 @@ cleanup:
   mbd_free(c->ox);
   mbd_free(c->oy);
   mbd_free(c->th);
+  mbd_free(c->oz);
+  mbd_free(c->R);
+  mbd_free(c->w);
+  mbd_free(c->planar);
+  mbd_free(c->x_blk);
+  mbd_free(c->x_iw);
   mbd_free(c->x);
   mbd_free(c->mx);
   mbd_free(c->x_kind);

@@ -47,13 +47,29 @@ typedef struct compiler {
   int *name_tab;               /* hash index of names (name_cap slots) */
   size_t name_cap;
 
-  /* per body frame */
+  /* per body frame: origin, and the orientation as the angle th about z
+   * while every rotation on the chain is about +-z (planar[b]), else the
+   * rotation matrix R (9 per body, row-major; th is then the drawing's
+   * angle of the projected body x axis, atan2(R10, R00)) */
+  int dim;                     /* 2 planar, 3 spatial (<world dim>) */
   mbd_node *ox, *oy, *th;
-  /* mass coordinates x_k(q) and their masses */
+  mbd_node *oz;                /* spatial models */
+  mbd_node *R;                 /* 9 per body, where !planar[b] */
+  mbd_node *w;                 /* 3 per body (spatial models): the angular
+                                  velocity in the body frame, omega_b(q, qd) */
+  unsigned char *planar;
+  /* mass coordinates x_k(q) and their masses; a row of kind 4 is a
+   * component of a body's angular velocity omega_b(q, qd) instead (its
+   * T row is d omega/d qd), coupled with the other two rows of its block
+   * (rows x_blk[k] .. + 2) through the inertia tensor: x_iw[3 k + s] is
+   * the entry (component of k, s) */
   size_t nx, cap_x;
   mbd_node *x, *mx;
-  int *x_kind;                 /* 0 = along slope, 1 = normal, 2 = angle */
+  int *x_kind;                 /* 0 = along slope, 1 = normal, 2 = angle,
+                                  3 = lateral (z), 4 = angular velocity */
   int *x_body;                 /* the body whose frame x_k is in */
+  int *x_blk;
+  mbd_node *x_iw;
   /* per constraint component: the body whose frame it is in, or -1 for a
    * stop, whose function depends on the coordinate gc_q alone */
   int *gc_body, *gc_q;
@@ -91,15 +107,25 @@ int cmp_compile_params(compiler *c);
 
 /* ------------------------------------- body frames, joints (kinematics.c) */
 
+/* A body frame along the chain: the origin o, the orientation (the angle
+ * th about z while planar, else the matrix R, row-major) and, in a spatial
+ * model, the angular velocity w in the frame itself. */
+typedef struct {
+  mbd_node o[3];
+  mbd_node th;
+  int planar;
+  mbd_node R[9];
+  mbd_node w[3];
+} cmp_frame;
+
 /* A joint type: its name in the model format, whether its coordinate is an
  * angle (a stop on it reports angular gaps), and its step along the chain:
- * the frame (ox, oy, th) before the joint, moved by the joint's coordinate
- * qv, in place. */
+ * the frame before the joint, moved by the joint's coordinate q[iq], in
+ * place. */
 typedef struct {
   const char *name;
   int angular;
-  int (*chain)(compiler *c, const mbd_spec_joint *sj, mbd_node qv, mbd_node *ox, mbd_node *oy,
-               mbd_node *th);
+  int (*chain)(compiler *c, const mbd_spec_joint *sj, int iq, cmp_frame *f);
 } cmp_joint_kind;
 
 /* The table entry of a joint type, NULL if there is none. */
@@ -107,6 +133,21 @@ const cmp_joint_kind *cmp_joint_kind_of(mbd_joint_type type);
 /* (ox, oy) + R(th) (vx, vy) */
 void cmp_frame_point(mbd_sym *g, mbd_node ox, mbd_node oy, mbd_node th, mbd_node vx, mbd_node vy,
                      mbd_node *px, mbd_node *py);
+/* o + R v for a frame (v: 2 components in a planar model, 3 in a spatial one). */
+void cmp_frame_apply(compiler *c, const cmp_frame *f, const mbd_node *v, mbd_node *out);
+/* The frame of body b (-1: the world). */
+void cmp_body_frame(const compiler *c, int b, cmp_frame *f);
+/* The rotation matrix of a frame (Rz(th) for a planar one), row-major. */
+void cmp_frame_matrix(compiler *c, const cmp_frame *f, mbd_node *R);
+/* A unit axis attribute of a spatial model (all NULL: 0 0 1), checked at
+ * the default parameters (finite, non-zero, length 1 within 1e-9; errors
+ * name `what` and `name`); normalised symbolically if it depends on
+ * parameters.  *zsign: +-1 for the constant axis (0, 0, +-1), else 0. */
+int cmp_unit_axis(compiler *c, char *const axis[3], const mbd_loc *loc, const char *what,
+                  const char *name, mbd_node *a, int *zsign);
+/* A 3-vector attribute of a spatial model (all NULL: the default d). */
+int cmp_parse_vec3(compiler *c, char *const v[3], const mbd_loc *loc, const char *attr,
+                   const double d[3], mbd_node *out);
 /* A 2-vector attribute (both components NULL: the default (dx, dy)). */
 int cmp_parse_vec(compiler *c, char *const v[2], const mbd_loc *loc, const char *attr, double dx,
                   double dy, mbd_node *x, mbd_node *y);

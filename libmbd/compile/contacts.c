@@ -30,7 +30,20 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
   mbd_node cx, cy, r, x, y;
   double vr;
   int b = sc->body;
+  /* a circle rolls in its body's x-y plane on the slope: in a spatial
+   * model its body must turn about z alone (the centre's z is then only
+   * where that plane is) */
+  if (c->planar && !c->planar[b])
+    return cmp_loc_err(c, MBD_EMODEL, &sc->loc,
+                       "contact '%s': a circle needs a body that turns about z alone, and body '%s' "
+                       "has a hinge about another axis on its chain (the 3D feet, point, sphere and "
+                       "disc/torus, are separate shapes not yet available)",
+                       sc->name, c->spec->bodies[b].name);
   if ((rc = cmp_parse_vec(c, sc->center, &sc->loc, "center", 0.0, 0.0, &cx, &cy))) return rc;
+  if (c->dim == 3 && sc->center[2]) {
+    mbd_node cz;
+    if ((rc = cmp_parse(c, sc->center[2], &sc->loc, "center", &cz))) return rc;
+  }
   if ((rc = cmp_parse(c, sc->radius, &sc->loc, "radius", &r))) return rc;
   if ((rc = cmp_eval_default(c, r, &vr))) return rc;
   if (!isfinite(vr) || vr < 0.0)

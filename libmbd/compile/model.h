@@ -81,6 +81,7 @@ typedef struct mbd_aux_layout {
 typedef struct mbd_model {
   char *name, *file;
   int nq, np, nc, ncomp, nbody;
+  int dim;                 /* 2 planar, 3 spatial (<world dim>) */
   int nin;                 /* 2 nq + np + nc */
   char **q_names;          /* nq */
   char **p_names;          /* np (parameters that are tape inputs) */

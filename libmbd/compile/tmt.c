@@ -111,17 +111,19 @@ static qlist qlist_union(qlist a, qlist b, int *buf)
   return (qlist){buf, n};
 }
 
-/* One term m_k T_ki T_kj of M̄(i, j): mass coordinate k, positions pi and pj
- * of T_ki and T_kj in T's rows. */
+/* One term T_ki W_kl T_lj of M̄(i, j): rows k and l (l = k with W_kk = m_k
+ * for a mass coordinate; l in k's inertia block with W_kl = I_kl for an
+ * angular velocity), positions pi and pj of T_ki and T_lj in T's rows. */
 typedef struct {
-  int j, k, pi, pj;
+  int j, k, l, pi, pj;
 } mbar_term;
 
 static int term_order(const void *a, const void *b)
 {
   const mbar_term *x = a, *y = b;
   if (x->j != y->j) return x->j < y->j ? -1 : 1;
-  return (x->k > y->k) - (x->k < y->k);
+  if (x->k != y->k) return (x->k > y->k) - (x->k < y->k);
+  return (x->l > y->l) - (x->l < y->l);
 }
 
 /* M̄ = Tᵀ M T, lower triangle, from the sparse T (row k: columns tcol and
@@ -132,7 +134,9 @@ static int term_order(const void *a, const void *b)
  * are built row by row, columns and then k ascending (the order of the dense
  * triple loop, so the graph is the same), and then stored by column.  Work
  * and memory are the number of terms, sum_k (non-zeros of T's row k)^2, not
- * nq^2 * nx. */
+ * nq^2 * nx.  A body's angular velocity rows are coupled through its
+ * inertia tensor: row k pairs with every row l of its block whose entry
+ * W_kl is not identically 0 (a principal tensor pairs k with k alone). */
 static int assemble_mbar(compiler *c, const size_t *tptr, const int *tcol, const mbd_node *tval,
                          cmp_tmt *e)
 {
@@ -158,15 +162,18 @@ static int assemble_mbar(compiler *c, const size_t *tptr, const int *tcol, const
   for (int i = 0; i < nq; i++) {
     size_t n = 0, a = 0;
     for (size_t r = kptr[i]; r < kptr[i + 1]; r++) {
-      int k = krow[r];
-      for (size_t p = tptr[k]; p < tptr[k + 1] && tcol[p] <= i; p++) {
-        if (n == cap_terms) {
-          mbar_term *nt2 = mbd_realloc(terms, 2 * cap_terms * sizeof *nt2);
-          if (!nt2) goto nomem;
-          terms = nt2;
-          cap_terms *= 2;
+      int k = krow[r], b0 = c->x_blk[k], l0 = b0 < 0 ? k : b0, l1 = b0 < 0 ? k : b0 + 2;
+      for (int l = l0; l <= l1; l++) {
+        if (b0 >= 0 && is_zero(g, c->x_iw[3 * (size_t)k + (size_t)(l - b0)])) continue;
+        for (size_t p = tptr[l]; p < tptr[l + 1] && tcol[p] <= i; p++) {
+          if (n == cap_terms) {
+            mbar_term *nt2 = mbd_realloc(terms, 2 * cap_terms * sizeof *nt2);
+            if (!nt2) goto nomem;
+            terms = nt2;
+            cap_terms *= 2;
+          }
+          terms[n++] = (mbar_term){tcol[p], k, l, (int)kpos[r], (int)p};
         }
-        terms[n++] = (mbar_term){tcol[p], k, (int)kpos[r], (int)p};
       }
     }
     qsort(terms, n, sizeof *terms, term_order);
@@ -177,7 +184,9 @@ static int assemble_mbar(compiler *c, const size_t *tptr, const int *tcol, const
       if (a == n || j > i) j = i;   /* no term on the diagonal: 0 */
       for (; a < n && terms[a].j == j; a++) {
         const mbar_term *t = &terms[a];
-        sum = mbd_sym_add(g, sum, mbd_sym_mul(g, c->mx[t->k], mbd_sym_mul(g, tval[t->pi], tval[t->pj])));
+        int b0 = c->x_blk[t->k];
+        mbd_node wkl = b0 < 0 ? c->mx[t->k] : c->x_iw[3 * (size_t)t->k + (size_t)(t->l - b0)];
+        sum = mbd_sym_add(g, sum, mbd_sym_mul(g, wkl, mbd_sym_mul(g, tval[t->pi], tval[t->pj])));
       }
       if (j == i) diag = 1;
       if (nent == cap_ent) {
@@ -255,12 +264,16 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
   gsx = mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_SIN, slope));
   gsy = mbd_sym_neg(g, mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_COS, slope)));
 
-  /* T = dx/dq by rows, its non-zeros only; ẋ = T qd; h = d(T qd)/dq qd */
+  /* T = dx/dq by rows, its non-zeros only; ẋ = T qd; h = d(T qd)/dq qd.
+   * An angular velocity row (kind 4) is omega_k(q, qd) itself: its T row
+   * is d omega_k/d qd (omega is linear in qd, so omega_k = T qd) and h the
+   * convective part d omega_k/dq qd. */
   for (size_t k = 0; k < nx; k++) {
     qlist dq = BODY_Q(c->x_body[k]);
+    int wrow = c->x_kind[k] == 4;
     tptr[k + 1] = tptr[k];
     for (int a = 0; a < dq.n; a++) {
-      mbd_node t = mbd_sym_diff(g, c->x[k], c->q[dq.q[a]]);
+      mbd_node t = mbd_sym_diff(g, c->x[k], wrow ? c->qd[dq.q[a]] : c->q[dq.q[a]]);
       if (t < 0 || is_zero(g, t)) continue;   /* errors: cmp_graph_status below */
       if (tptr[k + 1] == cap_t) {
         int *nc = mbd_realloc(tcol, 2 * cap_t * sizeof *nc);
@@ -277,8 +290,8 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
     mbd_node sum = zero;
     for (size_t p = tptr[k]; p < tptr[k + 1]; p++)
       sum = mbd_sym_add(g, sum, mbd_sym_mul(g, tval[p], c->qd[tcol[p]]));
-    xdot[k] = sum;
-    h[k] = time_deriv(c, sum, dq);   /* convective acceleration */
+    xdot[k] = wrow ? c->x[k] : sum;
+    h[k] = time_deriv(c, xdot[k], dq);   /* convective acceleration */
   }
   if ((rc = cmp_graph_status(c))) goto done;
   /* M̄ = Tᵀ M T (lower triangle) */
@@ -288,6 +301,30 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
   for (int j = 0; j < nq; j++) e->fbar[j] = zero;
   for (size_t k = 0; k < nx; k++) {
     mbd_node fk = zero;
+    if (c->x_kind[k] == 4) {
+      /* a body's rotation: -(I h + omega x I omega), the kinetic energy
+       * 1/2 omega . I omega, over the block's three rows */
+      if ((size_t)c->x_blk[k] != k) continue;
+      mbd_node Iw[3], Ih[3], fw[3];
+      const mbd_node *W = &c->x_iw[3 * k], *w = &xdot[k], *hw = &h[k];
+      for (int r = 0; r < 3; r++) {
+        Iw[r] = Ih[r] = zero;
+        for (int q2 = 0; q2 < 3; q2++) {
+          Iw[r] = mbd_sym_add(g, Iw[r], mbd_sym_mul(g, W[3 * r + q2], w[q2]));
+          Ih[r] = mbd_sym_add(g, Ih[r], mbd_sym_mul(g, W[3 * r + q2], hw[q2]));
+        }
+      }
+      for (int r = 0; r < 3; r++) {
+        int r1 = (r + 1) % 3, r2 = (r + 2) % 3;
+        mbd_node gyro = mbd_sym_sub(g, mbd_sym_mul(g, w[r1], Iw[r2]), mbd_sym_mul(g, w[r2], Iw[r1]));
+        fw[r] = mbd_sym_neg(g, mbd_sym_add(g, Ih[r], gyro));
+        kin = mbd_sym_add(g, kin, mbd_sym_mul(g, mbd_sym_const(g, 0.5), mbd_sym_mul(g, w[r], Iw[r])));
+      }
+      for (int r = 0; r < 3; r++)
+        for (size_t p = tptr[k + r]; p < tptr[k + r + 1]; p++)
+          e->fbar[tcol[p]] = mbd_sym_add(g, e->fbar[tcol[p]], mbd_sym_mul(g, tval[p], fw[r]));
+      continue;
+    }
     if (c->x_kind[k] == 0) {
       fk = mbd_sym_mul(g, c->mx[k], gsx);
       pot = mbd_sym_sub(g, pot, mbd_sym_mul(g, fk, c->x[k]));
@@ -305,15 +342,64 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
   for (size_t i = 0; i < s->n_forces; i++) {
     const mbd_spec_force *sf = &s->forces[i];
     int b2 = cmp_find_body(s, sf->body2), b1 = cmp_find_body(s, sf->body1);
-    if (b2 < 0)
+    const name_entry *je = sf->joint ? cmp_find_name(c, sf->joint) : NULL;
+    if (sf->joint && (!je || je->kind != NAME_COORD))
+      { rc = cmp_loc_err(c, MBD_ENAME, &sf->loc, "spring '%s': no joint named '%s'", sf->name, sf->joint); goto done; }
+    if (!sf->joint && b2 < 0)
       { rc = cmp_loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body2 ? sf->body2 : ""); goto done; }
     if (sf->body1 && b1 < 0)
       { rc = cmp_loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body1); goto done; }
-    mbd_node angle = c->th[b2], tau;
-    qlist dq = BODY_Q(b2);
-    if (b1 >= 0) {
-      angle = mbd_sym_sub(g, angle, c->th[b1]);
-      dq = qlist_union(dq, BODY_Q(b1), ubuf);
+    mbd_node angle, tau, power_w[3] = {zero, zero, zero};
+    qlist dq;
+    int general = 0;   /* a torque about a spatial axis: by its power */
+    if (je) {   /* a spring on one coordinate */
+      angle = c->q[je->index];
+      dq = (qlist){&je->index, 1};
+    } else {
+      angle = c->th[b2];
+      dq = BODY_Q(b2);
+      if (b1 >= 0) {
+        angle = mbd_sym_sub(g, angle, c->th[b1]);
+        dq = qlist_union(dq, BODY_Q(b1), ubuf);
+      }
+    }
+    if (c->dim == 3 && !je) {
+      int planar = c->planar[b2] && (b1 < 0 || c->planar[b1]);
+      if (sf->kind == MBD_FORCE_SPRING && !planar) {
+        rc = cmp_loc_err(c, MBD_EMODEL, &sf->loc,
+                         "spring '%s' between bodies: in a spatial model a spring acts on the relative "
+                         "angle about z of two bodies that turn about z alone, and body '%s' does not; "
+                         "give it joint=\"...\" (a spring on one hinge or slide coordinate)",
+                         sf->name, c->planar[b2] ? sf->body1 : sf->body2);
+        goto done;
+      }
+      if (sf->kind == MBD_FORCE_TORQUE) {
+        mbd_node a[3];
+        int zs;
+        if ((rc = cmp_unit_axis(c, sf->axis, &sf->loc, "torque", sf->name, a, &zs))) goto done;
+        if (planar && zs) {
+          if (zs < 0) angle = mbd_sym_neg(g, angle);
+        } else {
+          /* power tau a . (omega2 - R2^T R1 omega1), omega in body frames */
+          cmp_frame f2, f1;
+          mbd_node R2[9], R1[9], w1[3], rel[3];
+          cmp_body_frame(c, b2, &f2);
+          cmp_body_frame(c, b1, &f1);
+          for (int r = 0; r < 3; r++) rel[r] = f2.w[r];
+          if (b1 >= 0) {
+            cmp_frame_matrix(c, &f2, R2);
+            cmp_frame_matrix(c, &f1, R1);
+            for (int r = 0; r < 3; r++)   /* R1 omega1: in the world frame */
+              w1[r] = mbd_sym_add(g, mbd_sym_add(g, mbd_sym_mul(g, R1[3 * r], f1.w[0]), mbd_sym_mul(g, R1[3 * r + 1], f1.w[1])),
+                                  mbd_sym_mul(g, R1[3 * r + 2], f1.w[2]));
+            for (int r = 0; r < 3; r++)   /* minus R2^T (R1 omega1) */
+              rel[r] = mbd_sym_sub(g, rel[r], mbd_sym_add(g, mbd_sym_add(g, mbd_sym_mul(g, R2[r], w1[0]), mbd_sym_mul(g, R2[3 + r], w1[1])),
+                                                          mbd_sym_mul(g, R2[6 + r], w1[2])));
+          }
+          for (int r = 0; r < 3; r++) power_w[r] = mbd_sym_mul(g, a[r], rel[r]);
+          general = 1;
+        }
+      }
     }
     if (sf->kind == MBD_FORCE_SPRING) {
       mbd_node k, d = zero, rest = zero;
@@ -327,6 +413,14 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
                                             mbd_sym_mul(g, dev, dev)));
     } else {
       if ((rc = cmp_parse(c, sf->value, &sf->loc, "value", &tau))) goto done;
+    }
+    if (general) {
+      mbd_node pw = mbd_sym_add(g, mbd_sym_add(g, power_w[0], power_w[1]), power_w[2]);
+      for (int a = 0; a < dq.n; a++) {
+        int j = dq.q[a];
+        e->fbar[j] = mbd_sym_add(g, e->fbar[j], mbd_sym_mul(g, tau, mbd_sym_diff(g, pw, c->qd[j])));
+      }
+      continue;
     }
     for (int a = 0; a < dq.n; a++) {
       int j = dq.q[a];
