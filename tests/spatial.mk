@@ -7,5 +7,6 @@ tests_test_spatial_SOURCES = tests/test_spatial.c
 tests_test_spatial_LDADD = libmbd/libmbd.la
 tests_test_spatial_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 EXTRA_DIST += tests/models/compass3d-planar.xml tests/models/spatial-top.xml \
-  tests/models/spatial-dpend.xml tests/models/spatial-freetop.xml
+  tests/models/spatial-dpend.xml tests/models/spatial-freetop.xml \
+  tests/models/spatial-slider.xml
 dist_check_SCRIPTS += tests/cli/spatial.sh

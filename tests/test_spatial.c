@@ -640,8 +640,10 @@ int main(void)
 {
   check_lagrange("tests/models/spatial-top.xml", 3);
   check_lagrange("tests/models/spatial-dpend.xml", 3);
+  check_lagrange("tests/models/spatial-slider.xml", 3);
   check_energy("tests/models/spatial-top.xml", 3.0);
   check_energy("tests/models/spatial-dpend.xml", 3.0);
+  check_energy("tests/models/spatial-slider.xml", 3.0);
   check_free_top();
   check_torques();
   check_axis_normalised();
