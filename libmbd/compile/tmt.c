@@ -1,7 +1,10 @@
 /* libmbd/compile/tmt.c — the TMT equations (van der Linde & Schwab):
  * T = dx/dq on the tree's sparsity, M̄ = Tᵀ M T, f̄ = Tᵀ (f − M h) with the
  * force elements by virtual power, the constraint Jacobians D and D2, the
- * energies; and the check that M̄ (or M̄ + DᵀD over the contacts active in
+ * energies.  A spatial body that does not turn about z alone adds its
+ * body-frame angular velocity omega_b as three rows with T_w = d omega_b/d qd,
+ * coupled through its inertia tensor: M̄ += T_wᵀ I T_w, f̄ −= T_wᵀ (I
+ * omega_conv + omega_b × I omega_b).  And the check that M̄ (or M̄ + DᵀD over the contacts active in
  * <initial>) is positive definite. */
 #include "libmbd/compile/compiler.h"
 
