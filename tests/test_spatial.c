@@ -451,6 +451,78 @@ static void check_axis_normalised(void)
   mbd_model_free(m);
 }
 
+/* The loader's spatial spec: three components split at commas or white
+ * space, the inertia's values, the axes, a spring's joint. */
+static void check_spec(void)
+{
+  static const char xml[] =
+      "<model name=\"s\"><world gravity=\"9.81\" slope=\"0\" dim=\"3\"/>\n"
+      "<body name=\"b\" pos=\"f(1, 2), -(l - r), 3\"><joint name=\"q\" type=\"hinge\" axis=\"0 sin(a) cos(a)\"/>\n"
+      "<inertial mass=\"1\" inertia=\"1, 2, 2.5, 0.1, -0.2, 0.3\" com=\"0 -1 0.5\"/></body>\n"
+      "<spring name=\"s\" joint=\"q\" stiffness=\"1\"/>"
+      "<torque name=\"t\" body=\"b\" value=\"1\" axis=\"1 0 0\"/></model>\n";
+  mbd_err err;
+  mbd_spec *sp = mbd_xml_load_memory(xml, strlen(xml), "mem.xml", &err);
+  if (!tap_ok(sp != NULL, "a spatial spec loads (%s)", sp ? "ok" : err.msg)) return;
+  const mbd_spec_body *b = &sp->bodies[0];
+  const mbd_spec_mass *ms = &b->masses[0];
+#define EQ(x, y) ((x) && strcmp((x), (y)) == 0)
+  tap_ok(sp->dim == 3 && EQ(b->pos[0], "f(1, 2)") && EQ(b->pos[1], "-(l - r)") && EQ(b->pos[2], "3") &&
+             EQ(b->joints[0].axis[0], "0") && EQ(b->joints[0].axis[1], "sin(a)") && EQ(b->joints[0].axis[2], "cos(a)") &&
+             EQ(ms->pos[2], "0.5") && ms->n_inertia == 6 && EQ(ms->inertia_v[0], "1") && EQ(ms->inertia_v[5], "0.3") &&
+             EQ(sp->forces[0].joint, "q") && !sp->forces[0].body2 && EQ(sp->forces[1].axis[0], "1"),
+         "spatial spec: dim 3, pos (%s | %s | %s), hinge axis, com z, six inertia values, spring joint, torque axis",
+         b->pos[0], b->pos[1], b->pos[2]);
+#undef EQ
+  mbd_spec_free(sp);
+}
+
+/* Bodies that turn about z alone keep the planar force elements in a
+ * spatial model: a spring between two legs, a torque about -z (the
+ * planar torque's sign flipped), a torque with a reaction on body1 give
+ * the same M̄ and f̄ as the planar file. */
+static void check_planar_forces(void)
+{
+  static const char planar[] =
+      "<model name=\"p\"><world gravity=\"9.81\" slope=\"0.031\"/>\n"
+      "<body name=\"hip\"><joint name=\"x\" type=\"slide\" axis=\"1 0\"/><joint name=\"y\" type=\"slide\" axis=\"0 1\"/>\n"
+      "<mass mass=\"1.7\"/>\n"
+      "<body name=\"l1\"><joint name=\"p1\" type=\"hinge\"/><inertial mass=\"0.9\" inertia=\"0.013\" com=\"0.02, -0.21\"/></body>\n"
+      "<body name=\"l2\"><joint name=\"p2\" type=\"hinge\"/><inertial mass=\"1.1\" inertia=\"0.017\" com=\"-0.01, -0.23\"/></body></body>\n"
+      "<spring name=\"s\" body1=\"l1\" body2=\"l2\" stiffness=\"3.1\" damping=\"0.3\" rest=\"0.2\"/>\n"
+      "<torque name=\"t1\" body=\"l1\" value=\"0.7\"/><torque name=\"t2\" body=\"l2\" body1=\"l1\" value=\"0.4\"/></model>\n";
+  static const char spatial[] =
+      "<model name=\"p\"><world gravity=\"9.81\" slope=\"0.031\" dim=\"3\"/>\n"
+      "<body name=\"hip\"><joint name=\"x\" type=\"slide\" axis=\"1 0 0\"/><joint name=\"y\" type=\"slide\" axis=\"0 1 0\"/>\n"
+      "<mass mass=\"1.7\" pos=\"0 0 0.1\"/>\n"
+      "<body name=\"l1\"><joint name=\"p1\" type=\"hinge\"/><inertial mass=\"0.9\" inertia=\"0.011 0.005 0.013\" com=\"0.02, -0.21, 0.1\"/></body>\n"
+      "<body name=\"l2\"><joint name=\"p2\" type=\"hinge\" axis=\"0 0 1\"/><inertial mass=\"1.1\" inertia=\"0.015 0.004 0.017 0 0.001 -0.002\" com=\"-0.01, -0.23, -0.1\"/></body></body>\n"
+      "<spring name=\"s\" body1=\"l1\" body2=\"l2\" stiffness=\"3.1\" damping=\"0.3\" rest=\"0.2\"/>\n"
+      "<torque name=\"t1\" body=\"l1\" value=\"-0.7\" axis=\"0 0 -1\"/><torque name=\"t2\" body=\"l2\" body1=\"l1\" value=\"0.4\"/></model>\n";
+  mbd_err err;
+  mbd_model *a = compile_str(planar, &err), *b = a ? compile_str(spatial, &err) : NULL;
+  if (!tap_ok(a && b, "the planar and the spatial two-leg files compile (%s)", a && b ? "ok" : err.msg)) {
+    mbd_model_free(a);
+    mbd_model_free(b);
+    return;
+  }
+  mbd_data *da = mbd_data_alloc(a, &err), *db = mbd_data_alloc(b, &err);
+  double q[4], qd[4], Ma[16], fa[4], Mb[16], fb[4], e = 0.0;
+  for (int i = 0; i < 4; i++) {
+    q[i] = urand(1.0);
+    qd[i] = urand(2.0);
+  }
+  engine_tmt(a, da, q, qd, Ma, fa);
+  engine_tmt(b, db, q, qd, Mb, fb);
+  for (int i = 0; i < 16; i++) e = fmax(e, fabs(Ma[i] - Mb[i]));
+  for (int i = 0; i < 4; i++) e = fmax(e, fabs(fa[i] - fb[i]));
+  tap_ok(e <= 1e-14, "a spring and torques on legs that turn about z: the spatial file gives the planar M̄ and f̄ (diff %.1e)", e);
+  mbd_data_free(da);
+  mbd_data_free(db);
+  mbd_model_free(a);
+  mbd_model_free(b);
+}
+
 /* ------------------------------------------------- planar unchanged */
 
 static void check_planar(void)
@@ -648,6 +720,8 @@ int main(void)
   check_torques();
   check_axis_normalised();
   check_planar();
+  check_spec();
+  check_planar_forces();
   check_bad();
   return tap_done();
 }

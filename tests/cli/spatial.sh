@@ -40,6 +40,10 @@ ok $? "plot writes walk.svg and energy.svg for a spatial model"
 [ -s "$W/a.html" ]
 ok $? "animate writes the sagittal projection of a spatial model"
 
+"$RUN" simulate "$MBD_SRCDIR/tests/models/spatial-stop.xml" --tmax 1 --method dopri --format json >"$W/stop.json" 2>&1
+grep -q '"impacts": \[{"t": 0.475[0-9]*, "event": "limit", "contact": "stop", "impulse": [0-9.e-]*, "impulse_unit": "N m s"' "$W/stop.json"
+ok $? "a joint stop in a spatial model: the pendulum strikes it once, at t = 0.475 s"
+
 cat >"$W/bad.xml" <<'XML'
 <model name="bad">
   <world gravity="9.81" slope="0" dim="3"/>
