@@ -210,7 +210,10 @@ static void compare(const char *what, const mbd_model *s, const mbd_model *d)
 static void test_dense_reference(void)
 {
   static const char *const files[] = {"asymmetric", "compass", "goswami", "hipspring", "kneed",
-                                      "rimless", "roundfoot-hipmass", "simplest"};
+                                      "rimless", "roundfoot-hipmass", "simplest",
+                                      /* spatial: angular velocity rows and inertia blocks */
+                                      "../tests/models/spatial-dpend", "../tests/models/spatial-slider",
+                                      "../tests/models/spatial-top"};
   mbd_err err;
   for (int fam = 0; fam < 2; fam++) {
     int kind = fam == 0 ? GEN_STAR : GEN_CHAIN, n = fam == 0 ? 200 : 8;

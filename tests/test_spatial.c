@@ -523,6 +523,24 @@ static void check_planar_forces(void)
   mbd_model_free(b);
 }
 
+/* M̄ stays sparse: two spatial pendulums side by side (hinges about z and
+ * x, full tensors) couple nothing, so M̄ has two 2 x 2 blocks (6 stored
+ * entries of the lower triangle, not 10). */
+static void check_sparse(void)
+{
+  static const char xml[] =
+      "<model name=\"two\"><world gravity=\"9.81\" slope=\"0\" dim=\"3\"/>\n"
+      "<body name=\"p1\"><joint name=\"a1\" type=\"hinge\"/><joint name=\"b1\" type=\"hinge\" axis=\"1 0 0\"/>\n"
+      "<inertial mass=\"1\" inertia=\"0.02 0.01 0.02 0.001 0.002 0.003\" com=\"0.1 -0.5 0.05\"/></body>\n"
+      "<body name=\"p2\" pos=\"0 0 1\"><joint name=\"a2\" type=\"hinge\"/><joint name=\"b2\" type=\"hinge\" axis=\"1 0 0\"/>\n"
+      "<inertial mass=\"1\" inertia=\"0.02 0.01 0.02 0.001 0.002 0.003\" com=\"0.1 -0.5 0.05\"/></body></model>\n";
+  mbd_err err;
+  mbd_model *m = compile_str(xml, &err);
+  tap_ok(m && m->mbar_nnz == 6, "two independent spatial pendulums: M̄ has %d stored entries (6: no coupling)",
+         m ? m->mbar_nnz : -1);
+  mbd_model_free(m);
+}
+
 /* ------------------------------------------------- planar unchanged */
 
 static void check_planar(void)
@@ -721,6 +739,7 @@ int main(void)
   check_axis_normalised();
   check_planar();
   check_spec();
+  check_sparse();
   check_planar_forces();
   check_bad();
   return tap_done();
