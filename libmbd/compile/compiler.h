@@ -61,8 +61,8 @@ typedef struct compiler {
   /* mass coordinates x_k(q) and their masses; a row of kind 4 is a
    * component of a body's angular velocity omega_b(q, qd) instead (its
    * T row is d omega/d qd), coupled with the other two rows of its block
-   * (rows x_blk[k] .. + 2) through the inertia tensor: x_iw[3 k + s] is
-   * the entry (component of k, s) */
+   * (rows x_blk[k] .. + 2; x_blk is -1 on the other rows) through the
+   * inertia tensor: x_iw[3 k + s] is the entry (component of k, s) */
   size_t nx, cap_x;
   mbd_node *x, *mx;
   int *x_kind;                 /* 0 = along slope, 1 = normal, 2 = angle,

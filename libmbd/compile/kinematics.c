@@ -1,6 +1,9 @@
 /* libmbd/compile/kinematics.c — body frames along the joint chain (one
  * table entry per joint type), the mass coordinates x_k(q) with their masses,
- * and the drawing's mass points. */
+ * and the drawing's mass points.  In a spatial model a frame stays the
+ * planar angle th while its hinges turn about +-z and becomes a rotation
+ * matrix (symbolic Rodrigues) at the first other axis; the body-frame
+ * angular velocity is built beside it, and inertia tensors are checked. */
 #include "libmbd/compile/compiler.h"
 
 #include <math.h>
