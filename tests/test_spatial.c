@@ -645,6 +645,14 @@ static void check_bad(void)
        HEAD "<param name=\"a\" value=\"2\"/>\n" W3 "<body name=\"b\">\n<joint name=\"q\" type=\"hinge\" axis=\"a 0 0\"/>\n"
                "<inertial mass=\"1\" inertia=\"1 1 1\"/></body></model>\n",
        5, "element joint", "has length 2, not 1"},
+      {"a non-finite hinge axis",
+       HEAD "<param name=\"z\" value=\"0\"/>\n" W3 "<body name=\"b\">\n<joint name=\"q\" type=\"hinge\" axis=\"0 0 1/z\"/>\n"
+               "<inertial mass=\"1\" inertia=\"1 1 1\"/></body></model>\n",
+       5, "element joint", "hinge 'q': attribute axis is not finite"},
+      {"a non-finite inertia entry",
+       HEAD "<param name=\"z\" value=\"0\"/>\n" W3 "<body name=\"b\"><joint name=\"q\" type=\"hinge\"/>\n"
+               "<inertial mass=\"1\" inertia=\"1 1 1/z\"/></body></model>\n",
+       5, "element inertial", "component 3 (1/z) is not finite"},
       {"a torque axis in a planar model",
        HEAD W2 "<body name=\"b\"><joint name=\"q\" type=\"hinge\"/><inertial mass=\"1\" inertia=\"1\"/></body>\n"
                "<torque name=\"t\" body=\"b\" value=\"1\" axis=\"1 0\"/></model>\n",
