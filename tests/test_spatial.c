@@ -6,7 +6,7 @@
  * angular momentum conserved; torques about spatial axes by their power;
  * planar models unchanged (tape sizes, fixed points, the compass written as
  * a spatial file); and every bad spatial input with its file:line and
- * element. */
+ * element; the tapes' tangents against central differences. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -168,6 +168,46 @@ static void check_lagrange(const char *rel, int nstates)
            "%s, state %d: d/dt(∂L/∂q̇) − ∂L/∂q = M̄ q̈ − f̄ at a random q̈ (max err %.2e of %.3g)", rel, s,
            lmax, smax);
   }
+  mbd_data_free(d);
+  mbd_model_free(m);
+}
+
+/* The tapes' tangents on spatial models: the forward-mode derivative of
+ * q̈ (mbd_forward_tangent) along a random direction in (q, qd, p) against
+ * central differences of mbd_forward. */
+static void check_tangents(const char *rel)
+{
+  mbd_err err;
+  mbd_model *m = load(rel, 0, NULL, &err);
+  if (!tap_ok(m != NULL, "%s loads (%s)", rel, m ? "ok" : err.msg)) return;
+  mbd_data *d = mbd_data_alloc(m, &err);
+  mbd_tangent_ws *w = mbd_tangent_ws_alloc(m, &err);
+  int nq = m->nq, nin = m->nin;
+  double *din = calloc((size_t)nin, sizeof *din), *x0 = calloc((size_t)nin, sizeof *x0);
+  double dq[NQ_MAX], qp[NQ_MAX], qm[NQ_MAX], emax = 0.0, smax = 0.0;
+  for (int i = 0; i < 2 * nq; i++) d->in[i] = urand(1.3);
+  for (int i = 0; i < 2 * nq + m->np; i++) din[i] = urand(1.0);
+  memcpy(x0, d->in, (size_t)nin * sizeof *x0);
+  d->dyn_valid = 0;
+  int rc = mbd_forward(m, d, &err);
+  if (rc == MBD_OK) rc = mbd_forward_tangent(m, d, w, din, dq, NULL, &err);
+  const double h = 1e-6;
+  for (int sgn = -1; sgn <= 1 && rc == MBD_OK; sgn += 2) {
+    for (int i = 0; i < nin; i++) d->in[i] = x0[i] + sgn * h * din[i];
+    d->dyn_valid = 0;
+    rc = mbd_forward(m, d, &err);
+    memcpy(sgn < 0 ? qm : qp, d->qdd, (size_t)nq * sizeof *qp);
+  }
+  for (int i = 0; i < nq && rc == MBD_OK; i++) {
+    emax = fmax(emax, fabs(dq[i] - (qp[i] - qm[i]) / (2.0 * h)));
+    smax = fmax(smax, fabs(dq[i]));
+  }
+  tap_ok(rc == MBD_OK && emax <= 1e-6 * fmax(1.0, smax),
+         "%s: the tape tangent of q̈ matches central differences (max err %.2e of %.3g)%s%s", rel, emax, smax,
+         rc ? ": " : "", rc ? err.msg : "");
+  free(din);
+  free(x0);
+  mbd_tangent_ws_free(w);
   mbd_data_free(d);
   mbd_model_free(m);
 }
@@ -739,6 +779,9 @@ int main(void)
   check_lagrange("tests/models/spatial-top.xml", 3);
   check_lagrange("tests/models/spatial-dpend.xml", 3);
   check_lagrange("tests/models/spatial-slider.xml", 3);
+  check_tangents("tests/models/spatial-top.xml");
+  check_tangents("tests/models/spatial-dpend.xml");
+  check_tangents("tests/models/spatial-slider.xml");
   check_energy("tests/models/spatial-top.xml", 3.0);
   check_energy("tests/models/spatial-dpend.xml", 3.0);
   check_energy("tests/models/spatial-slider.xml", 3.0);
