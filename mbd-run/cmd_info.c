@@ -58,8 +58,10 @@ int cmd_info(int argc, char **argv)
       snprintf(how, sizeof how, "latch, opens when %s lifts off", m->contacts[c->release_with].name);
     else if (c->liftoff == MBD_LIFTOFF_HOLD) snprintf(how, sizeof how, "latch, never opens");
     else snprintf(how, sizeof how, "lift-off %s", c->liftoff == MBD_LIFTOFF_FAIL ? "fails the run" : "releases");
+    int vel = c->ncomp > 1 && m->comp_velocity[c->comp0 + 1];
     printf("  %-10s %-15s on %-8s %d equation%s, %s%s\n", c->name, kind_name(c),
-           m->bodies[c->body].name, c->ncomp, c->ncomp > 1 ? "s (gap, rolling)" : " (gap)", how,
+           m->bodies[c->body].name, c->ncomp,
+           c->ncomp > 1 ? (vel ? "s (gap, rolling on the velocities)" : "s (gap, rolling)") : " (gap)", how,
            c->guard >= 0 ? ", guarded" : "");
   }
   if (m->n_fails) {
@@ -119,7 +121,16 @@ int cmd_info(int argc, char **argv)
     int any = 0;
     for (int c = 0; c < m->nc; c++)
       if (m->init_touching[c] && !m->init_active[c]) { printf(" %s", m->contacts[c].name); any = 1; }
-    printf("%s)\n  not held (taken from <initial> at every section point):", any ? "" : " none");
+    printf("%s)\n", any ? "" : " none");
+    any = 0;
+    for (int i = 0; i < m->nq; i++)
+      if (held[i] == MBD_HELD_CYCLIC) {
+        if (!any) printf("  cyclic (carried from the state completed; the motion does not depend on them):");
+        printf(" %s", m->q_names[i]);
+        any = 1;
+      }
+    if (any) printf("\n");
+    printf("  not held (taken from <initial> at every section point):");
     any = 0;
     for (int i = 0; i < 2 * m->nq; i++)
       if (held[i] == MBD_HELD_INITIAL) {
@@ -133,12 +144,17 @@ int cmd_info(int argc, char **argv)
     printf("  %-10s = %12.4f   %s\n", mbd_model_state_name(m, i, nb, sizeof nb), d->q[i],
            held[i] == MBD_HELD_CONSTRAINT ? "dependent"
            : !m->section.present ? "given"
-           : held[i] == MBD_HELD_INDEP ? "independent" : "not held by the section (from <initial>)");
+           : held[i] == MBD_HELD_INDEP ? "independent"
+           : held[i] == MBD_HELD_CYCLIC ? "cyclic (carried by the section)"
+           : "not held by the section (from <initial>)");
   free(held);
   printf("  active:");
   /* a rolling contact has a foothold (its anchor on the ground); a stop has none */
   for (int i = 0; i < m->nc; i++)
-    if (d->active[i] && m->contacts[i].kind == MBD_CONTACT_CIRCLE)
+    if (d->active[i] && m->contacts[i].kind == MBD_CONTACT_CIRCLE && m->contacts[i].ncomp > 1 &&
+        m->comp_velocity[m->contacts[i].comp0 + 1])
+      printf(" %s (footprint %.4f; rolling on the velocities)", m->contacts[i].name, d->anchor[i]);
+    else if (d->active[i] && m->contacts[i].kind == MBD_CONTACT_CIRCLE)
       printf(" %s (foothold %.4f)", m->contacts[i].name, d->anchor[i]);
     else if (d->active[i]) printf(" %s", m->contacts[i].name);
   printf("\n");

@@ -151,6 +151,7 @@ cleanup:
   mbd_free(c->x_body);
   mbd_free(c->gc_body);
   mbd_free(c->gc_q);
+  mbd_free(c->gc_vel);
   mbd_free(c->dm);
   mbd_free(c->dm_body);
   mbd_free(c->dm_mass);
@@ -179,6 +180,7 @@ void mbd_model_free(mbd_model *m)
   if (m->contacts)
     for (int i = 0; i < m->nc; i++) mbd_free(m->contacts[i].name);
   mbd_free(m->contacts);
+  mbd_free(m->comp_velocity);
   if (m->bodies)
     for (int i = 0; i < m->nbody; i++) mbd_free(m->bodies[i].name);
   mbd_free(m->bodies);

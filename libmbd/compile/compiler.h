@@ -57,6 +57,9 @@ typedef struct compiler {
   /* per constraint component: the body whose frame it is in, or -1 for a
    * stop, whose function depends on the coordinate gc_q alone */
   int *gc_body, *gc_q;
+  /* per velocity-level component (m->comp_velocity): its velocity
+   * expression v(q, qd), linear in qd (the component's gc entry is 0) */
+  mbd_node *gc_vel;
   /* drawing: point-mass/CoM positions with their body, contact centres */
   size_t ndm, cap_dm;
   mbd_node *dm;                /* 2 per mass: x, y */

@@ -13,15 +13,42 @@
 /* A contact kind: its name, and its constraint components: rows appends
  * them to gc at *ncomp (advancing it), sets the body or coordinate each
  * depends on (c->gc_body, c->gc_q), mc->ncomp and the kind's flags, and
- * the drawing c->dc[3 i ..]. */
+ * the drawing c->dc[3 i ..].  A velocity-level component puts 0 into gc,
+ * its velocity expression (linear in qd) into c->gc_vel and sets
+ * m->comp_velocity; component 0, the normal gap, is always a position
+ * function. */
 typedef struct {
   const char *name;
   int (*rows)(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
               int *ncomp);
 } contact_kind;
 
+/* The time derivative of the position expression e(q): sum_j de/dq_j qd_j
+ * over the coordinates e depends on (found in one sweep of its graph). */
+static int time_derivative(compiler *c, mbd_node e, mbd_node *out)
+{
+  mbd_sym *g = c->g;
+  int nv = mbd_sym_var_count(g), rc;
+  unsigned char *used = mbd_calloc((size_t)nv + 1, 1);
+  mbd_node s = mbd_sym_const(g, 0.0);
+  if (!used) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  if ((rc = mbd_sym_vars_used(g, 1, &e, used))) {
+    mbd_free(used);
+    return mbd_err_set(c->err, rc, "out of memory");
+  }
+  for (int j = 0; j < c->m->nq; j++)
+    if (used[mbd_sym_var_index(g, c->q[j])])
+      s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_diff(g, e, c->q[j]), c->qd[j]));
+  mbd_free(used);
+  *out = s;
+  return cmp_graph_status(c);
+}
+
 /* A rolling circle on the slope: the normal gap (eq 3) and rolling without
- * slip (eq 4), generalised; two components in the body's frame. */
+ * slip (eq 4), generalised; two components in the body's frame.  With
+ * rolling="velocity" the second is velocity-level: the same no-slip
+ * condition on the velocities, v = d(x_c + r theta)/dt = 0, with no
+ * position function and no anchor (the way 3D rolling must be imposed). */
 static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
                        int *ncomp)
 {
@@ -43,7 +70,15 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
   c->dc[3 * i + 2] = r;
   c->gc_body[k] = c->gc_body[k + 1] = b;
   gc[k++] = mbd_sym_sub(g, y, r);
-  gc[k++] = mbd_sym_sub(g, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), c->anchor[i]);
+  if (sc->rolling_velocity) {
+    if ((rc = time_derivative(c, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), &c->gc_vel[k])))
+      return rc;
+    c->m->comp_velocity[k] = 1;
+    c->m->n_velocity++;
+    gc[k++] = mbd_sym_const(g, 0.0);
+  } else {
+    gc[k++] = mbd_sym_sub(g, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), c->anchor[i]);
+  }
   mc->ncomp = 2;
   mc->is_foot = 1;
   *ncomp = k;
@@ -119,7 +154,10 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
   c->dc = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->dc);
   c->gc_body = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_body);
   c->gc_q = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_q);
-  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  c->gc_vel = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_vel);
+  m->comp_velocity = mbd_calloc(2 * s->n_contacts + 1, 1);
+  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q || !c->gc_vel || !m->comp_velocity)
+    return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   long dup = cmp_first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
                              offsetof(mbd_spec_contact, name));
   if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");

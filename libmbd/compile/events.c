@@ -100,6 +100,7 @@ int cmp_compile_section(compiler *c)
   for (int i = 0; i < m->nc; i++) sec->swap_c[i] = i;
   if (!s->has_section) return MBD_OK;
   sec->present = 1;
+  sec->line = ss->loc.line;
   sec->after = mbd_model_find_contact(m, ss->after);
   if (sec->after < 0)
     return cmp_loc_err(c, MBD_ENAME, &ss->loc, "section after unknown contact '%s'", ss->after ? ss->after : "");

@@ -17,7 +17,17 @@
  * Constraints ("contacts") are unilateral.  Component 0 of each is its normal
  * gap g_n >= 0; a rolling circle has a second, tangential component
  * g_t = x_c + r*theta − anchor (pure rolling, the paper's eq 4) that is
- * enforced together with g_n while the contact is active. */
+ * enforced together with g_n while the contact is active.
+ *
+ * A component is either holonomic (a position function g(q), D = ∂g/∂q) or
+ * velocity-level (m->comp_velocity[i]: a velocity expression v = D(q) qd,
+ * linear in qd, with no position function behind it, D = ∂v/∂qd — the
+ * nonholonomic rolling of 3D wheels; a circle with rolling="velocity").
+ * Both have D2 = ∂(D qd)/∂q qd and enter the DAE (5), the impact (6), the
+ * velocity projection and the lift-off rules alike; a velocity row's g
+ * output is 0, it has no anchor, and it is left out of every position
+ * projection (libmbd/engine/engine.c).  Component 0 (the normal gap) is
+ * always holonomic. */
 #ifndef MBD_COMPILE_MODEL_H
 #define MBD_COMPILE_MODEL_H
 
@@ -51,6 +61,7 @@ typedef struct mbd_body_info {
 
 typedef struct mbd_section {
   int present;
+  int line;            /* of the <section> element (messages), 0 if unknown */
   int after;           /* contact index */
   int n_indep;
   int *indep;          /* index into the state [q | qd] (0..2nq-1) */
@@ -87,6 +98,10 @@ typedef struct mbd_model {
   char **p_units, **p_desc;
   double *p_default;       /* np */
   mbd_contact *contacts;   /* nc */
+  /* comp_velocity[i] = 1 for a velocity-level (nonholonomic) component
+   * (ncomp entries); n_velocity of them */
+  unsigned char *comp_velocity;
+  int n_velocity;
   mbd_body_info *bodies;   /* nbody */
   int n_guards;
   int n_fails;

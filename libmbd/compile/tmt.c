@@ -335,13 +335,17 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
   }
   e->kin = kin;
   e->pot = pot;
-  /* constraints: D = dg/dq, D2 = d(D qd)/dq qd */
+  /* constraints: D = dg/dq (holonomic) or D = dv/dqd (velocity-level: v
+   * linear in qd, on the rates of the same coordinates), D2 = d(D qd)/dq qd */
   for (int i = 0; i < m->ncomp; i++) {
     qlist dq = c->gc_body[i] >= 0 ? BODY_Q(c->gc_body[i]) : (qlist){&c->gc_q[i], 1};
     mbd_node dqd = zero;
+    int vel = m->comp_velocity && m->comp_velocity[i];
     if (tmt_dense_reference) dq = (qlist){bq + bptr[0], nq};
     for (int j = 0; j < nq; j++) e->D[i * nq + j] = zero;
-    for (int a = 0; a < dq.n; a++) e->D[i * nq + dq.q[a]] = mbd_sym_diff(g, gc[i], c->q[dq.q[a]]);
+    for (int a = 0; a < dq.n; a++)
+      e->D[i * nq + dq.q[a]] = vel ? mbd_sym_diff(g, c->gc_vel[i], c->qd[dq.q[a]])
+                                   : mbd_sym_diff(g, gc[i], c->q[dq.q[a]]);
     for (int a = 0; a < dq.n; a++)
       dqd = mbd_sym_add(g, dqd, mbd_sym_mul(g, e->D[i * nq + dq.q[a]], c->qd[dq.q[a]]));
     e->D2[i] = time_deriv(c, dqd, dq);

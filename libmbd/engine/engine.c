@@ -40,6 +40,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   d->Dsub = mbd_calloc(ncomp * nq + 1, sizeof(double));
   d->rows = mbd_calloc(ncomp + 1, sizeof(int));
   d->prow = mbd_calloc(ncomp + 1, sizeof(int));
+  d->hrow = mbd_calloc(ncomp + 1, sizeof(int));
   d->cache_rows[0] = mbd_calloc(ncomp + 1, sizeof(int));
   d->cache_rows[1] = mbd_calloc(ncomp + 1, sizeof(int));
   d->cache_dep = mbd_calloc(2 * nq + 1, sizeof(int));
@@ -48,12 +49,13 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   d->vrow = mbd_calloc(ncomp + 1, sizeof(int));
   d->piv = mbd_calloc(nq + ncomp + 1, sizeof(int));
   d->dep = mbd_calloc(nq + 1, sizeof(int));
-  d->mask = mbd_calloc(2 * nq + 1, 1);
+  d->mask = mbd_calloc(3 * nq + 1, 1);   /* fixed flags (2 nq), carried coordinates (nq) */
   d->cols = mbd_calloc(nq + 1, sizeof(int));
   d->tmp = mbd_calloc(2 * nq + ncomp + 1, sizeof(double));
+  if (m->n_velocity > 0 && !(d->draw = mbd_calloc((size_t)m->n_draw + 1, sizeof(double)))) goto oom;
   if (m->mass_singular && !(d->Mt = mbd_calloc(nq * nq + 1, sizeof(double)))) goto oom;
   if (!d->in || !d->active || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
-      !d->work || !d->B || !d->S || !d->r || !d->Dsub || !d->rows || !d->prow || !d->cache_rows[0] || !d->cache_rows[1] || !d->cache_dep || !d->vrow || !d->piv || !d->dep ||
+      !d->work || !d->B || !d->S || !d->r || !d->Dsub || !d->rows || !d->prow || !d->hrow || !d->cache_rows[0] || !d->cache_rows[1] || !d->cache_dep || !d->vrow || !d->piv || !d->dep ||
       !d->mask || !d->cols || !d->tmp)
     goto oom;
   d->q = d->in;
@@ -94,6 +96,7 @@ void mbd_data_free(mbd_data *d)
   mbd_free(d->Dsub);
   mbd_free(d->rows);
   mbd_free(d->prow);
+  mbd_free(d->hrow);
   mbd_free(d->cache_rows[0]);
   mbd_free(d->cache_rows[1]);
   mbd_free(d->cache_dep);
@@ -103,6 +106,7 @@ void mbd_data_free(mbd_data *d)
   mbd_free(d->mask);
   mbd_free(d->cols);
   mbd_free(d->tmp);
+  mbd_free(d->draw);
   mbd_free(d->Mt);
   mbd_la_free(d->la);
   mbd_free(d);
@@ -391,6 +395,13 @@ void mbd_anchor_contact(const mbd_model *m, mbd_data *d, int c)
 {
   const mbd_contact *mc = &m->contacts[c];
   if (mc->ncomp < 2) return;
+  if (m->comp_velocity[mc->comp0 + 1]) {
+    /* no equation uses it: the anchor records the footprint, the contact
+     * point's x along the slope now (the step length between footprints) */
+    mbd_tape_eval(m->tape_draw, d->in, d->draw, d->work);
+    d->anchor[c] = d->draw[m->draw_contacts + 3 * c];
+    return;
+  }
   mbd_positions(m, d);
   /* g_t = x_c + r θ − anchor: shift the anchor by the current value */
   d->anchor[c] += d->pos[mc->comp0 + 1];
@@ -445,6 +456,15 @@ int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int
   int nq = m->nq, rc, it;
   double gmax = 0.0;
   d->dyn_valid = 0;
+  if (m->n_velocity > 0 && npos > 0) {
+    /* velocity-level rows have no position function: positions from the
+     * holonomic rows alone */
+    int n = 0;
+    for (int i = 0; i < npos; i++)
+      if (!m->comp_velocity[prows[i]]) d->hrow[n++] = prows[i];
+    npos = n;
+    prows = d->hrow;
+  }
   if (npos > 0) {
     for (it = 0; it < 30; it++) {
       mbd_positions(m, d);
@@ -628,8 +648,9 @@ int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err)
 
 /* The section's fixed flags (the given values, else the section's
  * independent variables, else what the model file gives) and its
- * projection rows: positions on the active contacts (all their equations)
- * and the touching ones (their gap), rates on the active ones. */
+ * projection rows: positions on the active contacts (all their holonomic
+ * equations) and the touching ones (their gap), rates on the active ones
+ * (all their equations, velocity-level ones included). */
 static void section_rows(const mbd_model *m, int nv, const int *idx, unsigned char *fixed,
                          int *prows, int *np_, int *vrows, int *nvel)
 {
@@ -649,7 +670,10 @@ static void section_rows(const mbd_model *m, int nv, const int *idx, unsigned ch
   for (int c = 0; c < m->nc; c++) {
     const mbd_contact *mc = &m->contacts[c];
     if (m->init_active[c])
-      for (int k = 0; k < mc->ncomp; k++) prows[(*np_)++] = vrows[(*nvel)++] = mc->comp0 + k;
+      for (int k = 0; k < mc->ncomp; k++) {
+        if (!m->comp_velocity[mc->comp0 + k]) prows[(*np_)++] = mc->comp0 + k;
+        vrows[(*nvel)++] = mc->comp0 + k;
+      }
     else if (m->init_touching[c])
       prows[(*np_)++] = mc->comp0;   /* at zero gap, not enforced */
   }
@@ -661,15 +685,71 @@ int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, c
   return mbd_section_complete(m, d, nv, idx, v, NULL, err);
 }
 
+/* Does the section fix rates that its velocity constraints (vrows, with
+ * d->pos at the section's q) make dependent?  Then MBD_EMODEL at the
+ * <section> element, naming the independent rates whose release (any one
+ * of them) lets the free rates satisfy the constraints, and the count of
+ * freedoms.  MBD_OK when the rates are not the trouble (or the fixed set is
+ * not the section's). */
+static int section_rate_check(const mbd_model *m, mbd_data *d, int nvel, const int *vrows,
+                              unsigned char *fixed, int section_fixed, mbd_err *err)
+{
+  int nq = m->nq, nrate = 0, ncand = 0;
+  char nb[160], names[256], rates[512], cand[512];
+  size_t kr = 0, kc = 0;
+  if (nvel == 0 || !section_fixed) return MBD_OK;
+  gather_rows(m, d, nvel, vrows);
+  if (choose_dependent(m, d, nvel, fixed + nq) == MBD_OK) return MBD_OK;
+  rates[0] = cand[0] = '\0';
+  for (int i = 0; i < m->section.n_indep; i++) {
+    int k = m->section.indep[i], w;
+    if (k < nq) continue;
+    nrate++;
+    w = snprintf(rates + kr, sizeof rates - kr, "%s%s", kr ? " " : "",
+                 mbd_model_state_name(m, k, nb, sizeof nb));
+    if (w > 0 && (size_t)w < sizeof rates - kr) kr += (size_t)w;
+    fixed[k] = 0;
+    gather_rows(m, d, nvel, vrows);
+    int ok = choose_dependent(m, d, nvel, fixed + nq) == MBD_OK;
+    fixed[k] = 1;
+    if (!ok) continue;
+    w = snprintf(cand + kc, sizeof cand - kc, "%s'%s'", ncand ? " or " : "",
+                 mbd_model_state_name(m, k, nb, sizeof nb));
+    if (w > 0 && (size_t)w < sizeof cand - kc) kc += (size_t)w;
+    ncand++;
+  }
+  rows_contacts(m, nvel, vrows, names, sizeof names);
+  if (ncand == 0)
+    return mbd_err_set(err, MBD_EMODEL,
+                       "%s:%d: element section: the velocity constraints of the contacts active in "
+                       "<initial> (%s) leave at most %d of the %d rates free, but the section names "
+                       "%d independent rates (%s) that they do not leave free; make fewer rates "
+                       "independent",
+                       m->file, m->section.line, names, nq - nvel, nq, nrate, rates);
+  return mbd_err_set(err, MBD_EMODEL,
+                     "%s:%d: element section: independent rate %s is made dependent by the "
+                     "velocity constraints of the contacts active in <initial> (%s): they leave "
+                     "%d of the %d rates free, and the section fixes %d (%s); remove %s from "
+                     "independent",
+                     m->file, m->section.line, cand, names, nq - nvel, nq, nrate, rates,
+                     ncand > 1 ? "one of them" : "it");
+}
+
+/* The fixed set of section_rows is the section's independent variables. */
+static int is_section_fixed(const mbd_model *m, int nv, const int *idx)
+{
+  return m->section.present && m->section.n_indep > 0 && (nv == 0 || idx == m->section.indep);
+}
+
 int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
-                         const double *anchor, mbd_err *err)
+                         const mbd_data *from, mbd_err *err)
 {
   int nq = m->nq;
   double *out = d->tmp;
   unsigned char *fixed = d->mask;
   d->t = 0.0;
   memset(d->q, 0, 2 * (size_t)(unsigned)nq * sizeof(double));
-  if (anchor) memcpy(d->anchor, anchor, (size_t)m->nc * sizeof(double));
+  if (from) memcpy(d->anchor, from->anchor, (size_t)m->nc * sizeof(double));
   else memset(d->anchor, 0, (size_t)m->nc * sizeof(double));
   memcpy(d->active, m->init_active, (size_t)m->nc);
   for (int i = 0; i < nv; i++) {
@@ -678,10 +758,21 @@ int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx
       return mbd_err_set(err, MBD_ENONFINITE, "%s: section value %d is not finite", m->file, i);
     d->q[idx[i]] = v[i];
   }
+  /* the cyclic coordinates that are not given stay where `from` has them */
+  unsigned char *carry = d->mask + 2 * nq;
+  memset(carry, 0, (size_t)(unsigned)nq);
+  if (from)
+    for (int j = 0; j < nq; j++) carry[j] = m->q_cyclic[j];
+  for (int i = 0; i < nv; i++)
+    if (idx[i] < nq) carry[idx[i]] = 0;
+  for (int j = 0; j < nq; j++)
+    if (carry[j]) d->q[j] = from->q[j];
   /* values may refer to other coordinates: iterate (acyclic: converges) */
   for (int pass = 0; pass <= 2 * nq + 1; pass++) {
     mbd_tape_eval(m->tape_init, d->in, out, d->work);
     for (int i = 0; i < nv; i++) out[idx[i]] = v[i];
+    for (int j = 0; j < nq; j++)
+      if (carry[j]) out[j] = from->q[j];
     int same = memcmp(out, d->q, 2 * (size_t)nq * sizeof(double)) == 0;
     memcpy(d->q, out, 2 * (size_t)nq * sizeof(double));
     if (same) break;
@@ -695,7 +786,19 @@ int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx
                          m->q_names[i % nq], i < nq ? "" : "'");
   int *prows = d->prow, *vrows = d->vrow, np_, nvel;
   section_rows(m, nv, idx, fixed, prows, &np_, vrows, &nvel);
-  int rc = mbd_project(m, d, np_, prows, nvel, vrows, fixed, err);
+  int rc = mbd_project(m, d, np_, prows, 0, NULL, fixed, err);
+  if (rc == MBD_OK && nvel > 0) {
+    /* d->pos is at the projected q: a section that fixes a rate the
+     * velocity constraints make dependent is the model's error */
+    if (np_ == 0) mbd_positions(m, d);
+    if ((rc = section_rate_check(m, d, nvel, vrows, fixed, is_section_fixed(m, nv, idx), err)))
+      return rc;
+    rc = mbd_project(m, d, 0, NULL, nvel, vrows, fixed, err);
+  }
+  /* an active contact rolling on the velocities has its footprint here */
+  if (rc == MBD_OK && !from && m->n_velocity > 0)
+    for (int c = 0; c < m->nc; c++)
+      if (d->active[c]) mbd_anchor_contact(m, d, c);
   if (rc == MBD_OK) rc = check_state(m, d, err);
   if (rc) mbd_err_prefix(err, "%s: %s: ", m->file, nv > 0 ? "state at the section" : "initial state");
   d->dyn_valid = 0;
@@ -710,6 +813,8 @@ int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_
                m->section.present ? m->section.indep : NULL, fixed, prows, &np_, vrows, &nvel);
   for (int i = 0; i < 2 * nq; i++) held[i] = fixed[i] ? MBD_HELD_INDEP : MBD_HELD_INITIAL;
   mbd_positions(m, d);
+  int rc = section_rate_check(m, d, nvel, vrows, fixed, is_section_fixed(m, 0, NULL), err);
+  if (rc) return rc;
   d->dyn_valid = 0;
   if (np_ > 0) {
     gather_rows(m, d, np_, prows);
@@ -725,5 +830,7 @@ int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_
                          "satisfied by the free rates", m->file);
     for (int k = 0; k < nvel; k++) held[nq + d->dep[k]] = MBD_HELD_CONSTRAINT;
   }
+  for (int j = 0; j < nq; j++)
+    if (held[j] == MBD_HELD_INITIAL && m->q_cyclic[j]) held[j] = MBD_HELD_CYCLIC;
   return MBD_OK;
 }

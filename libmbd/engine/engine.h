@@ -42,15 +42,17 @@ typedef struct mbd_data {
   double *Dsub;             /* ncomp × nq */
   int *rows;                /* ncomp: enforced rows (mbd_active_rows) */
   int *prow, *vrow;         /* ncomp: rows of a section/initial projection */
+  int *hrow;                /* ncomp: the holonomic ones of a projection's rows */
   int cache_n[2];           /* remembered dependent choice per row set: */
   int *cache_rows[2];       /*   [0] positions, [1] velocities (ncomp each) */
   int *cache_dep;           /*   2 nq: the dependent columns */
   int cache_stride;
   int *piv;                 /* max(nq, ncomp) */
   int *dep;                 /* nq */
-  unsigned char *mask;      /* nq */
+  unsigned char *mask;      /* 3 nq: section fixed flags [q | qd], carried q */
   int *cols;                /* nq */
   double *tmp;              /* 2 nq + ncomp */
+  double *draw;             /* m->n_draw (models with velocity-level rows: footprints) */
 } mbd_data;
 
 mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err);
@@ -107,7 +109,11 @@ int mbd_guard(const mbd_model *m, const mbd_data *d, int c, int *holds, mbd_err 
 /* Make q satisfy g_rows(q) = 0 (Newton on dependent coordinates) and qd
  * satisfy D_vrows qd = 0 (linear solve), changing only coordinates whose
  * `fixed` flag is 0 (fixed may be NULL: all free; fixed[i] for q_i and
- * fixed[nq+i] for qd_i).  The dependent coordinates are chosen by complete
+ * fixed[nq+i] for qd_i).  Velocity-level rows (m->comp_velocity) among prows
+ * are left out of the positions (they have no position function): dependent
+ * q come from the holonomic rows alone, dependent qd from all of vrows, so
+ * a state may have fewer velocity freedoms than configuration freedoms.
+ * The dependent coordinates are chosen by complete
  * pivoting on D (the best-conditioned choice).  MBD_ENOCONV when the
  * constraints cannot be satisfied, MBD_ESINGULAR when they are dependent or
  * the free coordinates cannot move them. */
@@ -116,7 +122,11 @@ int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int
 /* Project onto the active constraints (positions and velocities). */
 int mbd_project_active(const mbd_model *m, mbd_data *d, mbd_err *err);
 
-/* Set the anchor of contact c so that its tangential function is 0 now. */
+/* Set the anchor of contact c so that its tangential function is 0 now
+ * (nothing for a stop).  A contact whose rolling is imposed on the
+ * velocities has no tangential function: its anchor only records the
+ * footprint (the contact point's x along the slope now), from which the
+ * step length is measured; no equation uses it. */
 void mbd_anchor_contact(const mbd_model *m, mbd_data *d, int c);
 
 /* The model's initial state: parameters (kept as they are in d->p), coordinate
@@ -129,19 +139,26 @@ int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err);
  * idx into [q | qd]): as mbd_initial_state, with those values fixed. */
 int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
                       mbd_err *err);
-/* As mbd_section_state, with the anchors (footholds) of the rolling
- * constraints taken from anchor[nc] (NULL: 0) instead of 0: the completion
- * of a state that is somewhere else along the slope (mbd_gait_map compares
- * the state after a step with the completion of its own independent
- * variables). */
+/* As mbd_section_state, completing the state `from` (NULL: none) where it
+ * is: the anchors (footholds) of the rolling constraints and the cyclic
+ * coordinates (m->q_cyclic) that are not independent are taken from it
+ * instead of 0 and <initial> — the completion of a state that is somewhere
+ * else along the slope (mbd_gait_map compares the state after a step with
+ * the completion of its own independent variables).  from may not be d. */
 int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
-                         const double *anchor, mbd_err *err);
+                         const mbd_data *from, mbd_err *err);
 /* How the section holds each state variable ([q | qd], 2 nq of them) at the
  * section state in d (from mbd_initial_state): an independent variable, a
  * dependent one solved from the constraints of <initial> (the choice
- * mbd_section_state makes), or neither (MBD_HELD_INITIAL: its value is
- * the <coordinate> value or rate, 0 without one, whatever v is). */
-enum { MBD_HELD_INITIAL = 0, MBD_HELD_INDEP = 1, MBD_HELD_CONSTRAINT = 2 };
+ * mbd_section_state makes: coordinates from the holonomic rows, rates from
+ * all rows), a cyclic coordinate (MBD_HELD_CYCLIC: the motion does not
+ * depend on it; mbd_section_complete carries it from the state completed),
+ * or none of these (MBD_HELD_INITIAL: its value is the <coordinate> value
+ * or rate, 0 without one, whatever v is).  A section whose independent
+ * rates the velocity constraints of <initial> make dependent is
+ * MBD_EMODEL naming the <section> element (file:line) and the rate, here
+ * and in mbd_section_state. */
+enum { MBD_HELD_INITIAL = 0, MBD_HELD_INDEP = 1, MBD_HELD_CONSTRAINT = 2, MBD_HELD_CYCLIC = 3 };
 int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_err *err);
 /* Relabel the state by the section's swaps (the paper's mirroring):
  * coordinates, rates, anchors and the enforced flags of swapped pairs. */

@@ -161,14 +161,16 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
    * constraint: they are their <coordinate> values whatever v is).  Those
    * solved from the constraints follow from v and the contact state, which
    * mbd_section_check has compared (a wheel's symmetric spokes may be
-   * touched by another one than <initial> names: models/rimless.xml). */
+   * touched by another one than <initial> names: models/rimless.xml).
+   * A cyclic coordinate (the position along the slope of a walker whose
+   * rolling is on the velocities) is carried from d by the completion. */
   mbd_data *c = g->dc;
   memcpy(c->p, d->p, (size_t)m->np * sizeof(double));
-  if ((rc = mbd_section_complete(m, c, g->nv, m->section.indep, sv, d->anchor, err)) != MBD_OK ||
+  if ((rc = mbd_section_complete(m, c, g->nv, m->section.indep, sv, d, err)) != MBD_OK ||
       (rc = mbd_section_roles(m, c, g->held, err)) != MBD_OK)
     return rc;
   for (int i = 0; i < 2 * m->nq; i++) {
-    if (g->held[i] != MBD_HELD_INITIAL) continue;
+    if (g->held[i] != MBD_HELD_INITIAL) continue;   /* MBD_HELD_CYCLIC: carried */
     double e = fabs(d->q[i] - c->q[i]) / fmax(1.0, fabs(c->q[i]));
     if (!(e <= info->section_diff)) {
       info->section_diff = isnan(e) ? INFINITY : e;
@@ -220,6 +222,18 @@ int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J,
   mbd_step_info info;
   mbd_jac_kind kind = g->o.jac;
   if (kind == MBD_JAC_EXACT) {
+    /* the exact replay (exact.c) does not know velocity-level rows: it
+     * would project positions onto them */
+    if (g->m->n_velocity > 0) {
+      int c = 0;
+      while (c + 1 < g->m->nc && !(g->m->contacts[c].ncomp > 1 &&
+                                   g->m->comp_velocity[g->m->contacts[c].comp0 + 1]))
+        c++;
+      return mbd_err_set(err, MBD_EMODEL,
+                         "%s: the exact Jacobian does not cover velocity-level constraints yet "
+                         "(contact '%s' has rolling=\"velocity\"): use --jacobian forward or central",
+                         g->m->file, g->m->contacts[c].name);
+    }
     if (!g->exact && !(g->exact = mbd_gait_exact_alloc(g->m, &g->o, err))) return err ? err->code : MBD_ENOMEM;
     /* the run's parameters (a sweep changes them) */
     memcpy(mbd_gait_exact_data(g->exact)->p, g->d->p, (size_t)g->m->np * sizeof(double));

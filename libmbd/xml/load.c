@@ -62,7 +62,7 @@ static const rule rules[E_COUNT] = {
   [E_JOINT]    = {"joint",      {"name", "type"},                {"axis"}},
   [E_INERTIAL] = {"inertial",   {"mass", "inertia"},             {"name", "com"}},
   [E_MASS]     = {"mass",       {"mass"},                        {"name", "pos"}},
-  [E_CONTACT]  = {"contact",    {"name", "shape", "center", "radius"}, {"liftoff"}},
+  [E_CONTACT]  = {"contact",    {"name", "shape", "center", "radius"}, {"liftoff", "rolling"}},
   [E_STOP]     = {"stop",       {"name", "joint"},               {"min", "max", "liftoff", "release"}},
   [E_SPRING]   = {"spring",     {"name", "body2", "stiffness"},  {"body1", "damping", "rest"}},
   [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {0}},
@@ -629,6 +629,15 @@ static int walk_contact(loader *ld, const xmlNode *n, int k, int body)
       rc = fail(ld, n, MBD_ESCHEMA, "attribute shape must be circle, not \"%s\"", shape);
     mbd_free(shape);
     if (rc) return rc;
+    if (find_attr(n, "rolling")) {
+      char *v;
+      if ((rc = get(ld, n, "rolling", NULL, &v)) != 0) return rc;
+      if (strcmp(v, "velocity") == 0) c->rolling_velocity = 1;
+      else if (strcmp(v, "position") != 0)
+        rc = fail(ld, n, MBD_ESCHEMA, "attribute rolling must be position or velocity, not \"%s\"", v);
+      mbd_free(v);
+      if (rc) return rc;
+    }
     if ((rc = get_vec(ld, n, "center", c->center)) != 0) return rc;
     return get(ld, n, "radius", NULL, &c->radius);
   }

@@ -61,6 +61,8 @@ typedef struct mbd_spec_contact {
   char *joint;             /* stop: name of a hinge/slide coordinate */
   char *min, *max;         /* stop: one of them: gap = q - min or max - q */
   mbd_liftoff liftoff;     /* what a tensile force means (attribute liftoff) */
+  int rolling_velocity;    /* circle: rolling="velocity" (no slip imposed on the
+                              velocities only; default "position") */
   mbd_loc loc;
   char *release;           /* hold: the contact whose release frees it (NULL: never) */
 } mbd_spec_contact;
