@@ -10,3 +10,10 @@ tests_test_section_SOURCES = tests/test_section.c
 tests_test_section_LDADD = libmbd/libmbd.la
 tests_test_section_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 EXTRA_DIST += tests/models/kneed-roundfoot.xml
+
+# constraints that exist only at velocity level: rolling="velocity" (issue 14, item 3)
+check_PROGRAMS += tests/test_vrolling
+tests_test_vrolling_SOURCES = tests/test_vrolling.c
+tests_test_vrolling_LDADD = libmbd/libmbd.la
+tests_test_vrolling_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+EXTRA_DIST += tests/models/compass-vrolling.xml tests/models/bad-section-vrate.xml
