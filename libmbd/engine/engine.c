@@ -788,12 +788,13 @@ int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx
   section_rows(m, nv, idx, fixed, prows, &np_, vrows, &nvel);
   int rc = mbd_project(m, d, np_, prows, 0, NULL, fixed, err);
   if (rc == MBD_OK && nvel > 0) {
+    rc = mbd_project(m, d, 0, NULL, nvel, vrows, fixed, err);
     /* d->pos is at the projected q: a section that fixes a rate the
      * velocity constraints make dependent is the model's error */
-    if (np_ == 0) mbd_positions(m, d);
-    if ((rc = section_rate_check(m, d, nvel, vrows, fixed, is_section_fixed(m, nv, idx), err)))
-      return rc;
-    rc = mbd_project(m, d, 0, NULL, nvel, vrows, fixed, err);
+    if (rc == MBD_ESINGULAR) {
+      int rc2 = section_rate_check(m, d, nvel, vrows, fixed, is_section_fixed(m, nv, idx), err);
+      if (rc2) return rc2;
+    }
   }
   /* an active contact rolling on the velocities has its footprint here */
   if (rc == MBD_OK && !from && m->n_velocity > 0)
@@ -813,8 +814,6 @@ int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_
                m->section.present ? m->section.indep : NULL, fixed, prows, &np_, vrows, &nvel);
   for (int i = 0; i < 2 * nq; i++) held[i] = fixed[i] ? MBD_HELD_INDEP : MBD_HELD_INITIAL;
   mbd_positions(m, d);
-  int rc = section_rate_check(m, d, nvel, vrows, fixed, is_section_fixed(m, 0, NULL), err);
-  if (rc) return rc;
   d->dyn_valid = 0;
   if (np_ > 0) {
     gather_rows(m, d, np_, prows);
@@ -825,9 +824,12 @@ int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_
   }
   if (nvel > 0) {
     gather_rows(m, d, nvel, vrows);
-    if (choose_dependent(m, d, nvel, fixed + nq) != MBD_OK)
+    if (choose_dependent(m, d, nvel, fixed + nq) != MBD_OK) {
+      int rc = section_rate_check(m, d, nvel, vrows, fixed, is_section_fixed(m, 0, NULL), err);
+      if (rc) return rc;
       return mbd_err_set(err, MBD_ESINGULAR, "%s: the section's velocity constraints cannot be "
                          "satisfied by the free rates", m->file);
+    }
     for (int k = 0; k < nvel; k++) held[nq + d->dep[k]] = MBD_HELD_CONSTRAINT;
   }
   for (int j = 0; j < nq; j++)
