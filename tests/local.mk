@@ -15,3 +15,4 @@ include tests/sweep.mk
 include tests/mpi.mk
 include tests/doc.mk
 include tests/scale.mk
+include tests/linear.mk

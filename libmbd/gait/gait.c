@@ -255,17 +255,26 @@ extern void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a
 
 int mbd_eig(int n, const double *J, double *re, double *im, double *vecs, mbd_err *err)
 {
-  double A[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], vr[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], dummy;
-  double work[8 * MBD_GAIT_MAX_NV * 4];
-  int lwork = (int)(sizeof work / sizeof work[0]), info = 0, one = 1;
-  if (n < 1 || n > MBD_GAIT_MAX_NV) return mbd_err_set(err, MBD_EINVAL, "eigenvalues: bad size %d", n);
+  double A_[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], vr_[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], dummy;
+  double work_[8 * MBD_GAIT_MAX_NV * 4], *A = A_, *vr = vr_, *work = work_, *heap = NULL;
+  int lwork = (int)(sizeof work_ / sizeof work_[0]), info = 0, one = 1;
+  if (n < 1) return mbd_err_set(err, MBD_EINVAL, "eigenvalues: bad size %d", n);
   for (int i = 0; i < n * n; i++)
     if (!isfinite(J[i])) return mbd_err_set(err, MBD_ENONFINITE, "eigenvalues: the matrix is not finite");
+  if (n > MBD_GAIT_MAX_NV) {   /* a larger matrix (a linearisation): its own workspace */
+    lwork = 8 * n;
+    if (!(heap = mbd_malloc((2 * (size_t)n * n + (size_t)lwork) * sizeof(double))))
+      return mbd_err_set(err, MBD_ENOMEM, "eigenvalues: out of memory");
+    A = heap;
+    vr = A + (size_t)n * n;
+    work = vr + (size_t)n * n;
+  }
   memcpy(A, J, (size_t)n * n * sizeof(double));
   dgeev_("N", vecs ? "V" : "N", &n, A, &n, re, im, &dummy, &one, vr, &n, work, &lwork, &info);
+  if (info == 0 && vecs) memcpy(vecs, vr, (size_t)n * n * sizeof(double));
+  mbd_free(heap);
   if (info != 0)
     return mbd_err_set(err, MBD_ELAPACK, "LAPACK dgeev failed (info = %d)", info);
-  if (vecs) memcpy(vecs, vr, (size_t)n * n * sizeof(double));
   return MBD_OK;
 }
 

@@ -78,7 +78,8 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
 int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J, mbd_err *err);
 
 /* Eigenvalues (and right eigenvectors, columns, may be NULL) of the n×n
- * column-major matrix J by LAPACK dgeev. */
+ * column-major matrix J by LAPACK dgeev (any n >= 1; above MBD_GAIT_MAX_NV
+ * with a workspace of its own). */
 int mbd_eig(int n, const double *J, double *re, double *im, double *vecs, mbd_err *err);
 
 typedef struct mbd_fp_iter {

@@ -5,3 +5,6 @@ libmbd_libmbd_la_SOURCES += libmbd/gait/basin.c
 nobase_include_HEADERS += libmbd/gait/basin.h
 libmbd_libmbd_la_SOURCES += libmbd/gait/exact.c
 nobase_include_HEADERS += libmbd/gait/exact.h
+# the linearisation about a steady motion (mbd-run linearize)
+libmbd_libmbd_la_SOURCES += libmbd/gait/linear.c
+nobase_include_HEADERS += libmbd/gait/linear.h
