@@ -329,6 +329,12 @@ static void test_crossings(void)
            mbd_lin_cross_name(cr[0].kind));
     tap_near(cr[0].freq, sqrt(kstar / J), 1e-9, "its frequency sqrt(m g c / J)");
   }
+  /* the Hopf crossing on a grid value (b = 0 to rounding): located at it,
+   * not where Re reaches the tolerance */
+  rc = mbd_lin_param_run(L, ib, -0.05, 0.1, 3, -1, NULL, -1, NULL, NULL, NULL, NULL, NULL, NULL, cr, 8, &nc,
+                         NULL, NULL, &err);
+  tap_ok(rc == MBD_OK && nc == 1 && fabs(cr[0].param) <= 1e-12 && cr[0].kind == MBD_LIN_CROSS_HOPF,
+         "Hopf on a grid value: located at b = %.3g", nc ? cr[0].param : NAN);
   /* bad ranges */
   rc = mbd_lin_param_run(L, ib, 0.5, 0.5, 4, -1, NULL, -1, NULL, NULL, NULL, NULL, NULL, NULL, cr, 8, &nc,
                          NULL, NULL, &err);

@@ -704,18 +704,29 @@ static int locate(probe *pb, double P0, double f0, double t0, double P1, double 
     *P = brent(pb, P0, P1, f0, f1, xtol);
     (void)probe_re(pb, *P);
   } else {
-    /* one side is within tol of 0 (a neutral eigenvalue, e.g. a real pair
-     * that becomes an imaginary one): bisect on Re λ > tol; what crosses is
-     * the eigenvalue on the unstable side */
+    /* one side is within tol of 0: bisect on Re λ > tol.  Where the
+     * eigenvalue is of one kind on both sides (real, or one of a complex
+     * pair) its real part is smooth through 0 and the boundary of Re λ > tol
+     * lies tol / |dRe/dP| before the crossing: Brent's method between the
+     * unstable side and the neutral value (if its real part is below 0;
+     * else the neutral value is the crossing to rounding).  Where a real
+     * pair meets and turns imaginary (Re λ ~ sqrt(P* − P)) the boundary is
+     * the crossing to rounding. */
     int up0 = f0 > t0;
-    double a = P0, b = P1;
+    double a = P0, b = P1, Pn = up0 ? P1 : P0;
     for (int it = 0; it < 200 && fabs(b - a) > xtol && pb->rc == MBD_OK; it++) {
       double mid = 0.5 * (a + b), fm = probe_re(pb, mid);
       if ((fm > pb->tol) == up0) a = mid;
       else b = mid;
     }
-    *P = 0.5 * (a + b);
-    (void)probe_re(pb, up0 ? a : b);
+    double Pu = up0 ? a : b;
+    double fn = probe_re(pb, Pn), imn = pb->im, tn = pb->tol;
+    double fu = probe_re(pb, Pu), imu = pb->im, tu = pb->tol;
+    int smooth = (fabs(imu) > tu) == (fabs(imn) > tn);
+    if (pb->rc == MBD_OK && smooth && fn < 0 && fu > 0) *P = brent(pb, Pu, Pn, fu, fn, xtol);
+    else if (smooth) *P = Pn;
+    else *P = 0.5 * (a + b);
+    (void)probe_re(pb, Pu);   /* what crosses: the eigenvalue on the unstable side */
   }
   *freq = fabs(pb->im);
   return pb->rc;
