@@ -149,6 +149,7 @@ int cmd_stability(int argc, char **argv);
 int cmd_analyse(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
 int cmd_basin(int argc, char **argv);
+int cmd_linearize(int argc, char **argv);
 int cmd_basin_mpi(void);   /* 1 when built with MPI (./configure --with-mpi) */
 
 #endif

@@ -31,6 +31,9 @@ static void usage(FILE *f)
         "                        [--guess a,b,c] [--method ...] [--dt DT] [--tol TOL] [--set p=v]...\n"
         "       mbd-run animate MODEL [--steps N] [--out walk.html] [--fixedpoint]\n"
         "                        [--slope-param NAME|none] [--method ...] [--set p=v]...\n"
+        "       mbd-run linearize MODEL [--at NAME=VALUE,...] [--coords a,b] [--rates a',b'] [--hold x,y']\n"
+        "                        [--param NAME --from A --to B [--n N] [--out FILE]] [--vectors]\n"
+        "                        [--zero-tol R] [--set p=v]... [--format text|json|csv]\n"
         "       mbd-run --help | --version\n"
         "See mbd-run(1).\n", f);
 }
@@ -72,6 +75,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "basin") == 0) return cmd_basin(argc - 2, argv + 2);
     if (strcmp(c, "plot") == 0) return cmd_plot(argc - 2, argv + 2);
     if (strcmp(c, "animate") == 0) return cmd_animate(argc - 2, argv + 2);
+    if (strcmp(c, "linearize") == 0 || strcmp(c, "linearise") == 0) return cmd_linearize(argc - 2, argv + 2);
     if (strcmp(c, "analyse") == 0 || strcmp(c, "analyze") == 0)
       return cmd_analyse(argc - 2, argv + 2);
     if (c[0] == '-' && strncmp(c, "--", 2) != 0) {

@@ -4,3 +4,4 @@ tests_test_linear_SOURCES = tests/test_linear.c
 tests_test_linear_LDADD = libmbd/libmbd.la
 tests_test_linear_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 EXTRA_DIST += tests/models/lin-pendulum.xml
+dist_check_SCRIPTS += tests/cli/linearize.sh
