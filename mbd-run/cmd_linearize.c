@@ -178,7 +178,7 @@ static const char *active_text(const mbd_model *m, const mbd_data *d, char *buf,
 
 static const char *verdict_text(const mbd_lin_result *r, char *buf, size_t size)
 {
-  if (!r->steady) snprintf(buf, size, "no verdict: not a steady motion (max |F| = %.3e)", r->residual);
+  if (!r->steady) snprintf(buf, size, "none: not a steady motion (max |F| = %.3e)", r->residual);
   else if (r->stability == MBD_LIN_STABLE) snprintf(buf, size, "asymptotically stable (every Re < -%.1e)", r->tol);
   else if (r->stability == MBD_LIN_NEUTRAL)
     snprintf(buf, size, "not asymptotically stable: %d eigenvalue%s with |Re| <= %.1e, none above", r->n_neutral,

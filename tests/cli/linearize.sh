@@ -21,7 +21,7 @@ grep -q "state z = (phi1, phi2, phi1', phi2')" "$tmp/c.txt" &&
   grep -q "active contacts, those of <initial>: foot1" "$tmp/c.txt" &&
   grep -Eq '^  xh +[-0-9.e]+ +dependent +xh'"'"' ' "$tmp/c.txt"
 ok $? "compass: state (phi1, phi2, phi1', phi2'), active foot1, the hip dependent"
-grep -q "verdict: no verdict: not a steady motion" "$tmp/c.txt"
+grep -q "verdict: none: not a steady motion" "$tmp/c.txt"
 ok $? "compass at <initial> is not steady: no verdict"
 
 "$run" linearize "$pend" >"$tmp/h.txt" 2>"$tmp/err" &&
