@@ -247,6 +247,29 @@ static void test_exact_vs_fd(void)
       tap_ok(0, "compass, coords (xh, phi2): %s", err.msg);
     }
   }
+  /* held variables: phi2' held (the state (phi1, phi2, phi1')), and a
+   * held rate the velocity rows need */
+  {
+    int c2[2] = {mbd_model_find_q(m, "phi1"), mbd_model_find_q(m, "phi2")};
+    int r1[1] = {mbd_model_find_q(m, "phi1")};
+    unsigned char hold[8] = {0};
+    hold[m->nq + mbd_model_find_q(m, "phi2")] = 1;
+    if (mbd_lin_choose(L, 2, c2, 1, r1, hold, &err) == MBD_OK && mbd_lin_eval(L, 0, &r, &err) == MBD_OK) {
+      tap_ok(r.n == 3 && mbd_lin_roles(L)[m->nq + mbd_model_find_q(m, "phi2")] == MBD_LIN_HELD,
+             "compass, phi2' held: the state (phi1, phi2, phi1')");
+      double e = fd_error(L, &r);
+      tap_ok(e <= 1e-7, "compass, phi2' held: exact = differences (rel %.2e)", e);
+      /* the held rate stays at its value in F's completion: F_2 = phi2' there */
+      tap_near(r.F[1], -1.1205, 1e-15, "compass, phi2' held: d phi2/dt = phi2' of the point");
+    } else {
+      tap_ok(0, "compass, phi2' held: %s", err.msg);
+    }
+    memset(hold, 0, sizeof hold);
+    hold[m->nq + mbd_model_find_q(m, "xh")] = 1;
+    int rc = mbd_lin_choose(L, 2, c2, -1, NULL, hold, &err);
+    tap_ok(rc == MBD_EINVAL && strstr(err.msg, "phi1' cannot be a state variable with the held ones"),
+           "xh' held with (phi1', phi2') chosen: refused (%s)", err.msg);
+  }
   /* a coordinate the constraints fix */
   {
     int c4[4] = {0, 1, 2, 3};

@@ -381,15 +381,18 @@ static int pick_with(mbd_lin *L, int nrows, const int *rows, unsigned char *mask
 {
   const mbd_model *m = L->m;
   char nb[160], cn[256];
+  int held = 0;
   if (nrows == 0) return MBD_OK;
+  for (int j = 0; j < m->nq; j++) held |= mask[j] && !(!rate && m->q_cyclic[j]);
   for (int k = 0; k < cnt; k++) {
     mask[list[k]] = 1;
     if (mbd_project_choose(m, L->d, L->w, nrows, rows, mask, dep, NULL) != MBD_OK)
       return mbd_err_set(err, MBD_EINVAL,
-                         "%s cannot be a state variable%s: the active constraints (%s) fix it "
+                         "%s cannot be a state variable%s%s: the active constraints (%s) fix it "
                          "(it is dependent)",
                          mbd_model_state_name(m, list[k] + (rate ? m->nq : 0), nb, sizeof nb),
                          k ? " together with the ones before it" : "",
+                         held ? (k ? " and the held ones" : " with the held ones") : "",
                          rows_names(m, L->d, cn, sizeof cn));
   }
   if (mbd_project_choose(m, L->d, L->w, nrows, rows, mask, dep, NULL) != MBD_OK)

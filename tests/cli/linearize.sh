@@ -107,6 +107,13 @@ fi
     "$tmp/b.txt"
 ok $? "damping through 0: a Hopf pair at b = 0 with frequency w"
 
+"$run" linearize "$compass" --coords phi1,phi2 --rates "phi1'" --hold "phi2'" --format json >"$tmp/hold.json" \
+  2>"$tmp/err" && grep -q '"state": \["phi1", "phi2", "phi1'"'"'"\]' "$tmp/hold.json" &&
+  grep -q '"phi2'"'"'": "held"' "$tmp/hold.json"
+ok $? "--coords phi1,phi2 --rates phi1' --hold phi2': the state (phi1, phi2, phi1'), phi2' held"
+[ "$(st "$run" linearize "$compass" --hold "zz'")" = 2 ] && grep -q "'zz'' is no coordinate" "$tmp/err"
+ok $? "--hold with an unknown name: exit 2"
+
 # ---- bad input ----
 [ "$(st "$run" linearize "$compass" --coords phi1,psi)" = 2 ] && grep -q "'psi' is no coordinate" "$tmp/err"
 ok $? "--coords with an unknown coordinate: exit 2, named"
