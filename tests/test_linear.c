@@ -401,6 +401,54 @@ static void test_errors(void)
   mbd_model_free(m);
 }
 
+/* ------------------------------------------ the allocation-failure walk */
+
+/* load, mbd_lin_alloc, the assignments, the point, the roles, the
+ * eigenvalues: 0 on success, else the error code (with a message) */
+static int alloc_run(const char *path, double *re0, mbd_err *e)
+{
+  mbd_model *m = mbd_model_load(path, 0, NULL, e);
+  mbd_lin *L = NULL;
+  mbd_lin_result r;
+  int rc = MBD_OK;
+  if (!m) return e->code;
+  if (!(L = mbd_lin_alloc(m, NULL, e))) rc = e->code;
+  if (rc == MBD_OK) rc = mbd_lin_set_assign(L, "phi1 = 0.19 + gamma", e);
+  if (rc == MBD_OK) rc = mbd_lin_point(L, e);
+  if (rc == MBD_OK) rc = mbd_lin_choose(L, -1, NULL, -1, NULL, NULL, e);
+  if (rc == MBD_OK) rc = mbd_lin_eval(L, 1, &r, e);
+  if (rc == MBD_OK) *re0 = r.re[0];
+  mbd_lin_free(L);
+  mbd_model_free(m);
+  return rc;
+}
+
+static void test_alloc_walk(void)
+{
+  char path[4096];
+  const char *src = getenv("MBD_SRCDIR");
+  mbd_err e;
+  double base = 0, re0 = 0;
+  long n, bad = 0;
+  snprintf(path, sizeof path, "%s/models/compass.xml", src ? src : MBD_SRCDIR);
+  mbd_alloc_fail_after(0, 0);
+  if (!tap_ok(alloc_run(path, &base, &e) == MBD_OK, "allocation walk: the baseline runs")) return;
+  long total = mbd_alloc_fail_after(0, 0);
+  for (n = 1; n <= total + 10; n++) {
+    mbd_alloc_fail_after(n, 1);
+    memset(&e, 0, sizeof e);
+    int rc = alloc_run(path, &re0, &e);
+    mbd_alloc_fail_after(0, 0);
+    if (rc == MBD_OK) break;
+    if (rc != MBD_ENOMEM || !e.msg[0]) {
+      if (bad++ < 5) tap_diag("n = %ld: code %d, '%s'", n, rc, e.msg);
+    }
+  }
+  tap_ok(bad == 0 && n <= total + 1 && re0 == base,
+         "allocation walk: each of the first %ld allocations failing gives MBD_ENOMEM with a message "
+         "(%ld did not); then the same eigenvalues", n - 1, bad);
+}
+
 int main(void)
 {
   test_pendulum();
@@ -408,5 +456,6 @@ int main(void)
   test_exact_vs_fd();
   test_crossings();
   test_errors();
+  test_alloc_walk();
   return tap_done();
 }
