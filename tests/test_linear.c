@@ -302,6 +302,35 @@ static void test_exact_vs_fd(void)
   mbd_model_free(m);
 }
 
+/* the dependent rates where the rows need more than the dependent
+ * coordinates' rates: a rate <initial> gives stays held */
+static void test_held_rate(void)
+{
+  mbd_err err;
+  mbd_lin_result r;
+  mbd_model *m = load("tests/models", "lin-wheel", 0, NULL);
+  if (!tap_ok(m != NULL, "lin-wheel loads")) return;
+  mbd_lin *L = mbd_lin_alloc(m, NULL, &err);
+  int cs[2] = {mbd_model_find_q(m, "s"), mbd_model_find_q(m, "theta")}, rs[1] = {mbd_model_find_q(m, "x")};
+  int nq = m->nq;
+  if (mbd_lin_set_assign(L, NULL, &err) == MBD_OK && mbd_lin_point(L, &err) == MBD_OK &&
+      mbd_lin_choose(L, 2, cs, 1, rs, NULL, &err) == MBD_OK && mbd_lin_eval(L, 0, &r, &err) == MBD_OK) {
+    const unsigned char *roles = mbd_lin_roles(L);
+    tap_ok(roles[nq + mbd_model_find_q(m, "theta")] == MBD_LIN_HELD &&
+               roles[nq + mbd_model_find_q(m, "s")] == MBD_LIN_DEPENDENT &&
+               roles[nq + mbd_model_find_q(m, "y")] == MBD_LIN_DEPENDENT,
+           "wheel, x' chosen: the rolling row solved for s' (not theta', which <initial> gives and the "
+           "pivoting would prefer: R = 1.7 > 1)");
+    tap_near(r.F[1], -1.3, 1e-15, "wheel: theta' held at its <initial> value");
+    double e = fd_error(L, &r);
+    tap_ok(e <= 1e-7, "wheel: exact = differences (rel %.2e)", e);
+  } else {
+    tap_ok(0, "wheel: %s", err.msg);
+  }
+  mbd_lin_free(L);
+  mbd_model_free(m);
+}
+
 /* ---------------------------------------------------- along a parameter */
 
 static void test_crossings(void)
@@ -454,6 +483,7 @@ int main(void)
   test_pendulum();
   test_double_pendulum();
   test_exact_vs_fd();
+  test_held_rate();
   test_crossings();
   test_errors();
   test_alloc_walk();

@@ -468,8 +468,14 @@ int mbd_lin_choose(mbd_lin *L, int ns, const int *coords, int nr, const int *rat
     for (int j = 0; j < nq; j++)
       if (hold && hold[nq + j]) vm[j] = 1;
     if (mbd_project_choose(m, d, L->w, L->nvr, L->vrows, vm, L->depv, NULL) != MBD_OK) {
-      for (int j = 0; j < nq; j++) vm[j] = hold && hold[nq + j];
-      if ((rc = pick_with(L, L->nvr, L->vrows, vm, nr, rs, 1, L->depv, err)) != MBD_OK) return rc;
+      /* then also the rates <initial> does not give (those it gives, a
+       * wheel's rate that sets the speed, stay held), then any */
+      for (int j = 0; j < nq; j++) vm[j] = (hold && hold[nq + j]) || m->init_has_rate[j];
+      for (int k = 0; k < nr; k++) vm[rs[k]] = 1;
+      if (mbd_project_choose(m, d, L->w, L->nvr, L->vrows, vm, L->depv, NULL) != MBD_OK) {
+        for (int j = 0; j < nq; j++) vm[j] = hold && hold[nq + j];
+        if ((rc = pick_with(L, L->nvr, L->vrows, vm, nr, rs, 1, L->depv, err)) != MBD_OK) return rc;
+      }
     }
   }
   L->ns = ns;

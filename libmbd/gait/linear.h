@@ -87,7 +87,9 @@ int mbd_lin_point(mbd_lin *L, mbd_err *err);
  * flags (NULL: none) for variables that may not be dependent.  The dependent
  * coordinates are chosen among the others by complete pivoting on D; the
  * dependent rates among the rates of the dependent coordinates first, then
- * (velocity rows beyond the holonomic ones) among every other rate.  A
+ * (velocity rows beyond the holonomic ones) also among the rates <initial>
+ * does not give (so that a rate it gives, a wheel's rate that sets the
+ * speed, stays held), then among every other rate.  A
  * chosen coordinate or rate that the active constraints fix given the
  * others already chosen is MBD_EINVAL naming it; a duplicate or a held
  * state variable too. */
