@@ -189,13 +189,12 @@ static const char *verdict_text(const mbd_lin_result *r, char *buf, size_t size)
   return buf;
 }
 
-static void write_csv(FILE *f, const mbd_model *m, const char *param, int n, int npts, const double *pv,
+static void write_csv(FILE *f, const char *param, int n, int npts, const double *pv,
                       const double *re, const double *im, const unsigned char *st, const double *res)
 {
   cli_csv_field(f, param);
   for (int i = 0; i < n; i++) fprintf(f, ",re_%d,im_%d", i + 1, i + 1);
   fprintf(f, ",max_re,stability,residual\n");
-  (void)m;
   for (int k = 0; k < npts; k++) {
     fprintf(f, "%.17g", pv[k]);
     for (int i = 0; i < n; i++) fprintf(f, ",%.17g,%.17g", re[(size_t)k * n + i], im[(size_t)k * n + i]);
@@ -359,7 +358,7 @@ int cmd_linearize(int argc, char **argv)
       fail(json, err.code, err.msg);
       goto done;
     }
-    int n = r.n, ns_ = mbd_lin_ncoords(L);
+    int n = r.n;
     const int *sidx = mbd_lin_state_index(L);
     const mbd_data *d = mbd_lin_data(L);
     if (json) {
@@ -455,7 +454,6 @@ int cmd_linearize(int argc, char **argv)
           printf("\n");
         }
       }
-      (void)ns_;
       printf("verdict: %s\n", verdict_text(&r, buf, sizeof buf));
     }
     rc = 0;
@@ -492,11 +490,11 @@ int cmd_linearize(int argc, char **argv)
     if (o.out) {
       cli_file cf;
       if (cli_file_open(&cf, o.out)) goto done;
-      write_csv(cf.f, m, o.param, n, npts, pv, re, im, st, res);
+      write_csv(cf.f, o.param, n, npts, pv, re, im, st, res);
       if (cli_file_commit(&cf)) goto done;
     }
     if (csv) {
-      write_csv(stdout, m, o.param, n, npts, pv, re, im, st, res);
+      write_csv(stdout, o.param, n, npts, pv, re, im, st, res);
     } else if (json) {
       json_head(m, L, cli_model_path(&o));
       printf(", \"param\": ");

@@ -41,7 +41,7 @@ struct mbd_lin {
   unsigned char *pmask;     /* 2 nq: the point's completion */
   int *pdep, *pprows, *pvrows;   /* ncomp: the point's choice, its rows */
   /* results */
-  double *z, *F, *J, *Jt, *re, *im, *vecs, *vt, *dy, *dqdd;
+  double *z, *F, *J, *re, *im, *vecs, *vt, *dy, *dqdd;
   double *prev, *cur;       /* n: sorted real parts along a parameter */
   int *order;
 };
@@ -108,7 +108,6 @@ mbd_lin *mbd_lin_alloc(const mbd_model *m, const mbd_lin_opts *o, mbd_err *err)
   L->z = mbd_calloc(n2 + 1, sizeof(double));
   L->F = mbd_calloc(n2 + 1, sizeof(double));
   L->J = mbd_calloc(n2 * n2 + 1, sizeof(double));
-  L->Jt = mbd_calloc(n2 * n2 + 1, sizeof(double));
   L->re = mbd_calloc(2 * n2 + 1, sizeof(double));
   L->im = mbd_calloc(2 * n2 + 1, sizeof(double));
   L->vecs = mbd_calloc(n2 * n2 + 1, sizeof(double));
@@ -120,7 +119,7 @@ mbd_lin *mbd_lin_alloc(const mbd_model *m, const mbd_lin_opts *o, mbd_err *err)
   L->cur = mbd_calloc(n2 + 1, sizeof(double));
   if (!L->g || !L->as_idx || !L->as_node || !L->as_val || !L->in0 || !L->roles || !L->sidx ||
       !L->prows || !L->vrows || !L->depq || !L->depv || !L->mask || !L->work_mask || !L->pmask || !L->pdep || !L->pvrows || !L->pprows || !L->z ||
-      !L->F || !L->J || !L->Jt || !L->re || !L->im || !L->vecs || !L->vt || !L->dy || !L->dqdd ||
+      !L->F || !L->J || !L->re || !L->im || !L->vecs || !L->vt || !L->dy || !L->dqdd ||
       !L->order || !L->prev || !L->cur)
     goto oom;
   /* variable i of the assignment graph is parameter i */
@@ -159,7 +158,6 @@ void mbd_lin_free(mbd_lin *L)
   mbd_free(L->z);
   mbd_free(L->F);
   mbd_free(L->J);
-  mbd_free(L->Jt);
   mbd_free(L->re);
   mbd_free(L->im);
   mbd_free(L->vecs);
