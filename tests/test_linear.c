@@ -430,6 +430,44 @@ static void test_errors(void)
   mbd_model_free(m);
 }
 
+/* mbd_eig beyond MBD_GAIT_MAX_NV (a linearisation of more than 8
+ * coordinates and rates): an upper triangular matrix with 1.5, 2.5, ... on
+ * its diagonal, made full by a similarity with a Householder reflector */
+static void test_eig_large(void)
+{
+  enum { N = 23 };
+  static double A[N * N], H[N * N], T[N * N], B[N * N], vecs[N * N];
+  double re[N], im[N], u[N], uu = 0;
+  mbd_err err;
+  for (int i = 0; i < N; i++) u[i] = sin(1.3 * i + 0.4), uu += u[i] * u[i];
+  for (int j = 0; j < N; j++)
+    for (int i = 0; i < N; i++) {
+      H[i + j * N] = (i == j) - 2 * u[i] * u[j] / uu;
+      T[i + j * N] = i == j ? 1.5 + i : i < j ? 0.37 * cos(i + 2.0 * j) : 0.0;
+    }
+  for (int j = 0; j < N; j++)   /* B = T H */
+    for (int i = 0; i < N; i++) {
+      double s = 0;
+      for (int k = 0; k < N; k++) s += T[i + k * N] * H[k + j * N];
+      B[i + j * N] = s;
+    }
+  for (int j = 0; j < N; j++)   /* A = H T H (H = H⁻¹) */
+    for (int i = 0; i < N; i++) {
+      double s = 0;
+      for (int k = 0; k < N; k++) s += H[i + k * N] * B[k + j * N];
+      A[i + j * N] = s;
+    }
+  int rc = mbd_eig(N, A, re, im, vecs, &err);
+  double worst = 0;
+  for (int i = 0; rc == MBD_OK && i < N; i++) {
+    double best = INFINITY;
+    for (int k = 0; k < N; k++) best = fmin(best, fabs(re[i] - (1.5 + k)));
+    worst = fmax(worst, fmax(best, fabs(im[i])));
+  }
+  tap_ok(rc == MBD_OK && worst <= 1e-9, "mbd_eig of a %d x %d matrix (above MBD_GAIT_MAX_NV): 1.5, 2.5, ... "
+         "(err %.2e)", N, N, rc == MBD_OK ? worst : NAN);
+}
+
 /* ------------------------------------------ the allocation-failure walk */
 
 /* load, mbd_lin_alloc, the assignments, the point, the roles, the
@@ -486,6 +524,7 @@ int main(void)
   test_held_rate();
   test_crossings();
   test_errors();
+  test_eig_large();
   test_alloc_walk();
   return tap_done();
 }
