@@ -1,6 +1,7 @@
 /* tests/test_integ.c — RK4 and DOPRI5 steppers: order of convergence,
- * tolerance tracking, interpolation, FSAL/caching counts, tmax clipping and
- * every error path. */
+ * tolerance tracking, interpolation, FSAL/caching counts, tmax clipping,
+ * the tangents carried with a step (against central differences) and every
+ * error path. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -651,6 +652,126 @@ static void test_errors(void)
          "method names rk4, dopri5");
 }
 
+/* ---- tangents ------------------------------------------------------------ */
+
+/* ∂f/∂y · dy for the Kepler problem (a = −x / r³) */
+static int kepler_tan(void *ctx, double t, const double *y, const double *dydt, int nt,
+                      const double *dy, size_t ldy, double *ddydt, size_t ldd, mbd_err *err)
+{
+  double r2 = y[0] * y[0] + y[1] * y[1], r = sqrt(r2), r3 = r2 * r, r5 = r3 * r2;
+  int *calls = ctx;
+  (void)t;
+  (void)dydt;
+  (void)err;
+  for (int j = 0; j < nt; j++) {
+    const double *v = dy + (size_t)j * ldy;
+    double *o = ddydt + (size_t)j * ldd, xv = y[0] * v[0] + y[1] * v[1];
+    o[0] = v[2];
+    o[1] = v[3];
+    o[2] = -v[0] / r3 + 3.0 * y[0] * xv / r5;
+    o[3] = -v[1] / r3 + 3.0 * y[1] * xv / r5;
+  }
+  (*calls)++;
+  return MBD_OK;
+}
+
+static int kepler_ctx(void *ctx, double t, const double *y, double *dy, mbd_err *err)
+{
+  (void)ctx;
+  return kepler(NULL, t, y, dy, err);
+}
+
+/* one step of size h from y (reset first), then the interpolant at tq */
+static int step_at(mbd_integ_kind kind, const double *y0, double h, double tq, double *y1,
+                   double *yq)
+{
+  mbd_err err;
+  mbd_integ *s = mbd_integ_alloc(kind, 4, &err);
+  double t = 0.3, hh = h;
+  int rc = s ? MBD_OK : -1;
+  memcpy(y1, y0, 4 * sizeof(double));
+  mbd_integ_set_tol(s, 1e-5, 1e-5);
+  mbd_integ_set_hlimits(s, 0.0, h);
+  if (rc == MBD_OK) rc = mbd_integ_step(s, kepler_ctx, NULL, &t, y1, &hh, 10.0, &err);
+  if (rc == MBD_OK && fabs(t - (0.3 + h)) > 1e-15) rc = -2;   /* not the step asked for */
+  if (rc == MBD_OK) rc = mbd_integ_interp(s, tq, yq, &err);
+  mbd_integ_free(s);
+  return rc;
+}
+
+static void test_tangents(mbd_integ_kind kind)
+{
+  const char *name = mbd_integ_name(kind);
+  mbd_err err;
+  double e = 0.4;
+  const double y0[4] = {1.0 - e, 0.0, 0.0, sqrt((1.0 + e) / (1.0 - e))};
+  /* two directions, stored with a stride of 6 (the caller's layout) */
+  double dy[12] = {0.31, -0.57, 0.23, 0.71, 9, 9, -0.44, 0.18, 0.66, -0.29, 9, 9};
+  double dy0[12], y[4], t = 0.3, h = 0.05, tq = 0.3 + 0.37 * h, ydot[4], dq[12];
+  int calls = 0;
+  memcpy(dy0, dy, sizeof dy);
+  mbd_integ *s = mbd_integ_alloc(kind, 4, &err);
+  memcpy(y, y0, sizeof y);
+  int ok = s && mbd_integ_set_tangents(s, 2, &err) == MBD_OK;
+  mbd_integ_set_tol(s, 1e-5, 1e-5);
+  mbd_integ_set_hlimits(s, 0.0, h);
+  ok = ok && mbd_integ_step_tangents(s, kepler_ctx, kepler_tan, &calls, &t, y, dy, 6, &h, 10.0,
+                                     &err) == MBD_OK;
+  ok = ok && mbd_integ_interp_tangents(s, tq, ydot, dq, 6, &err) == MBD_OK;
+  if (!ok) tap_diag("%s", err.msg);
+  /* the same step without tangents: the state is bit for bit the same */
+  double y1[4], yq[4], yq2[4];
+  int same = step_at(kind, y0, 0.05, tq, y1, yq) == MBD_OK && memcmp(y1, y, sizeof y) == 0;
+  tap_ok(ok && same && dy[4] == 9 && dy[11] == 9,
+         "%s tangents: the state is bit for bit the step without them; the stride's gaps "
+         "are left alone", name);
+  /* central differences along each direction (step and interpolant) */
+  double worst = 0.0, worst_q = 0.0;
+  for (int j = 0; j < 2 && ok; j++) {
+    double yp[4], ym[4], p1[4], m1[4], pq[4], mq[4], eps = 1e-5;
+    for (int i = 0; i < 4; i++) {
+      yp[i] = y0[i] + eps * dy0[6 * j + i];
+      ym[i] = y0[i] - eps * dy0[6 * j + i];
+    }
+    if (step_at(kind, yp, 0.05, tq, p1, pq) != MBD_OK || step_at(kind, ym, 0.05, tq, m1, mq)) {
+      ok = 0;
+      break;
+    }
+    for (int i = 0; i < 4; i++) {
+      worst = fmax(worst, fabs((p1[i] - m1[i]) / (2 * eps) - dy[6 * j + i]));
+      worst_q = fmax(worst_q, fabs((pq[i] - mq[i]) / (2 * eps) - dq[6 * j + i]));
+    }
+  }
+  tap_ok(ok && worst < 1e-8 && worst_q < 1e-8,
+         "%s tangents of a step and of its interpolant = central differences (%.1e, %.1e)", name,
+         worst, worst_q);
+  /* ydot: the time derivative of the interpolant */
+  double dt = 1e-6, ydd = 0.0;
+  ok = ok && step_at(kind, y0, 0.05, tq + dt, y1, yq) == MBD_OK &&
+       step_at(kind, y0, 0.05, tq - dt, y1, yq2) == MBD_OK;
+  for (int i = 0; i < 4 && ok; i++) ydd = fmax(ydd, fabs((yq[i] - yq2[i]) / (2 * dt) - ydot[i]));
+  tap_ok(ok && ydd < 1e-8, "%s: the interpolant's time derivative = central differences (%.1e)",
+         name, ydd);
+  /* the end points are exact */
+  ok = mbd_integ_interp_tangents(s, t, NULL, dq, 6, &err) == MBD_OK;
+  tap_ok(ok && memcmp(dq, dy, 4 * sizeof(double)) == 0 && memcmp(dq + 6, dy + 6, 4 * sizeof(double)) == 0,
+         "%s: the interpolated tangents at the end of the step are the step's", name);
+  /* without tangents reserved / after a step without them: refused */
+  mbd_integ *u = mbd_integ_alloc(kind, 4, &err);
+  double tt = 0.0, hu = 0.01, yu[4];
+  memcpy(yu, y0, sizeof yu);
+  int rc1 = mbd_integ_step_tangents(u, kepler_ctx, kepler_tan, &calls, &tt, yu, dy, 6, &hu, 1.0,
+                                    &err);
+  int rc2 = mbd_integ_step(u, kepler_ctx, NULL, &tt, yu, &hu, 1.0, &err) == MBD_OK
+                ? mbd_integ_interp_tangents(u, tt, NULL, dq, 6, &err)
+                : 0;
+  tap_ok(rc1 == MBD_EINVAL && rc2 == MBD_EINVAL,
+         "%s: a step with tangents none reserved, or their interpolant after a step without "
+         "them, is MBD_EINVAL: %s", name, err.msg);
+  mbd_integ_free(u);
+  mbd_integ_free(s);
+}
+
 int main(void)
 {
   test_rk4_order();
@@ -663,6 +784,8 @@ int main(void)
   test_dopri5_dense(1e-12);
   test_dopri5_cache();
   test_dopri5_clip_hmin();
+  test_tangents(MBD_INTEG_RK4);
+  test_tangents(MBD_INTEG_DOPRI5);
   test_errors();
   return tap_done();
 }

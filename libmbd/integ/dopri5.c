@@ -97,8 +97,24 @@ static int hinit(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
 
 /* Stages 2..7 of a step of size h from (t, y); k1 given.  ynew = the 5th
  * order result, k[6] = f(t + h, ynew).  *errn = RMS weighted error. */
-static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
-                  const double *y, double h, double *errn, mbd_err *err)
+/* The rows of the tableau as arrays, for the tangents of the stages. */
+static const double A2[] = {a21}, A3[] = {a31, a32}, A4[] = {a41, a42, a43},
+                    A5[] = {a51, a52, a53, a54}, A6[] = {a61, a62, a63, a64, a65},
+                    A7[] = {a71, 0.0, a73, a74, a75, a76};
+
+/* With tangents (ft not NULL): the tangent of stage k (index k - 1) right
+ * after its evaluation, along ty0 + h Σ a_kr tk_r (the last one along ty1). */
+static int stage_tan(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, double t,
+                     const double *yt, int k, const double *a, double h, mbd_err *err)
+{
+  double *tyt = k == 7 ? s->ty1 : s->tyt;
+  if (!ft) return MBD_OK;
+  mbd_integ__tan_comb(s, tyt, a, k - 1, h);
+  return mbd_integ__tan_stage(s, ft, ctx, t, yt, s->k[k - 1], tyt, k - 1, err);
+}
+
+static int stages(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx, double t,
+                  double t1, const double *y, double h, double *errn, mbd_err *err)
 {
   const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3],
@@ -109,22 +125,28 @@ static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
 
   for (i = 0; i < n; i++) yt[i] = y[i] + h * a21 * k1[i];
   if ((rc = mbd_integ__eval(s, f, ctx, t + c2 * h, yt, k2, 2, err))) return rc;
+  if ((rc = stage_tan(s, ft, ctx, t + c2 * h, yt, 2, A2, h, err))) return rc;
   for (i = 0; i < n; i++) yt[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c3 * h, yt, k3, 3, err))) return rc;
+  if ((rc = stage_tan(s, ft, ctx, t + c3 * h, yt, 3, A3, h, err))) return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c4 * h, yt, k4, 4, err))) return rc;
+  if ((rc = stage_tan(s, ft, ctx, t + c4 * h, yt, 4, A4, h, err))) return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c5 * h, yt, k5, 5, err))) return rc;
+  if ((rc = stage_tan(s, ft, ctx, t + c5 * h, yt, 5, A5, h, err))) return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i]
                         + a65 * k5[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t1, yt, k6, 6, err))) return rc;
+  if ((rc = stage_tan(s, ft, ctx, t1, yt, 6, A6, h, err))) return rc;
   for (i = 0; i < n; i++)
     yn[i] = y[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i]
                         + a76 * k6[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t1, yn, k7, 7, err))) return rc;
+  if ((rc = stage_tan(s, ft, ctx, t1, yn, 7, A7, h, err))) return rc;
 
   for (i = 0; i < n; i++) {
     e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i]
@@ -138,8 +160,9 @@ static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
   return MBD_OK;
 }
 
-int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
-                           double *y, double *h, double tmax, mbd_err *err)
+int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
+                           double *t, double *y, double *dy, size_t ldy, double *h,
+                           double tmax, mbd_err *err)
 {
   const size_t n = s->n;
   const double t0 = *t;
@@ -152,6 +175,8 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
 
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
   if (rc != MBD_OK) return rc;
+  if (ft && (rc = mbd_integ__start_tangent(s, f, ft, ctx, t0, y, dy, ldy, err)) != MBD_OK)
+    return rc;
   hh = *h;
   if (!(hh > 0.0)) {
     rc = hinit(s, f, ctx, t0, y, hmax, &hh, err);
@@ -169,7 +194,7 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
     hs = clipped ? tmax - t0 : hh;
     t1 = clipped ? tmax : t0 + hs;
 
-    rc = stages(s, f, ctx, t0, t1, y, hs, &errn, err);
+    rc = stages(s, f, ft, ctx, t0, t1, y, hs, &errn, err);
     if (rc < 0) return rc;
     if (rc > 0) {   /* f asked for a smaller step */
       if (++retries > MBD_INTEG_MAX_RETRY)
@@ -211,6 +236,10 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   mbd_integ__accept(s, f, ctx, t0, t1, y);
   memcpy(s->dy1, k7, n * sizeof *k7);
   s->dy1_ok = 1;
+  if (ft) {
+    s->hlast = hs;
+    mbd_integ__tan_accept(s, ft, dy, ldy);
+  }
   memcpy(y, s->ynew, n * sizeof *y);
   *t = t1;
   *h = hnew;
@@ -226,4 +255,37 @@ void mbd_integ__dopri5_interp(const mbd_integ *s, double t, double *y)
     y[i] = s->rc[0][i]
            + th * (s->rc[1][i]
                    + th1 * (s->rc[2][i] + th * (s->rc[3][i] + th1 * s->rc[4][i])));
+}
+
+/* The continuous extension's time derivative (from rc) and the extension of
+ * the tangents (from ty0, ty1 and the stage tangents, the same formula). */
+void mbd_integ__dopri5_interp_tangents(const mbd_integ *s, double t, double *ydot, double *dy,
+                                       size_t ldy)
+{
+  const double h = s->t1 - s->t0, th = (t - s->t0) / h, th1 = 1.0 - th, hs = s->hlast;
+  const size_t n = s->n;
+  size_t i;
+  if (ydot)
+    for (i = 0; i < n; i++) {
+      double C = s->rc[3][i] + th1 * s->rc[4][i], dC = -s->rc[4][i];
+      double Bv = s->rc[2][i] + th * C, dB = C + th * dC;
+      double A = s->rc[1][i] + th1 * Bv, dA = -Bv + th1 * dB;
+      ydot[i] = (A + th * dA) / h;
+    }
+  for (int j = 0; j < s->nt; j++) {
+    const size_t o = (size_t)j * n;
+    const double *y0 = s->ty0 + o, *y1 = s->ty1 + o, *k1 = s->tk[0] + o, *k3 = s->tk[2] + o,
+                 *k4 = s->tk[3] + o, *k5 = s->tk[4] + o, *k6 = s->tk[5] + o, *k7 = s->tk[6] + o;
+    double *out = dy + (size_t)j * ldy;
+    if (t == s->t0 || t == s->t1) {
+      memcpy(out, t == s->t0 ? y0 : y1, n * sizeof(double));
+      continue;
+    }
+    for (i = 0; i < n; i++) {
+      double r2 = y1[i] - y0[i], r3 = hs * k1[i] - r2, r4 = r2 - hs * k7[i] - r3;
+      double r5 = hs * (d1 * k1[i] + d3 * k3[i] + d4 * k4[i] + d5 * k5[i] + d6 * k6[i] +
+                        d7 * k7[i]);
+      out[i] = y0[i] + th * (r2 + th1 * (r3 + th * (r4 + th1 * r5)));
+    }
+  }
 }

@@ -80,6 +80,7 @@ void mbd_integ_free(mbd_integ *s)
 {
   if (!s) return;
   mbd_free(s->mem);
+  mbd_free(s->tmem);
   mbd_free(s);
 }
 
@@ -114,6 +115,45 @@ void mbd_integ_reset(mbd_integ *s)
   s->ctx = NULL;
   s->facold = 1e-4;
   s->given_ok = 0;
+  s->have_tan = 0;
+  s->tdy1_ok = 0;
+  s->tgiven_ok = 0;
+  s->ft = NULL;
+}
+
+int mbd_integ_set_tangents(mbd_integ *s, int nt, mbd_err *err)
+{
+  size_t nstage = s->kind == MBD_INTEG_RK4 ? 4 : 7, narr = 6 + nstage, m, i;
+  double *p;
+  if (nt < 0) return mbd_err_set(err, MBD_EINVAL, "integ: %d tangent directions", nt);
+  s->have_tan = s->tdy1_ok = s->tgiven_ok = 0;
+  if (nt == s->nt) return MBD_OK;
+  mbd_free(s->tmem);
+  s->tmem = NULL;
+  s->nt = 0;
+  if (nt == 0) return MBD_OK;
+  m = s->n * (size_t)nt;
+  if (m / (size_t)nt != s->n || m > SIZE_MAX / sizeof(double) / narr ||
+      !(s->tmem = mbd_calloc(narr * m, sizeof(double))))
+    return mbd_err_set(err, MBD_ENOMEM, "integ: %s: out of memory (%d tangent directions of %zu)",
+                       mbd_integ_name(s->kind), nt, s->n);
+  p = s->tmem;
+  s->ty0 = p; p += m;
+  s->ty1 = p; p += m;
+  s->tdy1 = p; p += m;
+  s->tyt = p; p += m;
+  s->tgiven = p; p += m;
+  p += m;   /* spare */
+  for (i = 0; i < nstage; i++, p += m) s->tk[i] = p;
+  s->nt = nt;
+  return MBD_OK;
+}
+
+void mbd_integ_set_slope_tangents(mbd_integ *s, const double *ddydt, size_t ld)
+{
+  for (int j = 0; j < s->nt; j++)
+    memcpy(s->tgiven + (size_t)j * s->n, ddydt + (size_t)j * ld, s->n * sizeof(double));
+  s->tgiven_ok = s->nt > 0;
 }
 
 void mbd_integ_set_slope(mbd_integ *s, double t, const double *y, const double *dydt)
@@ -133,12 +173,17 @@ void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1)
 
 long mbd_integ_nfev(const mbd_integ *s) { return s ? s->nfev : 0; }
 
-int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
-                   double *h, double tmax, mbd_err *err)
+static int step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx, double *t,
+                double *y, double *dy, size_t ldy, double *h, double tmax, mbd_err *err)
 {
   const char *name;
   if (!s || !f || !t || !y || !h)
     return mbd_err_set(err, MBD_EINVAL, "integ: step: NULL argument");
+  if (ft && (!dy || s->nt == 0 || ldy < s->n))
+    return mbd_err_set(err, MBD_EINVAL,
+                       "integ: step with tangents: none reserved (mbd_integ_set_tangents) or a "
+                       "stride below the state dimension");
+  s->have_tan = 0;
   name = mbd_integ_name(s->kind);
   if (!isfinite(*t) || !isfinite(tmax) || !(tmax > *t))
     return mbd_err_set(err, MBD_EINVAL,
@@ -151,8 +196,41 @@ int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
     return mbd_err_set(err, MBD_ENONFINITE,
                        "integ: %s: non-finite state at t = %.17g", name, *t);
   if (s->kind == MBD_INTEG_RK4)
-    return mbd_integ__rk4_step(s, f, ctx, t, y, h, tmax, err);
-  return mbd_integ__dopri5_step(s, f, ctx, t, y, h, tmax, err);
+    return mbd_integ__rk4_step(s, f, ft, ctx, t, y, dy, ldy, h, tmax, err);
+  return mbd_integ__dopri5_step(s, f, ft, ctx, t, y, dy, ldy, h, tmax, err);
+}
+
+int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
+                   double *h, double tmax, mbd_err *err)
+{
+  return step(s, f, NULL, ctx, t, y, NULL, 0, h, tmax, err);
+}
+
+int mbd_integ_step_tangents(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
+                            double *t, double *y, double *dy, size_t ldy, double *h, double tmax,
+                            mbd_err *err)
+{
+  if (!ft) return mbd_err_set(err, MBD_EINVAL, "integ: step with tangents: no tangent function");
+  return step(s, f, ft, ctx, t, y, dy, ldy, h, tmax, err);
+}
+
+int mbd_integ_interp_tangents(mbd_integ *s, double t, double *ydot, double *dy, size_t ldy,
+                              mbd_err *err)
+{
+  if (!s || !dy)
+    return mbd_err_set(err, MBD_EINVAL, "integ: interp tangents: NULL argument");
+  if (!s->have_step || !s->have_tan)
+    return mbd_err_set(err, MBD_EINVAL,
+                       "integ: %s: interp tangents: the last step was taken without tangents",
+                       mbd_integ_name(s->kind));
+  if (!(t >= s->t0 && t <= s->t1))
+    return mbd_err_set(err, MBD_EINVAL,
+                       "integ: %s: interp tangents: t = %.17g outside the last step "
+                       "[%.17g, %.17g]",
+                       mbd_integ_name(s->kind), t, s->t0, s->t1);
+  if (s->kind == MBD_INTEG_RK4) return mbd_integ__rk4_interp_tangents(s, t, ydot, dy, ldy, err);
+  mbd_integ__dopri5_interp_tangents(s, t, ydot, dy, ldy);
+  return MBD_OK;
 }
 
 int mbd_integ_interp(mbd_integ *s, double t, double *y, mbd_err *err)
@@ -235,6 +313,57 @@ int mbd_integ__start_slope(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
                        "the step (t = %.17g), which no step size can avoid",
                        mbd_integ_name(s->kind), t);
   return rc;
+}
+
+int mbd_integ__start_tangent(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
+                             double t, const double *y, const double *dy, size_t ldy,
+                             mbd_err *err)
+{
+  size_t n = s->n, m = n * (size_t)s->nt;
+  int rc;
+  for (int j = 0; j < s->nt; j++)
+    memcpy(s->ty0 + (size_t)j * n, dy + (size_t)j * ldy, n * sizeof(double));
+  if (s->tgiven_ok && s->given_ok && t == s->given_t &&
+      memcmp(y, s->given_y, n * sizeof *y) == 0) {
+    memcpy(s->tk[0], s->tgiven, m * sizeof(double));
+    return MBD_OK;
+  }
+  /* f and ft at the start (ynew is free before the stages) */
+  rc = mbd_integ__eval(s, f, ctx, t, y, s->ynew, 1, err);
+  if (rc > 0)
+    return mbd_err_set(err, MBD_ESTEP,
+                       "integ: %s: f asks for a smaller step at the start of the step "
+                       "(t = %.17g), which no step size can avoid",
+                       mbd_integ_name(s->kind), t);
+  if (rc != MBD_OK) return rc;
+  return ft(ctx, t, y, s->ynew, s->nt, s->ty0, n, s->tk[0], n, err);
+}
+
+void mbd_integ__tan_comb(const mbd_integ *s, double *out, const double *a, int ns, double h)
+{
+  size_t m = s->n * (size_t)s->nt;
+  for (size_t i = 0; i < m; i++) {
+    double acc = 0.0;
+    for (int r = 0; r < ns; r++)
+      if (a[r] != 0.0) acc += a[r] * s->tk[r][i];
+    out[i] = s->ty0[i] + h * acc;
+  }
+}
+
+int mbd_integ__tan_stage(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, double t,
+                         const double *yt, const double *k, const double *tyt, int stage,
+                         mbd_err *err)
+{
+  size_t n = s->n;
+  return ft(ctx, t, yt, k, s->nt, tyt, n, s->tk[stage], n, err);
+}
+
+void mbd_integ__tan_accept(mbd_integ *s, mbd_ode_tangent_fn ft, double *dy, size_t ldy)
+{
+  for (int j = 0; j < s->nt; j++)
+    memcpy(dy + (size_t)j * ldy, s->ty1 + (size_t)j * s->n, s->n * sizeof(double));
+  s->ft = ft;
+  s->have_tan = 1;
 }
 
 void mbd_integ__accept(mbd_integ *s, mbd_ode_fn f, void *ctx, double t0,

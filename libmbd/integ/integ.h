@@ -12,7 +12,16 @@
  * the stepper notices (the y passed in differs from the y it ended with) and
  * re-evaluates f there instead of reusing the last stage (FSAL).
  *
- * No allocation after mbd_integ_alloc. */
+ * Tangents (forward sensitivities, optional): mbd_integ_step_tangents takes
+ * the same step and carries nt directions δy with it — every stage with its
+ * tangent δk = f'(y_stage) δy_stage (from the caller's ft, called right
+ * after f at the same stage), combined with the same coefficients as the
+ * stages, the step size held fixed (the derivative of the step as computed).
+ * The interpolant's tangent (mbd_integ_interp_tangents) is the same
+ * interpolant of the tangents of its end points and stages.  The state y
+ * follows exactly the same arithmetic with or without tangents.
+ *
+ * No allocation after mbd_integ_alloc (and mbd_integ_set_tangents). */
 #ifndef MBD_INTEG_INTEG_H
 #define MBD_INTEG_INTEG_H
 
@@ -25,6 +34,15 @@
  * error (fill err).  */
 typedef int (*mbd_ode_fn)(void *ctx, double t, const double *y, double *dydt,
                           mbd_err *err);
+
+/* The tangents of f at (t, y): for each of nt directions dy + j*ldy (n
+ * entries), ddydt + j*ldd = ∂f/∂y · dy_j.  Called right after f(ctx, t, y,
+ * dydt) returned MBD_OK for the same t and y, with nothing in between, so it
+ * may reuse what f left in ctx (a factorisation).  Returns MBD_OK or a
+ * negative code (fill err). */
+typedef int (*mbd_ode_tangent_fn)(void *ctx, double t, const double *y, const double *dydt,
+                                  int nt, const double *dy, size_t ldy, double *ddydt,
+                                  size_t ldd, mbd_err *err);
 
 typedef enum { MBD_INTEG_RK4 = 0, MBD_INTEG_DOPRI5 } mbd_integ_kind;
 
@@ -66,6 +84,33 @@ void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1);
  * and ctx given to the last mbd_integ_step).  Returns
  * MBD_OK or an error from f. */
 int mbd_integ_interp(mbd_integ *s, double t, double *y, mbd_err *err);
+
+/* Room for nt tangent directions (0: none; allocates, so call it before the
+ * stepping loop).  MBD_ENOMEM. */
+int mbd_integ_set_tangents(mbd_integ *s, int nt, mbd_err *err);
+
+/* mbd_integ_step carrying the nt directions of mbd_integ_set_tangents:
+ * dy + j*ldy (n entries each) holds the tangents of y at the start and
+ * receives those of the new point.  The start slope's tangent is the one given
+ * with mbd_integ_set_slope_tangents when the start is that of
+ * mbd_integ_set_slope, else f and ft are evaluated there (one extra
+ * evaluation).  The tangents of the step stay available to
+ * mbd_integ_interp_tangents until the next step. */
+int mbd_integ_step_tangents(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
+                            double *t, double *y, double *dy, size_t ldy, double *h, double tmax,
+                            mbd_err *err);
+
+/* With mbd_integ_set_slope: the tangents of that slope (ddydt + j*ld, n
+ * entries, nt directions), for the next mbd_integ_step_tangents from there. */
+void mbd_integ_set_slope_tangents(mbd_integ *s, const double *ddydt, size_t ld);
+
+/* The interpolant of the last mbd_integ_step_tangents at t in [t0, t1]: its
+ * time derivative into ydot (n, if not NULL) and the tangents into dy + j*ldy
+ * (n entries, nt directions; exact at the end points, as mbd_integ_interp).
+ * May evaluate f and ft once (RK4's end slope).  MBD_EINVAL when the last
+ * step was taken without tangents. */
+int mbd_integ_interp_tangents(mbd_integ *s, double t, double *ydot, double *dy, size_t ldy,
+                              mbd_err *err);
 
 /* Number of evaluations of f since alloc (for benchmarks and tests). */
 long mbd_integ_nfev(const mbd_integ *s);

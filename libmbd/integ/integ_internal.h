@@ -34,6 +34,21 @@ struct mbd_integ {
   double given_t;
   double *given_y, *given_dy;
   double *mem;             /* one block holding every array above */
+
+  /* Tangents (mbd_integ_set_tangents): nt directions of n entries, each
+   * array n × nt column-major.  ty0, tk[], ty1 (and tdy1) belong to the last
+   * step taken with tangents (have_tan); a new step overwrites them. */
+  int nt, have_tan;
+  double hlast;            /* DOPRI5: the size of that step (t1 − t0 as taken) */
+  mbd_ode_tangent_fn ft;   /* ft of the last step (RK4's lazy end slope) */
+  double *ty0, *ty1;       /* tangents of y0, y1 */
+  double *tk[7];           /* tangents of the stages */
+  double *tdy1;            /* tangent of dy1 (RK4; DOPRI5 uses tk[6]) */
+  int tdy1_ok;
+  double *tyt;             /* tangent of a stage state (work) */
+  double *tgiven;          /* tangent of the given start slope */
+  int tgiven_ok;
+  double *tmem;            /* one block holding the tangent arrays */
 };
 
 /* f(t, y) into dy, counted; checks dy for NaN/Inf (MBD_ENONFINITE naming the
@@ -50,16 +65,42 @@ int mbd_integ__finite(const double *v, size_t n);
 int mbd_integ__start_slope(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
                            const double *y, double *k1, mbd_err *err);
 
+/* Tangents of the start slope: tk[0] from the given slope when (t, y) is
+ * the given start, else f and ft at (t, y).  Copies the caller's dy into ty0. */
+int mbd_integ__start_tangent(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
+                             double t, const double *y, const double *dy, size_t ldy,
+                             mbd_err *err);
+
+/* out = ty0 + h Σ_{r < ns} a[r] tk[r] (n × nt). */
+void mbd_integ__tan_comb(const mbd_integ *s, double *out, const double *a, int ns, double h);
+
+/* tk[stage] = ft at the stage (t, yt, k) along the tangents tyt of yt
+ * (n × nt; right after f). */
+int mbd_integ__tan_stage(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, double t,
+                         const double *yt, const double *k, const double *tyt, int stage,
+                         mbd_err *err);
+
+/* After an accepted step with tangents: ty1 holds the new tangents; copy
+ * them to the caller's dy and mark the step's tangents valid. */
+void mbd_integ__tan_accept(mbd_integ *s, mbd_ode_tangent_fn ft, double *dy, size_t ldy);
+
 /* Record the accepted step (t0, y) -> (t1, ynew) with start slope k1. */
 void mbd_integ__accept(mbd_integ *s, mbd_ode_fn f, void *ctx, double t0,
                        double t1, const double *y);
 
-int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
-                        double *y, double *h, double tmax, mbd_err *err);
+/* ft NULL: no tangents (dy, ldy unused). */
+int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
+                        double *t, double *y, double *dy, size_t ldy, double *h, double tmax,
+                        mbd_err *err);
 int mbd_integ__rk4_interp(mbd_integ *s, double t, double *y, mbd_err *err);
+int mbd_integ__rk4_interp_tangents(mbd_integ *s, double t, double *ydot, double *dy,
+                                   size_t ldy, mbd_err *err);
 
-int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
-                           double *y, double *h, double tmax, mbd_err *err);
+int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
+                           double *t, double *y, double *dy, size_t ldy, double *h,
+                           double tmax, mbd_err *err);
 void mbd_integ__dopri5_interp(const mbd_integ *s, double t, double *y);
+void mbd_integ__dopri5_interp_tangents(const mbd_integ *s, double t, double *ydot, double *dy,
+                                       size_t ldy);
 
 #endif

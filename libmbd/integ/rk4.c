@@ -22,8 +22,12 @@
  * behind through the rounding of t += h. */
 #define RK4_CLIP_SLACK 1e-8
 
-int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
-                        double *y, double *h, double tmax, mbd_err *err)
+static const double A2[] = {0.5}, A3[] = {0.0, 0.5}, A4[] = {0.0, 0.0, 1.0},
+                    B[] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
+
+int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
+                        double *t, double *y, double *dy, size_t ldy, double *h, double tmax,
+                        mbd_err *err)
 {
   const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3];
@@ -35,6 +39,8 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
 
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
   if (rc != MBD_OK) return rc;
+  if (ft && (rc = mbd_integ__start_tangent(s, f, ft, ctx, t0, y, dy, ldy, err)) != MBD_OK)
+    return rc;
 
   for (;;) {
     if (tmax - t0 <= hh * (1.0 + RK4_CLIP_SLACK)) {
@@ -44,15 +50,28 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
       hs = hh;
       t1 = t0 + hs;
     }
+    /* each stage's tangent right after the stage (ft reuses f's work) */
     for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k1[i];
     rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k2, 2, err);
+    if (rc == MBD_OK && ft) {
+      mbd_integ__tan_comb(s, s->tyt, A2, 1, hs);
+      rc = mbd_integ__tan_stage(s, ft, ctx, t0 + 0.5 * hs, yt, k2, s->tyt, 1, err);
+    }
     if (rc == MBD_OK) {
       for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k2[i];
       rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k3, 3, err);
     }
+    if (rc == MBD_OK && ft) {
+      mbd_integ__tan_comb(s, s->tyt, A3, 2, hs);
+      rc = mbd_integ__tan_stage(s, ft, ctx, t0 + 0.5 * hs, yt, k3, s->tyt, 2, err);
+    }
     if (rc == MBD_OK) {
       for (i = 0; i < n; i++) yt[i] = y[i] + hs * k3[i];
       rc = mbd_integ__eval(s, f, ctx, t1, yt, k4, 4, err);
+    }
+    if (rc == MBD_OK && ft) {
+      mbd_integ__tan_comb(s, s->tyt, A4, 3, hs);
+      rc = mbd_integ__tan_stage(s, ft, ctx, t1, yt, k4, s->tyt, 3, err);
     }
     if (rc < 0) return rc;
     if (rc == MBD_OK) break;
@@ -74,8 +93,35 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
 
   mbd_integ__accept(s, f, ctx, t0, t1, y);
   s->dy1_ok = 0;
+  if (ft) {
+    mbd_integ__tan_comb(s, s->ty1, B, 4, hs);
+    s->tdy1_ok = 0;
+    mbd_integ__tan_accept(s, ft, dy, ldy);
+  }
   memcpy(y, yn, n * sizeof *y);
   *t = t1;
+  return MBD_OK;
+}
+
+/* The end slope dy1 = f(t1, y1), evaluated when first needed; with the
+ * step's tangents, its tangent tdy1 right after it. */
+static int end_slope(mbd_integ *s, mbd_err *err)
+{
+  int rc;
+  int want_tan = s->have_tan && s->ft && !s->tdy1_ok;
+  if (s->dy1_ok && !want_tan) return MBD_OK;
+  rc = mbd_integ__eval(s, s->f, s->ctx, s->t1, s->y1, s->dy1, 5, err);
+  if (rc > 0)
+    return mbd_err_set(err, MBD_EDOMAIN,
+                       "integ: rk4: interp: f rejects the end point of the "
+                       "last step (t = %.17g); no end slope", s->t1);
+  if (rc < 0) return rc;
+  s->dy1_ok = 1;
+  if (want_tan) {
+    rc = s->ft(s->ctx, s->t1, s->y1, s->dy1, s->nt, s->ty1, s->n, s->tdy1, s->n, err);
+    if (rc != MBD_OK) return rc;
+    s->tdy1_ok = 1;
+  }
   return MBD_OK;
 }
 
@@ -87,20 +133,44 @@ int mbd_integ__rk4_interp(mbd_integ *s, double t, double *y, mbd_err *err)
   double h00, h10, h01, h11;
   size_t i;
 
-  if (!s->dy1_ok) {
-    int rc = mbd_integ__eval(s, s->f, s->ctx, s->t1, s->y1, s->dy1, 5, err);
-    if (rc > 0)
-      return mbd_err_set(err, MBD_EDOMAIN,
-                         "integ: rk4: interp: f rejects the end point of the "
-                         "last step (t = %.17g); no end slope", s->t1);
-    if (rc < 0) return rc;
-    s->dy1_ok = 1;
-  }
+  int rc = end_slope(s, err);
+  if (rc != MBD_OK) return rc;
   h00 = (1.0 + 2.0 * th) * u * u;
   h10 = th * u * u * h;
   h01 = th * th * (3.0 - 2.0 * th);
   h11 = -th * th * u * h;
   for (i = 0; i < n; i++)
     y[i] = h00 * s->y0[i] + h10 * s->dy0[i] + h01 * s->y1[i] + h11 * s->dy1[i];
+  return MBD_OK;
+}
+
+/* The Hermite interpolant's time derivative and the interpolant of the
+ * tangents (y0, k1 = dy0, y1, dy1 each replaced by its tangent). */
+int mbd_integ__rk4_interp_tangents(mbd_integ *s, double t, double *ydot, double *dy,
+                                   size_t ldy, mbd_err *err)
+{
+  const size_t n = s->n;
+  const double h = s->t1 - s->t0, th = (t - s->t0) / h, u = 1.0 - th;
+  const double h00 = (1.0 + 2.0 * th) * u * u, h10 = th * u * u * h;
+  const double h01 = th * th * (3.0 - 2.0 * th), h11 = -th * th * u * h;
+  const double d00 = 6.0 * th * th - 6.0 * th, d10 = (3.0 * th * th - 4.0 * th + 1.0) * h;
+  const double d01 = -d00, d11 = (3.0 * th * th - 2.0 * th) * h;
+  int rc = end_slope(s, err);
+  size_t i;
+  if (rc != MBD_OK) return rc;
+  if (ydot)
+    for (i = 0; i < n; i++)
+      ydot[i] = (d00 * s->y0[i] + d10 * s->dy0[i] + d01 * s->y1[i] + d11 * s->dy1[i]) / h;
+  for (int j = 0; j < s->nt; j++) {
+    const size_t o = (size_t)j * n;
+    double *out = dy + (size_t)j * ldy;
+    if (t == s->t0 || t == s->t1) {
+      memcpy(out, (t == s->t0 ? s->ty0 : s->ty1) + o, n * sizeof(double));
+      continue;
+    }
+    for (i = 0; i < n; i++)
+      out[i] = h00 * s->ty0[o + i] + h10 * s->tk[0][o + i] + h01 * s->ty1[o + i] +
+               h11 * s->tdy1[o + i];
+  }
   return MBD_OK;
 }
