@@ -18,6 +18,7 @@ struct mbd_tangent_ws {
   double *A;              /* max(ncomp, nq)^2: LU of D_dep, pivoting copy */
   double *Dsub;           /* ncomp × nq */
   int *piv, *cols;        /* nq + ncomp */
+  int *arows, *depq, *depv; /* ncomp: enforced rows, dependent coordinates and rates */
 };
 
 mbd_tangent_ws *mbd_tangent_ws_alloc(const mbd_model *m, mbd_err *err)
@@ -38,8 +39,11 @@ mbd_tangent_ws *mbd_tangent_ws_alloc(const mbd_model *m, mbd_err *err)
   w->Dsub = mbd_calloc(ncomp * nq + 1, sizeof(double));
   w->piv = mbd_calloc(nq + ncomp + 1, sizeof(int));
   w->cols = mbd_calloc(nq + ncomp + 1, sizeof(int));
+  w->arows = mbd_calloc(ncomp + 1, sizeof(int));
+  w->depq = mbd_calloc(ncomp + nq + 1, sizeof(int));
+  w->depv = mbd_calloc(ncomp + nq + 1, sizeof(int));
   if (!w->out || !w->dout || !w->din || !w->b || !w->x || !w->c || !w->A || !w->Dsub || !w->piv ||
-      !w->cols)
+      !w->cols || !w->arows || !w->depq || !w->depv)
     goto oom;
   return w;
 oom:
@@ -61,6 +65,9 @@ void mbd_tangent_ws_free(mbd_tangent_ws *w)
   mbd_free(w->Dsub);
   mbd_free(w->piv);
   mbd_free(w->cols);
+  mbd_free(w->arows);
+  mbd_free(w->depq);
+  mbd_free(w->depv);
   mbd_free(w);
 }
 
@@ -281,4 +288,48 @@ int mbd_project_tangent_qd(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, i
     for (int k = 0; k < n; k++) v[nq + dep[k]] = w->c[k];
   }
   return MBD_OK;
+}
+
+/* The dependent set that mbd_project (unfixed) uses for these rows: the one
+ * it remembers for the row set in d (slot 0 positions, 1 rates), else its
+ * own choice by complete pivoting at the current q. */
+static int projection_dep(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int slot, int n,
+                          const int *rows, int *dep, mbd_err *err)
+{
+  if (d->cache_n[slot] == n && memcmp(d->cache_rows[slot], rows, (size_t)n * sizeof(int)) == 0) {
+    memcpy(dep, d->cache_dep + (slot ? d->cache_stride : 0), (size_t)n * sizeof(int));
+    return MBD_OK;
+  }
+  return mbd_project_choose(m, d, w, n, rows, NULL, dep, err);
+}
+
+int mbd_project_tangents(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int npos,
+                         const int *prows, int nvel, const int *vrows, int nt, double *dy,
+                         size_t ld, mbd_err *err)
+{
+  int rc;
+  if ((rc = mbd_project(m, d, npos, prows, nvel, vrows, NULL, err)) != MBD_OK) return rc;
+  /* A projection that moved q (or qd) chose its dependent set at the state
+   * before and remembers it for these rows; one that did not move them
+   * chooses nothing, and the choice at the (unchanged) state is its own. */
+  if (npos > 0) {
+    if ((rc = projection_dep(m, d, w, 0, npos, prows, w->depq, err)) != MBD_OK) return rc;
+    if ((rc = mbd_project_tangent_q(m, d, w, npos, prows, w->depq, nt, dy, ld, err)) != MBD_OK)
+      return rc;
+  }
+  if (nvel > 0) {
+    if ((rc = projection_dep(m, d, w, 1, nvel, vrows, w->depv, err)) != MBD_OK) return rc;
+    if ((rc = mbd_project_tangent_qd(m, d, w, nvel, vrows, w->depv, nt, dy, ld, err)) != MBD_OK)
+      return rc;
+  }
+  d->dyn_valid = 0;
+  return MBD_OK;
+}
+
+int mbd_project_active_tangents(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int nt,
+                                double *dy, size_t ld, mbd_err *err)
+{
+  int n = mbd_active_rows(m, d, w->arows);
+  if (n == 0) return MBD_OK;
+  return mbd_project_tangents(m, d, w, n, w->arows, n, w->arows, nt, dy, ld, err);
 }

@@ -83,6 +83,21 @@ int mbd_project_tangent_qd(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, i
                            const int *rows, const int *dep, int nt, double *dy, size_t ld,
                            mbd_err *err);
 
+/* mbd_project (without fixed coordinates) with nt tangent directions
+ * carried through it: dy + k*ld (m->nin entries each) get the tangents of
+ * the projected state.  The dependent coordinates of the tangent are those
+ * the projection itself uses: the set it chose (by complete pivoting before
+ * it moved q; the rates' at the projected q) or reused (the mode's set), which
+ * it remembers for the rows in d; when it moved nothing, its choice at the
+ * state.  The projected state is bit for bit that of mbd_project. */
+int mbd_project_tangents(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int npos,
+                         const int *prows, int nvel, const int *vrows, int nt, double *dy,
+                         size_t ld, mbd_err *err);
+
+/* The same onto the enforced constraints (mbd_project_active). */
+int mbd_project_active_tangents(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int nt,
+                                double *dy, size_t ld, mbd_err *err);
+
 /* y += M̄ x with M̄ given by its lower-triangle CSC values (m->mbar_*). */
 void mbd_mbar_matvec(const mbd_model *m, const double *mbar, const double *x, double *y);
 
