@@ -3,7 +3,10 @@
  * differences; the exact Jacobian of every model that finds its gait against
  * Richardson-extrapolated central differences of mbd_gait_map; the saltation
  * term; RK4 against dopri5 on the compass eigenvalues; quadratic convergence
- * of Newton (eq 10) with the exact Jacobian. */
+ * of Newton (eq 10) with the exact Jacobian; the Jacobians of the bundled
+ * models against those of the earlier implementation (a replay of the step
+ * beside the simulation); the hybrid driver's tangents leave its state bit for
+ * bit alone. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -290,9 +293,10 @@ static void test_model_jacobian(const char *name, int steps, double h0, int dopr
   ok = mbd_gait_map(g, v, s0, &info, &err) == MBD_OK && info.outcome == MBD_OUT_COMPLETED;
   tap_ok(ok && memcmp(s0, sv, (size_t)n * sizeof(double)) == 0,
          "%s: S(v) of the exact Jacobian equals mbd_gait_map bit for bit", name);
-  tap_ok(st.mismatch <= 1e-13 && st.events == steps,
-         "%s: the tangent pass replays the simulation (%d steps, %d impacts, state mismatch "
-         "%.1e <= 1e-13)", name, st.steps, st.events, st.mismatch);
+  tap_ok(st.events == steps && st.steps > 0 && st.tangents >= (long)n * st.steps,
+         "%s: the tangents ride along in the simulation (%d steps, %d impacts differentiated, "
+         "%ld forward evaluations, %ld tangents)", name, st.steps, st.events, st.fev,
+         st.tangents);
   ok = jac_richardson(g, v, h0, Jr) == 0;
   double rel = ok ? jac_rel(n, J, Jr) : INFINITY;
   tap_ok(rel <= 1e-8, "%s: exact Jacobian = Richardson central differences (h = %g, h/2, h/4): "
@@ -507,18 +511,31 @@ static void test_errors(void)
   tap_ok(rc == MBD_ENOCONV && info.outcome != MBD_OUT_COMPLETED,
          "a step that does not complete is reported (%s): %s", mbd_outcome_name(info.outcome),
          err.msg);
-  /* out of memory while recording the trajectory (the first call grows the
-   * record buffer; a fresh object has none) */
+  /* a Jacobian allocates nothing (all its memory comes with the object):
+   * with every allocation failing, a fresh object's first call still works
+   * and gives the same numbers */
   mbd_gait_exact *y = mbd_gait_exact_alloc(m, NULL, &err);
-  double vg[3] = {0.2015, -1.4052, -1.1205};
+  double vg[3] = {0.2015, -1.4052, -1.1205}, sv2[3], J2[9];
   mbd_alloc_fail_after(1, 1);
   rc = y ? mbd_gait_exact_jacobian(y, vg, sv, J, &info, &err) : -1;
-  mbd_alloc_fail_after(0, 0);
-  tap_ok(rc == MBD_ENOMEM, "an allocation failure while recording the step is reported: %s",
-         err.msg);
-  rc = y ? mbd_gait_exact_jacobian(y, vg, sv, J, &info, &err) : -1;
-  tap_ok(rc == MBD_OK, "and the next call works");
+  long made = mbd_alloc_fail_after(0, 0);
+  if (rc != MBD_OK && y) tap_diag("%s", err.msg);
+  int rc2 = y ? mbd_gait_exact_jacobian(y, vg, sv2, J2, &info, &err) : -1;
+  tap_ok(rc == MBD_OK && made == 0 && rc2 == MBD_OK && memcmp(J, J2, sizeof J) == 0 &&
+             memcmp(sv, sv2, sizeof sv) == 0,
+         "a Jacobian allocates nothing: with every allocation failing it works (%ld allocations "
+         "tried) and gives the same S and J as the next call", made);
   mbd_gait_exact_free(y);
+  /* a step that does not complete after a lift-off (liftoff="release"): the
+   * step's outcome is reported, as without tangents */
+  mbd_model *mr = load("tests/models", "th-compass-release");
+  mbd_gait_exact *xr = mr ? mbd_gait_exact_alloc(mr, NULL, &err) : NULL;
+  double vf[3] = {0.2015, 1.5, -1.1205};
+  rc = xr ? mbd_gait_exact_jacobian(xr, vf, sv, J, &info, &err) : -1;
+  tap_ok(rc == MBD_ENOCONV && info.outcome == MBD_OUT_FAIL,
+         "a step that falls after a lift-off is reported as not completing: %s", err.msg);
+  mbd_gait_exact_free(xr);
+  mbd_model_free(mr);
   /* every allocation of mbd_gait_exact_alloc may fail: reported, nothing leaks */
   int fails = 0, nalloc = 0;
   for (int k = 1; k < 400; k++) {
@@ -538,6 +555,216 @@ static void test_errors(void)
   rc = x ? mbd_gait_exact_jacobian(x, vn, sv, J, &info, &err) : -1;
   tap_ok(rc == MBD_ENONFINITE, "a non-finite section point is refused: %s", err.msg);
   mbd_gait_exact_free(x);
+  mbd_model_free(m);
+}
+
+/* ------------------------------------- against the earlier implementation */
+
+/* The exact Jacobians computed by the earlier implementation (libmbd/gait/
+ * exact.c before the tangents rode along in the hybrid driver: it recorded
+ * the trajectory and replayed it with tangents, commit a1cf27e), printed with
+ * %.17g at v = the model's initial section values times 1 + 0.01 (i + 1):
+ * model, map steps, dopri5 (tolerance 1e-12), nv, v, J (column-major). */
+typedef struct ref_jac {
+  const char *model;
+  int steps, dopri, nv;
+  double v[3], J[9];
+} ref_jac;
+
+static const ref_jac REF[] = {
+  {"compass", 1, 0, 3,
+   {0.203515, -1.4333040000000001, -1.154115},
+   {0.16696676345310912, 2.5245181504901808, 9.2327545776282633,
+    -0.11881594289277281, 1.1851319782107037, 1.6145641123105425,
+    -0.0068866293325046818, -0.083909338178443593, -0.1321182212201984}},
+  {"compass", 1, 1, 3,
+   {0.203515, -1.4333040000000001, -1.154115},
+   {0.16696677203938959, 2.524518163895884, 9.2327546047819986,
+    -0.118815941544149, 1.1851319803122884, 1.6145641165850659,
+    -0.0068866295303178227, -0.083909338472715644, -0.13211822184911104}},
+  {"simplest", 1, 0, 3,
+   {0.2023131, -0.20382660000000002, -0.18951999999999999},
+   {-3.082003916535939, 2.8406370014417917, 2.0490880130777409,
+    -3.7053620126477327, 3.3083496425533667, 2.3662762969898812,
+    -0.30553672620183925, 0.2066455066378694, 0.13489180803479123}},
+  {"simplest", 1, 1, 3,
+   {0.2023131, -0.20382660000000002, -0.18951999999999999},
+   {-3.0820039075184429, 2.8406370050506666, 2.0490880178893556,
+    -3.7053620039466715, 3.3083496458129957, 2.3662763015946293,
+    -0.30553672620528116, 0.2066455064486945, 0.13489180786891708}},
+  {"goswami", 1, 0, 3,
+   {0.27381100000000003, -1.1136360000000001, -0.38851599999999997},
+   {-1.0444754211882863, 2.5866658894541246, 0.31741033188514223,
+    -0.5112619753558354, 0.84039624482040409, -1.2143194919755289,
+    0.023768520694692347, -0.057907661810640998, 0.098209753487246088}},
+  {"goswami", 1, 1, 3,
+   {0.27381100000000003, -1.1136360000000001, -0.38851599999999997},
+   {-1.0444754097382789, 2.5866659150248665, 0.31741037950707529,
+    -0.51126197271423257, 0.84039625072323432, -1.2143194809805991,
+    0.023768520415265417, -0.057907662435065066, 0.098209752323806243}},
+  {"roundfoot-hipmass", 1, 0, 3,
+   {0.208565, -1.4162700000000001, -1.132897},
+   {0.14555850305605578, 2.4704953877315035, 8.1011399197121303,
+    -0.1248162870822454, 1.1796763247404716, 1.4560711577985461,
+    -0.0084403982803345351, -0.067018045156434503, -0.10520706317457026}},
+  {"roundfoot-hipmass", 1, 1, 3,
+   {0.208565, -1.4162700000000001, -1.132897},
+   {0.14555850001066517, 2.4704953828176102, 8.1011399098198762,
+    -0.12481628756941902, 1.1796763239467563, 1.4560711562155486,
+    -0.0084403982207752158, -0.067018045043365004, -0.1052070629792019}},
+  {"hipspring", 1, 0, 3,
+   {0.19664700000000002, -1.458804, -1.188723},
+   {0.33546325655715625, 2.1304593626672386, 9.5532771131370531,
+    -0.089476974203909765, 1.1304697286614918, 1.6327294124039402,
+    -0.0052740773822218812, -0.089070276961173755, -0.12009892548889309}},
+  {"hipspring", 1, 1, 3,
+   {0.19664700000000002, -1.458804, -1.188723},
+   {0.33546322551201624, 2.1304593250563215, 9.5532770152722009,
+    -0.089476978822853284, 1.1304697230580398, 1.6327293978475614,
+    -0.0052740767564163921, -0.089070276186062614, -0.12009892352228499}},
+  {"asymmetric", 2, 0, 3,
+   {0.19765700000000003, -1.4316720000000001, -1.2293050000000001},
+   {-0.37225241363038053, 2.4752525738010718, 2.584075811032736,
+    -0.19797303559231189, 1.0189866756898853, 0.36045218882301222,
+    -0.0018370202167270061, -0.082000882973997991, -0.1952246265768485}},
+  {"asymmetric", 2, 1, 3,
+   {0.19765700000000003, -1.4316720000000001, -1.2293050000000001},
+   {-0.37225240034114521, 2.4752525888307915, 2.5840759947456924,
+    -0.19797303276037806, 1.0189866788572646, 0.36045221976335684,
+    -0.0018370201525338206, -0.082000882900173933, -0.19522463038558471}},
+  {"kneed", 1, 0, 3,
+   {0.240481, -1.1234279999999999, -0.041097000000000002},
+   {-0.37173994173820724, 3.2368003737211808, 7.4631708151212983,
+    -0.30667095215614559, 0.9602184295877727, -0.18046406631416456,
+    0.033391108761264901, -0.053542307573564873, 0.30507703885346177}},
+  {"kneed", 1, 1, 3,
+   {0.240481, -1.1234279999999999, -0.041097000000000002},
+   {-0.37173995148190553, 3.2368003471651434, 7.4631707657746631,
+    -0.30667095407169109, 0.96021842448537598, -0.18046407603256398,
+    0.033391108591020749, -0.053542307477531192, 0.30507703776787298}},
+  {"rimless", 1, 0, 1,
+   {-1.1110000000000002},
+   {0.50350835012874595}},
+  {"rimless", 1, 1, 1,
+   {-1.1110000000000002},
+   {0.50350834738572137}},
+};
+
+static void test_reference(void)
+{
+  for (size_t k = 0; k < sizeof REF / sizeof REF[0]; k++) {
+    const ref_jac *r = &REF[k];
+    mbd_model *m = load("models", r->model);
+    if (!m) continue;
+    mbd_err err;
+    mbd_gait_opts o;
+    mbd_gait_opts_default(&o);
+    o.map_steps = r->steps;
+    if (r->dopri) {
+      o.sim.method = MBD_INTEG_DOPRI5;
+      o.sim.rtol = o.sim.atol = 1e-12;
+    }
+    mbd_gait_exact *x = mbd_gait_exact_alloc(m, &o, &err);
+    double sv[3], J[9];
+    mbd_step_info info;
+    int ok = x && mbd_gait_exact_jacobian(x, r->v, sv, J, &info, &err) == MBD_OK;
+    if (!ok) tap_diag("%s", err.msg);
+    double rel = ok ? jac_rel(r->nv, J, r->J) : INFINITY;
+    /* the simplest walker with dopri5: its forward dynamics carries rounding
+     * noise ~1e-10 (feet of 1e-6 of the hip mass), and the earlier code
+     * evaluated the tangents at its own recomputation of the dopri5 stage
+     * states (the same to rounding, not bit for bit); everywhere else the two
+     * agree to rounding */
+    double tol = strcmp(r->model, "simplest") == 0 && r->dopri ? 1e-9 : 1e-12;
+    tap_ok(rel <= tol, "%s (%s, %d-step map): exact Jacobian = the earlier implementation's: "
+           "%.2e relative <= %g", r->model, r->dopri ? "dopri5" : "rk4", r->steps, rel, tol);
+    mbd_gait_exact_free(x);
+    mbd_model_free(m);
+  }
+}
+
+/* --------------------------- the tangents leave the simulated state alone */
+
+typedef struct trace {
+  double *buf;
+  size_t n, cap, pos;
+  int compare, differ;
+} trace;
+
+static int trace_obs(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_event *ev)
+{
+  trace *T = ctx;
+  double rec[128];
+  size_t w = 0;
+  rec[w++] = d->t;
+  rec[w++] = ev ? 10.0 * ev->kind + ev->phase : -1.0;
+  for (int i = 0; i < m->nin && w < 120; i++) rec[w++] = d->in[i];
+  for (int c = 0; c < m->nc && w < 128; c++) rec[w++] = d->active[c];
+  if (T->compare) {
+    if (T->pos + w > T->n || memcmp(T->buf + T->pos, rec, w * sizeof(double))) T->differ++;
+    T->pos += w;
+    return 0;
+  }
+  if (T->n + w > T->cap) {
+    size_t cap = T->cap ? 2 * T->cap : 4096;
+    double *b = realloc(T->buf, cap * sizeof(double));
+    if (!b) return 1;
+    T->buf = b;
+    T->cap = cap;
+  }
+  memcpy(T->buf + T->n, rec, w * sizeof(double));
+  T->n += w;
+  return 0;
+}
+
+/* mbd_sim_run from the section state at v for `steps` foot impacts, without
+ * and with nt = nv tangent directions: every state the observer sees (each
+ * step, each event), the end state and the result are bit for bit the same. */
+static void test_primal_unchanged(const char *dir, const char *name, const double *v, int steps,
+                                  int dopri, int liftoffs)
+{
+  mbd_model *m = load(dir, name);
+  if (!m) return;
+  mbd_err err;
+  mbd_sim_opts o;
+  mbd_sim_opts_default(&o);
+  if (dopri) {
+    o.method = MBD_INTEG_DOPRI5;
+    o.rtol = o.atol = 1e-12;
+  }
+  int nv = m->section.n_indep, nin = m->nin;
+  mbd_sim *s = mbd_sim_alloc(m, &o, &err);
+  mbd_data *d = mbd_data_alloc(m, &err);
+  double *Y = calloc((size_t)nin * nv + 1, sizeof(double)), end[256];
+  trace T = {0};
+  mbd_sim_result r0, r1;
+  mbd_sim_tangent_stats ts;
+  int ok = s && d && Y;
+  for (int pass = 0; ok && pass < 2; pass++) {
+    ok = mbd_section_state(m, d, nv, m->section.indep, v, &err) == MBD_OK;
+    mbd_data_forget_choices(d);
+    for (int j = 0; j < nv; j++)
+      for (int i = 0; i < 2 * m->nq; i++) Y[(size_t)j * nin + i] = 0.3 * (i + 1) - 0.7 * j;
+    ok = ok && mbd_sim_set_tangents(s, pass ? nv : 0, Y, (size_t)nin, 0, &err) == MBD_OK;
+    T.compare = pass;
+    mbd_sim_set_observer(s, trace_obs, &T);
+    ok = ok && mbd_sim_run(s, d, steps, INFINITY, pass ? &r1 : &r0, &err) == MBD_OK;
+    if (!pass) memcpy(end, d->in, (size_t)nin * sizeof(double));
+  }
+  if (!ok) tap_diag("%s", err.msg);
+  mbd_sim_get_tangent_stats(s, &ts);
+  int same = ok && T.differ == 0 && T.pos == T.n && T.n > 0 &&
+             memcmp(end, d->in, (size_t)nin * sizeof(double)) == 0 && r0.outcome == r1.outcome &&
+             r0.steps == r1.steps && r0.t == r1.t;
+  tap_ok(same && ts.liftoffs == liftoffs && ts.steps > 0,
+         "%s (%s): the run with %d tangent directions is bit for bit the run without (%zu values "
+         "over every step and event, %s after %d steps; %d lift-off(s) not differentiated)",
+         name, dopri ? "dopri5" : "rk4", nv, T.n, mbd_outcome_name(r1.outcome), r1.steps,
+         ts.liftoffs);
+  free(T.buf);
+  free(Y);
+  mbd_data_free(d);
+  mbd_sim_free(s);
   mbd_model_free(m);
 }
 
@@ -561,6 +788,17 @@ int main(void)
    * the step-size controller; its map is smooth at larger steps */
   test_model_jacobian("compass", 1, 1e-3, 1);
   test_model_jacobian("asymmetric", 2, 1e-3, 1);
+
+  test_reference();
+  static const double vc[3] = {0.2015, -1.4052, -1.1205}, vk[3] = {0.1987, -1.3912, -1.1318};
+  static const double vf[3] = {0.2015, 1.5, -1.1205};
+  test_primal_unchanged("models", "compass", vc, 3, 0, 0);
+  test_primal_unchanged("models", "compass", vk, 3, 1, 0);
+  test_primal_unchanged("models", "asymmetric", vc, 2, 1, 0);
+  test_primal_unchanged("tests/models", "th-compass-release", vf, 1, 0, 1);
+  for (size_t k = 0; k < sizeof REF / sizeof REF[0]; k++)   /* knee latches, stops */
+    if (strcmp(REF[k].model, "kneed") == 0)
+      test_primal_unchanged("models", "kneed", REF[k].v, 1, REF[k].dopri, 0);
 
   test_saltation();
   test_newton();

@@ -1,7 +1,8 @@
 /* libmbd/gait/exact.h — the exact step-to-step Jacobian J = ∂S/∂v by internal
- * differentiation of the step map (tangents through the integrator steps,
- * the projections, the event time, the impact and the relabelling).  The
- * method is described at the top of exact.c.
+ * differentiation of the step map: one run of the map with the hybrid
+ * driver's tangent state on (mbd_sim_set_tangents: tangents through the
+ * integrator stages, the projections, the event time, the impact), then the
+ * relabelling.  The method is described at the top of exact.c.
  *
  * mbd_gait_jacobian_exact() is the one-call form over an mbd_gait; the
  * mbd_gait_exact object keeps its buffers between calls (Newton loops,
@@ -36,11 +37,8 @@ void mbd_gait_exact_set_debug(mbd_gait_exact *x, unsigned flags);
 typedef struct mbd_gait_exact_stats {
   int steps;               /* integrator steps differentiated */
   int events;              /* impacts differentiated */
-  long fev;                /* forward-dynamics evaluations of the tangent pass */
-  long tangents;           /* forward-dynamics tangents (fev × directions) */
-  double mismatch;         /* max |state recomputed by the tangent pass − state of
-                              the simulation| over every step and event (a
-                              self-check: rounding level when the replay is faithful) */
+  long fev;                /* forward-dynamics evaluations of the map's run */
+  long tangents;           /* forward-dynamics tangents (directions × evaluations) */
   double dt_event[8];      /* d t_event / d v_j at the first event (diagnostics) */
 } mbd_gait_exact_stats;
 void mbd_gait_exact_get_stats(const mbd_gait_exact *x, mbd_gait_exact_stats *st);

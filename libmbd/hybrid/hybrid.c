@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "libmbd/engine/tangent.h"
 #include "libmbd/util/alloc.h"
 
 struct mbd_sim {
@@ -24,6 +25,19 @@ struct mbd_sim {
   void *obs_ctx;
   double t_last_impact;
   double e_mode, drift;
+
+  /* tangents (mbd_sim_set_tangents): nt directions of the tape input */
+  int nt, nt_cap;
+  unsigned tflags;
+  double *tY;               /* the caller's: nin × nt, stride tld */
+  size_t tld;
+  mbd_tangent_ws *tw;
+  double *tdin;             /* nin × nt: the directions at a stage */
+  double *tdq;              /* nq × nt: their δq̈ */
+  double *tk;               /* 2nq × nt: tangents of a slope */
+  double *tydot;            /* 2nq: time derivative of the interpolant */
+  double *tpos;             /* 2 ncomp (nq + 1): tape_pos values and tangents */
+  mbd_sim_tangent_stats tst;
 };
 
 const char *mbd_outcome_name(mbd_outcome o)
@@ -105,8 +119,55 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->qd_minus);
   mbd_free(s->cand);
   mbd_free(s->zero);
+  mbd_tangent_ws_free(s->tw);
+  mbd_free(s->tdin);
+  mbd_free(s->tdq);
+  mbd_free(s->tk);
+  mbd_free(s->tydot);
+  mbd_free(s->tpos);
   mbd_free(s);
 }
+
+int mbd_sim_set_tangents(mbd_sim *s, int nt, double *dY, size_t ld, unsigned flags, mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  size_t nin = (size_t)m->nin, nq = (size_t)m->nq;
+  int rc;
+  memset(&s->tst, 0, sizeof s->tst);
+  if (nt < 0 || (nt > 0 && (!dY || ld < nin)))
+    return mbd_err_set(err, MBD_EINVAL, "tangents: %d directions with a stride of %zu (need %zu)",
+                       nt, ld, nin);
+  if (nt > s->nt_cap) {
+    mbd_free(s->tdin);
+    mbd_free(s->tdq);
+    mbd_free(s->tk);
+    s->tdin = mbd_calloc(nin * (size_t)nt + 1, sizeof(double));
+    s->tdq = mbd_calloc(nq * (size_t)nt + 1, sizeof(double));
+    s->tk = mbd_calloc(2 * nq * (size_t)nt + 1, sizeof(double));
+    if (!s->tydot) s->tydot = mbd_calloc(2 * nq + 1, sizeof(double));
+    if (!s->tpos) s->tpos = mbd_calloc(2 * (size_t)m->ncomp * (nq + 1) + 1, sizeof(double));
+    if (!s->tw && !(s->tw = mbd_tangent_ws_alloc(m, err))) {
+      s->nt = s->nt_cap = 0;
+      return MBD_ENOMEM;
+    }
+    if (!s->tdin || !s->tdq || !s->tk || !s->tydot || !s->tpos) {
+      s->nt = s->nt_cap = 0;
+      return mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the tangents");
+    }
+    s->nt_cap = nt;
+  }
+  if ((rc = mbd_integ_set_tangents(s->integ, nt, err)) != MBD_OK) {
+    s->nt = 0;
+    return rc;
+  }
+  s->nt = nt;
+  s->tY = nt > 0 ? dY : NULL;
+  s->tld = ld;
+  s->tflags = flags;
+  return MBD_OK;
+}
+
+void mbd_sim_get_tangent_stats(const mbd_sim *s, mbd_sim_tangent_stats *st) { *st = s->tst; }
 
 void mbd_sim_set_observer(mbd_sim *s, mbd_sim_observer f, void *ctx)
 {
@@ -128,6 +189,37 @@ static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
   if ((rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
   memcpy(dydt, y + nq, nq * sizeof(double));
   memcpy(dydt + nq, s->dw->qdd, nq * sizeof(double));
+  return MBD_OK;
+}
+
+/* The tangents of the slope at the stage just evaluated by ode() (s->dw
+ * holds its forward dynamics): the directions are the stage tangents dy
+ * (2nq) with the parameters' and anchors' tangents of the run (tY), and
+ * δk = [δqd ; δq̈]. */
+static int ode_tangent(void *ctx, double t, const double *y, const double *dydt, int nt,
+                       const double *dy, size_t ldy, double *ddydt, size_t ldd, mbd_err *err)
+{
+  mbd_sim *s = ctx;
+  const mbd_model *m = s->m;
+  size_t nq = (size_t)m->nq, nin = (size_t)m->nin;
+  int rc;
+  (void)t;
+  (void)y;
+  (void)dydt;
+  for (int j = 0; j < nt; j++) {
+    double *dj = s->tdin + (size_t)j * nin;
+    memcpy(dj, dy + (size_t)j * ldy, 2 * nq * sizeof(double));
+    memcpy(dj + 2 * nq, s->tY + (size_t)j * s->tld + 2 * nq, (nin - 2 * nq) * sizeof(double));
+  }
+  if ((rc = mbd_forward_tangents(m, s->dw, s->tw, nt, s->tdin, nin, s->tdq, nq, NULL, 0, err)) !=
+      MBD_OK)
+    return rc;
+  for (int j = 0; j < nt; j++) {
+    double *kj = ddydt + (size_t)j * ldd;
+    memcpy(kj, dy + (size_t)j * ldy + nq, nq * sizeof(double));
+    memcpy(kj + nq, s->tdq + (size_t)j * nq, nq * sizeof(double));
+  }
+  s->tst.tangents += nt;
   return MBD_OK;
 }
 
@@ -370,6 +462,17 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
     if (!holds) continue;
     s->cand[k] = 1;
   }
+  /* new footholds: anchor += g_t (tangents: δanchor += δg_t) */
+  if (s->nt > 0) {
+    size_t npos = (size_t)m->ncomp * ((size_t)nq + 1);
+    for (int j = 0; j < s->nt; j++) {
+      double *y = s->tY + (size_t)j * s->tld, *dpos = s->tpos + npos;
+      mbd_tape_eval_tangent(m->tape_pos, d->in, y, s->tpos, dpos, d->work);
+      for (int k = 0; k < m->nc; k++)
+        if (s->cand[k] && !d->active[k] && m->contacts[k].ncomp >= 2)
+          y[2 * nq + m->np + k] += dpos[m->contacts[k].comp0 + 1];
+    }
+  }
   for (int k = 0; k < m->nc; k++)
     if (s->cand[k] && !d->active[k]) mbd_anchor_contact(m, d, k);
   /* land exactly on the constraints: the enforced ones, and the gaps of the
@@ -381,7 +484,9 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
     else if (s->cand[k])
       s->rows[n++] = m->contacts[k].comp0;
   }
-  if ((rc = mbd_project(m, d, n, s->rows, 0, NULL, NULL, err)) != MBD_OK) return rc;
+  if (s->nt == 0) rc = mbd_project(m, d, n, s->rows, 0, NULL, NULL, err);
+  else rc = mbd_project_tangents(m, d, s->tw, n, s->rows, 0, NULL, s->nt, s->tY, s->tld, err);
+  if (rc != MBD_OK) return rc;
   memcpy(s->qd_minus, d->qd, (size_t)nq * sizeof(double));
   /* The unilateral impact (eq 6 with complementarity): start from the
    * struck contacts alone; a contact at zero gap (enforced before) whose
@@ -454,6 +559,15 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
     *outcome = MBD_OUT_STOPPED;
     return MBD_OK;
   }
+  /* the tangents of eq (6) with the contact set of the impulses applied
+   * (right after that mbd_impact: its factorisation is in d) */
+  for (int j = 0; j < s->nt && n > 0; j++) {
+    double *y = s->tY + (size_t)j * s->tld;
+    if ((rc = mbd_impact_tangent(m, d, s->tw, n, s->rows, s->qd_minus, s->imp, y, s->tk, NULL,
+                                 err)) != MBD_OK)
+      return rc;
+    memcpy(y + nq, s->tk, (size_t)nq * sizeof(double));
+  }
   for (int i = 0; i < n; i++)
     if (s->rows[i] == m->contacts[c].comp0) ev->impulse = s->imp[i];
   /* left-out contacts must separate */
@@ -483,12 +597,69 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
 
 /* The forward evaluation at a (projected) state is the next step's first
  * stage: hand it to the integrator instead of evaluating f again. */
-static void give_slope(mbd_sim *s, const mbd_data *d)
+static int give_slope(mbd_sim *s, mbd_data *d, mbd_err *err)
 {
-  size_t nq = (size_t)s->m->nq;
+  const mbd_model *m = s->m;
+  size_t nq = (size_t)m->nq;
+  int rc;
   memcpy(s->yi, d->qd, nq * sizeof(double));
   memcpy(s->yi + nq, d->qdd, nq * sizeof(double));
   mbd_integ_set_slope(s->integ, d->t, d->in, s->yi);
+  if (s->nt == 0) return MBD_OK;
+  /* and its tangents, from the same forward evaluation */
+  if ((rc = mbd_forward_tangents(m, d, s->tw, s->nt, s->tY, s->tld, s->tdq, nq, NULL, 0, err)) !=
+      MBD_OK)
+    return rc;
+  for (int j = 0; j < s->nt; j++) {
+    double *kj = s->tk + (size_t)j * 2 * nq;
+    memcpy(kj, s->tY + (size_t)j * s->tld + nq, nq * sizeof(double));
+    memcpy(kj + nq, s->tdq + (size_t)j * nq, nq * sizeof(double));
+  }
+  s->tst.tangents += s->nt;
+  mbd_integ_set_slope_tangents(s->integ, s->tk, 2 * nq);
+  return MBD_OK;
+}
+
+/* mbd_project_active, with the tangents when they are carried */
+static int project_active(mbd_sim *s, mbd_data *d, mbd_err *err)
+{
+  if (s->nt == 0) return mbd_project_active(s->m, d, err);
+  return mbd_project_active_tangents(s->m, d, s->tw, s->nt, s->tY, s->tld, err);
+}
+
+/* The tangents at an impact of contact c found at t* on the interpolant of
+ * the last step, whose state is in s->dw: t* is the root of the gap g(y_I(t))
+ * = 0, so δt* = −δg / ġ with δg along δy_I(t*) and ġ along ẏ_I(t*), and the
+ * state at the event has δy = δy_I + ẏ_I δt* (the saltation term). */
+static int event_tangents(mbd_sim *s, int c, double tstar, mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int nq = m->nq, n2 = 2 * nq, k0 = m->contacts[c].comp0, rc;
+  size_t npos = (size_t)m->ncomp * ((size_t)nq + 1);
+  mbd_data *w = s->dw;
+  if ((rc = mbd_integ_interp_tangents(s->integ, tstar, s->tydot, s->tY, s->tld, err)) != MBD_OK)
+    return rc;
+  /* (RK4's end slope may have been evaluated in w since interp()) */
+  memcpy(w->in, s->yi, (size_t)n2 * sizeof(double));
+  w->t = tstar;
+  mbd_positions(m, w);
+  const double *Dn = w->pos + m->ncomp + (size_t)k0 * nq;
+  double gdot = 0.0;
+  for (int i = 0; i < nq; i++) gdot += Dn[i] * s->tydot[i];
+  if (!(fabs(gdot) > 0.0))
+    return mbd_err_set(err, MBD_ESINGULAR,
+                       "tangents: the gap of '%s' is tangent to zero at t = %.9g (grazing "
+                       "impact: the flow is not differentiable there)", m->contacts[c].name, tstar);
+  for (int j = 0; j < s->nt; j++) {
+    double *y = s->tY + (size_t)j * s->tld;
+    mbd_tape_eval_tangent(m->tape_pos, w->in, y, s->tpos, s->tpos + npos, w->work);
+    double dts = -s->tpos[npos + (size_t)k0] / gdot;
+    if (j < 8 && s->tst.events == 0) s->tst.dt_event[j] = dts;
+    if (!(s->tflags & MBD_SIM_TAN_NO_SALTATION))
+      for (int i = 0; i < n2; i++) y[i] += s->tydot[i] * dts;
+  }
+  s->tst.events++;
+  return MBD_OK;
 }
 
 /* state at the start of a step: forces, gaps, fail flags */
@@ -497,7 +668,7 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   const mbd_model *m = s->m;
   int rc = mbd_forward(m, d, err);
   if (rc != MBD_OK) return rc;
-  give_slope(s, d);
+  if ((rc = give_slope(s, d, err)) != MBD_OK) return rc;
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
   gaps(m, d, s->g0, s->gd0);
   if (s->o.energy) mbd_aux(m, d);
@@ -519,6 +690,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
   double h = s->o.dt;
   mbd_event ev;
 
+  const int nt = s->nt;   /* a lift-off turns the tangents off until the run ends */
+
   memset(res, 0, sizeof *res);
   res->outcome = MBD_OUT_RUNNING;
   res->fail = -1;
@@ -530,7 +703,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
                        d->t, m->q_names[i % nq], i < nq ? "" : "'", d->in[i]);
       goto error;
     }
-  if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+  if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
   sync_work(s, d);
   s->t_last_impact = d->t;
   s->e_mode = mbd_energy(m, d);
@@ -557,15 +730,21 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         goto done;
       }
     double t = d->t;
-    rc = mbd_integ_step(s->integ, ode, s, &t, d->in, &h, isfinite(t_end) ? t_end : 1e300, err);
+    if (s->nt == 0) {
+      rc = mbd_integ_step(s->integ, ode, s, &t, d->in, &h, isfinite(t_end) ? t_end : 1e300, err);
+    } else {
+      rc = mbd_integ_step_tangents(s->integ, ode, ode_tangent, s, &t, d->in, s->tY, s->tld, &h,
+                                   isfinite(t_end) ? t_end : 1e300, err);
+      s->tst.steps++;
+    }
     if (rc != MBD_OK) goto error;
     if (s->o.method == MBD_INTEG_RK4) h = s->o.dt;
     d->t = t1 = t;
-    if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+    if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
 
     /* the end of the step: forces, gaps, fails */
     if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
-    give_slope(s, d);
+    if ((rc = give_slope(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
     int best_kind = -1, best_idx = -1;
     {
@@ -659,7 +838,16 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     if ((rc = interp(s, best_t, err)) != MBD_OK) goto error;
     memcpy(d->in, s->yi, 2 * (size_t)nq * sizeof(double));
     d->t = best_t;
-    if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+    if (s->nt > 0 && best_kind == MBD_EV_LIFTOFF &&
+        m->contacts[best_idx].liftoff != MBD_LIFTOFF_FAIL) {
+      /* not differentiated: the tangents stop here, the run goes on */
+      if (s->tst.liftoffs++ == 0) s->tst.t_liftoff = best_t;
+      s->nt = 0;
+    }
+    if (s->nt > 0 && best_kind == MBD_EV_IMPACT &&
+        (rc = event_tangents(s, best_idx, best_t, err)) != MBD_OK)
+      goto error;
+    if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
     /* forces and accelerations at the event (the observer sees them) */
     if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
     if (s->o.energy) {
@@ -703,7 +891,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         break;
       }
     }
-    if ((rc = mbd_project_active(m, d, err)) != MBD_OK) goto error;
+    if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
     if (res->drift_max < s->drift) res->drift_max = s->drift;
     mbd_integ_reset(s->integ);
     sync_work(s, d);
@@ -725,9 +913,11 @@ completed:
 done:
   if (res->drift_max < s->drift) res->drift_max = s->drift;
   res->t = d->t;
+  s->nt = nt;
   return MBD_OK;
 error:
   res->outcome = MBD_OUT_ERROR;
   res->t = d->t;
+  s->nt = nt;
   return rc;
 }

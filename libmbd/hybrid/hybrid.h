@@ -27,7 +27,15 @@
  *            outcome "lost contact".
  *   fail     a model fail condition becomes true: the run ends, named.
  * After every step q and qd are projected back onto the enforced constraints
- * (the paper's wse_dep), so feet neither sink nor fly away. */
+ * (the paper's wse_dep), so feet neither sink nor fly away.
+ *
+ * Tangents (optional, mbd_sim_set_tangents): forward sensitivities of the
+ * state ride along in the same run, computed in the same places as the state
+ * — the integrator's stages, the projections, the event time with the
+ * saltation term, the impact with its landing projection and eq (6), the
+ * projection onto the new mode — so that the exact step-to-step Jacobian
+ * (libmbd/gait/exact.c) has one code path with the simulation, and a new
+ * constraint kind is written once. */
 #ifndef MBD_HYBRID_HYBRID_H
 #define MBD_HYBRID_HYBRID_H
 
@@ -107,5 +115,38 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
 
 /* Total integrator evaluations so far (for benchmarks). */
 long mbd_sim_nfev(const mbd_sim *s);
+
+/* Tangents (forward sensitivities) carried through the runs: nt directions
+ * over the tape input [δq | δqd | δp | δanchor] (m->nin entries), column j at
+ * dY + j*ld (ld >= m->nin), the caller's array.  Every following mbd_sim_run
+ * takes the tangents of d->in from dY at its start and leaves those of its
+ * end state there: the derivative of the run as computed (step sizes held
+ * fixed), in the same places that compute the state — every Runge–Kutta
+ * stage with its tangent δk = [δqd ; δq̈] (mbd_forward_tangents, reusing the
+ * stage's factorisation), the projections (mbd_project_tangents, with the
+ * projection's own dependent set), the event time on the interpolant (δt* =
+ * −δg/ġ) with the saltation term ẏ δt*, and the impact (new anchors δanchor
+ * += δg_t, the landing projection, eq (6) with the contact set of the
+ * impulses applied via mbd_impact_tangent, the projection onto the new mode).
+ * The state computed is bit for bit the same with or without tangents.  A
+ * lift-off is not differentiated: the tangents stop there for the rest of
+ * that run (counted in the stats, the run itself goes on); a grazing impact
+ * (ġ = 0) is MBD_ESINGULAR.  nt = 0 turns them off.  Allocates (call it
+ * before the runs); MBD_ENOMEM, MBD_EINVAL. */
+#define MBD_SIM_TAN_NO_SALTATION 1u   /* flag (tests): leave out ẏ δt* at the events */
+int mbd_sim_set_tangents(mbd_sim *s, int nt, double *dY, size_t ld, unsigned flags,
+                         mbd_err *err);
+
+/* What the runs did with tangents since mbd_sim_set_tangents. */
+typedef struct mbd_sim_tangent_stats {
+  long steps;              /* integrator steps taken with tangents */
+  long tangents;           /* forward-dynamics tangents (directions × evaluations) */
+  int events;              /* impacts differentiated */
+  double dt_event[8];      /* δt* of the first of them, per direction (first 8) */
+  int liftoffs;            /* lift-offs met (not differentiated: the tangents of
+                              their run stopped there) */
+  double t_liftoff;        /* the time of the first */
+} mbd_sim_tangent_stats;
+void mbd_sim_get_tangent_stats(const mbd_sim *s, mbd_sim_tangent_stats *st);
 
 #endif

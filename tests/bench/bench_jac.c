@@ -104,7 +104,7 @@ static void bench(const mbd_model *m, mbd_integ_kind method, double dt, double t
     jmax = fmax(jmax, fabs(Je[i]));
   }
   printf("%s: one map S(v) %.3f ms (%d integrator steps)\n", label, 1e3 * tm, st.steps);
-  printf("  exact Jacobian    %8.3f ms  = %5.2f maps   (1 map + tangent pass: %ld forward "
+  printf("  exact Jacobian    %8.3f ms  = %5.2f maps   (one map with tangents: %ld forward "
          "evaluations, %ld tangents)\n", 1e3 * te, te / tm, st.fev, st.tangents);
   printf("  forward diff.     %8.3f ms  = %5.2f maps   ratio to exact %.2f   |J - J_exact| / max|J| = %.1e\n",
          1e3 * tf, tf / tm, tf / te, ef / jmax);
