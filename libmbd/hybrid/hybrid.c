@@ -597,16 +597,21 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
 
 /* The forward evaluation at a (projected) state is the next step's first
  * stage: hand it to the integrator instead of evaluating f again. */
-static int give_slope(mbd_sim *s, mbd_data *d, mbd_err *err)
+static void give_slope(mbd_sim *s, const mbd_data *d)
+{
+  size_t nq = (size_t)s->m->nq;
+  memcpy(s->yi, d->qd, nq * sizeof(double));
+  memcpy(s->yi + nq, d->qdd, nq * sizeof(double));
+  mbd_integ_set_slope(s->integ, d->t, d->in, s->yi);
+}
+
+/* With tangents: the slope's tangents too, from the same forward evaluation
+ * (d's factorisation), for the next step's first stage. */
+static int give_slope_tangents(mbd_sim *s, mbd_data *d, mbd_err *err)
 {
   const mbd_model *m = s->m;
   size_t nq = (size_t)m->nq;
   int rc;
-  memcpy(s->yi, d->qd, nq * sizeof(double));
-  memcpy(s->yi + nq, d->qdd, nq * sizeof(double));
-  mbd_integ_set_slope(s->integ, d->t, d->in, s->yi);
-  if (s->nt == 0) return MBD_OK;
-  /* and its tangents, from the same forward evaluation */
   if ((rc = mbd_forward_tangents(m, d, s->tw, s->nt, s->tY, s->tld, s->tdq, nq, NULL, 0, err)) !=
       MBD_OK)
     return rc;
@@ -668,7 +673,8 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   const mbd_model *m = s->m;
   int rc = mbd_forward(m, d, err);
   if (rc != MBD_OK) return rc;
-  if ((rc = give_slope(s, d, err)) != MBD_OK) return rc;
+  give_slope(s, d);
+  if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
   gaps(m, d, s->g0, s->gd0);
   if (s->o.energy) mbd_aux(m, d);
@@ -744,7 +750,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
 
     /* the end of the step: forces, gaps, fails */
     if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
-    if ((rc = give_slope(s, d, err)) != MBD_OK) goto error;
+    give_slope(s, d);
+    if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
     int best_kind = -1, best_idx = -1;
     {

@@ -95,27 +95,20 @@ static int hinit(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
   return MBD_OK;
 }
 
-/* Stages 2..7 of a step of size h from (t, y); k1 given.  ynew = the 5th
- * order result, k[6] = f(t + h, ynew).  *errn = RMS weighted error. */
-/* The rows of the tableau as arrays, for the tangents of the stages. */
+/* The rows of the tableau as arrays, for the tangents of the stages (each
+ * right after its stage; the last is the end point y1). */
 static const double A2[] = {a21}, A3[] = {a31, a32}, A4[] = {a41, a42, a43},
                     A5[] = {a51, a52, a53, a54}, A6[] = {a61, a62, a63, a64, a65},
                     A7[] = {a71, 0.0, a73, a74, a75, a76};
 
-/* With tangents (ft not NULL): the tangent of stage k (index k - 1) right
- * after its evaluation, along ty0 + h Σ a_kr tk_r (the last one along ty1). */
-static int stage_tan(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, double t,
-                     const double *yt, int k, const double *a, double h, mbd_err *err)
-{
-  double *tyt = k == 7 ? s->ty1 : s->tyt;
-  if (!ft) return MBD_OK;
-  mbd_integ__tan_comb(s, tyt, a, k - 1, h);
-  return mbd_integ__tan_stage(s, ft, ctx, t, yt, s->k[k - 1], tyt, k - 1, err);
-}
+/* Stages 2..7 of a step of size h from (t, y); k1 given.  ynew = the 5th
+ * order result, k[6] = f(t + h, ynew).  *errn = RMS weighted error.  With
+ * tangents (s->step_ft) each stage's tangent right after it. */
 
-static int stages(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx, double t,
-                  double t1, const double *y, double h, double *errn, mbd_err *err)
+static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
+                  const double *y, double h, double *errn, mbd_err *err)
 {
+  const mbd_ode_tangent_fn ft = s->step_ft;
   const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3],
          *k5 = s->k[4], *k6 = s->k[5], *k7 = s->k[6];
@@ -125,28 +118,34 @@ static int stages(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx, 
 
   for (i = 0; i < n; i++) yt[i] = y[i] + h * a21 * k1[i];
   if ((rc = mbd_integ__eval(s, f, ctx, t + c2 * h, yt, k2, 2, err))) return rc;
-  if ((rc = stage_tan(s, ft, ctx, t + c2 * h, yt, 2, A2, h, err))) return rc;
+  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t + c2 * h, yt, 1, A2, h, 0, err)))
+    return rc;
   for (i = 0; i < n; i++) yt[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c3 * h, yt, k3, 3, err))) return rc;
-  if ((rc = stage_tan(s, ft, ctx, t + c3 * h, yt, 3, A3, h, err))) return rc;
+  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t + c3 * h, yt, 2, A3, h, 0, err)))
+    return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c4 * h, yt, k4, 4, err))) return rc;
-  if ((rc = stage_tan(s, ft, ctx, t + c4 * h, yt, 4, A4, h, err))) return rc;
+  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t + c4 * h, yt, 3, A4, h, 0, err)))
+    return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c5 * h, yt, k5, 5, err))) return rc;
-  if ((rc = stage_tan(s, ft, ctx, t + c5 * h, yt, 5, A5, h, err))) return rc;
+  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t + c5 * h, yt, 4, A5, h, 0, err)))
+    return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i]
                         + a65 * k5[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t1, yt, k6, 6, err))) return rc;
-  if ((rc = stage_tan(s, ft, ctx, t1, yt, 6, A6, h, err))) return rc;
+  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t1, yt, 5, A6, h, 0, err)))
+    return rc;
   for (i = 0; i < n; i++)
     yn[i] = y[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i]
                         + a76 * k6[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t1, yn, k7, 7, err))) return rc;
-  if ((rc = stage_tan(s, ft, ctx, t1, yn, 7, A7, h, err))) return rc;
+  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t1, yn, 6, A7, h, 1, err)))
+    return rc;
 
   for (i = 0; i < n; i++) {
     e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i]
@@ -160,10 +159,10 @@ static int stages(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx, 
   return MBD_OK;
 }
 
-int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
-                           double *t, double *y, double *dy, size_t ldy, double *h,
-                           double tmax, mbd_err *err)
+int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
+                           double *y, double *h, double tmax, mbd_err *err)
 {
+  const mbd_ode_tangent_fn ft = s->step_ft;
   const size_t n = s->n;
   const double t0 = *t;
   const double hmax = s->hmax > 0.0 ? s->hmax : HUGE_VAL;
@@ -175,7 +174,8 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, vo
 
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
   if (rc != MBD_OK) return rc;
-  if (ft && (rc = mbd_integ__start_tangent(s, f, ft, ctx, t0, y, dy, ldy, err)) != MBD_OK)
+  if (ft &&
+      (rc = mbd_integ__start_tangent(s, f, ft, ctx, t0, y, s->step_dy, s->step_ldy, err)) != 0)
     return rc;
   hh = *h;
   if (!(hh > 0.0)) {
@@ -194,7 +194,7 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, vo
     hs = clipped ? tmax - t0 : hh;
     t1 = clipped ? tmax : t0 + hs;
 
-    rc = stages(s, f, ft, ctx, t0, t1, y, hs, &errn, err);
+    rc = stages(s, f, ctx, t0, t1, y, hs, &errn, err);
     if (rc < 0) return rc;
     if (rc > 0) {   /* f asked for a smaller step */
       if (++retries > MBD_INTEG_MAX_RETRY)
@@ -238,7 +238,7 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, vo
   s->dy1_ok = 1;
   if (ft) {
     s->hlast = hs;
-    mbd_integ__tan_accept(s, ft, dy, ldy);
+    mbd_integ__tan_accept(s, ft, s->step_dy, s->step_ldy);
   }
   memcpy(y, s->ynew, n * sizeof *y);
   *t = t1;

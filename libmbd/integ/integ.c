@@ -173,17 +173,12 @@ void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1)
 
 long mbd_integ_nfev(const mbd_integ *s) { return s ? s->nfev : 0; }
 
-static int step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx, double *t,
-                double *y, double *dy, size_t ldy, double *h, double tmax, mbd_err *err)
+int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
+                   double *h, double tmax, mbd_err *err)
 {
   const char *name;
   if (!s || !f || !t || !y || !h)
     return mbd_err_set(err, MBD_EINVAL, "integ: step: NULL argument");
-  if (ft && (!dy || s->nt == 0 || ldy < s->n))
-    return mbd_err_set(err, MBD_EINVAL,
-                       "integ: step with tangents: none reserved (mbd_integ_set_tangents) or a "
-                       "stride below the state dimension");
-  s->have_tan = 0;
   name = mbd_integ_name(s->kind);
   if (!isfinite(*t) || !isfinite(tmax) || !(tmax > *t))
     return mbd_err_set(err, MBD_EINVAL,
@@ -195,23 +190,27 @@ static int step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx, do
   if (!mbd_integ__finite(y, s->n))
     return mbd_err_set(err, MBD_ENONFINITE,
                        "integ: %s: non-finite state at t = %.17g", name, *t);
+  s->have_tan = 0;
   if (s->kind == MBD_INTEG_RK4)
-    return mbd_integ__rk4_step(s, f, ft, ctx, t, y, dy, ldy, h, tmax, err);
-  return mbd_integ__dopri5_step(s, f, ft, ctx, t, y, dy, ldy, h, tmax, err);
-}
-
-int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
-                   double *h, double tmax, mbd_err *err)
-{
-  return step(s, f, NULL, ctx, t, y, NULL, 0, h, tmax, err);
+    return mbd_integ__rk4_step(s, f, ctx, t, y, h, tmax, err);
+  return mbd_integ__dopri5_step(s, f, ctx, t, y, h, tmax, err);
 }
 
 int mbd_integ_step_tangents(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
                             double *t, double *y, double *dy, size_t ldy, double *h, double tmax,
                             mbd_err *err)
 {
-  if (!ft) return mbd_err_set(err, MBD_EINVAL, "integ: step with tangents: no tangent function");
-  return step(s, f, ft, ctx, t, y, dy, ldy, h, tmax, err);
+  int rc;
+  if (!s || !ft || !dy || s->nt == 0 || ldy < s->n)
+    return mbd_err_set(err, MBD_EINVAL,
+                       "integ: step with tangents: no tangent function, none reserved "
+                       "(mbd_integ_set_tangents) or a stride below the state dimension");
+  s->step_ft = ft;
+  s->step_dy = dy;
+  s->step_ldy = ldy;
+  rc = mbd_integ_step(s, f, ctx, t, y, h, tmax, err);
+  s->step_ft = NULL;
+  return rc;
 }
 
 int mbd_integ_interp_tangents(mbd_integ *s, double t, double *ydot, double *dy, size_t ldy,
@@ -350,12 +349,14 @@ void mbd_integ__tan_comb(const mbd_integ *s, double *out, const double *a, int n
   }
 }
 
-int mbd_integ__tan_stage(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, double t,
-                         const double *yt, const double *k, const double *tyt, int stage,
-                         mbd_err *err)
+int mbd_integ__stage_tangent(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, double t,
+                             const double *yt, int stage, const double *a, double h, int end,
+                             mbd_err *err)
 {
   size_t n = s->n;
-  return ft(ctx, t, yt, k, s->nt, tyt, n, s->tk[stage], n, err);
+  double *tyt = end ? s->ty1 : s->tyt;
+  mbd_integ__tan_comb(s, tyt, a, stage, h);
+  return ft(ctx, t, yt, s->k[stage], s->nt, tyt, n, s->tk[stage], n, err);
 }
 
 void mbd_integ__tan_accept(mbd_integ *s, mbd_ode_tangent_fn ft, double *dy, size_t ldy)

@@ -39,6 +39,9 @@ struct mbd_integ {
    * array n × nt column-major.  ty0, tk[], ty1 (and tdy1) belong to the last
    * step taken with tangents (have_tan); a new step overwrites them. */
   int nt, have_tan;
+  mbd_ode_tangent_fn step_ft;   /* the step in progress: ft, or NULL without */
+  double *step_dy;              /* tangents, and the caller's tangents with */
+  size_t step_ldy;              /* their stride */
   double hlast;            /* DOPRI5: the size of that step (t1 − t0 as taken) */
   mbd_ode_tangent_fn ft;   /* ft of the last step (RK4's lazy end slope) */
   double *ty0, *ty1;       /* tangents of y0, y1 */
@@ -74,11 +77,14 @@ int mbd_integ__start_tangent(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, 
 /* out = ty0 + h Σ_{r < ns} a[r] tk[r] (n × nt). */
 void mbd_integ__tan_comb(const mbd_integ *s, double *out, const double *a, int ns, double h);
 
-/* tk[stage] = ft at the stage (t, yt, k) along the tangents tyt of yt
- * (n × nt; right after f). */
-int mbd_integ__tan_stage(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, double t,
-                         const double *yt, const double *k, const double *tyt, int stage,
-                         mbd_err *err);
+/* The tangent of stage `stage` (0-based), right after f evaluated its slope
+ * k[stage] at (t, yt): its state's tangents ty0 + h Σ_{r < stage} a[r] tk[r]
+ * (into ty1 when `end`: the stage is the step's end point, else tyt), then
+ * tk[stage] = ft along them.  Kept out of line so that the stepping loops
+ * without tangents stay as they were. */
+int mbd_integ__stage_tangent(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, double t,
+                             const double *yt, int stage, const double *a, double h, int end,
+                             mbd_err *err);
 
 /* After an accepted step with tangents: ty1 holds the new tangents; copy
  * them to the caller's dy and mark the step's tangents valid. */
@@ -88,17 +94,16 @@ void mbd_integ__tan_accept(mbd_integ *s, mbd_ode_tangent_fn ft, double *dy, size
 void mbd_integ__accept(mbd_integ *s, mbd_ode_fn f, void *ctx, double t0,
                        double t1, const double *y);
 
-/* ft NULL: no tangents (dy, ldy unused). */
-int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
-                        double *t, double *y, double *dy, size_t ldy, double *h, double tmax,
-                        mbd_err *err);
+/* With tangents when s->step_ft is set (for this step, by
+ * mbd_integ_step_tangents; NULL: none). */
+int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
+                        double *y, double *h, double tmax, mbd_err *err);
 int mbd_integ__rk4_interp(mbd_integ *s, double t, double *y, mbd_err *err);
 int mbd_integ__rk4_interp_tangents(mbd_integ *s, double t, double *ydot, double *dy,
                                    size_t ldy, mbd_err *err);
 
-int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
-                           double *t, double *y, double *dy, size_t ldy, double *h,
-                           double tmax, mbd_err *err);
+int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
+                           double *y, double *h, double tmax, mbd_err *err);
 void mbd_integ__dopri5_interp(const mbd_integ *s, double t, double *y);
 void mbd_integ__dopri5_interp_tangents(const mbd_integ *s, double t, double *ydot, double *dy,
                                        size_t ldy);

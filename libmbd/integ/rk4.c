@@ -25,10 +25,10 @@
 static const double A2[] = {0.5}, A3[] = {0.0, 0.5}, A4[] = {0.0, 0.0, 1.0},
                     B[] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
 
-int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void *ctx,
-                        double *t, double *y, double *dy, size_t ldy, double *h, double tmax,
-                        mbd_err *err)
+int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
+                        double *y, double *h, double tmax, mbd_err *err)
 {
+  const mbd_ode_tangent_fn ft = s->step_ft;
   const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3];
   double *yt = s->ytmp, *yn = s->ynew;
@@ -39,7 +39,8 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void 
 
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
   if (rc != MBD_OK) return rc;
-  if (ft && (rc = mbd_integ__start_tangent(s, f, ft, ctx, t0, y, dy, ldy, err)) != MBD_OK)
+  if (ft &&
+      (rc = mbd_integ__start_tangent(s, f, ft, ctx, t0, y, s->step_dy, s->step_ldy, err)) != 0)
     return rc;
 
   for (;;) {
@@ -53,26 +54,20 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void 
     /* each stage's tangent right after the stage (ft reuses f's work) */
     for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k1[i];
     rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k2, 2, err);
-    if (rc == MBD_OK && ft) {
-      mbd_integ__tan_comb(s, s->tyt, A2, 1, hs);
-      rc = mbd_integ__tan_stage(s, ft, ctx, t0 + 0.5 * hs, yt, k2, s->tyt, 1, err);
-    }
+    if (rc == MBD_OK && ft)
+      rc = mbd_integ__stage_tangent(s, ft, ctx, t0 + 0.5 * hs, yt, 1, A2, hs, 0, err);
     if (rc == MBD_OK) {
       for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k2[i];
       rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k3, 3, err);
     }
-    if (rc == MBD_OK && ft) {
-      mbd_integ__tan_comb(s, s->tyt, A3, 2, hs);
-      rc = mbd_integ__tan_stage(s, ft, ctx, t0 + 0.5 * hs, yt, k3, s->tyt, 2, err);
-    }
+    if (rc == MBD_OK && ft)
+      rc = mbd_integ__stage_tangent(s, ft, ctx, t0 + 0.5 * hs, yt, 2, A3, hs, 0, err);
     if (rc == MBD_OK) {
       for (i = 0; i < n; i++) yt[i] = y[i] + hs * k3[i];
       rc = mbd_integ__eval(s, f, ctx, t1, yt, k4, 4, err);
     }
-    if (rc == MBD_OK && ft) {
-      mbd_integ__tan_comb(s, s->tyt, A4, 3, hs);
-      rc = mbd_integ__tan_stage(s, ft, ctx, t1, yt, k4, s->tyt, 3, err);
-    }
+    if (rc == MBD_OK && ft)
+      rc = mbd_integ__stage_tangent(s, ft, ctx, t1, yt, 3, A4, hs, 0, err);
     if (rc < 0) return rc;
     if (rc == MBD_OK) break;
     /* f asked for a smaller step */
@@ -96,7 +91,7 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, mbd_ode_tangent_fn ft, void 
   if (ft) {
     mbd_integ__tan_comb(s, s->ty1, B, 4, hs);
     s->tdy1_ok = 0;
-    mbd_integ__tan_accept(s, ft, dy, ldy);
+    mbd_integ__tan_accept(s, ft, s->step_dy, s->step_ldy);
   }
   memcpy(y, yn, n * sizeof *y);
   *t = t1;
