@@ -768,6 +768,83 @@ static void test_primal_unchanged(const char *dir, const char *name, const doubl
   mbd_model_free(m);
 }
 
+/* The driver's tangents of the whole end state (q, qd and the anchors: the
+ * new foothold's too) of one step of mbd_sim_run against Richardson central
+ * differences of the runs from perturbed starts (directions over [q | qd];
+ * the run's first projection makes them consistent). */
+static int run_end(const mbd_model *m, mbd_sim *s, mbd_data *d, const double *in0,
+                   const double *dir, double eps, double *out)
+{
+  mbd_err err;
+  mbd_sim_result r;
+  for (int i = 0; i < m->nin; i++) d->in[i] = in0[i] + eps * dir[i];
+  memcpy(d->active, m->init_active, (size_t)m->nc);
+  d->t = 0.0;
+  mbd_data_forget_choices(d);
+  if (mbd_sim_run(s, d, 1, INFINITY, &r, &err) != MBD_OK || r.outcome != MBD_OUT_COMPLETED) {
+    tap_diag("run: %s", err.msg);
+    return -1;
+  }
+  memcpy(out, d->in, (size_t)m->nin * sizeof(double));
+  return 0;
+}
+
+static void test_sim_tangents(int dopri)
+{
+  mbd_model *m = load("models", "compass");
+  if (!m) return;
+  mbd_err err;
+  mbd_sim_opts o;
+  mbd_sim_opts_default(&o);
+  if (dopri) {
+    o.method = MBD_INTEG_DOPRI5;
+    o.rtol = o.atol = 1e-12;
+  }
+  int nin = m->nin, nq = m->nq;
+  mbd_sim *s = mbd_sim_alloc(m, &o, &err), *s0 = mbd_sim_alloc(m, &o, &err);
+  mbd_data *d = mbd_data_alloc(m, &err);
+  double v[3] = {0.1987, -1.3912, -1.1318}, in0[64], Y[2 * 64], dir[64], end[64];
+  double p[3][64], q[3][64], ref[64];
+  int ok = s && s0 && d && nin <= 64 &&
+           mbd_section_state(m, d, 3, m->section.indep, v, &err) == MBD_OK;
+  if (ok) memcpy(in0, d->in, (size_t)nin * sizeof(double));
+  double worst = 0.0, scale = 0.0;
+  for (int j = 0; ok && j < 2; j++) {
+    for (int i = 0; i < nin; i++) dir[i] = i < 2 * nq ? 0.37 * (i + 1) - 0.61 * j - 0.4 : 0.0;
+    memcpy(Y + (size_t)j * nin, dir, (size_t)nin * sizeof(double));
+  }
+  ok = ok && mbd_sim_set_tangents(s, 2, Y, (size_t)nin, 0, &err) == MBD_OK;
+  ok = ok && run_end(m, s, d, in0, dir, 0.0, end) == 0;   /* (dir unused: eps 0) */
+  for (int j = 0; ok && j < 2; j++) {
+    for (int i = 0; i < nin; i++) dir[i] = i < 2 * nq ? 0.37 * (i + 1) - 0.61 * j - 0.4 : 0.0;
+    for (int l = 0; ok && l < 3; l++) {
+      double h = 1e-4 / (1 << l);
+      ok = run_end(m, s0, d, in0, dir, h, p[l]) == 0 && run_end(m, s0, d, in0, dir, -h, q[l]) == 0;
+    }
+    for (int i = 0; ok && i < nin; i++) {
+      double D0 = (p[0][i] - q[0][i]) / 2e-4, D1 = (p[1][i] - q[1][i]) / 1e-4;
+      double D2 = (p[2][i] - q[2][i]) / 0.5e-4;
+      double r1 = (4 * D1 - D0) / 3, r2 = (4 * D2 - D1) / 3;
+      ref[i] = (16 * r2 - r1) / 15;
+      if (i >= 2 * nq && i < 2 * nq + m->np) continue;   /* parameters: constant */
+      worst = fmax(worst, fabs(ref[i] - Y[(size_t)j * nin + i]));
+      scale = fmax(scale, fabs(ref[i]));
+    }
+  }
+  if (!ok) tap_diag("%s", err.msg);
+  double anch = 0.0;
+  for (int j = 0; ok && j < 2; j++)
+    for (int c = 0; c < m->nc; c++) anch = fmax(anch, fabs(Y[(size_t)j * nin + 2 * nq + m->np + c]));
+  tap_ok(ok && scale > 0.0 && worst <= 1e-7 * scale && anch > 1e-3,
+         "compass (%s): the tangents of a whole step's end state (q, qd, anchors: max |δanchor| "
+         "%.3g) = Richardson central differences of the runs: %.2e relative <= 1e-7",
+         dopri ? "dopri5" : "rk4", anch, ok ? worst / scale : INFINITY);
+  mbd_data_free(d);
+  mbd_sim_free(s);
+  mbd_sim_free(s0);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   /* forward tangent: no contact, the stance foot, both feet */
@@ -799,6 +876,9 @@ int main(void)
   for (size_t k = 0; k < sizeof REF / sizeof REF[0]; k++)   /* knee latches, stops */
     if (strcmp(REF[k].model, "kneed") == 0)
       test_primal_unchanged("models", "kneed", REF[k].v, 1, REF[k].dopri, 0);
+
+  test_sim_tangents(0);
+  test_sim_tangents(1);
 
   test_saltation();
   test_newton();
