@@ -163,6 +163,7 @@ void mbd_integ_set_slope(mbd_integ *s, double t, const double *y, const double *
   memcpy(s->given_dy, dydt, bytes);
   s->given_t = t;
   s->given_ok = 1;
+  s->tgiven_ok = 0;   /* its tangents, if any, come after (set_slope_tangents) */
 }
 
 void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1)
