@@ -108,7 +108,6 @@ static const double A2[] = {a21}, A3[] = {a31, a32}, A4[] = {a41, a42, a43},
 static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
                   const double *y, double h, double *errn, mbd_err *err)
 {
-  const mbd_ode_tangent_fn ft = s->step_ft;
   const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3],
          *k5 = s->k[4], *k6 = s->k[5], *k7 = s->k[6];
@@ -118,33 +117,33 @@ static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
 
   for (i = 0; i < n; i++) yt[i] = y[i] + h * a21 * k1[i];
   if ((rc = mbd_integ__eval(s, f, ctx, t + c2 * h, yt, k2, 2, err))) return rc;
-  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t + c2 * h, yt, 1, A2, h, 0, err)))
+  if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c2 * h, yt, 1, A2, h, 0, err)))
     return rc;
   for (i = 0; i < n; i++) yt[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c3 * h, yt, k3, 3, err))) return rc;
-  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t + c3 * h, yt, 2, A3, h, 0, err)))
+  if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c3 * h, yt, 2, A3, h, 0, err)))
     return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c4 * h, yt, k4, 4, err))) return rc;
-  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t + c4 * h, yt, 3, A4, h, 0, err)))
+  if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c4 * h, yt, 3, A4, h, 0, err)))
     return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c5 * h, yt, k5, 5, err))) return rc;
-  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t + c5 * h, yt, 4, A5, h, 0, err)))
+  if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c5 * h, yt, 4, A5, h, 0, err)))
     return rc;
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i]
                         + a65 * k5[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t1, yt, k6, 6, err))) return rc;
-  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t1, yt, 5, A6, h, 0, err)))
+  if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t1, yt, 5, A6, h, 0, err)))
     return rc;
   for (i = 0; i < n; i++)
     yn[i] = y[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i]
                         + a76 * k6[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t1, yn, k7, 7, err))) return rc;
-  if (ft && (rc = mbd_integ__stage_tangent(s, ft, ctx, t1, yn, 6, A7, h, 1, err)))
+  if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t1, yn, 6, A7, h, 1, err)))
     return rc;
 
   for (i = 0; i < n; i++) {
@@ -162,7 +161,6 @@ static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
 int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
                            double *y, double *h, double tmax, mbd_err *err)
 {
-  const mbd_ode_tangent_fn ft = s->step_ft;
   const size_t n = s->n;
   const double t0 = *t;
   const double hmax = s->hmax > 0.0 ? s->hmax : HUGE_VAL;
@@ -174,8 +172,8 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
 
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
   if (rc != MBD_OK) return rc;
-  if (ft &&
-      (rc = mbd_integ__start_tangent(s, f, ft, ctx, t0, y, s->step_dy, s->step_ldy, err)) != 0)
+  if (s->step_ft && (rc = mbd_integ__start_tangent(s, f, s->step_ft, ctx, t0, y, s->step_dy,
+                                                   s->step_ldy, err)) != 0)
     return rc;
   hh = *h;
   if (!(hh > 0.0)) {
@@ -236,9 +234,9 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   mbd_integ__accept(s, f, ctx, t0, t1, y);
   memcpy(s->dy1, k7, n * sizeof *k7);
   s->dy1_ok = 1;
-  if (ft) {
+  if (s->step_ft) {
     s->hlast = hs;
-    mbd_integ__tan_accept(s, ft, s->step_dy, s->step_ldy);
+    mbd_integ__tan_accept(s, s->step_ft, s->step_dy, s->step_ldy);
   }
   memcpy(y, s->ynew, n * sizeof *y);
   *t = t1;

@@ -28,7 +28,6 @@ static const double A2[] = {0.5}, A3[] = {0.0, 0.5}, A4[] = {0.0, 0.0, 1.0},
 int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
                         double *y, double *h, double tmax, mbd_err *err)
 {
-  const mbd_ode_tangent_fn ft = s->step_ft;
   const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3];
   double *yt = s->ytmp, *yn = s->ynew;
@@ -39,8 +38,8 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
 
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
   if (rc != MBD_OK) return rc;
-  if (ft &&
-      (rc = mbd_integ__start_tangent(s, f, ft, ctx, t0, y, s->step_dy, s->step_ldy, err)) != 0)
+  if (s->step_ft && (rc = mbd_integ__start_tangent(s, f, s->step_ft, ctx, t0, y, s->step_dy,
+                                                   s->step_ldy, err)) != 0)
     return rc;
 
   for (;;) {
@@ -54,20 +53,20 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
     /* each stage's tangent right after the stage (ft reuses f's work) */
     for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k1[i];
     rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k2, 2, err);
-    if (rc == MBD_OK && ft)
-      rc = mbd_integ__stage_tangent(s, ft, ctx, t0 + 0.5 * hs, yt, 1, A2, hs, 0, err);
+    if (rc == MBD_OK && s->step_ft)
+      rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t0 + 0.5 * hs, yt, 1, A2, hs, 0, err);
     if (rc == MBD_OK) {
       for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k2[i];
       rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k3, 3, err);
     }
-    if (rc == MBD_OK && ft)
-      rc = mbd_integ__stage_tangent(s, ft, ctx, t0 + 0.5 * hs, yt, 2, A3, hs, 0, err);
+    if (rc == MBD_OK && s->step_ft)
+      rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t0 + 0.5 * hs, yt, 2, A3, hs, 0, err);
     if (rc == MBD_OK) {
       for (i = 0; i < n; i++) yt[i] = y[i] + hs * k3[i];
       rc = mbd_integ__eval(s, f, ctx, t1, yt, k4, 4, err);
     }
-    if (rc == MBD_OK && ft)
-      rc = mbd_integ__stage_tangent(s, ft, ctx, t1, yt, 3, A4, hs, 0, err);
+    if (rc == MBD_OK && s->step_ft)
+      rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t1, yt, 3, A4, hs, 0, err);
     if (rc < 0) return rc;
     if (rc == MBD_OK) break;
     /* f asked for a smaller step */
@@ -88,10 +87,10 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
 
   mbd_integ__accept(s, f, ctx, t0, t1, y);
   s->dy1_ok = 0;
-  if (ft) {
+  if (s->step_ft) {
     mbd_integ__tan_comb(s, s->ty1, B, 4, hs);
     s->tdy1_ok = 0;
-    mbd_integ__tan_accept(s, ft, s->step_dy, s->step_ldy);
+    mbd_integ__tan_accept(s, s->step_ft, s->step_dy, s->step_ldy);
   }
   memcpy(y, yn, n * sizeof *y);
   *t = t1;
