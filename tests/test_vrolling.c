@@ -323,14 +323,31 @@ int main(void)
            "the section check does not call the cyclic xh changed (difference %.3g)", pv.info.section_diff);
   }
   {
-    /* the exact Jacobian does not cover velocity rows: refused, not wrong */
-    mbd_gait *g = mbd_gait_alloc(mv, NULL, &err);
-    double v[MBD_GAIT_MAX_NV], J[9];
-    int rc = g ? mbd_gait_initial_v(g, v, &err) : -1;
-    if (rc == MBD_OK) rc = mbd_gait_jacobian(g, v, NULL, J, &err);
-    tap_ok(rc == MBD_EMODEL && strstr(err.msg, "rolling=\"velocity\"") && strstr(err.msg, "--jacobian forward"),
-           "--jacobian exact is refused for a model with velocity rows (%s)", rc ? err.msg : "accepted");
-    mbd_gait_free(g);
+    /* the exact Jacobian carries the velocity rows: the same J as the
+     * holonomic model's (the same motion), and the differences agree */
+    mbd_gait *gv = mbd_gait_alloc(mv, NULL, &err), *gh = mbd_gait_alloc(mh, NULL, &err);
+    double v[MBD_GAIT_MAX_NV], Jv[9], Jh[9], Jc[9], e = 0.0, ec = 0.0, jmax = 0.0;
+    int rc = gv && gh ? mbd_gait_initial_v(gv, v, &err) : -1;
+    if (rc == MBD_OK) rc = mbd_gait_jacobian(gv, v, NULL, Jv, &err);
+    if (rc == MBD_OK) rc = mbd_gait_jacobian(gh, v, NULL, Jh, &err);
+    mbd_gait_opts oc;
+    mbd_gait_opts_default(&oc);
+    oc.jac = MBD_JAC_CENTRAL;
+    mbd_gait *gc = rc == MBD_OK ? mbd_gait_alloc(mv, &oc, &err) : NULL;
+    if (rc == MBD_OK) rc = gc ? mbd_gait_jacobian(gc, v, NULL, Jc, &err) : -1;
+    for (int i = 0; rc == MBD_OK && i < 9; i++) {
+      e = fmax(e, fabs(Jv[i] - Jh[i]));
+      ec = fmax(ec, fabs(Jv[i] - Jc[i]));
+      jmax = fmax(jmax, fabs(Jh[i]));
+    }
+    if (rc) tap_diag("%s", err.msg);
+    tap_ok(rc == MBD_OK && e <= 1e-12 * jmax,
+           "the exact Jacobian with velocity rows is the holonomic model's (max diff %.3g of %.3g)", e, jmax);
+    tap_ok(rc == MBD_OK && ec <= 1e-6 * jmax,
+           "and central differences agree with it (max diff %.3g)", ec);
+    mbd_gait_free(gv);
+    mbd_gait_free(gh);
+    mbd_gait_free(gc);
   }
   mbd_data_free(dh);
   mbd_data_free(dv);

@@ -19,6 +19,7 @@ struct mbd_tangent_ws {
   double *Dsub;           /* ncomp × nq */
   int *piv, *cols;        /* nq + ncomp */
   int *arows, *depq, *depv; /* ncomp: enforced rows, dependent coordinates and rates */
+  int *hrows;             /* ncomp: the holonomic ones of a projection's position rows */
 };
 
 mbd_tangent_ws *mbd_tangent_ws_alloc(const mbd_model *m, mbd_err *err)
@@ -40,10 +41,11 @@ mbd_tangent_ws *mbd_tangent_ws_alloc(const mbd_model *m, mbd_err *err)
   w->piv = mbd_calloc(nq + ncomp + 1, sizeof(int));
   w->cols = mbd_calloc(nq + ncomp + 1, sizeof(int));
   w->arows = mbd_calloc(ncomp + 1, sizeof(int));
+  w->hrows = mbd_calloc(ncomp + 1, sizeof(int));
   w->depq = mbd_calloc(ncomp + nq + 1, sizeof(int));
   w->depv = mbd_calloc(ncomp + nq + 1, sizeof(int));
   if (!w->out || !w->dout || !w->din || !w->b || !w->x || !w->c || !w->A || !w->Dsub || !w->piv ||
-      !w->cols || !w->arows || !w->depq || !w->depv)
+      !w->cols || !w->arows || !w->hrows || !w->depq || !w->depv)
     goto oom;
   return w;
 oom:
@@ -66,6 +68,7 @@ void mbd_tangent_ws_free(mbd_tangent_ws *w)
   mbd_free(w->piv);
   mbd_free(w->cols);
   mbd_free(w->arows);
+  mbd_free(w->hrows);
   mbd_free(w->depq);
   mbd_free(w->depv);
   mbd_free(w);
@@ -309,6 +312,15 @@ int mbd_project_tangents(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int
 {
   int rc;
   if ((rc = mbd_project(m, d, npos, prows, nvel, vrows, NULL, err)) != MBD_OK) return rc;
+  /* the positions are projected onto the holonomic rows alone (a
+   * velocity-level row has no position function): so are their tangents */
+  if (m->n_velocity > 0) {
+    int k = 0;
+    for (int i = 0; i < npos; i++)
+      if (!m->comp_velocity[prows[i]]) w->hrows[k++] = prows[i];
+    npos = k;
+    prows = w->hrows;
+  }
   /* A projection that moved q (or qd) chose its dependent set at the state
    * before and remembers it for these rows; one that did not move them
    * chooses nothing, and the choice at the (unchanged) state is its own. */

@@ -188,7 +188,10 @@ static int section_tangent(mbd_gait_exact *x, const double *v, mbd_err *err)
   for (int c = 0; c < m->nc; c++) {
     const mbd_contact *mc = &m->contacts[c];
     if (m->init_active[c])
-      for (int k = 0; k < mc->ncomp; k++) x->rows[np_++] = x->rows2[nvel++] = mc->comp0 + k;
+      for (int k = 0; k < mc->ncomp; k++) {
+        x->rows2[nvel++] = mc->comp0 + k;
+        if (!m->comp_velocity[mc->comp0 + k]) x->rows[np_++] = mc->comp0 + k;   /* positions: holonomic */
+      }
     else if (m->init_touching[c])
       x->rows[np_++] = mc->comp0;
   }

@@ -222,18 +222,6 @@ int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J,
   mbd_step_info info;
   mbd_jac_kind kind = g->o.jac;
   if (kind == MBD_JAC_EXACT) {
-    /* the exact replay (exact.c) does not know velocity-level rows: it
-     * would project positions onto them */
-    if (g->m->n_velocity > 0) {
-      int c = 0;
-      while (c + 1 < g->m->nc && !(g->m->contacts[c].ncomp > 1 &&
-                                   g->m->comp_velocity[g->m->contacts[c].comp0 + 1]))
-        c++;
-      return mbd_err_set(err, MBD_EMODEL,
-                         "%s: the exact Jacobian does not cover velocity-level constraints yet "
-                         "(contact '%s' has rolling=\"velocity\"): use --jacobian forward or central",
-                         g->m->file, g->m->contacts[c].name);
-    }
     if (!g->exact && !(g->exact = mbd_gait_exact_alloc(g->m, &g->o, err))) return err ? err->code : MBD_ENOMEM;
     /* the run's parameters (a sweep changes them) */
     memcpy(mbd_gait_exact_data(g->exact)->p, g->d->p, (size_t)g->m->np * sizeof(double));

@@ -4,7 +4,7 @@
 # velocity-level rows, the cyclic x_h, how the section holds it), the section
 # that names a rate the velocity rows make dependent
 # (tests/models/bad-section-vrate.xml, refused at its <section> line), a bad
-# value of the attribute, and --jacobian exact refused.
+# value of the attribute, and --jacobian exact as on the holonomic model.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 vr="$MBD_SRCDIR/tests/models/compass-vrolling.xml"
 bad="$MBD_SRCDIR/tests/models/bad-section-vrate.xml"
@@ -48,9 +48,11 @@ sed 's/rolling="velocity"/rolling="position"/' "$vr" >"$tmp/pos.xml"
   cmp -s "$tmp/pos.json" "$tmp/c.json"
 ok $? "rolling=\"position\" is the default: the same fixed point output as models/compass.xml"
 
-"$run" fixedpoint "$vr" >"$tmp/out" 2>"$tmp/err"
-[ $? = 1 ] && grep -q 'the exact Jacobian does not cover velocity-level constraints yet (contact .foot1. has rolling="velocity"): use --jacobian forward or central' "$tmp/err"
-ok $? "--jacobian exact (the default) is refused: $(cat "$tmp/err")"
+"$run" fixedpoint "$vr" >"$tmp/out" 2>"$tmp/err" &&
+  "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" >"$tmp/c.out" 2>>"$tmp/err" &&
+  sed -n '/^fixed point:/,$p' "$tmp/out" >"$tmp/a" && sed -n '/^fixed point:/,$p' "$tmp/c.out" >"$tmp/b" &&
+  [ -s "$tmp/a" ] && cmp -s "$tmp/a" "$tmp/b"
+ok $? "--jacobian exact (the default): the compass's fixed point, eigenvalues, period and length, digit for digit $(cat "$tmp/err")"
 "$run" fixedpoint "$vr" --jacobian forward --format json >"$tmp/v.json" 2>"$tmp/err"
 [ $? = 0 ] && grep -q '"fixed_point": \[0.2015446888649' "$tmp/v.json" && grep -q '"is_fixed_point": true' "$tmp/v.json" &&
   grep -q '"step_length": 0.160418732436' "$tmp/v.json"
