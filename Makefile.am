@@ -40,6 +40,7 @@ include libmbd/engine/local.mk
 include libmbd/integ/local.mk
 include libmbd/hybrid/local.mk
 include libmbd/gait/local.mk
+include libmbd/prov/local.mk
 include mbd-run/local.mk
 include tests/local.mk
 

@@ -23,6 +23,7 @@
 #include "libmbd/gait/basin.h"
 #include "libmbd/gait/exact.h"
 #include "libmbd/engine/tangent.h"
+#include "libmbd/prov/prov.h"
 
 #define MBD_VERSION "0.1.0"
 

@@ -54,6 +54,7 @@
 /* the serial program: no MPI at all */
 #define mbdmpi_start() 1
 #define mbdmpi_rank() 0
+#define mbdmpi_size() 1
 #define mbdmpi_stop() ((void)0)
 #define mbdmpi_all_ok(ok) (ok)
 #define mbdmpi_bcast_doubles(x, n) 0
@@ -301,6 +302,10 @@ static int make_record(cli_record *r, const mbd_model *m, const char *path, cons
   cli_record_sim(r, "cells", &co->sim);
   cli_record_add(r, "map_steps", "%d", co->map_steps);
   cli_record_vec(r, "vstar", vstar, nv);   /* the fixed point: --guess, Newton's settings */
+  /* notes: no number depends on them */
+  if (s->threads > 0) cli_record_add(r, "threads", "%d", s->threads);
+  else cli_record_add(r, "threads", "auto");
+  cli_record_add(r, "mpi_ranks", "%d", mbdmpi_size());
   if (r->oom) {
     cli_error("out of memory");
     return -1;
@@ -660,7 +665,9 @@ int cmd_basin(int argc, char **argv)
 
   cli_file cf;
   if (cli_file_open(&cf, out)) goto done;
-  cli_record_write(cf.f, &rec);
+  char oname[256];
+  cli_record_output(out, oname, sizeof oname);
+  cli_record_write(cf.f, &rec, oname);
   write_csv(cf.f, m, &s, cells);
   if (cli_file_commit(&cf)) goto done;
   char xl[160], yl[160];

@@ -186,7 +186,7 @@ static int num(const char *s, double *x)
 
 /* the run's record (record.h): everything that decides the points */
 static int make_record(cli_record *r, const mbd_model *m, const char *path, const cli_opts *o, int block,
-                       int arclength, double ds, const double *v0, int nv)
+                       int arclength, double ds, const double *v0, int nv, int threads, int ranks)
 {
   char g[32];
   cli_record_init(r, "sweep");
@@ -209,6 +209,10 @@ static int make_record(cli_record *r, const mbd_model *m, const char *path, cons
   cli_record_add(r, "fd_step", "%s", cli_record_g(o->gait.fd_step, g));
   cli_record_add(r, "max_iter", "%d", o->gait.max_iter);
   cli_record_add(r, "newton_tol", "%s", cli_record_g(o->gait.tol, g));
+  /* notes: no number depends on them */
+  if (threads > 0) cli_record_add(r, "threads", "%d", threads);
+  else cli_record_add(r, "threads", "auto");
+  cli_record_add(r, "mpi_ranks", "%d", ranks);
   if (r->oom) {
     cli_error("out of memory");
     return -1;
@@ -447,7 +451,7 @@ int cmd_sweep(int argc, char **argv)
     goto done;
   }
   progress pr = {rank == 0 && isatty(2)};
-  if (rank == 0 && o.out && make_record(&rec, m, cli_model_path(&o), &o, block, arclength, ds, v, nv)) goto done;
+  if (rank == 0 && o.out && make_record(&rec, m, cli_model_path(&o), &o, block, arclength, ds, v, nv, threads, size)) goto done;
   if (resume && rank == 0) {
     int r = read_csv(o.out, m, &o, &rec, nv, pts, &kept);
     if (r < 0) goto done;
@@ -517,7 +521,9 @@ int cmd_sweep(int argc, char **argv)
   if (o.out) {
     cli_file cf;
     if (cli_file_open(&cf, o.out)) goto done;
-    cli_record_write(cf.f, &rec);
+    char oname[256];
+    cli_record_output(o.out, oname, sizeof oname);
+    cli_record_write(cf.f, &rec, oname);
     write_csv(cf.f, m, o.param, nv, pts, npts);
     if (cli_file_commit(&cf)) goto done;
   }

@@ -4,6 +4,7 @@
 
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
+#include "mbd-run/record.h"
 
 static void usage(FILE *f)
 {
@@ -37,6 +38,7 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+  cli_record_argv(argc, argv);   /* before a subcommand reorders argv */
   if (argc >= 2) {
     const char *c = argv[1];
     if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0) {

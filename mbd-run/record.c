@@ -1,68 +1,58 @@
-/* mbd-run/record.c — the record of a run in the CSV files --resume reads
- * (see record.h), and SHA-256 (FIPS 180-4) for the model file. */
+/* mbd-run/record.c — the record of a run in every output (see record.h). */
+#define _DEFAULT_SOURCE   /* timegm, gmtime_r */
 #include "mbd-run/record.h"
 
 #include <errno.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "mbd-run/cli.h"
 
-/* ---- SHA-256 ---- */
+static char *command_line;   /* argv[1..], shell-quoted */
+static const cli_record *current;
 
-static const uint32_t K256[64] = {
-    0x428a2f98, 0x71374491, 0xb5c0fbcf, 0xe9b5dba5, 0x3956c25b, 0x59f111f1, 0x923f82a4, 0xab1c5ed5,
-    0xd807aa98, 0x12835b01, 0x243185be, 0x550c7dc3, 0x72be5d74, 0x80deb1fe, 0x9bdc06a7, 0xc19bf174,
-    0xe49b69c1, 0xefbe4786, 0x0fc19dc6, 0x240ca1cc, 0x2de92c6f, 0x4a7484aa, 0x5cb0a9dc, 0x76f988da,
-    0x983e5152, 0xa831c66d, 0xb00327c8, 0xbf597fc7, 0xc6e00bf3, 0xd5a79147, 0x06ca6351, 0x14292967,
-    0x27b70a85, 0x2e1b2138, 0x4d2c6dfc, 0x53380d13, 0x650a7354, 0x766a0abb, 0x81c2c92e, 0x92722c85,
-    0xa2bfe8a1, 0xa81a664b, 0xc24b8b70, 0xc76c51a3, 0xd192e819, 0xd6990624, 0xf40e3585, 0x106aa070,
-    0x19a4c116, 0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
-    0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2};
-
-#define ROR(x, n) (((x) >> (n)) | ((x) << (32 - (n))))
-
-static void sha256_block(uint32_t h[8], const unsigned char *p)
+/* one word for a POSIX shell: as it is when it needs no quotes, else in
+ * single quotes (a quote as '\'') */
+static size_t shell_word(char *buf, size_t size, const char *s)
 {
-  uint32_t w[64], a[8];
-  for (int i = 0; i < 16; i++)
-    w[i] = (uint32_t)p[4 * i] << 24 | (uint32_t)p[4 * i + 1] << 16 | (uint32_t)p[4 * i + 2] << 8 | p[4 * i + 3];
-  for (int i = 16; i < 64; i++) {
-    uint32_t s0 = ROR(w[i - 15], 7) ^ ROR(w[i - 15], 18) ^ (w[i - 15] >> 3);
-    uint32_t s1 = ROR(w[i - 2], 17) ^ ROR(w[i - 2], 19) ^ (w[i - 2] >> 10);
-    w[i] = w[i - 16] + s0 + w[i - 7] + s1;
+  size_t k = 0;
+  int plain = *s != '\0';
+  for (const char *p = s; *p; p++)
+    if (!strchr("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-+=./:,@%^", *p)) plain = 0;
+  if (plain) return (size_t)snprintf(buf, size, "%s", s);
+  if (k < size) buf[k] = '\'';
+  k++;
+  for (const char *p = s; *p; p++) {
+    const char *piece = *p == '\'' ? "'\\''" : NULL;
+    if (piece) {
+      for (const char *q = piece; *q; q++, k++)
+        if (k < size) buf[k] = *q;
+    } else {
+      if (k < size) buf[k] = *p;
+      k++;
+    }
   }
-  memcpy(a, h, sizeof a);
-  for (int i = 0; i < 64; i++) {
-    uint32_t s1 = ROR(a[4], 6) ^ ROR(a[4], 11) ^ ROR(a[4], 25);
-    uint32_t ch = (a[4] & a[5]) ^ (~a[4] & a[6]);
-    uint32_t t1 = a[7] + s1 + ch + K256[i] + w[i];
-    uint32_t s0 = ROR(a[0], 2) ^ ROR(a[0], 13) ^ ROR(a[0], 22);
-    uint32_t mj = (a[0] & a[1]) ^ (a[0] & a[2]) ^ (a[1] & a[2]);
-    memmove(a + 1, a, 7 * sizeof a[0]);
-    a[4] += t1;
-    a[0] = t1 + s0 + mj;
-  }
-  for (int i = 0; i < 8; i++) h[i] += a[i];
+  if (k < size) buf[k] = '\'';
+  k++;
+  if (size) buf[k < size ? k : size - 1] = '\0';
+  return k;
 }
 
-void cli_sha256_hex(const void *data, size_t n, char hex[65])
+void cli_record_argv(int argc, char **argv)
 {
-  uint32_t h[8] = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
-  const unsigned char *p = data;
-  unsigned char last[128];
-  size_t full = n / 64 * 64, rest = n - full;
-  for (size_t i = 0; i < full; i += 64) sha256_block(h, p + i);
-  memset(last, 0, sizeof last);
-  if (rest) memcpy(last, p + full, rest);
-  last[rest] = 0x80;
-  size_t len = rest + 1 + 8 <= 64 ? 64 : 128;
-  uint64_t bits = (uint64_t)n * 8;
-  for (int i = 0; i < 8; i++) last[len - 1 - i] = (unsigned char)(bits >> (8 * i));
-  sha256_block(h, last);
-  if (len == 128) sha256_block(h, last + 64);
-  for (int i = 0; i < 8; i++) snprintf(hex + 8 * i, 9, "%08x", (unsigned)h[i]);
+  size_t len = 1;
+  for (int i = 1; i < argc; i++) len += shell_word(NULL, 0, argv[i]) + 1;
+  free(command_line);
+  if (!(command_line = malloc(len))) return;
+  size_t k = 0;
+  command_line[0] = '\0';
+  for (int i = 1; i < argc; i++) {
+    if (i > 1) command_line[k++] = ' ';
+    k += shell_word(command_line + k, len - k, argv[i]);
+  }
+  command_line[k] = '\0';
 }
 
 /* ---- the record ---- */
@@ -94,6 +84,7 @@ void cli_record_free(cli_record *r)
   memset(r, 0, sizeof *r);
 }
 
+const char *cli_record_get(const cli_record *r, const char *key);
 static const char *lookup(const cli_record *r, const char *key)
 {
   for (int i = 0; i < r->n; i++)
@@ -138,50 +129,55 @@ void cli_record_add(cli_record *r, const char *key, const char *fmt, ...)
   put(r, key, buf);
 }
 
+const char *cli_record_get(const cli_record *r, const char *key) { return lookup(r, key); }
+
 int cli_record_model(cli_record *r, const mbd_model *m, const char *path)
 {
-  FILE *f = fopen(path, "rb");
-  char hex[65], key[160], g[32];
-  unsigned char *buf = NULL;
-  size_t n = 0, cap = 0;
-  if (!f) {
-    cli_error("%s: %s", path, strerror(errno));
+  mbd_prov p;
+  mbd_err err;
+  char key[160], g[32], stamp[32];
+  const char *replay;
+  (void)path;   /* m->file: the path the model was read from */
+  if (mbd_prov_fill(&p, m, NULL, &err) != MBD_OK) {
+    cli_error("%s", err.msg);
     return -1;
   }
-  for (;;) {
-    if (n == cap) {
-      size_t c2 = cap ? 2 * cap : 65536;
-      unsigned char *b2 = realloc(buf, c2);
-      if (!b2) {
-        free(buf);
-        fclose(f);
-        cli_error("out of memory");
-        return -1;
-      }
-      buf = b2;
-      cap = c2;
-    }
-    size_t got = fread(buf + n, 1, cap - n, f);
-    n += got;
-    if (got == 0) break;
+  time_t t = time(NULL);
+  const char *sde = getenv("SOURCE_DATE_EPOCH");
+  if (sde && *sde) {
+    char *end;
+    errno = 0;
+    long long v = strtoll(sde, &end, 10);
+    if (!*end && errno == 0 && v >= 0) t = (time_t)v;
   }
-  int bad = ferror(f);
-  fclose(f);
-  if (bad) {
-    free(buf);
-    cli_error("%s: read error", path);
-    return -1;
+  struct tm tm;
+  gmtime_r(&t, &tm);
+  strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  cli_record_add(r, "libmbd", "%s", p.version);
+#ifdef MBD_HAVE_MPI
+  cli_record_add(r, "features", "%s cairo mpi", p.features);
+#else
+  cli_record_add(r, "features", "%s cairo", p.features);
+#endif
+  cli_record_add(r, "time", "%s", stamp);
+  /* rerun (cmd_rerun.c) runs the recorded command with the paths changed:
+   * it gives the child the original's command and model file to record */
+  replay = getenv("MBD_RUN_REPLAY_COMMAND");
+  cli_record_add(r, "command", "%s", replay ? replay : command_line ? command_line : "");
+  cli_record_add(r, "model", "%s", p.model);
+  replay = getenv("MBD_RUN_REPLAY_MODEL_FILE");
+  cli_record_add(r, "model_file", "%s", replay ? replay : p.file);
+  cli_record_add(r, "model_sha256", "%s", p.sha256);
+  for (int i = 0; i < p.np; i++) {
+    snprintf(key, sizeof key, "param.%s", p.p_names[i]);
+    cli_record_add(r, key, "%s", cli_record_g(p.p_values[i], g));
   }
-  cli_sha256_hex(buf, n, hex);
-  free(buf);
-  cli_record_add(r, "model", "%s", m->name);
-  cli_record_add(r, "model_sha256", "%s", hex);
-  for (int i = 0; i < m->np; i++) {
-    snprintf(key, sizeof key, "param.%s", m->p_names[i]);
-    cli_record_add(r, key, "%s", cli_record_g(m->p_default[i], g));
-  }
+  mbd_prov_free(&p);
+  current = r;
   return 0;
 }
+
+const cli_record *cli_record_current(void) { return current; }
 
 void cli_record_sim(cli_record *r, const char *prefix, const mbd_sim_opts *so)
 {
@@ -198,6 +194,18 @@ void cli_record_sim(cli_record *r, const char *prefix, const mbd_sim_opts *so)
   cli_record_add(r, key, "%s", cli_record_g(so->step_time_max, g));
 }
 
+void cli_record_gait(cli_record *r, const mbd_gait_opts *go)
+{
+  char g[32];
+  cli_record_sim(r, "sim", &go->sim);
+  cli_record_add(r, "map_steps", "%d", go->map_steps);
+  cli_record_add(r, "jacobian", "%s", mbd_jac_name(go->jac));
+  cli_record_add(r, "fd_step", "%s", cli_record_g(go->fd_step, g));
+  cli_record_add(r, "max_iter", "%d", go->max_iter);
+  cli_record_add(r, "newton_tol", "%s", cli_record_g(go->tol, g));
+  cli_record_add(r, "fp_tol", "%s", cli_record_g(go->fp_tol, g));
+}
+
 void cli_record_vec(cli_record *r, const char *key, const double *v, int n)
 {
   char buf[1024], g[32];
@@ -208,26 +216,155 @@ void cli_record_vec(cli_record *r, const char *key, const double *v, int n)
   put(r, key, buf);
 }
 
-void cli_record_write(FILE *f, const cli_record *r)
+int cli_record_is_note(const char *key)
 {
-  fprintf(f, "# mbd-run %s record 1\n", r->cmd);
-  for (int i = 0; i < r->n; i++) fprintf(f, "# %s=%s\n", r->key[i], r->val[i]);
+  static const char *const notes[] = {"features", "time",    "command",   "model_file",
+                                      "output",   "threads", "mpi_ranks", "record_sha256"};
+  for (size_t i = 0; i < sizeof notes / sizeof notes[0]; i++)
+    if (strcmp(key, notes[i]) == 0) return 1;
+  return 0;
+}
+
+void cli_record_output(const char *path, char *buf, size_t size)
+{
+  const char *b = strrchr(path, '/');
+  snprintf(buf, size, "%s", b && b[1] ? b + 1 : path);
+}
+
+/* the lines of the record (without output and the checksum) */
+static char *lines(const cli_record *r, size_t *len)
+{
+  size_t n = 64;
+  for (int i = 0; i < r->n; i++) n += strlen(r->key[i]) + strlen(r->val[i]) + 4;
+  char *t = malloc(n);
+  if (!t) return NULL;
+  size_t k = (size_t)snprintf(t, n, "# mbd-run %s record %d\n", r->cmd, CLI_RECORD_VERSION);
+  for (int i = 0; i < r->n; i++) k += (size_t)snprintf(t + k, n - k, "# %s=%s\n", r->key[i], r->val[i]);
+  *len = k;
+  return t;
+}
+
+char *cli_record_text(const cli_record *r, const char *output)
+{
+  char hex[65], clean[2048];
+  size_t len;
+  /* the record as read back: output as stored (quoted), then the checksum */
+  char *t = lines(r, &len);
+  if (!t) return NULL;
+  cli_text_quote(output ? output : "-", clean, sizeof clean);
+  size_t n = len + strlen(clean) + 128;
+  char *u = realloc(t, n);
+  if (!u) {
+    free(t);
+    return NULL;
+  }
+  len += (size_t)snprintf(u + len, n - len, "# output=%s\n", clean);
+  mbd_sha256_hex(u, len, hex);
+  snprintf(u + len, n - len, "# record_sha256=%s\n", hex);
+  return u;
+}
+
+void cli_record_write(FILE *f, const cli_record *r, const char *output)
+{
+  char *t = cli_record_text(r, output);
+  if (t) fputs(t, f);
+  else fputs("# out of memory writing the record\n", f);
+  free(t);
+}
+
+void cli_record_json(FILE *f, const cli_record *r, const char *output, int script)
+{
+  char *t = cli_record_text(r, output);
+  void (*str)(FILE *, const char *) = script ? json_str_script : json_str;
+  fputs("\"provenance\": {", f);
+  for (char *p = t, *nl; p && *p; p = nl + 1) {
+    nl = strchr(p, '\n');
+    *nl = '\0';
+    if (p == t) {   /* "# mbd-run CMD record N" */
+      fputs("\"record\": ", f);
+      str(f, p + 2);
+      continue;
+    }
+    char *eq = strchr(p + 2, '=');
+    *eq = '\0';
+    fputs(", ", f);
+    str(f, p + 2);
+    fputs(": ", f);
+    str(f, eq + 1);
+  }
+  fputs("}", f);
+  free(t);
 }
 
 int cli_record_parse_line(cli_record *r, const char *line)
 {
   char first[64];
-  snprintf(first, sizeof first, "# mbd-run %s record 1", r->cmd);
-  if (strcmp(line, first) == 0) return 1;
+  int len = snprintf(first, sizeof first, "# mbd-run %s record ", r->cmd);
+  if (strncmp(line, first, (size_t)len) == 0) {
+    char *end;
+    long v = strtol(line + len, &end, 10);
+    if (!*end && end != line + len && v >= 1 && v < 1000) {
+      r->version = (int)v;
+      return 1;
+    }
+  }
   if (strncmp(line, "# ", 2) != 0) return -1;
   const char *eq = strchr(line + 2, '=');
   if (!eq || eq == line + 2) return -1;
   char key[512];
-  size_t len = (size_t)(eq - line - 2);
-  if (len >= sizeof key) return -1;
-  memcpy(key, line + 2, len);
-  key[len] = '\0';
+  size_t klen = (size_t)(eq - line - 2);
+  if (klen >= sizeof key) return -1;
+  memcpy(key, line + 2, klen);
+  key[klen] = '\0';
   put(r, key, eq + 1);
+  return 0;
+}
+
+int cli_record_parse_text(cli_record *r, const char *text)
+{
+  char line[4200], cmd[16];
+  const char *p = text;
+  if (sscanf(p, "# mbd-run %15s record", cmd) != 1) return -1;
+  cli_record_init(r, cmd);
+  for (int first = 1; *p; first = 0) {
+    size_t n = strcspn(p, "\n");
+    if (n >= sizeof line) return -1;
+    memcpy(line, p, n);
+    line[n] = '\0';
+    if (n && line[n - 1] == '\r') line[n - 1] = '\0';
+    int k = cli_record_parse_line(r, line);
+    if ((first && k != 1) || (!first && k != 0)) return -1;
+    p += n;
+    if (*p == '\n') p++;
+  }
+  return r->oom ? -1 : 0;
+}
+
+int cli_record_verify(const cli_record *r, char *msg, size_t size)
+{
+  char hex[65];
+  size_t len;
+  if (r->version != CLI_RECORD_VERSION) {
+    snprintf(msg, size, "the record is of version %d (this mbd-run writes %d)", r->version, CLI_RECORD_VERSION);
+    return -1;
+  }
+  if (r->n < 1 || strcmp(r->key[r->n - 1], "record_sha256") != 0) {
+    snprintf(msg, size, "the record has no checksum (its last line is not record_sha256=...)");
+    return -1;
+  }
+  cli_record body = *r;
+  body.n = r->n - 1;
+  char *t = lines(&body, &len);
+  if (!t) {
+    snprintf(msg, size, "out of memory");
+    return -1;
+  }
+  mbd_sha256_hex(t, len, hex);
+  free(t);
+  if (strcmp(hex, r->val[r->n - 1]) != 0) {
+    snprintf(msg, size, "the record was changed after it was written (record_sha256 does not match its lines)");
+    return -1;
+  }
   return 0;
 }
 
@@ -243,6 +380,7 @@ static const char *value_of(const cli_record *f, const cli_record *r, int i)
 int cli_record_compare(const cli_record *file, const cli_record *run, char *msg, size_t size)
 {
   for (int i = 0; i < run->n; i++) {
+    if (cli_record_is_note(run->key[i])) continue;
     const char *fv = value_of(file, run, i);
     if (!fv) {
       snprintf(msg, size, "%s is not in the file's record (this run: %s)", run->key[i], run->val[i]);
@@ -254,7 +392,7 @@ int cli_record_compare(const cli_record *file, const cli_record *run, char *msg,
     }
   }
   for (int i = 0; i < file->n; i++)
-    if (!value_of(run, file, i)) {
+    if (!cli_record_is_note(file->key[i]) && !value_of(run, file, i)) {
       snprintf(msg, size, "the file's record has %s = %s, which this run does not have", file->key[i],
                file->val[i]);
       return -1;
@@ -273,6 +411,10 @@ int cli_record_check(const cli_record *file, int have, const cli_record *run, co
   }
   if (file->oom) {
     cli_error("out of memory");
+    return -1;
+  }
+  if (cli_record_verify(file, msg, sizeof msg)) {
+    cli_error("%s: --resume: %s: %s: not trusted, the file is left alone", run->cmd, path, msg);
     return -1;
   }
   if (cli_record_compare(file, run, msg, sizeof msg)) {

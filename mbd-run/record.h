@@ -1,13 +1,26 @@
-/* mbd-run/record.h — the record of a run: the settings that determine its
- * result (the model file's SHA-256, the compiled parameters, the grid, the
- * integrator, ...), written as "# key=value" comment lines at the top of the
- * CSV files that --resume reads back, and compared there key by key, so that
- * a file of another experiment is refused naming what differs.  A reader of
- * the CSV skips the lines that begin with '#'.  The first line is
- * "# mbd-run CMD record 1" (CMD: basin or sweep); keys are unique; a value
- * is printable text (control characters are written as \xHH) of at most
- * 2047 bytes (longer ones are cut, ending in "..."), so that a record line
- * fits the readers' 4 KiB lines. */
+/* mbd-run/record.h — the record of a run (its provenance), written into
+ * every output file: the libmbd version and build features, the model's
+ * name, file and SHA-256 (libmbd/prov/prov.h), every parameter value in
+ * effect, the command line and every setting that decides a number (the
+ * integrator, the Newton and Jacobian settings, the start, the grid, ...),
+ * the settings that decide none (threads, MPI ranks) and the time (UTC, ISO
+ * 8601; SOURCE_DATE_EPOCH when set).
+ *
+ * The record's text is "# mbd-run CMD record 2" and then one "# key=value"
+ * line per key; its last two keys are output (the file's name as rerun
+ * finds it: the base name of the path, "-" for standard output) and
+ * record_sha256, the SHA-256 of the lines before it (each with its LF), so
+ * that an edited record is found.  Keys are unique; a value is printable
+ * text (control characters as \xHH) of at most 2047 bytes.  A CSV file
+ * begins with the text; JSON has it as "provenance": {"record": "mbd-run CMD
+ * record 2", "key": "value", ...}; SVG as <metadata id="mbd-run-record">,
+ * PNG as a tEXt chunk "mbd-run-record", PDF as the custom metadata
+ * MbdRunRecord and HTML as a <script type="application/json"
+ * id="mbd-run-record"> (see plot.c, cmd_animate.c, cmd_rerun.c).
+ *
+ * --resume (basin, sweep) compares a file's record with the run's key by
+ * key, except the notes (cli_record_is_note: the keys that decide no number),
+ * and refuses a file whose checksum does not match. */
 #ifndef MBD_RUN_RECORD_H
 #define MBD_RUN_RECORD_H
 
@@ -17,12 +30,18 @@
 
 #include "libmbd/mbd.h"
 
+#define CLI_RECORD_VERSION 2
+
 typedef struct cli_record {
   char cmd[16];
+  int version;   /* of a record read back: the N of "record N" */
   int n, cap;
   char **key, **val;
   int oom;
 } cli_record;
+
+/* main: the command line (argv[1..]), recorded as "command" by every run */
+void cli_record_argv(int argc, char **argv);
 
 void cli_record_init(cli_record *r, const char *cmd);
 void cli_record_free(cli_record *r);
@@ -32,30 +51,59 @@ void cli_record_add(cli_record *r, const char *key, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
-/* model (name), model_sha256 (of the file's bytes) and param.NAME (every
- * compiled parameter, --set included, exactly).  -1 with a message if
- * the file cannot be read. */
+/* the value of key, NULL if absent */
+const char *cli_record_get(const cli_record *r, const char *key);
+/* The keys every run has (mbd_prov_fill): libmbd, features (with mbd-run's
+ * own: cairo, mpi), time, command, model (name), model_file, model_sha256
+ * (of the file's bytes) and param.NAME (every compiled parameter, --set
+ * included, exactly).  The record also becomes the current one
+ * (cli_record_current).  -1 with a message if the file cannot be read. */
 int cli_record_model(cli_record *r, const mbd_model *m, const char *path);
 /* method, dt, rtol, atol, step_time_max of the integrator (prefix.method, ...) */
 void cli_record_sim(cli_record *r, const char *prefix, const mbd_sim_opts *so);
+/* sim.* and the gait settings: map_steps, jacobian, fd_step, max_iter,
+ * newton_tol, fp_tol */
+void cli_record_gait(cli_record *r, const mbd_gait_opts *g);
 /* x to as few digits as read back exactly (15 to 17) */
 const char *cli_record_g(double x, char buf[32]);
 /* key=a,b,c, each as cli_record_g */
 void cli_record_vec(cli_record *r, const char *key, const double *v, int n);
-void cli_record_write(FILE *f, const cli_record *r);
+/* 1 for a key that decides no number (features, time, command, model_file,
+ * output, threads, mpi_ranks, record_sha256): not compared by --resume */
+int cli_record_is_note(const char *key);
+
+/* The run's record that the plot and page writers put into their files
+ * (set by cli_record_model; NULL before) */
+const cli_record *cli_record_current(void);
+
+/* output: the name of the file written (cli_record_output) */
+void cli_record_output(const char *path, char *buf, size_t size);
+/* The record's text with output and record_sha256 appended (malloc'd; NULL
+ * when out of memory) */
+char *cli_record_text(const cli_record *r, const char *output);
+/* the text at the top of a CSV file */
+void cli_record_write(FILE *f, const cli_record *r, const char *output);
+/* "provenance": {...} (no braces around it; script: json_str_script) */
+void cli_record_json(FILE *f, const cli_record *r, const char *output, int script);
+
 /* One comment line of a file (without its line end): 1 if it is the record's
- * first line for r->cmd, 0 for a key=value line added to r, -1 if it is
- * neither (a comment of another kind). */
+ * first line for r->cmd (any version; r->version says which), 0 for a
+ * key=value line added to r, -1 if it is neither. */
 int cli_record_parse_line(cli_record *r, const char *line);
-/* 0 if the file's record holds the same values as the run's; else -1 with
- * "KEY = A in the file, B in this run" (or "KEY is not in the file") in msg. */
+/* a record's whole text (lines "# ..."); r->cmd is taken from the first line.
+ * 0, or -1 when the text is not a record */
+int cli_record_parse_text(cli_record *r, const char *text);
+/* The checksum: 0 if record_sha256 is the SHA-256 of the lines before it;
+ * else -1 with the reason in msg */
+int cli_record_verify(const cli_record *r, char *msg, size_t size);
+/* 0 if the file's record holds the same values as the run's (the notes
+ * aside); else -1 with "KEY = A in the file, B in this run" (or "KEY is not
+ * in the file") in msg. */
 int cli_record_compare(const cli_record *file, const cli_record *run, char *msg, size_t size);
 /* --resume's check of a file's record (have: the file has one) against the
  * run's: 0, or -1 with the message printed ("CMD: --resume: PATH: not the
- * same CMD: ..."; a file without a record is refused too). */
+ * same CMD: ..."; a file without a record, of an older record version or
+ * with an edited record is refused too). */
 int cli_record_check(const cli_record *file, int have, const cli_record *run, const char *path);
-
-/* SHA-256 of a buffer, as 64 hex digits */
-void cli_sha256_hex(const void *data, size_t n, char hex[65]);
 
 #endif

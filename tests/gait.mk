@@ -10,3 +10,9 @@ tests_test_section_SOURCES = tests/test_section.c
 tests_test_section_LDADD = libmbd/libmbd.la
 tests_test_section_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 EXTRA_DIST += tests/models/kneed-roundfoot.xml
+
+# the provenance of a run: SHA-256 vectors, mbd_prov_fill (issue 19)
+check_PROGRAMS += tests/test_prov
+tests_test_prov_SOURCES = tests/test_prov.c
+tests_test_prov_LDADD = libmbd/libmbd.la
+tests_test_prov_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'

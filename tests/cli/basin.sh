@@ -9,6 +9,10 @@ tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+# the file without the notes of its record (time, command, output, threads,
+# ranks, checksum: they decide no number); same A B: equal apart from them
+nonotes() { grep -Ev '^# (features|time|command|model_file|output|threads|mpi_ranks|record_sha256)=' "$1"; }
+same() { nonotes "$1" >"$tmp/.same1" && nonotes "$2" >"$tmp/.same2" && cmp -s "$tmp/.same1" "$tmp/.same2"; }
 data() { grep -v '^#' "$1"; }   # the CSV without the run's record (the "# key=value" lines before the header)
 
 # a small basin around the fixed point (v* at the centre of cell (3, 1))
@@ -18,7 +22,7 @@ Y="phi1':-1.5851631609:-0.8651631609:6"
 ok $? "basin 8 x 6 exits 0"
 grep -q "phi1 *= *0.20154" "$tmp/small.txt" && grep -q "phi2' *= *-1.12045" "$tmp/small.txt"
 ok $? "prints the fixed point v*"
-head -n 1 "$tmp/small.csv" | grep -qx '# mbd-run basin record 1' && grep -qx '# steps=15' "$tmp/small.csv" &&
+head -n 1 "$tmp/small.csv" | grep -qx '# mbd-run basin record 2' && grep -qx '# steps=15' "$tmp/small.csv" &&
   grep -q '^# model_sha256=[0-9a-f]\{64\}$' "$tmp/small.csv" && grep -qx '# param.gamma=0.01' "$tmp/small.csv"
 ok $? "the file begins with the run's record (# key=value: model hash, parameters, grid, steps, ...)"
 [ "$(data "$tmp/small.csv" | head -n 1)" = "ix,iy,x,y,class,fail,steps" ]; ok $? "CSV header ix,iy,x,y,class,fail,steps"
@@ -32,7 +36,7 @@ awk -F, '/^#/ || $1 == "ix" { next } NR > 1 && $5 == "fell" && $6 == "" { bad = 
 ok $? "classes are known; every fall is named; undecided cells ran 15 maps"
 grep -q "fell  *34" "$tmp/small.txt" && grep -q "undecided  *13" "$tmp/small.txt"; ok $? "the summary counts the classes"
 "$run" basin "$model" --x "$X" --y "$Y" --steps 15 --threads 1 --out "$tmp/small1.csv" >/dev/null 2>&1
-cmp -s "$tmp/small.csv" "$tmp/small1.csv"; ok $? "--threads 1 writes the same file"
+same "$tmp/small.csv" "$tmp/small1.csv"; ok $? "--threads 1 writes the same file"
 ( cd "$tmp" && "$run" basin "$model" --x "phi1':-1.5:-1.3:2" --y "phi2':-1.2:-1.0:2" --steps 2 >/dev/null 2>&1 )
 [ $? = 0 ] && [ "$(data "$tmp/basin.csv" | wc -l)" = 5 ]; ok $? "default output basin.csv; other axes (phi1' x phi2')"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left"
@@ -88,14 +92,16 @@ ok $? "the partial CSV has the header and all 160 cells"
 awk -F, '/^#/ || $1 == "ix" { next } { if (NF != 7) bad = 1; if ($5 == "not-computed") { nc++; if ($6 != "" || $7 != 0) bad = 1 } else done++ }
          END { exit !(bad == 0 && nc > 0 && done > 0) }' "$tmp/part.csv"
 ok $? "some cells done ($(grep -vc not-computed "$tmp/part.csv") lines), the rest not-computed"
-awk -F, 'NR == FNR { a[FNR] = $0; next } $5 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' "$tmp/full.csv" "$tmp/part.csv"
+nonotes "$tmp/full.csv" >"$tmp/full.nn"
+nonotes "$tmp/part.csv" >"$tmp/part.nn"
+awk -F, 'NR == FNR { a[FNR] = $0; next } $5 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' "$tmp/full.nn" "$tmp/part.nn"
 ok $? "the cells done equal the uninterrupted run"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT"
 # shellcheck disable=SC2086
 "$run" basin "$model" --x "$X" --y "$Y" $slow --out "$tmp/part.csv" --resume >"$tmp/res.txt" 2>&1
 ok $? "--resume exits 0"
 grep -q "cells kept" "$tmp/res.txt"; ok $? "--resume reports the cells kept: $(grep kept "$tmp/res.txt")"
-cmp -s "$tmp/full.csv" "$tmp/part.csv"; ok $? "interrupted + --resume equals the uninterrupted file byte for byte"
+same "$tmp/full.csv" "$tmp/part.csv"; ok $? "interrupted + --resume equals the uninterrupted file byte for byte"
 "$run" basin "$model" --x "phi1:0.19:0.21:2" --y "$Y" --steps 1 --resume --out "$tmp/new.csv" >/dev/null 2>&1
 [ $? = 0 ] && [ "$(data "$tmp/new.csv" | wc -l)" = 21 ]; ok $? "--resume without a file computes everything"
 

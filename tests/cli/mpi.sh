@@ -43,6 +43,10 @@ tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+# the file without the notes of its record (time, command, output, threads,
+# ranks, checksum: they decide no number); same A B: equal apart from them
+nonotes() { grep -Ev '^# (features|time|command|model_file|output|threads|mpi_ranks|record_sha256)=' "$1"; }
+same() { nonotes "$1" >"$tmp/.same1" && nonotes "$2" >"$tmp/.same2" && cmp -s "$tmp/.same1" "$tmp/.same2"; }
 # Open MPI refuses root unless told; oversubscribe: more ranks than cores is fine here
 mpiflags="--oversubscribe"
 [ "$(id -u)" = 0 ] && mpiflags="$mpiflags --allow-run-as-root"
@@ -60,7 +64,7 @@ ok $? "serial basin 6 x 4 exits 0"
 ok $? "the serial CSV has 24 cells: v*'s cell converged, others fell or are undecided"
 mpi 2 basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/mpi2.csv" >"$tmp/mpi2.txt" 2>"$tmp/err2"
 ok $? "mpirun -n 2 mbd-run basin exits 0"
-cmp -s "$tmp/serial.csv" "$tmp/mpi2.csv"; ok $? "2 ranks write the serial CSV byte for byte"
+same "$tmp/serial.csv" "$tmp/mpi2.csv"; ok $? "2 ranks write the serial CSV byte for byte"
 [ "$(grep -c '^fixed point v\*' "$tmp/mpi2.txt")" = 1 ] && [ "$(grep -c '^written to' "$tmp/mpi2.txt")" = 1 ]
 ok $? "only rank 0 prints (one fixed point, one 'written to')"
 grep -v '^written to' "$tmp/serial.txt" >"$tmp/s.txt"; grep -v '^written to' "$tmp/mpi2.txt" >"$tmp/m.txt"
@@ -106,7 +110,7 @@ ok $? "cells of both ranks are left not-computed (rank 1 was cancelled too)"
 # shellcheck disable=SC2086
 OMP_NUM_THREADS=2 mpi 3 basin "$model" --x "$X" --y "$Y" $slow --out "$tmp/part.csv" --resume >/dev/null 2>&1
 ok $? "mpirun -n 3 --resume of the interrupted file exits 0"
-cmp -s "$tmp/full.csv" "$tmp/part.csv"; ok $? "interrupted + --resume over MPI equals the serial file byte for byte"
+same "$tmp/full.csv" "$tmp/part.csv"; ok $? "interrupted + --resume over MPI equals the serial file byte for byte"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT"
 
 # an error on every rank (unknown variable) is one clean failure, not a hang
@@ -121,11 +125,11 @@ sw="sweep $model --param gamma --from 0.005 --to 0.03 --points 12"
 ok $? "serial sweep (12 points, blocks of 3) exits 0"
 # shellcheck disable=SC2086
 mpi 3 $sw --block 3 --out "$tmp/sw3.csv" >"$tmp/sw3.txt" 2>/dev/null
-cmp -s "$tmp/sw0.csv" "$tmp/sw3.csv" && cmp -s "$tmp/sw0.txt" "$tmp/sw3.txt"
+same "$tmp/sw0.csv" "$tmp/sw3.csv" && cmp -s "$tmp/sw0.txt" "$tmp/sw3.txt"
 ok $? "mpirun -n 3 sweep writes the serial CSV and table byte for byte"
 # shellcheck disable=SC2086
 mpi 2 $sw --block 3 --out "$tmp/sw2.csv" >/dev/null 2>&1
-cmp -s "$tmp/sw0.csv" "$tmp/sw2.csv"; ok $? "mpirun -n 2 with blocks of 3 (an uneven share) too"
+same "$tmp/sw0.csv" "$tmp/sw2.csv"; ok $? "mpirun -n 2 with blocks of 3 (an uneven share) too"
 # shellcheck disable=SC2086
 mpi 2 $sw --arclength >/dev/null 2>"$tmp/err"
 [ $? != 0 ] && grep -q "not distributed" "$tmp/err"; ok $? "--arclength under mpirun is refused"

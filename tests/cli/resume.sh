@@ -14,6 +14,10 @@ tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+# the file without the notes of its record (time, command, output, threads,
+# ranks, checksum: they decide no number); same A B: equal apart from them
+nonotes() { grep -Ev '^# (features|time|command|model_file|output|threads|mpi_ranks|record_sha256)=' "$1"; }
+same() { nonotes "$1" >"$tmp/.same1" && nonotes "$2" >"$tmp/.same2" && cmp -s "$tmp/.same1" "$tmp/.same2"; }
 skip() { n=$((n + 1)); echo "ok $n # SKIP $1"; }
 first() { head -n 1 "$1" | cut -c1-160; }
 
@@ -58,20 +62,31 @@ refused "basin --resume with --method rk4" "cells.method = dopri5 in the file, r
   "$tmp/b.csv" basin "$model" --x "$X" --y "$Y" --steps 8 --method rk4 --out "$tmp/b.csv" --resume
 refused "basin --resume with --map-steps 2" "map_steps = 1 in the file, 2 in this run" \
   "$tmp/b.csv" basin "$model" --x "$X" --y "$Y" --steps 8 --map-steps 2 --out "$tmp/b.csv" --resume
-sed 's/^# model_sha256=./# model_sha256=x/' "$tmp/part.csv" >"$tmp/b.csv"
-refused "basin --resume of a file written from another version of the model file" "model_sha256 = x" \
-  "$tmp/b.csv" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/b.csv" --resume
+# the model file changed since (a comment added): another SHA-256
+cp "$model" "$tmp/m2.xml"
+bs "$tmp/m2.xml" --out "$tmp/m2.csv" >/dev/null 2>&1
+echo '<!-- edited -->' >>"$tmp/m2.xml"
+refused "basin --resume of a file written from another version of the model file" \
+  "model_sha256 = $(sed -n 's/^# model_sha256=//p' "$tmp/m2.csv") in the file, [0-9a-f]\{64\} in this run" \
+  "$tmp/m2.csv" basin "$tmp/m2.xml" --x "$X" --y "$Y" --steps 8 --out "$tmp/m2.csv" --resume
+# a record edited by hand (the slope changed in the header): its checksum
+# no longer matches, the file is not trusted
+sed 's/^# param.gamma=0.01$/# param.gamma=0.02/' "$tmp/part.csv" >"$tmp/b.csv"
+refused "basin --resume of a file whose record was edited by hand" \
+  "the record was changed after it was written (record_sha256 does not match its lines): not trusted" \
+  "$tmp/b.csv" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/b.csv" --resume --set gamma=0.02
+cp "$tmp/part.csv" "$tmp/b.csv"
 cp "$tmp/part.csv" "$tmp/b.csv"
 bs "$model" --resume --set gamma=0.010 >"$tmp/out" 2>"$tmp/err"
 rc=$?
-[ $rc = 0 ] && grep -q "18 of 36 cells kept" "$tmp/out" && cmp -s "$tmp/b.csv" "$tmp/full.csv"
+[ $rc = 0 ] && grep -q "18 of 36 cells kept" "$tmp/out" && same "$tmp/b.csv" "$tmp/full.csv"
 ok $? "the same run (gamma=0.010 is the same parameter value) resumes, bit for bit the uninterrupted file (exit $rc)"
 
 # ---- basin: CRLF, bad values ----
 sed 's/$/\r/' "$tmp/part.csv" >"$tmp/b.csv"
 bs "$model" --resume >"$tmp/out" 2>"$tmp/err"
 rc=$?
-[ $rc = 0 ] && grep -q "18 of 36 cells kept" "$tmp/out" && cmp -s "$tmp/b.csv" "$tmp/full.csv"
+[ $rc = 0 ] && grep -q "18 of 36 cells kept" "$tmp/out" && same "$tmp/b.csv" "$tmp/full.csv"
 ok $? "a CRLF copy of the partial file is read (and rewritten with LF, equal to the uninterrupted file; exit $rc)"
 sed -e 's/$/\r/' -e 's/^ix,iy,x,y,class,fail,steps/ix,iy,x,y,class,failure,steps/' "$tmp/part.csv" >"$tmp/b.csv"
 bs "$model" --resume >/dev/null 2>"$tmp/err"
@@ -111,7 +126,7 @@ refused "sweep --resume of a file without a record" "no record of the run" \
 cp "$tmp/spart.csv" "$tmp/s.csv"
 sw "$model" --out "$tmp/s.csv" --resume >"$tmp/s.txt" 2>"$tmp/err"
 rc=$?
-[ $rc = 0 ] && grep -q "3 of 6 points kept" "$tmp/err" && cmp -s "$tmp/s.csv" "$tmp/sfull.csv" && cmp -s "$tmp/s.txt" "$tmp/sfull.txt"
+[ $rc = 0 ] && grep -q "3 of 6 points kept" "$tmp/err" && same "$tmp/s.csv" "$tmp/sfull.csv" && cmp -s "$tmp/s.txt" "$tmp/sfull.txt"
 ok $? "the same sweep resumes, bit for bit the uninterrupted CSV and table (exit $rc)"
 awk -F, 'BEGIN { OFS = "," } /^#/ || /^gamma,/ { print; next } { if (++k == 2) $14 = "1e300"; print }' "$tmp/spart.csv" >"$tmp/s.csv"
 refused "sweep --resume of a row with iterations = 1e300" "iterations '1e300' is not an integer" \
@@ -119,7 +134,7 @@ refused "sweep --resume of a row with iterations = 1e300" "iterations '1e300' is
 sed 's/$/\r/' "$tmp/spart.csv" >"$tmp/s.csv"
 sw "$model" --out "$tmp/s.csv" --resume >/dev/null 2>"$tmp/err"
 rc=$?
-[ $rc = 0 ] && cmp -s "$tmp/s.csv" "$tmp/sfull.csv"
+[ $rc = 0 ] && same "$tmp/s.csv" "$tmp/sfull.csv"
 ok $? "a CRLF sweep file is resumed (exit $rc)"
 
 # ---- names with commas and quotes (RFC 4180) ----
@@ -146,7 +161,7 @@ ok $? "the fail column quotes the fail's and the contact's names"
 cp "$tmp/nb.csv" "$tmp/nb0.csv"
 "$run" basin "$names" --x "phi1:0.1577946889:0.2577946889:8" --y "$Y" --steps 5 --out "$tmp/nb.csv" --resume >"$tmp/out" 2>"$tmp/err"
 rc=$?
-[ $rc = 0 ] && grep -q "48 of 48 cells kept" "$tmp/out" && cmp -s "$tmp/nb.csv" "$tmp/nb0.csv"
+[ $rc = 0 ] && grep -q "48 of 48 cells kept" "$tmp/out" && same "$tmp/nb.csv" "$tmp/nb0.csv"
 ok $? "--resume reads its own file back (exit $rc: $(first "$tmp/err"))"
 "$run" sweep "$names" --param 's,"q"' --from 0 --to 1 --points 3 --out "$tmp/ns.csv" >/dev/null 2>&1
 grep -v '^#' "$tmp/ns.csv" | head -n 1 | grep -q '^"s,""q""",ok,phi1,'
@@ -154,7 +169,7 @@ ok $? "sweep over a parameter 's,\"q\"': the header quotes it"
 cp "$tmp/ns.csv" "$tmp/ns0.csv"
 "$run" sweep "$names" --param 's,"q"' --from 0 --to 1 --points 3 --out "$tmp/ns.csv" --resume >/dev/null 2>"$tmp/err"
 rc=$?
-[ $rc = 0 ] && grep -q "3 of 3 points kept" "$tmp/err" && cmp -s "$tmp/ns.csv" "$tmp/ns0.csv"
+[ $rc = 0 ] && grep -q "3 of 3 points kept" "$tmp/err" && same "$tmp/ns.csv" "$tmp/ns0.csv"
 ok $? "and --resume reads it back (exit $rc)"
 # a line break in a name (&#10;): one quoted field over two lines, read back
 sed 's/<fail name="fell-backward"/<fail name="fell\&#10;\&quot;backward\&quot;"/' "$model" >"$tmp/nl.xml"
@@ -164,6 +179,6 @@ ok $? "a fail name with a line break is one quoted field over two lines"
 cp "$tmp/nl.csv" "$tmp/nl0.csv"
 "$run" basin "$tmp/nl.xml" --x "phi1:0.1:0.3:4" --y "phi1':-2.5:-0.8:4" --steps 8 --out "$tmp/nl.csv" --resume >"$tmp/out" 2>"$tmp/err"
 rc=$?
-[ $rc = 0 ] && grep -q "16 of 16 cells kept" "$tmp/out" && cmp -s "$tmp/nl.csv" "$tmp/nl0.csv"
+[ $rc = 0 ] && grep -q "16 of 16 cells kept" "$tmp/out" && same "$tmp/nl.csv" "$tmp/nl0.csv"
 ok $? "and --resume reads it back (exit $rc: $(first "$tmp/err"))"
 echo "1..$n"

@@ -9,13 +9,17 @@ tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+# the file without the notes of its record (time, command, output, threads,
+# ranks, checksum: they decide no number); same A B: equal apart from them
+nonotes() { grep -Ev '^# (features|time|command|model_file|output|threads|mpi_ranks|record_sha256)=' "$1"; }
+same() { nonotes "$1" >"$tmp/.same1" && nonotes "$2" >"$tmp/.same2" && cmp -s "$tmp/.same1" "$tmp/.same2"; }
 data() { grep -v '^#' "$1"; }   # the CSV without the run's record (the "# key=value" lines before the header)
 sw() { "$run" sweep "$model" --param gamma --from 0.009 --to 0.02 --points 30 --method dopri "$@"; }
 
 sw --threads 1 --out "$tmp/t1.csv" >"$tmp/t1.txt" 2>/dev/null
 ok $? "a 30-point slope sweep of the simplest walker exits 0"
 sw --threads 2 --out "$tmp/t2.csv" >"$tmp/t2.txt" 2>/dev/null
-cmp -s "$tmp/t1.csv" "$tmp/t2.csv" && cmp -s "$tmp/t1.txt" "$tmp/t2.txt"
+same "$tmp/t1.csv" "$tmp/t2.csv" && cmp -s "$tmp/t1.txt" "$tmp/t2.txt"
 ok $? "1 and 2 threads write the same CSV and the same table byte for byte"
 data "$tmp/t1.csv" | head -n 1 | grep -q "^gamma,ok,phi1,phi1',phi2',re1,im1,re2,im2,re3,im3,max_abs,stable,iterations,step_period,step_length,speed,branch$"
 ok $? "CSV header: parameter, ok, the section variables, eigenvalues, max_abs, stable, iterations, period, length, speed, branch"
@@ -66,14 +70,14 @@ k=$(($(data "$tmp/part.csv" | wc -l) - 1))
 [ "$k" -ge 2 ] && [ "$k" -lt 40 ] && ! grep -q period-2 "$tmp/part.csv"
 ok $? "the partial CSV keeps the $k points done (no period-2 branch yet)"
 data "$tmp/full.csv" | head -n $((k + 1)) >"$tmp/full.k"
-data "$tmp/part.csv" | cmp -s - "$tmp/full.k" && [ "$(grep '^#' "$tmp/full.csv")" = "$(grep '^#' "$tmp/part.csv")" ]
+data "$tmp/part.csv" | cmp -s - "$tmp/full.k" && [ "$(nonotes "$tmp/full.csv" | grep '^#')" = "$(nonotes "$tmp/part.csv" | grep '^#')" ]
 ok $? "the points done and the record equal the uninterrupted run's"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT"
 # shellcheck disable=SC2086
 sw $slow --out "$tmp/part.csv" --resume >"$tmp/res.txt" 2>"$tmp/res.err"
 ok $? "--resume exits 0"
 grep -q "resuming .*part.csv: $k of 40 points kept" "$tmp/res.err"; ok $? "--resume reports the points kept: $(cat "$tmp/res.err")"
-cmp -s "$tmp/full.csv" "$tmp/part.csv" && cmp -s "$tmp/full.txt" "$tmp/res.txt"
+same "$tmp/full.csv" "$tmp/part.csv" && cmp -s "$tmp/full.txt" "$tmp/res.txt"
 ok $? "interrupted + --resume equals the uninterrupted CSV and table byte for byte"
 
 # refusals
