@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "mbd-run/cli.h"
+#include "mbd-run/record.h"
 
 
 typedef struct iter_log {
@@ -65,6 +66,8 @@ int cmd_analyse(int argc, char **argv)
   int rc = 1, nv, json;
   char nb[160];
   iter_log lg;
+  cli_record rec;
+  cli_record_init(&rec, "analyse");
   if (cli_parse(argc, argv, "analyse", "set method dt tol guess steps out jacobian map-steps format",
                 &o) ||
       cli_format_ok(&o, "analyse", "text json"))
@@ -75,6 +78,8 @@ int cmd_analyse(int argc, char **argv)
   memset(&lg, 0, sizeof lg);
   lg.json = json;
   if (!(m = cli_load_as(&o, json ? "analyse" : NULL, &load_rc))) return load_rc;
+  if (o.steps < 0) o.steps = 10;
+  if (cli_record_opts(&rec, "analyse", m, &o, 1)) goto done;
   if (!json) {
     printf("== model %s (%s)\n", m->name, m->file);
     printf("   %d coordinates, %d parameters, %d unilateral constraints; equations generated in %.1f ms\n",
@@ -147,6 +152,9 @@ int cmd_analyse(int argc, char **argv)
     mbd_sim_free(sim);
     goto done;
   }
+  char oname[256];
+  cli_record_output(out, oname, sizeof oname);
+  cli_record_write(cf.f, &rec, oname);
   fprintf(cf.f, "t");
   for (int i = 0; i < 2 * m->nq; i++) {
     fputc(',', cf.f);
@@ -176,7 +184,9 @@ int cmd_analyse(int argc, char **argv)
     goto done;
   }
   if (json) {
-    printf("{\"model\": ");
+    printf("{");
+    cli_record_json(stdout, &rec, "-", 0);
+    printf(", \"model\": ");
     json_str(stdout, m->name);
     printf(", \"file\": ");
     json_str(stdout, m->file);
@@ -214,6 +224,7 @@ int cmd_analyse(int argc, char **argv)
   }
   rc = sr.outcome == MBD_OUT_COMPLETED ? 0 : 3;
 done:
+  cli_record_free(&rec);
   mbd_gait_free(g);
   mbd_model_free(m);
   return rc;

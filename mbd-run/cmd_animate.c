@@ -13,6 +13,7 @@
 
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
+#include "mbd-run/record.h"
 
 #define FPS 60
 /* at most this many frames (10 minutes at 60 per second): a longer walk is
@@ -167,10 +168,16 @@ static const char page_script[] =
  * (json_str_script escapes <, >, & and U+2028/2029) */
 static void json_name(FILE *f, const char *s) { json_str_script(f, s); }
 
-static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double slope, const char *slope_name)
+static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double slope, const char *slope_name,
+                      const cli_record *rec, const char *output)
 {
   const int nc = tr->ncol;
   fputs(page_head, f);
+  /* the run's record: a JSON block no browser runs (json_str_script: no
+   * "</script>" in it) */
+  fputs("<script type=\"application/json\" id=\"mbd-run-record\">{", f);
+  cli_record_json(f, rec, output, 1);
+  fputs("}</script>\n", f);
   fputs("<title>mbd-run animate: ", f);
   for (const char *p = m->name; *p; p++) {
     if (*p == '<') fputs("&lt;", f);
@@ -264,6 +271,8 @@ int cmd_animate(int argc, char **argv)
   cli_file cf = {0};
   int *slide = NULL, rc = 1, open = 0;
   char slope_name[128];
+  cli_record rec;
+  cli_record_init(&rec, "animate");
   argc = plot_cli_extract(argc, argv, "animate", &pc);
   if (argc < 0) return 2;
   if (pc.format) {
@@ -276,6 +285,8 @@ int cmd_animate(int argc, char **argv)
   const char *out = o.out ? o.out : "walk.html";
   if (cli_file_check(out)) return 1;   /* before the work */
   if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
+  if (cli_record_opts(&rec, "animate", m, &o, pc.fixedpoint)) goto done;
+  cli_record_add(&rec, "start", "%s", pc.fixedpoint ? "fixedpoint" : "initial");
   if (!(slide = calloc((size_t)m->nq + 1, sizeof *slide))) goto done;
   plot_joint_types(cli_model_path(&o), m, slide, slope_name, sizeof slope_name);
   /* the view is rotated by the slope: --slope-param NAME, else the
@@ -283,6 +294,7 @@ int cmd_animate(int argc, char **argv)
    * --slope-param none: no rotation */
   const char *sp = pc.slope_param ? pc.slope_param : slope_name[0] ? slope_name : "gamma";
   double slope = 0.0;
+  cli_record_add(&rec, "slope_param", "%s", sp);
   int ip = strcmp(sp, "none") == 0 ? -1 : mbd_model_find_p(m, sp);
   if (pc.slope_param && strcmp(sp, "none") != 0 && ip < 0) {
     cli_error("animate: --slope-param %s: %s has no parameter of that name", sp, m->file);
@@ -300,7 +312,9 @@ int cmd_animate(int argc, char **argv)
   }
   if (cli_file_open(&cf, out)) goto done;
   open = 1;
-  if (write_page(cf.f, m, &tr, slope, ip >= 0 ? m->p_names[ip] : NULL)) {
+  char oname[256];
+  cli_record_output(out, oname, sizeof oname);
+  if (write_page(cf.f, m, &tr, slope, ip >= 0 ? m->p_names[ip] : NULL, &rec, oname)) {
     cli_error("%s: write error", out);
     goto done;
   }
@@ -316,6 +330,7 @@ int cmd_animate(int argc, char **argv)
   if (fps < FPS) printf("(at most %d frames: %.4g per simulated second instead of %d)\n", MAX_FRAMES, fps, FPS);
   rc = res.outcome == MBD_OUT_COMPLETED ? 0 : 3;   /* a fall is written and exits 3, as simulate */
 done:
+  cli_record_free(&rec);
   if (open) cli_file_abort(&cf);
   free(slide);
   plot_trace_free(&tr);

@@ -288,7 +288,7 @@ static const char header[] = "ix,iy,x,y,class,fail,steps";
 /* the run's record (record.h): everything that decides the cells */
 static int make_record(cli_record *r, const mbd_model *m, const char *path, const mbd_basin_spec *s,
                        const char *xname, const char *yname, const mbd_gait_opts *co, const double *vstar,
-                       int nv)
+                       int nv, const mbd_gait_opts *newton)
 {
   char g0[32], g1[32];
   cli_record_init(r, "basin");
@@ -302,6 +302,12 @@ static int make_record(cli_record *r, const mbd_model *m, const char *path, cons
   cli_record_sim(r, "cells", &co->sim);
   cli_record_add(r, "map_steps", "%d", co->map_steps);
   cli_record_vec(r, "vstar", vstar, nv);   /* the fixed point: --guess, Newton's settings */
+  /* Newton's settings for v* (the start is --guess or the model's) */
+  cli_record_sim(r, "newton", &newton->sim);
+  cli_record_add(r, "jacobian", "%s", mbd_jac_name(newton->jac));
+  cli_record_add(r, "fd_step", "%s", cli_record_g(newton->fd_step, g0));
+  cli_record_add(r, "max_iter", "%d", newton->max_iter);
+  cli_record_add(r, "newton_tol", "%s", cli_record_g(newton->tol, g0));
   /* notes: no number depends on them */
   if (s->threads > 0) cli_record_add(r, "threads", "%d", s->threads);
   else cli_record_add(r, "threads", "auto");
@@ -628,7 +634,7 @@ int cmd_basin(int argc, char **argv)
   /* the cells: dopri at tol/100 unless --method or --dt chose otherwise */
   mbd_gait_opts co = o.gait;
   if (!o.have_method && !o.have_dt) mbd_basin_integrator_default(&co.sim, s.tol);
-  if (rank == 0 && make_record(&rec, m, cli_model_path(&o), &s, ax.name, ay.name, &co, v, nv)) goto done;
+  if (rank == 0 && make_record(&rec, m, cli_model_path(&o), &s, ax.name, ay.name, &co, v, nv, &o.gait)) goto done;
   if (resume && rank == 0) {
     long kept;
     int r = read_csv(out, m, &s, &rec, cells, &kept);

@@ -6,6 +6,7 @@
 
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
+#include "mbd-run/record.h"
 
 static int print_iter(void *ctx, const mbd_fp_iter *it)
 {
@@ -113,10 +114,12 @@ void cli_json_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_resul
   json_num(stdout, r->info.period > 0 ? r->info.length / r->info.period : 0.0);
 }
 
-static void report_json(const mbd_model *m, const double *v, const mbd_fp_result *r, int nv,
-                        const hist *h, int with_iter)
+static void report_json(const cli_record *rec, const mbd_model *m, const double *v, const mbd_fp_result *r,
+                        int nv, const hist *h, int with_iter)
 {
-  printf("{\"model\": ");
+  printf("{");
+  cli_record_json(stdout, rec, "-", 0);
+  printf(", \"model\": ");
   json_str(stdout, m->name);
   printf(", ");
   cli_json_fixedpoint(m, v, r, nv, h ? h->it : NULL, h ? h->n : 0, with_iter);
@@ -143,6 +146,8 @@ static int run(int argc, char **argv, int fixed)
   double v[MBD_GAIT_MAX_NV];
   int rc = 1, nv, json;
   const char *cmd = fixed ? "fixedpoint" : "stability";
+  cli_record rec;
+  cli_record_init(&rec, cmd);
   /* --plot FILE (the eigenvalue plot) is taken out before the common parser */
   const char *plot_path = NULL;
   {
@@ -180,6 +185,7 @@ static int run(int argc, char **argv, int fixed)
   }
   json = strcmp(o.format, "json") == 0;
   if (!(m = cli_load_as(&o, json ? cmd : NULL, &load_rc))) return load_rc;
+  if (cli_record_opts(&rec, cmd, m, &o, 1)) goto done;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
     fail(cmd, json, &err);
     goto done;
@@ -222,7 +228,7 @@ static int run(int argc, char **argv, int fixed)
       goto done;
     }
   }
-  if (json) report_json(m, v, &res, nv, &h, fixed);
+  if (json) report_json(&rec, m, v, &res, nv, &h, fixed);
   else {
     if (fixed) printf("converged in %d iterations, |S(v*) - v*| = %.3e\n", res.iterations, res.residual);
     else if (res.fixed) printf("|S(v) - v| = %.3e at the given point\n", res.residual);
@@ -246,6 +252,7 @@ static int run(int argc, char **argv, int fixed)
   }
   rc = 0;
 done:
+  cli_record_free(&rec);
   mbd_gait_free(g);
   mbd_model_free(m);
   return rc;

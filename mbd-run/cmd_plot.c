@@ -11,6 +11,7 @@
 
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
+#include "mbd-run/record.h"
 #include "mbd-run/progress.h"
 
 /* ---- options ---- */
@@ -447,7 +448,9 @@ int cmd_plot(int argc, char **argv)
   mbd_sim_result res;
   double *rows = NULL;
   int *slide = NULL, rc = 1;
-  char path[4096], title[256];
+  char path[4096], title[256], oname[600], dname[256];
+  cli_record rec;
+  cli_record_init(&rec, "plot");
   argc = plot_cli_extract(argc, argv, "plot", &pc);
   if (argc < 0) return 2;
   if (pc.slope_param) {
@@ -463,6 +466,8 @@ int cmd_plot(int argc, char **argv)
   if (o.steps < 0) o.steps = 4;
   const char *dir = o.out ? o.out : ".";
   if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
+  if (cli_record_opts(&rec, "plot", m, &o, pc.fixedpoint)) goto done;
+  cli_record_add(&rec, "start", "%s", pc.fixedpoint ? "fixedpoint" : "initial");
   if (!(slide = calloc((size_t)m->nq + 1, sizeof *slide))) goto done;
   plot_joint_types(cli_model_path(&o), m, slide, NULL, 0);
   if (plot_trace_run(&o, &pc, m, &tr, &res, "plot: simulating")) goto done;
@@ -479,6 +484,14 @@ int cmd_plot(int argc, char **argv)
     snprintf(path, sizeof path, "%s/%s.%s", dir, p < P_N ? panel_file[p] : "walk", plot_format_ext(fmt));
     plot_doc *doc = p < P_N ? plot_doc_open(path, fmt, pw, ph) : plot_doc_open(path, fmt, 2 * pw, 3 * ph);
     if (!doc) goto done;
+    /* rerun finds it as DIR/NAME under the base name of --out DIR */
+    cli_record_output(dir, dname, sizeof dname);
+    cli_record_output(path, oname, sizeof oname);
+    {
+      char full[900];
+      snprintf(full, sizeof full, "%s/%s", dname, oname);
+      plot_doc_output(doc, full);
+    }
     snprintf(title, sizeof title, "%s: %s", m->name, p < P_N ? panel_file[p] : "walking cycle");
     plot_doc_title(doc, title);
     if (p < P_N) panel(doc, &P, p, 0, 0, pw, ph);
@@ -496,6 +509,7 @@ int cmd_plot(int argc, char **argv)
    * steps asked for exits 3, as simulate */
   rc = res.outcome == MBD_OUT_COMPLETED ? 0 : 3;
 done:
+  cli_record_free(&rec);
   free(rows);
   free(slide);
   plot_trace_free(&tr);

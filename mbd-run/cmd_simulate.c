@@ -7,6 +7,7 @@
 
 #include "mbd-run/cli.h"
 #include "mbd-run/progress.h"
+#include "mbd-run/record.h"
 
 typedef struct rec {
   const mbd_model *m;
@@ -116,7 +117,9 @@ int cmd_simulate(int argc, char **argv)
   mbd_sim_result res;
   cli_file cf = {0};
   rec r = {0};
+  cli_record run;
   int rc = 1;
+  cli_record_init(&run, "simulate");
   if (cli_parse(argc, argv, "simulate", "set method dt tol steps tmax out format", &o)) return 2;
   if (strcmp(o.format, "csv") == 0) {
     cli_error("simulate: --format is text or json (the trajectory CSV goes to --out)");
@@ -125,6 +128,7 @@ int cmd_simulate(int argc, char **argv)
   if (o.steps < 0) o.steps = 10;
   if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   o.gait.sim.energy = 1;
+  if (cli_record_opts(&run, "simulate", m, &o, 0)) goto done;
   if (!(d = mbd_data_alloc(m, &err)) || !(sim = mbd_sim_alloc(m, &o.gait.sim, &err)) ||
       !(r.scratch = mbd_data_alloc(m, &err))) {
     cli_error("%s", err.msg);
@@ -140,6 +144,9 @@ int cmd_simulate(int argc, char **argv)
   if (o.out) {
     if (cli_file_open(&cf, o.out)) goto done;
     r.csv = cf.f;
+    char oname[256];
+    cli_record_output(o.out, oname, sizeof oname);
+    cli_record_write(r.csv, &run, oname);
     csv_header(m, r.csv);
   }
   mbd_sim_set_observer(sim, observe, &r);
@@ -160,7 +167,9 @@ int cmd_simulate(int argc, char **argv)
     if (cli_file_commit(&cf)) goto done;
   }
   if (r.json) {
-    printf("{\"model\": ");
+    printf("{");
+    cli_record_json(stdout, &run, "-", 0);
+    printf(", \"model\": ");
     json_str(stdout, m->name);
     printf(", \"outcome\": ");
     json_str(stdout, src == MBD_OK ? outcome : "error");
@@ -238,6 +247,7 @@ int cmd_simulate(int argc, char **argv)
 done:
   if (r.csv) cli_file_abort(&cf);
   free(r.ev);
+  cli_record_free(&run);
   mbd_data_free(r.scratch);
   mbd_sim_free(sim);
   mbd_data_free(d);

@@ -451,7 +451,7 @@ int cmd_sweep(int argc, char **argv)
     goto done;
   }
   progress pr = {rank == 0 && isatty(2)};
-  if (rank == 0 && o.out && make_record(&rec, m, cli_model_path(&o), &o, block, arclength, ds, v, nv, threads, size)) goto done;
+  if (rank == 0 && make_record(&rec, m, cli_model_path(&o), &o, block, arclength, ds, v, nv, threads, size)) goto done;
   if (resume && rank == 0) {
     int r = read_csv(o.out, m, &o, &rec, nv, pts, &kept);
     if (r < 0) goto done;
@@ -528,9 +528,12 @@ int cmd_sweep(int argc, char **argv)
     if (cli_file_commit(&cf)) goto done;
   }
   if (csv) {
+    cli_record_write(stdout, &rec, "-");
     write_csv(stdout, m, o.param, nv, pts, npts);
   } else if (json) {
-    printf("{\"model\": ");
+    printf("{");
+    cli_record_json(stdout, &rec, "-", 0);
+    printf(", \"model\": ");
     json_str(stdout, m->name);
     printf(", \"param\": ");
     json_str(stdout, o.param);

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "mbd-run/cli.h"
+#include "mbd-run/record.h"
 
 #define FONT "DejaVu Sans"
 #define PNG_SCALE 1.5
@@ -29,6 +30,7 @@ struct plot_doc {
   char title[256];
   char *words;
   size_t nwords, capwords;
+  char output[512];   /* the record's output: the file's name (plot_doc_output) */
 };
 
 int plot_format_parse(const char *s, plot_format *f)
@@ -79,12 +81,6 @@ static cairo_status_t collect(void *closure, const unsigned char *data, unsigned
   return CAIRO_STATUS_SUCCESS;
 }
 
-static cairo_status_t to_file(void *closure, const unsigned char *data, unsigned int length)
-{
-  FILE *f = closure;
-  return fwrite(data, 1, length, f) == length ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
-}
-
 plot_doc *plot_doc_open(const char *path, plot_format fmt, double w, double h)
 {
   plot_doc *d = calloc(1, sizeof *d);
@@ -99,6 +95,7 @@ plot_doc *plot_doc_open(const char *path, plot_format fmt, double w, double h)
     free(d);
     return NULL;
   }
+  cli_record_output(path, d->output, sizeof d->output);
   if (fmt == PLOT_SVG) {
     d->surf = cairo_svg_surface_create_for_stream(collect, d, w, h);
   } else if (fmt == PLOT_PDF) {
@@ -131,6 +128,8 @@ void plot_doc_title(plot_doc *d, const char *title)
   snprintf(d->title, sizeof d->title, "%s", title);
 }
 
+void plot_doc_output(plot_doc *d, const char *name) { snprintf(d->output, sizeof d->output, "%s", name); }
+
 void plot_doc_words(plot_doc *d, const char *text)
 {
   size_t n = strlen(text);
@@ -161,19 +160,64 @@ static void xml_text(FILE *f, const char *s)
   }
 }
 
+/* CRC-32 of PNG chunks (ISO 3309, as zlib's crc32) */
+static uint32_t png_crc(uint32_t c, const unsigned char *p, size_t n)
+{
+  c = ~c;
+  for (size_t i = 0; i < n; i++) {
+    c ^= p[i];
+    for (int k = 0; k < 8; k++) c = c & 1 ? 0xedb88320u ^ (c >> 1) : c >> 1;
+  }
+  return ~c;
+}
+
+static void be32(unsigned char *b, uint32_t x)
+{
+  b[0] = (unsigned char)(x >> 24);
+  b[1] = (unsigned char)(x >> 16);
+  b[2] = (unsigned char)(x >> 8);
+  b[3] = (unsigned char)x;
+}
+
+/* a tEXt chunk KEYWORD\0TEXT */
+static void png_text(FILE *f, const char *keyword, const char *text)
+{
+  size_t kl = strlen(keyword), tl = strlen(text);
+  unsigned char hd[8], crc[4];
+  be32(hd, (uint32_t)(kl + 1 + tl));
+  memcpy(hd + 4, "tEXt", 4);
+  uint32_t c = png_crc(0, hd + 4, 4);
+  c = png_crc(c, (const unsigned char *)keyword, kl + 1);
+  c = png_crc(c, (const unsigned char *)text, tl);
+  be32(crc, c);
+  fwrite(hd, 1, 8, f);
+  fwrite(keyword, 1, kl + 1, f);
+  fwrite(text, 1, tl, f);
+  fwrite(crc, 1, 4, f);
+}
+
 int plot_doc_close(plot_doc *d, int commit)
 {
+  const cli_record *rec = cli_record_current();
+  char *rtext = commit && rec ? cli_record_text(rec, d->output) : NULL;
   int rc = 0;
   if (!d) return -1;
   if (commit && d->fmt == PLOT_PDF) {
     cairo_pdf_surface_set_metadata(d->surf, CAIRO_PDF_METADATA_TITLE, d->title);
     cairo_pdf_surface_set_metadata(d->surf, CAIRO_PDF_METADATA_CREATOR, "mbd-run (libmbd)");
     if (d->words) cairo_pdf_surface_set_metadata(d->surf, CAIRO_PDF_METADATA_KEYWORDS, d->words);
+    /* the run's record as the subject; the creation date is the record's
+     * time (SOURCE_DATE_EPOCH when set: the same run gives the same bytes) */
+    if (rtext) {
+      cairo_pdf_surface_set_metadata(d->surf, CAIRO_PDF_METADATA_SUBJECT, rtext);
+      const char *t = cli_record_get(rec, "time");
+      if (t) cairo_pdf_surface_set_metadata(d->surf, CAIRO_PDF_METADATA_CREATE_DATE, t);
+    }
   }
   cairo_destroy(d->cr);
   cairo_status_t st = cairo_surface_status(d->surf);
   if (commit && d->fmt == PLOT_PNG && st == CAIRO_STATUS_SUCCESS)
-    st = cairo_surface_write_to_png_stream(d->surf, to_file, d->cf.f);
+    st = cairo_surface_write_to_png_stream(d->surf, collect, d);   /* the record goes in after IHDR */
   cairo_surface_finish(d->surf);
   if (commit) {
     if (st == CAIRO_STATUS_SUCCESS) st = cairo_surface_status(d->surf);
@@ -200,10 +244,21 @@ int plot_doc_close(plot_doc *d, int commit)
         fputs("</title>\n<desc>", d->cf.f);
         xml_text(d->cf.f, d->words);
         fputs("</desc>", d->cf.f);
+        if (rtext) {
+          fputs("\n<metadata id=\"mbd-run-record\">\n", d->cf.f);
+          xml_text(d->cf.f, rtext);
+          fputs("</metadata>", d->cf.f);
+        }
         fwrite(d->buf + head, 1, d->len - head, d->cf.f);
       }
     } else if (d->fmt == PLOT_PDF) {
       fwrite(d->buf, 1, d->len, d->cf.f);
+    } else if (d->len < 33 || memcmp(d->buf + 12, "IHDR", 4) != 0) {
+      fwrite(d->buf, 1, d->len, d->cf.f);
+    } else {   /* PNG: signature and IHDR (33 bytes), the record, the rest */
+      fwrite(d->buf, 1, 33, d->cf.f);
+      if (rtext) png_text(d->cf.f, "mbd-run-record", rtext);
+      fwrite(d->buf + 33, 1, d->len - 33, d->cf.f);
     }
   }
   cairo_surface_destroy(d->surf);
@@ -212,6 +267,7 @@ int plot_doc_close(plot_doc *d, int commit)
   free(d->buf);
   free(d->words);
   free(d);
+  free(rtext);
   return rc;
 }
 

@@ -39,6 +39,11 @@ cairo_t *plot_doc_cairo(plot_doc *d);
 /* words for the file's searchable metadata */
 void plot_doc_title(plot_doc *d, const char *title);
 void plot_doc_words(plot_doc *d, const char *text);
+/* The run's record (record.h: cli_record_current) is written into the file
+ * at close: an SVG <metadata id="mbd-run-record">, a PNG tEXt chunk
+ * "mbd-run-record" after IHDR, the PDF subject (and its creation date is the
+ * record's time).  Its output is the file's base name unless set here. */
+void plot_doc_output(plot_doc *d, const char *name);
 /* commit != 0: finish and rename into place; 0: discard.  Frees d. */
 int plot_doc_close(plot_doc *d, int commit);
 

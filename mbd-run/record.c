@@ -206,6 +206,23 @@ void cli_record_gait(cli_record *r, const mbd_gait_opts *go)
   cli_record_add(r, "fp_tol", "%s", cli_record_g(go->fp_tol, g));
 }
 
+int cli_record_opts(cli_record *r, const char *cmd, const mbd_model *m, const cli_opts *o, int gait)
+{
+  char g[32];
+  cli_record_init(r, cmd);
+  if (cli_record_model(r, m, m->file)) return -1;
+  if (gait) cli_record_gait(r, &o->gait);
+  else cli_record_sim(r, "sim", &o->gait.sim);
+  if (o->steps >= 0) cli_record_add(r, "steps", "%d", o->steps);
+  if (o->tmax > 0) cli_record_add(r, "tmax", "%s", cli_record_g(o->tmax, g));
+  cli_record_add(r, "guess", "%s", o->have_vec ? o->vec : "model");
+  if (r->oom) {
+    cli_error("out of memory");
+    return -1;
+  }
+  return 0;
+}
+
 void cli_record_vec(cli_record *r, const char *key, const double *v, int n)
 {
   char buf[1024], g[32];

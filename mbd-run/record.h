@@ -64,6 +64,12 @@ void cli_record_sim(cli_record *r, const char *prefix, const mbd_sim_opts *so);
 /* sim.* and the gait settings: map_steps, jacobian, fd_step, max_iter,
  * newton_tol, fp_tol */
 void cli_record_gait(cli_record *r, const mbd_gait_opts *g);
+/* A run's record for a command of cli_opts: cli_record_model, then sim.*
+ * (gait 0) or cli_record_gait (gait 1), steps (when o->steps >= 0), tmax
+ * (when > 0) and guess (the --guess / --at text, or "model": the model's
+ * own start).  -1 with a message as cli_record_model. */
+typedef struct cli_opts cli_opts;
+int cli_record_opts(cli_record *r, const char *cmd, const mbd_model *m, const cli_opts *o, int gait);
 /* x to as few digits as read back exactly (15 to 17) */
 const char *cli_record_g(double x, char buf[32]);
 /* key=a,b,c, each as cli_record_g */

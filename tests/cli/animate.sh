@@ -60,8 +60,8 @@ hp='s</script><script>console.log("INJECTED");document.title="INJECTED"</script>
 hh="$tmp/hostile.html"
 "$run" animate "$hostile" --steps 2 --slope-param "$hp" --out "$hh" >"$tmp/hout" 2>"$tmp/herr"
 ok $? "animate of a model with hostile names exits 0 ($(head -c 80 "$tmp/herr"))"
-[ "$(grep -o '<script' "$hh" | wc -l | tr -d ' ')" = 3 ] && [ "$(grep -o '</script' "$hh" | wc -l | tr -d ' ')" = 3 ]
-ok $? "the page has exactly its own 3 script elements (no name opens or closes one)"
+[ "$(grep -o '<script' "$hh" | wc -l | tr -d ' ')" = 4 ] && [ "$(grep -o '</script' "$hh" | wc -l | tr -d ' ')" = 4 ]
+ok $? "the page has exactly its own 4 script elements, the run's record among them (no name opens or closes one)"
 sed -n '/^var MODEL = /,/^var FRAMES/p' "$hh" | grep -q '[<>&]'
 ok $((1 - $?)) "no <, > or & in the embedded JSON: every name is \\u-escaped"
 grep -qF '"name": "x\u003c/script\u003e\u003cscript\u003econsole.log(\"INJECTED\");' "$hh" &&

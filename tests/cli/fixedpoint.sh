@@ -46,7 +46,7 @@ ok $? "--set gamma=0.02 finds another gait"
 ok $? "mbd-run MODEL (the main job) exits 0"
 grep -q "fixed point" "$tmp/main.txt" && grep -q "eigenvalues" "$tmp/main.txt" && grep -q "stable" "$tmp/main.txt"
 ok $? "main job prints the fixed point, the eigenvalues and the verdict"
-[ -s "$tmp/walk.csv" ] && head -n 1 "$tmp/walk.csv" | grep -q "^t,xh,yh,phi1,phi2"; ok $? "main job writes walk.csv"
+[ -s "$tmp/walk.csv" ] && grep -v "^#" "$tmp/walk.csv" | head -n 1 | grep -q "^t,xh,yh,phi1,phi2"; ok $? "main job writes walk.csv"
 ( cd "$tmp" && MBD_MODEL_DIR="$MBD_SRCDIR/models" "$run" >main2.txt 2>&1 )
 ok $? "plain mbd-run uses the bundled compass model"
 echo "1..$n"

@@ -97,7 +97,7 @@ grep -q '^usage: mbd-run \[MODEL\] \[--guess a,b,c\] .*\[--tol TOL\]$' "$tmp/hel
 ok $? "--help: the main job's synopsis lists its options, --format json included"
 (cd "$tmp" && "$run" "$model" --steps 2 --out "$tmp/walk.csv" --format json >"$tmp/an.json" 2>"$tmp/err")
 ok $? "the main job --format json exits 0: $(head -c 160 "$tmp/err")"
-[ "$(wc -l <"$tmp/an.json")" = 1 ] && grep -q '^{"model": "compass-round-feet", "file": ' "$tmp/an.json" &&
+[ "$(wc -l <"$tmp/an.json")" = 1 ] && grep -q '^{"provenance": {"record": "mbd-run analyse record 2", .*}, "model": "compass-round-feet", "file": ' "$tmp/an.json" &&
   grep -q '"fixed_point": \[0.2015446' "$tmp/an.json" && grep -q '"is_fixed_point": true' "$tmp/an.json" &&
   grep -q '"stable": true' "$tmp/an.json" && grep -q '"history": \[{"iter": 0' "$tmp/an.json" &&
   grep -q '"state": {"xh": -0.0802' "$tmp/an.json" &&

@@ -55,7 +55,7 @@ t=$(tmps "$D")
 [ "$t" -eq 1 ]
 ok $? "the run writes to one T.csv.tmp.* in the target's directory (found $t)"
 tf=$(ls "$D" | grep '^T\.csv\.tmp\.' | head -n 1)
-[ -n "$tf" ] && [ -s "$D/$tf" ] && head -n 1 "$D/$tf" | grep -q '^t,'
+[ -n "$tf" ] && [ -s "$D/$tf" ] && grep -v "^#" "$D/$tf" | head -n 1 | grep -q '^t,'
 ok $? "the temporary file holds the CSV being written (header first)"
 others=$(ls "$D" | grep -v '^T\.csv$' | grep -vc '^T\.csv\.tmp\.')
 [ "$others" -eq 0 ]
@@ -68,7 +68,7 @@ pid=
 ok $? "the run is killed by SIGKILL (status $st)"
 cmp -s "$D/T.csv" "$W/T.orig"
 ok $? "after SIGKILL the pre-existing T.csv is byte-identical"
-! head -n 1 "$D/T.csv" | grep -q '^t,'
+! grep -v "^#" "$D/T.csv" | head -n 1 | grep -q '^t,'
 ok $? "the target was never replaced by the partial CSV"
 diag "temporary files left by the killed run: $(tmps "$D") (allowed)"
 rm -f "$D"/T.csv.tmp.*
@@ -77,7 +77,7 @@ rm -f "$D"/T.csv.tmp.*
 "$RUN" simulate "$MODEL" --steps 2 --out "$D/T.csv" >"$W/ok.out" 2>"$W/ok.err"
 rc=$?
 ok $rc "simulate --steps 2 --out T.csv completes (exit $rc)"
-head -n 1 "$D/T.csv" | grep -q '^t,' && ! cmp -s "$D/T.csv" "$W/T.orig"
+grep -v "^#" "$D/T.csv" | head -n 1 | grep -q '^t,' && ! cmp -s "$D/T.csv" "$W/T.orig"
 ok $? "the completed run replaced T.csv with its CSV"
 t=$(tmps "$D")
 [ "$t" -eq 0 ]
@@ -107,7 +107,7 @@ cp "$W/T.orig" "$D/T.csv"
 "$RUN" analyse "$MODEL" --steps 2 --out "$D/T.csv" >"$W/an.out" 2>"$W/an.err"
 rc=$?
 ok $rc "analyse --steps 2 --out T.csv completes (exit $rc)"
-head -n 1 "$D/T.csv" | grep -q '^t,' && [ "$(tmps "$D")" -eq 0 ]
+grep -v "^#" "$D/T.csv" | head -n 1 | grep -q '^t,' && [ "$(tmps "$D")" -eq 0 ]
 ok $? "analyse replaced T.csv and left no temporary file"
 
 # ---- targets that are not regular files (issue 21) ---------------------------
@@ -147,7 +147,7 @@ i=0
 while kill -0 $cpid 2>/dev/null && [ $i -lt 100 ]; do nap 0.1; i=$((i + 1)); done
 kill $cpid 2>/dev/null
 wait $cpid
-[ $rc -eq 0 ] && [ "$(kind "$S/fifo")" = p ] && head -n 1 "$W/fifo.got" | grep -q '^t,' &&
+[ $rc -eq 0 ] && [ "$(kind "$S/fifo")" = p ] && grep -v "^#" "$W/fifo.got" | head -n 1 | grep -q '^t,' &&
   [ "$(wc -l <"$W/fifo.got")" -gt 100 ]
 ok $? "--out a FIFO: the CSV goes through it to its reader, the FIFO stays (exit $rc, kind $(kind "$S/fifo"), $(wc -l <"$W/fifo.got") lines)"
 cp "$W/T.orig" "$S/real.csv"
@@ -155,7 +155,7 @@ ln -s real.csv "$S/link.csv"
 "$RUN" simulate "$MODEL" --steps 2 --out "$S/link.csv" >"$W/sp.out" 2>"$W/sp.err"
 rc=$?
 [ $rc -eq 0 ] && [ "$(kind "$S/link.csv")" = l ] && [ "$(readlink "$S/link.csv")" = real.csv ] &&
-  head -n 1 "$S/real.csv" | grep -q '^t,'
+  grep -v "^#" "$S/real.csv" | head -n 1 | grep -q '^t,'
 ok $? "--out a symbolic link: the link stays, the file it names gets the CSV (exit $rc)"
 [ "$(ls "$S" | grep -c '\.tmp\.')" -eq 0 ]
 ok $? "no temporary file beside the link or its file"

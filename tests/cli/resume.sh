@@ -140,13 +140,13 @@ ok $? "a CRLF sweep file is resumed (exit $rc)"
 # ---- names with commas and quotes (RFC 4180) ----
 "$run" simulate "$names" --steps 2 --out "$tmp/t.csv" >/dev/null 2>&1
 ok $? "simulate of a model with a comma and quotes in its names"
-head -n 1 "$tmp/t.csv" | grep -q '^t,"x,""h""",yh,phi1,phi2,"x,""h""'"'"'",.*,"F_foot1,""a""_n","F_foot1,""a""_t",.*,"gap_foot1,""a""",'
+grep -v "^#" "$tmp/t.csv" | head -n 1 | grep -q '^t,"x,""h""",yh,phi1,phi2,"x,""h""'"'"'",.*,"F_foot1,""a""_n","F_foot1,""a""_t",.*,"gap_foot1,""a""",'
 ok $? "the trajectory header quotes them ($(head -c 60 "$tmp/t.csv"))"
 grep -q ',"foot1,""a"""$' "$tmp/t.csv"; ok $? "the active column quotes the contact's name"
 if command -v python3 >/dev/null 2>&1; then
   python3 - "$tmp/t.csv" <<'PY'
 import csv, sys
-rows = list(csv.reader(open(sys.argv[1], newline="")))
+rows = list(csv.reader(l for l in open(sys.argv[1], newline="") if not l.startswith("#")))
 assert len(rows) > 100 and all(len(r) == len(rows[0]) for r in rows), "field counts differ"
 assert rows[0][1] == 'x,"h"' and rows[0][-1] == "active" and rows[1][-1] == 'foot1,"a"', rows[0]
 PY

@@ -28,7 +28,7 @@ ok $rc "simulate --steps 50 --out T.csv exits 0 (got $rc)"
 [ -s "$W/T.csv" ]
 ok $? "T.csv is written"
 
-head -n 1 "$W/T.csv" >"$W/header"
+grep -v "^#" "$W/T.csv" | head -n 1 >"$W/header"
 want='t,xh,yh,phi1,phi2,xh'"'"',yh'"'"',phi1'"'"',phi2'"'"',F_foot1_n,F_foot1_t,F_foot2_n,F_foot2_t,gap_foot1,gap_foot2,kinetic,potential,energy,active'
 [ "$(cat "$W/header")" = "$want" ]
 ok $? "CSV header names the columns: $(cat "$W/header")"
@@ -37,7 +37,8 @@ ok $? "CSV header names the columns: $(cat "$W/header")"
 # time never decreases; count rows and the pairs of rows at one instant
 # (impacts: a row before and one after)
 awk -F, -v out="$W/csvstat" '
-  NR == 1 { nf = NF; next }
+  /^#/ { next }
+  !nf { nf = NF; next }
   {
     rows++
     if (NF != nf) badnf++
@@ -160,7 +161,7 @@ ok $? "a bad --dt fails (status $rc) and leaves the old T.csv untouched"
 ok $? "no temporary files are left after the failed runs"
 "$RUN" simulate "$MODEL" --steps 3 --out "$W/T.csv" >/dev/null 2>&1
 rc=$?
-[ $rc -eq 0 ] && head -n 1 "$W/T.csv" | grep -q '^t,xh,' && [ "$(wc -l <"$W/T.csv")" -gt 1000 ]
+[ $rc -eq 0 ] && grep -v "^#" "$W/T.csv" | head -n 1 | grep -q '^t,xh,' && [ "$(wc -l <"$W/T.csv")" -gt 1000 ]
 ok $? "a good run replaces the old T.csv"
 "$RUN" simulate "$MODEL" --steps 3 --format csv >/dev/null 2>&1
 rc=$?

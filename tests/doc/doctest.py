@@ -63,8 +63,11 @@ class Runner:
             for sub in ("models", "tests"):
                 os.symlink(os.path.join(self.srcdir, sub), os.path.join(tmp, sub))
             try:
+                # the run records' time (mbd-run/record.h) fixed: the shown
+                # provenance stays the program's output byte for byte
+                env = dict(os.environ, SOURCE_DATE_EPOCH="1767225600")
                 p = subprocess.run([self.prog] + argv[1:], cwd=tmp, stdout=subprocess.PIPE,
-                                   stderr=subprocess.PIPE, timeout=120)
+                                   stderr=subprocess.PIPE, timeout=120, env=env)
                 out, err = (x.decode("utf-8", "replace") for x in (p.stdout, p.stderr))
                 if out and err and not out.endswith("\n"):
                     out += "\n"
