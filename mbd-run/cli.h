@@ -150,5 +150,6 @@ int cmd_analyse(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
 int cmd_basin(int argc, char **argv);
 int cmd_basin_mpi(void);   /* 1 when built with MPI (./configure --with-mpi) */
+int cmd_rerun(int argc, char **argv);   /* cmd_rerun.c */
 
 #endif

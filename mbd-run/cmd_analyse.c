@@ -154,13 +154,13 @@ int cmd_analyse(int argc, char **argv)
   }
   char oname[256];
   cli_record_output(out, oname, sizeof oname);
-  cli_record_write(cf.f, &rec, oname);
   fprintf(cf.f, "t");
   for (int i = 0; i < 2 * m->nq; i++) {
     fputc(',', cf.f);
     cli_csv_field(cf.f, mbd_model_state_name(m, i, nb, sizeof nb));   /* quoted if a name needs it */
   }
   fprintf(cf.f, ",energy\n");
+  cli_record_write(cf.f, &rec, oname);   /* after the column names (record.h) */
   mbd_sim_result sr;
   /* a light observer: state and energy per sample */
   sample_ctx cx = {cf.f, mbd_data_alloc(m, &err)};

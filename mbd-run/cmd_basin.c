@@ -301,13 +301,13 @@ static int make_record(cli_record *r, const mbd_model *m, const char *path, cons
   cli_record_add(r, "cycle_sep", "%s", cli_record_g(s->cycle_sep, g0));
   cli_record_sim(r, "cells", &co->sim);
   cli_record_add(r, "map_steps", "%d", co->map_steps);
-  cli_record_vec(r, "vstar", vstar, nv);   /* the fixed point: --guess, Newton's settings */
-  /* Newton's settings for v* (the start is --guess or the model's) */
+  /* Newton's settings for v* (from --guess or the model's start), then v* */
   cli_record_sim(r, "newton", &newton->sim);
   cli_record_add(r, "jacobian", "%s", mbd_jac_name(newton->jac));
   cli_record_add(r, "fd_step", "%s", cli_record_g(newton->fd_step, g0));
   cli_record_add(r, "max_iter", "%d", newton->max_iter);
   cli_record_add(r, "newton_tol", "%s", cli_record_g(newton->tol, g0));
+  cli_record_vec(r, "vstar", vstar, nv);
   /* notes: no number depends on them */
   if (s->threads > 0) cli_record_add(r, "threads", "%d", s->threads);
   else cli_record_add(r, "threads", "auto");
@@ -319,10 +319,12 @@ static int make_record(cli_record *r, const mbd_model *m, const char *path, cons
   return 0;
 }
 
-static void write_csv(FILE *f, const mbd_model *m, const mbd_basin_spec *s, const mbd_basin_cell *c)
+static void write_csv(FILE *f, const mbd_model *m, const mbd_basin_spec *s, const mbd_basin_cell *c,
+                      const cli_record *rec, const char *output)
 {
   char lab[160];
   fprintf(f, "%s\n", header);
+  cli_record_write(f, rec, output);   /* after the column names (record.h) */
   for (int j = 0; j < s->ny; j++)
     for (int i = 0; i < s->nx; i++) {
       const mbd_basin_cell *q = &c[(size_t)j * s->nx + i];
@@ -331,6 +333,21 @@ static void write_csv(FILE *f, const mbd_model *m, const mbd_basin_spec *s, cons
       cli_csv_field(f, mbd_basin_fail_label(m, q, lab, sizeof lab));   /* a name may hold a comma */
       fprintf(f, ",%d\n", q->steps);
     }
+}
+
+/* the file's record (checked first: it names what differs), then its column names */
+static int check_head(const char *path, const char *head, long head_line, const cli_record *frec, int have_rec,
+                      const cli_record *rec)
+{
+  char shown[160];
+  if (cli_record_check(frec, have_rec, rec, path)) return -1;
+  if (strcmp(head, header) != 0) {
+    cli_text_quote(head, shown, sizeof shown);
+    cli_error("basin: --resume: %s:%ld: not a basin CSV: the header is '%s', expected '%s'", path, head_line, shown,
+              header);
+    return -1;
+  }
+  return 0;
 }
 
 /* Read a (partial) CSV of the same run into cells: its record must equal
@@ -344,7 +361,9 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
   unsigned char *seen;
   mbd_err err;
   cli_record frec;
-  int have_rec = 0, have_head = 0;
+  int have_rec = 0, have_head = 0, checked = 0;
+  char head[4096];
+  long head_line = 0;
   *kept = 0;
   cli_record_init(&frec, "basin");
   if (!f) {
@@ -362,7 +381,13 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     int got = cli_csv_line(f, line, sizeof line, "basin", path, &lineno);
     if (got < 0) goto bad;
     if (got == 0) break;
-    if (!have_head && line[0] == '#') {   /* the record, before the header */
+    if (!have_head) {   /* the column names; the record follows */
+      snprintf(head, sizeof head, "%s", line);
+      head_line = lineno;
+      have_head = 1;
+      continue;
+    }
+    if (!checked && line[0] == '#') {   /* the record, after the column names */
       int k = cli_record_parse_line(&frec, line);
       if (k == 1) have_rec = 1;
       else if (k < 0 || !have_rec) {
@@ -372,16 +397,9 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
       }
       continue;
     }
-    if (!have_head) {
-      if (strcmp(line, header) != 0) {
-        cli_text_quote(line, shown, sizeof shown);
-        cli_error("basin: --resume: %s:%ld: not a basin CSV: the header is '%s', expected '%s'", path, lineno,
-                  shown, header);
-        goto bad;
-      }
-      if (cli_record_check(&frec, have_rec, rec, path)) goto bad;
-      have_head = 1;
-      continue;
+    if (!checked) {
+      if (check_head(path, head, head_line, &frec, have_rec, rec)) goto bad;
+      checked = 1;
     }
     char *fld[8];
     int nf = cli_csv_split(line, fld, 7);
@@ -430,6 +448,7 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     cli_error("basin: --resume: %s: %s", path, ferror(f) ? "read error" : lineno == 0 ? "empty file" : "no header");
     goto bad;
   }
+  if (!checked && check_head(path, head, head_line, &frec, have_rec, rec)) goto bad;
   fclose(f);
   free(seen);
   cli_record_free(&frec);
@@ -673,8 +692,7 @@ int cmd_basin(int argc, char **argv)
   if (cli_file_open(&cf, out)) goto done;
   char oname[256];
   cli_record_output(out, oname, sizeof oname);
-  cli_record_write(cf.f, &rec, oname);
-  write_csv(cf.f, m, &s, cells);
+  write_csv(cf.f, m, &s, cells, &rec, oname);
   if (cli_file_commit(&cf)) goto done;
   char xl[160], yl[160];
   if (plot_path && write_plot(plot_path, m, &s, cells, v,

@@ -146,8 +146,8 @@ int cmd_simulate(int argc, char **argv)
     r.csv = cf.f;
     char oname[256];
     cli_record_output(o.out, oname, sizeof oname);
-    cli_record_write(r.csv, &run, oname);
     csv_header(m, r.csv);
+    cli_record_write(r.csv, &run, oname);   /* after the column names (record.h) */
   }
   mbd_sim_set_observer(sim, observe, &r);
   double tend = o.tmax > 0 ? o.tmax : INFINITY;

@@ -136,7 +136,8 @@ static int write_plot(const char *path, const mbd_model *m, const char *pname, c
   return plot_doc_close(doc, 1);
 }
 
-static void write_csv(FILE *f, const mbd_model *m, const char *pname, int nv, const mbd_sweep_point *pts, int n)
+static void write_csv(FILE *f, const mbd_model *m, const char *pname, int nv, const mbd_sweep_point *pts, int n,
+                      const cli_record *rec, const char *output)
 {
   char nb[160];
   cli_csv_field(f, pname);   /* names quoted when they hold a comma or a quote */
@@ -147,6 +148,7 @@ static void write_csv(FILE *f, const mbd_model *m, const char *pname, int nv, co
   }
   for (int i = 0; i < nv; i++) fprintf(f, ",re%d,im%d", i + 1, i + 1);
   fprintf(f, ",max_abs,stable,iterations,step_period,step_length,speed,branch\n");
+  if (rec) cli_record_write(f, rec, output);   /* after the column names (record.h) */
   for (int k = 0; k < n; k++) {
     const mbd_sweep_point *p = &pts[k];
     fprintf(f, "%.12g,%d", p->param, p->ok);
@@ -220,6 +222,21 @@ static int make_record(cli_record *r, const mbd_model *m, const char *path, cons
   return 0;
 }
 
+/* the file's record (checked first: it names what differs), then its column names */
+static int check_head(const char *path, const mbd_model *m, const cli_opts *o, const char *want, const char *head,
+                      long head_line, const cli_record *frec, int have_rec, const cli_record *rec)
+{
+  char shown[200];
+  if (cli_record_check(frec, have_rec, rec, path)) return -1;
+  if (strcmp(head, want) != 0) {
+    cli_text_quote(head, shown, sizeof shown);
+    cli_error("sweep: --resume: %s:%ld: not a sweep of %s in '%s': the header is '%s'", path, head_line, m->name,
+              o->param, shown);
+    return -1;
+  }
+  return 0;
+}
+
 /* Read the period-one rows of a sweep CSV written by this command for the
  * same run (its record equal to rec): 1 if the file does not exist, -1 on a
  * mismatch (the file is left alone), else 0 with *kept rows in pts. */
@@ -230,7 +247,9 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
   char line[8192], head[8192], want[64], shown[200];
   long lineno = 0;
   cli_record frec;
-  int have_rec = 0, have_head = 0;
+  int have_rec = 0, have_head = 0, checked = 0;
+  char fhead[8192];
+  long head_line = 0;
   *kept = 0;
   if (!f) {
     if (errno == ENOENT) return 1;
@@ -245,7 +264,7 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
     cli_error("sweep: --resume: out of memory");
     return -1;
   }
-  write_csv(hf, m, o->param, nv, pts, 0);
+  write_csv(hf, m, o->param, nv, pts, 0, NULL, NULL);
   fclose(hf);
   head[strcspn(head, "\n")] = '\0';
   int nfield = 2 + 3 * nv + 7;
@@ -253,7 +272,13 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
     int got = cli_csv_line(f, line, sizeof line, "sweep", path, &lineno);
     if (got < 0) goto bad;
     if (got == 0) break;
-    if (!have_head && line[0] == '#') {   /* the record, before the header */
+    if (!have_head) {   /* the column names; the record follows */
+      snprintf(fhead, sizeof fhead, "%s", line);
+      head_line = lineno;
+      have_head = 1;
+      continue;
+    }
+    if (!checked && line[0] == '#') {   /* the record, after the column names */
       int k = cli_record_parse_line(&frec, line);
       if (k == 1) have_rec = 1;
       else if (k < 0 || !have_rec) {
@@ -263,16 +288,9 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
       }
       continue;
     }
-    if (!have_head) {
-      if (cli_record_check(&frec, have_rec, rec, path)) goto bad;
-      if (strcmp(line, head) != 0) {
-        cli_text_quote(line, shown, sizeof shown);
-        cli_error("sweep: --resume: %s:%ld: not a sweep of %s in '%s': the header is '%s'", path, lineno, m->name,
-                  o->param, shown);
-        goto bad;
-      }
-      have_head = 1;
-      continue;
+    if (!checked) {
+      if (check_head(path, m, o, head, fhead, head_line, &frec, have_rec, rec)) goto bad;
+      checked = 1;
     }
     char *fld[64];
     int nf = cli_csv_split(line, fld, 64);
@@ -328,6 +346,7 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
     cli_error("sweep: --resume: %s: %s", path, ferror(f) ? "read error" : lineno == 0 ? "empty file" : "no header");
     goto bad;
   }
+  if (!checked && check_head(path, m, o, head, fhead, head_line, &frec, have_rec, rec)) goto bad;
   fclose(f);
   cli_record_free(&frec);
   return 0;
@@ -523,13 +542,11 @@ int cmd_sweep(int argc, char **argv)
     if (cli_file_open(&cf, o.out)) goto done;
     char oname[256];
     cli_record_output(o.out, oname, sizeof oname);
-    cli_record_write(cf.f, &rec, oname);
-    write_csv(cf.f, m, o.param, nv, pts, npts);
+    write_csv(cf.f, m, o.param, nv, pts, npts, &rec, oname);
     if (cli_file_commit(&cf)) goto done;
   }
   if (csv) {
-    cli_record_write(stdout, &rec, "-");
-    write_csv(stdout, m, o.param, nv, pts, npts);
+    write_csv(stdout, m, o.param, nv, pts, npts, &rec, "-");
   } else if (json) {
     printf("{");
     cli_record_json(stdout, &rec, "-", 0);

@@ -4,7 +4,7 @@ mbd_run_mbd_run_SOURCES = mbd-run/main.c mbd-run/cli.c mbd-run/cli.h mbd-run/cmd
 	mbd-run/cmd_simulate.c mbd-run/cmd_fixedpoint.c mbd-run/cmd_analyse.c \
 	mbd-run/cmd_sweep.c mbd-run/cmd_basin.c mbd-run/plot.c mbd-run/plot.h mbd-run/cmd_plot.c \
 	mbd-run/cmd_animate.c mbd-run/progress.c mbd-run/progress.h \
-	mbd-run/record.c mbd-run/record.h
+	mbd-run/record.c mbd-run/record.h mbd-run/cmd_rerun.c
 # the model run when none is given (a file name in the models directory:
 # the C code names no model)
 mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \

@@ -32,6 +32,8 @@ static void usage(FILE *f)
         "                        [--guess a,b,c] [--method ...] [--dt DT] [--tol TOL] [--set p=v]...\n"
         "       mbd-run animate MODEL [--steps N] [--out walk.html] [--fixedpoint]\n"
         "                        [--slope-param NAME|none] [--method ...] [--set p=v]...\n"
+        "       mbd-run rerun FILE [--model PATH] [-o OUT]\n"
+        "                        run again the command recorded in an output file and compare\n"
         "       mbd-run --help | --version\n"
         "See mbd-run(1).\n", f);
 }
@@ -74,6 +76,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "basin") == 0) return cmd_basin(argc - 2, argv + 2);
     if (strcmp(c, "plot") == 0) return cmd_plot(argc - 2, argv + 2);
     if (strcmp(c, "animate") == 0) return cmd_animate(argc - 2, argv + 2);
+    if (strcmp(c, "rerun") == 0) return cmd_rerun(argc - 2, argv + 2);
     if (strcmp(c, "analyse") == 0 || strcmp(c, "analyze") == 0)
       return cmd_analyse(argc - 2, argv + 2);
     if (c[0] == '-' && strncmp(c, "--", 2) != 0) {

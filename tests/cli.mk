@@ -3,3 +3,6 @@ dist_check_SCRIPTS += tests/cli/fixedpoint.sh
 dist_check_SCRIPTS += tests/cli/exit_status.sh
 dist_check_SCRIPTS += tests/cli/units.sh
 dist_check_SCRIPTS += tests/cli/fixedpoint_truth.sh
+
+# provenance in every output, --resume against the whole record, rerun (issue 19)
+dist_check_SCRIPTS += tests/cli/provenance.sh

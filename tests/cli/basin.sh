@@ -22,9 +22,9 @@ Y="phi1':-1.5851631609:-0.8651631609:6"
 ok $? "basin 8 x 6 exits 0"
 grep -q "phi1 *= *0.20154" "$tmp/small.txt" && grep -q "phi2' *= *-1.12045" "$tmp/small.txt"
 ok $? "prints the fixed point v*"
-head -n 1 "$tmp/small.csv" | grep -qx '# mbd-run basin record 2' && grep -qx '# steps=15' "$tmp/small.csv" &&
+sed -n 2p "$tmp/small.csv" | grep -qx '# mbd-run basin record 2' && grep -qx '# steps=15' "$tmp/small.csv" &&
   grep -q '^# model_sha256=[0-9a-f]\{64\}$' "$tmp/small.csv" && grep -qx '# param.gamma=0.01' "$tmp/small.csv"
-ok $? "the file begins with the run's record (# key=value: model hash, parameters, grid, steps, ...)"
+ok $? "the column names, then the run's record (# key=value: model hash, parameters, grid, steps, ...)"
 [ "$(data "$tmp/small.csv" | head -n 1)" = "ix,iy,x,y,class,fail,steps" ]; ok $? "CSV header ix,iy,x,y,class,fail,steps"
 [ "$(data "$tmp/small.csv" | wc -l)" = 49 ]; ok $? "one row per cell (48) after the header"
 data "$tmp/small.csv" | awk -F, 'NR > 1 { if (NF != 7 || $1 != (NR - 2) % 8 || $2 != int((NR - 2) / 8)) bad = 1 } END { exit bad }'
