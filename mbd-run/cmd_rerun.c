@@ -237,18 +237,15 @@ static int extract(const buf *f, fkind *kind, str *t, size_t *a, size_t *b)
     const char *s = find(p, f->n, "/Subject ");
     if (!s) return -1;
     s += 9;
-    if (s < end && *s == '<') {   /* UTF-16BE in hex, with its byte order mark */
-      unsigned long u[2];
+    if (s < end && *s == '<') {   /* UTF-16BE in hex, after its byte order mark (BMP only) */
       int k = 0;
       for (s++; s + 4 <= end && *s != '>'; s += 4) {
         char h[5] = {s[0], s[1], s[2], s[3], 0}, *e;
         unsigned long c = strtoul(h, &e, 16);
         if (*e) return -1;
         if (k++ == 0 && c == 0xfeff) continue;
-        u[0] = c;
-        str_utf8(t, u[0]);
+        str_utf8(t, c);
       }
-      (void)u;
     } else if (s < end && *s == '(') {   /* a literal string: \ escapes */
       for (s++; s < end && *s != ')'; s++) {
         if (*s == '\\' && s + 1 < end) {
@@ -552,7 +549,7 @@ int cmd_rerun(int argc, char **argv)
   str t = {0}, t2 = {0};
   cli_record rec, rec2;
   char **words = NULL, **args = NULL, tmpl[4096], msg[1200], hex[65], absmodel[4096], newpath[4400];
-  int nw = 0, rc = 1, have_rec = 0, have_rec2 = 0, have_tmp = 0;
+  int nw = 0, rc = 1, have_rec2 = 0, have_tmp = 0;
   fkind kind, kind2;
   size_t a0, b0, a1, b1;
   cli_record_init(&rec, "rerun");
@@ -590,7 +587,6 @@ int cmd_rerun(int argc, char **argv)
               "than the records)", file);
     goto done;
   }
-  have_rec = 1;
   if (cli_record_verify(&rec, msg, sizeof msg)) {
     cli_error("rerun: %s: %s: the record is not trusted, nothing is rerun", file, msg);
     goto done;
@@ -789,7 +785,6 @@ int cmd_rerun(int argc, char **argv)
   }
 done:
   if (have_tmp) remove_tree(tmpl, 0);
-  (void)have_rec;
   for (int i = 0; i < nw; i++) free(words[i]);
   free(words);
   free(args);
