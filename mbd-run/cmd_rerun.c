@@ -689,6 +689,9 @@ int cmd_rerun(int argc, char **argv)
   printf("rerunning %s (%s, written %s by libmbd %s):\n  mbd-run %s\n", file, kind_name[kind], when,
          cli_record_get(&rec, "libmbd") ? cli_record_get(&rec, "libmbd") : "?", command);
   fflush(stdout);
+  const char *prog = cli_record_argv0();
+  char self[4096];
+  int self_ok = prog && strchr(prog, '/') && realpath(prog, self);   /* before the child's chdir */
   pid_t pid = fork();
   if (pid < 0) {
     cli_error("rerun: fork: %s", strerror(errno));
@@ -703,6 +706,10 @@ int cmd_rerun(int argc, char **argv)
     setenv("SOURCE_DATE_EPOCH", epoch, 1);
     setenv("MBD_RUN_REPLAY_COMMAND", command, 1);
     setenv("MBD_RUN_REPLAY_MODEL_FILE", mfile, 1);
+    /* this program again, as it was started (under a wrapper such as
+     * valgrind /proc/self/exe is the wrapper), else /proc/self/exe */
+    if (self_ok) execv(self, args);
+    else if (prog && !strchr(prog, '/')) execvp(prog, args);
     execv("/proc/self/exe", args);
     _exit(127);
   }

@@ -11,6 +11,7 @@
 #include "mbd-run/cli.h"
 
 static char *command_line;   /* argv[1..], shell-quoted */
+static const char *program;  /* argv[0] */
 static const cli_record *current;
 
 /* one word for a POSIX shell: as it is when it needs no quotes, else in
@@ -40,9 +41,12 @@ static size_t shell_word(char *buf, size_t size, const char *s)
   return k;
 }
 
+const char *cli_record_argv0(void) { return program; }
+
 void cli_record_argv(int argc, char **argv)
 {
   size_t len = 1;
+  program = argc > 0 ? argv[0] : NULL;
   for (int i = 1; i < argc; i++) len += shell_word(NULL, 0, argv[i]) + 1;
   free(command_line);
   if (!(command_line = malloc(len))) return;

@@ -42,6 +42,8 @@ typedef struct cli_record {
 
 /* main: the command line (argv[1..]), recorded as "command" by every run */
 void cli_record_argv(int argc, char **argv);
+/* argv[0] as main got it (rerun starts the program again), NULL before */
+const char *cli_record_argv0(void);
 
 void cli_record_init(cli_record *r, const char *cmd);
 void cli_record_free(cli_record *r);

@@ -225,6 +225,31 @@ awk -F, 'BEGIN { OFS = "," } NR == 60 { $3 = $3 + 0.001 } { print }' t1.csv >num
 rc=$?
 [ $rc = 4 ] && grep -q "^NOT reproduced" rr.out && grep -q "largest numeric difference 0.000999.* at line 60 of num.csv" rr.out
 ok $? "rerun of a file with a number changed: exit 4 and the largest difference ($(grep largest rr.out | cut -c1-120))"
+if [ -n "$py" ] && [ -f e.png ]; then
+  # e.png's record on the picture of another point: the pixels differ
+  "$run" stability m.xml --at 0.21,-1.4,-1.1 --plot f.png >/dev/null 2>&1
+  "$py" - <<'PY'
+def chunks(d):
+    i, out = 8, []
+    while i < len(d):
+        n = int.from_bytes(d[i:i + 4], "big"); out.append(d[i:i + 12 + n]); i += 12 + n
+    return out
+e = chunks(open("e.png", "rb").read()); f = chunks(open("f.png", "rb").read())
+rec = [c for c in e if c[4:8] == b"tEXt"][0]
+pic = [c for c in f if c[4:8] != b"tEXt"]
+open("mix.png", "wb").write(b"\x89PNG\r\n\x1a\n" + pic[0] + rec + b"".join(pic[1:]))
+PY
+  "$run" rerun mix.png >rr.out 2>rr.err
+  rc=$?
+  [ $rc = 4 ] && grep -q "largest difference [0-9]* of 255 in a colour channel; [1-9][0-9]* pixels differ" rr.out
+  ok $? "rerun of a PNG whose picture is not the run's: exit 4, the pixel difference ($(tail -n 1 rr.out))"
+  sed 's/jacobian=central/jacobian=forward/' e.svg >ed.svg
+  "$run" rerun ed.svg >rr.out 2>rr.err
+  [ $? = 1 ] && grep -q "not trusted" rr.err; ok $? "rerun of an SVG whose <metadata> record was edited: not trusted"
+else
+  skip "python3 not available"
+  skip "python3 not available"
+fi
 printf 't,x\n0,1\n' >plain.csv
 "$run" rerun plain.csv >/dev/null 2>rr.err
 [ $? = 1 ] && grep -q "no record of an mbd-run run" rr.err; ok $? "rerun of a file without a record: exit 1"
