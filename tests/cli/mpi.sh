@@ -65,6 +65,10 @@ ok $? "the serial CSV has 24 cells: v*'s cell converged, others fell or are unde
 mpi 2 basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/mpi2.csv" >"$tmp/mpi2.txt" 2>"$tmp/err2"
 ok $? "mpirun -n 2 mbd-run basin exits 0"
 same "$tmp/serial.csv" "$tmp/mpi2.csv"; ok $? "2 ranks write the serial CSV byte for byte (but for the record's notes: ranks, command, time)"
+grep -qx '# mpi_ranks=2' "$tmp/mpi2.csv" && (cd "$tmp" && "$run" rerun mpi2.csv >rerun.out 2>&1) &&
+  grep -q "reproduced: the new result equals mpi2.csv bit for bit (the record aside)" "$tmp/rerun.out" &&
+  grep -q "the records differ in mpi_ranks: 2 -> 1" "$tmp/rerun.out"
+ok $? "the record notes 2 ranks; rerun (serial) reproduces the cells, only mpi_ranks differs ($(tail -n 1 "$tmp/rerun.out"))"
 [ "$(grep -c '^fixed point v\*' "$tmp/mpi2.txt")" = 1 ] && [ "$(grep -c '^written to' "$tmp/mpi2.txt")" = 1 ]
 ok $? "only rank 0 prints (one fixed point, one 'written to')"
 grep -v '^written to' "$tmp/serial.txt" >"$tmp/s.txt"; grep -v '^written to' "$tmp/mpi2.txt" >"$tmp/m.txt"
