@@ -24,6 +24,7 @@
 #include "libmbd/gait/exact.h"
 #include "libmbd/engine/tangent.h"
 #include "libmbd/gait/linear.h"
+#include "libmbd/prov/prov.h"
 
 #define MBD_VERSION "0.1.0"
 

@@ -4,6 +4,7 @@
 
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
+#include "mbd-run/record.h"
 
 static void usage(FILE *f)
 {
@@ -34,12 +35,15 @@ static void usage(FILE *f)
         "       mbd-run linearize MODEL [--at NAME=VALUE,...] [--coords a,b] [--rates a',b'] [--hold x,y']\n"
         "                        [--param NAME --from A --to B [--n N] [--out FILE]] [--vectors]\n"
         "                        [--zero-tol R] [--set p=v]... [--format text|json|csv]\n"
+        "       mbd-run rerun FILE [--model PATH] [-o OUT]\n"
+        "                        run again the command recorded in an output file and compare\n"
         "       mbd-run --help | --version\n"
         "See mbd-run(1).\n", f);
 }
 
 int main(int argc, char **argv)
 {
+  cli_record_argv(argc, argv);   /* before a subcommand reorders argv */
   if (argc >= 2) {
     const char *c = argv[1];
     if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0) {
@@ -76,6 +80,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "plot") == 0) return cmd_plot(argc - 2, argv + 2);
     if (strcmp(c, "animate") == 0) return cmd_animate(argc - 2, argv + 2);
     if (strcmp(c, "linearize") == 0 || strcmp(c, "linearise") == 0) return cmd_linearize(argc - 2, argv + 2);
+    if (strcmp(c, "rerun") == 0) return cmd_rerun(argc - 2, argv + 2);
     if (strcmp(c, "analyse") == 0 || strcmp(c, "analyze") == 0)
       return cmd_analyse(argc - 2, argv + 2);
     if (c[0] == '-' && strncmp(c, "--", 2) != 0) {

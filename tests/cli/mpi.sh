@@ -43,6 +43,10 @@ tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+# the file without the notes of its record (time, command, output, threads,
+# ranks, checksum: they decide no number); same A B: equal apart from them
+nonotes() { grep -Ev '^# (features|time|command|model_file|output|threads|mpi_ranks|record_sha256)=' "$1"; }
+same() { nonotes "$1" >"$tmp/.same1" && nonotes "$2" >"$tmp/.same2" && cmp -s "$tmp/.same1" "$tmp/.same2"; }
 # Open MPI refuses root unless told; oversubscribe: more ranks than cores is fine here
 mpiflags="--oversubscribe"
 [ "$(id -u)" = 0 ] && mpiflags="$mpiflags --allow-run-as-root"
@@ -60,7 +64,11 @@ ok $? "serial basin 6 x 4 exits 0"
 ok $? "the serial CSV has 24 cells: v*'s cell converged, others fell or are undecided"
 mpi 2 basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/mpi2.csv" >"$tmp/mpi2.txt" 2>"$tmp/err2"
 ok $? "mpirun -n 2 mbd-run basin exits 0"
-cmp -s "$tmp/serial.csv" "$tmp/mpi2.csv"; ok $? "2 ranks write the serial CSV byte for byte"
+same "$tmp/serial.csv" "$tmp/mpi2.csv"; ok $? "2 ranks write the serial CSV byte for byte (but for the record's notes: ranks, command, time)"
+grep -qx '# mpi_ranks=2' "$tmp/mpi2.csv" && (cd "$tmp" && "$run" rerun mpi2.csv >rerun.out 2>&1) &&
+  grep -q "reproduced: the new result equals mpi2.csv bit for bit (the record aside)" "$tmp/rerun.out" &&
+  grep -q "the records differ in mpi_ranks: 2 -> 1" "$tmp/rerun.out"
+ok $? "the record notes 2 ranks; rerun (serial) reproduces the cells, only mpi_ranks differs ($(tail -n 1 "$tmp/rerun.out"))"
 [ "$(grep -c '^fixed point v\*' "$tmp/mpi2.txt")" = 1 ] && [ "$(grep -c '^written to' "$tmp/mpi2.txt")" = 1 ]
 ok $? "only rank 0 prints (one fixed point, one 'written to')"
 grep -v '^written to' "$tmp/serial.txt" >"$tmp/s.txt"; grep -v '^written to' "$tmp/mpi2.txt" >"$tmp/m.txt"
@@ -99,14 +107,16 @@ wait $pid
 st=$?
 [ $st = 130 ]; ok $? "SIGINT to rank 0: mpirun exits 130 (got $st)"
 grep -q "interrupted" "$tmp/int.err"; ok $? "rank 0 says it was interrupted"
-[ "$(grep -vc '^#' "$tmp/part.csv")" = 161 ] && awk -F, 'NR == FNR { a[FNR] = $0; next } $5 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' "$tmp/full.csv" "$tmp/part.csv"
+nonotes "$tmp/full.csv" >"$tmp/full.nn"
+nonotes "$tmp/part.csv" >"$tmp/part.nn"
+[ "$(grep -vc '^#' "$tmp/part.csv")" = 161 ] && awk -F, 'NR == FNR { a[FNR] = $0; next } $5 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' "$tmp/full.nn" "$tmp/part.nn"
 ok $? "the partial CSV has every cell; those done equal the serial run"
 awk -F, '/^#/ { next } $5 == "not-computed" { c[($2 * 16 + $1) % 2]++ } END { exit !(c[0] > 0 && c[1] > 0) }' "$tmp/part.csv"
 ok $? "cells of both ranks are left not-computed (rank 1 was cancelled too)"
 # shellcheck disable=SC2086
 OMP_NUM_THREADS=2 mpi 3 basin "$model" --x "$X" --y "$Y" $slow --out "$tmp/part.csv" --resume >/dev/null 2>&1
 ok $? "mpirun -n 3 --resume of the interrupted file exits 0"
-cmp -s "$tmp/full.csv" "$tmp/part.csv"; ok $? "interrupted + --resume over MPI equals the serial file byte for byte"
+same "$tmp/full.csv" "$tmp/part.csv"; ok $? "interrupted + --resume over MPI equals the serial file byte for byte"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT"
 
 # an error on every rank (unknown variable) is one clean failure, not a hang
@@ -121,11 +131,11 @@ sw="sweep $model --param gamma --from 0.005 --to 0.03 --points 12"
 ok $? "serial sweep (12 points, blocks of 3) exits 0"
 # shellcheck disable=SC2086
 mpi 3 $sw --block 3 --out "$tmp/sw3.csv" >"$tmp/sw3.txt" 2>/dev/null
-cmp -s "$tmp/sw0.csv" "$tmp/sw3.csv" && cmp -s "$tmp/sw0.txt" "$tmp/sw3.txt"
+same "$tmp/sw0.csv" "$tmp/sw3.csv" && cmp -s "$tmp/sw0.txt" "$tmp/sw3.txt"
 ok $? "mpirun -n 3 sweep writes the serial CSV and table byte for byte"
 # shellcheck disable=SC2086
 mpi 2 $sw --block 3 --out "$tmp/sw2.csv" >/dev/null 2>&1
-cmp -s "$tmp/sw0.csv" "$tmp/sw2.csv"; ok $? "mpirun -n 2 with blocks of 3 (an uneven share) too"
+same "$tmp/sw0.csv" "$tmp/sw2.csv"; ok $? "mpirun -n 2 with blocks of 3 (an uneven share) too"
 # shellcheck disable=SC2086
 mpi 2 $sw --arclength >/dev/null 2>"$tmp/err"
 [ $? != 0 ] && grep -q "not distributed" "$tmp/err"; ok $? "--arclength under mpirun is refused"
