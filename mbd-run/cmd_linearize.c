@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "mbd-run/cli.h"
+#include "mbd-run/record.h"
 
 #define MAX_CROSS 64
 #define MAX_N_INT 100000
@@ -123,12 +124,14 @@ static void json_eigs(int n, const double *re, const double *im)
 }
 
 /* the model, the active contacts, the roles of every variable */
-static void json_head(const mbd_model *m, mbd_lin *L, const char *path)
+static void json_head(const cli_record *rec, const mbd_model *m, mbd_lin *L, const char *path)
 {
   char nb[160];
   const unsigned char *roles = mbd_lin_roles(L);
   const mbd_data *d = mbd_lin_data(L);
-  printf("{\"command\": \"linearize\", \"model\": ");
+  printf("{");
+  cli_record_json(stdout, rec, "-", 0);
+  printf(", \"command\": \"linearize\", \"model\": ");
   json_str(stdout, m->name);
   printf(", \"file\": ");
   json_str(stdout, path);
@@ -189,12 +192,14 @@ static const char *verdict_text(const mbd_lin_result *r, char *buf, size_t size)
   return buf;
 }
 
-static void write_csv(FILE *f, const char *param, int n, int npts, const double *pv,
-                      const double *re, const double *im, const unsigned char *st, const double *res)
+static void write_csv(FILE *f, const cli_record *rec, const char *output, const char *param, int n,
+                      int npts, const double *pv, const double *re, const double *im,
+                      const unsigned char *st, const double *res)
 {
   cli_csv_field(f, param);
   for (int i = 0; i < n; i++) fprintf(f, ",re_%d,im_%d", i + 1, i + 1);
   fprintf(f, ",max_re,stability,residual\n");
+  cli_record_write(f, rec, output);   /* after the column names (record.h) */
   for (int k = 0; k < npts; k++) {
     fprintf(f, "%.17g", pv[k]);
     for (int i = 0; i < n; i++) fprintf(f, ",%.17g,%.17g", re[(size_t)k * n + i], im[(size_t)k * n + i]);
@@ -212,7 +217,8 @@ int cmd_linearize(int argc, char **argv)
   mbd_model *m = NULL;
   mbd_lin *L = NULL;
   mbd_err err;
-  int rc = 1, json, csv, load_rc;
+  int rc = 1, json, csv, load_rc, have_rec = 0;
+  cli_record rec;
   int *coords = NULL, *rates = NULL, ns = -1, nr = -1;
   unsigned char *hold = NULL;
   double *pv = NULL, *re = NULL, *im = NULL, *res = NULL;
@@ -305,6 +311,25 @@ int cmd_linearize(int argc, char **argv)
   }
   if (o.out && cli_file_check(o.out)) return 1;   /* before the work */
   if (!(m = cli_load_as(&o, json ? "linearize" : NULL, &load_rc))) return load_rc;
+  cli_record_init(&rec, "linearize");
+  have_rec = 1;
+  if (cli_record_opts(&rec, "linearize", m, &o, 0)) goto done;
+  {
+    char g[32];
+    cli_record_add(&rec, "coords", "%s", la.coords ? la.coords : "default");
+    cli_record_add(&rec, "rates", "%s", la.rates ? la.rates : "default");
+    cli_record_add(&rec, "hold", "%s", la.hold ? la.hold : "none");
+    cli_record_add(&rec, "zero_tol", "%s", cli_record_g(lo.zero_tol, g));
+    cli_record_add(&rec, "steady_tol", "%s", cli_record_g(lo.steady_tol, g));
+    cli_record_add(&rec, "param_tol", "%s", cli_record_g(lo.param_tol, g));
+    cli_record_add(&rec, "vectors", "%d", la.vectors);
+    if (o.param) {
+      cli_record_add(&rec, "param", "%s", o.param);
+      cli_record_add(&rec, "from", "%s", cli_record_g(o.from, g));
+      cli_record_add(&rec, "to", "%s", cli_record_g(o.to, g));
+      cli_record_add(&rec, "n", "%d", la.n_int);
+    }
+  }
   rc = 2;
   coords = calloc(2 * (size_t)m->nq + 1, sizeof *coords);
   rates = calloc(2 * (size_t)m->nq + 1, sizeof *rates);
@@ -362,7 +387,7 @@ int cmd_linearize(int argc, char **argv)
     const int *sidx = mbd_lin_state_index(L);
     const mbd_data *d = mbd_lin_data(L);
     if (json) {
-      json_head(m, L, cli_model_path(&o));
+      json_head(&rec, m, L, cli_model_path(&o));
       printf(", \"point\": {");
       for (int i = 0; i < 2 * m->nq; i++) {
         printf("%s", i ? ", " : "");
@@ -490,13 +515,15 @@ int cmd_linearize(int argc, char **argv)
     if (o.out) {
       cli_file cf;
       if (cli_file_open(&cf, o.out)) goto done;
-      write_csv(cf.f, o.param, n, npts, pv, re, im, st, res);
+      char outname[4096];
+      cli_record_output(o.out, outname, sizeof outname);
+      write_csv(cf.f, &rec, outname, o.param, n, npts, pv, re, im, st, res);
       if (cli_file_commit(&cf)) goto done;
     }
     if (csv) {
-      write_csv(stdout, o.param, n, npts, pv, re, im, st, res);
+      write_csv(stdout, &rec, "-", o.param, n, npts, pv, re, im, st, res);
     } else if (json) {
-      json_head(m, L, cli_model_path(&o));
+      json_head(&rec, m, L, cli_model_path(&o));
       printf(", \"param\": ");
       json_str(stdout, o.param);
       printf(", \"from\": ");
@@ -567,6 +594,7 @@ int cmd_linearize(int argc, char **argv)
     rc = 0;
   }
 done:
+  if (have_rec) cli_record_free(&rec);
   free(coords);
   free(rates);
   free(hold);

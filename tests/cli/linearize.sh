@@ -72,16 +72,17 @@ kstar=3.7160034750000  # m g c = 1.385 * 9.81 * 0.2735
   >"$tmp/k.txt" 2>"$tmp/err"
 ok $? "--param k --from 1.1 --to 6.3 --n 7 -o FILE exits 0"
 head -n 1 "$tmp/k.csv" | grep -qx 'k,re_1,im_1,re_2,im_2,max_re,stability,residual' &&
-  [ "$(wc -l <"$tmp/k.csv")" = 9 ]
+  [ "$(grep -vc '^#' "$tmp/k.csv")" = 9 ]
 ok $? "CSV: header k, re_i, im_i, max_re, stability, residual; 8 values"
-awk -F, 'NR == 2 { a = ($7 == "unstable") } NR == 9 { b = ($7 == "not asymptotically stable") } END { exit !(a && b) }' \
-  "$tmp/k.csv"
+grep -v '^#' "$tmp/k.csv" |
+  awk -F, 'NR == 2 { a = ($7 == "unstable") } NR == 9 { b = ($7 == "not asymptotically stable") } END { exit !(a && b) }' 
 ok $? "CSV: unstable at the first value, not asymptotically stable at the last"
 grep -q "crossing: a real eigenvalue (divergence, capsize-like) at k = 3.716003475" "$tmp/k.txt"
 ok $? "text: the real crossing at k = m g c"
 "$run" linearize "$pend" --set rest=pi --at theta=pi --param k --from 1.1 --to 6.3 --n 7 --format csv >"$tmp/k2.csv" \
-  2>"$tmp/err" && cmp -s "$tmp/k.csv" "$tmp/k2.csv"
-ok $? "--format csv writes the same CSV to stdout"
+  2>"$tmp/err" && grep -v '^# \(time\|command\|output\|record_sha256\)=' "$tmp/k.csv" >"$tmp/k1.n" &&
+  grep -v '^# \(time\|command\|output\|record_sha256\)=' "$tmp/k2.csv" >"$tmp/k2.n" && cmp -s "$tmp/k1.n" "$tmp/k2.n"
+ok $? "--format csv writes the same CSV to stdout (the record's notes aside)"
 "$run" linearize "$pend" --set rest=pi --at theta=pi --param k --from 1.1 --to 6.3 --n 7 --format json >"$tmp/k.json" \
   2>"$tmp/err"
 ok $? "--param ... --format json exits 0"
@@ -150,5 +151,18 @@ ok $? "--format json: the error as a JSON object on stdout"
 ok $? "a failing run writes no -o file (and leaves no temporary file)"
 [ "$(st "$run" linearize "$pend" --param k --from 1 --to 2 -o "$tmp/nodir/x.csv")" = 1 ]
 ok $? "-o in a directory that does not exist: exit 1 before the work"
+
+# provenance (issue 19): the record in the JSON and the CSV, and rerun
+# reproduces both
+"$run" linearize "$pend" --format json >"$tmp/prov.json" 2>"$tmp/err" &&
+  grep -q '^{"provenance": {"record": "mbd-run linearize record' "$tmp/prov.json" &&
+  grep -q '"coords": "default"' "$tmp/prov.json"
+ok $? "linearize JSON carries its provenance record"
+(cd "$tmp" && "$run" linearize "$pend" --param k --from 1 --to 3 -o prov.csv >/dev/null 2>"$tmp/err") &&
+  sed -n 2p "$tmp/prov.csv" | grep -q '^# mbd-run linearize record' && grep -q '^# param=k$' "$tmp/prov.csv"
+ok $? "linearize CSV carries its record after the column names"
+(cd "$tmp" && "$run" rerun prov.csv >"$tmp/rr.out" 2>&1 && "$run" rerun prov.json >>"$tmp/rr.out" 2>&1) &&
+  [ "$(grep -c 'bit for bit' "$tmp/rr.out")" = 2 ]
+ok $? "rerun reproduces a linearize CSV and JSON bit for bit: $(tr '\n' ' ' <"$tmp/rr.out")"
 
 echo "1..$n"

@@ -45,7 +45,9 @@ ok $? "rolling=\"rolling\" is refused at the contact's line: $(cat "$tmp/err")"
 sed 's/rolling="velocity"/rolling="position"/' "$vr" >"$tmp/pos.xml"
 "$run" fixedpoint "$tmp/pos.xml" --format json >"$tmp/pos.json" 2>"$tmp/err" &&
   "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" --format json >"$tmp/c.json" 2>"$tmp/err" &&
-  cmp -s "$tmp/pos.json" "$tmp/c.json"
+  sed 's/^{"provenance": {[^}]*}, /{/' "$tmp/pos.json" >"$tmp/pos.np" &&
+  sed 's/^{"provenance": {[^}]*}, /{/' "$tmp/c.json" >"$tmp/c.np" &&
+  grep -q '^{"model"' "$tmp/c.np" && cmp -s "$tmp/pos.np" "$tmp/c.np"
 ok $? "rolling=\"position\" is the default: the same fixed point output as models/compass.xml"
 
 "$run" fixedpoint "$vr" >"$tmp/out" 2>"$tmp/err" &&
