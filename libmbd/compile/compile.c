@@ -159,6 +159,7 @@ cleanup:
   mbd_free(c->x_body);
   mbd_free(c->gc_body);
   mbd_free(c->gc_q);
+  mbd_free(c->gc_vel);
   mbd_free(c->dm);
   mbd_free(c->dm_body);
   mbd_free(c->dm_mass);
@@ -187,6 +188,7 @@ void mbd_model_free(mbd_model *m)
   if (m->contacts)
     for (int i = 0; i < m->nc; i++) mbd_free(m->contacts[i].name);
   mbd_free(m->contacts);
+  mbd_free(m->comp_velocity);
   if (m->bodies)
     for (int i = 0; i < m->nbody; i++) mbd_free(m->bodies[i].name);
   mbd_free(m->bodies);
@@ -198,6 +200,7 @@ void mbd_model_free(mbd_model *m)
   mbd_free(m->init_touching);
   mbd_free(m->init_has_value);
   mbd_free(m->init_has_rate);
+  mbd_free(m->q_cyclic);
   mbd_free(m->mbar_colptr);
   mbd_free(m->mbar_rowidx);
   mbd_tape_free(m->tape_dyn);
