@@ -9,7 +9,13 @@
 
 static const char *kind_name(const mbd_contact *c)
 {
-  return c->kind == MBD_CONTACT_CIRCLE ? "rolling circle" : "joint stop";
+  switch (c->kind) {
+  case MBD_CONTACT_CIRCLE: return "rolling circle";
+  case MBD_CONTACT_DISC: return "rolling disc";
+  case MBD_CONTACT_SPHERE: return "rolling sphere";
+  case MBD_CONTACT_POINT: return "point foot";
+  default: return "joint stop";
+  }
 }
 
 int cmd_info(int argc, char **argv)

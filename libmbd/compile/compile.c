@@ -150,6 +150,10 @@ cleanup:
   mbd_free(c->oz);
   mbd_free(c->R);
   mbd_free(c->w);
+  mbd_free(c->spin);
+  mbd_free(c->Rs);
+  mbd_free(c->ws);
+  mbd_free(c->sa);
   mbd_free(c->planar);
   mbd_free(c->x_blk);
   mbd_free(c->x_iw);

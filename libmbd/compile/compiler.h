@@ -58,6 +58,14 @@ typedef struct compiler {
   mbd_node *w;                 /* 3 per body (spatial models): the angular
                                   velocity in the body frame, omega_b(q, qd) */
   unsigned char *planar;
+  /* per body whose last rotation is a hinge about a constant coordinate
+   * axis off the planar path (spin[b]): the frame before that hinge, Rs
+   * (9), the angular velocity in it ws = w_before + a qd (3) and the axis
+   * a (sa, 3).  R = Rs E(q) and Rs ws = R w, but the hinge angle does not
+   * appear in Rs, ws: a body symmetric about the axis (a wheel) keeps it
+   * cyclic when its inertia and contacts are taken in this frame. */
+  unsigned char *spin;
+  mbd_node *Rs, *ws, *sa;
   /* mass coordinates x_k(q) and their masses; a row of kind 4 is a
    * component of a body's angular velocity omega_b(q, qd) instead (its
    * T row is d omega/d qd), coupled with the other two rows of its block
@@ -119,6 +127,8 @@ typedef struct {
   int planar;
   mbd_node R[9];
   mbd_node w[3];
+  int spin;            /* the frame before a last hinge: see compiler.spin */
+  mbd_node Rs[9], ws[3], sa[3];
 } cmp_frame;
 
 /* A joint type: its name in the model format, whether its coordinate is an
@@ -154,6 +164,15 @@ int cmp_parse_vec3(compiler *c, char *const v[3], const mbd_loc *loc, const char
 /* A 2-vector attribute (both components NULL: the default (dx, dy)). */
 int cmp_parse_vec(compiler *c, char *const v[2], const mbd_loc *loc, const char *attr, double dx,
                   double dy, mbd_node *x, mbd_node *y);
+/* The world direction of the body-frame vector v of body b (a spatial
+ * model): R v, taken in the spin frame (Rs v) when v is constant and along
+ * the spin axis, so that the spin angle does not appear. */
+void cmp_body_direction(compiler *c, int b, const mbd_node *v, mbd_node *out);
+/* The world position o + R v of the body-frame point v (as above). */
+void cmp_body_point(compiler *c, int b, const mbd_node *v, mbd_node *out);
+/* The world angular velocity of body b: R w, as Rs ws where the body has
+ * a spin frame. */
+void cmp_body_omega(compiler *c, int b, mbd_node *out);
 /* The index of the spec's body of that name, -1 if none. */
 int cmp_find_body(const mbd_spec *s, const char *name);
 /* Body frames along the joint chain, mass coordinates, drawing masses. */
@@ -161,7 +180,7 @@ int cmp_compile_bodies(compiler *c);
 
 /* ---------------------------------------------- contacts (contacts.c) */
 
-/* The constraint functions of all contacts (*gout, 2 per contact at most). */
+/* The constraint functions of all contacts (*gout, 3 per contact at most). */
 int cmp_compile_contacts(compiler *c, mbd_node **gout);
 
 /* ---------------------------------------------- TMT equations (tmt.c) */

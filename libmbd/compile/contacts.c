@@ -98,6 +98,122 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
   return MBD_OK;
 }
 
+/* ------------------------------------------ spatial feet on the slope */
+
+/* a x b */
+static void cross(mbd_sym *g, const mbd_node *a, const mbd_node *b, mbd_node *out)
+{
+  out[0] = mbd_sym_sub(g, mbd_sym_mul(g, a[1], b[2]), mbd_sym_mul(g, a[2], b[1]));
+  out[1] = mbd_sym_sub(g, mbd_sym_mul(g, a[2], b[0]), mbd_sym_mul(g, a[0], b[2]));
+  out[2] = mbd_sym_sub(g, mbd_sym_mul(g, a[0], b[1]), mbd_sym_mul(g, a[1], b[0]));
+}
+
+/* A length attribute (radius, tube): finite and >= 0 at the defaults; an
+ * absent one (text NULL) is 0. */
+static int length_attr(compiler *c, const mbd_spec_contact *sc, const char *text, const char *attr,
+                       mbd_node *out)
+{
+  double v;
+  int rc;
+  if (!text) {
+    *out = mbd_sym_const(c->g, 0.0);
+    return MBD_OK;
+  }
+  if ((rc = cmp_parse(c, text, &sc->loc, attr, out))) return rc;
+  if ((rc = cmp_eval_default(c, *out, &v))) return rc;
+  if (!isfinite(v) || v < 0.0)
+    return cmp_loc_err(c, MBD_EMODEL, &sc->loc, "contact '%s': %s %s = %g must be finite and >= 0",
+                       sc->name, attr, text, v);
+  return MBD_OK;
+}
+
+/* A spatial foot whose contact point is p = ctr + r (world, slope frame: x
+ * downhill, y the floor normal n, z lateral): the normal gap p_y
+ * (holonomic) and rolling without slip on the velocities, the material
+ * point's velocity v_p = v_ctr + omega x r with v_p.x = 0 and v_p.z = 0
+ * (two velocity-level rows).  omega is built from the body-frame angular
+ * velocity (in the spin frame where there is one), so a wheel's spin angle
+ * does not appear.  Draws the contact point (p_x, p_y, 0). */
+static int rolling_foot(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc,
+                        mbd_node *gc, int *ncomp, const mbd_node *ctr, const mbd_node *r)
+{
+  mbd_sym *g = c->g;
+  int rc, k = *ncomp, b = sc->body;
+  mbd_node p[3], w[3], wr[3], vc;
+  for (int j = 0; j < 3; j++) p[j] = mbd_sym_add(g, ctr[j], r[j]);
+  cmp_body_omega(c, b, w);
+  cross(g, w, r, wr);
+  c->dc[3 * i] = p[0];
+  c->dc[3 * i + 1] = p[1];
+  c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  c->gc_body[k] = c->gc_body[k + 1] = c->gc_body[k + 2] = b;
+  gc[k++] = p[1];
+  for (int j = 0; j < 3; j += 2) {
+    if ((rc = time_derivative(c, ctr[j], &vc))) return rc;
+    c->gc_vel[k] = mbd_sym_add(g, vc, wr[j]);
+    c->m->comp_velocity[k] = 1;
+    c->m->n_velocity++;
+    gc[k++] = mbd_sym_const(g, 0.0);
+  }
+  mc->ncomp = 3;
+  mc->is_foot = 1;
+  *ncomp = k;
+  return cmp_graph_status(c);
+}
+
+/* A disc (torus): a wheel of radius R about the body-frame unit axis
+ * through its centre, with tube radius rho >= 0 (0: a knife edge).  With
+ * the world axis a = R_b axis and u = n - (n.a) a, the contact point is
+ * p = c - R u/|u| - rho n, |u| = sqrt(1 - a_y^2): undefined where a is
+ * along n (the engine names the contact there). */
+static int disc_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
+                     int *ncomp)
+{
+  static const double d0[3] = {0.0, 0.0, 0.0};
+  mbd_sym *g = c->g;
+  mbd_node cb[3], ab[3], ctr[3], a[3], R, rho, r[3];
+  int rc, zs;
+  if ((rc = cmp_parse_vec3(c, sc->center, &sc->loc, "center", d0, cb))) return rc;
+  if ((rc = cmp_unit_axis(c, sc->axis, &sc->loc, "contact", sc->name, ab, &zs))) return rc;
+  if ((rc = length_attr(c, sc, sc->radius, "radius", &R))) return rc;
+  if ((rc = length_attr(c, sc, sc->tube, "tube", &rho))) return rc;
+  cmp_body_point(c, sc->body, cb, ctr);
+  cmp_body_direction(c, sc->body, ab, a);
+  mbd_node s = mbd_sym_unary(g, MBD_OP_SQRT, mbd_sym_sub(g, mbd_sym_const(g, 1.0), mbd_sym_mul(g, a[1], a[1])));
+  mbd_node f = mbd_sym_div(g, mbd_sym_mul(g, R, a[1]), s);   /* R a_y / |u| */
+  r[0] = mbd_sym_mul(g, f, a[0]);
+  r[1] = mbd_sym_neg(g, mbd_sym_add(g, mbd_sym_mul(g, R, s), rho));
+  r[2] = mbd_sym_mul(g, f, a[2]);
+  return rolling_foot(c, sc, i, mc, gc, ncomp, ctr, r);
+}
+
+/* A sphere of radius R about its centre: p = c - R n. */
+static int sphere_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc,
+                       mbd_node *gc, int *ncomp)
+{
+  static const double d0[3] = {0.0, 0.0, 0.0};
+  mbd_sym *g = c->g;
+  mbd_node cb[3], ctr[3], R, r[3];
+  int rc;
+  if ((rc = cmp_parse_vec3(c, sc->center, &sc->loc, "center", d0, cb))) return rc;
+  if ((rc = length_attr(c, sc, sc->radius, "radius", &R))) return rc;
+  cmp_body_point(c, sc->body, cb, ctr);
+  r[0] = r[2] = mbd_sym_const(g, 0.0);
+  r[1] = mbd_sym_neg(g, R);
+  return rolling_foot(c, sc, i, mc, gc, ncomp, ctr, r);
+}
+
+/* A point foot needs two anchors (x and z) on one contact. */
+static int point_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
+                      int *ncomp)
+{
+  (void)i, (void)mc, (void)gc, (void)ncomp;
+  return cmp_loc_err(c, MBD_EMODEL, &sc->loc,
+                     "contact '%s': shape \"point\" (a pin with no slip, anchored in x and z) is not "
+                     "yet available; a sphere of radius 0 rolls on the velocities instead",
+                     sc->name);
+}
+
 /* A joint stop: the gap is the joint's coordinate past its limit (min or
  * max); one component that depends on that coordinate alone. */
 static int stop_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
@@ -141,6 +257,9 @@ static int stop_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_cont
 static const contact_kind contact_kinds[] = {
   [MBD_CONTACT_CIRCLE] = {"circle", circle_rows},
   [MBD_CONTACT_STOP] = {"stop", stop_rows},
+  [MBD_CONTACT_DISC] = {"disc", disc_rows},
+  [MBD_CONTACT_SPHERE] = {"sphere", sphere_rows},
+  [MBD_CONTACT_POINT] = {"point", point_rows},
 };
 
 /* The table entry of a contact kind, NULL if there is none. */
@@ -162,13 +281,13 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
 
   m->nc = (int)s->n_contacts;
   m->contacts = mbd_calloc(s->n_contacts + 1, sizeof *m->contacts);
-  gc = mbd_calloc(2 * s->n_contacts + 1, sizeof *gc);
+  gc = mbd_calloc(3 * s->n_contacts + 1, sizeof *gc);
   *gout = gc;
   c->dc = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->dc);
-  c->gc_body = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_body);
-  c->gc_q = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_q);
-  c->gc_vel = mbd_calloc(2 * s->n_contacts + 1, sizeof *c->gc_vel);
-  m->comp_velocity = mbd_calloc(2 * s->n_contacts + 1, 1);
+  c->gc_body = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_body);
+  c->gc_q = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_q);
+  c->gc_vel = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_vel);
+  m->comp_velocity = mbd_calloc(3 * s->n_contacts + 1, 1);
   if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q || !c->gc_vel || !m->comp_velocity)
     return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   long dup = cmp_first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
@@ -188,6 +307,7 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
     mc->liftoff = sc->liftoff;
     mc->guard = -1;
     mc->comp0 = ncomp;
+    mc->line = sc->loc.line;
     const contact_kind *ck = contact_kind_of(sc->kind);
     if (!ck) return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "contact '%s' of unknown kind %d", sc->name, (int)sc->kind);
     if ((rc = ck->rows(c, sc, i, mc, gc, &ncomp))) return rc;

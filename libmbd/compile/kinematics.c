@@ -168,6 +168,56 @@ void cmp_body_frame(const compiler *c, int b, cmp_frame *f)
     for (int i = 0; i < 9; i++) f->R[i] = c->R[9 * b + i];
   if (c->w)
     for (int i = 0; i < 3; i++) f->w[i] = c->w[3 * b + i];
+  if (c->spin && c->spin[b]) {
+    f->spin = 1;
+    for (int i = 0; i < 9; i++) f->Rs[i] = c->Rs[9 * b + i];
+    for (int i = 0; i < 3; i++) {
+      f->ws[i] = c->ws[3 * b + i];
+      f->sa[i] = c->sa[3 * b + i];
+    }
+  }
+}
+
+/* v is constant and parallel to the constant axis a */
+static int along_axis(mbd_sym *g, const mbd_node *v, const mbd_node *a)
+{
+  double x[3], y[3];
+  for (int i = 0; i < 3; i++)
+    if (!mbd_sym_is_const(g, v[i], &x[i]) || !mbd_sym_is_const(g, a[i], &y[i])) return 0;
+  return x[1] * y[2] - x[2] * y[1] == 0.0 && x[2] * y[0] - x[0] * y[2] == 0.0 &&
+         x[0] * y[1] - x[1] * y[0] == 0.0;
+}
+
+void cmp_body_direction(compiler *c, int b, const mbd_node *v, mbd_node *out)
+{
+  cmp_frame f;
+  mbd_node R[9];
+  cmp_body_frame(c, b, &f);
+  if (f.spin && along_axis(c->g, v, f.sa)) memcpy(R, f.Rs, sizeof R);
+  else cmp_frame_matrix(c, &f, R);
+  mat_vec(c->g, R, v, out);
+}
+
+void cmp_body_point(compiler *c, int b, const mbd_node *v, mbd_node *out)
+{
+  cmp_frame f;
+  mbd_node d[3];
+  cmp_body_frame(c, b, &f);
+  cmp_body_direction(c, b, v, d);
+  for (int i = 0; i < 3; i++) out[i] = mbd_sym_add(c->g, f.o[i], d[i]);
+}
+
+void cmp_body_omega(compiler *c, int b, mbd_node *out)
+{
+  cmp_frame f;
+  mbd_node R[9];
+  cmp_body_frame(c, b, &f);
+  if (f.spin) {
+    mat_vec(c->g, f.Rs, f.ws, out);
+    return;
+  }
+  cmp_frame_matrix(c, &f, R);
+  mat_vec(c->g, R, f.w, out);
 }
 
 int cmp_find_body(const mbd_spec *s, const char *name)
@@ -296,6 +346,24 @@ static int hinge_chain(compiler *c, const mbd_spec_joint *sj, int iq, cmp_frame 
     mbd_node ez[3] = {mbd_sym_const(g, 0.0), mbd_sym_const(g, 0.0), mbd_sym_const(g, 1.0)};
     rotation(g, ez, f->th, f->R);
     f->planar = 0;
+  }
+  /* the spin frame: the frame before this hinge, if its axis is a
+   * constant coordinate axis (E a = a holds structurally only then) */
+  {
+    double v[3];
+    int coord = 1, nz = 0;
+    for (int i = 0; i < 3; i++) {
+      if (!mbd_sym_is_const(g, a[i], &v[i])) coord = 0;
+      else if (v[i] != 0.0) nz++;
+    }
+    f->spin = coord && nz == 1;
+    if (f->spin) {
+      memcpy(f->Rs, f->R, sizeof f->Rs);
+      for (int i = 0; i < 3; i++) {
+        f->ws[i] = mbd_sym_add(g, f->w[i], mbd_sym_mul(g, a[i], c->qd[iq]));
+        f->sa[i] = a[i];
+      }
+    }
   }
   rotation(g, a, qv, E);
   for (int i = 0; i < 3; i++)
@@ -439,6 +507,25 @@ static int inertia_tensor(compiler *c, const mbd_spec_mass *sm, mbd_node *I)
 
 /* ---------------------------------------------------- body frames, masses */
 
+/* The inertia tensor I (row-major) is symmetric about the constant
+ * coordinate axis a: diagonal, with the same expression for the two
+ * moments across the axis.  Then E I E^T = I for every rotation E about a,
+ * so the rotational energy may be taken in the spin frame (Rs, ws): the
+ * same numbers, without the spin angle. */
+static int spin_symmetric(mbd_sym *g, const mbd_node *I, const mbd_node *a)
+{
+  double v;
+  int k = -1;
+  for (int i = 0; i < 3; i++)
+    if (mbd_sym_is_const(g, a[i], &v) && v != 0.0) k = i;
+  if (k < 0) return 0;
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++)
+      if (i != j && !(mbd_sym_is_const(g, I[3 * i + j], &v) && v == 0.0)) return 0;
+  int i = (k + 1) % 3, j = (k + 2) % 3;
+  return I[4 * i] == I[4 * j];
+}
+
 int cmp_compile_bodies(compiler *c)
 {
   const mbd_spec *s = c->spec;
@@ -459,7 +546,12 @@ int cmp_compile_bodies(compiler *c)
     c->oz = mbd_calloc(nb + 1, sizeof *c->oz);
     c->R = mbd_calloc(9 * nb + 1, sizeof *c->R);
     c->w = mbd_calloc(3 * nb + 1, sizeof *c->w);
-    if (!c->oz || !c->R || !c->w) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->spin = mbd_calloc(nb + 1, sizeof *c->spin);
+    c->Rs = mbd_calloc(9 * nb + 1, sizeof *c->Rs);
+    c->ws = mbd_calloc(3 * nb + 1, sizeof *c->ws);
+    c->sa = mbd_calloc(3 * nb + 1, sizeof *c->sa);
+    if (!c->oz || !c->R || !c->w || !c->spin || !c->Rs || !c->ws || !c->sa)
+      return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   }
   long dup = cmp_first_duplicate(s->bodies, nb, sizeof *s->bodies, offsetof(mbd_spec_body, name));
   if (dup == -2) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
@@ -495,6 +587,14 @@ int cmp_compile_bodies(compiler *c)
       c->oz[b] = f.o[2];
       for (int i = 0; i < 9; i++) c->R[9 * b + i] = f.planar ? MBD_NODE_ERR : f.R[i];
       for (int i = 0; i < 3; i++) c->w[3 * b + i] = f.w[i];
+      c->spin[b] = (unsigned char)(!f.planar && f.spin);
+      if (c->spin[b]) {
+        for (int i = 0; i < 9; i++) c->Rs[9 * b + i] = f.Rs[i];
+        for (int i = 0; i < 3; i++) {
+          c->ws[3 * b + i] = f.ws[i];
+          c->sa[3 * b + i] = f.sa[i];
+        }
+      }
     }
     /* mass elements */
     int n_inertial = 0;
@@ -530,7 +630,7 @@ int cmp_compile_bodies(compiler *c)
        * with the moment Izz (the products Ixz, Iyz do no work) */
       if (f.planar) {
         if ((rc = push_x(c, f.th, inertia, 2, (int)b))) return rc;
-      } else if ((rc = push_w(c, f.w, I, (int)b))) {
+      } else if ((rc = push_w(c, c->spin[b] && spin_symmetric(c->g, I, f.sa) ? f.ws : f.w, I, (int)b))) {
         return rc;
       }
     }

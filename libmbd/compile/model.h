@@ -42,9 +42,11 @@ typedef struct mbd_contact {
   char *name;
   mbd_contact_kind kind;
   int body;            /* body index */
-  int ncomp;           /* 2 for a rolling circle, 1 for a stop */
+  int ncomp;           /* 2 for a rolling circle, 3 for a disc or sphere
+                          (gap, no slip along x and z), 1 for a stop */
   int comp0;           /* index of component 0 in the stacked component list */
   int is_foot;         /* circle contacts are feet: their impacts are steps */
+  int line;            /* of its element in the model file (messages), 0 if unknown */
   mbd_liftoff liftoff;
   int guard;           /* index into the guard outputs, or -1 (no guard) */
   int release_with;    /* hold: released with this contact (-1: never) */

@@ -289,6 +289,28 @@ static int check_finite(const mbd_model *m, mbd_data *d, const double *v, int n,
   return MBD_OK;
 }
 
+/* The first of the n components rows[] (NULL: all) whose g, D row (in pos,
+ * the layout of d->pos) or D2 (NULL: none) is not finite: its contact, else
+ * -1.  Where a contact's geometry is undefined (a disc whose axis is along
+ * the floor normal has no contact point) its rows are NaN. */
+static int nonfinite_contact(const mbd_model *m, const double *pos, const double *D2, int n,
+                             const int *rows)
+{
+  int nq = m->nq;
+  for (int i = 0; i < n; i++) {
+    int r = rows ? rows[i] : i, ok = isfinite(pos[r]) && (!D2 || isfinite(D2[r]));
+    for (int k = 0; k < nq && ok; k++) ok = isfinite(pos[m->ncomp + (size_t)r * nq + k]);
+    if (!ok)
+      for (int c = 0; c < m->nc; c++)
+        if (r >= m->contacts[c].comp0 && r < m->contacts[c].comp0 + m->contacts[c].ncomp) return c;
+  }
+  return -1;
+}
+
+static const char *const undefined_hint =
+    "its contact point is undefined (constraint rows not finite; a disc has no contact point "
+    "where its axis is along the floor normal)";
+
 int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
 {
   int nq = m->nq, n, rc;
@@ -296,6 +318,10 @@ int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
   d->dyn_valid = 1;
   if ((rc = check_finite(m, d, d->in, 2 * nq, "the state", err))) return rc;
   n = mbd_active_rows(m, d, d->rows);
+  int bad = nonfinite_contact(m, d->dyn + m->dyn.g, d->dyn + m->dyn.D2, n, d->rows);
+  if (bad >= 0)
+    return mbd_err_set(err, MBD_ENONFINITE, "t = %.9g: contact '%s': %s", d->t, m->contacts[bad].name,
+                       undefined_hint);
   if ((rc = factor_mass(m, d, n, d->rows, 0, err))) return rc;
   const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2, *v = d->dyn + m->dyn.fbar;
   if (d->reg_s != 0.0) {   /* f̄ + s Dᵀ(−D2) */
@@ -784,6 +810,12 @@ int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx
     if (!isfinite(d->q[i]))
       return mbd_err_set(err, MBD_ENONFINITE, "%s: initial value of %s%s is not finite", m->file,
                          m->q_names[i % nq], i < nq ? "" : "'");
+  mbd_positions(m, d);
+  int bad = nonfinite_contact(m, d->pos, NULL, m->ncomp, NULL);
+  if (bad >= 0)
+    return mbd_err_set(err, MBD_ENONFINITE, "%s:%d: contact '%s': %s in the %s", m->file,
+                       m->contacts[bad].line, m->contacts[bad].name, undefined_hint,
+                       nv > 0 ? "state at the section" : "initial state");
   int *prows = d->prow, *vrows = d->vrow, np_, nvel;
   section_rows(m, nv, idx, fixed, prows, &np_, vrows, &nvel);
   int rc = mbd_project(m, d, np_, prows, 0, NULL, fixed, err);

@@ -62,7 +62,7 @@ static const rule rules[E_COUNT] = {
   [E_JOINT]    = {"joint",      {"name", "type"},                {"axis"}},
   [E_INERTIAL] = {"inertial",   {"mass", "inertia"},             {"name", "com"}},
   [E_MASS]     = {"mass",       {"mass"},                        {"name", "pos"}},
-  [E_CONTACT]  = {"contact",    {"name", "shape", "center", "radius"}, {"liftoff", "rolling"}},
+  [E_CONTACT]  = {"contact",    {"name", "shape", "center"},     {"liftoff", "rolling", "radius", "axis", "tube"}},
   [E_STOP]     = {"stop",       {"name", "joint"},               {"min", "max", "liftoff", "release"}},
   [E_SPRING]   = {"spring",     {"name", "stiffness"},           {"body1", "body2", "joint", "damping", "rest"}},
   [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {"body1", "axis"}},
@@ -680,17 +680,52 @@ static int walk_contact(loader *ld, const xmlNode *n, int k, int body)
   if ((rc = get(ld, n, "name", NULL, &c->name)) != 0) return rc;
   if ((rc = get_liftoff(ld, n, &c->liftoff)) != 0) return rc;
   if (k == E_CONTACT) {
-    c->kind = MBD_CONTACT_CIRCLE;
+    /* the shapes and the attributes each takes beside name, center and
+     * liftoff: a circle (planar rolling) radius and rolling; the spatial
+     * feet a disc/torus radius, axis and tube, a sphere radius, a point
+     * nothing */
+    static const struct {
+      const char *name;
+      mbd_contact_kind kind;
+      int spatial;           /* 1: spatial models only */
+      const char *attrs;     /* the shape's own attributes, " a b " */
+      const char *required;
+    } shapes[] = {
+      {"circle", MBD_CONTACT_CIRCLE, 0, " radius rolling ", " radius "},
+      {"disc", MBD_CONTACT_DISC, 1, " radius axis tube ", " radius axis "},
+      {"sphere", MBD_CONTACT_SPHERE, 1, " radius ", " radius "},
+      {"point", MBD_CONTACT_POINT, 1, " ", " "},
+    };
+    static const char *const own[] = {"radius", "rolling", "axis", "tube"};
+    size_t sh = sizeof shapes / sizeof shapes[0];
     /* a latch holds a joint stop; a rolling foot that could pull on the
      * ground has no meaning in the hybrid simulation (it never lifts) */
     if (c->liftoff == MBD_LIFTOFF_HOLD)
-      return fail(ld, n, MBD_ESCHEMA, "liftoff=\"hold\" (a latch) is for a <stop>; a circle contact "
+      return fail(ld, n, MBD_ESCHEMA, "liftoff=\"hold\" (a latch) is for a <stop>; a contact "
                                       "takes liftoff=\"release\" or \"fail\"");
     if ((rc = get(ld, n, "shape", NULL, &shape)) != 0) return rc;
-    if (strcmp(shape, "circle") != 0)
-      rc = fail(ld, n, MBD_ESCHEMA, "attribute shape must be circle, not \"%s\"", shape);
+    for (size_t i = 0; i < sizeof shapes / sizeof shapes[0]; i++)
+      if (strcmp(shape, shapes[i].name) == 0) sh = i;
+    if (sh == sizeof shapes / sizeof shapes[0])
+      rc = fail(ld, n, MBD_ESCHEMA, "attribute shape must be circle, disc, sphere or point, not \"%s\"",
+                shape);
+    else if (shapes[sh].spatial && ld->dim != 3)
+      rc = fail(ld, n, MBD_ESCHEMA, "shape \"%s\" is for a spatial model (<world ... dim=\"3\"/>); "
+                                    "a planar foot is a circle (radius 0: a point foot)", shape);
     mbd_free(shape);
     if (rc) return rc;
+    c->kind = shapes[sh].kind;
+    for (size_t i = 0; i < sizeof own / sizeof own[0]; i++) {
+      char key[16];
+      snprintf(key, sizeof key, " %s ", own[i]);
+      int has = find_attr(n, own[i]) != NULL;
+      if (has && !strstr(shapes[sh].attrs, key))
+        return fail(ld, n, MBD_ESCHEMA, "attribute %s is not for a contact of shape %s", own[i],
+                    shapes[sh].name);
+      if (!has && strstr(shapes[sh].required, key))
+        return fail(ld, n, MBD_ESCHEMA, "missing attribute %s (required for a contact of shape %s)",
+                    own[i], shapes[sh].name);
+    }
     if (find_attr(n, "rolling")) {
       char *v;
       if ((rc = get(ld, n, "rolling", NULL, &v)) != 0) return rc;
@@ -701,6 +736,8 @@ static int walk_contact(loader *ld, const xmlNode *n, int k, int body)
       if (rc) return rc;
     }
     if ((rc = get_vec(ld, n, "center", c->center)) != 0) return rc;
+    if (find_attr(n, "axis") && (rc = get_vec(ld, n, "axis", c->axis)) != 0) return rc;
+    if ((rc = get(ld, n, "tube", NULL, &c->tube)) != 0) return rc;
     return get(ld, n, "radius", NULL, &c->radius);
   }
   c->kind = MBD_CONTACT_STOP;

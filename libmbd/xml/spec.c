@@ -61,6 +61,8 @@ void mbd_spec_free(mbd_spec *s)
       mbd_free(c->name);
       for (int k = 0; k < 3; k++) mbd_free(c->center[k]);
       mbd_free(c->radius);
+      for (int k = 0; k < 3; k++) mbd_free(c->axis[k]);
+      mbd_free(c->tube);
       mbd_free(c->joint);
       mbd_free(c->min);
       mbd_free(c->max);

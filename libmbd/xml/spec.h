@@ -53,7 +53,15 @@ typedef struct mbd_spec_mass {    /* <inertial> or <mass> (point mass) */
   mbd_loc loc;
 } mbd_spec_mass;
 
-typedef enum { MBD_CONTACT_CIRCLE = 0, MBD_CONTACT_STOP } mbd_contact_kind;
+/* circle: planar rolling circle; stop: joint limit; disc, sphere, point:
+ * the spatial feet on the slope plane (spatial models only) */
+typedef enum {
+  MBD_CONTACT_CIRCLE = 0,
+  MBD_CONTACT_STOP,
+  MBD_CONTACT_DISC,
+  MBD_CONTACT_SPHERE,
+  MBD_CONTACT_POINT
+} mbd_contact_kind;
 /* What a tensile constraint force means: release the contact, end the run
  * (fail), or nothing — a stop that holds both ways, a latch such as a locked
  * knee, released only when its `release` contact leaves the ground (hold). */
@@ -64,7 +72,9 @@ typedef struct mbd_spec_contact {
   mbd_contact_kind kind;
   int body;                /* index into bodies (the enclosing body) */
   char *center[3];         /* circle: centre in the body frame ([2]: spatial) */
-  char *radius;            /* circle: radius >= 0 (0 = point foot) */
+  char *radius;            /* circle, disc, sphere: radius >= 0 (0 = point foot) */
+  char *axis[3];           /* disc: its axis in the body frame (unit) */
+  char *tube;              /* disc: tube radius >= 0 (NULL: 0, a knife edge) */
   char *joint;             /* stop: name of a hinge/slide coordinate */
   char *min, *max;         /* stop: one of them: gap = q - min or max - q */
   mbd_liftoff liftoff;     /* what a tensile force means (attribute liftoff) */
