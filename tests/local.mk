@@ -16,3 +16,4 @@ include tests/mpi.mk
 include tests/doc.mk
 include tests/scale.mk
 include tests/spatial.mk
+include tests/contact3d.mk

@@ -1,0 +1,8 @@
+# tests/contact3d.mk — the spatial feet on the slope (issue 14 item 4):
+# sphere and disc/torus rolling without slip on the velocities, closed
+# forms, energy, no slip, the coin, the cyclic spin, a flat disc refused
+check_PROGRAMS += tests/test_contact3d
+tests_test_contact3d_SOURCES = tests/test_contact3d.c
+tests_test_contact3d_LDADD = libmbd/libmbd.la
+tests_test_contact3d_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+EXTRA_DIST += tests/models/c3d-drop.xml tests/models/c3d-sphere.xml tests/models/c3d-disc.xml tests/models/c3d-disc-flat.xml
