@@ -6,3 +6,4 @@ tests_test_contact3d_SOURCES = tests/test_contact3d.c
 tests_test_contact3d_LDADD = libmbd/libmbd.la
 tests_test_contact3d_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 EXTRA_DIST += tests/models/c3d-drop.xml tests/models/c3d-sphere.xml tests/models/c3d-disc.xml tests/models/c3d-disc-flat.xml
+dist_check_SCRIPTS += tests/cli/contact3d.sh

@@ -236,6 +236,56 @@ static void flat_disc(void)
          rc ? err.msg : "accepted");
   mbd_data_free(d);
   mbd_model_free(m);
+  /* during a run: the rolling disc brought to lie flat (lean pi/2) */
+  m = load("tests/models/c3d-disc.xml", 0, NULL, &err);
+  d = m ? start(m) : NULL;
+  if (!tap_ok(d != NULL, "disc starts")) {
+    mbd_model_free(m);
+    return;
+  }
+  d->t = 1.25;
+  d->q[mbd_model_find_q(m, "phi")] = acos(0.0);   /* pi/2: sin = 1 exactly */
+  d->dyn_valid = 0;
+  rc = mbd_forward(m, d, &err);
+  tap_ok(rc == MBD_ENONFINITE && strstr(err.msg, "t = 1.25: contact 'rim': its contact point is undefined"),
+         "a disc lying flat during a run: an error naming the contact and the time, not a NaN (%s)",
+         rc ? err.msg : "accepted");
+  mbd_data_free(d);
+  mbd_model_free(m);
+}
+
+/* The drawing's contact entry of a spatial foot: the contact point's
+ * sagittal projection (p_x, p_y, 0), at the touching ball and the leaning
+ * disc (p = c - R u/|u| - rho n, by hand). */
+static void drawing(void)
+{
+  static const char *const set[] = {"phi0=0.31", "rho=0.021"};
+  const char *rel[2] = {"tests/models/c3d-sphere.xml", "tests/models/c3d-disc.xml"};
+  for (int k = 0; k < 2; k++) {
+    mbd_err err;
+    mbd_model *m = load(rel[k], k ? 2 : 0, set, &err);
+    mbd_data *d = m ? start(m) : NULL;
+    if (!tap_ok(d != NULL, "%s starts", rel[k])) {
+      mbd_model_free(m);
+      continue;
+    }
+    double *out = calloc(mbd_tape_n_out(m->tape_draw) + 1, sizeof *out);
+    double *work = calloc(mbd_tape_work_size(m->tape_draw) + 1, sizeof *work);
+    mbd_tape_eval(m->tape_draw, d->in, out, work);
+    const double *e = out + m->draw_contacts;
+    double px = d->q[mbd_model_find_q(m, "x")];
+    if (k) {   /* lean phi about x: a = (0, -sin phi, cos phi), p_x = c_x */
+      double phi = d->q[mbd_model_find_q(m, "phi")];
+      tap_ok(fabs(phi - 0.31) < 1e-15, "disc: the initial lean is phi0");
+    }
+    tap_ok(fabs(e[0] - px) <= 1e-14 && fabs(e[1]) <= 1e-14 && e[2] == 0.0,
+           "%s: the drawing's contact entry is the contact point's projection (%.3g, %.3g, %g), c_x = %.3g",
+           rel[k], e[0], e[1], e[2], px);
+    free(out);
+    free(work);
+    mbd_data_free(d);
+    mbd_model_free(m);
+  }
 }
 
 /* ------------------------------------------- strike, roll, lift off */
@@ -388,6 +438,7 @@ int main(void)
   coin();
   cyclic_spin();
   flat_disc();
+  drawing();
   strike();
   hop();
   return tap_done();
