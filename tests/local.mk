@@ -17,3 +17,4 @@ include tests/doc.mk
 include tests/scale.mk
 include tests/spatial.mk
 include tests/linear.mk
+include tests/contact3d.mk
