@@ -153,10 +153,12 @@ cleanup:
   mbd_free(c->spin);
   mbd_free(c->Rs);
   mbd_free(c->ws);
+  mbd_free(c->wf);
   mbd_free(c->sa);
   mbd_free(c->planar);
   mbd_free(c->x_blk);
   mbd_free(c->x_iw);
+  mbd_free(c->x_wf);
   mbd_free(c->x);
   mbd_free(c->mx);
   mbd_free(c->x_kind);

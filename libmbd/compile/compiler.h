@@ -66,6 +66,11 @@ typedef struct compiler {
    * cyclic when its inertia and contacts are taken in this frame. */
   unsigned char *spin;
   mbd_node *Rs, *ws, *sa;
+  /* and the spin frame's own angular velocity in it, wf = w_before (3): the
+   * rate at which that frame turns, which the gyroscopic term of a body
+   * taken in it needs (Euler's equations in a frame turning at wf:
+   * I dws/dt + wf x I ws) */
+  mbd_node *wf;
   /* mass coordinates x_k(q) and their masses; a row of kind 4 is a
    * component of a body's angular velocity omega_b(q, qd) instead (its
    * T row is d omega/d qd), coupled with the other two rows of its block
@@ -78,6 +83,10 @@ typedef struct compiler {
   int *x_body;                 /* the body whose frame x_k is in */
   int *x_blk;
   mbd_node *x_iw;
+  /* per block row k (x_blk[k] == k): the angular velocity of the frame the
+   * block's components are taken in (3), MBD_NODE_ERR when that is the
+   * body frame itself (the frame turns at the block's own omega) */
+  mbd_node *x_wf;
   /* per constraint component: the body whose frame it is in, or -1 for a
    * stop, whose function depends on the coordinate gc_q alone */
   int *gc_body, *gc_q;
@@ -128,7 +137,7 @@ typedef struct {
   mbd_node R[9];
   mbd_node w[3];
   int spin;            /* the frame before a last hinge: see compiler.spin */
-  mbd_node Rs[9], ws[3], sa[3];
+  mbd_node Rs[9], ws[3], sa[3], wf[3];
 } cmp_frame;
 
 /* A joint type: its name in the model format, whether its coordinate is an

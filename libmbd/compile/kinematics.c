@@ -35,6 +35,9 @@ static int push_x(compiler *c, mbd_node x, mbd_node m, int kind, int body)
     mbd_node *nw = mbd_realloc(c->x_iw, 3 * cap * sizeof *nw);
     if (!nw) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     c->x_iw = nw;
+    mbd_node *nf = mbd_realloc(c->x_wf, 3 * cap * sizeof *nf);
+    if (!nf) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    c->x_wf = nf;
     c->cap_x = cap;
   }
   c->x[c->nx] = x;
@@ -47,8 +50,9 @@ static int push_x(compiler *c, mbd_node x, mbd_node m, int kind, int body)
 }
 
 /* The three rows of a body's angular velocity w (kind 4), coupled through
- * the inertia tensor I (3 x 3, row-major). */
-static int push_w(compiler *c, const mbd_node *w, const mbd_node *I, int body)
+ * the inertia tensor I (3 x 3, row-major); wf the angular velocity of the
+ * frame w and I are taken in (NULL: the body frame, which turns at w). */
+static int push_w(compiler *c, const mbd_node *w, const mbd_node *wf, const mbd_node *I, int body)
 {
   int rc;
   size_t k0 = c->nx;
@@ -56,7 +60,10 @@ static int push_w(compiler *c, const mbd_node *w, const mbd_node *I, int body)
     if ((rc = push_x(c, w[r], I[4 * r], 4, body))) return rc;
   for (int r = 0; r < 3; r++) {
     c->x_blk[k0 + r] = (int)k0;
-    for (int q = 0; q < 3; q++) c->x_iw[3 * (k0 + r) + q] = I[3 * r + q];
+    for (int q = 0; q < 3; q++) {
+      c->x_iw[3 * (k0 + r) + q] = I[3 * r + q];
+      c->x_wf[3 * (k0 + r) + q] = wf ? wf[q] : MBD_NODE_ERR;
+    }
   }
   return MBD_OK;
 }
@@ -173,6 +180,7 @@ void cmp_body_frame(const compiler *c, int b, cmp_frame *f)
     for (int i = 0; i < 9; i++) f->Rs[i] = c->Rs[9 * b + i];
     for (int i = 0; i < 3; i++) {
       f->ws[i] = c->ws[3 * b + i];
+      f->wf[i] = c->wf[3 * b + i];
       f->sa[i] = c->sa[3 * b + i];
     }
   }
@@ -361,6 +369,7 @@ static int hinge_chain(compiler *c, const mbd_spec_joint *sj, int iq, cmp_frame 
       memcpy(f->Rs, f->R, sizeof f->Rs);
       for (int i = 0; i < 3; i++) {
         f->ws[i] = mbd_sym_add(g, f->w[i], mbd_sym_mul(g, a[i], c->qd[iq]));
+        f->wf[i] = f->w[i];
         f->sa[i] = a[i];
       }
     }
@@ -549,8 +558,9 @@ int cmp_compile_bodies(compiler *c)
     c->spin = mbd_calloc(nb + 1, sizeof *c->spin);
     c->Rs = mbd_calloc(9 * nb + 1, sizeof *c->Rs);
     c->ws = mbd_calloc(3 * nb + 1, sizeof *c->ws);
+    c->wf = mbd_calloc(3 * nb + 1, sizeof *c->wf);
     c->sa = mbd_calloc(3 * nb + 1, sizeof *c->sa);
-    if (!c->oz || !c->R || !c->w || !c->spin || !c->Rs || !c->ws || !c->sa)
+    if (!c->oz || !c->R || !c->w || !c->spin || !c->Rs || !c->ws || !c->wf || !c->sa)
       return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   }
   long dup = cmp_first_duplicate(s->bodies, nb, sizeof *s->bodies, offsetof(mbd_spec_body, name));
@@ -592,6 +602,7 @@ int cmp_compile_bodies(compiler *c)
         for (int i = 0; i < 9; i++) c->Rs[9 * b + i] = f.Rs[i];
         for (int i = 0; i < 3; i++) {
           c->ws[3 * b + i] = f.ws[i];
+          c->wf[3 * b + i] = f.wf[i];
           c->sa[3 * b + i] = f.sa[i];
         }
       }
@@ -630,7 +641,8 @@ int cmp_compile_bodies(compiler *c)
        * with the moment Izz (the products Ixz, Iyz do no work) */
       if (f.planar) {
         if ((rc = push_x(c, f.th, inertia, 2, (int)b))) return rc;
-      } else if ((rc = push_w(c, c->spin[b] && spin_symmetric(c->g, I, f.sa) ? f.ws : f.w, I, (int)b))) {
+      } else if ((rc = c->spin[b] && spin_symmetric(c->g, I, f.sa) ? push_w(c, f.ws, f.wf, I, (int)b)
+                                                                     : push_w(c, f.w, NULL, I, (int)b))) {
         return rc;
       }
     }

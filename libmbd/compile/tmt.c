@@ -310,6 +310,9 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
       if ((size_t)c->x_blk[k] != k) continue;
       mbd_node Iw[3], Ih[3], fw[3];
       const mbd_node *W = &c->x_iw[3 * k], *w = &xdot[k], *hw = &h[k];
+      /* the frame the block is taken in turns at wf: the body frame at w,
+       * a wheel's spin frame at the rate of the frame before its hinge */
+      const mbd_node *wf = c->x_wf[3 * k] != MBD_NODE_ERR ? &c->x_wf[3 * k] : w;
       for (int r = 0; r < 3; r++) {
         Iw[r] = Ih[r] = zero;
         for (int q2 = 0; q2 < 3; q2++) {
@@ -319,7 +322,7 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
       }
       for (int r = 0; r < 3; r++) {
         int r1 = (r + 1) % 3, r2 = (r + 2) % 3;
-        mbd_node gyro = mbd_sym_sub(g, mbd_sym_mul(g, w[r1], Iw[r2]), mbd_sym_mul(g, w[r2], Iw[r1]));
+        mbd_node gyro = mbd_sym_sub(g, mbd_sym_mul(g, wf[r1], Iw[r2]), mbd_sym_mul(g, wf[r2], Iw[r1]));
         fw[r] = mbd_sym_neg(g, mbd_sym_add(g, Ih[r], gyro));
         kin = mbd_sym_add(g, kin, mbd_sym_mul(g, mbd_sym_const(g, 0.5), mbd_sym_mul(g, w[r], Iw[r])));
       }
