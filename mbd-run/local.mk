@@ -11,6 +11,14 @@ mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \
 	-DMBD_DEFAULT_MODEL='"compass.xml"' \
 	-DMBD_SRC_MODELDIR='"$(abs_top_srcdir)/models"' $(CAIRO_CFLAGS)
 mbd_run_mbd_run_LDADD = libmbd/libmbd.la $(CAIRO_LIBS)
+# libtool's -static: the program links libmbd's archive (libmbd/.libs/libmbd.a)
+# and the system's shared libraries, so that mbd-run/mbd-run in the build tree
+# is the real binary, not a wrapper script re-linking or setting
+# LD_LIBRARY_PATH on every call (about 60 ms a run, issue 16), and the
+# installed program carries no rpath into the build tree.  (A build
+# configured --disable-static falls back to the shared library and the
+# wrapper.)
+mbd_run_mbd_run_LDFLAGS = $(AM_LDFLAGS) -static
 dist_models_DATA += models/compass.xml
 # ./configure --with-mpi: mbd-run basin distributes its cells over MPI ranks
 if MBD_MPI
