@@ -97,6 +97,30 @@ AC_SUBST([MPI_CFLAGS])
 AC_SUBST([MPI_LIBS])
 AM_CONDITIONAL([MBD_MPI], [test "x$mbd_mpi" = xyes])
 
+# --- generated code (issue 16): the C compiler that compiles a model's
+# tapes at run time (libmbd/tape/codegen.c), and libgccjit, measured against
+# it by tests/bench/bench_codegen; both optional ---
+AC_ARG_WITH([codegen-cc],
+  [AS_HELP_STRING([--with-codegen-cc=PATH],
+    [the C compiler that compiles models' equations at run time (default: the
+     first of cc, gcc, clang on PATH; --without-codegen-cc: none, the
+     interpreter only; $MBD_CODEGEN_CC overrides it at run time)])],
+  [], [with_codegen_cc=check])
+AS_CASE([$with_codegen_cc],
+  [no], [mbd_codegen_cc=],
+  [yes|check], [AC_PATH_PROGS([mbd_codegen_cc], [cc gcc clang])],
+  [mbd_codegen_cc=$with_codegen_cc])
+AS_IF([test -n "$mbd_codegen_cc"],
+  [AC_DEFINE_UNQUOTED([MBD_CODEGEN_CC], ["$mbd_codegen_cc"],
+    [The C compiler run by libmbd to compile generated code.])])
+AC_MSG_CHECKING([for the run-time C compiler of generated code])
+AC_MSG_RESULT([${mbd_codegen_cc:-none}])
+AC_SEARCH_LIBS([dlopen], [dl])
+mbd_gccjit=no
+AC_CHECK_HEADER([libgccjit.h],
+  [AC_CHECK_LIB([gccjit], [gcc_jit_context_acquire], [mbd_gccjit=yes])])
+AM_CONDITIONAL([MBD_GCCJIT], [test "x$mbd_gccjit" = xyes])
+
 # --- warnings and sanitizers ---
 WARN_CFLAGS="-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes"
 AC_ARG_ENABLE([werror],

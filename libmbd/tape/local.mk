@@ -1,6 +1,7 @@
 # libmbd/tape — flat instruction tapes compiled from the symbolic graph.
-libmbd_libmbd_la_SOURCES += libmbd/tape/tape.c
-nobase_include_HEADERS += libmbd/tape/tape.h
+libmbd_libmbd_la_SOURCES += libmbd/tape/tape.c libmbd/tape/tape_internal.h \
+	libmbd/tape/codegen.c
+nobase_include_HEADERS += libmbd/tape/tape.h libmbd/tape/codegen.h
 check_PROGRAMS += tests/test_tape
 tests_test_tape_SOURCES = tests/test_tape.c
 tests_test_tape_LDADD = libmbd/libmbd.la
@@ -8,3 +9,8 @@ EXTRA_PROGRAMS += tests/bench/bench_tape
 mbd_bench_list += tests/bench/bench_tape
 tests_bench_bench_tape_SOURCES = tests/bench/bench_tape.c
 tests_bench_bench_tape_LDADD = libmbd/libmbd.la
+# generated code (issue 16): bit for bit the interpreter's numbers
+check_PROGRAMS += tests/test_codegen
+tests_test_codegen_SOURCES = tests/test_codegen.c
+tests_test_codegen_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_test_codegen_LDADD = libmbd/libmbd.la -lm

@@ -54,4 +54,16 @@ void mbd_tape_eval(const mbd_tape *t, const double *in, double *out, double *wor
 void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *din,
                            double *out, double *dout, double *work);
 
+/* The same, always by the interpreter, also when generated code is attached
+ * (mbd_tape_codegen): the reference the generated code is checked against. */
+void mbd_tape_eval_interp(const mbd_tape *t, const double *in, double *out, double *work);
+void mbd_tape_eval_tangent_interp(const mbd_tape *t, const double *in, const double *din,
+                                  double *out, double *dout, double *work);
+
+/* Generated code for a tape (libmbd/tape/codegen.h): the signatures of
+ * mbd_tape_eval and mbd_tape_eval_tangent, the same results bit for bit. */
+typedef void (*mbd_tape_fn)(const double *in, double *out, double *work);
+typedef void (*mbd_tape_tangent_fn)(const double *in, const double *din, double *out,
+                                    double *dout, double *work);
+
 #endif
