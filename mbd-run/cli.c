@@ -3,6 +3,8 @@
 #define _DEFAULT_SOURCE
 #include "mbd-run/cli.h"
 
+#include "libmbd/tape/codegen.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <pthread.h>
@@ -97,6 +99,22 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
     if (len >= sizeof name) len = sizeof name - 1;
     memcpy(name, a + 2, len);
     name[len] = '\0';
+    /* --codegen MODE: every command that loads a model (issue 16) */
+    if (strcmp(name, "codegen") == 0) {
+      mbd_codegen_mode mode;
+      if (eq) val = eq + 1;
+      else if (i + 1 < argc) val = argv[++i];
+      else {
+        cli_error("%s: option '--codegen' needs a value", cmd);
+        return -1;
+      }
+      if (mbd_codegen_mode_parse(val, &mode) != 0) {
+        cli_error("%s: --codegen %s: expected one of: off auto on", cmd, val);
+        return -1;
+      }
+      o->codegen = val;
+      continue;
+    }
     if (!has_word(allowed, name)) {
       cli_error("%s: unknown option '--%s' (see mbd-run --help)", cmd, name);
       return -1;
@@ -251,8 +269,43 @@ mbd_model *cli_load_as(const cli_opts *o, const char *json_cmd, int *status)
   if (!m) {
     cli_error("%s", err.msg);
     if (json_cmd) cli_json_error(json_cmd, err.code, err.msg);
+    return NULL;
+  }
+  if (cli_codegen(o, m, json_cmd) != 0) {
+    mbd_model_free(m);
+    *status = 1;
+    return NULL;
   }
   return m;
+}
+
+/* Expected evaluations of the dynamics for --codegen auto: a step map is
+ * about 1500 of them (RK4 dt 1e-3: 4 a step over ~0.4 s; dopri at 1e-12
+ * about as many), a command runs --steps maps (default 30) at each of
+ * --points points. */
+static double expected_evals(const cli_opts *o)
+{
+  double maps = o->steps > 0 ? o->steps : 30;
+  if (o->points > 0) maps *= o->points;
+  return 1500.0 * maps;
+}
+
+int cli_codegen(const cli_opts *o, mbd_model *m, const char *json_cmd)
+{
+  mbd_codegen_mode mode = mbd_codegen_mode_env(MBD_CODEGEN_AUTO);
+  mbd_err err;
+  int used = 0, rc;
+  if (o->codegen) mbd_codegen_mode_parse(o->codegen, &mode);
+  memset(&err, 0, sizeof err);
+  rc = mbd_model_codegen(m, mode, expected_evals(o), &used, NULL, &err);
+  if (rc != MBD_OK) {
+    cli_error("--codegen on: %s", err.msg);
+    if (json_cmd) cli_json_error(json_cmd, rc, err.msg);
+    return -1;
+  }
+  if (mode == MBD_CODEGEN_AUTO && err.code < 0)
+    fprintf(stderr, "mbd-run: note: --codegen auto: %s; the interpreter runs the model\n", err.msg);
+  return 0;
 }
 
 mbd_model *cli_load_status(const cli_opts *o, int *status) { return cli_load_as(o, NULL, status); }

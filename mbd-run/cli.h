@@ -29,6 +29,7 @@ typedef struct cli_opts {
   double from, to;
   int points;
   int have_from, have_to;
+  const char *codegen;             /* --codegen off|auto|on (NULL: $MBD_CODEGEN, else auto) */
 } cli_opts;
 
 /* Parse options after the subcommand; positional argument = model.  Unknown
@@ -47,6 +48,12 @@ mbd_model *cli_load_status(const cli_opts *o, int *status);
 /* As cli_load_status; with json_cmd (not NULL) the error also as
  * cli_json_error. */
 mbd_model *cli_load_as(const cli_opts *o, const char *json_cmd, int *status);
+
+/* Generated code for m as --codegen (or $MBD_CODEGEN, default auto) asks:
+ * auto compiles when the expected work pays for it and runs the interpreter
+ * with a one-line note when compiling fails; on fails with the message
+ * (returns -1, also as cli_json_error with json_cmd).  Called by cli_load*. */
+int cli_codegen(const cli_opts *o, mbd_model *m, const char *json_cmd);
 
 /* --format is one of the space-separated words of formats (else a message:
  * bad usage). */

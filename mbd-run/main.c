@@ -2,6 +2,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "libmbd/tape/codegen.h"
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
 
@@ -46,6 +47,12 @@ int main(int argc, char **argv)
     if (strcmp(c, "--version") == 0) {
       printf("mbd-run (libmbd) %s\n", MBD_VERSION);
       if (cmd_basin_mpi()) puts("features: mpi");
+      /* generated code (issue 16): the compiler, or the interpreter only */
+      if (mbd_codegen_cc())
+        printf("codegen: %s (--codegen %s)\n", mbd_codegen_cc(),
+               mbd_codegen_mode_name(mbd_codegen_mode_env(MBD_CODEGEN_AUTO)));
+      else
+        puts("codegen: none (interpreter only)");
       return 0;
     }
   }

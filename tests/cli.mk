@@ -3,4 +3,4 @@ dist_check_SCRIPTS += tests/cli/fixedpoint.sh
 dist_check_SCRIPTS += tests/cli/exit_status.sh
 dist_check_SCRIPTS += tests/cli/units.sh
 dist_check_SCRIPTS += tests/cli/fixedpoint_truth.sh
-dist_check_SCRIPTS += tests/cli/startup.sh
+dist_check_SCRIPTS += tests/cli/startup.sh tests/cli/codegen.sh

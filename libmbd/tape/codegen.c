@@ -508,12 +508,15 @@ mbd_codegen_mode mbd_codegen_mode_env(mbd_codegen_mode def)
 }
 
 /* The cost model of AUTO (doc/performance.md, measured by bench_codegen on
- * the compass walker and the 50-link chain): compiling costs about
- * CG_FIXED_S plus CG_PER_INSTR_S per instruction; every evaluation of a
- * compiled instruction saves about CG_SAVED_S against the interpreter. */
-#define CG_FIXED_S 0.060
-#define CG_PER_INSTR_S 4e-6
-#define CG_SAVED_S 1.5e-9
+ * the compass walker and a 10-link chain on the shared 2-core machine):
+ * compiling a whole model (every tape, values and tangents, cc -O1) costs
+ * about CG_FIXED_S plus CG_PER_INSTR_S per instruction (compass: 224
+ * instructions, 0.9 s; 10-link chain: 4178, 13.9 s); each evaluation of the
+ * dynamics saves about CG_SAVED_S per instruction of tape_dyn (compass 2.4
+ * ns, chain 1.9 ns). */
+#define CG_FIXED_S 0.5
+#define CG_PER_INSTR_S 3.2e-3
+#define CG_SAVED_S 2e-9
 
 int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *used,
                       mbd_codegen_stats *stats, mbd_err *err)

@@ -14,3 +14,14 @@ check_PROGRAMS += tests/test_codegen
 tests_test_codegen_SOURCES = tests/test_codegen.c
 tests_test_codegen_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_test_codegen_LDADD = libmbd/libmbd.la -lm
+# the back ends measured (make bench): cc against libgccjit (when found)
+EXTRA_PROGRAMS += tests/bench/bench_codegen
+mbd_bench_list += tests/bench/bench_codegen
+tests_bench_bench_codegen_SOURCES = tests/bench/bench_codegen.c tests/bench/gen_models.c \
+	tests/bench/gen_models.h
+tests_bench_bench_codegen_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_bench_codegen_LDADD = libmbd/libmbd.la -lm
+if MBD_GCCJIT
+tests_bench_bench_codegen_CPPFLAGS += -DMBD_HAVE_GCCJIT=1
+tests_bench_bench_codegen_LDADD += -lgccjit
+endif

@@ -11,7 +11,9 @@
  *      both (they should be equal or nearly so); the engine on 2 threads too;
  *   3. the whole process `mbd-run/mbd-run fixedpoint models/compass.xml` as
  *      the README runs it against `compass-alone fixedpoint` (fork/exec,
- *      best and median of 20).
+ *      best and median of 20);
+ *   4. 1 and 2 again with the engine's tapes compiled (mbd_model_codegen,
+ *      --codegen on).
  * Goals of issue 16 are printed beside the ratios, never enforced; exit 1
  * only when the two walkers disagree (step map beyond 1e-7 or fixed point).
  *
@@ -30,6 +32,7 @@
 
 #include "libmbd/mbd.h"
 #include "libmbd/gait/basin.h"
+#include "libmbd/tape/codegen.h"
 #include "tests/bench/compass_alone.h"
 
 #ifndef MBD_SRCDIR
@@ -286,6 +289,21 @@ int main(int argc, char **argv)
   bad += step_maps(m, CA_DOPRI, 1e-12, "dopri 1e-12");
   if (n > 0) basin(m, n);
   process(srcdir, builddir);
+  /* the same engine with its tapes compiled (--codegen on) */
+  {
+    mbd_codegen_stats st;
+    int used = 0;
+    if (mbd_model_codegen(m, MBD_CODEGEN_ON, -1.0, &used, &st, &err) == MBD_OK && used) {
+      printf("engine with generated code (--codegen on; compiled in %.0f ms by %s):\n",
+             1e3 * (st.t_emit + st.t_compile + st.t_load), st.compiler);
+      bad += step_maps(m, CA_RK4, 0.0, "rk4 1e-3");
+      bad += step_maps(m, CA_DOPRI, 1e-8, "dopri 1e-8");
+      bad += step_maps(m, CA_DOPRI, 1e-12, "dopri 1e-12");
+      if (n > 0) basin(m, n);
+    } else {
+      printf("engine with generated code: not available: %s\n", err.msg);
+    }
+  }
   mbd_model_free(m);
   if (bad) printf("FAIL: the engine and the baseline disagree\n");
   return bad ? 1 : 0;
