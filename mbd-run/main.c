@@ -33,6 +33,7 @@ static void usage(FILE *f)
         "       mbd-run animate MODEL [--steps N] [--out walk.html] [--fixedpoint]\n"
         "                        [--slope-param NAME|none] [--method ...] [--set p=v]...\n"
         "       mbd-run --help | --version\n"
+        "Every command: [--codegen off|auto|on] (generated code; default auto, $MBD_CODEGEN).\n"
         "See mbd-run(1).\n", f);
 }
 

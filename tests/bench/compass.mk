@@ -28,3 +28,4 @@ tests_bench_bench_alone_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdi
 	-DMBD_BUILDDIR='"$(abs_top_builddir)"'
 tests_bench_bench_alone_LDADD = libmbd/libmbd.la -lm
 EXTRA_tests_bench_bench_alone_DEPENDENCIES = tests/bench/compass-alone$(EXEEXT)
+EXTRA_DIST += doc/performance.md
