@@ -13,6 +13,12 @@
  *     AUTO returns MBD_OK with the reason; a compiler that fails
  *     ($MBD_CODEGEN_CC=false) likewise;
  *   - AUTO with a short expected run compiles nothing;
+ *   - the cache ($XDG_CACHE_HOME/libmbd, here a private directory): mode
+ *     0700/0600, a second load is a hit with the same numbers; a truncated,
+ *     a foreign (group/world-writable) and a corrupted entry are rebuilt, not
+ *     loaded; an unwritable cache location still compiles; two processes
+ *     compiling the same model at once both succeed and leave one valid
+ *     entry;
  *   - the private directory is removed afterwards (TMPDIR left empty).
  * The build-time compiler is needed (skipped when configure found none). */
 #include <dirent.h>
@@ -22,6 +28,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "libmbd/mbd.h"
@@ -255,6 +262,130 @@ static void check_fallback(const char *model)
   mbd_model_free(m);
 }
 
+/* load compass.xml, codegen ON; *cached and the entry path; 1 if compiled
+ * and bit for bit the interpreter at 200 points */
+static int load_cg(const char *model, int *cached, char *entry, size_t size)
+{
+  mbd_err err = {0};
+  mbd_model *m = mbd_model_load(model, 0, NULL, &err);
+  mbd_codegen_stats st;
+  int used = 0;
+  if (!m) return 0;
+  int rc = mbd_model_codegen(m, MBD_CODEGEN_ON, -1.0, &used, &st, &err);
+  *cached = st.cached;
+  if (entry) snprintf(entry, size, "%s", st.cache);
+  double *x0 = calloc((size_t)m->nin + 1, sizeof *x0);
+  for (int i = 0; i < m->np; i++) x0[2 * m->nq + i] = m->p_default[i];
+  long fin = 0, bad = rc == MBD_OK && used ? compare(m->tape_dyn, x0, 1.3, 200, &fin) : 1;
+  free(x0);
+  mbd_model_free(m);
+  return rc == MBD_OK && used && bad == 0;
+}
+
+static void check_cache(const char *model, const char *tmp)
+{
+  char cache[4096], entry[4096], e2[4096], dir[4200];
+  struct stat sb;
+  int cached = -1, ok;
+  snprintf(cache, sizeof cache, "%s/xdg", tmp);
+  setenv("XDG_CACHE_HOME", cache, 1);
+  ok = load_cg(model, &cached, entry, sizeof entry);
+  snprintf(dir, sizeof dir, "%s/libmbd", cache);
+  tap_ok(ok && !cached && stat(dir, &sb) == 0 && (sb.st_mode & 0777) == 0700 &&
+         stat(entry, &sb) == 0 && (sb.st_mode & 0777) == 0600,
+         "cache: first load compiles; directory 0700, entry 0600 (%s)", entry);
+  ok = load_cg(model, &cached, e2, sizeof e2);
+  tap_ok(ok && cached && !strcmp(entry, e2), "cache: second load is a hit, bit for bit");
+  {
+    mbd_err err = {0};
+    mbd_model *m = mbd_model_load(model, 0, NULL, &err);
+    int used = 0;
+    int rc = m ? mbd_model_codegen(m, MBD_CODEGEN_AUTO, 10.0, &used, NULL, &err) : -1;
+    tap_ok(rc == MBD_OK && used, "cache: auto with a short run uses the cached code");
+    mbd_model_free(m);
+  }
+  /* truncated */
+  if (stat(entry, &sb) == 0 && truncate(entry, sb.st_size / 2) != 0) sb.st_size = -1;
+  ok = load_cg(model, &cached, NULL, 0);
+  tap_ok(ok && !cached, "cache: a truncated entry is rebuilt, not loaded");
+  ok = load_cg(model, &cached, NULL, 0);
+  tap_ok(ok && cached, "cache: ... and the rebuilt entry is a hit");
+  /* foreign: writable by others */
+  chmod(entry, 0666);
+  ok = load_cg(model, &cached, NULL, 0);
+  tap_ok(ok && !cached && stat(entry, &sb) == 0 && (sb.st_mode & 0777) == 0600,
+         "cache: a world-writable entry is not trusted: rebuilt and replaced (0600)");
+  /* corrupted: one byte of the object changed, size kept */
+  {
+    FILE *f = fopen(entry, "r+b");
+    int c;
+    long mid = stat(entry, &sb) == 0 ? (long)sb.st_size / 2 : 200;
+    if (f && fseek(f, mid, SEEK_SET) == 0 && (c = fgetc(f)) != EOF && fseek(f, mid, SEEK_SET) == 0)
+      fputc(c ^ 0x5a, f);
+    if (f) fclose(f);
+  }
+  ok = load_cg(model, &cached, NULL, 0);
+  tap_ok(ok && !cached, "cache: a corrupted entry (its middle byte changed) is rebuilt, not loaded");
+  /* a cache location that cannot be written (a path under a regular file) */
+  snprintf(e2, sizeof e2, "%s/plainfile", tmp);
+  FILE *pf = fopen(e2, "w");
+  if (pf) fclose(pf);
+  setenv("XDG_CACHE_HOME", e2, 1);
+  ok = load_cg(model, &cached, entry, sizeof entry);
+  tap_ok(ok && !cached && entry[0] == 0, "cache: an unusable cache location: compiled, no cache");
+  /* two processes at once on an empty cache */
+  snprintf(cache, sizeof cache, "%s/xdg2", tmp);
+  setenv("XDG_CACHE_HOME", cache, 1);
+  pid_t p[2];
+  for (int k = 0; k < 2; k++)
+    if ((p[k] = fork()) == 0) {
+      int c;
+      _exit(load_cg(model, &c, NULL, 0) ? 0 : 1);
+    }
+  int both = 1;
+  for (int k = 0; k < 2; k++) {
+    int st = 0;
+    if (p[k] < 0 || waitpid(p[k], &st, 0) < 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) both = 0;
+  }
+  ok = load_cg(model, &cached, NULL, 0);
+  tap_ok(both && ok && cached, "cache: two processes compiling at once both succeed; the entry "
+         "left is valid (a hit)");
+  /* no temporary files left in the cache directory */
+  {
+    char d2[4200];
+    snprintf(d2, sizeof d2, "%s/libmbd", cache);
+    DIR *d = opendir(d2);
+    struct dirent *e;
+    int n = 0, tmps = 0;
+    while (d && (e = readdir(d))) {
+      if (e->d_name[0] == '.' && (e->d_name[1] == 0 || e->d_name[1] == '.')) continue;
+      n++;
+      if (!strncmp(e->d_name, ".tmp-", 5)) tmps++;
+    }
+    if (d) closedir(d);
+    tap_ok(n == 1 && tmps == 0, "cache: one entry, no temporary file left (%d files)", n);
+  }
+  unsetenv("XDG_CACHE_HOME");
+}
+
+static void rm_tree(const char *path)
+{
+  DIR *d = opendir(path);
+  struct dirent *e;
+  char p[4096];
+  if (!d) {
+    unlink(path);
+    return;
+  }
+  while ((e = readdir(d))) {
+    if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+    snprintf(p, sizeof p, "%s/%s", path, e->d_name);
+    rm_tree(p);
+  }
+  closedir(d);
+  rmdir(path);
+}
+
 int main(void)
 {
   const char *src = getenv("MBD_SRCDIR");
@@ -265,10 +396,15 @@ int main(void)
     printf("1..0 # SKIP configured without a run-time C compiler\n");
     return 0;
   }
-  /* a private TMPDIR, to see that the compiler's directory is removed */
+  /* a private TMPDIR, to see that the compiler's directory is removed, and
+   * no cache (its own checks below use a private one) */
   snprintf(tmp, sizeof tmp, "%s/mbd-test-codegen-XXXXXX", getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
   if (!mkdtemp(tmp)) return 1;
+  char cachetmp[4096];
+  snprintf(cachetmp, sizeof cachetmp, "%s-cache", tmp);
+  if (mkdir(cachetmp, 0700) != 0) return 1;
   setenv("TMPDIR", tmp, 1);
+  setenv("MBD_CODEGEN_CACHE", "off", 1);
   check_ops();
   snprintf(dir, sizeof dir, "%s/models", src);
   scan(dir, &n_models);
@@ -277,7 +413,10 @@ int main(void)
   tap_ok(n_models >= 20, "%d models compiled and compared", n_models);
   snprintf(model, sizeof model, "%s/models/compass.xml", src);
   check_fallback(model);
+  unsetenv("MBD_CODEGEN_CACHE");
+  check_cache(model, cachetmp);
   tap_ok(dir_empty(tmp), "the compiler's private directories are removed");
   rmdir(tmp);
+  rm_tree(cachetmp);
   return tap_done();
 }

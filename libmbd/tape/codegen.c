@@ -340,13 +340,211 @@ static void cleanup(const char *dir, const char *const *files, size_t n)
   rmdir(dir);
 }
 
+/* ------------------------------------------------------------------ cache
+ *
+ * $XDG_CACHE_HOME/libmbd (else ~/.cache/libmbd), mode 0700, owned by this
+ * user (else it is not used).  An entry is <key>.so: the shared object
+ * followed by a trailer (magic, the object's size, two 64-bit FNV-1a hashes
+ * of the object); ELF loaders ignore the trailing bytes.  The key hashes the
+ * generated source, the compiler's path, size and modification time, the
+ * flags and the libmbd version.  An entry is loaded only if it is a regular
+ * file owned by this user, writable by nobody else, and its trailer and
+ * hashes match its bytes (read through the same descriptor that dlopen then
+ * opens as /proc/self/fd/N); anything else (truncated, foreign, stale) is
+ * compiled again and replaced.  Entries are written to a temporary file in
+ * the directory and renamed into place, so concurrent processes (MPI ranks,
+ * parallel tests) never see half a file; the last rename wins.  A cache
+ * that cannot be written (read-only) is skipped silently.
+ * $MBD_CODEGEN_CACHE=off disables it. */
+
+#define CACHE_MAGIC "MBDCG001"
+#define TRAILER_SIZE 32   /* magic 8, size 8, hash 8, hash 8 */
+
+typedef struct hash2 {
+  uint64_t a, b;
+} hash2;
+
+static void fnv(hash2 *h, const void *p, size_t n)
+{
+  const unsigned char *c = p;
+  for (size_t i = 0; i < n; i++) {
+    h->a = (h->a ^ c[i]) * 0x100000001b3ULL;
+    h->b = (h->b ^ c[i]) * 0x100000001b3ULL;
+    h->b ^= h->b >> 29;
+  }
+}
+
+static hash2 hash_init(void)
+{
+  hash2 h = {0xcbf29ce484222325ULL, 0x84222325cbf29ce4ULL};
+  return h;
+}
+
+static void put64(unsigned char *p, uint64_t x)
+{
+  for (int i = 0; i < 8; i++) p[i] = (unsigned char)(x >> (8 * i));
+}
+
+static uint64_t get64(const unsigned char *p)
+{
+  uint64_t x = 0;
+  for (int i = 0; i < 8; i++) x |= (uint64_t)p[i] << (8 * i);
+  return x;
+}
+
+/* the cache directory, made if missing; 0 when usable */
+static int cache_dir(char *dir, size_t size)
+{
+  const char *x = getenv("XDG_CACHE_HOME"), *home = getenv("HOME"), *off = getenv("MBD_CODEGEN_CACHE");
+  struct stat sb;
+  char parent[4096];
+  if (off && (!strcmp(off, "off") || !strcmp(off, "0"))) return -1;
+  if (x && x[0] == '/') snprintf(parent, sizeof parent, "%s", x);
+  else if (home && home[0] == '/') snprintf(parent, sizeof parent, "%s/.cache", home);
+  else return -1;
+  if ((size_t)snprintf(dir, size, "%s/libmbd", parent) >= size) return -1;
+  if (mkdir(parent, 0700) != 0 && errno != EEXIST) return -1;
+  if (mkdir(dir, 0700) != 0 && errno != EEXIST) return -1;
+  if (lstat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode) || sb.st_uid != geteuid() ||
+      (sb.st_mode & 077) != 0)
+    return -1;
+  return 0;
+}
+
+/* a verified entry, loaded; NULL if there is none usable */
+static void *cache_load(const char *path)
+{
+  int fd = open(path, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  struct stat sb;
+  unsigned char *buf = NULL;
+  void *dl = NULL;
+  if (fd < 0) return NULL;
+  if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode) || sb.st_uid != geteuid() ||
+      (sb.st_mode & 022) != 0 || sb.st_size <= TRAILER_SIZE || sb.st_size > (1L << 30))
+    goto done;
+  size_t n = (size_t)sb.st_size, got = 0;
+  if (!(buf = mbd_malloc(n))) goto done;
+  while (got < n) {
+    ssize_t r = read(fd, buf + got, n - got);
+    if (r <= 0) goto done;
+    got += (size_t)r;
+  }
+  {
+    const unsigned char *t = buf + n - TRAILER_SIZE;
+    hash2 h = hash_init();
+    fnv(&h, buf, n - TRAILER_SIZE);
+    if (memcmp(t, CACHE_MAGIC, 8) != 0 || get64(t + 8) != n - TRAILER_SIZE || get64(t + 16) != h.a ||
+        get64(t + 24) != h.b)
+      goto done;
+  }
+  {
+    char fdp[64];
+    snprintf(fdp, sizeof fdp, "/proc/self/fd/%d", fd);
+    dl = dlopen(fdp, RTLD_NOW | RTLD_LOCAL);
+    if (!dl && access("/proc/self/fd", F_OK) != 0) dl = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+  }
+done:
+  mbd_free(buf);
+  close(fd);
+  return dl;
+}
+
+/* so + trailer -> path, atomically; best effort */
+static void cache_store(const char *dir, const char *path, const char *so)
+{
+  char tmp[4200];
+  int in = open(so, O_RDONLY | O_CLOEXEC), out = -1, ok = 0;
+  unsigned char chunk[65536], tr[TRAILER_SIZE];
+  hash2 h = hash_init();
+  uint64_t total = 0;
+  if (in < 0) return;
+  snprintf(tmp, sizeof tmp, "%s/.tmp-XXXXXX", dir);
+  if ((out = mkstemp(tmp)) < 0) goto done;
+  for (;;) {
+    ssize_t r = read(in, chunk, sizeof chunk);
+    if (r < 0) goto done;
+    if (r == 0) break;
+    fnv(&h, chunk, (size_t)r);
+    total += (uint64_t)r;
+    if (write(out, chunk, (size_t)r) != r) goto done;
+  }
+  memcpy(tr, CACHE_MAGIC, 8);
+  put64(tr + 8, total);
+  put64(tr + 16, h.a);
+  put64(tr + 24, h.b);
+  if (write(out, tr, sizeof tr) != (ssize_t)sizeof tr || fchmod(out, 0600) != 0 || fsync(out) != 0)
+    goto done;
+  if (close(out) != 0) {
+    out = -1;
+    goto done;
+  }
+  out = -1;
+  ok = rename(tmp, path) == 0;
+done:
+  if (out >= 0) close(out);
+  if (!ok) unlink(tmp);
+  close(in);
+}
+
+/* attach the functions of dl to the tapes still interpreted; MBD_OK or < 0
+ * (then nothing is attached and dl is closed) */
+static int attach(void *dl, mbd_tape *const *tapes, size_t n, mbd_err *err)
+{
+  mbd_tape_code *code;
+  for (size_t k = 0; k < n; k++) {
+    char name[64];
+    if (!tapes[k] || mbd_tape_is_compiled(tapes[k])) continue;
+    snprintf(name, sizeof name, "mbd_cg%zu", k);
+    void *f = dlsym(dl, name);
+    snprintf(name, sizeof name, "mbd_cg%zu_t", k);
+    void *g = dlsym(dl, name);
+    if (!f || !g) {
+      dlclose(dl);
+      return mbd_err_set(err, MBD_EIO, "codegen: the compiled code lacks %s", name);
+    }
+  }
+  if (!(code = mbd_calloc(1, sizeof *code))) {
+    dlclose(dl);
+    return mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
+  }
+  code->dl = dl;
+  for (size_t k = 0; k < n; k++) {
+    char name[64];
+    void *f, *g;
+    if (!tapes[k] || mbd_tape_is_compiled(tapes[k])) continue;
+    snprintf(name, sizeof name, "mbd_cg%zu", k);
+    f = dlsym(dl, name);
+    snprintf(name, sizeof name, "mbd_cg%zu_t", k);
+    g = dlsym(dl, name);
+    /* POSIX: a dlsym result converts to a function pointer */
+    memcpy(&tapes[k]->fn, &f, sizeof f);
+    memcpy(&tapes[k]->tfn, &g, sizeof g);
+    tapes[k]->code = code;
+    code->refs++;
+  }
+  return MBD_OK;
+}
+
+/* cache_only: load from the cache or do nothing (MBD_OK either way) */
+static int codegen(mbd_tape *const *tapes, size_t n, const char *opt, int cache_only,
+                   mbd_codegen_stats *stats, mbd_err *err);
+
 int mbd_tape_codegen(mbd_tape *const *tapes, size_t n, const char *opt, mbd_codegen_stats *stats,
                      mbd_err *err)
+{
+  return codegen(tapes, n, opt, 0, stats, err);
+}
+
+static int codegen(mbd_tape *const *tapes, size_t n, const char *opt, int cache_only,
+                   mbd_codegen_stats *stats, mbd_err *err)
 {
   static const char *const files[] = {"cg.c", "cg.so", "cc.log"};
   const char *cc = mbd_codegen_cc();
   const char *tmp = getenv("TMPDIR");
-  char dir[3900], src[4096], so[4096], log[4096], msg[512];
+  char dir[3900], src[4096], so[4096], log[4096], msg[512], cdir[4000], centry[4096];
+  char *text = NULL;
+  size_t text_len = 0;
+  int have_cache = 0, made_dir = 0;
   mbd_codegen_stats st;
   size_t todo = 0;
   int rc = MBD_OK;
@@ -358,36 +556,82 @@ int mbd_tape_codegen(mbd_tape *const *tapes, size_t n, const char *opt, mbd_code
     }
   if (stats) *stats = st;
   if (!todo) return MBD_OK;
+  if (!cc && cache_only) return MBD_OK;
   if (!cc) return mbd_err_set(err, MBD_EIO, "codegen: this libmbd was built without a C compiler "
                               "for generated code (configure found none; set MBD_CODEGEN_CC)");
   snprintf(st.compiler, sizeof st.compiler, "%s", cc);
   if (!opt) opt = "-O1";
+
+  /* the source, in memory: its hash is the cache key */
+  double t0 = now();
+  {
+    FILE *f = open_memstream(&text, &text_len);
+    if (!f) return mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
+    rc = mbd_tape_emit_c(f, tapes, n, err);
+    if (fclose(f) != 0 && rc == MBD_OK) rc = mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
+    if (rc != MBD_OK) goto out;
+  }
+  st.t_emit = now() - t0;
+  if (cache_dir(cdir, sizeof cdir) == 0) {
+    hash2 h = hash_init();
+    struct stat sb;
+    char id[256];
+    fnv(&h, text, text_len);
+    if (stat(cc, &sb) == 0)
+      snprintf(id, sizeof id, "|%s|%lld|%lld|%s|%s", cc, (long long)sb.st_size,
+               (long long)sb.st_mtime, opt, PACKAGE_VERSION);
+    else snprintf(id, sizeof id, "|%s|%s|%s", cc, opt, PACKAGE_VERSION);
+    fnv(&h, id, strlen(id));
+    if ((size_t)snprintf(centry, sizeof centry, "%s/%016llx%016llx.so", cdir,
+                         (unsigned long long)h.a, (unsigned long long)h.b) < sizeof centry) {
+      have_cache = 1;
+      snprintf(st.cache, sizeof st.cache, "%s", centry);
+      t0 = now();
+      void *dl = cache_load(centry);
+      if (dl) {
+        rc = attach(dl, tapes, n, err);
+        st.t_load = now() - t0;
+        st.cached = rc == MBD_OK;
+        if (rc == MBD_OK) goto out;
+        rc = MBD_OK;   /* not usable after all: compile */
+      }
+    }
+  }
+
+  if (cache_only) goto out;
   if (!tmp || !*tmp || tmp[0] != '/') tmp = "/tmp";
-  if ((size_t)snprintf(dir, sizeof dir, "%s/libmbd-cg-XXXXXX", tmp) >= sizeof dir)
-    return mbd_err_set(err, MBD_ELIMIT, "codegen: TMPDIR is too long");
-  if (!mkdtemp(dir))
-    return mbd_err_set(err, MBD_EIO, "codegen: cannot make a private directory in %s: %s", tmp,
-                       strerror(errno));
+  if ((size_t)snprintf(dir, sizeof dir, "%s/libmbd-cg-XXXXXX", tmp) >= sizeof dir) {
+    rc = mbd_err_set(err, MBD_ELIMIT, "codegen: TMPDIR is too long");
+    goto out;
+  }
+  if (!mkdtemp(dir)) {
+    rc = mbd_err_set(err, MBD_EIO, "codegen: cannot make a private directory in %s: %s", tmp,
+                     strerror(errno));
+    goto out;
+  }
+  made_dir = 1;
   snprintf(src, sizeof src, "%s/%s", dir, files[0]);
   snprintf(so, sizeof so, "%s/%s", dir, files[1]);
   snprintf(log, sizeof log, "%s/%s", dir, files[2]);
 
-  /* the source: only this process writes it (O_EXCL in the fresh 0700 dir) */
-  double t0 = now();
+  /* the source file: only this process writes it (O_EXCL in the fresh 0700 dir) */
   {
     int fd = open(src, O_WRONLY | O_CREAT | O_EXCL, 0600);
-    FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
-    if (!f) {
-      if (fd >= 0) close(fd);
+    if (fd < 0) {
       rc = mbd_err_set(err, MBD_EIO, "codegen: %s: %s", src, strerror(errno));
       goto out;
     }
-    rc = mbd_tape_emit_c(f, tapes, n, err);
-    if (fclose(f) != 0 && rc == MBD_OK)
+    size_t done = 0;
+    while (done < text_len) {
+      ssize_t w = write(fd, text + done, text_len - done);
+      if (w <= 0) break;
+      done += (size_t)w;
+    }
+    if (close(fd) != 0 || done < text_len) {
       rc = mbd_err_set(err, MBD_EIO, "codegen: %s: %s", src, strerror(errno));
-    if (rc != MBD_OK) goto out;
+      goto out;
+    }
   }
-  st.t_emit = now() - t0;
 
   /* cc OPT -fPIC -shared -ffp-contract=off -w -o cg.so cg.c -lm, by
    * posix_spawn (no shell); its output to cc.log */
@@ -432,54 +676,23 @@ int mbd_tape_codegen(mbd_tape *const *tapes, size_t n, const char *opt, mbd_code
     }
   }
   st.t_compile = now() - t0;
+  if (have_cache) cache_store(cdir, centry, so);
 
   /* load and attach; the mapping outlives the unlinked file */
   t0 = now();
   {
     void *dl = dlopen(so, RTLD_NOW | RTLD_LOCAL);
-    mbd_tape_code *code;
     if (!dl) {
       const char *m = dlerror();
       rc = mbd_err_set(err, MBD_EIO, "codegen: loading the compiled code: %s", m ? m : "?");
       goto out;
     }
-    for (size_t k = 0; k < n; k++) {
-      char name[64];
-      if (!tapes[k] || mbd_tape_is_compiled(tapes[k])) continue;
-      snprintf(name, sizeof name, "mbd_cg%zu", k);
-      void *f = dlsym(dl, name);
-      snprintf(name, sizeof name, "mbd_cg%zu_t", k);
-      void *g = dlsym(dl, name);
-      if (!f || !g) {
-        dlclose(dl);
-        rc = mbd_err_set(err, MBD_EIO, "codegen: the compiled code lacks %s", name);
-        goto out;
-      }
-    }
-    if (!(code = mbd_calloc(1, sizeof *code))) {
-      dlclose(dl);
-      rc = mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
-      goto out;
-    }
-    code->dl = dl;
-    for (size_t k = 0; k < n; k++) {
-      char name[64];
-      void *f, *g;
-      if (!tapes[k] || mbd_tape_is_compiled(tapes[k])) continue;
-      snprintf(name, sizeof name, "mbd_cg%zu", k);
-      f = dlsym(dl, name);
-      snprintf(name, sizeof name, "mbd_cg%zu_t", k);
-      g = dlsym(dl, name);
-      /* POSIX: a dlsym result converts to a function pointer */
-      memcpy(&tapes[k]->fn, &f, sizeof f);
-      memcpy(&tapes[k]->tfn, &g, sizeof g);
-      tapes[k]->code = code;
-      code->refs++;
-    }
+    rc = attach(dl, tapes, n, err);
   }
   st.t_load = now() - t0;
 out:
-  cleanup(dir, files, sizeof files / sizeof files[0]);
+  if (made_dir) cleanup(dir, files, sizeof files / sizeof files[0]);
+  free(text);
   if (stats) *stats = st;
   return rc;
 }
@@ -532,7 +745,12 @@ int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *us
   if (mode == MBD_CODEGEN_AUTO && evals >= 0.0) {
     /* the evaluations are mostly of the dynamics tape */
     double nd = m->tape_dyn ? (double)m->tape_dyn->n_instr : (double)ni;
-    if (evals * nd * CG_SAVED_S < CG_FIXED_S + CG_PER_INSTR_S * (double)ni) return MBD_OK;
+    if (evals * nd * CG_SAVED_S < CG_FIXED_S + CG_PER_INSTR_S * (double)ni) {
+      /* not worth a compilation, but a cached one costs nothing */
+      rc = codegen(t, 6, NULL, 1, stats, err);
+      if (used) *used = rc == MBD_OK && mbd_tape_is_compiled(m->tape_dyn);
+      return MBD_OK;
+    }
   }
   rc = mbd_tape_codegen(t, 6, NULL, stats, err);
   if (rc == MBD_OK) {

@@ -21,6 +21,11 @@
  * tapes stay interpreted and the message says why.  Why the system compiler
  * and not libgccjit: doc/performance.md (measured by tests/bench/bench_codegen).
  *
+ * Compiled code is cached under $XDG_CACHE_HOME/libmbd (~/.cache/libmbd),
+ * keyed by a hash of the generated source, the compiler and the libmbd
+ * version; entries are verified before they are loaded (codegen.c says how;
+ * $MBD_CODEGEN_CACHE=off disables the cache).
+ *
  * The attached code is shared by the tapes of one call and unloaded with the
  * last of them (mbd_tape_free).  Attach before the tapes are shared between
  * threads; evaluation stays thread-safe and allocation-free. */
@@ -38,6 +43,8 @@ typedef struct mbd_codegen_stats {
   double t_emit, t_compile, t_load;   /* seconds */
   size_t n_instr;                     /* instructions of all tapes */
   char compiler[256];                 /* the compiler used */
+  int cached;                         /* 1: loaded from the cache, not compiled */
+  char cache[4096];                   /* the cache entry ("" without a cache) */
 } mbd_codegen_stats;
 
 /* Compile and attach (see above); tapes already compiled are skipped.
@@ -76,8 +83,9 @@ typedef struct mbd_model mbd_model;
  *   AUTO: compile only when evals (the expected tape evaluations of the run;
  *     < 0: unknown, compile) make it worth it: evals × instructions × the
  *     interpreter's saving per instruction above the expected compile time
- *     (doc/performance.md); a failure returns MBD_OK with the reason in
- *     err->msg and err->code (< 0), for the caller's one-line note.
+ *     (doc/performance.md); otherwise use the code only if it is in the
+ *     cache.  A failure returns MBD_OK with the reason in err->msg and
+ *     err->code (< 0), for the caller's one-line note.
  * *used (may be NULL): 1 when the model's tapes run compiled code. */
 int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *used,
                       mbd_codegen_stats *stats, mbd_err *err);

@@ -8,6 +8,8 @@ run="$MBD_BUILDDIR/mbd-run/mbd-run"
 models="$MBD_SRCDIR/models"
 tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
+# a private cache (the user's ~/.cache/libmbd is left alone)
+XDG_CACHE_HOME="$tmp/cache"; export XDG_CACHE_HOME
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
 
