@@ -730,6 +730,7 @@ mbd_codegen_mode mbd_codegen_mode_env(mbd_codegen_mode def)
 #define CG_FIXED_S 0.5
 #define CG_PER_INSTR_S 3.2e-3
 #define CG_SAVED_S 2e-9
+#define CG_PROBE_MAX 20000   /* instructions: AUTO looks into the cache up to this size */
 
 int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *used,
                       mbd_codegen_stats *stats, mbd_err *err)
@@ -746,7 +747,9 @@ int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *us
     /* the evaluations are mostly of the dynamics tape */
     double nd = m->tape_dyn ? (double)m->tape_dyn->n_instr : (double)ni;
     if (evals * nd * CG_SAVED_S < CG_FIXED_S + CG_PER_INSTR_S * (double)ni) {
-      /* not worth a compilation, but a cached one costs nothing */
+      /* not worth a compilation, but a cached one costs nothing (only the
+       * source to hash: not for a large model, whose source alone costs) */
+      if (ni > CG_PROBE_MAX) return MBD_OK;
       rc = codegen(t, 6, NULL, 1, stats, err);
       if (used) *used = rc == MBD_OK && mbd_tape_is_compiled(m->tape_dyn);
       return MBD_OK;

@@ -433,6 +433,7 @@ int main(int argc, char **argv)
   const char *src = getenv("MBD_SRCDIR");
   char path[4096];
   if (!src || !*src) src = MBD_SRCDIR;
+  setvbuf(stdout, NULL, _IOLBF, 0);   /* a long compilation: show each line as it comes */
   char *dir = gen_tmpdir("bench-codegen");
   if (!dir) return 1;
   printf("bench_codegen: the system C compiler (%s) against libgccjit\n",
