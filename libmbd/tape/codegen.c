@@ -730,7 +730,7 @@ mbd_codegen_mode mbd_codegen_mode_env(mbd_codegen_mode def)
 #define CG_FIXED_S 0.5
 #define CG_PER_INSTR_S 3.2e-3
 #define CG_SAVED_S 2e-9
-#define CG_PROBE_MAX 20000   /* instructions: AUTO looks into the cache up to this size */
+#define CG_PROBE_MAX 20000   /* instructions: AUTO compiles or looks into the cache up to this size */
 
 int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *used,
                       mbd_codegen_stats *stats, mbd_err *err)
@@ -743,13 +743,15 @@ int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *us
   if (stats) memset(stats, 0, sizeof *stats);
   if (mode == MBD_CODEGEN_OFF) return MBD_OK;
   for (int k = 0; k < 6; k++) ni += t[k] ? t[k]->n_instr : 0;
+  /* beyond CG_PROBE_MAX the compile time grows faster than the linear model
+   * (the 50-link chain, 296 778 instructions: over 25 min at -O1): AUTO
+   * leaves such a model to the interpreter */
+  if (mode == MBD_CODEGEN_AUTO && ni > CG_PROBE_MAX) return MBD_OK;
   if (mode == MBD_CODEGEN_AUTO && evals >= 0.0) {
     /* the evaluations are mostly of the dynamics tape */
     double nd = m->tape_dyn ? (double)m->tape_dyn->n_instr : (double)ni;
     if (evals * nd * CG_SAVED_S < CG_FIXED_S + CG_PER_INSTR_S * (double)ni) {
-      /* not worth a compilation, but a cached one costs nothing (only the
-       * source to hash: not for a large model, whose source alone costs) */
-      if (ni > CG_PROBE_MAX) return MBD_OK;
+      /* not worth a compilation, but a cached one costs nothing */
       rc = codegen(t, 6, NULL, 1, stats, err);
       if (used) *used = rc == MBD_OK && mbd_tape_is_compiled(m->tape_dyn);
       return MBD_OK;

@@ -84,8 +84,10 @@ typedef struct mbd_model mbd_model;
  *     < 0: unknown, compile) make it worth it: evals × instructions × the
  *     interpreter's saving per instruction above the expected compile time
  *     (doc/performance.md); otherwise use the code only if it is in the
- *     cache.  A failure returns MBD_OK with the reason in err->msg and
- *     err->code (< 0), for the caller's one-line note.
+ *     cache; a model of more than 20 000 instructions is never compiled
+ *     (its compile time grows faster than linearly: doc/performance.md).
+ *     A failure returns MBD_OK with the reason in err->msg and err->code
+ *     (< 0), for the caller's one-line note.
  * *used (may be NULL): 1 when the model's tapes run compiled code. */
 int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *used,
                       mbd_codegen_stats *stats, mbd_err *err);
