@@ -7,3 +7,10 @@ tests_test_contact3d_LDADD = libmbd/libmbd.la
 tests_test_contact3d_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 EXTRA_DIST += tests/models/c3d-drop.xml tests/models/c3d-sphere.xml tests/models/c3d-disc.xml tests/models/c3d-disc-flat.xml
 dist_check_SCRIPTS += tests/cli/contact3d.sh
+
+# the Whipple benchmark bicycle from models/bicycle.xml: the published
+# eigenvalues, weave and capsize speeds, the nonlinear motion (issue 14 item 6)
+check_PROGRAMS += tests/test_bicycle
+tests_test_bicycle_SOURCES = tests/test_bicycle.c
+tests_test_bicycle_LDADD = libmbd/libmbd.la
+tests_test_bicycle_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
