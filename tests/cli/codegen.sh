@@ -29,8 +29,10 @@ for model in compass kneed; do
 done
 "$run" simulate "$models/compass.xml" --steps 3 --out "$tmp/on.csv" --codegen=on >/dev/null 2>&1; r1=$?
 MBD_CODEGEN=off "$run" simulate "$models/compass.xml" --steps 3 --out "$tmp/off.csv" >/dev/null 2>&1; r2=$?
-[ $r1 = 0 ] && [ $r2 = 0 ] && [ -s "$tmp/on.csv" ] && cmp -s "$tmp/off.csv" "$tmp/on.csv"
-ok $? "simulate --out CSV: the compiled trajectory = the interpreted one, byte for byte"
+# the run records differ in their command lines (notes): compare the rest
+grep -v '^#' "$tmp/on.csv" >"$tmp/on.rows" && grep -v '^#' "$tmp/off.csv" >"$tmp/off.rows"
+[ $r1 = 0 ] && [ $r2 = 0 ] && [ -s "$tmp/on.rows" ] && cmp -s "$tmp/off.rows" "$tmp/on.rows"
+ok $? "simulate --out CSV: the compiled trajectory = the interpreted one, byte for byte (the record aside)"
 
 MBD_CODEGEN_CC=/nonexistent/cc "$run" fixedpoint "$models/compass.xml" --codegen on >"$tmp/out" 2>"$tmp/err"
 [ $? = 1 ] && [ ! -s "$tmp/out" ] && grep -q 'codegen on: .*/nonexistent/cc' "$tmp/err"
