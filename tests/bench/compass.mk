@@ -29,3 +29,12 @@ tests_bench_bench_alone_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdi
 tests_bench_bench_alone_LDADD = libmbd/libmbd.la -lm
 EXTRA_tests_bench_bench_alone_DEPENDENCIES = tests/bench/compass-alone$(EXEEXT)
 EXTRA_DIST += doc/performance.md
+
+# The spatial engine on the Whipple bicycle against the compass walker
+# (issue 14 item 9): forward dynamics, the linearize process, generation
+EXTRA_PROGRAMS += tests/bench/bench_bicycle
+mbd_bench_list += tests/bench/bench_bicycle
+tests_bench_bench_bicycle_SOURCES = tests/bench/bench_bicycle.c
+tests_bench_bench_bicycle_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"' \
+	-DMBD_BUILDDIR='"$(abs_top_builddir)"'
+tests_bench_bench_bicycle_LDADD = libmbd/libmbd.la -lm
