@@ -123,7 +123,8 @@ static void json_eigs(int n, const double *re, const double *im)
   printf("]");
 }
 
-/* the model, the active contacts, the roles of every variable */
+/* the model, the active contacts, the roles of every variable; path: the
+ * model file as the record names it (a rerun gives the original's) */
 static void json_head(const cli_record *rec, const mbd_model *m, mbd_lin *L, const char *path)
 {
   char nb[160];
@@ -387,7 +388,7 @@ int cmd_linearize(int argc, char **argv)
     const int *sidx = mbd_lin_state_index(L);
     const mbd_data *d = mbd_lin_data(L);
     if (json) {
-      json_head(&rec, m, L, cli_model_path(&o));
+      json_head(&rec, m, L, cli_record_get(&rec, "model_file") ? cli_record_get(&rec, "model_file") : cli_model_path(&o));
       printf(", \"point\": {");
       for (int i = 0; i < 2 * m->nq; i++) {
         printf("%s", i ? ", " : "");
@@ -523,7 +524,7 @@ int cmd_linearize(int argc, char **argv)
     if (csv) {
       write_csv(stdout, &rec, "-", o.param, n, npts, pv, re, im, st, res);
     } else if (json) {
-      json_head(&rec, m, L, cli_model_path(&o));
+      json_head(&rec, m, L, cli_record_get(&rec, "model_file") ? cli_record_get(&rec, "model_file") : cli_model_path(&o));
       printf(", \"param\": ");
       json_str(stdout, o.param);
       printf(", \"from\": ");
