@@ -158,13 +158,20 @@ int cmd_info(int argc, char **argv)
   free(held);
   printf("  active:");
   /* a rolling contact has a foothold (its anchor on the ground); a stop has none */
-  for (int i = 0; i < m->nc; i++)
-    if (d->active[i] && m->contacts[i].kind == MBD_CONTACT_CIRCLE && m->contacts[i].ncomp > 1 &&
-        m->comp_velocity[m->contacts[i].comp0 + 1])
-      printf(" %s (footprint %.4f; rolling on the velocities)", m->contacts[i].name, d->anchor[i]);
-    else if (d->active[i] && m->contacts[i].kind == MBD_CONTACT_CIRCLE)
-      printf(" %s (foothold %.4f)", m->contacts[i].name, d->anchor[i]);
-    else if (d->active[i]) printf(" %s", m->contacts[i].name);
+  for (int i = 0; i < m->nc; i++) {
+    const mbd_contact *mc = &m->contacts[i];
+    const double *a = d->anchor + mc->anchor0;
+    if (d->active[i] && mc->n_anchor > 0 && m->comp_velocity[mc->comp0 + 1]) {
+      if (mc->kind == MBD_CONTACT_CIRCLE)
+        printf(" %s (footprint %.4f; rolling on the velocities)", mc->name, a[0]);
+      else printf(" %s", mc->name);
+    }
+    else if (d->active[i] && mc->n_anchor == 2)
+      printf(" %s (foothold %.4f %.4f)", mc->name, a[0], a[1]);
+    else if (d->active[i] && mc->n_anchor == 1)
+      printf(" %s (foothold %.4f)", mc->name, a[0]);
+    else if (d->active[i]) printf(" %s", mc->name);
+  }
   printf("\n");
   mbd_aux(m, d);
   printf("  energy: kinetic %.6f J, potential %.6f J\n", d->aux[m->aux.kinetic], d->aux[m->aux.potential]);

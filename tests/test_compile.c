@@ -525,7 +525,7 @@ static void test_static_forces(void)
     d->q[Q(m, "xh")] = -(l - r) * sin(phi) - r * phi;
     memset(d->active, 0, (size_t)m->nc);
     d->active[f1] = 1;
-    d->anchor[f1] = 0.0;
+    d->anchor[m->contacts[f1].anchor0] = 0.0;
     mbd_positions(m, d);
     double ln, lt, alpha;
     one_leg_hand(c2.m[0], c2.I[0], c2.w[0], c2.c[0], l, r, c2.g, c2.gamma, phi, &ln, &lt, &alpha);
@@ -561,7 +561,7 @@ static void test_jacobians(void)
       d->q[i] = urand(-1, 1);
       d->qd[i] = urand(-2.5, 2.5);
     }
-    for (int c = 0; c < m->nc; c++) d->anchor[c] = urand(-0.5, 0.5);
+    for (int a = 0; a < m->n_anchor; a++) d->anchor[a] = urand(-0.5, 0.5);
     memset(d->active, 0, (size_t)m->nc);
     mbd_forward(m, d, &err);
     mbd_positions(m, d);

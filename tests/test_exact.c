@@ -834,7 +834,7 @@ static void test_sim_tangents(int dopri)
   if (!ok) tap_diag("%s", err.msg);
   double anch = 0.0;
   for (int j = 0; ok && j < 2; j++)
-    for (int c = 0; c < m->nc; c++) anch = fmax(anch, fabs(Y[(size_t)j * nin + 2 * nq + m->np + c]));
+    for (int a = 0; a < m->n_anchor; a++) anch = fmax(anch, fabs(Y[(size_t)j * nin + 2 * nq + m->np + a]));
   tap_ok(ok && scale > 0.0 && worst <= 1e-7 * scale && anch > 1e-3,
          "compass (%s): the tangents of a whole step's end state (q, qd, anchors: max |δanchor| "
          "%.3g) = Richardson central differences of the runs: %.2e relative <= 1e-7",

@@ -586,13 +586,15 @@ static void check_sparse(void)
 static void check_planar(void)
 {
   /* the dynamics tape sizes of the bundled models before spatial models
-   * existed (mbd-run info MODEL): a planar model builds the same graph */
+   * existed (mbd-run info MODEL): a planar model builds the same graph
+   * (the kneed walker's work 132 -> 130: its two knee stops have no
+   * anchors since the anchor layout went per component) */
   static const struct {
     const char *model;
     size_t instr, work;
   } sizes[] = {
       {"models/asymmetric.xml", 94, 71}, {"models/compass.xml", 92, 67},  {"models/goswami.xml", 77, 66},
-      {"models/hipspring.xml", 96, 68},  {"models/kneed.xml", 253, 132}, {"models/rimless.xml", 150, 132},
+      {"models/hipspring.xml", 96, 68},  {"models/kneed.xml", 253, 130}, {"models/rimless.xml", 150, 132},
       {"models/roundfoot-hipmass.xml", 97, 69}, {"models/simplest.xml", 65, 60},
   };
   mbd_err err;

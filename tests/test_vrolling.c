@@ -151,7 +151,7 @@ int main(void)
      * holonomic rolling function */
     double dmax = 0.0, gv = 0.0;
     for (int i = 0; i < 2 * nq; i++) dh->q[i] = dv->q[i] = 0.137 + 0.291 * i - 0.05 * i * i;
-    dh->anchor[f1] = 0.0731;
+    dh->anchor[mh->contacts[f1].anchor0] = 0.0731;
     mbd_forward(mh, dh, &err);
     mbd_forward(mv, dv, &err);
     for (int i = 0; i < mv->ncomp; i++) {
@@ -243,9 +243,9 @@ int main(void)
     tap_ok(ok && dc->q[xh] == -2.345, "the section completion carries xh from the state completed (%.17g)",
            ok ? dc->q[xh] : NAN);
     ok = dc && mbd_section_state(mv, dc, 3, mv->section.indep, v, &err) == MBD_OK;
-    tap_ok(ok && dc->q[xh] == 0.0 && dc->anchor[f1] != 0.0,
+    tap_ok(ok && dc->q[xh] == 0.0 && dc->anchor[mv->contacts[f1].anchor0] != 0.0,
            "without a state to complete: xh from <initial> (%g), foot1's footprint recorded (%.6g)",
-           ok ? dc->q[xh] : NAN, ok ? dc->anchor[f1] : NAN);
+           ok ? dc->q[xh] : NAN, ok ? dc->anchor[mv->contacts[f1].anchor0] : NAN);
     mbd_data_free(dc);
   }
 

@@ -69,7 +69,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   }
   c->q = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
   c->qd = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
-  c->anchor = mbd_calloc(spec->n_contacts + 1, sizeof(mbd_node));
+  c->anchor = mbd_calloc(2 * spec->n_contacts + 1, sizeof(mbd_node));
   m->q_names = mbd_calloc((size_t)nq + 1, sizeof(char *));
   if (!c->names || !c->name_tab || !c->q || !c->qd || !c->anchor || !m->q_names) {
     rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
@@ -85,9 +85,9 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   if ((rc = cmp_graph_status(c))) goto fail;
 
   m->nc = (int)spec->n_contacts;
-  m->nin = 2 * nq + m->np + m->nc;
   if ((rc = cmp_compile_bodies(c))) goto fail;
   if ((rc = cmp_compile_contacts(c, &gc))) goto fail;
+  m->nin = 2 * nq + m->np + m->n_anchor;   /* the contacts counted their anchors */
   /* D is stored dense (ncomp × nq outputs of the dynamics tape): refuse
    * what the tape would refuse before building and allocating it */
   if ((size_t)m->ncomp * (size_t)nq > (size_t)MBD_TAPE_MAX_INSTR) {

@@ -93,6 +93,7 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
     gc[k++] = mbd_sym_sub(g, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), c->anchor[i]);
   }
   mc->ncomp = 2;
+  mc->n_anchor = 1;   /* its foothold, or (rolling on the velocities) its footprint */
   mc->is_foot = 1;
   *ncomp = k;
   return MBD_OK;
@@ -156,6 +157,7 @@ static int rolling_foot(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_c
     gc[k++] = mbd_sym_const(g, 0.0);
   }
   mc->ncomp = 3;
+  mc->n_anchor = 1;   /* its footprint, used by no equation */
   mc->is_foot = 1;
   *ncomp = k;
   return cmp_graph_status(c);
@@ -244,6 +246,7 @@ static int stop_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_cont
         mc->angular = jk && jk->angular;
       }
   mc->ncomp = 1;
+  mc->n_anchor = 0;
   mc->is_foot = 0;
   c->dc[3 * i] = c->ox[sc->body];
   c->dc[3 * i + 1] = c->oy[sc->body];
@@ -311,6 +314,8 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
     const contact_kind *ck = contact_kind_of(sc->kind);
     if (!ck) return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "contact '%s' of unknown kind %d", sc->name, (int)sc->kind);
     if ((rc = ck->rows(c, sc, i, mc, gc, &ncomp))) return rc;
+    mc->anchor0 = m->n_anchor;
+    m->n_anchor += mc->n_anchor;
   }
   m->ncomp = ncomp;
   for (size_t i = 0; i < s->n_contacts; i++) {

@@ -134,6 +134,11 @@ int cmp_compile_section(compiler *c)
         return cmp_loc_err(c, MBD_ENAME, &sw->loc, "contact swapped twice");
       if (m->contacts[ca].kind != m->contacts[cb].kind)
         return cmp_loc_err(c, MBD_EMODEL, &sw->loc, "cannot swap contacts of different kinds");
+      if (m->contacts[ca].n_anchor != m->contacts[cb].n_anchor)
+        return cmp_loc_err(c, MBD_EMODEL, &sw->loc,
+                           "cannot swap contacts '%s' (%d anchors) and '%s' (%d anchors): the "
+                           "relabelling exchanges their footholds one for one",
+                           sw->a, m->contacts[ca].n_anchor, sw->b, m->contacts[cb].n_anchor);
       sec->swap_c[ca] = cb;
       sec->swap_c[cb] = ca;
     } else if ((qa < 0 && ca < 0) || (qb < 0 && cb < 0)) {

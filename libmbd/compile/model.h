@@ -8,9 +8,10 @@
  * convective term D2 = d(D qd)/dq qd; plus the energies, guards and fail
  * conditions.  Everything is compiled to tapes whose input vector is
  *
- *     in = [ q (nq) | qd (nq) | p (np) | anchor (nc) ]
+ *     in = [ q (nq) | qd (nq) | p (np) | anchor (n_anchor) ]
  *
- * (coordinates, velocities, parameters, one foothold anchor per constraint),
+ * (coordinates, velocities, parameters, the foothold anchors: contact c has
+ * n_anchor of them from anchor0; anchor a belongs to its component 1 + a),
  * so a parameter change never recompiles.  A model is never modified after
  * mbd_compile; all run state lives in mbd_data (libmbd/engine/engine.h).
  *
@@ -25,9 +26,15 @@
  * nonholonomic rolling of 3D wheels; a circle with rolling="velocity").
  * Both have D2 = ∂(D qd)/∂q qd and enter the DAE (5), the impact (6), the
  * velocity projection and the lift-off rules alike; a velocity row's g
- * output is 0, it has no anchor, and it is left out of every position
+ * output is 0, no equation uses an anchor, and it is left out of every position
  * projection (libmbd/engine/engine.c).  Component 0 (the normal gap) is
- * always holonomic. */
+ * always holonomic.
+ *
+ * Anchors: a holonomic tangential component has one (the circle's x, the
+ * point foot's x and z: g_t = p_x − a_x, p_z − a_z); a foot that rolls on
+ * the velocities (circle rolling="velocity", disc, sphere) has one anchor
+ * that no equation uses, its footprint (the contact point's x when it
+ * became active: the step length between footprints); a stop has none. */
 #ifndef MBD_COMPILE_MODEL_H
 #define MBD_COMPILE_MODEL_H
 
@@ -42,9 +49,11 @@ typedef struct mbd_contact {
   char *name;
   mbd_contact_kind kind;
   int body;            /* body index */
-  int ncomp;           /* 2 for a rolling circle, 3 for a disc or sphere
-                          (gap, no slip along x and z), 1 for a stop */
+  int ncomp;           /* 2 for a rolling circle, 3 for a disc, sphere or
+                          point (gap, no slip along x and z), 1 for a stop */
   int comp0;           /* index of component 0 in the stacked component list */
+  int anchor0;         /* its first anchor in d->anchor (the tape input after p) */
+  int n_anchor;        /* 2 for a point foot, 1 for every other foot, 0 for a stop */
   int is_foot;         /* circle contacts are feet: their impacts are steps */
   int line;            /* of its element in the model file (messages), 0 if unknown */
   mbd_liftoff liftoff;
@@ -95,7 +104,8 @@ typedef struct mbd_model {
   char *name, *file;
   int nq, np, nc, ncomp, nbody;
   int dim;                 /* 2 planar, 3 spatial (<world dim>) */
-  int nin;                 /* 2 nq + np + nc */
+  int n_anchor;            /* anchors over all contacts */
+  int nin;                 /* 2 nq + np + n_anchor */
   char **q_names;          /* nq */
   char **p_names;          /* np (parameters that are tape inputs) */
   char **p_units, **p_desc;

@@ -71,7 +71,9 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
     in[nq + i] = c->qd[i];
   }
   for (int i = 0; i < m->np; i++) in[2 * nq + i] = c->pvar[i];
-  for (int i = 0; i < m->nc; i++) in[2 * nq + m->np + i] = c->anchor[i];
+  for (int i = 0; i < m->nc; i++)
+    for (int a = 0; a < m->contacts[i].n_anchor; a++)
+      in[2 * nq + m->np + m->contacts[i].anchor0 + a] = c->anchor[a * m->nc + i];
 
   {
     int n = 0, ncomp = m->ncomp;

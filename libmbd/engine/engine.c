@@ -420,17 +420,19 @@ double mbd_energy(const mbd_model *m, mbd_data *d)
 void mbd_anchor_contact(const mbd_model *m, mbd_data *d, int c)
 {
   const mbd_contact *mc = &m->contacts[c];
-  if (mc->ncomp < 2) return;
+  double *a = d->anchor + mc->anchor0;
+  if (mc->n_anchor == 0) return;
   if (m->comp_velocity[mc->comp0 + 1]) {
     /* no equation uses it: the anchor records the footprint, the contact
      * point's x along the slope now (the step length between footprints) */
     mbd_tape_eval(m->tape_draw, d->in, d->draw, d->work);
-    d->anchor[c] = d->draw[m->draw_contacts + 3 * c];
+    a[0] = d->draw[m->draw_contacts + 3 * c];
     return;
   }
   mbd_positions(m, d);
-  /* g_t = x_c + r θ − anchor: shift the anchor by the current value */
-  d->anchor[c] += d->pos[mc->comp0 + 1];
+  /* anchor k belongs to component 1 + k, g_t = (x_c + r θ, p_x, p_z) −
+   * anchor: shift each anchor by the current value */
+  for (int k = 0; k < mc->n_anchor; k++) a[k] += d->pos[mc->comp0 + 1 + k];
 }
 
 /* Choose n dependent columns among the free ones of the n × nq matrix in
@@ -608,9 +610,12 @@ void mbd_section_relabel(const mbd_model *m, mbd_data *d)
   for (int c = 0; c < m->nc; c++) {
     int e = sc[c];
     if (e <= c) continue;
-    double t = d->anchor[c];
-    d->anchor[c] = d->anchor[e];
-    d->anchor[e] = t;
+    /* swapped contacts have as many anchors (checked at the <swap>) */
+    for (int k = 0; k < m->contacts[c].n_anchor; k++) {
+      double t = d->anchor[m->contacts[c].anchor0 + k];
+      d->anchor[m->contacts[c].anchor0 + k] = d->anchor[m->contacts[e].anchor0 + k];
+      d->anchor[m->contacts[e].anchor0 + k] = t;
+    }
     unsigned char a = d->active[c];
     d->active[c] = d->active[e];
     d->active[e] = a;
@@ -775,8 +780,8 @@ int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx
   unsigned char *fixed = d->mask;
   d->t = 0.0;
   memset(d->q, 0, 2 * (size_t)(unsigned)nq * sizeof(double));
-  if (from) memcpy(d->anchor, from->anchor, (size_t)m->nc * sizeof(double));
-  else memset(d->anchor, 0, (size_t)m->nc * sizeof(double));
+  if (from) memcpy(d->anchor, from->anchor, (size_t)m->n_anchor * sizeof(double));
+  else memset(d->anchor, 0, (size_t)m->n_anchor * sizeof(double));
   memcpy(d->active, m->init_active, (size_t)m->nc);
   for (int i = 0; i < nv; i++) {
     if (idx[i] < 0 || idx[i] >= 2 * nq) return mbd_err_set(err, MBD_EINVAL, "bad state index");

@@ -17,7 +17,7 @@
 typedef struct mbd_data {
   double t;
   /* state, laid out as the tape input vector */
-  double *in;               /* [q nq | qd nq | p np | anchor nc] */
+  double *in;               /* [q nq | qd nq | p np | anchor n_anchor] */
   double *q, *qd, *p, *anchor;
   unsigned char *active;    /* nc: constraint enforced */
 
@@ -122,8 +122,10 @@ int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int
 /* Project onto the active constraints (positions and velocities). */
 int mbd_project_active(const mbd_model *m, mbd_data *d, mbd_err *err);
 
-/* Set the anchor of contact c so that its tangential function is 0 now
- * (nothing for a stop).  A contact whose rolling is imposed on the
+/* Set the anchors of contact c (m->contacts[c].n_anchor of them from
+ * d->anchor + anchor0) so that its tangential functions are 0 now: one for
+ * a rolling circle, x and z for a point foot, nothing for a stop.  A
+ * contact whose rolling is imposed on the
  * velocities has no tangential function: its anchor only records the
  * footprint (the contact point's x along the slope now), from which the
  * step length is measured; no equation uses it. */

@@ -50,7 +50,7 @@ struct mbd_gait_exact {
   mbd_data *wa;            /* the section state before its projection */
   mbd_tangent_ws *tw;
   double *Y;               /* nin × nv: tangents of the state (the sim's) */
-  double *tmp;             /* 2nq (nv + 1), nc: section and relabelling work */
+  double *tmp;             /* 2nq (nv + 1), n_anchor: section and relabelling work */
   int *rows, *rows2, *dep;
   unsigned char *fixed;
   mbd_gait_exact_stats st;
@@ -81,9 +81,9 @@ mbd_gait_exact *mbd_gait_exact_alloc(const mbd_model *m, const mbd_gait_opts *o,
   x->nin = m->nin;
   x->nv = m->section.n_indep;
   size_t n2 = 2 * (size_t)m->nq, nv = (size_t)x->nv, nin = (size_t)m->nin;
-  size_t nc = (size_t)m->nc, ncomp = (size_t)m->ncomp;
+  size_t ncomp = (size_t)m->ncomp;
   x->Y = mbd_calloc(nin * nv + 1, sizeof(double));
-  x->tmp = mbd_calloc(n2 * (nv + 1) + nc + 1, sizeof(double));
+  x->tmp = mbd_calloc(n2 * (nv + 1) + (size_t)m->n_anchor + 1, sizeof(double));
   x->rows = mbd_calloc(ncomp + 1, sizeof(int));
   x->rows2 = mbd_calloc(ncomp + 1, sizeof(int));
   x->dep = mbd_calloc(ncomp + n2 + 1, sizeof(int));
@@ -136,8 +136,10 @@ static void relabel_tangent(mbd_gait_exact *x)
       y[i] = t[sq[i]];
       y[nq + i] = t[nq + sq[i]];
     }
-    memcpy(t, a, (size_t)m->nc * sizeof(double));
-    for (int c = 0; c < m->nc; c++) a[c] = t[sc[c]];
+    memcpy(t, a, (size_t)m->n_anchor * sizeof(double));
+    for (int c = 0; c < m->nc; c++)   /* swapped contacts have as many anchors */
+      for (int k = 0; k < m->contacts[c].n_anchor; k++)
+        a[m->contacts[c].anchor0 + k] = t[m->contacts[sc[c]].anchor0 + k];
   }
 }
 
@@ -155,7 +157,7 @@ static int section_tangent(mbd_gait_exact *x, const double *v, mbd_err *err)
   wa->t = 0.0;
   memset(wa->q, 0, (size_t)n2 * sizeof(double));
   memcpy(wa->p, x->d->p, (size_t)m->np * sizeof(double));
-  memset(wa->anchor, 0, (size_t)m->nc * sizeof(double));
+  memset(wa->anchor, 0, (size_t)m->n_anchor * sizeof(double));
   memcpy(wa->active, m->init_active, (size_t)m->nc);
   wa->dyn_valid = 0;
   for (int i = 0; i < nv; i++) wa->q[idx[i]] = v[i];

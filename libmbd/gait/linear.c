@@ -305,7 +305,7 @@ int mbd_lin_point(mbd_lin *L, mbd_err *err)
                          m->file, mbd_model_state_name(m, L->as_idx[k], nb, sizeof nb), L->as_val[k]);
   d->t = 0.0;
   memset(d->q, 0, 2 * (size_t)nq * sizeof(double));
-  memset(d->anchor, 0, (size_t)m->nc * sizeof(double));
+  memset(d->anchor, 0, (size_t)m->n_anchor * sizeof(double));
   memcpy(d->active, m->init_active, (size_t)m->nc);
   for (int k = 0; k < L->n_as; k++) d->q[L->as_idx[k]] = L->as_val[k];
   /* the <initial> values with the assignments in place (values may refer

@@ -469,8 +469,9 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
       double *y = s->tY + (size_t)j * s->tld, *dpos = s->tpos + npos;
       mbd_tape_eval_tangent(m->tape_pos, d->in, y, s->tpos, dpos, d->work);
       for (int k = 0; k < m->nc; k++)
-        if (s->cand[k] && !d->active[k] && m->contacts[k].ncomp >= 2)
-          y[2 * nq + m->np + k] += dpos[m->contacts[k].comp0 + 1];
+        if (s->cand[k] && !d->active[k])   /* anchor a belongs to component 1 + a */
+          for (int a = 0; a < m->contacts[k].n_anchor; a++)
+            y[2 * nq + m->np + m->contacts[k].anchor0 + a] += dpos[m->contacts[k].comp0 + 1 + a];
     }
   }
   for (int k = 0; k < m->nc; k++)
@@ -591,7 +592,9 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
   }
   memcpy(d->active, s->cand, (size_t)m->nc);
   ev->energy_loss = e0 - mbd_energy(m, d);
-  ev->step_length = prev_foot >= 0 ? d->anchor[c] - d->anchor[prev_foot] : 0.0;
+  ev->step_length = prev_foot >= 0 && m->contacts[c].n_anchor > 0 && m->contacts[prev_foot].n_anchor > 0
+                        ? d->anchor[m->contacts[c].anchor0] - d->anchor[m->contacts[prev_foot].anchor0]
+                        : 0.0;
   return MBD_OK;
 }
 
