@@ -69,7 +69,8 @@ int cmd_info(int argc, char **argv)
     int vel = c->ncomp > 1 && m->comp_velocity[c->comp0 + 1];
     printf("  %-10s %-15s on %-8s %d equation%s, %s%s\n", c->name, kind_name(c),
            m->bodies[c->body].name, c->ncomp,
-           c->ncomp > 1 ? (vel ? "s (gap, rolling on the velocities)" : "s (gap, rolling)") : " (gap)", how,
+           c->kind == MBD_CONTACT_POINT ? "s (gap, pinned in x and z)"
+           : c->ncomp > 1 ? (vel ? "s (gap, rolling on the velocities)" : "s (gap, rolling)") : " (gap)", how,
            c->guard >= 0 ? ", guarded" : "");
   }
   if (m->n_fails) {

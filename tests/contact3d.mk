@@ -14,3 +14,9 @@ check_PROGRAMS += tests/test_bicycle
 tests_test_bicycle_SOURCES = tests/test_bicycle.c
 tests_test_bicycle_LDADD = libmbd/libmbd.la
 tests_test_bicycle_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+# the point foot: a pin with two anchors (x, z) on one contact
+check_PROGRAMS += tests/test_pointfoot
+tests_test_pointfoot_SOURCES = tests/test_pointfoot.c
+tests_test_pointfoot_LDADD = libmbd/libmbd.la
+tests_test_pointfoot_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+EXTRA_DIST += tests/models/c3d-point.xml

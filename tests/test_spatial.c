@@ -727,7 +727,7 @@ static void check_bad(void)
        HEAD W3 "<body name=\"b\"><joint name=\"q\" type=\"hinge\" axis=\"1 0 0\"/>\n"
                "<inertial mass=\"1\" inertia=\"1 1 1\"/>\n"
                "<contact name=\"foot\" shape=\"circle\" center=\"0 -1 0\" radius=\"0.1\"/></body></model>\n",
-       5, "element contact", "disc/torus, are separate shapes not yet available"},
+       5, "element contact", "(the 3D feet are the shapes point, sphere and disc/torus)"},
       {"a spring between bodies that do not turn about z alone",
        HEAD W3 "<body name=\"b\"><joint name=\"q\" type=\"hinge\" axis=\"1 0 0\"/>\n"
                "<inertial mass=\"1\" inertia=\"1 1 1\"/></body>\n"

@@ -4,6 +4,7 @@
 #include "libmbd/compile/compiler.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "libmbd/util/alloc.h"
@@ -63,8 +64,8 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
   if (c->planar && !c->planar[b])
     return cmp_loc_err(c, MBD_EMODEL, &sc->loc,
                        "contact '%s': a circle needs a body that turns about z alone, and body '%s' "
-                       "has a hinge about another axis on its chain (the 3D feet, point, sphere and "
-                       "disc/torus, are separate shapes not yet available)",
+                       "has a hinge about another axis on its chain (the 3D feet are the shapes point, "
+                       "sphere and disc/torus)",
                        sc->name, c->spec->bodies[b].name);
   if ((rc = cmp_parse_vec(c, sc->center, &sc->loc, "center", 0.0, 0.0, &cx, &cy))) return rc;
   if (c->dim == 3 && sc->center[2]) {
@@ -205,15 +206,34 @@ static int sphere_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
   return rolling_foot(c, sc, i, mc, gc, ncomp, ctr, r);
 }
 
-/* A point foot needs two anchors (x and z) on one contact. */
+/* A point foot: the body point p (center, body frame) pinned where it
+ * lands, holonomic: the normal gap p_y and no slip along x and z as
+ * positions, p_x − a_x and p_z − a_z, with the two anchors (a_x, a_z) set
+ * when the contact becomes active (mbd_anchor_contact).  Draws (p_x, p_y, 0). */
 static int point_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
                       int *ncomp)
 {
-  (void)i, (void)mc, (void)gc, (void)ncomp;
-  return cmp_loc_err(c, MBD_EMODEL, &sc->loc,
-                     "contact '%s': shape \"point\" (a pin with no slip, anchored in x and z) is not "
-                     "yet available; a sphere of radius 0 rolls on the velocities instead",
-                     sc->name);
+  static const double d0[3] = {0.0, 0.0, 0.0};
+  mbd_sym *g = c->g;
+  mbd_node cb[3], p[3];
+  char buf[32];
+  int rc, k = *ncomp, b = sc->body, nc = c->m->nc;
+  if ((rc = cmp_parse_vec3(c, sc->center, &sc->loc, "center", d0, cb))) return rc;
+  cmp_body_point(c, b, cb, p);
+  snprintf(buf, sizeof buf, "@anchor%zu.z", i);   /* not a parsable name */
+  c->anchor[nc + i] = mbd_sym_var(g, buf);
+  c->dc[3 * i] = p[0];
+  c->dc[3 * i + 1] = p[1];
+  c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  c->gc_body[k] = c->gc_body[k + 1] = c->gc_body[k + 2] = b;
+  gc[k++] = p[1];
+  gc[k++] = mbd_sym_sub(g, p[0], c->anchor[i]);
+  gc[k++] = mbd_sym_sub(g, p[2], c->anchor[nc + i]);
+  mc->ncomp = 3;
+  mc->n_anchor = 2;
+  mc->is_foot = 1;
+  *ncomp = k;
+  return cmp_graph_status(c);
 }
 
 /* A joint stop: the gap is the joint's coordinate past its limit (min or

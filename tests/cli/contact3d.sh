@@ -3,8 +3,9 @@
 # info lists a disc and a sphere with their three rows and a wheel's spin
 # as cyclic; the shapes' attributes are checked at load with file:line (a
 # spatial shape in a planar model, an attribute of another shape, a
-# missing axis, a non-unit axis, a negative tube, the point foot not yet
-# available); a disc lying flat at the initial state is refused with the
+# missing axis, a non-unit axis, a negative tube, a point foot with a
+# radius); info lists the point foot pinned in x and z with its two
+# footholds; a disc lying flat at the initial state is refused with the
 # contact's file:line.  TAP; POSIX sh.
 
 : "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
@@ -29,6 +30,10 @@ ok $? "info lists the disc with its three rows"
 "$RUN" info "$BALL" >"$W/info2" 2>&1
 grep -q '^  foot  *rolling sphere  *on ball  *3 equations' "$W/info2"
 ok $? "info lists the sphere"
+"$RUN" info "$MBD_SRCDIR/tests/models/c3d-point.xml" >"$W/info3" 2>&1
+grep -q '^  foot  *point foot  *on rod  *3 equations (gap, pinned in x and z), lift-off releases$' "$W/info3" &&
+  grep -q '^  active: foot (foothold 0.0000 0.0000)$' "$W/info3"
+ok $? "info lists the point foot pinned in x and z, active with its two footholds"
 
 # bad XML: each refused with exit 1 naming file:line and what is wrong
 bad() {   # bad SED-EXPRESSION EXPECTED-TEXT DESCRIPTION [FILE]
@@ -51,8 +56,8 @@ bad 's/ axis="0 0 1" radius/ axis="0 0 1.1" radius/' "contact 'rim': attribute a
 bad 's/tube="rho"/tube="-0.01"/' "contact 'rim': tube -0.01 = -0.01 must be finite and >= 0" "a negative tube"
 bad 's/radius="R"\/>/radius="R" axis="0 0 1"\/>/' 'attribute axis is not for a contact of shape sphere' \
   "an axis on a sphere" "$BALL"
-bad 's/shape="sphere" center="0 0 0" radius="R"/shape="point" center="0 0 0"/' \
-  "contact 'foot': shape \"point\" .* is not yet available" "the point foot (not yet)" "$BALL"
+bad 's/shape="sphere" center="0 0 0" radius="R"/shape="point" center="0 0 0" radius="R"/' \
+  'attribute radius is not for a contact of shape point' "a point foot with a radius" "$BALL"
 bad 's/shape="sphere"/shape="cube"/' 'attribute shape must be circle, disc, sphere or point, not "cube"' \
   "an unknown shape" "$BALL"
 "$RUN" simulate "$MBD_SRCDIR/tests/models/c3d-disc-flat.xml" >"$W/out" 2>&1
