@@ -19,4 +19,4 @@ check_PROGRAMS += tests/test_pointfoot
 tests_test_pointfoot_SOURCES = tests/test_pointfoot.c
 tests_test_pointfoot_LDADD = libmbd/libmbd.la
 tests_test_pointfoot_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
-EXTRA_DIST += tests/models/c3d-point.xml
+EXTRA_DIST += tests/models/c3d-point.xml tests/models/c3d-point-rimless.xml

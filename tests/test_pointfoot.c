@@ -10,7 +10,13 @@
  *     anchors at the strike point and pins the tip;
  *   - the driver's tangents of that strike's end state (q, qd and both new
  *     anchors) equal Richardson central differences of the runs;
- *   - the layout: one contact, three rows, two anchors, nin = 2nq + np + 2. */
+ *   - the layout: one contact, three rows, two anchors, nin = 2nq + np + 2;
+ * tests/models/c3d-point-rimless.xml, a spatial rimless wheel on eight point
+ * feet (the section swaps two pins, two anchors each):
+ *   - the fixed point and the eigenvalue of the step map are the closed
+ *     forms of the rimless wheel (doc/models.md), the step length 2 l sin(pi/n);
+ *   - the exact Jacobian of the step (the relabelled anchors' tangents)
+ *     equals Richardson central differences of mbd_gait_map. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -235,9 +241,49 @@ static void strike(void)
   mbd_model_free(m);
 }
 
+/* ------------------------------------------ the rimless wheel on pins */
+
+static void rimless(void)
+{
+  mbd_err err;
+  mbd_model *m = load("tests/models/c3d-point-rimless.xml", &err);
+  if (!tap_ok(m != NULL, "c3d-point-rimless.xml (a spatial rimless wheel on point feet) loads%s%s", m ? "" : ": ",
+              m ? "" : err.msg))
+    return;
+  mbd_gait_opts go;
+  mbd_gait_opts_default(&go);
+  go.sim.method = MBD_INTEG_DOPRI5;
+  go.sim.rtol = go.sim.atol = 1e-12;
+  mbd_gait *g = mbd_gait_alloc(m, &go, &err);
+  double M = param(m, "M"), J = param(m, "J"), l = param(m, "l"), gr = param(m, "g"), gam = param(m, "gamma");
+  double al = acos(-1.0) / param(m, "n"), I0 = M * l * l + J, eta = (M * l * l * cos(2 * al) + J) / I0;
+  double K = 4 * M * gr * l * sin(al) * sin(gam) / I0, v = -eta * sqrt(K / (1 - eta * eta)), sv = NAN, Jx = NAN;
+  mbd_step_info info;
+  int ok = g && mbd_gait_map(g, &v, &sv, &info, &err) == MBD_OK && info.outcome == MBD_OUT_COMPLETED;
+  if (!ok) tap_diag("map: %s", err.msg);
+  tap_ok(ok && fabs(sv - v) <= 1e-9 * fabs(v) && fabs(info.length - 2 * l * sin(al)) <= 1e-12,
+         "the closed-form fixed point theta'* = %.12g is one: S = %.12g; step length %.15g = 2 l sin(pi/n)", v, sv,
+         info.length);
+  ok = ok && mbd_gait_jacobian_exact(g, &v, &sv, &Jx, &err) == MBD_OK;
+  tap_ok(ok && fabs(Jx - eta * eta) <= 1e-8, "its exact Jacobian %.12g = eta^2 = %.12g", Jx, eta * eta);
+  double p[3], q[3];
+  for (int k = 0; ok && k < 3; k++) {
+    double h = 1e-3 / (1 << k), a = v + h, b = v - h;
+    ok = mbd_gait_map(g, &a, &p[k], &info, &err) == MBD_OK && info.outcome == MBD_OUT_COMPLETED &&
+         mbd_gait_map(g, &b, &q[k], &info, &err) == MBD_OK && info.outcome == MBD_OUT_COMPLETED;
+    p[k] = (p[k] - q[k]) / (2 * h);
+  }
+  double r1 = (4 * p[1] - p[0]) / 3, r2 = (4 * p[2] - p[1]) / 3, ref = (16 * r2 - r1) / 15;
+  tap_ok(ok && fabs(Jx - ref) <= 1e-8 * fabs(ref), "exact Jacobian %.12g = Richardson central differences %.12g",
+         Jx, ref);
+  mbd_gait_free(g);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   standing();
   strike();
+  rimless();
   return tap_done();
 }
