@@ -586,13 +586,15 @@ static void check_sparse(void)
 static void check_planar(void)
 {
   /* the dynamics tape sizes of the bundled models before spatial models
-   * existed (mbd-run info MODEL): a planar model builds the same graph */
+   * existed (mbd-run info MODEL): a planar model builds the same graph
+   * (the kneed walker's work 132 -> 130: its two knee stops have no
+   * anchors since the anchor layout went per component) */
   static const struct {
     const char *model;
     size_t instr, work;
   } sizes[] = {
       {"models/asymmetric.xml", 94, 71}, {"models/compass.xml", 92, 67},  {"models/goswami.xml", 77, 66},
-      {"models/hipspring.xml", 96, 68},  {"models/kneed.xml", 253, 132}, {"models/rimless.xml", 150, 132},
+      {"models/hipspring.xml", 96, 68},  {"models/kneed.xml", 253, 130}, {"models/rimless.xml", 150, 132},
       {"models/roundfoot-hipmass.xml", 97, 69}, {"models/simplest.xml", 65, 60},
   };
   mbd_err err;
@@ -725,7 +727,7 @@ static void check_bad(void)
        HEAD W3 "<body name=\"b\"><joint name=\"q\" type=\"hinge\" axis=\"1 0 0\"/>\n"
                "<inertial mass=\"1\" inertia=\"1 1 1\"/>\n"
                "<contact name=\"foot\" shape=\"circle\" center=\"0 -1 0\" radius=\"0.1\"/></body></model>\n",
-       5, "element contact", "disc/torus, are separate shapes not yet available"},
+       5, "element contact", "(the 3D feet are the shapes point, sphere and disc/torus)"},
       {"a spring between bodies that do not turn about z alone",
        HEAD W3 "<body name=\"b\"><joint name=\"q\" type=\"hinge\" axis=\"1 0 0\"/>\n"
                "<inertial mass=\"1\" inertia=\"1 1 1\"/></body>\n"
