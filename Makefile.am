@@ -47,10 +47,16 @@ include tests/local.mk
 # Tests print TAP (one line per check); the driver counts every check.
 TESTS = $(check_PROGRAMS) $(dist_check_SCRIPTS)
 LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver.sh
+# The suite never reads or fills the user's cache of compiled models
+# (~/.cache/libmbd): a cached model would make `--codegen auto` runs faster
+# than the timings some tests rely on; it gets one of its own in the build tree.
 TESTS_ENVIRONMENT = MBD_SRCDIR='$(abs_top_srcdir)' MBD_BUILDDIR='$(abs_top_builddir)' \
 	MBD_SANITIZERS='$(enable_sanitizers)' \
+	XDG_CACHE_HOME='$(abs_top_builddir)/tests/cache' \
 	LSAN_OPTIONS='suppressions=$(abs_top_srcdir)/tests/lsan.supp:print_suppressions=0'; \
-	export MBD_SRCDIR MBD_BUILDDIR MBD_SANITIZERS LSAN_OPTIONS;
+	export MBD_SRCDIR MBD_BUILDDIR MBD_SANITIZERS XDG_CACHE_HOME LSAN_OPTIONS;
+clean-local:
+	-rm -rf tests/cache
 
 # Benchmarks: built and run by `make bench`, never by `make check`.
 bench: $(mbd_bench_list)

@@ -4,6 +4,8 @@
 # CSV, no temporary file left) and --resume giving the uninterrupted file
 # byte for byte.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
+# the SIGINT checks time the interpreted engine: no generated code
+MBD_CODEGEN=off; export MBD_CODEGEN
 model="$MBD_SRCDIR/models/compass.xml"
 tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT

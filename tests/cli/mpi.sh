@@ -6,6 +6,8 @@
 # the sweep's points distributed over 2 and 3 ranks give the serial output.
 # Without MPI: the serial build refuses to run under a launcher (else skipped).
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
+# the SIGINT checks time the interpreted engine: no generated code
+MBD_CODEGEN=off; export MBD_CODEGEN
 model="$MBD_SRCDIR/models/compass.xml"
 if ! "$run" --version 2>/dev/null | grep -q '^features:.*mpi'; then
   # A build without MPI started by mpirun (seen in the launcher's

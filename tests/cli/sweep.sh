@@ -4,6 +4,8 @@
 # --out) and --resume giving the uninterrupted output byte for byte, and the
 # refusals of --resume.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
+# the SIGINT checks time the interpreted engine: no generated code
+MBD_CODEGEN=off; export MBD_CODEGEN
 model="$MBD_SRCDIR/models/simplest.xml"
 tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
