@@ -235,29 +235,15 @@ static int run_map(mbd_gait_exact *x, const double *v, double *sv, mbd_step_info
   if ((rc = mbd_sim_set_tangents(x->sim, x->nv, x->Y, (size_t)x->nin, flags, err)) != MBD_OK)
     return rc;
   for (int i = 0; i < k; i++) {
-    int expect = m->section.after;
-    if (k % 2 == 0 && i % 2 == 1) expect = m->section.swap_c[expect];
     if ((rc = mbd_sim_run(x->sim, d, 1, INFINITY, &r, err)) != MBD_OK) return rc;
-    if (r.outcome != MBD_OUT_COMPLETED) {
-      info->outcome = r.outcome;
-      info->fail = r.fail;
-      info->t_fail = r.t;
+    if ((rc = mbd_gait_step_end(m, k, i, &r, info, err)) > 0) {
       const char *name = mbd_outcome_name(r.outcome);
       if (r.outcome == MBD_OUT_FAIL && r.fail >= 0) name = m->fail_names[r.fail];
       return mbd_err_set(err, MBD_ENOCONV,
                          "exact Jacobian: the step does not complete (%s at t = %.6g)", name,
                          r.t);
     }
-    if (r.last.contact != expect) {
-      info->outcome = MBD_OUT_STOPPED;
-      info->fail = r.last.contact;
-      info->t_fail = r.t;
-      return mbd_err_set(err, MBD_ENOCONV,
-                         "step %d ended with an impact of '%s', not of the section contact '%s'",
-                         i + 1, m->contacts[r.last.contact].name, m->contacts[expect].name);
-    }
-    info->period += r.last.period;
-    info->length += r.last.step_length;
+    if (rc != MBD_OK) return rc;
     if (k % 2 == 1) {
       mbd_section_relabel(m, d);
       relabel_tangent(x);

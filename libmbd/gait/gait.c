@@ -109,6 +109,30 @@ int mbd_gait_initial_v(mbd_gait *g, double *v, mbd_err *err)
   return MBD_OK;
 }
 
+int mbd_gait_step_end(const mbd_model *m, int k, int i, const mbd_sim_result *r, mbd_step_info *info,
+                      mbd_err *err)
+{
+  int expect = m->section.after;
+  if (k % 2 == 0 && i % 2 == 1) expect = m->section.swap_c[expect];
+  if (r->outcome != MBD_OUT_COMPLETED) {
+    info->outcome = r->outcome;
+    info->fail = r->fail;
+    info->t_fail = r->t;
+    return 1;
+  }
+  if (r->last.contact != expect) {
+    info->outcome = MBD_OUT_STOPPED;
+    info->fail = r->last.contact;
+    info->t_fail = r->t;
+    return mbd_err_set(err, MBD_ENOCONV,
+                       "step %d ended with an impact of '%s', not of the section contact '%s'", i + 1,
+                       m->contacts[r->last.contact].name, m->contacts[expect].name);
+  }
+  info->period += r->last.period;
+  info->length += r->last.step_length;
+  return MBD_OK;
+}
+
 int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err)
 {
   const mbd_model *m = g->m;
@@ -122,27 +146,9 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
   rc = mbd_section_state(m, d, g->nv, m->section.indep, v, err);
   if (rc != MBD_OK) return rc;
   for (int i = 0; i < k; i++) {
-    /* with even k the struck contact alternates (no relabelling) */
-    int expect = m->section.after;
-    if (k % 2 == 0 && i % 2 == 1) expect = m->section.swap_c[expect];
     rc = mbd_sim_run(g->sim, d, 1, INFINITY, &r, err);
     if (rc != MBD_OK) return rc;
-    if (r.outcome != MBD_OUT_COMPLETED) {
-      info->outcome = r.outcome;
-      info->fail = r.fail;
-      info->t_fail = r.t;
-      return MBD_OK;
-    }
-    if (r.last.contact != expect) {
-      info->outcome = MBD_OUT_STOPPED;
-      info->fail = r.last.contact;
-      info->t_fail = r.t;
-      return mbd_err_set(err, MBD_ENOCONV,
-                         "step %d ended with an impact of '%s', not of the section contact '%s'",
-                         i + 1, m->contacts[r.last.contact].name, m->contacts[expect].name);
-    }
-    info->period += r.last.period;
-    info->length += r.last.step_length;
+    if ((rc = mbd_gait_step_end(m, k, i, &r, info, err)) != MBD_OK) return rc > 0 ? MBD_OK : rc;
     if (k % 2 == 1) mbd_section_relabel(m, d);
     /* the next step starts at time 0 from the new foothold */
     d->t = 0.0;

@@ -73,6 +73,17 @@ int mbd_gait_initial_v(mbd_gait *g, double *v, mbd_err *err);
  * negative on numerical errors. */
 int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err);
 
+/* Step i (0-based) of a k-step map ended with r (one mbd_sim_run of one
+ * step): the judgement both step maps (mbd_gait_map and the exact
+ * Jacobian's) make.  1 when the step did not complete (info's outcome,
+ * fail and t_fail say how); MBD_OK when it ended with an impact of the
+ * section contact (with even k the struck contact alternates: no
+ * relabelling) and its period and length are added to info; MBD_ENOCONV
+ * (outcome STOPPED, the message naming both contacts) when it ended with
+ * another contact's impact. */
+int mbd_gait_step_end(const mbd_model *m, int k, int i, const mbd_sim_result *r, mbd_step_info *info,
+                      mbd_err *err);
+
 /* J = dS/dv by the method of the options; sv = S(v) if already known (else
  * NULL).  MBD_ENOCONV if a (perturbed) step does not complete. */
 int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J, mbd_err *err);
