@@ -90,6 +90,12 @@ int cmd_info(int argc, char **argv)
     for (int i = 0; i < m->nc; i++)
       if (m->section.swap_c[i] > i) { printf(" %s<->%s", m->contacts[i].name, m->contacts[m->section.swap_c[i]].name); any = 1; }
     printf("%s\n", any ? "" : " none");
+    if (m->section.n_negate > 0) {
+      printf("  mirror (negated after the swaps, with their rates and the lateral anchors):");
+      for (int i = 0; i < m->nq; i++)
+        if (m->section.neg_q[i]) printf(" %s", m->q_names[i]);
+      printf("\n");
+    }
   }
   printf("\ngenerated equations (TMT): %d mass coordinates x(q); M̄ %dx%d with %d stored entries\n",
          m->nx, m->nq, m->nq, m->mbar_nnz);

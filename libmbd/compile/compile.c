@@ -202,6 +202,7 @@ void mbd_model_free(mbd_model *m)
   mbd_free(m->section.indep);
   mbd_free(m->section.swap_q);
   mbd_free(m->section.swap_c);
+  mbd_free(m->section.neg_q);
   mbd_free(m->init_active);
   mbd_free(m->init_touching);
   mbd_free(m->init_has_value);

@@ -231,6 +231,7 @@ static int point_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_con
   gc[k++] = mbd_sym_sub(g, p[2], c->anchor[nc + i]);
   mc->ncomp = 3;
   mc->n_anchor = 2;
+  mc->anchor_z = 1;   /* a_z: lateral (a mirrored section negates it) */
   mc->is_foot = 1;
   *ncomp = k;
   return cmp_graph_status(c);
@@ -331,6 +332,7 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
     mc->guard = -1;
     mc->comp0 = ncomp;
     mc->line = sc->loc.line;
+    mc->anchor_z = -1;
     const contact_kind *ck = contact_kind_of(sc->kind);
     if (!ck) return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "contact '%s' of unknown kind %d", sc->name, (int)sc->kind);
     if ((rc = ck->rows(c, sc, i, mc, gc, &ncomp))) return rc;

@@ -95,7 +95,8 @@ int cmp_compile_section(compiler *c)
   const mbd_spec_section *ss = &s->section;
   sec->swap_q = mbd_calloc((size_t)m->nq + 1, sizeof(int));
   sec->swap_c = mbd_calloc((size_t)m->nc + 1, sizeof(int));
-  if (!sec->swap_q || !sec->swap_c) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  sec->neg_q = mbd_calloc((size_t)m->nq + 1, 1);
+  if (!sec->swap_q || !sec->swap_c || !sec->neg_q) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   for (int i = 0; i < m->nq; i++) sec->swap_q[i] = i;
   for (int i = 0; i < m->nc; i++) sec->swap_c[i] = i;
   if (!s->has_section) return MBD_OK;
@@ -150,6 +151,27 @@ int cmp_compile_section(compiler *c)
                      "swap '%s' '%s': both must name coordinates or both contacts",
                      sw->a ? sw->a : "", sw->b ? sw->b : "");
     }
+  }
+  /* negate: coordinates (their rates follow), dependent ones included — a
+   * map of several steps goes on from the relabelled state itself, so every
+   * coordinate must be mirrored, not only those the completion keeps */
+  for (size_t i = 0; i < ss->n_negate; i++) {
+    const char *nm = ss->negate[i];
+    size_t len = strlen(nm);
+    int q = mbd_model_find_q(m, nm);
+    if (q < 0 && len > 1 && nm[len - 1] == '\'' && mbd_model_find_state(m, nm) >= 0)
+      return cmp_loc_err(c, MBD_ENAME, &ss->loc,
+                         "negate: '%s' is a rate; name the coordinate '%.*s' (its rate is negated with it)",
+                         nm, (int)(len - 1), nm);
+    if (q < 0)
+      return cmp_loc_err(c, MBD_ENAME, &ss->loc, "negate: unknown coordinate '%s'%s", nm,
+                         mbd_model_find_contact(m, nm) >= 0
+                             ? " (a contact: its lateral anchor is negated by the mirror anyway)"
+                             : "");
+    if (sec->neg_q[q])
+      return cmp_loc_err(c, MBD_ENAME, &ss->loc, "negate: coordinate '%s' listed twice", nm);
+    sec->neg_q[q] = 1;
+    sec->n_negate++;
   }
   return MBD_OK;
 }

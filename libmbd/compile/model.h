@@ -54,6 +54,9 @@ typedef struct mbd_contact {
   int comp0;           /* index of component 0 in the stacked component list */
   int anchor0;         /* its first anchor in d->anchor (the tape input after p) */
   int n_anchor;        /* 2 for a point foot, 1 for every other foot, 0 for a stop */
+  int anchor_z;        /* which of its anchors (0..n_anchor-1) is a lateral
+                          position z (a point foot's a_z: a mirrored section
+                          negates it), -1 if none */
   int is_foot;         /* circle contacts are feet: their impacts are steps */
   int line;            /* of its element in the model file (messages), 0 if unknown */
   mbd_liftoff liftoff;
@@ -78,6 +81,11 @@ typedef struct mbd_section {
   int *indep;          /* index into the state [q | qd] (0..2nq-1) */
   int *swap_q;         /* permutation of coordinates (nq), identity if none */
   int *swap_c;         /* permutation of contacts (nc) */
+  unsigned char *neg_q;  /* nq: 1 = the coordinate and its rate are negated
+                            after the swaps, by the new labels (<section
+                            negate>: the mirror z -> -z of a 3D biped) */
+  int n_negate;        /* how many; > 0 makes the relabelling a mirror, which
+                          also negates every lateral anchor (anchor_z) */
   int has_guess;       /* the model suggests where to start a search */
   double *guess;       /* n_indep values (at the default parameters) */
 } mbd_section;

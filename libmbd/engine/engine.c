@@ -620,7 +620,22 @@ void mbd_section_relabel(const mbd_model *m, mbd_data *d)
     d->active[c] = d->active[e];
     d->active[e] = a;
   }
+  if (m->section.n_negate > 0) mbd_section_mirror(m, d->q, d->qd, d->anchor);
   d->dyn_valid = 0;
+}
+
+void mbd_section_mirror(const mbd_model *m, double *q, double *qd, double *anchor)
+{
+  for (int i = 0; i < m->nq; i++)
+    if (m->section.neg_q[i]) {
+      q[i] = -q[i];
+      qd[i] = -qd[i];
+    }
+  for (int c = 0; c < m->nc; c++)
+    if (m->contacts[c].anchor_z >= 0) {
+      double *a = anchor + m->contacts[c].anchor0 + m->contacts[c].anchor_z;
+      *a = -*a;
+    }
 }
 
 int mbd_section_check(const mbd_model *m, const mbd_data *d, int *contact, mbd_err *err)

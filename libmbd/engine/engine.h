@@ -163,8 +163,16 @@ int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx
 enum { MBD_HELD_INITIAL = 0, MBD_HELD_INDEP = 1, MBD_HELD_CONSTRAINT = 2, MBD_HELD_CYCLIC = 3 };
 int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_err *err);
 /* Relabel the state by the section's swaps (the paper's mirroring):
- * coordinates, rates, anchors and the enforced flags of swapped pairs. */
+ * coordinates, rates, anchors and the enforced flags of swapped pairs; then,
+ * with <section negate>, the mirror (mbd_section_mirror). */
 void mbd_section_relabel(const mbd_model *m, mbd_data *d);
+/* The mirror of a section with negate (m->section.n_negate > 0), applied
+ * after the swaps by the new labels: the negated coordinates and their
+ * rates change sign, and so does every lateral anchor (a point foot's a_z,
+ * mbd_contact.anchor_z) — the world is reflected z -> -z.  Linear: the
+ * exact Jacobian applies it to the tangents (q, qd: nq each; anchor:
+ * m->n_anchor). */
+void mbd_section_mirror(const mbd_model *m, double *q, double *qd, double *anchor);
 /* MBD_OK when the enforced contacts are those the section is defined with
  * (<initial active>), else MBD_ENOCONV naming the first that differs. */
 int mbd_section_check(const mbd_model *m, const mbd_data *d, int *contact, mbd_err *err);

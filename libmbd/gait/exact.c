@@ -27,7 +27,8 @@
  *     (do_impact): the new foothold anchors (δanchor += δg_t), the landing
  *     projection, eq (6) with the contact set of the impulses applied
  *     (mbd_impact_tangent), the projection onto the new active set;
- *  3. the relabelling (a permutation) and the section's independent
+ *  3. the relabelling (a permutation, then the mirror's signs: linear, so
+ *     the tangents take them as the state does) and the section's independent
  *     variables (here).
  * S(v) is bit for bit that of mbd_gait_map (the tangents never feed back into
  * the state).  Lift-off events inside a step are not differentiated
@@ -140,6 +141,7 @@ static void relabel_tangent(mbd_gait_exact *x)
     for (int c = 0; c < m->nc; c++)   /* swapped contacts have as many anchors */
       for (int k = 0; k < m->contacts[c].n_anchor; k++)
         a[m->contacts[c].anchor0 + k] = t[m->contacts[sc[c]].anchor0 + k];
+    if (m->section.n_negate > 0) mbd_section_mirror(m, y, y + nq, a);   /* linear */
   }
 }
 

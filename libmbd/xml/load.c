@@ -68,7 +68,7 @@ static const rule rules[E_COUNT] = {
   [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {"body1", "axis"}},
   [E_GUARD]    = {"guard",      {"contact", "when"},             {0}},
   [E_FAIL]     = {"fail",       {"name", "when"},                {0}},
-  [E_SECTION]  = {"section",    {"after", "independent"},        {"guess"}},
+  [E_SECTION]  = {"section",    {"after", "independent"},        {"guess", "negate"}},
   [E_SWAP]     = {"swap",       {"a", "b"},                      {0}},
   [E_INITIAL]  = {"initial",    {0},                             {"active", "touching"}},
   [E_COORD]    = {"coordinate", {"name"},                        {"value", "rate"}},
@@ -832,6 +832,7 @@ static int walk_section(loader *ld, const xmlNode *n)
   if ((rc = get_list(ld, n, "independent", 1, &sec->n_independent, &sec->independent)) != 0)
     return rc;
   if ((rc = get(ld, n, "guess", NULL, &sec->guess)) != 0) return rc;
+  if ((rc = get_list(ld, n, "negate", 0, &sec->n_negate, &sec->negate)) != 0) return rc;
   for (c = n->children; c; c = c->next) {
     if (c->type != XML_ELEMENT_NODE) continue;
     if (kind_of(c) != E_SWAP) return unexpected(ld, c, E_SECTION);

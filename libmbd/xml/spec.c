@@ -106,6 +106,7 @@ void mbd_spec_free(mbd_spec *s)
       mbd_free(s->section.swaps[i].b);
     }
   mbd_free(s->section.swaps);
+  free_list(s->section.n_negate, s->section.negate);
   free_list(s->initial.n_active, s->initial.active);
   free_list(s->initial.n_touching, s->initial.touching);
   if (s->initial.coords)

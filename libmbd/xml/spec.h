@@ -134,6 +134,8 @@ typedef struct mbd_spec_section {
   char **independent;
   size_t n_swaps;
   mbd_spec_swap *swaps;
+  size_t n_negate;         /* coordinates negated after the swaps (a mirror) */
+  char **negate;
   mbd_loc loc;
   char *guess;             /* optional: a starting point for the fixed-point
                               search, expressions separated by commas, one
