@@ -5,10 +5,12 @@
  * v holds the section's independent variables (e.g. φ1, φ̇1, φ̇2 just after
  * heel strike).  S completes the dependent state (mbd_section_state),
  * simulates to the next impact of the section contact, applies the model's
- * relabelling (mirroring) and returns the independent variables.  With
+ * relabelling (mirroring: the swaps, then a <section negate> reflection
+ * z -> -z, mbd_section_relabel) and returns the independent variables.  With
  * map_steps = k the map covers k steps; for even k no relabelling is applied
- * at all (the struck contacts alternate between `after` and its swap
- * partner), which is what models with unequal legs need. */
+ * at all, neither swaps nor reflection (the struck contacts alternate between
+ * `after` and its swap partner), which is what models with unequal legs
+ * need. */
 #ifndef MBD_GAIT_GAIT_H
 #define MBD_GAIT_GAIT_H
 
