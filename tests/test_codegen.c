@@ -32,6 +32,7 @@
 #include <unistd.h>
 
 #include "libmbd/mbd.h"
+#include "libmbd/engine/tangent.h"
 #include "libmbd/tape/codegen.h"
 #include "tests/tap.h"
 
@@ -81,6 +82,66 @@ static long compare(const mbd_tape *t, const double *x0, double spread, int npts
   return bad;
 }
 
+/* The generated forward dynamics (libmbd/tape/fwdgen.c) of the compiled
+ * model mc against the general path of the interpreted one mi, in every
+ * mode (every set of active contacts, up to 64 of them) at npts random
+ * states: the return code, q̈ and λ as bit patterns (the sign of an exact
+ * zero aside: fwdgen.c skips products with structural zeros), and the
+ * tangents of the forward dynamics after it (which reuse the factorisation
+ * the generated code leaves behind) likewise.  *ngen: the evaluations the
+ * generated code answered. */
+static long compare_forward(const mbd_model *mc, const mbd_model *mi, int npts, long *ngen,
+                            long *nok)
+{
+  mbd_err e1 = {0}, e2 = {0};
+  mbd_data *d1 = mbd_data_alloc(mc, &e1), *d2 = mbd_data_alloc(mi, &e2);
+  mbd_tangent_ws *w1 = mbd_tangent_ws_alloc(mc, &e1), *w2 = mbd_tangent_ws_alloc(mi, &e2);
+  int nq = mc->nq, nin = mc->nin, nc = mc->nc > 6 ? 6 : mc->nc;
+  double *din = calloc((size_t)nin + 1, sizeof *din), *t1 = calloc((size_t)nq + 1, sizeof *t1);
+  double *t2 = calloc((size_t)nq + 1, sizeof *t2);
+  long bad = 0;
+  if (!d1 || !d2 || !w1 || !w2 || !din || !t1 || !t2) return -1;
+  for (unsigned mask = 0; mask < 1u << nc; mask++)
+    for (int k = 0; k < npts; k++) {
+      for (int i = 0; i < nin; i++) {
+        d1->in[i] = i < 2 * nq ? 1.3 * urand() : i < 2 * nq + mc->np ? mc->p_default[i - 2 * nq] : 0.2 * urand();
+        din[i] = urand();
+      }
+      for (int c = 0; c < mc->nc; c++) d1->active[c] = c < nc && (mask >> c & 1u);
+      d1->t = d2->t = 0.25;
+      memcpy(d2->in, d1->in, (size_t)nin * sizeof *din);
+      memcpy(d2->active, d1->active, (size_t)mc->nc);
+      *ngen += mbd_tape_forward(mc->tape_dyn, mask) != NULL;
+      int r1 = mbd_forward(mc, d1, &e1), r2 = mbd_forward(mi, d2, &e2), same = r1 == r2;
+      if (r1 != MBD_OK || !same) {
+        bad += !same || strcmp(e1.msg, e2.msg) != 0;
+        continue;
+      }
+      (*nok)++;
+      for (int i = 0; i < nq; i++) same &= d1->qdd[i] == d2->qdd[i] && (d1->qdd[i] == 0.0 ||
+                                           !memcmp(&d1->qdd[i], &d2->qdd[i], sizeof(double)));
+      for (int i = 0; i < mc->ncomp; i++)
+        same &= d1->lambda[i] == d2->lambda[i] &&
+                (d1->lambda[i] == 0.0 || !memcmp(&d1->lambda[i], &d2->lambda[i], sizeof(double)));
+      r1 = mbd_forward_tangents(mc, d1, w1, 1, din, (size_t)nin, t1, (size_t)nq, NULL, 0, &e1);
+      r2 = mbd_forward_tangents(mi, d2, w2, 1, din, (size_t)nin, t2, (size_t)nq, NULL, 0, &e2);
+      same &= r1 == r2;
+      for (int i = 0; i < nq && r1 == MBD_OK; i++)
+        same &= t1[i] == t2[i] && (t1[i] == 0.0 || !memcmp(&t1[i], &t2[i], sizeof(double)));
+      if (!same && bad++ == 0)
+        tap_diag("mode %u: the generated forward dynamics differs (q̈0 %.17g / %.17g)", mask,
+                 d1->qdd[0], d2->qdd[0]);
+    }
+  mbd_tangent_ws_free(w1);
+  mbd_tangent_ws_free(w2);
+  mbd_data_free(d1);
+  mbd_data_free(d2);
+  free(din);
+  free(t1);
+  free(t2);
+  return bad;
+}
+
 static void check_model(const char *path, int *n_models)
 {
   mbd_err err = {0};
@@ -114,6 +175,15 @@ static void check_model(const char *path, int *n_models)
   }
   tap_ok(all && bad == 0 && fin > 0, "%s: every tape = the interpreter bit for bit at 2000 points, "
          "values and tangents (%ld finite outputs)", base, fin);
+  /* the generated forward dynamics in every mode, against an interpreted copy */
+  mbd_model *mi = mbd_model_load(path, 0, NULL, &err);
+  long ngen = 0, nok = 0;
+  long fb = mi ? compare_forward(m, mi, 2000 >> (m->nc > 3 ? 3 : m->nc), &ngen, &nok) : -1;
+  tap_ok(fb == 0, "%s: mbd_forward with generated code = the general path (q̈, λ, tangents; %ld "
+         "evaluations by generated code, %ld regular)", base, ngen, nok);
+  if (!strcmp(base, "compass.xml"))
+    tap_ok(ngen == 2000 && nok > 1000, "compass.xml: every mode has generated forward dynamics");
+  mbd_model_free(mi);
   free(x0);
   mbd_model_free(m);
 }

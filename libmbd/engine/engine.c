@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "libmbd/tape/codegen.h"
 #include "libmbd/util/alloc.h"
 #include "libmbd/util/dense.h"
 
@@ -311,11 +312,34 @@ static const char *const undefined_hint =
     "its contact point is undefined (constraint rows not finite; a disc has no contact point "
     "where its axis is along the floor normal)";
 
+/* The generated forward dynamics of the current mode (libmbd/tape/fwdgen.c:
+ * the operations below in the same order, as straight-line code), leaving
+ * the same factorisations in d->la, d->B and d->S.  0 when it gave the
+ * result; otherwise (no code for this mode or backend, a pivot or a value
+ * the general path must judge) the general path runs. */
+static int forward_generated(const mbd_model *m, mbd_data *d)
+{
+  unsigned mask = 0;
+  double *a, *dinv;
+  mbd_fwd_fn f;
+  for (int c = 0; c < m->nc; c++) mask |= (unsigned)(d->active[c] != 0) << c;
+  if (!(f = mbd_tape_forward(m->tape_dyn, mask)) || !(a = mbd_la_dense_small(d->la, &dinv)))
+    return 1;
+  if (f(d->in, d->dyn, a, dinv, d->B, d->S, d->qdd, d->r)) return 1;
+  mbd_la_set_factored(d->la);
+  d->reg_s = 0.0;
+  int n = mbd_active_rows(m, d, d->rows);
+  memset(d->lambda, 0, (size_t)m->ncomp * sizeof(double));
+  for (int i = 0; i < n; i++) d->lambda[d->rows[i]] = d->r[i];
+  return 0;
+}
+
 int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
 {
   int nq = m->nq, n, rc;
   mbd_tape_eval(m->tape_dyn, d->in, d->dyn, d->work);
   d->dyn_valid = 1;
+  if (forward_generated(m, d) == 0) return MBD_OK;
   if ((rc = check_finite(m, d, d->in, 2 * nq, "the state", err))) return rc;
   n = mbd_active_rows(m, d, d->rows);
   int bad = nonfinite_contact(m, d->dyn + m->dyn.g, d->dyn + m->dyn.D2, n, d->rows);

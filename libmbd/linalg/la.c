@@ -424,6 +424,19 @@ static int factor_cholmod(mbd_la *la, mbd_err *err)
   return MBD_OK;
 }
 
+double *mbd_la_dense_small(mbd_la *la, double **dinv)
+{
+  if (la->kind != MBD_LA_DENSE || la->n > MBD_LA_SMALL_MAX) return NULL;
+  *dinv = la->dinv;
+  return la->a;
+}
+
+void mbd_la_set_factored(mbd_la *la)
+{
+  la->factored = 1;
+  la->bad_col = -1;
+}
+
 int mbd_la_factor(mbd_la *la, const double *values, mbd_err *err)
 {
   int j, p, rc;

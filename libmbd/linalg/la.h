@@ -55,4 +55,13 @@ int mbd_la_solve(mbd_la *la, int nrhs, double *B, mbd_err *err);
 /* Allow solves with up to nrhs right-hand sides without allocating later. */
 int mbd_la_reserve(mbd_la *la, int nrhs, mbd_err *err);
 
+/* The dense backend's storage for small n (the hand-written Cholesky,
+ * n <= MBD_LA_SMALL_MAX): the factor L (n × n column-major, lower triangle
+ * read) and the reciprocals of its diagonal (*dinv), which mbd_la_solve
+ * uses; NULL for any other backend.  Straight-line code that factorises
+ * with the same operations in the same order (libmbd/tape/fwdgen.c) writes
+ * them and then calls mbd_la_set_factored. */
+double *mbd_la_dense_small(mbd_la *la, double **dinv);
+void mbd_la_set_factored(mbd_la *la);
+
 #endif

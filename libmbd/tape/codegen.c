@@ -525,19 +525,46 @@ static int attach(void *dl, mbd_tape *const *tapes, size_t n, mbd_err *err)
   return MBD_OK;
 }
 
-/* cache_only: load from the cache or do nothing (MBD_OK either way) */
-static int codegen(mbd_tape *const *tapes, size_t n, const char *opt, int cache_only,
-                   mbd_codegen_stats *stats, mbd_err *err);
+/* The forward functions of the masks emitted (fwdgen.c) into the dynamics
+ * tape t, from the shared object its code was attached from (a symbol that
+ * is missing leaves that mode to the general path). */
+static void attach_fwd(void *dl, mbd_tape *t, int nc, const unsigned *masks, size_t nmasks)
+{
+  if (!nmasks || t->fwd || !(t->fwd = mbd_calloc((size_t)1 << nc, sizeof *t->fwd))) return;
+  t->n_fwd = (size_t)1 << nc;
+  for (size_t i = 0; i < nmasks; i++) {
+    char name[64];
+    snprintf(name, sizeof name, "mbd_fwd%u", masks[i]);
+    t->fwd[masks[i]] = dlsym(dl, name);
+  }
+}
+
+mbd_fwd_fn mbd_tape_forward(const mbd_tape *t, unsigned mask)
+{
+  mbd_fwd_fn f;
+  void *p;
+  if (!t->fwd || mask >= t->n_fwd || !(p = t->fwd[mask])) return NULL;
+  memcpy(&f, &p, sizeof f);   /* POSIX: a dlsym result converts to a function pointer */
+  return f;
+}
+
+/* cache_only: load from the cache or do nothing (MBD_OK either way); m (may
+ * be NULL): the model whose tapes these are, for its forward dynamics */
+static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const char *opt,
+                   int cache_only, mbd_codegen_stats *stats, mbd_err *err);
 
 int mbd_tape_codegen(mbd_tape *const *tapes, size_t n, const char *opt, mbd_codegen_stats *stats,
                      mbd_err *err)
 {
-  return codegen(tapes, n, opt, 0, stats, err);
+  return codegen(tapes, n, NULL, opt, 0, stats, err);
 }
 
-static int codegen(mbd_tape *const *tapes, size_t n, const char *opt, int cache_only,
-                   mbd_codegen_stats *stats, mbd_err *err)
+static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const char *opt,
+                   int cache_only, mbd_codegen_stats *stats, mbd_err *err)
 {
+  unsigned *masks = NULL;
+  size_t nmasks = 0;
+  int dyn_todo = m && m->tape_dyn && !mbd_tape_is_compiled(m->tape_dyn);
   static const char *const files[] = {"cg.c", "cg.so", "cc.log"};
   const char *cc = mbd_codegen_cc();
   const char *tmp = getenv("TMPDIR");
@@ -568,6 +595,7 @@ static int codegen(mbd_tape *const *tapes, size_t n, const char *opt, int cache_
     FILE *f = open_memstream(&text, &text_len);
     if (!f) return mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
     rc = mbd_tape_emit_c(f, tapes, n, err);
+    if (rc == MBD_OK && dyn_todo) rc = mbd_fwd_emit_c(f, m, &masks, &nmasks, err);
     if (fclose(f) != 0 && rc == MBD_OK) rc = mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
     if (rc != MBD_OK) goto out;
   }
@@ -590,6 +618,7 @@ static int codegen(mbd_tape *const *tapes, size_t n, const char *opt, int cache_
       void *dl = cache_load(centry);
       if (dl) {
         rc = attach(dl, tapes, n, err);
+        if (rc == MBD_OK && dyn_todo) attach_fwd(dl, m->tape_dyn, m->nc, masks, nmasks);
         st.t_load = now() - t0;
         st.cached = rc == MBD_OK;
         if (rc == MBD_OK) goto out;
@@ -683,16 +712,18 @@ static int codegen(mbd_tape *const *tapes, size_t n, const char *opt, int cache_
   {
     void *dl = dlopen(so, RTLD_NOW | RTLD_LOCAL);
     if (!dl) {
-      const char *m = dlerror();
-      rc = mbd_err_set(err, MBD_EIO, "codegen: loading the compiled code: %s", m ? m : "?");
+      const char *msg_dl = dlerror();
+      rc = mbd_err_set(err, MBD_EIO, "codegen: loading the compiled code: %s", msg_dl ? msg_dl : "?");
       goto out;
     }
     rc = attach(dl, tapes, n, err);
+    if (rc == MBD_OK && dyn_todo) attach_fwd(dl, m->tape_dyn, m->nc, masks, nmasks);
   }
   st.t_load = now() - t0;
 out:
   if (made_dir) cleanup(dir, files, sizeof files / sizeof files[0]);
   free(text);
+  mbd_free(masks);
   if (stats) *stats = st;
   return rc;
 }
@@ -752,12 +783,12 @@ int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *us
     double nd = m->tape_dyn ? (double)m->tape_dyn->n_instr : (double)ni;
     if (evals * nd * CG_SAVED_S < CG_FIXED_S + CG_PER_INSTR_S * (double)ni) {
       /* not worth a compilation, but a cached one costs nothing */
-      rc = codegen(t, 6, NULL, 1, stats, err);
+      rc = codegen(t, 6, m, NULL, 1, stats, err);
       if (used) *used = rc == MBD_OK && mbd_tape_is_compiled(m->tape_dyn);
       return MBD_OK;
     }
   }
-  rc = mbd_tape_codegen(t, 6, NULL, stats, err);
+  rc = codegen(t, 6, m, NULL, 0, stats, err);
   if (rc == MBD_OK) {
     if (used) *used = mbd_tape_is_compiled(m->tape_dyn);
     return MBD_OK;

@@ -92,4 +92,25 @@ typedef struct mbd_model mbd_model;
 int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *used,
                       mbd_codegen_stats *stats, mbd_err *err);
 
+/* ---- generated forward dynamics (libmbd/tape/fwdgen.c) --------------- */
+
+/* One contact mode's forward dynamics after the dynamics tape: from the
+ * state in and the tape outputs dyn, the factor of M̄ (a, dinv: the dense
+ * backend's storage, mbd_la_dense_small), B = M̄⁻¹[f̄ | D_Rᵀ], the factored
+ * Schur complement S, q̈ and the forces of the mode's rows (lam); 0, or 1
+ * when the general path must decide (a pivot that is not positive, a value
+ * that is not finite).  fwdgen.c says what it computes and in which order. */
+typedef int (*mbd_fwd_fn)(const double *in, const double *dyn, double *a, double *dinv, double *B,
+                          double *S, double *qdd, double *lam);
+
+/* Emit the forward functions `mbd_fwd<mask>` of m (mask: the active
+ * contacts, bit c for contact c) for the modes fwdgen.c generates, into the
+ * translation unit of the tapes; *masks (mbd_free) receives the *n masks
+ * emitted (none for a model that does not qualify).  MBD_OK or MBD_ENOMEM. */
+int mbd_fwd_emit_c(FILE *f, const mbd_model *m, unsigned **masks, size_t *n, mbd_err *err);
+
+/* The generated forward dynamics of the mode mask attached to the dynamics
+ * tape t, or NULL (not generated: the general path). */
+mbd_fwd_fn mbd_tape_forward(const mbd_tape *t, unsigned mask);
+
 #endif

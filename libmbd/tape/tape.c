@@ -53,6 +53,7 @@ void mbd_tape_free(mbd_tape *t)
 {
   if (!t) return;
   mbd_tape__code_release(t->code);
+  mbd_free(t->fwd);
   mbd_free(t->ins);
   mbd_free(t->imm);
   mbd_free(t->fix);

@@ -92,6 +92,11 @@ struct mbd_tape {
   mbd_tape_fn fn;
   mbd_tape_tangent_fn tfn;
   mbd_tape_code *code;
+  /* the model's generated forward dynamics per contact mode (fwdgen.c; the
+   * dynamics tape only): n_fwd entries indexed by the mask of active
+   * contacts, NULL where not generated */
+  void **fwd;
+  size_t n_fwd;
 };
 
 #define POWI_MAX 64
