@@ -752,6 +752,27 @@ static void test_observer_stop(const mbd_model *m)
   mbd_data_free(d);
 }
 
+/* mbd_sim_nfev counts every evaluation of the dynamics: 50 plain RK4 steps
+ * (0.05 s from Table 2's state, no event) cost 1 + 4 × 50, the step-end
+ * evaluation being the next step's first stage (it used to count 3 a step) */
+static void test_nfev(const mbd_model *m)
+{
+  mbd_err err;
+  mbd_sim_opts o;
+  mbd_sim_result res;
+  mbd_data *d = mbd_data_alloc(m, &err);
+  mbd_sim_opts_default(&o);
+  o.dt = 1e-3;
+  mbd_sim *s = mbd_sim_alloc(m, &o, &err);
+  int ok = d && s && mbd_initial_state(m, d, &err) == MBD_OK &&
+           mbd_sim_run(s, d, 0, 0.05, &res, &err) == MBD_OK;
+  long nf = ok ? mbd_sim_nfev(s) : -1;
+  tap_ok(ok && res.outcome == MBD_OUT_COMPLETED && nf == 201,
+         "rk4: 50 steps without an event count 1 + 4 x 50 = 201 evaluations (got %ld)", nf);
+  mbd_sim_free(s);
+  mbd_data_free(d);
+}
+
 /* ---- 9. a NaN fail condition is an error, not "true" ------------------- */
 
 static void nan_fail_run(const char *set, const char *what, double t_lo, double t_hi)
@@ -918,6 +939,7 @@ int main(void)
   test_hind_foot(m);
   test_liftoff(m);
   test_observer_stop(m);
+  test_nfev(m);
   mbd_model_free(m);
   test_timeout();
   test_dip();

@@ -38,6 +38,7 @@ struct mbd_sim {
   double *tydot;            /* 2nq: time derivative of the interpolant */
   double *tpos;             /* 2 ncomp (nq + 1): tape_pos values and tangents */
   mbd_sim_tangent_stats tst;
+  long nfwd;                /* mbd_forward calls outside the integrator (sim_forward) */
 };
 
 const char *mbd_outcome_name(mbd_outcome o)
@@ -175,7 +176,17 @@ void mbd_sim_set_observer(mbd_sim *s, mbd_sim_observer f, void *ctx)
   s->obs_ctx = ctx;
 }
 
-long mbd_sim_nfev(const mbd_sim *s) { return mbd_integ_nfev(s->integ); }
+long mbd_sim_nfev(const mbd_sim *s) { return mbd_integ_nfev(s->integ) + s->nfwd; }
+
+/* mbd_forward at a state of the run (a step's start or end, an event, a
+ * force on the interpolant), counted: the one at a step's end is the next
+ * step's first stage (give_slope), which the integrator then does not
+ * evaluate (RK4: 3 of its 4 stages are its own) */
+static int sim_forward(mbd_sim *s, mbd_data *d, mbd_err *err)
+{
+  s->nfwd++;
+  return mbd_forward(s->m, d, err);
+}
 
 /* dydt = [qd, q̈(q, qd)] in the current mode */
 static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
@@ -319,7 +330,7 @@ static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_er
     *val = s->dw->pos[m->contacts[idx].comp0];
     break;
   case FN_FORCE:
-    if ((rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
+    if ((rc = sim_forward(s, s->dw, err)) != MBD_OK) return rc;
     *val = s->dw->lambda[m->contacts[idx].comp0];
     break;
   case FN_FAIL:
@@ -674,7 +685,7 @@ static int event_tangents(mbd_sim *s, int c, double tstar, mbd_err *err)
 static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
 {
   const mbd_model *m = s->m;
-  int rc = mbd_forward(m, d, err);
+  int rc = sim_forward(s, d, err);
   if (rc != MBD_OK) return rc;
   give_slope(s, d);
   if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;
@@ -752,7 +763,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
 
     /* the end of the step: forces, gaps, fails */
-    if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
+    if ((rc = sim_forward(s, d, err)) != MBD_OK) goto error;
     give_slope(s, d);
     if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
@@ -859,7 +870,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       goto error;
     if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
     /* forces and accelerations at the event (the observer sees them) */
-    if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
+    if ((rc = sim_forward(s, d, err)) != MBD_OK) goto error;
     if (s->o.energy) {
       double e = mbd_energy(m, d);
       if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);

@@ -113,7 +113,10 @@ typedef struct mbd_sim_result {
 int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result *res,
                 mbd_err *err);
 
-/* Total integrator evaluations so far (for benchmarks). */
+/* Evaluations of the constrained dynamics (mbd_forward) so far, for
+ * benchmarks: the integrator's stages and the sim's own at step starts and
+ * ends (the next step's first stage), events and force roots.  An RK4 run
+ * of N plain steps costs 1 + 4 N. */
 long mbd_sim_nfev(const mbd_sim *s);
 
 /* Tangents (forward sensitivities) carried through the runs: nt directions
