@@ -597,6 +597,8 @@ int cmd_basin(int argc, char **argv)
   /* the output files can be written: checked before the work (rank 0 writes) */
   if (rank == 0 && (cli_file_check(out) || (plot_path && cli_file_check(plot_path)))) goto done;
 
+  /* --codegen auto weighs the grid's work: up to --steps maps a cell */
+  if (o.points <= 0) o.points = ax.n * ay.n;
   if (!(m = cli_load_status(&o, &rc))) goto done;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
     cli_error("%s", err.msg);
