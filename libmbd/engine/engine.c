@@ -325,12 +325,9 @@ static int forward_generated(const mbd_model *m, mbd_data *d)
   for (int c = 0; c < m->nc; c++) mask |= (unsigned)(d->active[c] != 0) << c;
   if (!(f = mbd_tape_forward(m->tape_dyn, mask)) || !(a = mbd_la_dense_small(d->la, &dinv)))
     return 1;
-  if (f(d->in, d->dyn, a, dinv, d->B, d->S, d->qdd, d->r)) return 1;
+  if (f(d->in, d->dyn, a, dinv, d->B, d->S, d->qdd, d->r, d->lambda, d->rows)) return 1;
   mbd_la_set_factored(d->la);
   d->reg_s = 0.0;
-  int n = mbd_active_rows(m, d, d->rows);
-  memset(d->lambda, 0, (size_t)m->ncomp * sizeof(double));
-  for (int i = 0; i < n; i++) d->lambda[d->rows[i]] = d->r[i];
   return 0;
 }
 

@@ -97,11 +97,12 @@ int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *us
 /* One contact mode's forward dynamics after the dynamics tape: from the
  * state in and the tape outputs dyn, the factor of M̄ (a, dinv: the dense
  * backend's storage, mbd_la_dense_small), B = M̄⁻¹[f̄ | D_Rᵀ], the factored
- * Schur complement S, q̈ and the forces of the mode's rows (lam); 0, or 1
+ * Schur complement S, q̈ and the forces of the mode's rows (lam; lambda:
+ * on every component, 0 off the rows, which go to rows); 0, or 1
  * when the general path must decide (a pivot that is not positive, a value
  * that is not finite).  fwdgen.c says what it computes and in which order. */
 typedef int (*mbd_fwd_fn)(const double *in, const double *dyn, double *a, double *dinv, double *B,
-                          double *S, double *qdd, double *lam);
+                          double *S, double *qdd, double *lam, double *lambda, int *rows);
 
 /* Emit the forward functions `mbd_fwd<mask>` of m (mask: the active
  * contacts, bit c for contact c) for the modes fwdgen.c generates, into the

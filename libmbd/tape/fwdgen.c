@@ -8,7 +8,7 @@
  *
  *   int mbd_fwd<mask>(const double *in, const double *dyn, double *a,
  *                     double *dinv, double *B, double *S, double *qdd,
- *                     double *lam)
+ *                     double *lam, double *lambda, int *rows)
  *
  * takes the outputs of the dynamics tape (dyn: M̄, f̄, g, D, D2) and computes
  * what mbd_forward computes after the tape, with the same operations in the
@@ -18,7 +18,8 @@
  *   - B = M̄⁻¹ [f̄ | D_Rᵀ] as its solve kernel;
  *   - S = D_R B[:, 1..n] and its Cholesky factor as mbd_dense_chol (S: the
  *     factor in the lower triangle, S itself above it);
- *   - λ = S⁻¹ (−D2_R − D_R B[:, 0]) (mbd_dense_chol_solve) into lam, and
+ *   - λ = S⁻¹ (−D2_R − D_R B[:, 0]) (mbd_dense_chol_solve) into lam (and
+ *     into lambda over all components, 0 off R; R into rows), and
  *     q̈ = B[:, 0] + B[:, 1..n] λ into qdd,
  * so that the state left behind (the factorisations the tangents reuse) is
  * the general path's.  What differs: entries that are structurally zero
@@ -131,7 +132,7 @@ static void emit_mode(fwdgen *g, const mbd_model *m, const mbd_tape *t,
   ent Bc[FWD_MAX_ROWS + 1][FWD_MAX_NQ];
   char name[48];
   fprintf(f, "int mbd_fwd%u(const double *in, const double *dyn, double *a, double *dinv, "
-          "double *B, double *S, double *qdd, double *lam)\n{\n", mask);
+          "double *B, double *S, double *qdd, double *lam, double *lambda, int *rows)\n{\n", mask);
   /* M̄'s lower triangle: its pattern, else zero */
   for (int i = 0; i < N; i++)
     for (int j = 0; j <= i; j++) L[i][j].z = 1, L[i][j].s[0] = '\0';
@@ -264,8 +265,14 @@ static void emit_mode(fwdgen *g, const mbd_model *m, const mbd_tape *t,
       if (j < i) fprintf(f, "  S[%d] = S%d_%d;\n", j + i * n, i, j);
     }
   for (int k = 0; k < N; k++) fprintf(f, "  qdd[%d] = a%d;\n", k, k);
-  for (int i = 0; i < n; i++) fprintf(f, "  lam[%d] = r%d;\n", i, i);
-  g->nstmt += (long)N * N + (long)(n + 1) * N + (long)n * n + N + n;
+  for (int i = 0; i < n; i++) fprintf(f, "  lam[%d] = r%d;\n  rows[%d] = %d;\n", i, i, i, R[i]);
+  for (int k = 0; k < m->ncomp; k++) {   /* λ on every component: 0 off the mode's rows */
+    int i = 0;
+    while (i < n && R[i] != k) i++;
+    if (i < n) fprintf(f, "  lambda[%d] = r%d;\n", k, i);
+    else fprintf(f, "  lambda[%d] = 0.0;\n", k);
+  }
+  g->nstmt += (long)N * N + (long)(n + 1) * N + (long)n * n + N + 2 * n + m->ncomp;
   fprintf(f, "  return 0;\n}\n\n");
 }
 
