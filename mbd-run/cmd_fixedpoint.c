@@ -42,7 +42,14 @@ void cli_report_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_res
     if (r->im[i] == 0.0) printf("  %10.6f            |%.6f|\n", r->re[i], fabs(r->re[i]));
     else printf("  %10.6f %+10.6fi  |%.6f|\n", r->re[i], r->im[i], hypot(r->re[i], r->im[i]));
   }
-  if (r->fixed)
+  if (r->family > 0)
+    printf("family: %d eigenvalue%s 1 (I - J has rank %d of %d: the fixed points form a %d-parameter "
+           "family); the others: max |lambda| = %.6f\n",
+           r->family, r->family > 1 ? "s are" : " is", nv - r->family, nv, r->family, r->max_abs_transverse);
+  if (r->fixed && r->family > 0)
+    printf("verdict: %s (max |lambda| of the others = %.6f)\n",
+           r->stable ? "stable, neutral along the family" : "unstable", r->max_abs_transverse);
+  else if (r->fixed)
     printf("verdict: %s (max |lambda| = %.6f)\n", r->stable ? "stable" : "unstable", r->max_abs);
   else
     printf("max |lambda| = %.6f (not a verdict)\n", r->max_abs);
@@ -106,6 +113,8 @@ void cli_json_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_resul
   }
   printf("], \"max_abs_eigenvalue\": ");
   json_num(stdout, r->max_abs);
+  printf(", \"family\": %d, \"max_abs_transverse\": ", r->family);
+  json_num(stdout, r->max_abs_transverse);
   printf(", \"stable\": %s, \"step_period\": ", !r->fixed ? "null" : r->stable ? "true" : "false");
   json_num(stdout, r->info.period);
   printf(", \"step_length\": ");

@@ -286,11 +286,73 @@ int mbd_eig(int n, const double *J, double *re, double *im, double *vecs, mbd_er
   return MBD_OK;
 }
 
+extern void dgesvd_(const char *jobu, const char *jobvt, const int *m, const int *n, double *a,
+                    const int *lda, double *s, double *u, const int *ldu, double *vt, const int *ldvt,
+                    double *work, const int *lwork, int *info);
+
+int mbd_gait_family(int n, const double *J, const double *r, double *dv)
+{
+  double A[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], U[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV];
+  double VT[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], sv[MBD_GAIT_MAX_NV], work[8 * MBD_GAIT_MAX_NV * 4];
+  int lwork = (int)(sizeof work / sizeof work[0]), info = 0;
+  if (n < 1 || n > MBD_GAIT_MAX_NV) return -1;
+  for (int j = 0; j < n; j++)
+    for (int i = 0; i < n; i++) A[i + j * n] = (i == j ? 1.0 : 0.0) - J[i + j * n];
+  int want = r && dv;
+  dgesvd_(want ? "A" : "N", want ? "A" : "N", &n, &n, A, &n, sv, U, &n, VT, &n, work, &lwork, &info);
+  if (info != 0 || !isfinite(sv[0])) return -1;
+  int rank = 0;
+  while (rank < n && sv[rank] > MBD_GAIT_FAMILY_RTOL * sv[0]) rank++;
+  if (want) {
+    /* dv = V Σ⁺ Uᵀ r over the rank */
+    double c[MBD_GAIT_MAX_NV];
+    for (int k = 0; k < rank; k++) {
+      double t = 0.0;
+      for (int i = 0; i < n; i++) t += U[i + k * n] * r[i];
+      c[k] = t / sv[k];
+    }
+    for (int i = 0; i < n; i++) {
+      double t = 0.0;
+      for (int k = 0; k < rank; k++) t += VT[k + i * n] * c[k];
+      dv[i] = t;
+    }
+  }
+  return n - rank;
+}
+
+/* max |λ| over all eigenvalues, and over those without the res->family real
+ * ones nearest to 1 */
+void mbd_gait_family_eigs(int n, const double *re, const double *im, int family, unsigned char *skip)
+{
+  memset(skip, 0, (size_t)n);
+  for (int k = 0; k < family && k < n; k++) {
+    int best = -1;
+    for (int i = 0; i < n; i++)
+      if (!skip[i] && im[i] == 0.0 && (best < 0 || fabs(re[i] - 1.0) < fabs(re[best] - 1.0))) best = i;
+    if (best >= 0) skip[best] = 1;
+  }
+}
+
 static void verdict(int n, mbd_fp_result *res)
 {
-  res->max_abs = 0.0;
-  for (int i = 0; i < n; i++) res->max_abs = fmax(res->max_abs, hypot(res->re[i], res->im[i]));
-  res->stable = res->max_abs < 1.0;
+  unsigned char skip[MBD_GAIT_MAX_NV];
+  mbd_gait_family_eigs(n, res->re, res->im, res->family, skip);
+  res->max_abs = res->max_abs_transverse = 0.0;
+  for (int i = 0; i < n; i++) {
+    double a = hypot(res->re[i], res->im[i]);
+    res->max_abs = fmax(res->max_abs, a);
+    if (!skip[i]) res->max_abs_transverse = fmax(res->max_abs_transverse, a);
+  }
+  res->stable = (res->family > 0 ? res->max_abs_transverse : res->max_abs) < 1.0;
+}
+
+/* res->family from res->J */
+static int family_of(int n, mbd_fp_result *res, mbd_err *err)
+{
+  int f = mbd_gait_family(n, res->J, NULL, NULL);
+  if (f < 0) return mbd_err_set(err, MBD_ELAPACK, "LAPACK dgesvd failed on I - J");
+  res->family = f;
+  return MBD_OK;
 }
 
 int mbd_gait_stability(mbd_gait *g, const double *v, mbd_fp_result *res, mbd_err *err)
@@ -305,6 +367,7 @@ int mbd_gait_stability(mbd_gait *g, const double *v, mbd_fp_result *res, mbd_err
   fixed_flag(g, res);
   if ((rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
   if ((rc = mbd_eig(n, res->J, res->re, res->im, res->vecs, err)) != MBD_OK) return rc;
+  if ((rc = family_of(n, res, err)) != MBD_OK) return rc;
   verdict(n, res);
   return MBD_OK;
 }
@@ -358,14 +421,24 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
     for (int i = 0; i < n; i++) r[i] = sv[i] - v[i];
     double res_norm = mbd_dense_norm2(n, r);
     if ((rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
-    /* Δv = (I − J)⁻¹ (S(v) − v) */
-    for (int j = 0; j < n; j++)
-      for (int i = 0; i < n; i++) A[i + j * n] = (i == j ? 1.0 : 0.0) - res->J[i + j * n];
-    if (mbd_dense_lu(n, A, n, piv))
-      return mbd_err_set(err, MBD_ESINGULAR,
-                         "fixed point: I − J is singular at iteration %d (an eigenvalue is 1)", k);
-    memcpy(dv, r, (size_t)n * sizeof(double));
-    mbd_dense_lu_solve(n, A, n, piv, 1, dv, n);
+    /* Δv = (I − J)⁻¹ (S(v) − v); on a family of fixed points (I − J of
+     * rank n − f, f eigenvalues 1) the minimum-norm solution, which moves to
+     * the nearest point of the family */
+    if ((res->family = mbd_gait_family(n, res->J, NULL, NULL)) < 0)
+      return mbd_err_set(err, MBD_ELAPACK, "LAPACK dgesvd failed on I - J");
+    if (res->family == n)
+      return mbd_err_set(err, MBD_ESINGULAR, "fixed point: I − J is zero at iteration %d", k);
+    if (res->family > 0) {
+      mbd_gait_family(n, res->J, r, dv);
+    } else {
+      for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) A[i + j * n] = (i == j ? 1.0 : 0.0) - res->J[i + j * n];
+      if (mbd_dense_lu(n, A, n, piv))
+        return mbd_err_set(err, MBD_ESINGULAR,
+                           "fixed point: I − J is singular at iteration %d (an eigenvalue is 1)", k);
+      memcpy(dv, r, (size_t)n * sizeof(double));
+      mbd_dense_lu_solve(n, A, n, piv, 1, dv, n);
+    }
     double step = mbd_dense_norm2(n, dv);
     memset(&it, 0, sizeof it);
     it.iter = k;

@@ -115,9 +115,31 @@ typedef struct mbd_fp_result {
   double re[16], im[16];   /* its eigenvalues */
   double vecs[256];        /* eigenvectors */
   double max_abs;          /* spectral radius */
-  int stable;
+  int stable;              /* max_abs < 1; on a family (below): max_abs_transverse < 1 */
   mbd_step_info info;      /* the step from v* */
+  /* A family of fixed points (a symmetry or a conserved quantity of the map:
+   * the heading of a 3D rimless wheel): I − J has rank nv − family, i.e.
+   * `family` eigenvalues are 1 (singular values of I − J at or below
+   * MBD_GAIT_FAMILY_RTOL of the largest).  Newton then takes the
+   * minimum-norm step (the nearest point of the family) and the verdict
+   * looks at the other eigenvalues: max_abs_transverse is the largest |λ|
+   * without the `family` real eigenvalues nearest to 1 (= max_abs when
+   * family = 0). */
+  int family;
+  double max_abs_transverse;
 } mbd_fp_result;
+
+#define MBD_GAIT_FAMILY_RTOL 1e-9
+
+/* The dimension of the family of fixed points through a point with step-map
+ * Jacobian J (nv × nv, column-major): nv − rank(I − J), the rank counting the
+ * singular values above MBD_GAIT_FAMILY_RTOL of the largest; negative on a
+ * LAPACK failure.  With dv != NULL and r != NULL, dv = the minimum-norm
+ * solution of (I − J) dv = r over that rank (the pseudo-inverse). */
+int mbd_gait_family(int n, const double *J, const double *r, double *dv);
+/* skip[i] = 1 for the `family` real eigenvalues (re, im; n) nearest to 1,
+ * the family's, else 0. */
+void mbd_gait_family_eigs(int n, const double *re, const double *im, int family, unsigned char *skip);
 
 #define MBD_GAIT_MAX_NV 16
 
@@ -154,6 +176,8 @@ typedef struct mbd_sweep_point {
   double period, length;
   int branch;              /* 1: period-one branch, 2: period-two (map_steps = 2) */
   double ds;               /* arclength: the step that reached this point (else 0) */
+  int family;              /* as mbd_fp_result: eigenvalues 1 of a family of fixed
+                            * points, left out of the bifurcation tests */
 } mbd_sweep_point;
 
 typedef struct mbd_bifurcation {

@@ -43,6 +43,7 @@ static int solve_at(mbd_gait *g, int ip, double p, double *v, mbd_sweep_point *p
   pt->iterations = r.iterations;
   pt->period = r.info.period;
   pt->length = r.info.length;
+  pt->family = r.family;
   return 0;
 }
 
@@ -56,7 +57,12 @@ static int solve_at(mbd_gait *g, int ip, double p, double *v, mbd_sweep_point *p
 static void tests_of(int n, const mbd_sweep_point *pt, double t[3])
 {
   double fold = 1.0, flip = 1.0, nsr = 1.0, nsi = 0.0;
+  /* the eigenvalues 1 of a family of fixed points (pt->family of them, the
+   * real ones nearest to 1) are 1 all along the branch: left out */
+  unsigned char skip[MBD_GAIT_MAX_NV];
+  mbd_gait_family_eigs(n, pt->re, pt->im, pt->family, skip);
   for (int i = 0; i < n; i++) {
+    if (skip[i]) continue;
     double ar = 1.0 - pt->re[i], br = 1.0 + pt->re[i];
     if (pt->im[i] == 0.0) {
       fold *= ar;
@@ -67,6 +73,7 @@ static void tests_of(int n, const mbd_sweep_point *pt, double t[3])
       flip *= br * br + pt->im[i] * pt->im[i];
     }
     for (int j = i + 1; j < n; j++) {
+      if (skip[j]) continue;
       double pr = pt->re[i] * pt->re[j] - pt->im[i] * pt->im[j] - 1.0;
       double pi = pt->re[i] * pt->im[j] + pt->im[i] * pt->re[j];
       double r = nsr * pr - nsi * pi, im = nsr * pi + nsi * pr;
