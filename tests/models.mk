@@ -16,3 +16,4 @@ check_PROGRAMS += tests/test_rimless3d
 tests_test_rimless3d_SOURCES = tests/test_rimless3d.c
 tests_test_rimless3d_LDADD = libmbd/libmbd.la
 tests_test_rimless3d_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+dist_check_SCRIPTS += tests/cli/rimless3d.sh
