@@ -581,6 +581,15 @@ int mbd_gait_arclength(mbd_gait *g, int ip, const mbd_arc_opts *oin, const doubl
     d->p[ip] = saved;
     return rc != MBD_OK ? rc : mbd_err_set(err, MBD_ENOCONV, "arclength: no fixed point at the start");
   }
+  if (r.family > 0) {
+    /* the solutions near the start are a (family + 1)-dimensional set, not a
+     * curve: the tangent system has no unique solution */
+    mbd_err_set(err, MBD_EINVAL,
+                "arclength: the fixed points form a %d-parameter family at the start (I - J has rank %d of "
+                "%d); pseudo-arclength continuation needs an isolated branch: sweep without --arclength",
+                r.family, n - r.family, n);
+    goto fail;
+  }
   if (arc_eval_at(g, ip, x, p0, &e, err) != MBD_OK) goto fail;
   for (int i = 0; i < m; i++) tref[i] = i == n ? (o.dir >= 0 ? 1.0 : -1.0) : 0.0;
   if (arc_tangent(n, &e, tref, t) != 0) {

@@ -7,7 +7,7 @@
 # stability at that point, sweep along gamma (the lean mode's crossing,
 # the upright branch stable beyond it), basin over phi and theta' (falls at
 # gamma = 0.1, settles on another heading at 0.22), linearize (no steady
-# motion: no verdict).  TAP; POSIX sh.
+# motion: no verdict), --arclength refused on the family.  TAP; POSIX sh.
 
 : "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
 RUN="$MBD_BUILDDIR/mbd-run/mbd-run"
@@ -64,5 +64,11 @@ ok $? "linearize: the wheel on its spoke is not a steady motion, no verdict"
 rc=$?
 [ "$rc" -ne 0 ] && grep -q 'bad-n' "$W/bad"
 ok $? "n = 17 (the file has spokes for 3..16): refused through the failure 'bad-n' (exit $rc)"
+
+"$RUN" sweep "$M" --param gamma --from 0.19 --to 0.21 --points 3 --arclength >"$W/arc" 2>&1
+rc=$?
+[ "$rc" -eq 1 ] && grep -q 'arclength: the fixed points form a 1-parameter family at the start (I - J has rank 4 of 5); pseudo-arclength continuation needs an isolated branch' "$W/arc" &&
+  ! grep -q '^bifurcation' "$W/arc"
+ok $? "sweep --arclength on the family is refused with the reason (exit $rc), no spurious fold"
 
 echo "1..$n"
