@@ -14,7 +14,8 @@
  *     another heading, a fixed point (it used to stop: I - J singular);
  *   - the verdict looks at the other eigenvalues: n = 12 is laterally
  *     stable at gamma = 0.2 and unstable at gamma = 0.05;
- *   - a spoke count outside 3..16 is refused by the model's 'bad-n' failure. */
+ *   - a spoke count outside 3..16 is refused by the model's 'bad-n' failure;
+ *   - mbd_gait_family on a synthetic rank-2 I - J: the minimum-norm step. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -235,8 +236,49 @@ static void bad_n(void)
   mbd_model_free(m);
 }
 
+/* mbd_gait_family on a synthetic map: I - J = Q diag(2.385, 0.617, 0) Q^T
+ * with a rotation Q; r in its range: the minimum-norm solution is
+ * Q diag(1/2.385, 1/0.617, 0) Q^T r (no component along the null vector);
+ * a full-rank I - J has family 0 */
+static void family_unit(void)
+{
+  double c1 = cos(0.73), s1 = sin(0.73), c2 = cos(-1.21), s2 = sin(-1.21);
+  /* Q = Rz(0.73) Rx(-1.21), columns q_k */
+  double Q[9] = {c1, s1, 0, -s1 * c2, c1 * c2, s2, s1 * s2, -c1 * s2, c2};
+  double sig[3] = {2.385, 0.617, 0.0}, J[9], J2[9], r[3], dv[3], want[3];
+  for (int j = 0; j < 3; j++)
+    for (int i = 0; i < 3; i++) {
+      double a = 0.0, a2 = 0.0;
+      for (int k = 0; k < 3; k++) {
+        a += Q[i + 3 * k] * sig[k] * Q[j + 3 * k];
+        a2 += Q[i + 3 * k] * (k == 2 ? 0.0421 : sig[k]) * Q[j + 3 * k];
+      }
+      J[i + 3 * j] = (i == j) - a;
+      J2[i + 3 * j] = (i == j) - a2;
+    }
+  double y[3] = {0.31, -0.47, 0.0};   /* r = Q y, in the range */
+  for (int i = 0; i < 3; i++) {
+    r[i] = want[i] = 0.0;
+    for (int k = 0; k < 3; k++) {
+      r[i] += Q[i + 3 * k] * y[k];
+      if (k < 2) want[i] += Q[i + 3 * k] * y[k] / sig[k];
+    }
+  }
+  int f = mbd_gait_family(3, J, r, dv), f2 = mbd_gait_family(3, J2, NULL, NULL);
+  double e = 0.0, null = 0.0;
+  for (int i = 0; i < 3; i++) {
+    e = fmax(e, fabs(dv[i] - want[i]));
+    null += dv[i] * Q[i + 6];
+  }
+  tap_ok(f == 1 && f2 == 0 && e <= 1e-14 && fabs(null) <= 1e-14,
+         "mbd_gait_family: rank 2 of 3 (family %d; full rank: %d), the minimum-norm step to %.1e, nothing along "
+         "the null vector (%.1e)",
+         f, f2, e, null);
+}
+
 int main(void)
 {
+  family_unit();
   upright();
   planar();
   lateral("0.2", 1);
