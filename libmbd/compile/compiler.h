@@ -99,6 +99,8 @@ typedef struct compiler {
   int *dm_body;
   double *dm_mass;
   mbd_node *dc;                /* 3 per contact: x, y, r */
+  mbd_node *dcz;               /* spatial models: 1 per contact, the z of its
+                                  drawn point (MBD_NODE_ERR in planar ones) */
 } compiler;
 
 /* ------------------------------------------ names and expressions (names.c) */

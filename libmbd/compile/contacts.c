@@ -14,7 +14,7 @@
 /* A contact kind: its name, and its constraint components: rows appends
  * them to gc at *ncomp (advancing it), sets the body or coordinate each
  * depends on (c->gc_body, c->gc_q), mc->ncomp and the kind's flags, and
- * the drawing c->dc[3 i ..].  A velocity-level component puts 0 into gc,
+ * the drawing c->dc[3 i ..] (and, in a spatial model, c->dcz[i]).  A velocity-level component puts 0 into gc,
  * its velocity expression (linear in qd) into c->gc_vel and sets
  * m->comp_velocity; component 0, the normal gap, is always a position
  * function. */
@@ -68,9 +68,13 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
                        "sphere and disc/torus)",
                        sc->name, c->spec->bodies[b].name);
   if ((rc = cmp_parse_vec(c, sc->center, &sc->loc, "center", 0.0, 0.0, &cx, &cy))) return rc;
-  if (c->dim == 3 && sc->center[2]) {
-    mbd_node cz;
-    if ((rc = cmp_parse(c, sc->center[2], &sc->loc, "center", &cz))) return rc;
+  if (c->dim == 3) {
+    /* the centre's z (its body turns about z alone): drawn, in no equation */
+    mbd_node cz = mbd_sym_const(g, 0.0), cb[3], p[3];
+    if (sc->center[2] && (rc = cmp_parse(c, sc->center[2], &sc->loc, "center", &cz))) return rc;
+    cb[0] = cx, cb[1] = cy, cb[2] = cz;
+    cmp_body_point(c, b, cb, p);
+    c->dcz[i] = p[2];
   }
   if ((rc = cmp_parse(c, sc->radius, &sc->loc, "radius", &r))) return rc;
   if ((rc = cmp_eval_default(c, r, &vr))) return rc;
@@ -135,7 +139,7 @@ static int length_attr(compiler *c, const mbd_spec_contact *sc, const char *text
  * point's velocity v_p = v_ctr + omega x r with v_p.x = 0 and v_p.z = 0
  * (two velocity-level rows).  omega is built from the body-frame angular
  * velocity (in the spin frame where there is one), so a wheel's spin angle
- * does not appear.  Draws the contact point (p_x, p_y, 0). */
+ * does not appear.  Draws the contact point (p_x, p_y, 0), and p_z. */
 static int rolling_foot(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc,
                         mbd_node *gc, int *ncomp, const mbd_node *ctr, const mbd_node *r)
 {
@@ -148,6 +152,7 @@ static int rolling_foot(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_c
   c->dc[3 * i] = p[0];
   c->dc[3 * i + 1] = p[1];
   c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  c->dcz[i] = p[2];
   c->gc_body[k] = c->gc_body[k + 1] = c->gc_body[k + 2] = b;
   gc[k++] = p[1];
   for (int j = 0; j < 3; j += 2) {
@@ -209,7 +214,7 @@ static int sphere_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
 /* A point foot: the body point p (center, body frame) pinned where it
  * lands, holonomic: the normal gap p_y and no slip along x and z as
  * positions, p_x − a_x and p_z − a_z, with the two anchors (a_x, a_z) set
- * when the contact becomes active (mbd_anchor_contact).  Draws (p_x, p_y, 0). */
+ * when the contact becomes active (mbd_anchor_contact).  Draws (p_x, p_y, 0), and p_z. */
 static int point_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc, mbd_node *gc,
                       int *ncomp)
 {
@@ -225,6 +230,7 @@ static int point_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_con
   c->dc[3 * i] = p[0];
   c->dc[3 * i + 1] = p[1];
   c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  c->dcz[i] = p[2];
   c->gc_body[k] = c->gc_body[k + 1] = c->gc_body[k + 2] = b;
   gc[k++] = p[1];
   gc[k++] = mbd_sym_sub(g, p[0], c->anchor[i]);
@@ -271,6 +277,7 @@ static int stop_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_cont
   c->dc[3 * i] = c->ox[sc->body];
   c->dc[3 * i + 1] = c->oy[sc->body];
   c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  if (c->dim == 3) c->dcz[i] = c->oz[sc->body];
   *ncomp = k;
   return MBD_OK;
 }
@@ -307,11 +314,12 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
   gc = mbd_calloc(3 * s->n_contacts + 1, sizeof *gc);
   *gout = gc;
   c->dc = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->dc);
+  c->dcz = mbd_calloc(s->n_contacts + 1, sizeof *c->dcz);
   c->gc_body = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_body);
   c->gc_q = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_q);
   c->gc_vel = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_vel);
   m->comp_velocity = mbd_calloc(3 * s->n_contacts + 1, 1);
-  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q || !c->gc_vel || !m->comp_velocity)
+  if (!m->contacts || !gc || !c->dc || !c->dcz || !c->gc_body || !c->gc_q || !c->gc_vel || !m->comp_velocity)
     return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   long dup = cmp_first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
                              offsetof(mbd_spec_contact, name));

@@ -156,9 +156,15 @@ typedef struct mbd_model {
    *   per contact c:  circle centre x, y and radius at draw_contacts + 3c
    *                   (a stop: its joint's body origin and radius 0)
    *   per mass k:     position x, y at draw_masses + 2k (mass_body[k] its body,
-   *                   mass_value[k] its mass at the default parameters) */
+   *                   mass_value[k] its mass at the default parameters)
+   * and in a spatial model (draw_z >= 0; -1 in a planar one, whose drawing
+   * stays the three blocks above) the lateral coordinates:
+   *   per body b:     origin z at draw_z + b
+   *   per contact c:  z of its drawn point at draw_z + nbody + c (the
+   *                   contact point of a point, disc or sphere foot, a
+   *                   circle's centre, a stop's body origin) */
   mbd_tape *tape_draw;
-  int n_draw, draw_contacts, draw_masses, n_masses;
+  int n_draw, draw_contacts, draw_masses, n_masses, draw_z;
   int *mass_body;
   double *mass_value;
 

@@ -1,7 +1,8 @@
 /* libmbd/compile/tapes.c — the compiled equations laid out in the model's
  * tapes: dynamics [M̄ | f̄ | g | D | D2] and its positions-only part [g | D],
  * auxiliaries [kinetic | potential | guards | fails], the fails alone, the
- * initial state, and the drawing [body frames | contact circles | masses];
+ * initial state, and the drawing [body frames | contact circles | masses]
+ * (spatial models: | body origins' z | contact points' z);
  * every tape's inputs are [q | qd | p | anchor]. */
 #include "libmbd/compile/compiler.h"
 
@@ -61,7 +62,7 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
   in = mbd_calloc((size_t)m->nin + 1, sizeof(mbd_node));
   {
     size_t nout = (size_t)m->mbar_nnz + nq + (size_t)m->ncomp * (nq + 2) + 2 + m->n_guards + m->n_fails;
-    size_t ndraw = 3 * (size_t)m->nbody + 3 * (size_t)m->nc + 2 * c->ndm;
+    size_t ndraw = 4 * (size_t)m->nbody + 4 * (size_t)m->nc + 2 * c->ndm;
     if (ndraw > nout) nout = ndraw;
     out = mbd_calloc(nout + 1, sizeof(mbd_node));
   }
@@ -124,6 +125,13 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
     for (int k = 0; k < 3 * m->nc; k++) out[n++] = c->dc[k];
     m->draw_masses = n;
     for (size_t k = 0; k < 2 * c->ndm; k++) out[n++] = c->dm[k];
+    m->draw_z = -1;
+    if (c->dim == 3) {
+      /* the lateral coordinates: body origins, then contact points */
+      m->draw_z = n;
+      for (int b = 0; b < m->nbody; b++) out[n++] = c->oz[b];
+      for (int k = 0; k < m->nc; k++) out[n++] = c->dcz[k];
+    }
     m->n_draw = n;
     m->n_masses = (int)c->ndm;
     m->mass_body = mbd_calloc(c->ndm + 1, sizeof(int));
