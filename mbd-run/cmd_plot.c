@@ -74,6 +74,45 @@ int plot_joint_types(const char *path, const mbd_model *m, int *slide, char *slo
   return 0;
 }
 
+/* The legend name of every coordinate (labels: nq slots of size 64): its
+ * name, and in a spatial model what it is along or about: a hinge about a
+ * coordinate axis of the frame before it is a roll (x, the direction of
+ * travel), a yaw (y, the slope normal) or a pitch (z, lateral), a slide
+ * along one is downhill, normal or lateral; any other axis is given as its
+ * text.  A planar model's labels are the names alone. */
+static void coord_labels(const char *path, const mbd_model *m, char (*labels)[64])
+{
+  static const char *about[3] = {"roll", "yaw", "pitch"}, *along[3] = {"downhill", "normal", "lateral"};
+  static const char xyz[3] = {'x', 'y', 'z'};
+  mbd_err err;
+  for (int i = 0; i < m->nq; i++) snprintf(labels[i], 64, "%s", m->q_names[i]);
+  if (m->dim != 3) return;
+  mbd_spec *s = mbd_xml_load(path, &err);
+  if (!s) return;
+  for (size_t b = 0; b < s->n_bodies; b++)
+    for (size_t j = 0; j < s->bodies[b].n_joints; j++) {
+      const mbd_spec_joint *jt = &s->bodies[b].joints[j];
+      int iq = mbd_model_find_q(m, jt->name), hinge = jt->type != MBD_JOINT_SLIDE, k = -1, n1 = 0;
+      if (iq < 0) continue;
+      double v[3] = {0.0, 0.0, 1.0};   /* a hinge without an axis turns about z */
+      int numeric = 1;
+      for (int c = 0; c < 3 && jt->axis[0]; c++) {
+        char *end;
+        v[c] = jt->axis[c] ? strtod(jt->axis[c], &end) : 0.0;
+        if (jt->axis[c] && (end == jt->axis[c] || strspn(end, " ") != strlen(end))) numeric = 0;
+      }
+      for (int c = 0; c < 3; c++)
+        if (v[c] != 0.0) n1++, k = c;
+      if (numeric && n1 == 1)
+        snprintf(labels[iq], 64, "%s (%s %s%c: %s)", jt->name, hinge ? "about" : "along", v[k] < 0 ? "-" : "",
+                 xyz[k], hinge ? about[k] : along[k]);
+      else if (jt->axis[0])
+        snprintf(labels[iq], 64, "%s (%s %s %s %s)", jt->name, hinge ? "about" : "along", jt->axis[0],
+                 jt->axis[1] ? jt->axis[1] : "0", jt->axis[2] ? jt->axis[2] : "0");
+    }
+  mbd_spec_free(s);
+}
+
 /* ---- the recorder ---- */
 
 /* drop every other group of rows: those whose group is not a multiple of
@@ -298,10 +337,14 @@ typedef struct panels {
   const double *rows;      /* the rows drawn (decimated) */
   int n;
   const int *slide;
+  char (*label)[64];       /* legend name per coordinate (coord_labels) */
 } panels;
 
-enum { P_ANGLES = 0, P_RATES, P_HIP, P_FORCES, P_GAPS, P_ENERGY, P_N };
-static const char *panel_file[P_N] = {"angles", "velocities", "hip", "forces", "clearance", "energy"};
+/* the six panels of Figure 4; a spatial model adds the lateral motion and
+ * the view from above (P_N3 panels) */
+enum { P_ANGLES = 0, P_RATES, P_HIP, P_FORCES, P_GAPS, P_ENERGY, P_N, P_LATERAL = P_N, P_TOP, P_N3 };
+static const char *panel_file[P_N3] = {"angles", "velocities", "hip", "forces", "clearance", "energy",
+                                       "lateral", "top"};
 
 static void mark_impacts(plot_axes *a, const plot_trace *tr)
 {
@@ -316,6 +359,117 @@ static void mark_impacts(plot_axes *a, const plot_trace *tr)
   }
 }
 
+/* The bodies drawn as the walker's path: the root bodies (children of the
+ * world) */
+static int is_root(const mbd_model *m, int b) { return m->bodies[b].parent < 0; }
+
+/* The feet drawn: those on the floor at some time of the run (a rimless
+ * wheel's spokes that never touch are left out) */
+static int on_floor(const panels *P, int c)
+{
+  if (!P->m->contacts[c].is_foot) return 0;
+  for (int i = 0; i < P->n; i++)
+    if (P->rows[(size_t)i * P->tr->ncol + P->tr->col_act + c] != 0.0) return 1;
+  return 0;
+}
+
+/* A spatial model's lateral panels: "lateral" (the z of the root bodies'
+ * origins and of the feet's contact points against time) and "top" (the
+ * floor seen from above, x to the right and z down the page: the root
+ * bodies' paths and each foot's track while it is on the floor, its
+ * footholds marked). */
+static void panel_spatial(plot_doc *doc, const panels *P, int which, double x, double y, double w, double h)
+{
+  const mbd_model *m = P->m;
+  const plot_trace *tr = P->tr;
+  const double *R = P->rows;
+  int nc = tr->ncol, n = P->n, col = 0, cz = tr->col_draw + m->draw_z;
+  int cb = tr->col_draw, cc = tr->col_draw + m->draw_contacts;
+  plot_axes a;
+  char lab[96];
+  double *track = malloc((size_t)(n > 0 ? n : 1) * 2 * sizeof *track), *tz = track ? track + n : NULL;
+  if (which == P_LATERAL)
+    plot_axes_init(&a, doc, x, y, w, h, "Lateral motion", "t [s]", "z [m] (lateral)");
+  else
+    plot_axes_init(&a, doc, x, y, w, h, "Seen from above: hip path and foot tracks", "x [m] (downhill)",
+                   "z [m] (lateral)");
+  for (int b = 0; b < m->nbody; b++) {
+    if (!is_root(m, b)) continue;
+    if (which == P_LATERAL) plot_axes_extend(&a, R, nc, R + cz + b, nc, n);
+    else plot_axes_extend(&a, R + cb + 3 * b, nc, R + cz + b, nc, n);
+  }
+  for (int c = 0; c < m->nc; c++) {
+    if (!on_floor(P, c)) continue;
+    if (which == P_LATERAL) {
+      plot_axes_extend(&a, R, nc, R + cz + m->nbody + c, nc, n);
+      continue;
+    }
+    for (int i = 0; i < n; i++)
+      if (R[(size_t)i * nc + tr->col_act + c] != 0.0)
+        plot_axes_extend_xy(&a, R[(size_t)i * nc + cc + 3 * c], R[(size_t)i * nc + cz + m->nbody + c]);
+  }
+  if (which == P_LATERAL) {
+    plot_axes_extend_xy(&a, NAN, 0.0);
+    if (n > 0) plot_axes_set_x(&a, R[0], R[(size_t)(n - 1) * nc] > R[0] ? R[(size_t)(n - 1) * nc] : R[0] + 1);
+  } else {
+    /* a margin of 4% of the larger span: footholds on the edge are seen whole */
+    double mx = 0.04 * fmax(fmax(a.xmax - a.xmin, a.ymax - a.ymin), 1e-3);
+    if (a.have_x && a.have_y) {
+      plot_axes_extend_xy(&a, a.xmin - mx, a.ymin - mx);
+      plot_axes_extend_xy(&a, a.xmax + mx, a.ymax + mx);
+    }
+    a.equal = 1;
+    a.flip_y = 1;
+  }
+  plot_axes_begin(&a);
+  if (which == P_LATERAL) {
+    plot_style z = plot_style_color(7);
+    z.width = 0.6;
+    plot_hline(&a, 0, z, NULL);
+    mark_impacts(&a, tr);
+  }
+  for (int b = 0; b < m->nbody; b++) {
+    if (!is_root(m, b)) continue;
+    snprintf(lab, sizeof lab, which == P_LATERAL ? "%s z" : "%s path", m->bodies[b].name);
+    if (which == P_LATERAL) plot_line(&a, R, nc, R + cz + b, nc, n, plot_style_color(col++), lab);
+    else plot_line(&a, R + cb + 3 * b, nc, R + cz + b, nc, n, plot_style_color(col++), lab);
+  }
+  for (int c = 0; c < m->nc; c++) {
+    if (!on_floor(P, c)) continue;
+    plot_style s = plot_style_color(col++);
+    if (which == P_LATERAL) {
+      snprintf(lab, sizeof lab, "%s z", m->contacts[c].name);
+      s.width = 0.9;
+      plot_line(&a, R, nc, R + cz + m->nbody + c, nc, n, s, lab);
+      continue;
+    }
+    if (!track) break;
+    /* the track while on the floor (NaN breaks it in the air), then the
+     * footholds: where each stance begins */
+    for (int i = 0; i < n; i++) {
+      const double *r = R + (size_t)i * nc;
+      int on = r[tr->col_act + c] != 0.0;
+      track[i] = on ? r[cc + 3 * c] : NAN;
+      tz[i] = on ? r[cz + m->nbody + c] : NAN;
+    }
+    plot_line(&a, track, 1, tz, 1, n, s, NULL);
+    for (int i = n - 1; i >= 0; i--)
+      if (!isnan(track[i]) && i > 0 && !isnan(track[i - 1])) track[i] = NAN;
+    plot_style f = s;
+    f.width = 0;
+    f.marker = PLOT_MARK_CIRCLE;
+    f.marker_size = 3;
+    plot_line(&a, track, 1, tz, 1, n, f, NULL);
+    /* the legend: the track's line with the foothold's marker */
+    s.marker = f.marker;
+    s.marker_size = f.marker_size;
+    snprintf(lab, sizeof lab, "%s track", m->contacts[c].name);
+    plot_legend_add(&a, s, lab);
+  }
+  plot_axes_end(&a);
+  free(track);
+}
+
 static void panel(plot_doc *doc, const panels *P, int which, double x, double y, double w, double h)
 {
   const mbd_model *m = P->m;
@@ -324,6 +478,10 @@ static void panel(plot_doc *doc, const panels *P, int which, double x, double y,
   int nc = tr->ncol, n = P->n;
   plot_axes a;
   char lab[96];
+  if (which >= P_N) {
+    panel_spatial(doc, P, which, x, y, w, h);
+    return;
+  }
   static const char *titles[P_N] = {"Coordinates (angles)", "Angular velocities", "Hip position",
                                     "Contact forces", "Clearance (normal gaps)", "Energy"};
   static const char *ylabels[P_N] = {"angle [rad]", "angular velocity [rad/s]", "position [m]",
@@ -365,7 +523,13 @@ static void panel(plot_doc *doc, const panels *P, int which, double x, double y,
     for (int i = 0; i < m->nq; i++) {
       int want = which == P_HIP ? P->slide[i] : !P->slide[i];
       if (!want) continue;
-      snprintf(lab, sizeof lab, "%s%s", m->q_names[i], which == P_RATES ? "'" : "");
+      if (which == P_RATES) {
+        /* the rate's name before the axis: "phi' (about x: roll)" */
+        size_t l = strlen(m->q_names[i]);
+        snprintf(lab, sizeof lab, "%s'%s", m->q_names[i], P->label[i] + l);
+      } else {
+        snprintf(lab, sizeof lab, "%s", P->label[i]);
+      }
       plot_line(&a, T, nc, R + (which == P_RATES ? tr->col_qd : tr->col_q) + i, nc, n, plot_style_color(col++), lab);
     }
   } else if (which == P_FORCES) {
@@ -377,9 +541,17 @@ static void panel(plot_doc *doc, const panels *P, int which, double x, double y,
       if (ct->angular) snprintf(lab, sizeof lab, "%s torque [N m]", ct->name);
       else snprintf(lab, sizeof lab, "%s normal", ct->name);
       plot_line(&a, T, nc, R + tr->col_f + ct->comp0, nc, n, plot_style_color(c), lab);
-      if (ct->ncomp > 1) {
+      if (ct->ncomp == 2) {
         snprintf(lab, sizeof lab, "%s tangential", ct->name);
         plot_line(&a, T, nc, R + tr->col_f + ct->comp0 + 1, nc, n, plot_style_dashed(c), lab);
+      } else if (ct->ncomp == 3) {
+        /* a spatial foot: no slip along x (downhill) and z (lateral) */
+        plot_style zs = plot_style_dashed(c);
+        zs.dash = PLOT_DOTTED;
+        snprintf(lab, sizeof lab, "%s tangential x", ct->name);
+        plot_line(&a, T, nc, R + tr->col_f + ct->comp0 + 1, nc, n, plot_style_dashed(c), lab);
+        snprintf(lab, sizeof lab, "%s tangential z", ct->name);
+        plot_line(&a, T, nc, R + tr->col_f + ct->comp0 + 2, nc, n, zs, lab);
       }
     }
   } else if (which == P_GAPS) {
@@ -448,6 +620,7 @@ int cmd_plot(int argc, char **argv)
   mbd_sim_result res;
   double *rows = NULL;
   int *slide = NULL, rc = 1;
+  char (*label)[64] = NULL;
   char path[4096], title[256], oname[600], dname[256];
   cli_record rec;
   cli_record_init(&rec, "plot");
@@ -470,6 +643,8 @@ int cmd_plot(int argc, char **argv)
   cli_record_add(&rec, "start", "%s", pc.fixedpoint ? "fixedpoint" : "initial");
   if (!(slide = calloc((size_t)m->nq + 1, sizeof *slide))) goto done;
   plot_joint_types(cli_model_path(&o), m, slide, NULL, 0);
+  if (!(label = calloc((size_t)m->nq + 1, sizeof *label))) goto done;
+  coord_labels(cli_model_path(&o), m, label);
   if (plot_trace_run(&o, &pc, m, &tr, &res, "plot: simulating")) goto done;
   int n = 0;
   if (!(rows = decimate(&tr, 400, &n))) {
@@ -477,12 +652,14 @@ int cmd_plot(int argc, char **argv)
     goto done;
   }
   if (ensure_dir(dir)) goto done;
-  panels P = {m, &tr, rows, n, slide};
+  panels P = {m, &tr, rows, n, slide, label};
   const double pw = 560, ph = 300;
-  /* one file per panel, then all six in one page (the paper's Figure 4) */
-  for (int p = 0; p <= P_N; p++) {
-    snprintf(path, sizeof path, "%s/%s.%s", dir, p < P_N ? panel_file[p] : "walk", plot_format_ext(fmt));
-    plot_doc *doc = p < P_N ? plot_doc_open(path, fmt, pw, ph) : plot_doc_open(path, fmt, 2 * pw, 3 * ph);
+  /* a spatial model has the lateral and top panels too */
+  int np = m->dim == 3 && m->draw_z >= 0 ? P_N3 : P_N;
+  /* one file per panel, then all of them in one page (the paper's Figure 4) */
+  for (int p = 0; p <= np; p++) {
+    snprintf(path, sizeof path, "%s/%s.%s", dir, p < np ? panel_file[p] : "walk", plot_format_ext(fmt));
+    plot_doc *doc = p < np ? plot_doc_open(path, fmt, pw, ph) : plot_doc_open(path, fmt, 2 * pw, (np / 2) * ph);
     if (!doc) goto done;
     /* rerun finds it as DIR/NAME under the base name of --out DIR */
     cli_record_output(dir, dname, sizeof dname);
@@ -492,11 +669,11 @@ int cmd_plot(int argc, char **argv)
       snprintf(full, sizeof full, "%s/%s", dname, oname);
       plot_doc_output(doc, full);
     }
-    snprintf(title, sizeof title, "%s: %s", m->name, p < P_N ? panel_file[p] : "walking cycle");
+    snprintf(title, sizeof title, "%s: %s", m->name, p < np ? panel_file[p] : "walking cycle");
     plot_doc_title(doc, title);
-    if (p < P_N) panel(doc, &P, p, 0, 0, pw, ph);
+    if (p < np) panel(doc, &P, p, 0, 0, pw, ph);
     else
-      for (int q = 0; q < P_N; q++) panel(doc, &P, q, (q % 2) * pw, (q / 2) * ph, pw, ph);
+      for (int q = 0; q < np; q++) panel(doc, &P, q, (q % 2) * pw, (q / 2) * ph, pw, ph);
     if (plot_doc_close(doc, 1)) goto done;
     printf("%s\n", path);
   }
@@ -512,6 +689,7 @@ done:
   cli_record_free(&rec);
   free(rows);
   free(slide);
+  free(label);
   plot_trace_free(&tr);
   mbd_model_free(m);
   return rc;

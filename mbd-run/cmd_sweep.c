@@ -50,8 +50,23 @@ static const char *branch_name(int b)
   return b == 2 ? "period-2" : "period-1";
 }
 
-/* The bifurcation diagram: the first section variable against the parameter,
- * stable solid, unstable dashed, bifurcations marked. */
+/* The section variable the diagram shows: the first that changes along the
+ * points solved (a spatial walker's lateral variables may stay 0 on its
+ * whole branch), else the first. */
+static int diagram_variable(int nv, const mbd_sweep_point *pts, int n)
+{
+  for (int k = 0; k < nv; k++) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int i = 0; i < n; i++)
+      if (pts[i].ok) lo = fmin(lo, pts[i].v[k]), hi = fmax(hi, pts[i].v[k]);
+    if (hi - lo > 1e-12 * (1.0 + fmax(fabs(lo), fabs(hi)))) return k;
+  }
+  return 0;
+}
+
+/* The bifurcation diagram: the first section variable that changes (above)
+ * against the parameter, stable solid, unstable dashed, bifurcations
+ * marked. */
 static int write_plot(const char *path, const mbd_model *m, const char *pname, const mbd_sweep_point *pts, int n,
                       const mbd_bifurcation *bifs, int nb, mbd_gait *g, int ip)
 {
@@ -60,7 +75,8 @@ static int write_plot(const char *path, const mbd_model *m, const char *pname, c
   if (plot_format_from_path(path, &pf)) return 1;
   plot_doc *doc = plot_doc_open(path, pf, 640, 420);
   if (!doc) return 1;
-  mbd_model_state_name(m, m->section.indep[0], yl, sizeof yl);
+  int iv = diagram_variable(mbd_gait_nv(g), pts, n);
+  mbd_model_state_name(m, m->section.indep[iv], yl, sizeof yl);
   snprintf(title, sizeof title, "%s: bifurcation diagram in %s", m->name, pname);
   plot_doc_title(doc, title);
   plot_axes a;
@@ -83,15 +99,15 @@ static int write_plot(const char *path, const mbd_model *m, const char *pname, c
     y2[i] = NAN;
     if (!pts[i].ok || pts[i].branch != 2) continue;
     mbd_gait_data(g)->p[ip] = pts[i].param;
-    if (mbd_gait_map(g, pts[i].v, sv, &info, &e) == MBD_OK && info.outcome == MBD_OUT_COMPLETED) y2[i] = sv[0];
+    if (mbd_gait_map(g, pts[i].v, sv, &info, &e) == MBD_OK && info.outcome == MBD_OUT_COMPLETED) y2[i] = sv[iv];
   }
   mbd_gait_data(g)->p[ip] = saved;
   for (int i = 0; i < n; i++)
     if (pts[i].ok) {
-      plot_axes_extend_xy(&a, pts[i].param, pts[i].v[0]);
+      plot_axes_extend_xy(&a, pts[i].param, pts[i].v[iv]);
       if (isfinite(y2[i])) plot_axes_extend_xy(&a, pts[i].param, y2[i]);
     }
-  for (int k = 0; k < nb; k++) plot_axes_extend_xy(&a, bifs[k].param, bifs[k].v[0]);   /* a fold lies beyond the points */
+  for (int k = 0; k < nb; k++) plot_axes_extend_xy(&a, bifs[k].param, bifs[k].v[iv]);   /* a fold lies beyond the points */
   plot_axes_begin(&a);
   int legend[2][2] = {{0, 0}, {0, 0}};
   /* runs of equal (branch, stability) */
@@ -103,13 +119,13 @@ static int write_plot(const char *path, const mbd_model *m, const char *pname, c
     int b = pts[i].branch == 2, st = pts[i].stable, k = 0, j = i, i0 = i;
     while (j < n && pts[j].ok && (pts[j].branch == 2) == b && pts[j].stable == st) {
       x[k] = pts[j].param;
-      y[k++] = pts[j].v[0];
+      y[k++] = pts[j].v[iv];
       j++;
     }
     /* join to the next point of the same branch */
     if (j < n && pts[j].ok && (pts[j].branch == 2) == b) {
       x[k] = pts[j].param;
-      y[k++] = pts[j].v[0];
+      y[k++] = pts[j].v[iv];
     }
     plot_style s = st ? plot_style_color(b) : plot_style_dashed(b);
     if (b) plot_line(&a, x, 1, y2 + i0, 1, k, s, NULL);
@@ -127,7 +143,7 @@ static int write_plot(const char *path, const mbd_model *m, const char *pname, c
     s.marker_size = 5;
     int first = 1;
     for (int j = 0; j < k; j++) first &= bifs[j].kind != bifs[k].kind;
-    plot_line(&a, &bifs[k].param, 1, &bifs[k].v[0], 1, 1, s, first ? mbd_bif_name(bifs[k].kind) : NULL);
+    plot_line(&a, &bifs[k].param, 1, &bifs[k].v[iv], 1, 1, s, first ? mbd_bif_name(bifs[k].kind) : NULL);
   }
   plot_axes_end(&a);
   free(x);

@@ -458,7 +458,11 @@ static void tick_label(char *buf, size_t size, double v, double step)
 }
 
 static double X(const plot_axes *a, double x) { return a->px + (x - a->xmin) / (a->xmax - a->xmin) * a->pw; }
-static double Y(const plot_axes *a, double y) { return a->py + a->ph - (y - a->ymin) / (a->ymax - a->ymin) * a->ph; }
+static double Y(const plot_axes *a, double y)
+{
+  double f = (y - a->ymin) / (a->ymax - a->ymin) * a->ph;
+  return a->flip_y ? a->py + f : a->py + a->ph - f;
+}
 
 void plot_axes_begin(plot_axes *a)
 {

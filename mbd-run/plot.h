@@ -71,6 +71,9 @@ typedef struct plot_axes {
   double xmin, xmax, ymin, ymax;
   int have_x, have_y;
   int equal;               /* equal scales on x and y */
+  int flip_y;              /* y grows downward (a view from above the slope:
+                              x to the right, the normal y towards the
+                              reader, z = x × y down the page) */
   int fixed_x, fixed_y;    /* limits given: no nice rounding */
   double xstep, ystep;
   char title[160], xlabel[80], ylabel[80];

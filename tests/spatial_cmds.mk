@@ -6,3 +6,4 @@ tests_test_draw3d_SOURCES = tests/test_draw3d.c
 tests_test_draw3d_LDADD = libmbd/libmbd.la
 tests_test_draw3d_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 EXTRA_DIST += tests/models/c3d-point-rimless-lean.xml
+dist_check_SCRIPTS += tests/cli/spatial_cmds.sh
