@@ -525,8 +525,8 @@ static void panel(plot_doc *doc, const panels *P, int which, double x, double y,
       if (!want) continue;
       if (which == P_RATES) {
         /* the rate's name before the axis: "phi' (about x: roll)" */
-        size_t l = strlen(m->q_names[i]);
-        snprintf(lab, sizeof lab, "%s'%s", m->q_names[i], P->label[i] + l);
+        size_t l = strlen(m->q_names[i]), ll = strlen(P->label[i]);
+        snprintf(lab, sizeof lab, "%s'%s", m->q_names[i], P->label[i] + (l < ll ? l : ll));
       } else {
         snprintf(lab, sizeof lab, "%s", P->label[i]);
       }

@@ -9,8 +9,9 @@
 # (the lateral and top panels: files, valid SVG, the tracks and labels),
 # and rerun; a planar model's plot files are byte for byte those of before
 # the spatial panels (the record aside); and the Neimark-Sacker detection
-# of sweep on the command line (models/hipspring.xml with light legs: a
-# complex pair crosses the unit circle).  TAP; POSIX sh.
+# of sweep on the command line (models/hipspring.xml with light legs, and
+# the same walker as a spatial model: a complex pair crosses the unit
+# circle).  TAP; POSIX sh.
 
 : "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
 RUN="$MBD_BUILDDIR/mbd-run/mbd-run"
@@ -129,6 +130,15 @@ rc=$?
   ! cmp -s "$W/p/top.svg" "$W/p2/top.svg"
 ok $? "plot from a leaning start: it falls over sideways (exit $rc), the panels are drawn"
 
+# the compass walker written as a spatial model: its feet are rolling
+# circles at z = +-0.05 beside the hip
+"$RUN" plot "$MBD_SRCDIR/tests/models/compass3d-planar.xml" --steps 2 --out "$W/p3" >"$W/plot3.out" 2>&1
+rc=$?
+[ $rc -eq 0 ] && grep -q 'legend: hip path, foot1 track, foot2 track</desc>' "$W/p3/top.svg" &&
+  grep -q 'legend: heel strike, hip z, foot1 z, foot2 z</desc>' "$W/p3/lateral.svg" &&
+  grep -q 'phi1 (about z: pitch), phi2 (about z: pitch)' "$W/p3/angles.svg"
+ok $? "plot on compass3d-planar: the hip's path and both feet's tracks, their z, the legs' pitch (exit $rc)"
+
 # ---- a planar model's plot is unchanged (the record stripped): the SHA-256
 # of compass.xml's seven SVG files as the code before the spatial panels
 # wrote them (cairo 1.18 of the build machine)
@@ -141,19 +151,29 @@ sum=$(for f in angles velocities hip forces clearance energy walk; do
 ok $? "planar compass: the same seven SVG files byte for byte, no lateral or top panel (exit $rc)"
 
 # ---- Neimark-Sacker on the command line: the hip-spring walker with light
-# legs (I = 0.001) and a destabilising spring; the pair's modulus crosses 1
-# between the points around the located k, and is 1 at it
-"$RUN" sweep "$MBD_SRCDIR/models/hipspring.xml" --set I=0.001 --param k --from -0.72 --to -0.76 --points 9 \
-  --guess 0.19708801,-1.43012539,-0.90980245 --method dopri --tol 1e-11 --format json >"$W/ns.json" 2>"$W/ns.err"
+# legs (I = 0.001) and a destabilising spring, planar (models/hipspring.xml)
+# and written as a spatial model (tests/models/hipspring3d-planar.xml): a
+# complex pair leaves the unit circle at the same k, where its modulus is 1
+NSOPT="--set I=0.001 --guess 0.19708801,-1.43012539,-0.90980245 --method dopri --tol 1e-11"
+# shellcheck disable=SC2086
+"$RUN" sweep "$MBD_SRCDIR/models/hipspring.xml" $NSOPT --param k --from -0.72 --to -0.76 --points 9 \
+  --format json >"$W/ns.json" 2>"$W/ns.err"
 rc=$?
 kn=$(sed -n 's/.*"bifurcations": \[{"type": "neimark-sacker", "param": \([-0-9.e+]*\)}.*/\1/p' "$W/ns.json")
 [ $rc -eq 0 ] && near "$kn" -0.73679 1e-4
-ok $? "sweep: a Neimark-Sacker bifurcation located at k = $kn (exit $rc)"
-"$RUN" fixedpoint "$MBD_SRCDIR/models/hipspring.xml" --set I=0.001 --set "k=$kn" \
-  --guess 0.19708801,-1.43012539,-0.90980245 --method dopri --tol 1e-11 --format json >"$W/nsfp.json" 2>&1
+ok $? "sweep, planar: a Neimark-Sacker bifurcation located at k = $kn (exit $rc)"
+# shellcheck disable=SC2086
+"$RUN" sweep "$MBD_SRCDIR/tests/models/hipspring3d-planar.xml" $NSOPT --param k --from -0.72 --to -0.76 --points 9 \
+  --format json >"$W/ns3.json" 2>"$W/ns3.err"
+rc=$?
+k3=$(sed -n 's/.*"bifurcations": \[{"type": "neimark-sacker", "param": \([-0-9.e+]*\)}.*/\1/p' "$W/ns3.json")
+[ $rc -eq 0 ] && near "$k3" "$kn" 1e-10
+ok $? "sweep, spatial: the Neimark-Sacker bifurcation at k = $k3, the planar one's (exit $rc)"
+# shellcheck disable=SC2086
+"$RUN" fixedpoint "$MBD_SRCDIR/tests/models/hipspring3d-planar.xml" $NSOPT --set "k=$k3" --format json >"$W/nsfp.json" 2>&1
 mod=$(sed -n 's/.*"eigenvalues": \[\(.*\)\], "jacobian".*/\1/p' "$W/nsfp.json" | tr -d '[] ' | tr ',' '\n' |
-  awk 'NR % 2 == 1 { re = $1 } NR % 2 == 0 && $1 > 0 { print sqrt(re * re + $1 * $1) }')
+  awk 'NR % 2 == 1 { re = $1 } NR % 2 == 0 && $1 > 0 { printf "%.12g\n", sqrt(re * re + $1 * $1) }')
 near "$mod" 1 1e-6
-ok $? "at the located k the complex pair has |lambda| = $mod"
+ok $? "at the located k the spatial walker's complex pair has |lambda| = $mod"
 
 echo "1..$n"
