@@ -37,9 +37,17 @@ static void csv_header(const mbd_model *m, FILE *f)
   fprintf(f, "t");
   for (int i = 0; i < m->nq; i++) field3(f, "", m->q_names[i], "");
   for (int i = 0; i < m->nq; i++) field3(f, "", m->q_names[i], "'");
+  /* one column per force component, as the rows write them: the normal
+   * force, a circle's tangential force (_t), a spatial foot's two
+   * tangential forces along x and z (_tx, _tz) */
   for (int c = 0; c < m->nc; c++) {
+    int nk = m->contacts[c].ncomp;
     field3(f, "F_", m->contacts[c].name, "_n");
-    if (m->contacts[c].ncomp > 1) field3(f, "F_", m->contacts[c].name, "_t");
+    if (nk == 2) field3(f, "F_", m->contacts[c].name, "_t");
+    if (nk == 3) {
+      field3(f, "F_", m->contacts[c].name, "_tx");
+      field3(f, "F_", m->contacts[c].name, "_tz");
+    }
   }
   for (int c = 0; c < m->nc; c++) field3(f, "gap_", m->contacts[c].name, "");
   fprintf(f, ",kinetic,potential,energy,active\n");
