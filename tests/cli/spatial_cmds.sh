@@ -7,7 +7,7 @@
 # simulate, fixedpoint, stability, sweep (with --plot), basin over a lateral
 # and a sagittal section variable, linearize (the lean's closed form), plot
 # (the lateral and top panels: files, valid SVG, the tracks and labels),
-# and rerun; a planar model's plot files are byte for byte those of before
+# and rerun; a fold in the compass walker written in space; a planar model's plot files are byte for byte those of before
 # the spatial panels (the record aside); and the Neimark-Sacker detection
 # of sweep on the command line (models/hipspring.xml with light legs, and
 # the same walker as a spatial model: a complex pair crosses the unit
@@ -157,6 +157,16 @@ sum=$(for f in angles velocities hip forces clearance energy walk; do
 [ $rc -eq 0 ] && [ "$sum" = a37c116cc32544bd2e06c0e3b25179f198c3cde8407bda790eb7ed9c47731c75 ] &&
   [ ! -e "$W/c/top.svg" ] && [ ! -e "$W/c/lateral.svg" ]
 ok $? "planar compass: the same seven SVG files byte for byte, no lateral or top panel (exit $rc)"
+
+# ---- a fold in a spatial model: the compass walker in space, its CoM
+# offset w from 0 by pseudo-arclength; the fold of models/compass.xml
+# (tests/test_sweep: w = 4.0274e-4)
+"$RUN" sweep "$MBD_SRCDIR/tests/models/compass3d-planar.xml" --param w --from 0 --to 0.002 --arclength --points 60 \
+  --method dopri --tol 1e-11 --guess 0.2015,-1.4052,-1.1205 --format json >"$W/fold.json" 2>"$W/fold.err"
+rc=$?
+wf=$(sed -n 's/.*"bifurcations": \[{"type": "fold", "param": \([-0-9.e+]*\)}.*/\1/p' "$W/fold.json")
+[ $rc -eq 0 ] && near "$wf" 4.0274e-4 1e-7
+ok $? "sweep --arclength on compass3d-planar: a fold at w = $wf, the planar walker's (exit $rc)"
 
 # ---- Neimark-Sacker on the command line: the hip-spring walker with light
 # legs (I = 0.001) and a destabilising spring, planar (models/hipspring.xml)
