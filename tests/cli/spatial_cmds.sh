@@ -7,11 +7,12 @@
 # simulate, fixedpoint, stability, sweep (with --plot), basin over a lateral
 # and a sagittal section variable, linearize (the lean's closed form), plot
 # (the lateral and top panels: files, valid SVG, the tracks and labels),
-# and rerun; a fold in the compass walker written in space; a planar model's plot files are byte for byte those of before
-# the spatial panels (the record aside); and the Neimark-Sacker detection
-# of sweep on the command line (models/hipspring.xml with light legs, and
-# the same walker as a spatial model: a complex pair crosses the unit
-# circle).  TAP; POSIX sh.
+# and rerun; a planar model's plot files are byte for byte those of before
+# the spatial panels (the record aside); and sweep's bifurcations on
+# sagittal walkers written as spatial models: a fold (compass3d-planar.xml),
+# a flip (simplest3d-planar.xml) and a Neimark-Sacker bifurcation
+# (hipspring3d-planar.xml, light legs: a complex pair crosses the unit
+# circle, at the k of models/hipspring.xml).  TAP; POSIX sh.
 
 : "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
 RUN="$MBD_BUILDDIR/mbd-run/mbd-run"
@@ -167,6 +168,16 @@ rc=$?
 wf=$(sed -n 's/.*"bifurcations": \[{"type": "fold", "param": \([-0-9.e+]*\)}.*/\1/p' "$W/fold.json")
 [ $rc -eq 0 ] && near "$wf" 4.0274e-4 1e-7
 ok $? "sweep --arclength on compass3d-planar: a fold at w = $wf, the planar walker's (exit $rc)"
+
+# ---- a flip in a spatial model: the simplest walker in space, the sweep of
+# tests/cli/sweep.sh ending just past its flip (gamma = 0.0150882), the
+# period-2 branch after it
+"$RUN" sweep "$MBD_SRCDIR/tests/models/simplest3d-planar.xml" --param gamma --from 0.0149 --to 0.0152 --points 2 \
+  --method dopri >"$W/flip.txt" 2>"$W/flip.err"
+rc=$?
+[ $rc -eq 0 ] && grep -q "bifurcation: flip at gamma = 0.0150882" "$W/flip.txt" &&
+  awk '$NF == "period-2" && $1 > 0.015088 && $1 <= 0.0153 { k++ } END { exit !(k >= 1) }' "$W/flip.txt"
+ok $? "sweep on simplest3d-planar: the flip at gamma = 0.0150882 and a period-2 point after it (exit $rc)"
 
 # ---- Neimark-Sacker on the command line: the hip-spring walker with light
 # legs (I = 0.001) and a destabilising spring, planar (models/hipspring.xml)
