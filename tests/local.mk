@@ -19,3 +19,4 @@ include tests/spatial.mk
 include tests/linear.mk
 include tests/contact3d.mk
 include tests/compass3d.mk
+include tests/spatial_cmds.mk
