@@ -9,6 +9,7 @@ include tests/models.mk
 include tests/fuzz/fuzz.mk
 include tests/harden.mk
 include tests/plot.mk
+include tests/animate3d.mk
 include tests/basin.mk
 include tests/exact.mk
 include tests/sweep.mk

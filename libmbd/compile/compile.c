@@ -170,6 +170,7 @@ cleanup:
   mbd_free(c->dm_body);
   mbd_free(c->dm_mass);
   mbd_free(c->dc);
+  mbd_free(c->dc3);
   mbd_sym_free(c->g);
   return m;
 }

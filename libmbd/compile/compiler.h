@@ -95,10 +95,12 @@ typedef struct compiler {
   mbd_node *gc_vel;
   /* drawing: point-mass/CoM positions with their body, contact centres */
   size_t ndm, cap_dm;
-  mbd_node *dm;                /* 2 per mass: x, y */
+  mbd_node *dm;                /* 3 per mass: x, y, z (z: MBD_NODE_ERR when planar) */
   int *dm_body;
   double *dm_mass;
   mbd_node *dc;                /* 3 per contact: x, y, r */
+  mbd_node *dc3;               /* spatial models: 11 per contact, the 3D
+                                  drawing (model.h, draw3_contacts) */
 } compiler;
 
 /* ------------------------------------------ names and expressions (names.c) */

@@ -45,6 +45,26 @@ static int time_derivative(compiler *c, mbd_node e, mbd_node *out)
   return cmp_graph_status(c);
 }
 
+/* The 3D drawing of contact i in a spatial model (c->dc3, 11 entries; see
+ * model.h, draw3_contacts): the shape's centre ctr, its world axis a (NULL:
+ * none, a sphere or a point), radius R and tube rho (MBD_NODE_ERR: 0) and
+ * the contact point p.  Nothing in a planar model. */
+static void draw3(compiler *c, size_t i, const mbd_node *ctr, const mbd_node *a, mbd_node R, mbd_node rho,
+                  const mbd_node *p)
+{
+  mbd_node *o, z;
+  if (!c->dc3) return;
+  o = c->dc3 + 11 * i;
+  z = mbd_sym_const(c->g, 0.0);
+  for (int j = 0; j < 3; j++) {
+    o[j] = ctr[j];
+    o[3 + j] = a ? a[j] : z;
+    o[8 + j] = p[j];
+  }
+  o[6] = R == MBD_NODE_ERR ? z : R;
+  o[7] = rho == MBD_NODE_ERR ? z : rho;
+}
+
 /* A rolling circle on the slope: the normal gap (eq 3) and rolling without
  * slip (eq 4), generalised; two components in the body's frame.  With
  * rolling="velocity" the second is velocity-level: the same no-slip
@@ -68,10 +88,8 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
                        "sphere and disc/torus)",
                        sc->name, c->spec->bodies[b].name);
   if ((rc = cmp_parse_vec(c, sc->center, &sc->loc, "center", 0.0, 0.0, &cx, &cy))) return rc;
-  if (c->dim == 3 && sc->center[2]) {
-    mbd_node cz;
-    if ((rc = cmp_parse(c, sc->center[2], &sc->loc, "center", &cz))) return rc;
-  }
+  mbd_node cz = c->dim == 3 ? mbd_sym_const(g, 0.0) : MBD_NODE_ERR;
+  if (c->dim == 3 && sc->center[2] && (rc = cmp_parse(c, sc->center[2], &sc->loc, "center", &cz))) return rc;
   if ((rc = cmp_parse(c, sc->radius, &sc->loc, "radius", &r))) return rc;
   if ((rc = cmp_eval_default(c, r, &vr))) return rc;
   if (!isfinite(vr) || vr < 0.0)
@@ -82,6 +100,19 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
   c->dc[3 * i] = x;
   c->dc[3 * i + 1] = y;
   c->dc[3 * i + 2] = r;
+  if (c->dim == 3) {
+    /* the 3D drawing: the circle in the body's x-y plane at its centre's
+     * z, touching the slope below the centre */
+    mbd_node cb[3] = {cx, cy, cz}, ez[3], ctr[3], a[3], p[3];
+    ez[0] = ez[1] = mbd_sym_const(g, 0.0);
+    ez[2] = mbd_sym_const(g, 1.0);
+    cmp_body_point(c, b, cb, ctr);
+    cmp_body_direction(c, b, ez, a);
+    p[0] = ctr[0];
+    p[1] = mbd_sym_sub(g, ctr[1], r);
+    p[2] = ctr[2];
+    draw3(c, i, ctr, a, r, MBD_NODE_ERR, p);
+  }
   c->gc_body[k] = c->gc_body[k + 1] = b;
   gc[k++] = mbd_sym_sub(g, y, r);
   if (sc->rolling_velocity) {
@@ -137,7 +168,8 @@ static int length_attr(compiler *c, const mbd_spec_contact *sc, const char *text
  * velocity (in the spin frame where there is one), so a wheel's spin angle
  * does not appear.  Draws the contact point (p_x, p_y, 0). */
 static int rolling_foot(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_contact *mc,
-                        mbd_node *gc, int *ncomp, const mbd_node *ctr, const mbd_node *r)
+                        mbd_node *gc, int *ncomp, const mbd_node *ctr, const mbd_node *r,
+                        const mbd_node *axis, mbd_node radius, mbd_node tube)
 {
   mbd_sym *g = c->g;
   int rc, k = *ncomp, b = sc->body;
@@ -148,6 +180,7 @@ static int rolling_foot(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_c
   c->dc[3 * i] = p[0];
   c->dc[3 * i + 1] = p[1];
   c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  draw3(c, i, ctr, axis, radius, tube, p);
   c->gc_body[k] = c->gc_body[k + 1] = c->gc_body[k + 2] = b;
   gc[k++] = p[1];
   for (int j = 0; j < 3; j += 2) {
@@ -187,7 +220,7 @@ static int disc_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_cont
   r[0] = mbd_sym_mul(g, f, a[0]);
   r[1] = mbd_sym_neg(g, mbd_sym_add(g, mbd_sym_mul(g, R, s), rho));
   r[2] = mbd_sym_mul(g, f, a[2]);
-  return rolling_foot(c, sc, i, mc, gc, ncomp, ctr, r);
+  return rolling_foot(c, sc, i, mc, gc, ncomp, ctr, r, a, R, rho);
 }
 
 /* A sphere of radius R about its centre: p = c - R n. */
@@ -203,7 +236,7 @@ static int sphere_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
   cmp_body_point(c, sc->body, cb, ctr);
   r[0] = r[2] = mbd_sym_const(g, 0.0);
   r[1] = mbd_sym_neg(g, R);
-  return rolling_foot(c, sc, i, mc, gc, ncomp, ctr, r);
+  return rolling_foot(c, sc, i, mc, gc, ncomp, ctr, r, NULL, R, MBD_NODE_ERR);
 }
 
 /* A point foot: the body point p (center, body frame) pinned where it
@@ -225,6 +258,7 @@ static int point_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_con
   c->dc[3 * i] = p[0];
   c->dc[3 * i + 1] = p[1];
   c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  draw3(c, i, p, NULL, MBD_NODE_ERR, MBD_NODE_ERR, p);
   c->gc_body[k] = c->gc_body[k + 1] = c->gc_body[k + 2] = b;
   gc[k++] = p[1];
   gc[k++] = mbd_sym_sub(g, p[0], c->anchor[i]);
@@ -271,6 +305,10 @@ static int stop_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_cont
   c->dc[3 * i] = c->ox[sc->body];
   c->dc[3 * i + 1] = c->oy[sc->body];
   c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
+  if (c->dc3) {
+    mbd_node o[3] = {c->ox[sc->body], c->oy[sc->body], c->oz[sc->body]};
+    draw3(c, i, o, NULL, MBD_NODE_ERR, MBD_NODE_ERR, o);
+  }
   *ncomp = k;
   return MBD_OK;
 }
@@ -311,7 +349,9 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
   c->gc_q = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_q);
   c->gc_vel = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_vel);
   m->comp_velocity = mbd_calloc(3 * s->n_contacts + 1, 1);
-  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q || !c->gc_vel || !m->comp_velocity)
+  if (c->dim == 3) c->dc3 = mbd_calloc(11 * s->n_contacts + 1, sizeof *c->dc3);
+  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q || !c->gc_vel || !m->comp_velocity ||
+      (c->dim == 3 && !c->dc3))
     return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   long dup = cmp_first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
                              offsetof(mbd_spec_contact, name));

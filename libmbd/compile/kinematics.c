@@ -68,11 +68,11 @@ static int push_w(compiler *c, const mbd_node *w, const mbd_node *wf, const mbd_
   return MBD_OK;
 }
 
-static int push_draw_mass(compiler *c, mbd_node x, mbd_node y, int body, double mass)
+static int push_draw_mass(compiler *c, const mbd_node *x, int body, double mass)
 {
   if (c->ndm == c->cap_dm) {
     size_t cap = c->cap_dm ? 2 * c->cap_dm : 8;
-    mbd_node *n = mbd_realloc(c->dm, 2 * cap * sizeof *n);
+    mbd_node *n = mbd_realloc(c->dm, 3 * cap * sizeof *n);
     if (!n) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     c->dm = n;
     int *b = mbd_realloc(c->dm_body, cap * sizeof *b);
@@ -83,8 +83,9 @@ static int push_draw_mass(compiler *c, mbd_node x, mbd_node y, int body, double 
     c->dm_mass = v;
     c->cap_dm = cap;
   }
-  c->dm[2 * c->ndm] = x;
-  c->dm[2 * c->ndm + 1] = y;
+  c->dm[3 * c->ndm] = x[0];
+  c->dm[3 * c->ndm + 1] = x[1];
+  c->dm[3 * c->ndm + 2] = c->dim == 3 ? x[2] : MBD_NODE_ERR;
   c->dm_body[c->ndm] = body;
   c->dm_mass[c->ndm] = mass;
   c->ndm++;
@@ -635,7 +636,7 @@ int cmp_compile_bodies(compiler *c)
       cmp_frame_apply(c, &f, cv, x);
       if ((rc = push_x(c, x[0], mass, 0, (int)b)) || (rc = push_x(c, x[1], mass, 1, (int)b))) return rc;
       if (d3 && (rc = push_x(c, x[2], mass, 3, (int)b))) return rc;
-      if ((rc = push_draw_mass(c, x[0], x[1], (int)b, vm))) return rc;
+      if ((rc = push_draw_mass(c, x, (int)b, vm))) return rc;
       if (!sm->inertia) continue;
       /* a planar frame turns about z alone: its rotation is the angle th
        * with the moment Izz (the products Ixz, Iyz do no work) */

@@ -156,9 +156,18 @@ typedef struct mbd_model {
    *   per contact c:  circle centre x, y and radius at draw_contacts + 3c
    *                   (a stop: its joint's body origin and radius 0)
    *   per mass k:     position x, y at draw_masses + 2k (mass_body[k] its body,
-   *                   mass_value[k] its mass at the default parameters) */
+   *                   mass_value[k] its mass at the default parameters)
+   * and in a spatial model (dim 3; -1 in a planar one) the 3D drawing:
+   *   per body b:     origin x, y, z and rotation matrix R (row-major; body
+   *                   to slope frame) at draw3 + 12b
+   *   per contact c:  at draw3_contacts + 11c: the shape's centre x, y, z,
+   *                   its world axis (a disc's or circle's; 0 for a sphere,
+   *                   point or stop), radius, tube radius, and the contact
+   *                   point x, y, z (a stop: its body origin, all sizes 0)
+   *   per mass k:     position x, y, z at draw3_masses + 3k */
   mbd_tape *tape_draw;
   int n_draw, draw_contacts, draw_masses, n_masses;
+  int draw3, draw3_contacts, draw3_masses;
   int *mass_body;
   double *mass_value;
 

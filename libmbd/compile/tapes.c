@@ -62,6 +62,7 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
   {
     size_t nout = (size_t)m->mbar_nnz + nq + (size_t)m->ncomp * (nq + 2) + 2 + m->n_guards + m->n_fails;
     size_t ndraw = 3 * (size_t)m->nbody + 3 * (size_t)m->nc + 2 * c->ndm;
+    if (c->dim == 3) ndraw += 12 * (size_t)m->nbody + 11 * (size_t)m->nc + 3 * c->ndm;
     if (ndraw > nout) nout = ndraw;
     out = mbd_calloc(nout + 1, sizeof(mbd_node));
   }
@@ -113,7 +114,8 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
     if (!(m->tape_fail = make_tape(c, (size_t)m->n_fails, out + m->aux.fails, in)))
       goto tapefail;
     if (!(m->tape_init = make_tape(c, 2 * (size_t)nq, init, in))) goto tapefail;
-    /* drawing: body frames, contact circles, masses */
+    /* drawing: body frames, contact circles, masses (and in
+     * a spatial model the 3D drawing after them) */
     n = 0;
     for (int b = 0; b < m->nbody; b++) {
       out[n++] = c->ox[b];
@@ -123,7 +125,27 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
     m->draw_contacts = n;
     for (int k = 0; k < 3 * m->nc; k++) out[n++] = c->dc[k];
     m->draw_masses = n;
-    for (size_t k = 0; k < 2 * c->ndm; k++) out[n++] = c->dm[k];
+    for (size_t k = 0; k < c->ndm; k++) {
+      out[n++] = c->dm[3 * k];
+      out[n++] = c->dm[3 * k + 1];
+    }
+    m->draw3 = m->draw3_contacts = m->draw3_masses = -1;
+    if (c->dim == 3) {
+      /* the 3D drawing: body origins and rotations, contact shapes and
+       * points, masses */
+      m->draw3 = n;
+      for (int b = 0; b < m->nbody; b++) {
+        cmp_frame f;
+        cmp_body_frame(c, b, &f);
+        for (int k = 0; k < 3; k++) out[n++] = f.o[k];
+        cmp_frame_matrix(c, &f, out + n);
+        n += 9;
+      }
+      m->draw3_contacts = n;
+      for (int k = 0; k < 11 * m->nc; k++) out[n++] = c->dc3[k];
+      m->draw3_masses = n;
+      for (size_t k = 0; k < 3 * c->ndm; k++) out[n++] = c->dm[k];
+    }
     m->n_draw = n;
     m->n_masses = (int)c->ndm;
     m->mass_body = mbd_calloc(c->ndm + 1, sizeof(int));

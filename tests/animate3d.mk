@@ -1,0 +1,6 @@
+# tests/animate3d.mk — the 3D drawing of spatial models (m->draw3) and
+# mbd-run animate's rotatable 3D view (issue 15 item 6)
+check_PROGRAMS += tests/test_draw3d
+tests_test_draw3d_SOURCES = tests/test_draw3d.c
+tests_test_draw3d_LDADD = libmbd/libmbd.la
+tests_test_draw3d_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
