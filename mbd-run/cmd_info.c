@@ -35,7 +35,8 @@ int cmd_info(int argc, char **argv)
   }
   printf("model %s (%s)\n", m->name, m->file);
   if (m->dim == 3)
-    printf("spatial model (<world dim=\"3\">); plots and animations show the sagittal (x-y) projection\n");
+    printf("spatial model (<world dim=\"3\">); plots show the sagittal (x-y) projection, "
+           "animate a rotatable 3D view\n");
   printf("\nparameters (%d):\n", m->np);
   for (int i = 0; i < m->np; i++)
     printf("  %-10s = %-12.6g %-8s %s\n", m->p_names[i], m->p_default[i],

@@ -6,3 +6,4 @@ tests_test_draw3d_LDADD = libmbd/libmbd.la
 tests_test_draw3d_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 dist_check_SCRIPTS += tests/cli/animate3d.sh
 EXTRA_DIST += tests/models/hostile-names-3d.xml
+EXTRA_DIST += doc/figures/animation3d.png

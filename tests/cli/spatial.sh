@@ -19,7 +19,7 @@ ok() {   # ok CONDITION-STATUS DESCRIPTION
 
 "$RUN" info "$DP" >"$W/info" 2>&1
 ok $? "info spatial-dpend.xml exits 0"
-grep -q '^spatial model (<world dim="3">); plots and animations show the sagittal (x-y) projection$' "$W/info"
+grep -q '^spatial model (<world dim="3">); plots show the sagittal (x-y) projection, animate a rotatable 3D view$' "$W/info"
 ok $? "info says the model is spatial and the drawing a projection"
 "$RUN" info "$MBD_SRCDIR/models/compass.xml" >"$W/info2" 2>&1
 ! grep -q 'spatial' "$W/info2"
