@@ -62,29 +62,6 @@ static const char page_body[] =
     "<span id=\"time\">t = 0.000 s</span></div>\n"
     "<div id=\"status\" data-state=\"loading\">loading</div>\n";
 
-/* the 3D page: the canvas takes the pointer (orbit, pinch) */
-static const char page_style3[] =
-    "<style>\n"
-    "body{margin:0;font:14px sans-serif;background:#fff;color:#222}\n"
-    "#view{display:block;width:100%;max-width:800px;background:#f8fbff;touch-action:none;cursor:move}\n"
-    "#ctl{padding:6px;max-width:800px;display:flex;gap:8px;align-items:center}\n"
-    "#slider{flex:1}\n"
-    "#status{font-size:11px;color:#888;padding:0 6px}\n"
-    "</style>\n";
-
-static const char page_body3[] =
-    "<canvas id=\"view\" width=\"800\" height=\"480\"></canvas>\n"
-    "<div id=\"ctl\"><button id=\"play\" type=\"button\">pause</button>\n"
-    "<label>speed <select id=\"speed\"><option value=\"0.1\">0.1x</option>"
-    "<option value=\"0.25\">0.25x</option><option value=\"0.5\">0.5x</option>"
-    "<option value=\"1\" selected>1x</option><option value=\"2\">2x</option></select></label>\n"
-    "<input id=\"slider\" type=\"range\" min=\"0\" max=\"1\" step=\"1\" value=\"0\">\n"
-    "<span id=\"time\">t = 0.000 s</span>\n"
-    "<button id=\"zoomin\" type=\"button\" title=\"zoom in\">+</button>"
-    "<button id=\"zoomout\" type=\"button\" title=\"zoom out\">&minus;</button>"
-    "<button id=\"home\" type=\"button\" title=\"the first view\">view</button></div>\n"
-    "<div id=\"status\" data-state=\"loading\">loading</div>\n";
-
 /* the player; MODEL and FRAMES are defined before it */
 static const char page_script[] =
     "<script>\n"
@@ -206,6 +183,14 @@ static const char page_script3[] =
     "var play = document.getElementById('play'), speed = document.getElementById('speed');\n"
     "var slider = document.getElementById('slider'), tlab = document.getElementById('time');\n"
     "var status = document.getElementById('status');\n"
+    "/* the 3D view's own controls: the canvas takes the pointer (orbit, pinch),\n"
+    " * zoom and view buttons after the time */\n"
+    "cv.style.touchAction = 'none'; cv.style.cursor = 'move';\n"
+    "function button(id, text, title){ var b = document.createElement('button');\n"
+    "  b.id = id; b.type = 'button'; b.textContent = text; b.title = title;\n"
+    "  document.getElementById('ctl').appendChild(b); return b; }\n"
+    "var zin = button('zoomin', '+', 'zoom in'), zout = button('zoomout', '\\u2212', 'zoom out');\n"
+    "var home = button('home', 'view', 'the first view');\n"
     "var NB = M.bodies.length, NCT = M.contacts.length, NM = M.masses.length;\n"
     "/* a frame: [t, active bits, per body origin and R (12), per contact\n"
     " * centre, axis, radius, tube, point (11), per mass position (3)] */\n"
@@ -420,9 +405,9 @@ static const char page_script3[] =
     "cv.addEventListener('pointerup', up); cv.addEventListener('pointercancel', up);\n"
     "cv.addEventListener('wheel', function(e){ e.preventDefault();\n"
     "  zoom(Math.exp(Math.max(-5, Math.min(5, e.deltaY * 0.0015)))); }, {passive: false});\n"
-    "document.getElementById('zoomin').onclick = function(){ zoom(1 / 1.25); };\n"
-    "document.getElementById('zoomout').onclick = function(){ zoom(1.25); };\n"
-    "document.getElementById('home').onclick = function(){ cam.az = AZ0; cam.el = EL0; cam.d = D0; redraw(); };\n"
+    "zin.onclick = function(){ zoom(1 / 1.25); };\n"
+    "zout.onclick = function(){ zoom(1.25); };\n"
+    "home.onclick = function(){ cam.az = AZ0; cam.el = EL0; cam.d = D0; redraw(); };\n"
     "function tick(ts){\n"
     "  if (running) {\n"
     "    if (last !== null) now += (ts - last) / 1000 * parseFloat(speed.value);\n"
@@ -464,9 +449,9 @@ static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double 
         " var s = document.getElementById('status'); if (s) { s.setAttribute('data-state', 'error');"
         " s.textContent = 'JS-ERROR: ' + msg + ' (line ' + line + ')'; } };</script>\n",
         f);
-  fputs(d3 ? page_style3 : page_style, f);
+  fputs(page_style, f);
   fputs("</head>\n<body>\n", f);
-  fputs(d3 ? page_body3 : page_body, f);
+  fputs(page_body, f);
   fputs("<script>\nvar MODEL = {\"name\": ", f);
   json_name(f, m->name);
   int nf;
@@ -489,7 +474,8 @@ static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double 
   for (int c = 0; c < m->nc; c++) {
     fprintf(f, "%s{\"name\": ", c ? ", " : "");
     json_name(f, m->contacts[c].name);
-    if (d3) fprintf(f, ", \"body\": %d, \"foot\": %s}", m->contacts[c].body, m->contacts[c].is_foot ? "true" : "false");
+    if (d3)
+      fprintf(f, ", \"body\": %d, \"foot\": %s}", m->contacts[c].body, m->contacts[c].is_foot ? "true" : "false");
     else
       fprintf(f, ", \"body\": %d, \"circle\": %s}", m->contacts[c].body,
               m->contacts[c].kind == MBD_CONTACT_CIRCLE ? "true" : "false");

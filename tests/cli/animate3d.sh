@@ -34,9 +34,9 @@ ok $? "exactly one HTML file is written (no temporary files left)"
 ! grep -qiE '<(script|img|link|iframe|video|audio|source|object|embed)[^>]* (src|href|data)=' "$bike" &&
   ! grep -qiE 'url\(|@import|import\(|fetch\(|XMLHttpRequest' "$bike"
 ok $? "no external scripts, images, style sheets, imports or requests"
-grep -q '"dim": 3,' "$bike" && grep -q 'id="zoomin"' "$bike" && grep -q 'id="zoomout"' "$bike" &&
-  grep -q 'id="play"' "$bike" && grep -q 'id="speed"' "$bike" && grep -q 'id="slider"' "$bike"
-ok $? "a spatial model gets the 3D view: play/pause, speed, time slider and zoom buttons"
+grep -q '"dim": 3,' "$bike" && grep -q 'id="play"' "$bike" && grep -q 'id="speed"' "$bike" &&
+  grep -q 'id="slider"' "$bike" && grep -q "button('zoomin'" "$bike"
+ok $? "a spatial model gets the 3D view: play/pause, speed, time slider (and the player adds zoom buttons)"
 nf=$(frames "$bike")
 [ "$nf" = 121 ] && grep -q "121 frames written to $bike" "$tmp/out"; ok $? "60 frames per simulated second ($nf for 2 s)"
 # 4 bodies (12 values: origin, R), 2 contacts (11), 4 masses (3), after t and the active bits
@@ -168,8 +168,10 @@ probe() {   # probe PAGE URL-FRAGMENT: the test results as "key=value" lines in 
 val() { sed -n "s/^$1=//p" "$tmp/probe.out"; }
 
 probe "$bike" "#t=0.5"
-[ "$(val state)" = ready ] && ! grep -q 'CONSOLE' "$tmp/console.log" && ! grep -q '<title>JS-ERROR' "$tmp/dom.html"
-ok $? "the bicycle's 3D page loads without JavaScript errors, console silent (state $(val state); $(grep CONSOLE "$tmp/console.log" | head -n 1 | cut -c1-120))"
+[ "$(val state)" = ready ] && ! grep -q 'CONSOLE' "$tmp/console.log" && ! grep -q '<title>JS-ERROR' "$tmp/dom.html" &&
+  grep -q '<button id="zoomin" type="button" title="zoom in">+</button>' "$tmp/dom.html" &&
+  grep -q '<button id="home" type="button" title="the first view">view</button>' "$tmp/dom.html"
+ok $? "the bicycle's 3D page loads without JavaScript errors, console silent, zoom and view buttons there (state $(val state); $(grep CONSOLE "$tmp/console.log" | head -n 1 | cut -c1-120))"
 h0=$(val h0)
 [ -n "$h0" ] && [ "$h0" = "$(val h0b)" ] && [ "$h0" != "$(val drag)" ]
 ok $? "a drag on the canvas turns the camera: the picture changes ($h0 -> $(val drag))"
