@@ -383,8 +383,9 @@ static void panel_spatial(plot_doc *doc, const panels *P, int which, double x, d
   const mbd_model *m = P->m;
   const plot_trace *tr = P->tr;
   const double *R = P->rows;
-  int nc = tr->ncol, n = P->n, col = 0, cz = tr->col_draw + m->draw_z;
-  int cb = tr->col_draw, cc = tr->col_draw + m->draw_contacts;
+  /* from the 3D drawing: a body's origin x at ob + 12 b (z at + 2), a
+   * contact point's x at oc + 11 c + 8 (z at + 10) */
+  int nc = tr->ncol, n = P->n, col = 0, ob = tr->col_draw + m->draw3, oc = tr->col_draw + m->draw3_contacts;
   plot_axes a;
   char lab[96];
   double *track = malloc((size_t)(n > 0 ? n : 1) * 2 * sizeof *track), *tz = track ? track + n : NULL;
@@ -395,18 +396,18 @@ static void panel_spatial(plot_doc *doc, const panels *P, int which, double x, d
                    "z [m] (lateral)");
   for (int b = 0; b < m->nbody; b++) {
     if (!is_root(m, b)) continue;
-    if (which == P_LATERAL) plot_axes_extend(&a, R, nc, R + cz + b, nc, n);
-    else plot_axes_extend(&a, R + cb + 3 * b, nc, R + cz + b, nc, n);
+    if (which == P_LATERAL) plot_axes_extend(&a, R, nc, R + ob + 12 * b + 2, nc, n);
+    else plot_axes_extend(&a, R + ob + 12 * b, nc, R + ob + 12 * b + 2, nc, n);
   }
   for (int c = 0; c < m->nc; c++) {
     if (!on_floor(P, c)) continue;
     if (which == P_LATERAL) {
-      plot_axes_extend(&a, R, nc, R + cz + m->nbody + c, nc, n);
+      plot_axes_extend(&a, R, nc, R + oc + 11 * c + 10, nc, n);
       continue;
     }
     for (int i = 0; i < n; i++)
       if (R[(size_t)i * nc + tr->col_act + c] != 0.0)
-        plot_axes_extend_xy(&a, R[(size_t)i * nc + cc + 3 * c], R[(size_t)i * nc + cz + m->nbody + c]);
+        plot_axes_extend_xy(&a, R[(size_t)i * nc + oc + 11 * c + 8], R[(size_t)i * nc + oc + 11 * c + 10]);
   }
   if (which == P_LATERAL) {
     plot_axes_extend_xy(&a, NAN, 0.0);
@@ -431,8 +432,8 @@ static void panel_spatial(plot_doc *doc, const panels *P, int which, double x, d
   for (int b = 0; b < m->nbody; b++) {
     if (!is_root(m, b)) continue;
     snprintf(lab, sizeof lab, which == P_LATERAL ? "%s z" : "%s path", m->bodies[b].name);
-    if (which == P_LATERAL) plot_line(&a, R, nc, R + cz + b, nc, n, plot_style_color(col++), lab);
-    else plot_line(&a, R + cb + 3 * b, nc, R + cz + b, nc, n, plot_style_color(col++), lab);
+    if (which == P_LATERAL) plot_line(&a, R, nc, R + ob + 12 * b + 2, nc, n, plot_style_color(col++), lab);
+    else plot_line(&a, R + ob + 12 * b, nc, R + ob + 12 * b + 2, nc, n, plot_style_color(col++), lab);
   }
   for (int c = 0; c < m->nc; c++) {
     if (!on_floor(P, c)) continue;
@@ -440,7 +441,7 @@ static void panel_spatial(plot_doc *doc, const panels *P, int which, double x, d
     if (which == P_LATERAL) {
       snprintf(lab, sizeof lab, "%s z", m->contacts[c].name);
       s.width = 0.9;
-      plot_line(&a, R, nc, R + cz + m->nbody + c, nc, n, s, lab);
+      plot_line(&a, R, nc, R + oc + 11 * c + 10, nc, n, s, lab);
       continue;
     }
     if (!track) break;
@@ -449,8 +450,8 @@ static void panel_spatial(plot_doc *doc, const panels *P, int which, double x, d
     for (int i = 0; i < n; i++) {
       const double *r = R + (size_t)i * nc;
       int on = r[tr->col_act + c] != 0.0;
-      track[i] = on ? r[cc + 3 * c] : NAN;
-      tz[i] = on ? r[cz + m->nbody + c] : NAN;
+      track[i] = on ? r[oc + 11 * c + 8] : NAN;
+      tz[i] = on ? r[oc + 11 * c + 10] : NAN;
     }
     plot_line(&a, track, 1, tz, 1, n, s, NULL);
     for (int i = n - 1; i >= 0; i--)
@@ -655,7 +656,7 @@ int cmd_plot(int argc, char **argv)
   panels P = {m, &tr, rows, n, slide, label};
   const double pw = 560, ph = 300;
   /* a spatial model has the lateral and top panels too */
-  int np = m->dim == 3 && m->draw_z >= 0 ? P_N3 : P_N;
+  int np = m->dim == 3 && m->draw3 >= 0 ? P_N3 : P_N;
   /* one file per panel, then all of them in one page (the paper's Figure 4) */
   for (int p = 0; p <= np; p++) {
     snprintf(path, sizeof path, "%s/%s.%s", dir, p < np ? panel_file[p] : "walk", plot_format_ext(fmt));

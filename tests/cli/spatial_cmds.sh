@@ -35,7 +35,7 @@ jnum() { sed -n "s/.*\"$1\": \(-\{0,1\}[0-9][0-9.e+-]*\).*/\1/p" "$2" | head -n 
 "$RUN" info "$LW" >"$W/info" 2>&1
 rc=$?
 [ $rc -eq 0 ] && grep -q "^the section holds: phi phi' theta' independent;" "$W/info" &&
-  grep -q '^spatial model (<world dim="3">); plots show the lateral motion and a view from above (x-z), animations the sagittal (x-y) projection$' "$W/info"
+  grep -q '^spatial model (<world dim="3">); plots show the sagittal (x-y) projection, the lateral motion and a view from above (x-z); animate a rotatable 3D view$' "$W/info"
 ok $? "info on the leaning rimless wheel: exit $rc, the lean in the section, the spatial drawing named"
 
 # ---- simulate: the step length is the pins' distance 2 l sin(pi/8) downhill
