@@ -22,6 +22,7 @@
 #include "libmbd/gait/gait.h"
 #include "libmbd/gait/basin.h"
 #include "libmbd/gait/exact.h"
+#include "libmbd/gait/robust.h"
 #include "libmbd/engine/tangent.h"
 #include "libmbd/gait/linear.h"
 #include "libmbd/prov/prov.h"

@@ -22,3 +22,9 @@ check_PROGRAMS += tests/test_prov
 tests_test_prov_SOURCES = tests/test_prov.c
 tests_test_prov_LDADD = libmbd/libmbd.la
 tests_test_prov_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+
+# floor disturbances, the Gait Sensitivity Norm, the survivable step (issue 18)
+check_PROGRAMS += tests/test_disturb
+tests_test_disturb_SOURCES = tests/test_disturb.c
+tests_test_disturb_LDADD = libmbd/libmbd.la
+tests_test_disturb_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'

@@ -71,8 +71,8 @@ static void standing(void)
   int f = mbd_model_find_contact(m, "foot");
   const mbd_contact *mc = &m->contacts[f];
   tap_ok(mc->kind == MBD_CONTACT_POINT && mc->ncomp == 3 && mc->n_anchor == 2 && m->n_anchor == 2 &&
-             m->nin == 2 * m->nq + m->np + 2 && m->n_velocity == 0,
-         "layout: the point foot has 3 holonomic rows and 2 anchors (ncomp %d, n_anchor %d, nin %d = 2*%d + %d + 2)",
+             m->nin == 2 * m->nq + m->np + 2 + m->nc && m->n_velocity == 0,
+         "layout: the point foot has 3 holonomic rows and 2 anchors (ncomp %d, n_anchor %d, nin %d = 2*%d + %d + 2 + one floor level per contact)",
          mc->ncomp, mc->n_anchor, m->nin, m->nq, m->np);
   mbd_data *d = mbd_data_alloc(m, &err);
   int ok = d && mbd_initial_state(m, d, &err) == MBD_OK;

@@ -70,8 +70,9 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   c->q = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
   c->qd = mbd_calloc((size_t)nq + 1, sizeof(mbd_node));
   c->anchor = mbd_calloc(2 * spec->n_contacts + 1, sizeof(mbd_node));
+  c->floor = mbd_calloc(spec->n_contacts + 1, sizeof(mbd_node));
   m->q_names = mbd_calloc((size_t)nq + 1, sizeof(char *));
-  if (!c->names || !c->name_tab || !c->q || !c->qd || !c->anchor || !m->q_names) {
+  if (!c->names || !c->name_tab || !c->q || !c->qd || !c->anchor || !c->floor || !m->q_names) {
     rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
     goto fail;
   }
@@ -81,13 +82,16 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   for (size_t i = 0; i < spec->n_contacts; i++) {
     snprintf(buf, sizeof buf, "@anchor%zu", i);   /* not a parsable name */
     c->anchor[i] = mbd_sym_var(c->g, buf);
+    snprintf(buf, sizeof buf, "@floor%zu", i);   /* not a parsable name */
+    c->floor[i] = mbd_sym_var(c->g, buf);
   }
   if ((rc = cmp_graph_status(c))) goto fail;
 
   m->nc = (int)spec->n_contacts;
   if ((rc = cmp_compile_bodies(c))) goto fail;
   if ((rc = cmp_compile_contacts(c, &gc))) goto fail;
-  m->nin = 2 * nq + m->np + m->n_anchor;   /* the contacts counted their anchors */
+  /* the contacts counted their anchors; one floor level per contact */
+  m->nin = 2 * nq + m->np + m->n_anchor + m->nc;
   /* D is stored dense (ncomp × nq outputs of the dynamics tape): refuse
    * what the tape would refuse before building and allocating it */
   if ((size_t)m->ncomp * (size_t)nq > (size_t)MBD_TAPE_MAX_INSTR) {
@@ -141,6 +145,7 @@ cleanup:
   mbd_free(c->q);
   mbd_free(c->qd);
   mbd_free(c->anchor);
+  mbd_free(c->floor);
   mbd_free(c->pvar);
   mbd_free(c->names);
   mbd_free(c->name_tab);

@@ -37,6 +37,7 @@ typedef struct compiler {
   int *param_leaf;        /* leaf index or -1 */
 
   mbd_node *q, *qd, *anchor;   /* VAR nodes; anchor: 2 per contact (x at i, z at nc + i) */
+  mbd_node *floor;             /* VAR nodes: the floor level under contact i (feet) */
   mbd_node *pvar;              /* leaf parameter VAR nodes (np) */
   int allow_state;             /* may expressions refer to q and qd? */
   double *defvals;             /* variable values for eval_many (n_defvals) */

@@ -83,7 +83,7 @@ static int circle_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_co
   c->dc[3 * i + 1] = y;
   c->dc[3 * i + 2] = r;
   c->gc_body[k] = c->gc_body[k + 1] = b;
-  gc[k++] = mbd_sym_sub(g, y, r);
+  gc[k++] = mbd_sym_sub(g, mbd_sym_sub(g, y, r), c->floor[i]);   /* above the floor under it */
   if (sc->rolling_velocity) {
     if ((rc = time_derivative(c, mbd_sym_add(g, x, mbd_sym_mul(g, r, c->th[b])), &c->gc_vel[k])))
       return rc;
@@ -149,7 +149,7 @@ static int rolling_foot(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_c
   c->dc[3 * i + 1] = p[1];
   c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
   c->gc_body[k] = c->gc_body[k + 1] = c->gc_body[k + 2] = b;
-  gc[k++] = p[1];
+  gc[k++] = mbd_sym_sub(g, p[1], c->floor[i]);   /* above the floor under it */
   for (int j = 0; j < 3; j += 2) {
     if ((rc = time_derivative(c, ctr[j], &vc))) return rc;
     c->gc_vel[k] = mbd_sym_add(g, vc, wr[j]);
@@ -226,7 +226,7 @@ static int point_rows(compiler *c, const mbd_spec_contact *sc, size_t i, mbd_con
   c->dc[3 * i + 1] = p[1];
   c->dc[3 * i + 2] = mbd_sym_const(g, 0.0);
   c->gc_body[k] = c->gc_body[k + 1] = c->gc_body[k + 2] = b;
-  gc[k++] = p[1];
+  gc[k++] = mbd_sym_sub(g, p[1], c->floor[i]);   /* above the floor under it */
   gc[k++] = mbd_sym_sub(g, p[0], c->anchor[i]);
   gc[k++] = mbd_sym_sub(g, p[2], c->anchor[nc + i]);
   mc->ncomp = 3;

@@ -2,7 +2,7 @@
  * tapes: dynamics [M̄ | f̄ | g | D | D2] and its positions-only part [g | D],
  * auxiliaries [kinetic | potential | guards | fails], the fails alone, the
  * initial state, and the drawing [body frames | contact circles | masses];
- * every tape's inputs are [q | qd | p | anchor]. */
+ * every tape's inputs are [q | qd | p | anchor | floor]. */
 #include "libmbd/compile/compiler.h"
 
 #include <string.h>
@@ -57,7 +57,7 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
   m->mbar_nnz = e->mbar_nnz;
   e->mbar_colptr = e->mbar_rowidx = NULL;
 
-  /* tape inputs: [q | qd | p | anchor] */
+  /* tape inputs: [q | qd | p | anchor | floor] */
   in = mbd_calloc((size_t)m->nin + 1, sizeof(mbd_node));
   {
     size_t nout = (size_t)m->mbar_nnz + nq + (size_t)m->ncomp * (nq + 2) + 2 + m->n_guards + m->n_fails;
@@ -74,6 +74,7 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
   for (int i = 0; i < m->nc; i++)
     for (int a = 0; a < m->contacts[i].n_anchor; a++)
       in[2 * nq + m->np + m->contacts[i].anchor0 + a] = c->anchor[a * m->nc + i];
+  for (int i = 0; i < m->nc; i++) in[2 * nq + m->np + m->n_anchor + i] = c->floor[i];
 
   {
     int n = 0, ncomp = m->ncomp;

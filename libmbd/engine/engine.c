@@ -62,6 +62,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   d->qd = d->in + nq;
   d->p = d->in + 2 * nq;
   d->anchor = d->p + m->np;
+  d->floor = d->anchor + m->n_anchor;
   d->la = mbd_la_alloc(MBD_LA_AUTO, m->nq, m->mbar_colptr, m->mbar_rowidx, err);
   if (!d->la) {
     mbd_data_free(d);
@@ -616,11 +617,24 @@ void mbd_section_relabel(const mbd_model *m, mbd_data *d)
       d->anchor[m->contacts[c].anchor0 + k] = d->anchor[m->contacts[e].anchor0 + k];
       d->anchor[m->contacts[e].anchor0 + k] = t;
     }
+    double f = d->floor[c];
+    d->floor[c] = d->floor[e];
+    d->floor[e] = f;
     unsigned char a = d->active[c];
     d->active[c] = d->active[e];
     d->active[e] = a;
   }
   d->dyn_valid = 0;
+}
+
+int mbd_floor_ahead(const mbd_model *m, mbd_data *d, double level, mbd_err *err)
+{
+  if (!isfinite(level))
+    return mbd_err_set(err, MBD_ENONFINITE, "%s: the floor level %g is not finite", m->file, level);
+  for (int c = 0; c < m->nc; c++)
+    if (m->contacts[c].is_foot && !d->active[c]) d->floor[c] = level;
+  d->dyn_valid = 0;
+  return MBD_OK;
 }
 
 int mbd_section_check(const mbd_model *m, const mbd_data *d, int *contact, mbd_err *err)
@@ -772,8 +786,25 @@ static int is_section_fixed(const mbd_model *m, int nv, const int *idx)
   return m->section.present && m->section.n_indep > 0 && (nv == 0 || idx == m->section.indep);
 }
 
+static int section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
+                            const mbd_data *from, double behind, mbd_err *err);
+
 int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
                          const mbd_data *from, mbd_err *err)
+{
+  return section_complete(m, d, nv, idx, v, from, 0.0, err);
+}
+
+int mbd_section_state_floor(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
+                            double behind, mbd_err *err)
+{
+  if (!isfinite(behind))
+    return mbd_err_set(err, MBD_ENONFINITE, "%s: the floor level %g is not finite", m->file, behind);
+  return section_complete(m, d, nv, idx, v, NULL, behind, err);
+}
+
+static int section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
+                            const mbd_data *from, double behind, mbd_err *err)
 {
   int nq = m->nq;
   double *out = d->tmp;
@@ -782,6 +813,9 @@ int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx
   memset(d->q, 0, 2 * (size_t)(unsigned)nq * sizeof(double));
   if (from) memcpy(d->anchor, from->anchor, (size_t)m->n_anchor * sizeof(double));
   else memset(d->anchor, 0, (size_t)m->n_anchor * sizeof(double));
+  /* the enforced feet on the floor at 0, the others `behind` */
+  for (int c = 0; c < m->nc; c++)
+    d->floor[c] = m->contacts[c].is_foot && !m->init_active[c] ? behind : 0.0;
   memcpy(d->active, m->init_active, (size_t)m->nc);
   for (int i = 0; i < nv; i++) {
     if (idx[i] < 0 || idx[i] >= 2 * nq) return mbd_err_set(err, MBD_EINVAL, "bad state index");

@@ -17,8 +17,11 @@
 typedef struct mbd_data {
   double t;
   /* state, laid out as the tape input vector */
-  double *in;               /* [q nq | qd nq | p np | anchor n_anchor] */
+  double *in;               /* [q nq | qd nq | p np | anchor n_anchor | floor nc] */
   double *q, *qd, *p, *anchor;
+  double *floor;            /* nc: the level of the floor under each foot contact, along the
+                               slope normal (its normal gap is measured from it; 0: the
+                               slope itself; a stop ignores it) — see mbd_floor_ahead */
   unsigned char *active;    /* nc: constraint enforced */
 
   /* forward dynamics (mbd_forward) */
@@ -133,7 +136,7 @@ void mbd_anchor_contact(const mbd_model *m, mbd_data *d, int c);
 
 /* The model's initial state: parameters (kept as they are in d->p), coordinate
  * values from <initial> (iterated so that values may refer to other
- * coordinates), anchors 0, active contacts, then the dependent coordinates
+ * coordinates), anchors 0, floor levels 0, active contacts, then the dependent coordinates
  * completed on the active and touching contacts, keeping the section's
  * independent variables (or, without a section, the given values) fixed. */
 int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err);
@@ -141,6 +144,12 @@ int mbd_initial_state(const mbd_model *m, mbd_data *d, mbd_err *err);
  * idx into [q | qd]): as mbd_initial_state, with those values fixed. */
 int mbd_section_state(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
                       mbd_err *err);
+/* As mbd_section_state, with the feet that are not enforced at the section
+ * (a walker's hind foot, touching) on a floor `behind` higher than the
+ * enforced ones (the floor step the last impact came down or up: −h of that
+ * step); mbd_section_state has the level floor, behind = 0. */
+int mbd_section_state_floor(const mbd_model *m, mbd_data *d, int nv, const int *idx, const double *v,
+                            double behind, mbd_err *err);
 /* As mbd_section_state, completing the state `from` (NULL: none) where it
  * is: the anchors (footholds) of the rolling constraints and the cyclic
  * coordinates (m->q_cyclic) that are not independent are taken from it
@@ -162,8 +171,18 @@ int mbd_section_complete(const mbd_model *m, mbd_data *d, int nv, const int *idx
  * and in mbd_section_state. */
 enum { MBD_HELD_INITIAL = 0, MBD_HELD_INDEP = 1, MBD_HELD_CONSTRAINT = 2, MBD_HELD_CYCLIC = 3 };
 int mbd_section_roles(const mbd_model *m, mbd_data *d, unsigned char *held, mbd_err *err);
+/* Floor disturbances: every foot contact that is not enforced gets the floor
+ * level `level` (d->floor), the floor its next impact meets: positive is a
+ * step up (the gap shrinks by it), negative a step down.  The initial and
+ * section states are completed on the level floor (all levels 0, see
+ * mbd_section_complete); after each foot impact the hybrid driver moves the
+ * feet that are not enforced to the struck foot's level (plus the next
+ * height of a floor sequence, mbd_sim_set_floor).  MBD_ENONFINITE for a
+ * level that is not finite. */
+int mbd_floor_ahead(const mbd_model *m, mbd_data *d, double level, mbd_err *err);
 /* Relabel the state by the section's swaps (the paper's mirroring):
- * coordinates, rates, anchors and the enforced flags of swapped pairs. */
+ * coordinates, rates, anchors, floor levels and the enforced flags of
+ * swapped pairs. */
 void mbd_section_relabel(const mbd_model *m, mbd_data *d);
 /* MBD_OK when the enforced contacts are those the section is defined with
  * (<initial active>), else MBD_ENOCONV naming the first that differs. */

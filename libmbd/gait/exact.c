@@ -29,6 +29,15 @@
  *     (mbd_impact_tangent), the projection onto the new active set;
  *  3. the relabelling (a permutation) and the section's independent
  *     variables (here).
+ * With floor disturbances (mbd_gait_exact_floor) two more directions ride
+ * along: the floor level h of the feet not enforced at the section (tape
+ * input δfloor = 1 after the section state, which does not depend on h), so
+ * B = ∂S/∂h comes out of the same run through the event time (δg = −δh),
+ * the landing projection and the impact; the step's period and length get
+ * their derivatives from δt* of each step's last impact and from the new
+ * foothold's anchor tangent; and the level −hp of those feet in the
+ * section's completion (δfloor = −1 through the projection tangents), for
+ * ∂S/∂hp.
  * S(v) is bit for bit that of mbd_gait_map (the tangents never feed back into
  * the state).  Lift-off events inside a step are not differentiated
  * (MBD_EINVAL from the run: mbd_gait_jacobian then uses differences). */
@@ -44,6 +53,7 @@ struct mbd_gait_exact {
   const mbd_model *m;
   mbd_gait_opts o;
   int nq, nin, nv;
+  int nt;                  /* directions of the last run: nv, or nv + 2 with ∂/∂h, ∂/∂hp */
   unsigned debug;
   mbd_sim *sim;
   mbd_data *d;             /* run state (parameters) */
@@ -82,8 +92,8 @@ mbd_gait_exact *mbd_gait_exact_alloc(const mbd_model *m, const mbd_gait_opts *o,
   x->nv = m->section.n_indep;
   size_t n2 = 2 * (size_t)m->nq, nv = (size_t)x->nv, nin = (size_t)m->nin;
   size_t ncomp = (size_t)m->ncomp;
-  x->Y = mbd_calloc(nin * nv + 1, sizeof(double));
-  x->tmp = mbd_calloc(n2 * (nv + 1) + (size_t)m->n_anchor + 1, sizeof(double));
+  x->Y = mbd_calloc(nin * (nv + 2) + 1, sizeof(double));   /* nv + 2: ∂/∂h, ∂/∂hp */
+  x->tmp = mbd_calloc(n2 * (nv + 3) + (size_t)m->n_anchor + (size_t)m->nc + 1, sizeof(double));
   x->rows = mbd_calloc(ncomp + 1, sizeof(int));
   x->rows2 = mbd_calloc(ncomp + 1, sizeof(int));
   x->dep = mbd_calloc(ncomp + n2 + 1, sizeof(int));
@@ -129,7 +139,7 @@ static void relabel_tangent(mbd_gait_exact *x)
   const int *sq = m->section.swap_q, *sc = m->section.swap_c;
   int nq = m->nq;
   double *t = x->tmp;
-  for (int j = 0; j < x->nv; j++) {
+  for (int j = 0; j < x->nt; j++) {
     double *y = x->Y + (size_t)j * x->nin, *a = y + 2 * nq + m->np;
     memcpy(t, y, 2 * (size_t)nq * sizeof(double));
     for (int i = 0; i < nq; i++) {
@@ -140,17 +150,23 @@ static void relabel_tangent(mbd_gait_exact *x)
     for (int c = 0; c < m->nc; c++)   /* swapped contacts have as many anchors */
       for (int k = 0; k < m->contacts[c].n_anchor; k++)
         a[m->contacts[c].anchor0 + k] = t[m->contacts[sc[c]].anchor0 + k];
+    double *f = a + m->n_anchor;   /* the floor levels */
+    memcpy(t, f, (size_t)m->nc * sizeof(double));
+    for (int c = 0; c < m->nc; c++) f[c] = t[sc[c]];
   }
 }
 
 /* The tangents of the section state (mbd_section_state, in x->d): tape_init
  * iterated with tangents, then the projection with the independent variables
  * fixed (the choice of mbd_project with fixed coordinates: complete pivoting
- * before the move for q, at the projected q for the rates). */
-static int section_tangent(mbd_gait_exact *x, const double *v, mbd_err *err)
+ * before the move for q, at the projected q for the rates).  x->nt
+ * directions: the nv of v, then (nt = nv + 2) the floor ahead (nothing
+ * here) and the floor behind hp, the level −hp of the feet not enforced. */
+static int section_tangent(mbd_gait_exact *x, const double *v, double hp, mbd_err *err)
 {
   const mbd_model *m = x->m;
-  int nq = x->nq, n2 = 2 * nq, nv = x->nv, nin = x->nin, rc;
+  int nq = x->nq, n2 = 2 * nq, nv = x->nv, nin = x->nin, nt = x->nt, rc;
+  size_t f0 = 2 * (size_t)nq + (size_t)m->np + (size_t)m->n_anchor;   /* the floor levels */
   const int *idx = m->section.indep;
   mbd_data *wa = x->wa, *wb = x->d;   /* before / after the projection */
   double *out = x->tmp, *dT = x->tmp + n2;   /* 2nq, 2nq × nv */
@@ -159,13 +175,18 @@ static int section_tangent(mbd_gait_exact *x, const double *v, mbd_err *err)
   memcpy(wa->p, x->d->p, (size_t)m->np * sizeof(double));
   memset(wa->anchor, 0, (size_t)m->n_anchor * sizeof(double));
   memcpy(wa->active, m->init_active, (size_t)m->nc);
+  for (int c = 0; c < m->nc; c++)   /* as mbd_section_state_floor */
+    wa->floor[c] = m->contacts[c].is_foot && !m->init_active[c] ? -hp : 0.0;
   wa->dyn_valid = 0;
   for (int i = 0; i < nv; i++) wa->q[idx[i]] = v[i];
-  memset(x->Y, 0, (size_t)nin * nv * sizeof(double));
+  memset(x->Y, 0, (size_t)nin * nt * sizeof(double));
   for (int j = 0; j < nv; j++) x->Y[(size_t)j * nin + idx[j]] = 1.0;
+  if (nt == nv + 2)
+    for (int c = 0; c < m->nc; c++)
+      if (m->contacts[c].is_foot && !m->init_active[c]) x->Y[(size_t)(nv + 1) * nin + f0 + c] = -1.0;
   for (int pass = 0; pass <= n2 + 2; pass++) {
     int same = 1;
-    for (int j = 0; j < nv; j++) {
+    for (int j = 0; j < nt; j++) {
       double *dj = dT + (size_t)j * n2;
       mbd_tape_eval_tangent(m->tape_init, wa->in, x->Y + (size_t)j * nin, out, dj, wa->work);
       for (int i = 0; i < nv; i++) {
@@ -175,7 +196,7 @@ static int section_tangent(mbd_gait_exact *x, const double *v, mbd_err *err)
     }
     if (memcmp(out, wa->q, (size_t)n2 * sizeof(double))) same = 0;
     memcpy(wa->q, out, (size_t)n2 * sizeof(double));
-    for (int j = 0; j < nv; j++) {
+    for (int j = 0; j < nt; j++) {
       double *y = x->Y + (size_t)j * nin;
       if (memcmp(dT + (size_t)j * n2, y, (size_t)n2 * sizeof(double))) same = 0;
       memcpy(y, dT + (size_t)j * n2, (size_t)n2 * sizeof(double));
@@ -199,14 +220,14 @@ static int section_tangent(mbd_gait_exact *x, const double *v, mbd_err *err)
   }
   if (np_ > 0) {
     if ((rc = mbd_project_choose(m, wa, x->tw, np_, x->rows, fixed, x->dep, err)) != MBD_OK) return rc;
-    if ((rc = mbd_project_tangent_q(m, wb, x->tw, np_, x->rows, x->dep, nv, x->Y, (size_t)nin,
+    if ((rc = mbd_project_tangent_q(m, wb, x->tw, np_, x->rows, x->dep, nt, x->Y, (size_t)nin,
                                     err)) != MBD_OK)
       return rc;
   }
   if (nvel > 0) {
     if ((rc = mbd_project_choose(m, wb, x->tw, nvel, x->rows2, fixed + nq, x->dep, err)) != MBD_OK)
       return rc;
-    if ((rc = mbd_project_tangent_qd(m, wb, x->tw, nvel, x->rows2, x->dep, nv, x->Y, (size_t)nin,
+    if ((rc = mbd_project_tangent_qd(m, wb, x->tw, nvel, x->rows2, x->dep, nt, x->Y, (size_t)nin,
                                      err)) != MBD_OK)
       return rc;
   }
@@ -215,26 +236,42 @@ static int section_tangent(mbd_gait_exact *x, const double *v, mbd_err *err)
 
 /* ---- the map with its tangents (as mbd_gait_map) ---- */
 
-static int run_map(mbd_gait_exact *x, const double *v, double *sv, mbd_step_info *info,
-                   mbd_err *err)
+/* sn (may be NULL): the disturbance direction rides along, its results there */
+static int run_map(mbd_gait_exact *x, const double *v, double hp, double h, double *sv,
+                   mbd_step_info *info, mbd_gait_sens *sn, mbd_err *err)
 {
   const mbd_model *m = x->m;
   mbd_data *d = x->d;
   mbd_sim_result r;
   mbd_sim_tangent_stats ts;
-  int rc, k = x->o.map_steps;
+  int rc, k = x->o.map_steps, nt = x->nv + (sn ? 2 : 0), nin = x->nin;
+  size_t a0 = 2 * (size_t)m->nq + (size_t)m->np;   /* the anchors in the tape input */
   long nfev0 = mbd_sim_nfev(x->sim);
   memset(info, 0, sizeof *info);
   info->fail = -1;
-  if ((rc = mbd_section_state(m, d, x->nv, m->section.indep, v, err)) != MBD_OK) return rc;
-  if ((rc = section_tangent(x, v, err)) != MBD_OK) {
+  x->nt = nt;
+  if ((rc = mbd_section_state_floor(m, d, x->nv, m->section.indep, v, -hp, err)) != MBD_OK) return rc;
+  if ((rc = section_tangent(x, v, hp, err)) != MBD_OK) {
     mbd_err_prefix(err, "exact Jacobian: ");
     return rc;
   }
+  if ((rc = mbd_floor_ahead(m, d, h, err)) != MBD_OK) return rc;
+  if (sn) {   /* direction nv: the level of the floor ahead; nv + 1: hp no longer in it */
+    double *y = x->Y + (size_t)x->nv * nin, *yp = y + nin;
+    for (int c = 0; c < m->nc; c++)
+      if (m->contacts[c].is_foot && !d->active[c]) {
+        y[a0 + (size_t)m->n_anchor + c] = 1.0;
+        yp[a0 + (size_t)m->n_anchor + c] = 0.0;
+      }
+    memset(sn, 0, sizeof *sn);
+  }
   unsigned flags = x->debug & MBD_EXACT_NO_SALTATION ? MBD_SIM_TAN_NO_SALTATION : 0;
-  if ((rc = mbd_sim_set_tangents(x->sim, x->nv, x->Y, (size_t)x->nin, flags, err)) != MBD_OK)
+  if ((rc = mbd_sim_set_tangents(x->sim, nt, x->Y, (size_t)x->nin, flags, err)) != MBD_OK)
     return rc;
   for (int i = 0; i < k; i++) {
+    int prev = -1;   /* the foot the step leaves (as the hybrid driver's step length) */
+    for (int c = 0; c < m->nc && prev < 0; c++)
+      if (m->contacts[c].is_foot && d->active[c]) prev = c;
     if ((rc = mbd_sim_run(x->sim, d, 1, INFINITY, &r, err)) != MBD_OK) return rc;
     if ((rc = mbd_gait_step_end(m, k, i, &r, info, err)) > 0) {
       const char *name = mbd_outcome_name(r.outcome);
@@ -244,6 +281,17 @@ static int run_map(mbd_gait_exact *x, const double *v, double *sv, mbd_step_info
                          r.t);
     }
     if (rc != MBD_OK) return rc;
+    if (sn) {
+      mbd_sim_get_tangent_stats(x->sim, &ts);
+      int c = r.last.contact;
+      if (prev >= 0 && d->active[prev]) prev = -1;
+      for (int j = 0; j < nt; j++) {
+        const double *y = x->Y + (size_t)j * nin;
+        sn->dperiod[j] += ts.dt_last[j];
+        if (prev >= 0 && m->contacts[c].n_anchor > 0 && m->contacts[prev].n_anchor > 0)
+          sn->dlength[j] += y[a0 + m->contacts[c].anchor0] - y[a0 + m->contacts[prev].anchor0];
+      }
+    }
     if (k % 2 == 1) {
       mbd_section_relabel(m, d);
       relabel_tangent(x);
@@ -272,13 +320,32 @@ static int run_map(mbd_gait_exact *x, const double *v, double *sv, mbd_step_info
 int mbd_gait_exact_jacobian(mbd_gait_exact *x, const double *v, double *sv, double *J,
                             mbd_step_info *info, mbd_err *err)
 {
+  return mbd_gait_exact_floor(x, v, 0.0, 0.0, sv, J, NULL, info, err);
+}
+
+int mbd_gait_exact_floor(mbd_gait_exact *x, const double *v, double hp, double h, double *sv,
+                         double *J, mbd_gait_sens *sn, mbd_step_info *info, mbd_err *err)
+{
   mbd_step_info inf;
   int rc, nv = x->nv;
   memset(&x->st, 0, sizeof x->st);
   /* a step map's result must not depend on earlier calls */
   mbd_data_forget_choices(x->d);
   mbd_data_forget_choices(x->wa);
-  if ((rc = run_map(x, v, sv, info ? info : &inf, err)) != MBD_OK) return rc;
+  if (!info) info = &inf;
+  if ((rc = run_map(x, v, hp, h, sv, info, sn, err)) != MBD_OK) return rc;
+  if (sn) {
+    for (int i = 0; i < nv; i++) {
+      sn->B[i] = x->Y[(size_t)nv * x->nin + x->m->section.indep[i]];
+      sn->Bp[i] = x->Y[(size_t)(nv + 1) * x->nin + x->m->section.indep[i]];
+    }
+    sn->period = info->period;
+    sn->length = info->length;
+    for (int i = 0; i <= nv + 1; i++)
+      if ((i < nv && (!isfinite(sn->B[i]) || !isfinite(sn->Bp[i]))) || !isfinite(sn->dperiod[i]) ||
+          !isfinite(sn->dlength[i]))
+        return mbd_err_set(err, MBD_ENONFINITE, "exact Jacobian: dS/dh is not finite");
+  }
   for (int j = 0; j < nv; j++)
     for (int i = 0; i < nv; i++) J[i + j * nv] = x->Y[(size_t)j * x->nin + x->m->section.indep[i]];
   for (int i = 0; i < nv * nv; i++)

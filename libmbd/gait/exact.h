@@ -29,6 +29,21 @@ mbd_data *mbd_gait_exact_data(mbd_gait_exact *x);
 int mbd_gait_exact_jacobian(mbd_gait_exact *x, const double *v, double *sv, double *J,
                             mbd_step_info *info, mbd_err *err);
 
+/* With floor disturbances (mbd_gait_map_floor): S(v, hp, h), J = ∂S/∂v and
+ * the derivatives along h and hp and of the step's period and length, exact
+ * from the same run (two more tangent directions). */
+typedef struct mbd_gait_sens {
+  double B[MBD_GAIT_MAX_NV];             /* ∂S/∂h (nv) */
+  double Bp[MBD_GAIT_MAX_NV];            /* ∂S/∂hp */
+  double period, length;                 /* of the step(s), as mbd_step_info */
+  double dperiod[MBD_GAIT_MAX_NV + 2];   /* ∂T/∂v_j (j < nv), ∂T/∂h (nv), ∂T/∂hp (nv + 1) */
+  double dlength[MBD_GAIT_MAX_NV + 2];   /* ∂L/∂v_j, ∂L/∂h, ∂L/∂hp */
+} mbd_gait_sens;
+
+/* sn NULL: as mbd_gait_exact_jacobian at floors hp, h. */
+int mbd_gait_exact_floor(mbd_gait_exact *x, const double *v, double hp, double h, double *sv,
+                         double *J, mbd_gait_sens *sn, mbd_step_info *info, mbd_err *err);
+
 /* Debug switches (tests only). */
 #define MBD_EXACT_NO_SALTATION 1u   /* drop the ẏ δt* term at every event */
 void mbd_gait_exact_set_debug(mbd_gait_exact *x, unsigned flags);

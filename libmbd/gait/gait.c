@@ -135,6 +135,12 @@ int mbd_gait_step_end(const mbd_model *m, int k, int i, const mbd_sim_result *r,
 
 int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err)
 {
+  return mbd_gait_map_floor(g, v, 0.0, 0.0, sv, info, err);
+}
+
+int mbd_gait_map_floor(mbd_gait *g, const double *v, double hp, double h, double *sv,
+                       mbd_step_info *info, mbd_err *err)
+{
   const mbd_model *m = g->m;
   mbd_data *d = g->d;
   mbd_sim_result r;
@@ -143,8 +149,10 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
   info->fail = -1;
   info->section_var = -1;
   mbd_data_forget_choices(d);   /* S(v) depends on v alone */
-  rc = mbd_section_state(m, d, g->nv, m->section.indep, v, err);
+  rc = mbd_section_state_floor(m, d, g->nv, m->section.indep, v, -hp, err);
   if (rc != MBD_OK) return rc;
+  /* the floor the next foothold meets */
+  if ((rc = mbd_floor_ahead(m, d, h, err)) != MBD_OK) return rc;
   for (int i = 0; i < k; i++) {
     rc = mbd_sim_run(g->sim, d, 1, INFINITY, &r, err);
     if (rc != MBD_OK) return rc;

@@ -73,6 +73,24 @@ int mbd_gait_initial_v(mbd_gait *g, double *v, mbd_err *err);
  * negative on numerical errors. */
 int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err);
 
+/* S(v, hp, h): the map with floor disturbances, heights along the slope
+ * normal.  h: the floor the next foothold meets is h higher (h < 0: lower)
+ * than the one the stance foot stands on at the section (every foot not
+ * enforced at the section meets it, mbd_floor_ahead), and stays at that
+ * level for the rest of a k-step map.  hp: the step the section's own
+ * impact came up (the previous h): the section's feet that are not enforced
+ * (the hind foot, touching) are completed on a floor hp lower
+ * (mbd_section_state_floor) — the section variables alone do not hold that,
+ * so a disturbed walk is v_{k+1} = S(v_k, h_{k−1}, h_k).  The section
+ * variables are measured as at any section (the state's angles and rates do
+ * not depend on the floor's level).  S(v) = S(v, 0, 0) bit for bit.  A
+ * height that makes the next
+ * contact undefined shows as the outcome (the foot never reaches the
+ * floor: a fall or a timeout; a foot struck below its floor's edge: a
+ * stop); MBD_ENONFINITE for a height that is not finite. */
+int mbd_gait_map_floor(mbd_gait *g, const double *v, double hp, double h, double *sv,
+                       mbd_step_info *info, mbd_err *err);
+
 /* Step i (0-based) of a k-step map ended with r (one mbd_sim_run of one
  * step): the judgement both step maps (mbd_gait_map and the exact
  * Jacobian's) make.  1 when the step did not complete (info's outcome,

@@ -306,6 +306,7 @@ int mbd_lin_point(mbd_lin *L, mbd_err *err)
   d->t = 0.0;
   memset(d->q, 0, 2 * (size_t)nq * sizeof(double));
   memset(d->anchor, 0, (size_t)m->n_anchor * sizeof(double));
+  memset(d->floor, 0, (size_t)m->nc * sizeof(double));
   memcpy(d->active, m->init_active, (size_t)m->nc);
   for (int k = 0; k < L->n_as; k++) d->q[L->as_idx[k]] = L->as_val[k];
   /* the <initial> values with the assignments in place (values may refer

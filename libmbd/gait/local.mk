@@ -8,3 +8,6 @@ nobase_include_HEADERS += libmbd/gait/exact.h
 # the linearisation about a steady motion (mbd-run linearize)
 libmbd_libmbd_la_SOURCES += libmbd/gait/linear.c
 nobase_include_HEADERS += libmbd/gait/linear.h
+# floor disturbances: the Gait Sensitivity Norm, the largest survivable step
+libmbd_libmbd_la_SOURCES += libmbd/gait/robust.c
+nobase_include_HEADERS += libmbd/gait/robust.h

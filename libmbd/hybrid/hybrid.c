@@ -25,6 +25,10 @@ struct mbd_sim {
   void *obs_ctx;
   double t_last_impact;
   double e_mode, drift;
+  /* the floor sequence (mbd_sim_set_floor): heights, their count, foot
+   * impacts since it was set */
+  double *floor_h;
+  int floor_n, floor_i;
 
   /* tangents (mbd_sim_set_tangents): nt directions of the tape input */
   int nt, nt_cap;
@@ -116,6 +120,7 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->fail0);
   mbd_free(s->rows);
   mbd_free(s->imp);
+  mbd_free(s->floor_h);
   mbd_free(s->qd_minus);
   mbd_free(s->cand);
   mbd_free(s->zero);
@@ -168,6 +173,40 @@ int mbd_sim_set_tangents(mbd_sim *s, int nt, double *dY, size_t ld, unsigned fla
 }
 
 void mbd_sim_get_tangent_stats(const mbd_sim *s, mbd_sim_tangent_stats *st) { *st = s->tst; }
+
+int mbd_sim_set_floor(mbd_sim *s, int n, const double *h, mbd_err *err)
+{
+  double *c = NULL;
+  if (n < 0 || (n > 0 && !h)) return mbd_err_set(err, MBD_EINVAL, "floor: %d heights", n);
+  for (int i = 0; i < n; i++)
+    if (!isfinite(h[i]))
+      return mbd_err_set(err, MBD_ENONFINITE, "floor: height %d (%g) is not finite", i + 1, h[i]);
+  if (n > 0 && !(c = mbd_malloc((size_t)n * sizeof(double))))
+    return mbd_err_set(err, MBD_ENOMEM, "out of memory");
+  if (n > 0) memcpy(c, h, (size_t)n * sizeof(double));
+  mbd_free(s->floor_h);
+  s->floor_h = c;
+  s->floor_n = n;
+  s->floor_i = 0;
+  return MBD_OK;
+}
+
+/* After an impact of foot c: the feet not enforced meet the floor at c's
+ * level plus the sequence's next height (0 past its end: a level floor),
+ * and with tangents δfloor = δfloor_c. */
+static void floor_after_step(mbd_sim *s, mbd_data *d, int c)
+{
+  const mbd_model *m = s->m;
+  size_t f0 = 2 * (size_t)m->nq + (size_t)m->np + (size_t)m->n_anchor;
+  double h = s->floor_i < s->floor_n ? s->floor_h[s->floor_i] : 0.0;
+  s->floor_i++;
+  for (int k = 0; k < m->nc; k++) {
+    if (!m->contacts[k].is_foot || d->active[k]) continue;
+    d->floor[k] = d->floor[c] + h;
+    for (int j = 0; j < s->nt; j++) s->tY[(size_t)j * s->tld + f0 + k] = s->tY[(size_t)j * s->tld + f0 + c];
+  }
+  d->dyn_valid = 0;
+}
 
 void mbd_sim_set_observer(mbd_sim *s, mbd_sim_observer f, void *ctx)
 {
@@ -663,6 +702,7 @@ static int event_tangents(mbd_sim *s, int c, double tstar, mbd_err *err)
     mbd_tape_eval_tangent(m->tape_pos, w->in, y, s->tpos, s->tpos + npos, w->work);
     double dts = -s->tpos[npos + (size_t)k0] / gdot;
     if (j < 8 && s->tst.events == 0) s->tst.dt_event[j] = dts;
+    if (j < 18) s->tst.dt_last[j] = dts;
     if (!(s->tflags & MBD_SIM_TAN_NO_SALTATION))
       for (int i = 0; i < n2; i++) y[i] += s->tydot[i] * dts;
   }
@@ -893,6 +933,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       if (ev.is_step) {
         ev.period = best_t - s->t_last_impact;
         s->t_last_impact = best_t;
+        floor_after_step(s, d, best_idx);
       }
       if (oc == MBD_OUT_STOPPED) {
         res->outcome = MBD_OUT_STOPPED;

@@ -113,6 +113,15 @@ typedef struct mbd_sim_result {
 int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result *res,
                 mbd_err *err);
 
+/* A floor sequence (disturbances): after the i-th foot impact (i = 1, 2, ...)
+ * of the following runs the feet that are not enforced meet a floor h[i-1]
+ * higher than the one the struck foot stands on (negative: lower); past the
+ * n heights (and by default) the floor stays level at the struck foot's.
+ * The level of each foot is d->floor (mbd_floor_ahead sets the first one).
+ * Copies h; resets the count.  MBD_ENONFINITE for a height that is not
+ * finite. */
+int mbd_sim_set_floor(mbd_sim *s, int n, const double *h, mbd_err *err);
+
 /* Total integrator evaluations so far (for benchmarks). */
 long mbd_sim_nfev(const mbd_sim *s);
 
@@ -143,6 +152,7 @@ typedef struct mbd_sim_tangent_stats {
   long tangents;           /* forward-dynamics tangents (directions × evaluations) */
   int events;              /* impacts differentiated */
   double dt_event[8];      /* δt* of the first of them, per direction (first 8) */
+  double dt_last[18];      /* δt* of the last of them, per direction (first 18) */
   int liftoffs;            /* lift-offs met (not differentiated: the tangents of
                               their run stopped there) */
   double t_liftoff;        /* the time of the first */

@@ -1,0 +1,259 @@
+/* libmbd/gait/robust.c — the Gait Sensitivity Norm and the largest
+ * survivable floor step (see robust.h). */
+#include "libmbd/gait/robust.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "libmbd/gait/exact.h"
+
+int mbd_indicator_parse(const mbd_model *m, const char *name, mbd_indicator *ind, mbd_err *err)
+{
+  static const char *const fixed[] = {"period", "length", "speed"};
+  char nb[160], list[512];
+  size_t k = 0;
+  ind->var = -1;
+  for (int i = 0; i < 3; i++)
+    if (strcmp(name, fixed[i]) == 0) {
+      ind->kind = (mbd_ind_kind)i;
+      return MBD_OK;
+    }
+  list[0] = '\0';
+  for (int i = 0; i < m->section.n_indep; i++) {
+    const char *s = mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb);
+    if (strcmp(name, s) == 0) {
+      ind->kind = MBD_IND_VAR;
+      ind->var = i;
+      return MBD_OK;
+    }
+    int w = snprintf(list + k, sizeof list - k, ", %s", s);
+    if (w > 0 && (size_t)w < sizeof list - k) k += (size_t)w;
+  }
+  return mbd_err_set(err, MBD_ENAME,
+                     "unknown gait indicator '%s' (the indicators are period, length, speed and "
+                     "the section's independent variables%s)",
+                     name, list);
+}
+
+const char *mbd_indicator_name(const mbd_model *m, const mbd_indicator *ind, char *buf, size_t size)
+{
+  switch (ind->kind) {
+  case MBD_IND_PERIOD: return "period";
+  case MBD_IND_LENGTH: return "length";
+  case MBD_IND_SPEED: return "speed";
+  case MBD_IND_VAR: break;
+  }
+  return mbd_model_state_name(m, m->section.indep[ind->var], buf, size);
+}
+
+/* the indicators of one step from its result */
+static void ind_values(int n_ind, const mbd_indicator *ind, const double *sv, double period,
+                       double length, double *e)
+{
+  for (int i = 0; i < n_ind; i++) switch (ind[i].kind) {
+    case MBD_IND_PERIOD: e[i] = period; break;
+    case MBD_IND_LENGTH: e[i] = length; break;
+    case MBD_IND_SPEED: e[i] = length / period; break;
+    case MBD_IND_VAR: e[i] = sv[ind[i].var]; break;
+    }
+}
+
+int mbd_gait_indicators(mbd_gait *g, const double *v, double hp, double h, int n_ind,
+                        const mbd_indicator *ind, double *e, double *sv, mbd_step_info *info, mbd_err *err)
+{
+  int rc = mbd_gait_map_floor(g, v, hp, h, sv, info, err);
+  if (rc != MBD_OK) return rc;
+  if (info->outcome != MBD_OUT_COMPLETED)
+    return mbd_err_set(err, MBD_ENOCONV, "the step from v with the floor %g ahead does not complete (%s)",
+                       h, mbd_outcome_name(info->outcome));
+  ind_values(n_ind, ind, sv, info->period, info->length, e);
+  return MBD_OK;
+}
+
+/* Step k of the response to the unit floor step (robust.h): e = e_k, and
+ * dv (Δv_k in, Δv_{k+1} out; nx work): e_0 = D, Δv_1 = B; e_1 = C Δv_1 + D_p,
+ * Δv_2 = A Δv_1 + B_p (the step behind the hind foot); then e_k = C Δv_k,
+ * Δv_{k+1} = A Δv_k. */
+static void response_step(const mbd_gsn_result *res, int nv, int n_ind, int k, double *dv, double *nx,
+                          double *e)
+{
+  if (k == 0) {
+    memcpy(e, res->D, (size_t)n_ind * sizeof(double));
+    memcpy(dv, res->B, (size_t)nv * sizeof(double));
+    return;
+  }
+  for (int i = 0; i < n_ind; i++) {
+    double s = k == 1 ? res->Dp[i] : 0.0;
+    for (int j = 0; j < nv; j++) s += res->C[i + j * n_ind] * dv[j];
+    e[i] = s;
+  }
+  for (int i = 0; i < nv; i++) {
+    double s = k == 1 ? res->Bp[i] : 0.0;
+    for (int j = 0; j < nv; j++) s += res->A[i + j * nv] * dv[j];
+    nx[i] = s;
+  }
+  memcpy(dv, nx, (size_t)nv * sizeof(double));
+}
+
+void mbd_gsn_response(const mbd_gsn_result *res, int nv, int n_ind, int n, double *e)
+{
+  double dv[MBD_GAIT_MAX_NV] = {0}, nx[MBD_GAIT_MAX_NV];
+  for (int k = 0; k < n; k++) response_step(res, nv, n_ind, k, dv, nx, e + (size_t)k * n_ind);
+}
+
+int mbd_gait_gsn(mbd_gait *g, const double *vstar, int n_ind, const mbd_indicator *ind, int steps,
+                 mbd_gsn_result *res, mbd_err *err)
+{
+  const mbd_model *m = mbd_gait_model(g);
+  int nv = mbd_gait_nv(g), rc;
+  double sv[MBD_GAIT_MAX_NV], dv[MBD_GAIT_MAX_NV] = {0}, nx[MBD_GAIT_MAX_NV];
+  double re[MBD_GAIT_MAX_NV], im[MBD_GAIT_MAX_NV];
+  double sum[MBD_GSN_MAX_IND];
+  mbd_gait_sens sn;
+  mbd_step_info info;
+  memset(res, 0, sizeof *res);
+  if (n_ind < 1 || n_ind > MBD_GSN_MAX_IND)
+    return mbd_err_set(err, MBD_EINVAL, "gsn: %d indicators (1 to %d)", n_ind, MBD_GSN_MAX_IND);
+  mbd_gait_exact *x = mbd_gait_exact_alloc(m, mbd_gait_options(g), err);
+  if (!x) return err ? err->code : MBD_ENOMEM;
+  memcpy(mbd_gait_exact_data(x)->p, mbd_gait_data(g)->p, (size_t)m->np * sizeof(double));
+  rc = mbd_gait_exact_floor(x, vstar, 0.0, 0.0, sv, res->A, &sn, &info, err);
+  mbd_gait_exact_free(x);
+  if (rc == MBD_EINVAL)
+    mbd_err_prefix(err, "gsn: the exact derivatives are needed (no differences are taken): ");
+  if (rc != MBD_OK) return rc;
+  memcpy(res->B, sn.B, (size_t)nv * sizeof(double));
+  memcpy(res->Bp, sn.Bp, (size_t)nv * sizeof(double));
+  /* C and D, row i of the n_ind × nv (column-major) C */
+  double T = sn.period, L = sn.length;
+  ind_values(n_ind, ind, sv, T, L, res->e0);
+  for (int i = 0; i < n_ind; i++)
+    for (int j = 0; j <= nv + 1; j++) {
+      double c;
+      switch (ind[i].kind) {
+      case MBD_IND_PERIOD: c = sn.dperiod[j]; break;
+      case MBD_IND_LENGTH: c = sn.dlength[j]; break;
+      case MBD_IND_SPEED: c = (sn.dlength[j] * T - L * sn.dperiod[j]) / (T * T); break;
+      default: c = j < nv ? res->A[ind[i].var + j * nv] : j == nv ? sn.B[ind[i].var] : sn.Bp[ind[i].var];
+        break;
+      }
+      if (j < nv) res->C[i + j * n_ind] = c;
+      else if (j == nv) res->D[i] = c;
+      else res->Dp[i] = c;
+    }
+  if ((rc = mbd_eig(nv, res->A, re, im, NULL, err)) != MBD_OK) return rc;
+  for (int i = 0; i < nv; i++) res->max_abs = fmax(res->max_abs, hypot(re[i], im[i]));
+  double nb = 0.0;
+  for (int i = 0; i < nv; i++) nb = fmax(nb, fmax(fabs(res->B[i]), fabs(res->Bp[i])));
+  int nmax = steps > 0 ? steps : 100000, k;
+  double e[MBD_GSN_MAX_IND];
+  for (int i = 0; i < n_ind; i++) sum[i] = 0.0;
+  for (k = 0; k < nmax; k++) {
+    double nd = 0.0;
+    for (int i = 0; i < nv; i++) nd = fmax(nd, fabs(dv[i]));
+    if (steps <= 0 && k > 1 && nd <= 1e-14 * nb) break;
+    response_step(res, nv, n_ind, k, dv, nx, e);
+    for (int i = 0; i < n_ind; i++) sum[i] += e[i] * e[i];
+  }
+  res->steps = k;
+  double tot = 0.0, nd = 0.0;
+  for (int i = 0; i < nv; i++) nd = fmax(nd, fabs(dv[i]));
+  res->tail = nd;
+  for (int i = 0; i < n_ind; i++) {
+    res->part[i] = sqrt(sum[i]);
+    tot += sum[i];
+  }
+  res->gsn = sqrt(tot);
+  if (!isfinite(res->gsn))
+    return mbd_err_set(err, MBD_ENONFINITE, "gsn: the sum is not finite (spectral radius %.6g)",
+                       res->max_abs);
+  return MBD_OK;
+}
+
+int mbd_gait_survive(mbd_gait *g, const double *vstar, double h, int steps, double ret_tol,
+                     int *survived, int *k_back, char *why, size_t size, mbd_err *err)
+{
+  int nv = mbd_gait_nv(g), rc;
+  double v[MBD_GAIT_MAX_NV], sv[MBD_GAIT_MAX_NV];
+  mbd_step_info info;
+  mbd_err e2;
+  *survived = 0;
+  *k_back = -1;
+  if (why && size) why[0] = '\0';
+  memcpy(v, vstar, (size_t)nv * sizeof(double));
+  for (int k = 1; k <= steps; k++) {
+    memset(&e2, 0, sizeof e2);
+    rc = mbd_gait_map_floor(g, v, k == 2 ? h : 0.0, k == 1 ? h : 0.0, sv, &info, &e2);
+    if (rc == MBD_ENOCONV || rc == MBD_EDOMAIN || rc == MBD_ESINGULAR) {
+      if (why) snprintf(why, size, "step %d: %s", k, e2.msg);
+      return MBD_OK;
+    }
+    if (rc != MBD_OK) {
+      if (err) *err = e2;
+      return rc;
+    }
+    if (info.outcome != MBD_OUT_COMPLETED) {
+      const mbd_model *m = mbd_gait_model(g);
+      const char *name = mbd_outcome_name(info.outcome);
+      if (info.outcome == MBD_OUT_FAIL && info.fail >= 0 && info.fail < m->n_fails)
+        name = m->fail_names[info.fail];
+      if (why) snprintf(why, size, "step %d: %s at t = %.6g s", k, name, info.t_fail);
+      return MBD_OK;
+    }
+    double dmax = 0.0;
+    for (int i = 0; i < nv; i++) dmax = fmax(dmax, fabs(sv[i] - vstar[i]) / fmax(1.0, fabs(vstar[i])));
+    memcpy(v, sv, (size_t)nv * sizeof(double));
+    if (!(dmax <= ret_tol)) continue;
+    *survived = 1;
+    *k_back = k;
+    return MBD_OK;
+  }
+  if (why) snprintf(why, size, "not back within %.3g of the cycle after %d steps", ret_tol, steps);
+  return MBD_OK;
+}
+
+int mbd_gait_survivable(mbd_gait *g, const double *vstar, int dir, int steps, double ret_tol,
+                        double tol, double h0, double hmax, mbd_survivable *res, mbd_err *err)
+{
+  double sgn = dir < 0 ? -1.0 : 1.0, lo = 0.0, hi = INFINITY, a = h0;
+  int ok, kb, rc, kb_ok = 0;
+  char why[256];
+  memset(res, 0, sizeof *res);
+  if (!(tol > 0.0) || !(h0 > 0.0) || !(hmax >= h0) || !(ret_tol > 0.0) || steps < 1)
+    return mbd_err_set(err, MBD_EINVAL,
+                       "survivable step: needs tol > 0, h0 > 0, hmax >= h0, a return tolerance > 0 "
+                       "and steps >= 1 (got %g, %g, %g, %g, %d)", tol, h0, hmax, ret_tol, steps);
+  /* bracket: double until a walk fails */
+  for (;;) {
+    if ((rc = mbd_gait_survive(g, vstar, sgn * a, steps, ret_tol, &ok, &kb, why, sizeof why, err)))
+      return rc;
+    res->walks++;
+    if (!ok) {
+      hi = a;
+      snprintf(res->why, sizeof res->why, "%s", why);
+      break;
+    }
+    lo = a;
+    kb_ok = kb;
+    if (a >= hmax) break;
+    a = fmin(2.0 * a, hmax);
+  }
+  while (isfinite(hi) && hi - lo > tol) {
+    double mid = 0.5 * (lo + hi);
+    if ((rc = mbd_gait_survive(g, vstar, sgn * mid, steps, ret_tol, &ok, &kb, why, sizeof why, err)))
+      return rc;
+    res->walks++;
+    if (ok) {
+      lo = mid;
+      kb_ok = kb;
+    } else {
+      hi = mid;
+      snprintf(res->why, sizeof res->why, "%s", why);
+    }
+  }
+  res->h_ok = sgn * lo;
+  res->h_fail = sgn * hi;
+  res->k_back = kb_ok;
+  return MBD_OK;
+}
