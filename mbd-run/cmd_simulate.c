@@ -119,22 +119,63 @@ int cmd_simulate(int argc, char **argv)
   rec r = {0};
   cli_record run;
   int rc = 1;
+  double *floor_h = NULL;
+  int n_floor = 0;
   cli_record_init(&run, "simulate");
+  /* --floor h1,h2,...: the floor under the i-th new foothold is h_i higher
+   * than the one before (taken out before the common parser) */
+  const char *floor_text = NULL;
+  {
+    int k = 0;
+    for (int i = 0; i < argc; i++) {
+      if (strcmp(argv[i], "--floor") == 0) {
+        if (i + 1 >= argc) {
+          cli_error("simulate: option '--floor' needs a value");
+          return 2;
+        }
+        floor_text = argv[++i];
+      } else if (strncmp(argv[i], "--floor=", 8) == 0) {
+        floor_text = argv[i] + 8;
+      } else {
+        argv[k++] = argv[i];
+      }
+    }
+    argc = k;
+  }
   if (cli_parse(argc, argv, "simulate", "set method dt tol steps tmax out format", &o)) return 2;
+  if (floor_text) {
+    n_floor = 1;
+    for (const char *p = floor_text; *p; p++) n_floor += *p == ',';
+    if (n_floor > CLI_MAX_STEPS || !(floor_h = malloc((size_t)n_floor * sizeof(double)))) {
+      cli_error("simulate: --floor: too many heights");
+      return 2;
+    }
+    if (cli_parse_vec(floor_text, n_floor, floor_h, "--floor")) {
+      free(floor_h);
+      return 2;
+    }
+  }
   if (strcmp(o.format, "csv") == 0) {
     cli_error("simulate: --format is text or json (the trajectory CSV goes to --out)");
+    free(floor_h);
     return 2;
   }
   if (o.steps < 0) o.steps = 10;
-  if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
+  if (!(m = cli_load_status(&o, &load_rc))) {
+    free(floor_h);
+    return load_rc;
+  }
   o.gait.sim.energy = 1;
   if (cli_record_opts(&run, "simulate", m, &o, 0)) goto done;
+  if (floor_text) cli_record_add(&run, "floor", "%s", floor_text);
   if (!(d = mbd_data_alloc(m, &err)) || !(sim = mbd_sim_alloc(m, &o.gait.sim, &err)) ||
       !(r.scratch = mbd_data_alloc(m, &err))) {
     cli_error("%s", err.msg);
     goto done;
   }
-  if (mbd_initial_state(m, d, &err) != MBD_OK) {
+  if (mbd_initial_state(m, d, &err) != MBD_OK ||
+      (n_floor > 0 && (mbd_floor_ahead(m, d, floor_h[0], &err) != MBD_OK ||
+                       mbd_sim_set_floor(sim, n_floor - 1, floor_h + 1, &err) != MBD_OK))) {
     cli_error("%s", err.msg);
     goto done;
   }
@@ -246,6 +287,7 @@ int cmd_simulate(int argc, char **argv)
   rc = (res.outcome == MBD_OUT_COMPLETED) ? 0 : 3;
 done:
   if (r.csv) cli_file_abort(&cf);
+  free(floor_h);
   free(r.ev);
   cli_record_free(&run);
   mbd_data_free(r.scratch);

@@ -7,6 +7,8 @@ mbd_run_mbd_run_SOURCES = mbd-run/main.c mbd-run/cli.c mbd-run/cli.h mbd-run/cmd
 	mbd-run/record.c mbd-run/record.h mbd-run/cmd_rerun.c
 # the linearisation about a steady motion
 mbd_run_mbd_run_SOURCES += mbd-run/cmd_linearize.c
+# floor disturbances: the Gait Sensitivity Norm, the survivable step (issue 18)
+mbd_run_mbd_run_SOURCES += mbd-run/cmd_gsn.c
 # the model run when none is given (a file name in the models directory:
 # the C code names no model)
 mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \

@@ -15,7 +15,8 @@ static void usage(FILE *f)
         "                        the paper's analysis (default: bundled model; also: mbd-run analyse)\n"
         "       mbd-run info MODEL [--set p=v]...\n"
         "       mbd-run simulate MODEL [--steps N] [--method rk4|dopri] [--dt DT] [--tol TOL]\n"
-        "                        [--tmax T] [--set p=v]... [--out traj.csv] [--format text|json]\n"
+        "                        [--tmax T] [--floor h1,h2,...] [--set p=v]... [--out traj.csv]\n"
+        "                        [--format text|json]\n"
         "       mbd-run fixedpoint MODEL [--guess a,b,c] [--method rk4|dopri] [--dt DT] [--tol TOL]\n"
         "                        [--jacobian exact|forward|central] [--map-steps K] [--max-iter N]\n"
         "                        [--fp-tol R] [--set p=v]... [--format text|json]\n"
@@ -36,6 +37,10 @@ static void usage(FILE *f)
         "       mbd-run linearize MODEL [--at NAME=VALUE,...] [--coords a,b] [--rates a',b'] [--hold x,y']\n"
         "                        [--param NAME --from A --to B [--n N] [--out FILE]] [--vectors]\n"
         "                        [--zero-tol R] [--set p=v]... [--format text|json|csv]\n"
+        "       mbd-run gsn MODEL [--indicators period,length,speed,NAME...] [--steps N]\n"
+        "                        [--survivable [--step-tol T] [--return-tol R] [--walk-steps N]\n"
+        "                        [--hmax H]]] [--guess a,b,c] [--out FILE] [--format text|json|csv]\n"
+        "                        Gait Sensitivity Norm and largest survivable floor step\n"
         "       mbd-run rerun FILE [--model PATH] [-o OUT]\n"
         "                        run again the command recorded in an output file and compare\n"
         "       mbd-run --help | --version\n"
@@ -89,6 +94,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "animate") == 0) return cmd_animate(argc - 2, argv + 2);
     if (strcmp(c, "linearize") == 0 || strcmp(c, "linearise") == 0) return cmd_linearize(argc - 2, argv + 2);
     if (strcmp(c, "rerun") == 0) return cmd_rerun(argc - 2, argv + 2);
+    if (strcmp(c, "gsn") == 0) return cmd_gsn(argc - 2, argv + 2);
     if (strcmp(c, "analyse") == 0 || strcmp(c, "analyze") == 0)
       return cmd_analyse(argc - 2, argv + 2);
     if (c[0] == '-' && strncmp(c, "--", 2) != 0) {

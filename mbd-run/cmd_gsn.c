@@ -1,0 +1,332 @@
+/* mbd-run/cmd_gsn.c — `mbd-run gsn`: how robust is the gait?  The Gait
+ * Sensitivity Norm of the fixed point for floor steps (exact, from the
+ * Jacobians: libmbd/gait/robust.h) and, with --survivable, the largest step
+ * down and up the walker survives (bisection). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mbd-run/cli.h"
+#include "mbd-run/record.h"
+
+#define GSN_CMD "gsn"
+
+/* the command's own options, taken out before the common parser */
+typedef struct gsn_opts {
+  const char *indicators;   /* "period,length,speed" */
+  int survivable;
+  double step_tol, return_tol, h0, hmax;
+  int walk_steps;
+  const char *text[5];      /* as given, for the record */
+} gsn_opts;
+
+/* a positive finite number; 2 (bad usage) naming the option otherwise */
+static int positive(const char *opt, const char *val, double *x)
+{
+  char *end;
+  double v = strtod(val, &end);
+  if (end == val || *end || !isfinite(v) || !(v > 0.0)) {
+    cli_error(GSN_CMD ": %s %s: expected a positive number", opt, val);
+    return 2;
+  }
+  *x = v;
+  return 0;
+}
+
+static int take_own(int *argc, char **argv, gsn_opts *g)
+{
+  static const char *const names[] = {"--indicators", "--step-tol", "--return-tol", "--walk-steps", "--hmax"};
+  int k = 0, n = *argc;
+  for (int i = 0; i < n; i++) {
+    const char *a = argv[i], *val = NULL;
+    int which = -1;
+    if (strcmp(a, "--survivable") == 0) {
+      g->survivable = 1;
+      continue;
+    }
+    for (int j = 0; j < 5 && which < 0; j++) {
+      size_t l = strlen(names[j]);
+      if (strcmp(a, names[j]) == 0) {
+        if (i + 1 >= n) {
+          cli_error(GSN_CMD ": option '%s' needs a value", names[j]);
+          return 2;
+        }
+        val = argv[++i];
+        which = j;
+      } else if (strncmp(a, names[j], l) == 0 && a[l] == '=') {
+        val = a + l + 1;
+        which = j;
+      }
+    }
+    if (which < 0) {
+      argv[k++] = argv[i];
+      continue;
+    }
+    g->text[which] = val;
+    switch (which) {
+    case 0: g->indicators = val; break;
+    case 1: if (positive("--step-tol", val, &g->step_tol)) return 2; break;
+    case 2: if (positive("--return-tol", val, &g->return_tol)) return 2; break;
+    case 3: {
+      char *end;
+      long s = strtol(val, &end, 10);
+      if (end == val || *end || s < 1 || s > CLI_MAX_STEPS) {
+        cli_error(GSN_CMD ": --walk-steps %s: expected an integer from 1 to %d", val, CLI_MAX_STEPS);
+        return 2;
+      }
+      g->walk_steps = (int)s;
+      break;
+    }
+    case 4: if (positive("--hmax", val, &g->hmax)) return 2; break;
+    }
+  }
+  *argc = k;
+  return 0;
+}
+
+/* "period,length,speed" into ind; 2 for an unknown name (named) */
+static int parse_indicators(const mbd_model *m, const char *text, mbd_indicator *ind, int *n)
+{
+  char buf[1024], *save = NULL;
+  mbd_err err;
+  *n = 0;
+  if (strlen(text) >= sizeof buf) {
+    cli_error(GSN_CMD ": --indicators: the list is too long");
+    return 2;
+  }
+  strcpy(buf, text);
+  for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+    while (*t == ' ') t++;
+    if (*n >= MBD_GSN_MAX_IND) {
+      cli_error(GSN_CMD ": --indicators: at most %d", MBD_GSN_MAX_IND);
+      return 2;
+    }
+    if (mbd_indicator_parse(m, t, &ind[*n], &err) != MBD_OK) {
+      cli_error(GSN_CMD ": --indicators: %s", err.msg);
+      return 2;
+    }
+    (*n)++;
+  }
+  if (*n == 0) {
+    cli_error(GSN_CMD ": --indicators: no indicator given");
+    return 2;
+  }
+  return 0;
+}
+
+static void fail(int json, const mbd_err *err)
+{
+  cli_error("%s", err->msg);
+  if (json) cli_json_error(GSN_CMD, err->code, err->msg);
+}
+
+static void json_vec(FILE *f, const double *v, int n)
+{
+  fprintf(f, "[");
+  for (int i = 0; i < n; i++) {
+    fprintf(f, "%s", i ? ", " : "");
+    json_num(f, v[i]);
+  }
+  fprintf(f, "]");
+}
+
+static void json_surv(FILE *f, const char *key, const mbd_survivable *s)
+{
+  fprintf(f, ", \"%s\": {\"survived\": ", key);
+  json_num(f, s->h_ok);
+  fprintf(f, ", \"fails\": ");
+  if (isfinite(s->h_fail)) json_num(f, s->h_fail);
+  else fprintf(f, "null");
+  fprintf(f, ", \"steps_back\": %d, \"walks\": %d, \"failure\": ", s->k_back, s->walks);
+  json_str(f, s->why);
+  fprintf(f, "}");
+}
+
+int cmd_gsn(int argc, char **argv)
+{
+  cli_opts o;
+  gsn_opts go = {"period,length,speed", 0, 1e-5, 1e-6, 1e-3, 0.5, 100, {0}};
+  int load_rc, rc = 1, nv, n_ind, json, csv;
+  mbd_model *m = NULL;
+  mbd_gait *g = NULL;
+  mbd_err err;
+  mbd_fp_result fp;
+  mbd_gsn_result res;
+  mbd_indicator ind[MBD_GSN_MAX_IND];
+  mbd_survivable sd = {0}, su = {0};
+  double v[MBD_GAIT_MAX_NV], *resp = NULL;
+  cli_record rec;
+  cli_file cf = {0};
+  char nb[160];
+  cli_record_init(&rec, GSN_CMD);
+  if (take_own(&argc, argv, &go)) return 2;
+  if (cli_parse(argc, argv, GSN_CMD,
+                "set method dt tol format guess jacobian max-iter fp-tol steps out", &o) ||
+      cli_format_ok(&o, GSN_CMD, "text json csv"))
+    return 2;
+  json = strcmp(o.format, "json") == 0;
+  csv = strcmp(o.format, "csv") == 0;
+  if (go.hmax < go.h0) go.h0 = go.hmax;
+  if (!(m = cli_load_as(&o, json ? GSN_CMD : NULL, &load_rc))) return load_rc;
+  if ((rc = parse_indicators(m, go.indicators, ind, &n_ind))) goto done;
+  rc = 1;
+  if (cli_record_opts(&rec, GSN_CMD, m, &o, 1)) goto done;
+  cli_record_add(&rec, "indicators", "%s", go.indicators);
+  if (go.survivable) {
+    char b[32];
+    cli_record_add(&rec, "survivable.step_tol", "%s", cli_record_g(go.step_tol, b));
+    cli_record_add(&rec, "survivable.return_tol", "%s", cli_record_g(go.return_tol, b));
+    cli_record_add(&rec, "survivable.walk_steps", "%d", go.walk_steps);
+    cli_record_add(&rec, "survivable.hmax", "%s", cli_record_g(go.hmax, b));
+  }
+  if (o.out && cli_file_check(o.out)) goto done;
+  if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
+    fail(json, &err);
+    goto done;
+  }
+  nv = mbd_gait_nv(g);
+  if (o.have_vec) {
+    if (cli_parse_vec(o.vec, nv, v, "--guess")) {
+      rc = 2;
+      goto done;
+    }
+  } else if (m->section.has_guess) {
+    memcpy(v, m->section.guess, (size_t)nv * sizeof(double));
+  } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
+    fail(json, &err);
+    goto done;
+  }
+  if (mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &err) != MBD_OK) {
+    mbd_err_prefix(&err, GSN_CMD ": ");
+    fail(json, &err);
+    goto done;
+  }
+  if (mbd_gait_gsn(g, v, n_ind, ind, o.steps > 0 ? o.steps : 0, &res, &err) != MBD_OK) {
+    fail(json, &err);
+    goto done;
+  }
+  if (!(resp = malloc((size_t)res.steps * (size_t)n_ind * sizeof(double)))) {
+    mbd_err_set(&err, MBD_ENOMEM, "out of memory");
+    fail(json, &err);
+    goto done;
+  }
+  mbd_gsn_response(&res, nv, n_ind, res.steps, resp);
+  if (go.survivable &&
+      (mbd_gait_survivable(g, v, -1, go.walk_steps, go.return_tol, go.step_tol, go.h0, go.hmax, &sd, &err) !=
+           MBD_OK ||
+       mbd_gait_survivable(g, v, +1, go.walk_steps, go.return_tol, go.step_tol, go.h0, go.hmax, &su, &err) !=
+           MBD_OK)) {
+    fail(json, &err);
+    goto done;
+  }
+  FILE *f = stdout;
+  char oname[256] = "-";
+  if (o.out) {
+    if (cli_file_open(&cf, o.out)) goto done;
+    f = cf.f;
+    cli_record_output(o.out, oname, sizeof oname);
+  }
+  if (csv) {
+    /* the response to the unit floor step, one row per step */
+    fprintf(f, "step");
+    for (int i = 0; i < n_ind; i++) {
+      fprintf(f, ",");
+      cli_csv_field(f, mbd_indicator_name(m, &ind[i], nb, sizeof nb));
+    }
+    fprintf(f, ",gsn_partial\n");
+    cli_record_write(f, &rec, oname);   /* after the column names (record.h) */
+    double s = 0.0;
+    for (int k = 0; k < res.steps; k++) {
+      fprintf(f, "%d", k);
+      for (int i = 0; i < n_ind; i++) {
+        double e = resp[(size_t)k * n_ind + i];
+        s += e * e;
+        fprintf(f, ",%.17g", e);
+      }
+      fprintf(f, ",%.17g\n", sqrt(s));
+    }
+  } else if (json) {
+    fprintf(f, "{");
+    cli_record_json(f, &rec, oname, 0);
+    fprintf(f, ", \"model\": ");
+    json_str(f, m->name);
+    fprintf(f, ", \"independent\": [");
+    for (int i = 0; i < nv; i++) {
+      fprintf(f, "%s", i ? ", " : "");
+      json_str(f, mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+    }
+    fprintf(f, "], \"fixed_point\": ");
+    json_vec(f, v, nv);
+    fprintf(f, ", \"max_abs_eigenvalue\": ");
+    json_num(f, res.max_abs);
+    fprintf(f, ", \"indicators\": [");
+    for (int i = 0; i < n_ind; i++) {
+      fprintf(f, "%s", i ? ", " : "");
+      json_str(f, mbd_indicator_name(m, &ind[i], nb, sizeof nb));
+    }
+    fprintf(f, "], \"gsn\": ");
+    json_num(f, res.gsn);
+    fprintf(f, ", \"gsn_parts\": ");
+    json_vec(f, res.part, n_ind);
+    fprintf(f, ", \"steps\": %d, \"tail\": ", res.steps);
+    json_num(f, res.tail);
+    fprintf(f, ", \"indicators_at_fixed_point\": ");
+    json_vec(f, res.e0, n_ind);
+    fprintf(f, ", \"dS_dh\": ");
+    json_vec(f, res.B, nv);
+    fprintf(f, ", \"dS_dhp\": ");
+    json_vec(f, res.Bp, nv);
+    fprintf(f, ", \"de_dh\": ");
+    json_vec(f, res.D, n_ind);
+    fprintf(f, ", \"de_dhp\": ");
+    json_vec(f, res.Dp, n_ind);
+    fprintf(f, ", \"response\": [");
+    for (int k = 0; k < res.steps && k < 1000; k++) {
+      fprintf(f, "%s", k ? ", " : "");
+      json_vec(f, resp + (size_t)k * n_ind, n_ind);
+    }
+    fprintf(f, "]");
+    if (go.survivable) {
+      json_surv(f, "step_down", &sd);
+      json_surv(f, "step_up", &su);
+    }
+    fprintf(f, "}\n");
+  } else {
+    fprintf(f, "Gait Sensitivity Norm of %s for a floor step (exact, %s)\n", m->name,
+            mbd_integ_name(o.gait.sim.method));
+    fprintf(f, "fixed point:");
+    for (int i = 0; i < nv; i++)
+      fprintf(f, "  %s = %.10g", mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb), v[i]);
+    fprintf(f, "\nmax |lambda| = %.6f\n", res.max_abs);
+    fprintf(f, "indicator        at v*          de/dh        de/dhp   sqrt(sum e_k^2)\n");
+    for (int i = 0; i < n_ind; i++)
+      fprintf(f, "  %-10s %12.6g %14.6g %13.6g %14.6g\n", mbd_indicator_name(m, &ind[i], nb, sizeof nb),
+              res.e0[i], res.D[i], res.Dp[i], res.part[i]);
+    fprintf(f, "GSN = %.10g (over %d steps; |dv| left %.2g)\n", res.gsn, res.steps, res.tail);
+    if (go.survivable) {
+      fprintf(f, "largest survivable step (back within %g of the cycle in %d steps, bisection to %g m):\n",
+              go.return_tol, go.walk_steps, go.step_tol);
+      const mbd_survivable *s[2] = {&sd, &su};
+      for (int j = 0; j < 2; j++) {
+        if (isfinite(s[j]->h_fail))
+          fprintf(f, "  %s %.6g m survived (back in %d steps); %.6g m not: %s\n", j ? "up:  " : "down:",
+                  s[j]->h_ok, s[j]->k_back, s[j]->h_fail, s[j]->why);
+        else
+          fprintf(f, "  %s every step to %.6g m survived (--hmax)\n", j ? "up:  " : "down:", s[j]->h_ok);
+      }
+    }
+  }
+  if (o.out) {
+    if (cli_file_commit(&cf)) goto done;
+    if (!json && !csv) printf("written to %s\n", o.out);
+  }
+  rc = 0;
+done:
+  if (cf.f) cli_file_abort(&cf);
+  free(resp);
+  cli_record_free(&rec);
+  mbd_gait_free(g);
+  mbd_model_free(m);
+  return rc;
+}
