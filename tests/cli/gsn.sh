@@ -32,6 +32,8 @@ head -1 "$tmp/r.csv" | grep -q '^step,period,length,speed,gsn_partial$'; ok $? "
 grep -q '^# mbd-run gsn record 2$' "$tmp/r.csv" && grep -q '^# steps=40$' "$tmp/r.csv" && grep -q '^# record_sha256=' "$tmp/r.csv"
 ok $? "CSV carries the record"
 [ "$(grep -c '^[0-9]' "$tmp/r.csv")" = 40 ]; ok $? "CSV: one row per step (40)"
+(cd "$tmp" && "$run" rerun r.csv >"$tmp/rr" 2>&1)
+ok $? "rerun reproduces the gsn CSV from its record: $(tail -1 "$tmp/rr")"
 last=$(tail -1 "$tmp/r.csv" | awk -F, '{print $5}')
 awk -v g="$last" 'BEGIN { exit !(g > 57.0 && g < 57.158) }'; ok $? "CSV: the partial GSN after 40 steps ($last) approaches the total"
 
