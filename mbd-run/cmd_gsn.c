@@ -143,6 +143,120 @@ static void json_surv(FILE *f, const char *key, const mbd_survivable *s)
   fprintf(f, "}");
 }
 
+/* one point of a sweep along a parameter */
+typedef struct gsn_point {
+  double param;
+  int ok;                  /* a fixed point and its GSN */
+  double v[MBD_GAIT_MAX_NV];
+  double gsn, max_abs;
+  mbd_survivable down, up;
+  char why[200];           /* when !ok */
+} gsn_point;
+
+/* --param NAME --from A --to B --points N: the fixed point followed from
+ * point to point (each from the last one found), its GSN and (with
+ * --survivable) the survivable steps; the parameter is restored after. */
+static int sweep(mbd_gait *g, int ip, const cli_opts *o, const gsn_opts *go, int n_ind,
+                 const mbd_indicator *ind, const double *v0, gsn_point *pts, mbd_err *err)
+{
+  mbd_data *d = mbd_gait_data(g);
+  int nv = mbd_gait_nv(g), n = o->points;
+  double v[MBD_GAIT_MAX_NV], keep = d->p[ip];
+  memcpy(v, v0, (size_t)nv * sizeof(double));
+  for (int i = 0; i < n; i++) {
+    gsn_point *pt = &pts[i];
+    mbd_fp_result fp;
+    mbd_gsn_result res;
+    mbd_err e2;
+    double w[MBD_GAIT_MAX_NV];
+    memset(pt, 0, sizeof *pt);
+    pt->param = n > 1 ? o->from + (o->to - o->from) * i / (n - 1) : o->from;
+    d->p[ip] = pt->param;
+    memcpy(w, v, (size_t)nv * sizeof(double));
+    if (mbd_gait_fixedpoint(g, w, &fp, NULL, NULL, &e2) != MBD_OK ||
+        mbd_gait_gsn(g, w, n_ind, ind, o->steps > 0 ? o->steps : 0, &res, &e2) != MBD_OK) {
+      if (e2.code == MBD_ENOMEM) {
+        *err = e2;
+        d->p[ip] = keep;
+        return e2.code;
+      }
+      snprintf(pt->why, sizeof pt->why, "%.199s", e2.msg);
+      continue;
+    }
+    memcpy(v, w, (size_t)nv * sizeof(double));
+    memcpy(pt->v, w, (size_t)nv * sizeof(double));
+    pt->gsn = res.gsn;
+    pt->max_abs = res.max_abs;
+    pt->ok = 1;
+    int rc;
+    if (go->survivable &&
+        ((rc = mbd_gait_survivable(g, w, -1, go->walk_steps, go->return_tol, go->step_tol, go->h0, go->hmax,
+                                   &pt->down, err)) != MBD_OK ||
+         (rc = mbd_gait_survivable(g, w, +1, go->walk_steps, go->return_tol, go->step_tol, go->h0, go->hmax,
+                                   &pt->up, err)) != MBD_OK)) {
+      d->p[ip] = keep;
+      return rc;
+    }
+  }
+  d->p[ip] = keep;
+  return MBD_OK;
+}
+
+static void write_sweep(FILE *f, const char *fmt, const char *pname, const gsn_point *pts, int n, int surv,
+                        const cli_record *rec, const char *oname, const mbd_model *m)
+{
+  if (strcmp(fmt, "csv") == 0) {
+    fprintf(f, "%s,ok,gsn,max_abs_eigenvalue%s\n", pname, surv ? ",step_down,step_up" : "");
+    cli_record_write(f, rec, oname);   /* after the column names (record.h) */
+    for (int i = 0; i < n; i++) {
+      fprintf(f, "%.17g,%d,%.17g,%.17g", pts[i].param, pts[i].ok, pts[i].ok ? pts[i].gsn : NAN,
+              pts[i].ok ? pts[i].max_abs : NAN);
+      if (surv) fprintf(f, ",%.17g,%.17g", pts[i].ok ? pts[i].down.h_ok : NAN, pts[i].ok ? pts[i].up.h_ok : NAN);
+      fprintf(f, "\n");
+    }
+  } else if (strcmp(fmt, "json") == 0) {
+    fprintf(f, "{");
+    cli_record_json(f, rec, oname, 0);
+    fprintf(f, ", \"model\": ");
+    json_str(f, m->name);
+    fprintf(f, ", \"param\": ");
+    json_str(f, pname);
+    fprintf(f, ", \"sweep\": [");
+    for (int i = 0; i < n; i++) {
+      fprintf(f, "%s{\"param\": ", i ? ", " : "");
+      json_num(f, pts[i].param);
+      fprintf(f, ", \"ok\": %s", pts[i].ok ? "true" : "false");
+      if (pts[i].ok) {
+        fprintf(f, ", \"gsn\": ");
+        json_num(f, pts[i].gsn);
+        fprintf(f, ", \"max_abs_eigenvalue\": ");
+        json_num(f, pts[i].max_abs);
+        if (surv) {
+          json_surv(f, "step_down", &pts[i].down);
+          json_surv(f, "step_up", &pts[i].up);
+        }
+      } else {
+        fprintf(f, ", \"error\": ");
+        json_str(f, pts[i].why);
+      }
+      fprintf(f, "}");
+    }
+    fprintf(f, "]}\n");
+  } else {
+    fprintf(f, "Gait Sensitivity Norm of %s along %s\n%14s %14s %12s%s\n", m->name, pname, pname, "GSN",
+            "max|lambda|", surv ? "   step down [m]    step up [m]" : "");
+    for (int i = 0; i < n; i++) {
+      if (!pts[i].ok) {
+        fprintf(f, "%14.8g   no gait: %s\n", pts[i].param, pts[i].why);
+        continue;
+      }
+      fprintf(f, "%14.8g %14.8g %12.6f", pts[i].param, pts[i].gsn, pts[i].max_abs);
+      if (surv) fprintf(f, " %15.6g %14.6g", pts[i].down.h_ok, pts[i].up.h_ok);
+      fprintf(f, "\n");
+    }
+  }
+}
+
 int cmd_gsn(int argc, char **argv)
 {
   cli_opts o;
@@ -162,9 +276,18 @@ int cmd_gsn(int argc, char **argv)
   cli_record_init(&rec, GSN_CMD);
   if (take_own(&argc, argv, &go)) return 2;
   if (cli_parse(argc, argv, GSN_CMD,
-                "set method dt tol format guess jacobian max-iter fp-tol steps out", &o) ||
+                "set method dt tol format guess jacobian max-iter fp-tol steps out param from to points", &o) ||
       cli_format_ok(&o, GSN_CMD, "text json csv"))
     return 2;
+  if (o.param && (!o.have_from || !o.have_to)) {
+    cli_error(GSN_CMD ": --param needs --from and --to");
+    return 2;
+  }
+  if (!o.param && (o.have_from || o.have_to || o.points)) {
+    cli_error(GSN_CMD ": --from, --to and --points need --param");
+    return 2;
+  }
+  if (o.param && o.points == 0) o.points = 11;
   json = strcmp(o.format, "json") == 0;
   csv = strcmp(o.format, "csv") == 0;
   if (go.hmax < go.h0) go.h0 = go.hmax;
@@ -195,6 +318,50 @@ int cmd_gsn(int argc, char **argv)
     memcpy(v, m->section.guess, (size_t)nv * sizeof(double));
   } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
     fail(json, &err);
+    goto done;
+  }
+  if (o.param) {
+    int ip = mbd_model_find_p(m, o.param);
+    if (ip < 0) {
+      cli_error(GSN_CMD ": %s has no (free) parameter named '%s'", m->file, o.param);
+      rc = 2;
+      goto done;
+    }
+    char b[32];
+    cli_record_add(&rec, "sweep.param", "%s", o.param);
+    cli_record_add(&rec, "sweep.from", "%s", cli_record_g(o.from, b));
+    cli_record_add(&rec, "sweep.to", "%s", cli_record_g(o.to, b));
+    cli_record_add(&rec, "sweep.points", "%d", o.points);
+    gsn_point *pts = calloc((size_t)o.points, sizeof *pts);
+    if (!pts) {
+      cli_error("out of memory");
+      goto done;
+    }
+    if (sweep(g, ip, &o, &go, n_ind, ind, v, pts, &err) != MBD_OK) {
+      fail(json, &err);
+      free(pts);
+      goto done;
+    }
+    int any = 0;
+    for (int i = 0; i < o.points; i++) any |= pts[i].ok;
+    char oname[256] = "-";
+    FILE *f = stdout;
+    if (o.out) {
+      if (cli_file_open(&cf, o.out)) {
+        free(pts);
+        goto done;
+      }
+      f = cf.f;
+      cli_record_output(o.out, oname, sizeof oname);
+    }
+    write_sweep(f, o.format, o.param, pts, o.points, go.survivable, &rec, oname, m);
+    free(pts);
+    if (o.out && cli_file_commit(&cf)) goto done;
+    if (!any) {
+      cli_error(GSN_CMD ": no point of the sweep has a gait");
+      goto done;
+    }
+    rc = 0;
     goto done;
   }
   if (mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &err) != MBD_OK) {

@@ -42,6 +42,20 @@ ok $? "gsn --survivable exits 0"
 grep -q "down: -0.0025" "$tmp/s.txt" && grep -q "up:   0.0020" "$tmp/s.txt"
 ok $? "survivable: 2.5 mm down, 2.0 mm up: $(grep -E 'down:|up:' "$tmp/s.txt" | tr '\n' ' ')"
 
+# the sweep along a parameter
+"$run" gsn "$model" --param gamma --from 0.005 --to 0.02 --points 4 --survivable --format csv --out "$tmp/sw.csv" >/dev/null 2>"$tmp/err"
+ok $? "gsn --param gamma --survivable --format csv exits 0"
+head -1 "$tmp/sw.csv" | grep -q '^gamma,ok,gsn,max_abs_eigenvalue,step_down,step_up$'; ok $? "sweep CSV header"
+grep -q '^# sweep.param=gamma$' "$tmp/sw.csv" && grep -q '^# sweep.points=4$' "$tmp/sw.csv"; ok $? "sweep CSV record"
+grep '^0.01,1,' "$tmp/sw.csv" | awk -F, '{ exit !($3 > 57.15793 && $3 < 57.15794 && $5 > -0.00254 && $5 < -0.00253) }'
+ok $? "the sweep's gamma = 0.01 row is the single run's GSN and step down: $(grep '^0.01,' "$tmp/sw.csv")"
+awk -F, '/^[0-9]/ { n++; if (n > 1 && !($3 < g && $6 > u)) bad = 1; g = $3; u = $6 } END { exit bad || n != 4 }' "$tmp/sw.csv"
+ok $? "a steeper slope: a lower GSN and a higher survivable step up"
+"$run" gsn "$model" --param nosuch --from 0 --to 1 >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "no (free) parameter named 'nosuch'" "$tmp/err"; ok $? "gsn --param of no parameter is a usage error"
+"$run" gsn "$model" --from 0 --to 1 >/dev/null 2>"$tmp/err"
+[ $? = 2 ]; ok $? "gsn --from without --param is a usage error"
+
 # bad input
 "$run" gsn "$model" --indicators period,bogus >/dev/null 2>"$tmp/err"
 [ $? = 2 ] && grep -q "unknown gait indicator 'bogus'" "$tmp/err"; ok $? "an unknown indicator is a usage error naming it: $(cat "$tmp/err")"
