@@ -588,7 +588,10 @@ static void check_planar(void)
   /* the dynamics tape sizes of the bundled models before spatial models
    * existed (mbd-run info MODEL): a planar model builds the same graph
    * (the kneed walker's work 132 -> 130: its two knee stops have no
-   * anchors since the anchor layout went per component) */
+   * anchors since the anchor layout went per component); since the floor
+   * disturbances (issue 18) every foot's normal gap is measured from its
+   * floor level, a tape input per contact: one subtraction more per foot,
+   * one work slot more per contact */
   static const struct {
     const char *model;
     size_t instr, work;
@@ -600,9 +603,13 @@ static void check_planar(void)
   mbd_err err;
   for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
     mbd_model *m = load(sizes[k].model, 0, NULL, &err);
-    tap_ok(m && m->dim == 2 && m->tape_dyn_instr == sizes[k].instr && mbd_tape_work_size(m->tape_dyn) == sizes[k].work,
-           "%s: planar, dynamics tape %zu instructions, %zu work slots (%zu, %zu before spatial models)", sizes[k].model,
-           m ? m->tape_dyn_instr : 0, m ? mbd_tape_work_size(m->tape_dyn) : 0, sizes[k].instr, sizes[k].work);
+    size_t feet = 0, nc = m ? (size_t)m->nc : 0;
+    for (size_t c = 0; c < nc; c++) feet += m->contacts[c].is_foot != 0;
+    tap_ok(m && m->dim == 2 && m->tape_dyn_instr == sizes[k].instr + feet &&
+               mbd_tape_work_size(m->tape_dyn) == sizes[k].work + nc,
+           "%s: planar, dynamics tape %zu instructions, %zu work slots (%zu, %zu before spatial models, "
+           "+ %zu feet, + %zu contacts' floor levels)", sizes[k].model,
+           m ? m->tape_dyn_instr : 0, m ? mbd_tape_work_size(m->tape_dyn) : 0, sizes[k].instr, sizes[k].work, feet, nc);
     mbd_model_free(m);
   }
   /* the compass written as a spatial file: the same tape (two more
