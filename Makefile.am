@@ -2,17 +2,25 @@
 # sources and tests in libmbd/<stage>/local.mk (included below).
 ACLOCAL_AMFLAGS = -I m4
 
-AM_CPPFLAGS = -I$(top_srcdir) -I$(top_builddir) -D_POSIX_C_SOURCE=200809L
+# MBD_INTERNAL_API: inside the tree libmbd/mbd.h also brings the internal
+# headers of every stage (the library, mbd-run and the unit tests use them);
+# a user of the installed library sees the public API alone.
+AM_CPPFLAGS = -I$(top_srcdir) -I$(top_builddir) -D_POSIX_C_SOURCE=200809L -DMBD_INTERNAL_API
 AM_CFLAGS = -std=c11 $(WARN_CFLAGS) $(SAN_CFLAGS)
-AM_LDFLAGS = $(SAN_LDFLAGS)
+# Programs link libmbd's archive (libtool -static): the unit tests call the
+# internal functions, which the shared library does not export.
+AM_LDFLAGS = $(SAN_LDFLAGS) -static
 
 lib_LTLIBRARIES = libmbd/libmbd.la
 libmbd_libmbd_la_SOURCES =
 nodist_libmbd_libmbd_la_SOURCES =
-libmbd_libmbd_la_CFLAGS = $(AM_CFLAGS) $(XML2_CFLAGS) $(OPENMP_CFLAGS)
+# -fvisibility=hidden: the shared library exports only the names libmbd/mbd.h
+# declares with MBD_API (doc/api.md)
+libmbd_libmbd_la_CFLAGS = $(AM_CFLAGS) $(XML2_CFLAGS) $(OPENMP_CFLAGS) -fvisibility=hidden
 libmbd_libmbd_la_LIBADD = $(XML2_LIBS) $(CHOLMOD_LIBS) $(LAPACK_LIBS)
 libmbd_libmbd_la_LDFLAGS = -version-info $(MBD_LT_VERSION) $(OPENMP_CFLAGS)
 
+# the one installed header (internal headers are noinst_HEADERS)
 nobase_include_HEADERS = libmbd/mbd.h
 noinst_HEADERS = tests/tap.h
 bin_PROGRAMS =
@@ -41,6 +49,7 @@ include libmbd/integ/local.mk
 include libmbd/hybrid/local.mk
 include libmbd/gait/local.mk
 include libmbd/prov/local.mk
+include libmbd/api/local.mk
 include mbd-run/local.mk
 include tests/local.mk
 

@@ -13,8 +13,9 @@ AC_PROG_CC
 AC_PROG_AWK
 PKG_PROG_PKG_CONFIG
 
-# libtool version of the library (current:revision:age)
-AC_SUBST([MBD_LT_VERSION], [0:0:0])
+# libtool version of the library (current:revision:age); the rules for
+# changing it, and the soname they give, are in doc/api.md "Versioning"
+AC_SUBST([MBD_LT_VERSION], [1:0:0])
 
 AC_SEARCH_LIBS([cos], [m])
 

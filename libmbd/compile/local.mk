@@ -3,4 +3,4 @@ libmbd_libmbd_la_SOURCES += libmbd/compile/compile.c libmbd/compile/compile_inte
 	libmbd/compile/compiler.h libmbd/compile/names.c libmbd/compile/params.c \
 	libmbd/compile/kinematics.c libmbd/compile/contacts.c \
 	libmbd/compile/tmt.c libmbd/compile/events.c libmbd/compile/tapes.c
-nobase_include_HEADERS += libmbd/compile/model.h
+noinst_HEADERS += libmbd/compile/model.h

@@ -1,5 +1,5 @@
 # libmbd/engine — run state, DAE (5), impact (6), projections
 libmbd_libmbd_la_SOURCES += libmbd/engine/engine.c
-nobase_include_HEADERS += libmbd/engine/engine.h
+noinst_HEADERS += libmbd/engine/engine.h
 libmbd_libmbd_la_SOURCES += libmbd/engine/tangent.c
-nobase_include_HEADERS += libmbd/engine/tangent.h
+noinst_HEADERS += libmbd/engine/tangent.h

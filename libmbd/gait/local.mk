@@ -1,10 +1,10 @@
 # libmbd/gait — Poincaré map, Jacobian, eigenvalues, Newton fixed points
 libmbd_libmbd_la_SOURCES += libmbd/gait/gait.c libmbd/gait/sweep.c
-nobase_include_HEADERS += libmbd/gait/gait.h
+noinst_HEADERS += libmbd/gait/gait.h
 libmbd_libmbd_la_SOURCES += libmbd/gait/basin.c
-nobase_include_HEADERS += libmbd/gait/basin.h
+noinst_HEADERS += libmbd/gait/basin.h
 libmbd_libmbd_la_SOURCES += libmbd/gait/exact.c
-nobase_include_HEADERS += libmbd/gait/exact.h
+noinst_HEADERS += libmbd/gait/exact.h
 # the linearisation about a steady motion (mbd-run linearize)
 libmbd_libmbd_la_SOURCES += libmbd/gait/linear.c
-nobase_include_HEADERS += libmbd/gait/linear.h
+noinst_HEADERS += libmbd/gait/linear.h

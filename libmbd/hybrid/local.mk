@@ -1,3 +1,3 @@
 # libmbd/hybrid — modes, events, impacts, the simulation driver
 libmbd_libmbd_la_SOURCES += libmbd/hybrid/hybrid.c
-nobase_include_HEADERS += libmbd/hybrid/hybrid.h
+noinst_HEADERS += libmbd/hybrid/hybrid.h

@@ -1,6 +1,6 @@
 # libmbd/linalg — SPD solves: dense (hand-written Cholesky / LAPACK) and CHOLMOD.
 libmbd_libmbd_la_SOURCES += libmbd/linalg/la.c
-nobase_include_HEADERS += libmbd/linalg/la.h
+noinst_HEADERS += libmbd/linalg/la.h
 
 check_PROGRAMS += tests/test_la
 tests_test_la_SOURCES = tests/test_la.c

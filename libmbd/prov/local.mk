@@ -1,3 +1,3 @@
 # libmbd/prov — the provenance of a run (version, features, model hash, parameters)
 libmbd_libmbd_la_SOURCES += libmbd/prov/prov.c
-nobase_include_HEADERS += libmbd/prov/prov.h
+noinst_HEADERS += libmbd/prov/prov.h

@@ -1,7 +1,7 @@
 # libmbd/sym — hash-consed symbolic expression graph (construction with
 # simplification, differentiation, evaluation, parsing and printing).
 libmbd_libmbd_la_SOURCES += libmbd/sym/sym.c libmbd/sym/diff.c libmbd/sym/parse.c libmbd/sym/print.c libmbd/sym/sym_internal.h
-nobase_include_HEADERS += libmbd/sym/sym.h
+noinst_HEADERS += libmbd/sym/sym.h
 check_PROGRAMS += tests/test_sym
 tests_test_sym_SOURCES = tests/test_sym.c
 tests_test_sym_LDADD = libmbd/libmbd.la

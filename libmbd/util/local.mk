@@ -1,2 +1,2 @@
 libmbd_libmbd_la_SOURCES += libmbd/util/err.c libmbd/util/alloc.c libmbd/util/dense.c
-nobase_include_HEADERS += libmbd/util/err.h libmbd/util/alloc.h libmbd/util/dense.h
+noinst_HEADERS += libmbd/util/err.h libmbd/util/alloc.h libmbd/util/dense.h

@@ -1,7 +1,7 @@
 # libmbd/xml — reading model files (the only code that includes libxml2)
 
 libmbd_libmbd_la_SOURCES += libmbd/xml/load.c libmbd/xml/spec.c
-nobase_include_HEADERS += libmbd/xml/spec.h libmbd/xml/xml.h
+noinst_HEADERS += libmbd/xml/spec.h libmbd/xml/xml.h
 
 # The RelaxNG schema is compiled into the library (an installed mbd-run needs
 # no data file): libmbd/xml/schema.c, generated in the build directory from
