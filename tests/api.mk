@@ -49,3 +49,4 @@ installcheck-local:
 	cat "$$dir/tap"; \
 	if grep -q '^not ok' "$$dir/tap"; then echo "installcheck: FAILED"; exit 1; fi; \
 	echo "installcheck: the examples pass against the installed library"
+EXTRA_DIST += doc/api.md
