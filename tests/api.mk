@@ -5,17 +5,19 @@
 check_PROGRAMS += tests/test_api
 tests_test_api_SOURCES = tests/test_api.c
 tests_test_api_CPPFLAGS = -I$(top_srcdir) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_test_api_CFLAGS = $(AM_CFLAGS) -pthread
 tests_test_api_LDADD = libmbd/libmbd.la
-tests_test_api_LDFLAGS = $(SAN_LDFLAGS)
+tests_test_api_LDFLAGS = $(SAN_LDFLAGS) -pthread
 dist_check_SCRIPTS += tests/cli/api_symbols.sh
 EXTRA_DIST += tests/api_symbols.txt
 
-# The C examples (doc/examples/): built by `make check` against the build
-# tree with the public header alone and checked by tests/cli/examples.sh;
+# The C examples (doc/examples/): built (by `make`, not installed: as
+# check_PROGRAMS they would count as TAP tests) against the build tree with
+# the public header alone and checked by `make check` (tests/cli/examples.sh);
 # installed with their check script under $(docdir)/examples, and built from
 # there against the installed library through pkg-config by
 # `make installcheck` (also with DESTDIR).
-check_PROGRAMS += doc/examples/paper doc/examples/sweep
+noinst_PROGRAMS = doc/examples/paper doc/examples/sweep
 doc_examples_paper_SOURCES = doc/examples/paper.c
 doc_examples_paper_CPPFLAGS = -I$(top_srcdir)
 doc_examples_paper_LDADD = libmbd/libmbd.la -lm

@@ -6,6 +6,7 @@
  * numbers are the paper's (Wisse & Schwab 2005, Table 2 and the eigenvalues
  * 0.65, 0.22 ± 0.30i) and those mbd-run gives for the same model. */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -518,6 +519,64 @@ static void test_shared_model(const mbd_model *m)
   mbd_state_free(s2);
 }
 
+
+/* The thread rule: one model shared by threads, a state and an analysis per
+ * thread.  Four threads at once each simulate and find the fixed point (at
+ * their own slope); every result is bit for bit the one of a serial run. */
+typedef struct worker {
+  const mbd_model *m;
+  double gamma, q[4], v[3], re[3];
+  int rc;
+} worker;
+
+static void *work(void *arg)
+{
+  worker *w = arg;
+  mbd_err err;
+  mbd_state *s = mbd_state_new(w->m, &err);
+  mbd_analysis *a = mbd_analysis_new(w->m, &err);
+  double im[3];
+  int outcome;
+  w->rc = -100;
+  if (s && a) {
+    w->v[0] = 0.2, w->v[1] = -1.4, w->v[2] = -1.12;
+    w->rc = mbd_state_set_param(s, "gamma", w->gamma, &err);
+    if (w->rc == 0) w->rc = mbd_state_reset(s, &err);
+    if (w->rc == 0) w->rc = mbd_state_simulate(s, 3, INFINITY, NULL, NULL, &outcome, NULL, &err);
+    if (w->rc == 0) w->rc = mbd_state_get(s, MBD_VEC_Q, w->q, 4, &err);
+    if (w->rc == 0) w->rc = mbd_analysis_set_param(a, "gamma", w->gamma, &err);
+    if (w->rc == 0) w->rc = mbd_analysis_fixedpoint(a, w->v, 3, NULL, w->re, im, NULL, &err);
+  }
+  mbd_analysis_free(a);
+  mbd_state_free(s);
+  return NULL;
+}
+
+static void test_threads(const mbd_model *m)
+{
+  enum { NT = 4 };
+  worker par[NT], ser[NT];
+  pthread_t th[NT];
+  int started = 0, same = 1, ok = 1;
+  for (int i = 0; i < NT; i++) {
+    memset(&par[i], 0, sizeof par[i]);
+    par[i].m = m;
+    par[i].gamma = 0.008 + 0.0013 * i;
+    ser[i] = par[i];
+  }
+  for (int i = 0; i < NT; i++) started += pthread_create(&th[i], NULL, work, &par[i]) == 0;
+  for (int i = 0; i < started; i++) pthread_join(th[i], NULL);
+  for (int i = 0; i < NT; i++) work(&ser[i]);
+  for (int i = 0; i < NT; i++) {
+    ok &= par[i].rc == 0 && ser[i].rc == 0;
+    same &= memcmp(par[i].q, ser[i].q, sizeof par[i].q) == 0 && memcmp(par[i].v, ser[i].v, sizeof par[i].v) == 0 &&
+            memcmp(par[i].re, ser[i].re, sizeof par[i].re) == 0;
+  }
+  tap_ok(started == NT && ok && same, "4 threads on one model (own states and analyses): results = serial, "
+         "bit for bit (%d started)", started);
+  tap_ok(ser[0].v[0] != ser[3].v[0], "the threads' slopes give different fixed points");
+}
+
 static void test_string(void)
 {
   mbd_err err;
@@ -562,6 +621,7 @@ int main(void)
   test_linearize();
   test_analysis(m);
   test_shared_model(m);
+  test_threads(m);
   test_string();
   mbd_model_close(m);
   return tap_done();

@@ -28,6 +28,8 @@ int main(int argc, char **argv)
   if (!a || mbd_analysis_nv(a) != 3 ||
       mbd_analysis_fixedpoint(a, v, 3, NULL, re, im, &fp, &err) != MBD_OK) {
     fprintf(stderr, "paper: %s\n", a && mbd_analysis_nv(a) != 3 ? "not a compass walker" : err.msg);
+    mbd_analysis_free(a);
+    mbd_model_close(m);
     return 2;
   }
   printf("%s: fixed point after %d Newton iterations, |S(v) - v| = %.1e\n", mbd_model_name(m),

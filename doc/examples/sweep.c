@@ -47,6 +47,8 @@ int main(int argc, char **argv)
   if (!a || mbd_analysis_nv(a) != 3 || mbd_analysis_initial(a, v, 3, &err) != MBD_OK ||
       mbd_analysis_sweep(a, "gamma", from, to, n, v, 3, point, &t, NULL, &err) != MBD_OK) {
     fprintf(stderr, "sweep: %s\n", a && mbd_analysis_nv(a) != 3 ? "not a compass walker" : err.msg);
+    mbd_analysis_free(a);
+    mbd_model_close(m);
     return 2;
   }
   printf("%d of %d points solved\n", t.solved, n);
