@@ -332,8 +332,8 @@ typedef int (*mbd_progress_fn)(void *ctx, long done, long total);
  * other variables at vstar; each cell from its centre, at most `steps` maps
  * (<= 0: 30), converged within tol (<= 0: 1e-6).  cls[nx ny] receives the
  * classes row by row (cls[j nx + i]), maps[nx ny] (may be NULL) the maps
- * applied.  The integrator: dopri5 at tol / 100 unless option "method" was
- * set.  progress may be NULL. */
+ * applied.  The integrator: dopri5 at tol / 100 unless option "method" or
+ * "dt" was set.  progress may be NULL. */
 MBD_API int mbd_analysis_basin(mbd_analysis *a, const double *vstar, size_t nv, int ix, double x0,
                                double x1, int nx, int iy, double y0, double y1, int ny, int steps,
                                double tol, int *cls, int *maps, mbd_progress_fn progress,

@@ -413,8 +413,11 @@ static void test_analysis(const mbd_model *m)
          mbd_analysis_set_option(a, "tol", "x", &err) == MBD_EINVAL &&
          mbd_analysis_set_option(a, "nosuch", "1", &err) == MBD_ENAME && has(&err, MBD_ENAME, "nosuch") &&
          mbd_analysis_set_option(a, "dt", "0", &err) == MBD_EINVAL &&
+         mbd_analysis_set_option(a, "fp_tol", "0", &err) == MBD_EINVAL &&
+         mbd_analysis_set_option(a, "fd_step", "-1e-6", &err) == MBD_EINVAL &&
+         mbd_analysis_set_option(a, "fd_step", "0", &err) == MBD_OK &&
          mbd_analysis_set_option(NULL, "dt", "1e-3", &err) == MBD_EINVAL,
-         "bad analysis options: MBD_EINVAL / MBD_ENAME");
+         "bad analysis options: MBD_EINVAL / MBD_ENAME (fd_step 0: automatic, allowed)");
   tap_ok(mbd_analysis_set_param(a, "nosuch", 1, &err) == MBD_ENAME &&
          mbd_analysis_get_param(a, "nosuch", &x, &err) == MBD_ENAME &&
          mbd_analysis_set_param(NULL, "g", 1, &err) == MBD_EINVAL &&

@@ -92,7 +92,9 @@ int mbd_analysis_set_option(mbd_analysis *a, const char *name, const char *value
   threads = a->threads;
   rc = mbd_api_sim_option(fn, &o.sim, name, value, err);
   if (rc < 0) return rc;
-  if (rc == MBD_OK && strcmp(name, "method") == 0) a->method_set = 1;
+  /* the integrator of the basin cells: the user's once method or dt is set
+   * (as mbd-run basin) */
+  if (rc == MBD_OK && (strcmp(name, "method") == 0 || strcmp(name, "dt") == 0)) a->method_set = 1;
   if (rc == 1) {
     rc = MBD_OK;
     if (strcmp(name, "map_steps") == 0) {
@@ -111,7 +113,7 @@ int mbd_analysis_set_option(mbd_analysis *a, const char *name, const char *value
     } else if (strcmp(name, "fd_step") == 0 || strcmp(name, "tol") == 0 ||
                strcmp(name, "fp_tol") == 0) {
       if ((rc = mbd_api_option_double(fn, name, value, &x, err)) != MBD_OK) return rc;
-      if (x < 0.0 || (x == 0.0 && name[0] != 'f'))
+      if (x < 0.0 || (x == 0.0 && strcmp(name, "fd_step") != 0))
         return mbd_err_set(err, MBD_EINVAL, "%s: option %s: %s is out of range", fn, name, value);
       if (strcmp(name, "fd_step") == 0) o.fd_step = x;
       else if (strcmp(name, "tol") == 0) o.tol = x;

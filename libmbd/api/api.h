@@ -29,7 +29,7 @@ struct mbd_analysis {
   const mbd_model *m;
   mbd_gait_opts o;
   int threads;
-  int method_set;          /* the user chose an integrator (basins keep it) */
+  int method_set;          /* the user set method or dt (basins keep the integrator) */
   double *p;               /* np: the parameters */
   mbd_gait *g;             /* NULL until needed after an option change */
 };
