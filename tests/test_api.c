@@ -276,7 +276,7 @@ static void test_linearize(void)
   mbd_model *m = mbd_model_open(pendulum, 0, NULL, &err);
   mbd_state *s = m ? mbd_state_new(m, &err) : NULL;
   double J[4], re[2], im[2], g = 9.81, ms = 1.385, c = 0.2735, I = 0.04137, w = sqrt(ms * g * c / (I + ms * c * c));
-  int n = 0, st = -2;
+  int n = 0, st = -2, rc;
   if (!tap_ok(s != NULL, "lin-pendulum loads")) return;
   tap_ok(mbd_state_linearize(s, NULL, 0, &n, NULL, NULL, NULL, NULL, &err) == MBD_ELIMIT && n == 2,
          "linearize with no room: MBD_ELIMIT and n = 2");
@@ -284,9 +284,11 @@ static void test_linearize(void)
          fabs(im[0] - w) < 1e-12 && fabs(im[1] + w) < 1e-12 && fabs(re[0]) < 1e-12 &&
          fabs(J[1] + w * w) < 1e-10 && J[2] == 1.0 && st == 1,
          "hanging pendulum: J = [0 1; -w^2 0], eigenvalues +-i w (w = %.10f), neutral", w);
-  tap_ok(mbd_state_linearize(s, "theta=pi", 2, &n, J, re, im, &st, &err) == MBD_OK &&
+  rc = mbd_state_linearize(s, "theta=pi", 2, &n, J, re, im, &st, &err);
+  tap_ok(rc == MBD_OK &&
          fabs(re[0] - w) < 1e-9 && fabs(re[1] + w) < 1e-9 && st == 2, "inverted: +-w, unstable");
-  tap_ok(mbd_state_linearize(s, "nosuch=1", 2, &n, J, re, im, &st, &err) == MBD_ENAME && st == -1,
+  rc = mbd_state_linearize(s, "nosuch=1", 2, &n, J, re, im, &st, &err);
+  tap_ok(rc == MBD_ENAME && st == -1,
          "linearize at an unknown coordinate: MBD_ENAME (%s)", err.msg);
   tap_ok(mbd_analysis_new(m, &err) == NULL && has(&err, MBD_EMODEL, "no <section>"),
          "an analysis of a model without a section: MBD_EMODEL");
@@ -335,6 +337,7 @@ static void test_analysis(const mbd_model *m)
   mbd_err err;
   mbd_analysis *a = mbd_analysis_new(m, &err);
   double v[3], sv[3], J[9], re[3], im[3], x;
+  int rc;
   mbd_step_result sr;
   mbd_fixedpoint_info fi;
   memset(&err, 0, sizeof err);
@@ -343,18 +346,20 @@ static void test_analysis(const mbd_model *m)
          mbd_analysis_model(NULL) == NULL, "nv and model");
   tap_ok(mbd_analysis_initial(a, v, 3, &err) == MBD_OK && v[0] == 0.2015 && v[1] == -1.4052 &&
          v[2] == -1.1205, "the model's section point: Table 2 (0.2015, -1.4052, -1.1205)");
-  tap_ok(mbd_analysis_step_map(a, v, sv, 3, &sr, &err) == MBD_OK && sr.outcome == MBD_RUN_COMPLETED &&
+  rc = mbd_analysis_step_map(a, v, sv, 3, &sr, &err);
+  tap_ok(rc == MBD_OK && sr.outcome == MBD_RUN_COMPLETED &&
          fabs(sv[0] - v[0]) < 2e-3 && sr.period > 0.44 && sr.period < 0.46 && sr.length > 0.15,
          "S(Table 2) ~ Table 2: period %.4f, length %.4f", sr.period, sr.length);
   {
     double fall[3] = {0.2015, -3.5, 2.0};
-    int rc = mbd_analysis_step_map(a, fall, sv, 3, &sr, &err);
+    rc = mbd_analysis_step_map(a, fall, sv, 3, &sr, &err);
     tap_ok(rc >= 0 && sr.outcome != MBD_RUN_COMPLETED, "a step that does not complete: MBD_OK (%d), outcome %s",
            rc, mbd_run_outcome_name(sr.outcome));
   }
   /* the paper's analysis: fixed point and eigenvalues */
   v[0] = 0.15, v[1] = -1.0, v[2] = -1.0;
-  tap_ok(mbd_analysis_fixedpoint(a, v, 3, J, re, im, &fi, &err) == MBD_OK && fi.converged && fi.fixed &&
+  rc = mbd_analysis_fixedpoint(a, v, 3, J, re, im, &fi, &err);
+  tap_ok(rc == MBD_OK && fi.converged && fi.fixed &&
          fi.stable && fi.iterations > 2, "fixed point from the paper's guess (0.15, -1, -1): %d iterations",
          fi.iterations);
   tap_ok(fabs(v[0] - VSTAR[0]) < 1e-9 && fabs(v[1] - VSTAR[1]) < 1e-9 && fabs(v[2] - VSTAR[2]) < 1e-9,
@@ -376,12 +381,14 @@ static void test_analysis(const mbd_model *m)
     double J2[9];
     tap_ok(mbd_analysis_jacobian(a, v, J2, 3, &err) == MBD_OK && fabs(J2[0] - J[0]) < 1e-9,
            "mbd_analysis_jacobian at v* = the fixed point's");
-    tap_ok(mbd_analysis_set_option(a, "jacobian", "central", &err) == MBD_OK &&
-           mbd_analysis_jacobian(a, v, J2, 3, &err) == MBD_OK && fabs(J2[1] - J[1]) < 1e-5,
+    rc = mbd_analysis_set_option(a, "jacobian", "central", &err);
+    if (rc == MBD_OK) rc = mbd_analysis_jacobian(a, v, J2, 3, &err);
+    tap_ok(rc == MBD_OK && fabs(J2[1] - J[1]) < 1e-5,
            "central differences agree with the exact Jacobian (%.2e)", fabs(J2[1] - J[1]));
     mbd_analysis_set_option(a, "jacobian", "exact", &err);
   }
-  tap_ok(mbd_analysis_stability(a, v, 3, NULL, re, im, &fi, &err) == MBD_OK && fi.fixed && fi.stable &&
+  rc = mbd_analysis_stability(a, v, 3, NULL, re, im, &fi, &err);
+  tap_ok(rc == MBD_OK && fi.fixed && fi.stable &&
          fabs(re[0] - 0.65444987210484) < 1e-8 && fi.period > 0.45, "stability at v*: period %.6f", fi.period);
   {
     double w[3] = {0.2, -1.4, -1.1};
@@ -404,7 +411,7 @@ static void test_analysis(const mbd_model *m)
          "NULL analysis, NULL arrays and wrong sizes: MBD_EINVAL everywhere");
   {
     double far[3] = {1.2, 5.0, 5.0};
-    int rc = mbd_analysis_fixedpoint(a, far, 3, J, re, im, &fi, &err);
+    rc = mbd_analysis_fixedpoint(a, far, 3, J, re, im, &fi, &err);
     tap_ok(rc == MBD_ENOCONV && err.msg[0] != '\0', "Newton from a point that falls: MBD_ENOCONV (%s)", err.msg);
   }
   tap_ok(mbd_analysis_set_option(a, "map_steps", "1.5", &err) == MBD_EINVAL &&
@@ -427,8 +434,8 @@ static void test_analysis(const mbd_model *m)
          mbd_analysis_get_param(a, "gamma", &x, &err) == MBD_OK && x == 0.015, "set_param gamma = 0.015");
   {
     double w[3] = {VSTAR[0], VSTAR[1], VSTAR[2]};
-    tap_ok(mbd_analysis_fixedpoint(a, w, 3, NULL, NULL, NULL, NULL, &err) == MBD_OK &&
-           fabs(w[0] - 0.23194846) < 1e-8 && fabs(w[2] + 1.15277385) < 1e-8,
+    rc = mbd_analysis_fixedpoint(a, w, 3, NULL, NULL, NULL, NULL, &err);
+    tap_ok(rc == MBD_OK && fabs(w[0] - 0.23194846) < 1e-8 && fabs(w[2] + 1.15277385) < 1e-8,
            "fixed point at gamma 0.015 = mbd-run sweep's (%.8f, %.8f, %.8f)", w[0], w[1], w[2]);
   }
   /* options survive: map_steps 2 gives the same fixed point */
@@ -438,7 +445,8 @@ static void test_analysis(const mbd_model *m)
          mbd_analysis_set_option(a, "fp_tol", "1e-8", &err) == MBD_OK, "options map_steps, max_iter, fp_tol");
   {
     double w[3] = {0.2, -1.4, -1.12};
-    tap_ok(mbd_analysis_fixedpoint(a, w, 3, NULL, re, im, &fi, &err) == MBD_OK && fabs(w[0] - VSTAR[0]) < 1e-8 &&
+    rc = mbd_analysis_fixedpoint(a, w, 3, NULL, re, im, &fi, &err);
+    tap_ok(rc == MBD_OK && fabs(w[0] - VSTAR[0]) < 1e-8 &&
            fabs(hypot(re[0], im[0]) - 0.65444987210484 * 0.65444987210484) < 1e-7,
            "two-step map: the same v*, eigenvalue 0.6544^2 (%.8f)", hypot(re[0], im[0]));
     mbd_analysis_set_option(a, "map_steps", "1", &err);
@@ -457,8 +465,8 @@ static void test_analysis(const mbd_model *m)
     tap_ok(mbd_analysis_get_param(a, "gamma", &x, &err) == MBD_OK && x == 0.01, "the sweep leaves gamma at 0.01");
     memset(&r, 0, sizeof r);
     r.stop_at = 2;
-    tap_ok(mbd_analysis_sweep(a, "gamma", 0.005, 0.015, 6, w, 3, on_point, &r, &done, &err) == MBD_OK &&
-           r.calls == 2 && done < 6, "a callback that stops the sweep after 2 points (%d done)", done);
+    rc = mbd_analysis_sweep(a, "gamma", 0.005, 0.015, 6, w, 3, on_point, &r, &done, &err);
+    tap_ok(rc == MBD_OK && r.calls == 2 && done < 6, "a callback that stops the sweep after 2 points (%d done)", done);
     tap_ok(mbd_analysis_sweep(a, "nosuch", 0, 1, 3, w, 3, NULL, NULL, &done, &err) == MBD_ENAME &&
            mbd_analysis_sweep(a, NULL, 0, 1, 3, w, 3, NULL, NULL, &done, &err) == MBD_EINVAL &&
            mbd_analysis_sweep(a, "gamma", 0, 1, 0, w, 3, NULL, NULL, &done, &err) == MBD_EINVAL &&
@@ -471,7 +479,7 @@ static void test_analysis(const mbd_model *m)
   {
     int cls[9], maps[9];
     long seen = 0;
-    int rc = mbd_analysis_basin(a, VSTAR, 3, 0, VSTAR[0] - 0.003, VSTAR[0] + 0.003, 3, 1, VSTAR[1] - 0.03,
+    rc = mbd_analysis_basin(a, VSTAR, 3, 0, VSTAR[0] - 0.003, VSTAR[0] + 0.003, 3, 1, VSTAR[1] - 0.03,
                                 VSTAR[1] + 0.03, 3, 30, 1e-6, cls, maps, NULL, NULL, &err);
     tap_ok(rc == MBD_OK && cls[4] == MBD_CELL_CONVERGED && maps[4] <= 1,
            "basin 3x3: the cell at v* converged at once (%s, %d maps)", mbd_cell_class_name(cls[4]), maps[4]);
@@ -600,7 +608,8 @@ static void test_string(void)
   mbd_model_close(m);
   {
     const char *bad[] = {"gamma=1/"};
-    tap_ok(mbd_model_open_string(buf, n, "mem", 1, bad, &err) == NULL && has(&err, MBD_ESYNTAX, "value=\"1/\""),
+    mbd_model *mb = mbd_model_open_string(buf, n, "mem", 1, bad, &err);
+    tap_ok(mb == NULL && has(&err, MBD_ESYNTAX, "value=\"1/\""),
            "an override that is no expression: MBD_ESYNTAX (%s)", err.msg);
   }
   free(buf);
