@@ -21,3 +21,4 @@ include tests/linear.mk
 include tests/contact3d.mk
 include tests/compass3d.mk
 include tests/spatial_cmds.mk
+include tests/api.mk
