@@ -18,3 +18,4 @@ include tests/scale.mk
 include tests/spatial.mk
 include tests/linear.mk
 include tests/contact3d.mk
+include tests/friction.mk

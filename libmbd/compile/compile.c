@@ -166,6 +166,7 @@ cleanup:
   mbd_free(c->gc_body);
   mbd_free(c->gc_q);
   mbd_free(c->gc_vel);
+  mbd_free(c->mu);
   mbd_free(c->dm);
   mbd_free(c->dm_body);
   mbd_free(c->dm_mass);

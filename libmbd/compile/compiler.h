@@ -93,6 +93,7 @@ typedef struct compiler {
   /* per velocity-level component (m->comp_velocity): its velocity
    * expression v(q, qd), linear in qd (the component's gc entry is 0) */
   mbd_node *gc_vel;
+  mbd_node *mu;                /* n_mu friction coefficients (contacts with mu) */
   /* drawing: point-mass/CoM positions with their body, contact centres */
   size_t ndm, cap_dm;
   mbd_node *dm;                /* 2 per mass: x, y */

@@ -295,6 +295,35 @@ static const contact_kind *contact_kind_of(mbd_contact_kind kind)
 
 /* ------------------------------------------------------------ contacts */
 
+/* The attribute mu: a friction coefficient, an expression of parameters,
+ * finite and >= 0 at the defaults (the simulation checks it again at the
+ * parameters of each run); mc->mu is its aux output, -1 without one. */
+static int friction_coefficient(compiler *c, const mbd_spec_contact *sc, mbd_contact *mc)
+{
+  mbd_node e;
+  double v;
+  int rc, allow = c->allow_state;
+  mc->mu = -1;
+  if (!sc->mu) return MBD_OK;
+  if (mc->ncomp < 2)
+    return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "contact '%s': mu needs a contact with a "
+                       "tangential force (a foot)", sc->name);
+  c->allow_state = 0;
+  rc = cmp_parse(c, sc->mu, &sc->loc, "mu", &e);
+  c->allow_state = allow;
+  if (rc || (rc = cmp_eval_default(c, e, &v))) return rc;
+  if (!isfinite(v) || v < 0.0) {
+    char b[32];
+    snprintf(b, sizeof b, "%g", v);
+    return cmp_loc_err(c, MBD_EMODEL, &sc->loc,
+                       "contact '%s': friction coefficient mu=\"%s\" = %s must be finite and >= 0",
+                       sc->name, sc->mu, isnan(v) ? "NaN (not a number)" : b);
+  }
+  mc->mu = c->m->n_mu;
+  c->mu[c->m->n_mu++] = e;
+  return MBD_OK;
+}
+
 int cmp_compile_contacts(compiler *c, mbd_node **gout)
 {
   const mbd_spec *s = c->spec;
@@ -310,8 +339,10 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
   c->gc_body = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_body);
   c->gc_q = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_q);
   c->gc_vel = mbd_calloc(3 * s->n_contacts + 1, sizeof *c->gc_vel);
+  c->mu = mbd_calloc(s->n_contacts + 1, sizeof *c->mu);
   m->comp_velocity = mbd_calloc(3 * s->n_contacts + 1, 1);
-  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q || !c->gc_vel || !m->comp_velocity)
+  if (!m->contacts || !gc || !c->dc || !c->gc_body || !c->gc_q || !c->gc_vel || !c->mu ||
+      !m->comp_velocity)
     return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   long dup = cmp_first_duplicate(s->contacts, s->n_contacts, sizeof *s->contacts,
                              offsetof(mbd_spec_contact, name));
@@ -334,6 +365,7 @@ int cmp_compile_contacts(compiler *c, mbd_node **gout)
     const contact_kind *ck = contact_kind_of(sc->kind);
     if (!ck) return cmp_loc_err(c, MBD_ESCHEMA, &sc->loc, "contact '%s' of unknown kind %d", sc->name, (int)sc->kind);
     if ((rc = ck->rows(c, sc, i, mc, gc, &ncomp))) return rc;
+    if ((rc = friction_coefficient(c, sc, mc))) return rc;
     mc->anchor0 = m->n_anchor;
     m->n_anchor += mc->n_anchor;
   }

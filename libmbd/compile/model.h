@@ -61,6 +61,8 @@ typedef struct mbd_contact {
   int release_with;    /* hold: released with this contact (-1: never) */
   int angular;         /* a stop on a hinge: its gap is an angle (rad), its
                           force a torque (N m), its impulse N m s; else m, N, N s */
+  int mu;              /* its friction coefficient (attribute mu, an expression
+                          of parameters) is aux output aux.mu + mu; -1: none */
 } mbd_contact;
 
 typedef struct mbd_body_info {
@@ -97,6 +99,7 @@ typedef struct mbd_aux_layout {
   int kinetic, potential;  /* 1 each */
   int guards;              /* n_guards */
   int fails;               /* n_fails (1 = condition holds) */
+  int mu;                  /* n_mu friction coefficients (mbd_contact.mu) */
   int n;
 } mbd_aux_layout;
 
@@ -119,6 +122,7 @@ typedef struct mbd_model {
   int n_guards;
   int n_fails;
   char **fail_names;
+  int n_mu;                /* contacts with a friction coefficient */
   mbd_section section;
 
   /* initial state: active/touching contacts, coordinate values as

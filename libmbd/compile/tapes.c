@@ -1,6 +1,6 @@
 /* libmbd/compile/tapes.c — the compiled equations laid out in the model's
  * tapes: dynamics [M̄ | f̄ | g | D | D2] and its positions-only part [g | D],
- * auxiliaries [kinetic | potential | guards | fails], the fails alone, the
+ * auxiliaries [kinetic | potential | guards | fails | mu], the fails alone, the
  * initial state, and the drawing [body frames | contact circles | masses];
  * every tape's inputs are [q | qd | p | anchor]. */
 #include "libmbd/compile/compiler.h"
@@ -60,7 +60,8 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
   /* tape inputs: [q | qd | p | anchor] */
   in = mbd_calloc((size_t)m->nin + 1, sizeof(mbd_node));
   {
-    size_t nout = (size_t)m->mbar_nnz + nq + (size_t)m->ncomp * (nq + 2) + 2 + m->n_guards + m->n_fails;
+    size_t nout = (size_t)m->mbar_nnz + nq + (size_t)m->ncomp * (nq + 2) + 2 + m->n_guards + m->n_fails +
+                  m->n_mu;
     size_t ndraw = 3 * (size_t)m->nbody + 3 * (size_t)m->nc + 2 * c->ndm;
     if (ndraw > nout) nout = ndraw;
     out = mbd_calloc(nout + 1, sizeof(mbd_node));
@@ -108,6 +109,8 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
     for (int i = 0; i < m->n_guards; i++) out[n++] = guards[i];
     m->aux.fails = n;
     for (int i = 0; i < m->n_fails; i++) out[n++] = fails[i];
+    m->aux.mu = n;
+    for (int i = 0; i < m->n_mu; i++) out[n++] = c->mu[i];
     m->aux.n = n;
     if (!(m->tape_aux = make_tape(c, (size_t)n, out, in))) goto tapefail;
     if (!(m->tape_fail = make_tape(c, (size_t)m->n_fails, out + m->aux.fails, in)))

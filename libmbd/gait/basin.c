@@ -72,7 +72,7 @@ static double dist(int n, const double *a, const double *b)
 
 static int terminal(int outcome)
 {
-  return outcome == MBD_OUT_FAIL || outcome == MBD_OUT_LOST_CONTACT ||
+  return outcome == MBD_OUT_FAIL || outcome == MBD_OUT_LOST_CONTACT || outcome == MBD_OUT_SLIP ||
          outcome == MBD_OUT_STOPPED || outcome == MBD_OUT_TIMEOUT;
 }
 
@@ -251,8 +251,8 @@ const char *mbd_basin_fail_label(const mbd_model *m, const mbd_basin_cell *c, ch
   case MBD_BASIN_FELL:
     if (c->outcome == MBD_OUT_FAIL && c->fail >= 0 && c->fail < m->n_fails)
       snprintf(buf, size, "%s", m->fail_names[c->fail]);
-    else if ((c->outcome == MBD_OUT_LOST_CONTACT || c->outcome == MBD_OUT_STOPPED) &&
-             c->fail >= 0 && c->fail < m->nc)
+    else if ((c->outcome == MBD_OUT_LOST_CONTACT || c->outcome == MBD_OUT_STOPPED ||
+              c->outcome == MBD_OUT_SLIP) && c->fail >= 0 && c->fail < m->nc)
       snprintf(buf, size, "%s:%s", mbd_outcome_name((mbd_outcome)c->outcome),
                m->contacts[c->fail].name);
     else
@@ -297,14 +297,15 @@ int mbd_basin_cell_parse(const mbd_model *m, const char *cls, const char *fail, 
         return MBD_OK;
       }
     static const mbd_outcome outs[] = {MBD_OUT_FAIL, MBD_OUT_LOST_CONTACT, MBD_OUT_STOPPED,
-                                       MBD_OUT_TIMEOUT};
+                                       MBD_OUT_TIMEOUT, MBD_OUT_SLIP};
     for (size_t j = 0; j < sizeof outs / sizeof outs[0]; j++) {
       const char *on = mbd_outcome_name(outs[j]);
       size_t ln = strlen(on);
       if (strncmp(fail, on, ln) != 0) continue;
       c->outcome = outs[j];
       if (fail[ln] == '\0') return MBD_OK;
-      if (fail[ln] == ':' && (outs[j] == MBD_OUT_LOST_CONTACT || outs[j] == MBD_OUT_STOPPED)) {
+      if (fail[ln] == ':' && (outs[j] == MBD_OUT_LOST_CONTACT || outs[j] == MBD_OUT_STOPPED ||
+                              outs[j] == MBD_OUT_SLIP)) {
         c->fail = mbd_model_find_contact(m, fail + ln + 1);
         if (c->fail >= 0) return MBD_OK;
       }

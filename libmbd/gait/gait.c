@@ -201,7 +201,8 @@ static const char *outcome_text(const mbd_gait *g, const mbd_step_info *info, ch
   const char *name = mbd_outcome_name(info->outcome);
   if (info->outcome == MBD_OUT_FAIL && info->fail >= 0 && info->fail < m->n_fails)
     return m->fail_names[info->fail];
-  if (info->outcome == MBD_OUT_LOST_CONTACT && info->fail >= 0 && info->fail < m->nc) {
+  if ((info->outcome == MBD_OUT_LOST_CONTACT || info->outcome == MBD_OUT_SLIP) && info->fail >= 0 &&
+      info->fail < m->nc) {
     snprintf(buf, size, "%s (%s)", name, m->contacts[info->fail].name);
     return buf;
   }

@@ -38,7 +38,26 @@ struct mbd_sim {
   double *tydot;            /* 2nq: time derivative of the interpolant */
   double *tpos;             /* 2 ncomp (nq + 1): tape_pos values and tangents */
   mbd_sim_tangent_stats tst;
+  int n_imp;                /* rows of the last impact solve (s->rows, s->imp) */
+
+  /* friction need (opts.friction, or a contact with mu; mbd_sim_friction) */
+  mbd_tangent_ws *fw;       /* for λ̇ */
+  double *fdin;             /* nin: the direction [qd ; q̈ ; 0] */
+  double *fdqdd, *fdlam;    /* nq, ncomp: its q̈ and λ tangents */
+  double *fr;               /* 7 nc: need and rate at the step start (fr, frd0),
+                               at its end (fr1, frd1), the interior maximum
+                               (time fpt, -1: none; value fpr), the run's mu */
+  mbd_friction_need *fwin, *frun;   /* nc each: the window, the run */
+  int fslip;                /* contact over its mu at a mode start, -1 none */
 };
+
+#define FR0(s, c) ((s)->fr[(c)])
+#define FRD0(s, c) ((s)->fr[(s)->m->nc + (c)])
+#define FR1(s, c) ((s)->fr[2 * (s)->m->nc + (c)])
+#define FRD1(s, c) ((s)->fr[3 * (s)->m->nc + (c)])
+#define FPT(s, c) ((s)->fr[4 * (s)->m->nc + (c)])
+#define FPR(s, c) ((s)->fr[5 * (s)->m->nc + (c)])
+#define FMU(s, c) ((s)->fr[6 * (s)->m->nc + (c)])
 
 const char *mbd_outcome_name(mbd_outcome o)
 {
@@ -51,6 +70,7 @@ const char *mbd_outcome_name(mbd_outcome o)
   case MBD_OUT_TIMEOUT: return "timeout";
   case MBD_OUT_ERROR: return "error";
   case MBD_OUT_TIME_LIMIT: return "time-limit";
+  case MBD_OUT_SLIP: return "slip";
   }
   return "unknown";
 }
@@ -94,6 +114,18 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
       !s->qd_minus || !s->cand || !s->zero)
     goto oom;
   if (!(s->dw = mbd_data_alloc(m, err))) goto fail;
+  s->fslip = -1;
+  if (s->o.friction || m->n_mu > 0) {
+    s->o.friction = 1;
+    s->fdin = mbd_calloc((size_t)m->nin + 1, sizeof(double));
+    s->fdqdd = mbd_calloc(nq + 1, sizeof(double));
+    s->fdlam = mbd_calloc(ncomp + 1, sizeof(double));
+    s->fr = mbd_calloc(7 * nc + 1, sizeof(double));
+    s->fwin = mbd_calloc(nc + 1, sizeof *s->fwin);
+    s->frun = mbd_calloc(nc + 1, sizeof *s->frun);
+    if (!s->fdin || !s->fdqdd || !s->fdlam || !s->fr || !s->fwin || !s->frun) goto oom;
+    if (!(s->fw = mbd_tangent_ws_alloc(m, err))) goto fail;
+  }
   if (!(s->integ = mbd_integ_alloc(s->o.method, 2 * nq, err))) goto fail;
   if (s->o.method == MBD_INTEG_DOPRI5) mbd_integ_set_tol(s->integ, s->o.rtol, s->o.atol);
   return s;
@@ -125,6 +157,13 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->tk);
   mbd_free(s->tydot);
   mbd_free(s->tpos);
+  mbd_tangent_ws_free(s->fw);
+  mbd_free(s->fdin);
+  mbd_free(s->fdqdd);
+  mbd_free(s->fdlam);
+  mbd_free(s->fr);
+  mbd_free(s->fwin);
+  mbd_free(s->frun);
   mbd_free(s);
 }
 
@@ -305,8 +344,37 @@ static int check_fails(const mbd_model *m, const mbd_data *x, double t, mbd_err 
   return MBD_OK;
 }
 
+/* The friction need r = |F_t|/F_n of contact c from the forces lam and, if
+ * rd is not NULL, its rate from their rates dlam: ṙ = (|F_t|' F_n − |F_t|
+ * Ḟ_n)/F_n².  F_n <= 0 (at a lift-off): INFINITY unless F_t = 0 too. */
+static void fr_need(const mbd_model *m, const double *lam, const double *dlam, int c, double *r,
+                    double *rd)
+{
+  const mbd_contact *ct = &m->contacts[c];
+  int k = ct->comp0;
+  double fn = lam[k], ft2 = 0.0, ftd = 0.0, dt2 = 0.0;
+  for (int j = 1; j < ct->ncomp; j++) {
+    ft2 += lam[k + j] * lam[k + j];
+    if (dlam) {
+      ftd += lam[k + j] * dlam[k + j];
+      dt2 += dlam[k + j] * dlam[k + j];
+    }
+  }
+  double ft = sqrt(ft2);
+  if (rd) *rd = 0.0;
+  if (!(fn > 0.0)) {
+    *r = ft > 0.0 ? INFINITY : 0.0;
+    return;
+  }
+  *r = ft / fn;
+  if (rd) {
+    double dft = ft > 0.0 ? ftd / ft : sqrt(dt2);   /* |F_t|' (one-sided at F_t = 0) */
+    *rd = (dft * fn - ft * dlam[k]) / (fn * fn);
+  }
+}
+
 /* Event functions evaluated on the interpolant. */
-enum { FN_GAP, FN_FORCE, FN_FAIL };
+enum { FN_GAP, FN_FORCE, FN_FAIL, FN_SLIP };
 
 static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_err *err)
 {
@@ -327,6 +395,13 @@ static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_er
     if ((rc = check_fails(m, s->dw, t, err)) != MBD_OK) return rc;
     *val = s->dw->aux[m->aux.fails + idx] != 0.0 ? -1.0 : 1.0;
     break;
+  case FN_SLIP: {   /* mu − |F_t|/F_n */
+    double r;
+    if ((rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
+    fr_need(m, s->dw->lambda, NULL, idx, &r, NULL);
+    *val = FMU(s, idx) - r;
+    break;
+  }
   }
   return MBD_OK;
 }
@@ -426,6 +501,240 @@ static int locate(mbd_sim *s, int kind, int idx, double a, double fa, double b, 
     }
   }
   *root = b;   /* first point on the far side (gap <= 0, force <= 0, fail true) */
+  return MBD_OK;
+}
+
+/* ------------------------------------------------------- friction need */
+
+static int fr_tracked(const mbd_sim *s, const mbd_data *d, int c)
+{
+  return s->fw && d->active[c] && s->m->contacts[c].ncomp > 1;
+}
+
+/* λ̇ at the state of x, right after mbd_forward(m, x): the forward-dynamics
+ * tangent along [qd ; q̈ ; 0] into s->fdlam. */
+static int fr_lamdot(mbd_sim *s, mbd_data *x, mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  size_t nq = (size_t)m->nq;
+  memset(s->fdin, 0, (size_t)m->nin * sizeof(double));
+  memcpy(s->fdin, x->qd, nq * sizeof(double));
+  memcpy(s->fdin + nq, x->qdd, nq * sizeof(double));
+  return mbd_forward_tangent(m, x, s->fw, s->fdin, s->fdqdd, s->fdlam, err);
+}
+
+static void fr_note(mbd_friction_need *w, double r, double t)
+{
+  if (!w->has_stance || r > w->stance) {
+    w->stance = r;
+    w->t_stance = t;
+  }
+  w->has_stance = 1;
+}
+
+static void fr_note2(mbd_sim *s, int c, double r, double t)
+{
+  fr_note(&s->fwin[c], r, t);
+  fr_note(&s->frun[c], r, t);
+}
+
+/* The run's coefficients (aux outputs at its parameters), the records reset. */
+static int fr_run_start(mbd_sim *s, mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  if (!s->fw) return MBD_OK;
+  mbd_aux(m, s->dw);
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_contact *ct = &m->contacts[c];
+    double mu = ct->mu >= 0 ? s->dw->aux[m->aux.mu + ct->mu] : INFINITY;
+    if (!(mu >= 0.0) || (ct->mu >= 0 && !isfinite(mu)))
+      return mbd_err_set(err, MBD_EMODEL,
+                         "%s:%d: contact '%s': friction coefficient mu = %g at this run's "
+                         "parameters (it must be finite and >= 0)",
+                         m->file ? m->file : "model", ct->line, ct->name, mu);
+    FMU(s, c) = mu;
+    memset(&s->fwin[c], 0, sizeof s->fwin[c]);
+    memset(&s->frun[c], 0, sizeof s->frun[c]);
+    s->fwin[c].mu = s->frun[c].mu = mu;
+  }
+  return MBD_OK;
+}
+
+/* At a mode start (d after mbd_forward): the needs and rates of the
+ * enforced contacts; s->fslip names one already over its mu. */
+static int fr_start(mbd_sim *s, mbd_data *d, mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int rc;
+  s->fslip = -1;
+  if (!s->fw) return MBD_OK;
+  if ((rc = fr_lamdot(s, d, err)) != MBD_OK) return rc;
+  for (int c = 0; c < m->nc; c++) {
+    if (!fr_tracked(s, d, c)) continue;
+    fr_need(m, d->lambda, s->fdlam, c, &FR0(s, c), &FRD0(s, c));
+    if (FR0(s, c) > FMU(s, c) && s->fslip < 0) {
+      s->fslip = c;
+      fr_note2(s, c, FR0(s, c), d->t);
+    }
+  }
+  return MBD_OK;
+}
+
+/* need and rate of contact c on the interpolant at t */
+static int fr_at(mbd_sim *s, int c, double t, double *r, double *rd, mbd_err *err)
+{
+  int rc = interp(s, t, err);
+  if (rc == MBD_OK) rc = mbd_forward(s->m, s->dw, err);
+  if (rc == MBD_OK) rc = fr_lamdot(s, s->dw, err);
+  if (rc != MBD_OK) return rc;
+  fr_need(s->m, s->dw->lambda, s->fdlam, c, r, rd);
+  return MBD_OK;
+}
+
+/* The step [t0, t1] just taken (d at t1 after mbd_forward): the needs at
+ * its end, an interior maximum (a root of the rate on the interpolant,
+ * Illinois) and the first crossing of mu (*ts, contact *cs; INFINITY if
+ * none).  Nothing is recorded until fr_commit. */
+static int fr_step(mbd_sim *s, mbd_data *d, double t0, double t1, double *ts, int *cs,
+                   mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int rc;
+  *ts = INFINITY;
+  *cs = -1;
+  if (!s->fw) return MBD_OK;
+  if ((rc = fr_lamdot(s, d, err)) != MBD_OK) return rc;
+  for (int c = 0; c < m->nc; c++) {
+    if (!fr_tracked(s, d, c)) continue;
+    fr_need(m, d->lambda, s->fdlam, c, &FR1(s, c), &FRD1(s, c));
+  }
+  for (int c = 0; c < m->nc; c++) {
+    if (!fr_tracked(s, d, c)) continue;
+    double r0 = FR0(s, c), r1 = FR1(s, c), rd0 = FRD0(s, c), rd1 = FRD1(s, c);
+    FPT(s, c) = -1.0;
+    if (rd0 > 0.0 && rd1 < 0.0 && isfinite(r0) && isfinite(r1)) {
+      double a = t0, fa = rd0, b = t1, fb = rd1, bt = t0, br = r0, r, rd;
+      int side = 0;
+      for (int it = 0; it < 100 && b - a > 1e-13 + 4e-16 * fabs(b); it++) {
+        double tc = (a * fb - b * fa) / (fb - fa);
+        if (!(tc > a && tc < b)) tc = 0.5 * (a + b);
+        if ((rc = fr_at(s, c, tc, &r, &rd, err)) != MBD_OK) return rc;
+        if (r > br) {
+          br = r;
+          bt = tc;
+        }
+        if (rd > 0.0) {
+          a = tc;
+          fa = rd;
+          if (side == 1) fb *= 0.5;
+          side = 1;
+        } else {
+          b = tc;
+          fb = rd;
+          if (side == -1) fa *= 0.5;
+          side = -1;
+          if (rd == 0.0) break;
+        }
+      }
+      if (br > fmax(r0, r1)) {
+        FPT(s, c) = bt;
+        FPR(s, c) = br;
+      }
+    }
+    if (!isfinite(FMU(s, c))) continue;
+    double b = FPT(s, c) >= 0.0 && FPR(s, c) > FMU(s, c) ? FPT(s, c) : r1 > FMU(s, c) ? t1 : -1.0;
+    if (b < 0.0 || !(r0 <= FMU(s, c))) continue;
+    double fb, root;
+    if ((rc = event_fn(s, FN_SLIP, c, b, &fb, err)) != MBD_OK) return rc;
+    if ((rc = locate(s, FN_SLIP, c, t0, FMU(s, c) - r0, b, fb, &root, err)) != MBD_OK) return rc;
+    if (root < *ts) {
+      *ts = root;
+      *cs = c;
+    }
+  }
+  return MBD_OK;
+}
+
+/* Record the step's needs up to tcut (t1, or the time of an event inside
+ * it); at t1 its end becomes the next step's start. */
+static void fr_commit(mbd_sim *s, const mbd_data *d, double t0, double t1, double tcut)
+{
+  if (!s->fw) return;
+  for (int c = 0; c < s->m->nc; c++) {
+    if (!fr_tracked(s, d, c)) continue;
+    fr_note2(s, c, FR0(s, c), t0);
+    if (FPT(s, c) >= 0.0 && FPT(s, c) <= tcut) fr_note2(s, c, FPR(s, c), FPT(s, c));
+    if (t1 <= tcut) {
+      fr_note2(s, c, FR1(s, c), t1);
+      FR0(s, c) = FR1(s, c);
+      FRD0(s, c) = FRD1(s, c);
+    }
+  }
+}
+
+/* At an event (d after mbd_forward at its time): the needs there. */
+static void fr_event(mbd_sim *s, const mbd_data *d)
+{
+  if (!s->fw) return;
+  for (int c = 0; c < s->m->nc; c++) {
+    if (!fr_tracked(s, d, c)) continue;
+    double r;
+    fr_need(s->m, d->lambda, NULL, c, &r, NULL);
+    fr_note2(s, c, r, d->t);
+  }
+}
+
+/* After an impact at t (the last solve in s->rows, s->imp): |P_t|/P_n of
+ * every contact with a tangential component in it; returns the first over
+ * its mu, or -1. */
+static int fr_impact(mbd_sim *s, double t)
+{
+  const mbd_model *m = s->m;
+  int slip = -1;
+  if (!s->fw) return -1;
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_contact *ct = &m->contacts[c];
+    double pn = 0.0, pt2 = 0.0, r;
+    int in = 0;
+    if (ct->ncomp < 2) continue;
+    for (int i = 0; i < s->n_imp; i++) {
+      int j = s->rows[i] - ct->comp0;
+      if (j < 0 || j >= ct->ncomp) continue;
+      in = 1;
+      if (j == 0) pn = s->imp[i];
+      else pt2 += s->imp[i] * s->imp[i];
+    }
+    if (!in) continue;
+    r = pn > 0.0 ? sqrt(pt2) / pn : pt2 > 0.0 ? INFINITY : 0.0;
+    s->fwin[c].has_impact = 1;
+    s->fwin[c].impact = r;
+    s->fwin[c].t_impact = t;
+    if (!s->frun[c].has_impact || r > s->frun[c].impact) {
+      s->frun[c].impact = r;
+      s->frun[c].t_impact = t;
+    }
+    s->frun[c].has_impact = 1;
+    if (r > FMU(s, c) && slip < 0) slip = c;
+  }
+  return slip;
+}
+
+/* A new window after an impact (its observer calls are done). */
+static void fr_window_reset(mbd_sim *s)
+{
+  if (!s->fw) return;
+  for (int c = 0; c < s->m->nc; c++) {
+    double mu = s->fwin[c].mu;
+    memset(&s->fwin[c], 0, sizeof s->fwin[c]);
+    s->fwin[c].mu = mu;
+  }
+}
+
+int mbd_sim_friction(const mbd_sim *s, int contact, int which, mbd_friction_need *out)
+{
+  if (!s->fw || contact < 0 || contact >= s->m->nc || s->m->contacts[contact].ncomp < 2)
+    return MBD_EINVAL;
+  *out = which ? s->frun[contact] : s->fwin[contact];
   return MBD_OK;
 }
 
@@ -569,6 +878,7 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
       return rc;
     memcpy(y + nq, s->tk, (size_t)nq * sizeof(double));
   }
+  s->n_imp = n;
   for (int i = 0; i < n; i++)
     if (s->rows[i] == m->contacts[c].comp0) ev->impulse = s->imp[i];
   /* left-out contacts must separate */
@@ -678,6 +988,7 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   if (rc != MBD_OK) return rc;
   give_slope(s, d);
   if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;
+  if ((rc = fr_start(s, d, err)) != MBD_OK) return rc;
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
   gaps(m, d, s->g0, s->gd0);
   if (s->o.energy) mbd_aux(m, d);
@@ -714,11 +1025,17 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     }
   if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
   sync_work(s, d);
+  if ((rc = fr_run_start(s, err)) != MBD_OK) goto error;
   s->t_last_impact = d->t;
   s->e_mode = mbd_energy(m, d);
   s->drift = 0.0;
   if ((rc = step_start(s, d, err)) != MBD_OK) goto error;
   if (notify(s, d, NULL)) goto completed;
+  if (s->fslip >= 0) {   /* over its mu from the start */
+    res->outcome = MBD_OUT_SLIP;
+    res->fail = s->fslip;
+    goto done;
+  }
 
   for (;;) {
     double t0 = d->t, t1;
@@ -828,6 +1145,18 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         }
       }
     }
+    {
+      /* friction: the first crossing of a contact's mu */
+      double ts;
+      int cs;
+      if ((rc = fr_step(s, d, t0, t1, &ts, &cs, err)) != MBD_OK) goto error;
+      if (ts < best_t) {
+        best_t = ts;
+        best_kind = MBD_EV_SLIP;
+        best_idx = cs;
+      }
+      fr_commit(s, d, t0, t1, best_kind < 0 ? t1 : best_t);
+    }
     if (best_kind < 0 && (rc = check_fails(m, d, t1, err)) != MBD_OK) goto error;
     if (best_kind < 0) {
       /* an ordinary step */
@@ -860,6 +1189,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
     /* forces and accelerations at the event (the observer sees them) */
     if ((rc = mbd_forward(m, d, err)) != MBD_OK) goto error;
+    fr_event(s, d);
     if (s->o.energy) {
       double e = mbd_energy(m, d);
       if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);
@@ -871,6 +1201,12 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     ev.drift = s->drift;
     if (notify(s, d, &ev)) goto completed;
     ev.phase = 1;
+    if (best_kind == MBD_EV_SLIP) {
+      res->outcome = MBD_OUT_SLIP;
+      res->fail = best_idx;
+      notify(s, d, &ev);
+      break;
+    }
     if (best_kind == MBD_EV_FAIL) {
       res->outcome = MBD_OUT_FAIL;
       res->fail = best_idx;
@@ -900,6 +1236,14 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         notify(s, d, &ev);
         break;
       }
+      int cs = oc == MBD_OUT_RUNNING && d->active[best_idx] ? fr_impact(s, best_t) : -1;
+      if (cs >= 0) {   /* the impulses need more friction than mu: no step */
+        res->outcome = MBD_OUT_SLIP;
+        res->fail = cs;
+        res->slip_impact = 1;
+        notify(s, d, &ev);
+        break;
+      }
     }
     if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
     if (res->drift_max < s->drift) res->drift_max = s->drift;
@@ -914,6 +1258,12 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       res->last = ev;
     }
     if (notify(s, d, &ev)) goto completed;
+    if (best_kind == MBD_EV_IMPACT) fr_window_reset(s);
+    if (s->fslip >= 0) {   /* over its mu at the start of the new mode */
+      res->outcome = MBD_OUT_SLIP;
+      res->fail = s->fslip;
+      break;
+    }
     if (best_kind == MBD_EV_IMPACT && ev.is_step && steps > 0 && res->steps >= steps)
       goto completed;
   }

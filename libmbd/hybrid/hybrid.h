@@ -26,6 +26,10 @@
  *            contact is released, or, with liftoff="fail", the run ends with
  *            outcome "lost contact".
  *   fail     a model fail condition becomes true: the run ends, named.
+ *   slip     (a contact with a friction coefficient mu) the friction need
+ *            |F_t|/F_n of an enforced contact crosses mu during a mode, or
+ *            |P_t|/P_n exceeds it at an impact: the run ends with outcome
+ *            "slip" naming the contact and the time (see mbd_sim_friction).
  * After every step q and qd are projected back onto the enforced constraints
  * (the paper's wse_dep), so feet neither sink nor fly away.
  *
@@ -51,12 +55,13 @@ typedef enum {
   MBD_OUT_STOPPED,         /* an impact left no motion / hind foot stays */
   MBD_OUT_TIMEOUT,         /* no impact within the time limit */
   MBD_OUT_ERROR,           /* numerical failure (see the error) */
-  MBD_OUT_TIME_LIMIT       /* t_end came before the requested steps */
+  MBD_OUT_TIME_LIMIT,      /* t_end came before the requested steps */
+  MBD_OUT_SLIP             /* a contact needed more friction than its mu (see fail) */
 } mbd_outcome;
 
 const char *mbd_outcome_name(mbd_outcome o);   /* "completed", "lost-contact", ... */
 
-typedef enum { MBD_EV_IMPACT = 0, MBD_EV_LIFTOFF, MBD_EV_FAIL } mbd_event_kind;
+typedef enum { MBD_EV_IMPACT = 0, MBD_EV_LIFTOFF, MBD_EV_FAIL, MBD_EV_SLIP } mbd_event_kind;
 
 typedef struct mbd_event {
   mbd_event_kind kind;
@@ -78,6 +83,8 @@ typedef struct mbd_sim_opts {
   double rtol, atol;       /* dopri tolerances (default 1e-10) */
   double step_time_max;    /* no impact within this time: timeout (default 10 s) */
   int energy;              /* track the energy drift per mode (costs an evaluation per step) */
+  int friction;            /* track the friction need of every contact (mbd_sim_friction;
+                              always on when a contact has mu) */
 } mbd_sim_opts;
 
 void mbd_sim_opts_default(mbd_sim_opts *o);
@@ -95,7 +102,9 @@ void mbd_sim_set_observer(mbd_sim *s, mbd_sim_observer f, void *ctx);
 
 typedef struct mbd_sim_result {
   mbd_outcome outcome;
-  int fail;                /* fail index for MBD_OUT_FAIL, contact for LOST_CONTACT */
+  int fail;                /* fail index for MBD_OUT_FAIL, contact for LOST_CONTACT
+                              and SLIP */
+  int slip_impact;         /* SLIP: 1 at an impact (|P_t|/P_n > mu), 0 during a mode */
   int steps;               /* foot impacts during this run */
   mbd_event last;          /* the last foot impact (valid if steps > 0) */
   double drift_max;        /* max energy drift over the modes (if opts.energy) */
@@ -112,6 +121,35 @@ typedef struct mbd_sim_result {
  * filled (res->outcome = MBD_OUT_ERROR). */
 int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result *res,
                 mbd_err *err);
+
+/* Friction need of a contact with a tangential force (a foot: ncomp > 1),
+ * tracked when opts.friction is set or a contact has mu.  With the normal
+ * force F_n (component 0 of λ) and the tangential F_t (the other components;
+ * |F_t| their 2-norm in a spatial model):
+ *   stance   the maximum of |F_t|/F_n while the contact is enforced, exact on
+ *            the integrator's dense output: the values at the ends of every
+ *            step and, where d/dt(|F_t|/F_n) changes sign from + to − inside
+ *            a step, at the root of that rate on the interpolant (Illinois to
+ *            1e-13 s; the rate from the exact λ̇ of the forward-dynamics
+ *            tangent along [qd ; q̈]); a maximum and a minimum both inside one
+ *            step are not resolved.  At F_n <= 0 with F_t != 0 (a contact at
+ *            its lift-off) the need is unbounded: INFINITY.
+ *   impact   |P_t|/P_n of the impulses at an impact the contact takes part in
+ *            (INFINITY when P_n <= 0 and P_t != 0).
+ * which = 0: the window since the last impact (any impact, the steps and the
+ * others), as an observer sees it at an impact's phase 1: the stance of the
+ * window up to the impact and that impact's ratio; which = 1: the maximum
+ * over the whole run so far.  mu is the coefficient of this run (INFINITY
+ * without one).  MBD_EINVAL when friction is not tracked or the contact has
+ * no tangential component. */
+typedef struct mbd_friction_need {
+  int has_stance;          /* enforced during the window */
+  double stance, t_stance; /* the maximum and its time */
+  int has_impact;          /* took part in an impact (the window's, or any of the run's) */
+  double impact, t_impact; /* |P_t|/P_n (which = 1: the maximum) and its time */
+  double mu;
+} mbd_friction_need;
+int mbd_sim_friction(const mbd_sim *s, int contact, int which, mbd_friction_need *out);
 
 /* Total integrator evaluations so far (for benchmarks). */
 long mbd_sim_nfev(const mbd_sim *s);

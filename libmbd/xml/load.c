@@ -62,7 +62,7 @@ static const rule rules[E_COUNT] = {
   [E_JOINT]    = {"joint",      {"name", "type"},                {"axis"}},
   [E_INERTIAL] = {"inertial",   {"mass", "inertia"},             {"name", "com"}},
   [E_MASS]     = {"mass",       {"mass"},                        {"name", "pos"}},
-  [E_CONTACT]  = {"contact",    {"name", "shape", "center"},     {"liftoff", "rolling", "radius", "axis", "tube"}},
+  [E_CONTACT]  = {"contact",    {"name", "shape", "center"},     {"liftoff", "rolling", "radius", "axis", "tube", "mu"}},
   [E_STOP]     = {"stop",       {"name", "joint"},               {"min", "max", "liftoff", "release"}},
   [E_SPRING]   = {"spring",     {"name", "stiffness"},           {"body1", "body2", "joint", "damping", "rest"}},
   [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {"body1", "axis"}},
@@ -738,6 +738,7 @@ static int walk_contact(loader *ld, const xmlNode *n, int k, int body)
     if ((rc = get_vec(ld, n, "center", c->center)) != 0) return rc;
     if (find_attr(n, "axis") && (rc = get_vec(ld, n, "axis", c->axis)) != 0) return rc;
     if ((rc = get(ld, n, "tube", NULL, &c->tube)) != 0) return rc;
+    if ((rc = get(ld, n, "mu", NULL, &c->mu)) != 0) return rc;
     return get(ld, n, "radius", NULL, &c->radius);
   }
   c->kind = MBD_CONTACT_STOP;

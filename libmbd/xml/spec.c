@@ -67,6 +67,7 @@ void mbd_spec_free(mbd_spec *s)
       mbd_free(c->min);
       mbd_free(c->max);
       mbd_free(c->release);
+      mbd_free(c->mu);
     }
   mbd_free(s->contacts);
   if (s->forces)

@@ -82,6 +82,8 @@ typedef struct mbd_spec_contact {
                               velocities only; default "position") */
   mbd_loc loc;
   char *release;           /* hold: the contact whose release frees it (NULL: never) */
+  char *mu;                /* contact: friction coefficient, an expression of
+                              parameters (NULL: none, the contact never slips) */
 } mbd_spec_contact;
 
 typedef struct mbd_spec_body {

@@ -1,0 +1,7 @@
+# tests/friction.mk — the friction need of the contacts and the outcome slip
+check_PROGRAMS += tests/test_friction
+tests_test_friction_SOURCES = tests/test_friction.c
+tests_test_friction_LDADD = libmbd/libmbd.la
+tests_test_friction_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+EXTRA_DIST += tests/models/fr-compass.xml tests/models/fr-rocker.xml tests/models/bad-mu-nan.xml \
+  tests/models/bad-mu-state.xml
