@@ -740,3 +740,37 @@ void json_num(FILE *f, double x)
   if (isfinite(x)) fprintf(f, "%.17g", x);
   else fputs("null", f);
 }
+
+const char *cli_need_text(double r, char *buf, size_t size)
+{
+  if (r == INFINITY) snprintf(buf, size, "unbounded");
+  else snprintf(buf, size, "%.6g", r);
+  return buf;
+}
+
+void cli_json_need(FILE *f, double r)
+{
+  if (r == INFINITY) fputs("\"unbounded\"", f);
+  else json_num(f, r);
+}
+
+void cli_json_friction(FILE *f, const mbd_model *m, int c, const mbd_friction_need *n)
+{
+  fputs("{\"contact\": ", f);
+  json_str(f, m->contacts[c].name);
+  if (n->has_stance) {
+    fputs(", \"stance\": ", f);
+    cli_json_need(f, n->stance);
+    fputs(", \"t_stance\": ", f);
+    json_num(f, n->t_stance);
+  }
+  if (n->has_impact) {
+    fputs(", \"impact\": ", f);
+    cli_json_need(f, n->impact);
+    fputs(", \"t_impact\": ", f);
+    json_num(f, n->t_impact);
+  }
+  fputs(", \"mu\": ", f);
+  json_num(f, n->mu);
+  fputc('}', f);
+}

@@ -127,6 +127,14 @@ void json_str(FILE *f, const char *s);
 void json_str_script(FILE *f, const char *s);
 void json_num(FILE *f, double x);
 
+/* Friction need (mbd_sim_friction): a ratio as text ("0.1834", "unbounded"
+ * for INFINITY) into buf; as JSON (a number or the string "unbounded"); and
+ * one contact's record as a JSON object {"contact", "stance", "t_stance",
+ * "impact", "t_impact", "mu"} (the fields it has; mu null without one). */
+const char *cli_need_text(double r, char *buf, size_t size);
+void cli_json_need(FILE *f, double r);
+void cli_json_friction(FILE *f, const mbd_model *m, int c, const mbd_friction_need *n);
+
 void cli_error(const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 1, 2)))

@@ -2,6 +2,7 @@
  * and `mbd-run stability` (Jacobian and eigenvalues at a point): wse_lca. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "mbd-run/cli.h"
@@ -114,8 +115,34 @@ void cli_json_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_resul
   json_num(stdout, r->info.period > 0 ? r->info.length / r->info.period : 0.0);
 }
 
+/* The gait's friction need over the map's steps from v (one run with the
+ * friction tracked, at the gait's parameters): need[c] for every foot
+ * (has_stance = has_impact = 0 for the others).  MBD_OK or an error. */
+static int gait_friction(mbd_gait *g, const cli_opts *o, const double *v, mbd_friction_need *need,
+                         mbd_err *err)
+{
+  const mbd_model *m = mbd_gait_model(g);
+  mbd_sim_opts so = o->gait.sim;
+  mbd_sim_result r;
+  mbd_data *d = mbd_data_alloc(m, err);
+  mbd_sim *s = NULL;
+  int rc = d ? MBD_OK : MBD_ENOMEM;
+  so.friction = 1;
+  if (rc == MBD_OK && !(s = mbd_sim_alloc(m, &so, err))) rc = MBD_ENOMEM;
+  if (rc == MBD_OK) {
+    memcpy(d->p, mbd_gait_data(g)->p, (size_t)m->np * sizeof(double));
+    rc = mbd_section_state(m, d, mbd_gait_nv(g), m->section.indep, v, err);
+  }
+  if (rc == MBD_OK) rc = mbd_sim_run(s, d, o->gait.map_steps, INFINITY, &r, err);
+  for (int c = 0; c < m->nc; c++)
+    if (rc != MBD_OK || mbd_sim_friction(s, c, 1, &need[c]) != MBD_OK) memset(&need[c], 0, sizeof need[c]);
+  mbd_sim_free(s);
+  mbd_data_free(d);
+  return rc;
+}
+
 static void report_json(const cli_record *rec, const mbd_model *m, const double *v, const mbd_fp_result *r,
-                        int nv, const hist *h, int with_iter)
+                        int nv, const hist *h, int with_iter, const mbd_friction_need *need)
 {
   printf("{");
   cli_record_json(stdout, rec, "-", 0);
@@ -123,7 +150,13 @@ static void report_json(const cli_record *rec, const mbd_model *m, const double 
   json_str(stdout, m->name);
   printf(", ");
   cli_json_fixedpoint(m, v, r, nv, h ? h->it : NULL, h ? h->n : 0, with_iter);
-  printf("}\n");
+  printf(", \"friction_need\": [");
+  for (int c = 0, k = 0; c < m->nc; c++) {
+    if (!need[c].has_stance && !need[c].has_impact) continue;
+    if (k++) printf(", ");
+    cli_json_friction(stdout, m, c, &need[c]);
+  }
+  printf("]}\n");
 }
 
 /* an error: the message on stderr, and with --format json the JSON error
@@ -143,6 +176,7 @@ static int run(int argc, char **argv, int fixed)
   mbd_err err;
   mbd_fp_result res;
   hist h = {0};
+  mbd_friction_need *need = NULL;
   double v[MBD_GAIT_MAX_NV];
   int rc = 1, nv, json;
   const char *cmd = fixed ? "fixedpoint" : "stability";
@@ -228,7 +262,16 @@ static int run(int argc, char **argv, int fixed)
       goto done;
     }
   }
-  if (json) report_json(&rec, m, v, &res, nv, &h, fixed);
+  /* the friction need of the step from v (the gait's at a fixed point) */
+  if (!(need = calloc((size_t)m->nc + 1, sizeof *need))) {
+    cli_error("%s: out of memory", cmd);
+    goto done;
+  }
+  if (gait_friction(g, &o, v, need, &err) != MBD_OK) {
+    fail(cmd, json, &err);
+    goto done;
+  }
+  if (json) report_json(&rec, m, v, &res, nv, &h, fixed, need);
   else {
     if (fixed) printf("converged in %d iterations, |S(v*) - v*| = %.3e\n", res.iterations, res.residual);
     else if (res.fixed) printf("|S(v) - v| = %.3e at the given point\n", res.residual);
@@ -244,6 +287,17 @@ static int run(int argc, char **argv, int fixed)
       }
     }
     cli_report_fixedpoint(m, v, &res, nv);
+    for (int c = 0; c < m->nc; c++) {
+      char b1[32], b2[32];
+      const mbd_friction_need *n = &need[c];
+      if (!n->has_stance && !n->has_impact) continue;
+      printf("friction need of %s over the step: stance max %s", m->contacts[c].name,
+             n->has_stance ? cli_need_text(n->stance, b1, sizeof b1) : "-");
+      if (n->has_stance) printf(" at t = %.6f s", n->t_stance);
+      printf(", impact %s", n->has_impact ? cli_need_text(n->impact, b2, sizeof b2) : "-");
+      if (isfinite(n->mu)) printf(" (mu = %g)", n->mu);
+      printf("\n");
+    }
   }
   if (plot_path) {
     if (plot_eigenvalues(plot_path, m, nv, res.re, res.im, res.max_abs, res.fixed ? res.stable : -1))
@@ -252,6 +306,7 @@ static int run(int argc, char **argv, int fixed)
   }
   rc = 0;
 done:
+  free(need);
   cli_record_free(&rec);
   mbd_gait_free(g);
   mbd_model_free(m);

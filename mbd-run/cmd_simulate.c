@@ -11,6 +11,8 @@
 
 typedef struct rec {
   const mbd_model *m;
+  const mbd_sim *sim;     /* its friction need (mbd_sim_friction) */
+  mbd_friction_need *need;   /* nc per logged impact: the window it ends */
   mbd_data *scratch;      /* for gaps at samples */
   FILE *csv;
   int json;
@@ -42,6 +44,8 @@ static void csv_header(const mbd_model *m, FILE *f)
     if (m->contacts[c].ncomp > 1) field3(f, "F_", m->contacts[c].name, "_t");
   }
   for (int c = 0; c < m->nc; c++) field3(f, "gap_", m->contacts[c].name, "");
+  for (int c = 0; c < m->nc; c++)
+    if (m->contacts[c].ncomp > 1) field3(f, "need_", m->contacts[c].name, "");
   fprintf(f, ",kinetic,potential,energy,active\n");
 }
 
@@ -58,12 +62,19 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
     if (r->n_ev == r->cap) {
       int cap = r->cap ? 2 * r->cap : 64;
       mbd_event *n = realloc(r->ev, (size_t)cap * sizeof *n);
-      if (!n) {
+      if (n) r->ev = n;
+      mbd_friction_need *fn = n ? realloc(r->need, (size_t)cap * (size_t)(m->nc + 1) * sizeof *fn) : NULL;
+      if (!n || !fn) {
         r->oom = 1;
         return 1;
       }
-      r->ev = n;
+      r->need = fn;
       r->cap = cap;
+    }
+    /* the friction need of the window this impact ends */
+    for (int c = 0; c < m->nc; c++) {
+      mbd_friction_need *fn = &r->need[(size_t)r->n_ev * (size_t)m->nc + (size_t)c];
+      if (mbd_sim_friction(r->sim, c, 0, fn) != MBD_OK) memset(fn, 0, sizeof *fn);
     }
     mbd_event *e = &r->ev[r->n_ev++];
     *e = *ev;
@@ -84,6 +95,20 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
     for (int k = 0; k < m->contacts[c].ncomp; k++)
       fprintf(f, ",%.10g", d->active[c] ? d->lambda[m->contacts[c].comp0 + k] : 0.0);
   for (int c = 0; c < m->nc; c++) fprintf(f, ",%.10g", s->pos[m->contacts[c].comp0]);
+  /* the friction need |F_t|/F_n of each foot (0 when not enforced, like its
+   * forces; inf: unbounded, F_n <= 0 with F_t != 0) */
+  for (int c = 0; c < m->nc; c++) {
+    if (m->contacts[c].ncomp < 2) continue;
+    double r = 0.0;
+    if (d->active[c]) {
+      const int k = m->contacts[c].comp0;
+      double fn = d->lambda[k], ft = 0.0;
+      for (int j = 1; j < m->contacts[c].ncomp; j++) ft = hypot(ft, d->lambda[k + j]);
+      r = fn > 0.0 ? ft / fn : ft > 0.0 ? INFINITY : 0.0;
+    }
+    if (r == INFINITY) fputs(",inf", f);
+    else fprintf(f, ",%.10g", r);
+  }
   double ke = s->aux[m->aux.kinetic], pe = s->aux[m->aux.potential];
   fprintf(f, ",%.12g,%.12g,%.12g,", ke, pe, ke + pe);
   /* the active contacts joined by '+', one field: quoted only if a name
@@ -104,6 +129,37 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
   if (quote) fputc('"', f);
   fputc('\n', f);
   return 0;
+}
+
+/* The friction need of the window ending at logged impact i: JSON array */
+static void json_window(const rec *r, int i)
+{
+  const mbd_model *m = r->m;
+  int k = 0;
+  printf("[");
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_friction_need *n = &r->need[(size_t)i * (size_t)m->nc + (size_t)c];
+    if (!n->has_stance && !n->has_impact) continue;
+    if (k++) printf(", ");
+    cli_json_friction(stdout, m, c, n);
+  }
+  printf("]");
+}
+
+/* ... and as a text line under its row */
+static void text_window(const rec *r, int i)
+{
+  const mbd_model *m = r->m;
+  char b[32];
+  int k = 0;
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_friction_need *n = &r->need[(size_t)i * (size_t)m->nc + (size_t)c];
+    if (!n->has_stance && !n->has_impact) continue;
+    printf("%s %s", k++ ? ";" : "     friction need:", m->contacts[c].name);
+    if (n->has_stance) printf(" stance %s at %.6f s", cli_need_text(n->stance, b, sizeof b), n->t_stance);
+    if (n->has_impact) printf("%s impact %s", n->has_stance ? "," : "", cli_need_text(n->impact, b, sizeof b));
+  }
+  if (k) printf("\n");
 }
 
 int cmd_simulate(int argc, char **argv)
@@ -128,6 +184,7 @@ int cmd_simulate(int argc, char **argv)
   if (o.steps < 0) o.steps = 10;
   if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   o.gait.sim.energy = 1;
+  o.gait.sim.friction = 1;
   if (cli_record_opts(&run, "simulate", m, &o, 0)) goto done;
   if (!(d = mbd_data_alloc(m, &err)) || !(sim = mbd_sim_alloc(m, &o.gait.sim, &err)) ||
       !(r.scratch = mbd_data_alloc(m, &err))) {
@@ -139,6 +196,7 @@ int cmd_simulate(int argc, char **argv)
     goto done;
   }
   r.m = m;
+  r.sim = sim;
   r.json = strcmp(o.format, "json") == 0;
   r.text = !r.json;
   if (o.out) {
@@ -160,6 +218,7 @@ int cmd_simulate(int argc, char **argv)
   if (src == MBD_OK && r.oom) src = mbd_err_set(&err, MBD_ENOMEM, "out of memory logging the impacts");
   const char *outcome = mbd_outcome_name(res.outcome);
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
+  int slip = res.outcome == MBD_OUT_SLIP && res.fail >= 0 && src == MBD_OK;
   /* the trajectory is kept whenever the simulation itself worked (a fall is
    * a result, exit status 3); on an error the old file stays untouched */
   if (src == MBD_OK && r.csv) {
@@ -197,6 +256,8 @@ int cmd_simulate(int argc, char **argv)
       json_num(stdout, e->energy_loss);
       printf(", \"energy_drift\": ");
       json_num(stdout, e->drift);
+      printf(", \"friction\": ");
+      json_window(&r, i);
       printf("}");
     }
     /* the other impacts (a knee striking its stop), in time order */
@@ -215,10 +276,28 @@ int cmd_simulate(int argc, char **argv)
       json_num(stdout, e->energy_loss);
       printf(", \"energy_drift\": ");
       json_num(stdout, e->drift);
+      printf(", \"friction\": ");
+      json_window(&r, i);
       printf("}");
     }
     printf("], \"energy_drift_max\": ");
     json_num(stdout, res.drift_max);
+    /* the run's friction need per foot; a slip names the contact and the time */
+    printf(", \"friction_need\": [");
+    for (int c = 0, k = 0; c < m->nc && src == MBD_OK; c++) {
+      mbd_friction_need n;
+      if (mbd_sim_friction(sim, c, 1, &n) != MBD_OK || (!n.has_stance && !n.has_impact)) continue;
+      if (k++) printf(", ");
+      cli_json_friction(stdout, m, c, &n);
+    }
+    printf("]");
+    if (slip) {
+      printf(", \"slip\": {\"contact\": ");
+      json_str(stdout, m->contacts[res.fail].name);
+      printf(", \"t\": ");
+      json_num(stdout, res.t);
+      printf(", \"at\": \"%s\"}", res.slip_impact ? "impact" : "stance");
+    }
     printf("}\n");
   } else {
     printf("%4s %12s %8s %12s %12s %12s %12s %10s\n", "step", "t [s]", "foot", "impulse [Ns]",
@@ -233,8 +312,29 @@ int cmd_simulate(int argc, char **argv)
         printf("%4s %12.6f %8s %12.6f %12s %12s %12.4e %10.2e  %s, impulse [%s]\n", "-", e->t, c->name,
                e->impulse, "-", "-", e->energy_loss, e->drift,
                c->kind == MBD_CONTACT_STOP ? "stop" : "no step", cli_impulse_unit(c));
+      text_window(&r, i);
     }
-    if (src != MBD_OK) printf("outcome: error: %s\n", err.msg);
+    if (src == MBD_OK) {
+      char b1[32], b2[32];
+      for (int c = 0; c < m->nc; c++) {
+        mbd_friction_need n;
+        if (mbd_sim_friction(sim, c, 1, &n) != MBD_OK || (!n.has_stance && !n.has_impact)) continue;
+        printf("friction need of %s over the run: stance max %s, impact max %s", m->contacts[c].name,
+               n.has_stance ? cli_need_text(n.stance, b1, sizeof b1) : "-",
+               n.has_impact ? cli_need_text(n.impact, b2, sizeof b2) : "-");
+        if (isfinite(n.mu)) printf(" (mu = %g)", n.mu);
+        printf("\n");
+      }
+    }
+    mbd_friction_need sn = {0};
+    if (slip) mbd_sim_friction(sim, res.fail, 1, &sn);
+    if (slip)
+      printf("outcome: slip of %s at t = %.6f s (%s: the friction need exceeds mu = %g) after %d "
+             "steps\n", m->contacts[res.fail].name, res.t,
+             res.slip_impact ? "at the impact, |P_t|/P_n" : "in stance, |F_t|/F_n",
+             sn.mu,
+             res.steps);
+    else if (src != MBD_OK) printf("outcome: error: %s\n", err.msg);
     else printf("outcome: %s at t = %.6f s after %d steps; max energy drift %.3e J\n", outcome,
                 res.t, res.steps, res.drift_max);
     if (o.out && src == MBD_OK) printf("trajectory written to %s\n", o.out);
@@ -247,6 +347,7 @@ int cmd_simulate(int argc, char **argv)
 done:
   if (r.csv) cli_file_abort(&cf);
   free(r.ev);
+  free(r.need);
   cli_record_free(&run);
   mbd_data_free(r.scratch);
   mbd_sim_free(sim);

@@ -205,9 +205,11 @@ static void test_compass_impact(void)
   tap_ok(need[f2].has_impact && !need[f1].has_impact, "compass: foot2 alone takes the impact");
   tap_near(need[f2].impact, ratio, 1e-10, "compass: heel-strike ratio |P_t|/P_n = the impulse equations by hand");
   tap_near(need[f2].t_impact, res.t, 1e-15, "compass: the impact ratio's time is the heel strike");
-  tap_ok(need[f1].has_stance && !need[f2].has_stance && need[f1].stance > 0.1 && need[f1].stance < 0.2 &&
-             isinf(need[f1].mu),
+  tap_ok(need[f1].has_stance && need[f1].stance > 0.1 && need[f1].stance < 0.2 && isinf(need[f1].mu),
          "compass: foot1's stance need %.9g, no mu", need[f1].stance);
+  tap_ok(need[f2].has_stance && need[f2].t_stance == res.t && fabs(need[f2].stance - need[f1].stance) < 1e-3,
+         "compass: foot2's stance begins at the end of the run (%.9g at t = %.9g, near foot1's start)",
+         need[f2].stance, need[f2].t_stance);
   mbd_model_free(m);
 }
 

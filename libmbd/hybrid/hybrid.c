@@ -561,7 +561,9 @@ static int fr_run_start(mbd_sim *s, mbd_err *err)
 }
 
 /* At a mode start (d after mbd_forward): the needs and rates of the
- * enforced contacts; s->fslip names one already over its mu. */
+ * enforced contacts, noted in the run (the window gets them with the next
+ * step, fr_commit: an impact's observer still sees the window it ends);
+ * s->fslip names one already over its mu. */
 static int fr_start(mbd_sim *s, mbd_data *d, mbd_err *err)
 {
   const mbd_model *m = s->m;
@@ -572,6 +574,7 @@ static int fr_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   for (int c = 0; c < m->nc; c++) {
     if (!fr_tracked(s, d, c)) continue;
     fr_need(m, d->lambda, s->fdlam, c, &FR0(s, c), &FRD0(s, c));
+    fr_note(&s->frun[c], FR0(s, c), d->t);
     if (FR0(s, c) > FMU(s, c) && s->fslip < 0) {
       s->fslip = c;
       fr_note2(s, c, FR0(s, c), d->t);

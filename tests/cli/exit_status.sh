@@ -6,7 +6,7 @@
 # with a name that is no parameter or a value that is no expression of the
 # parameters, --steps 0, a --dt or --tol that cannot
 # finish, a --format the command does not write), 3 when a simulation ends
-# before the requested steps (a fall, or the --tmax limit: outcome
+# before the requested steps (a fall, a slip, or the --tmax limit: outcome
 # "time-limit", also before the first step) — simulate, plot and animate
 # alike.  TAP; POSIX sh.
 
@@ -37,6 +37,7 @@ AT="0.2015446889,-1.4051631609,-1.1204588166"   # compass.xml's fixed point
 BX="phi1:0.2:0.3:2"
 BY="phi1':-1.2:-1.0:2"
 FALL="gamma=-0.05"   # uphill: the stance foot pulls (liftoff="fail"): lost-contact
+SLIPM="$MBD_SRCDIR/tests/models/fr-compass.xml"   # mu_f below the heel strike's 0.1664: slip
 
 # ---- 0: success --------------------------------------------------------------
 st 0 "--help" --help
@@ -145,5 +146,13 @@ st 3 "animate of a fall" animate "$MODEL" --set "$FALL" --steps 2 --out "$W/fall
 [ -s "$W/fall.html" ]
 ok $? "animate of a fall still writes the page"
 st 3 "animate cut by --tmax" animate "$MODEL" --steps 3 --tmax 0.5 --out "$W/tm.html"
+st 3 "simulate of a slip" simulate "$SLIPM" --set mu_f=0.16 --steps 2
+grep -q '^outcome: slip of foot2 at t = 0.450117 s' "$W/out"
+ok $? "simulate of a slip names the contact and the time"
+st 3 "plot of a slip" plot "$SLIPM" --set mu_f=0.16 --steps 2 --out "$W/slip"
+st 0 "simulate with mu above the need" simulate "$SLIPM" --set mu_f=0.2 --steps 2
+st 1 "a negative mu (the model's error)" simulate "$SLIPM" --set mu_f=-0.1 --steps 2
+grep -q 'fr-compass.xml:[0-9]*: .*foot1.*mu' "$W/err"
+ok $? "a negative mu names the file, the line and the contact"
 
 echo "1..$n"

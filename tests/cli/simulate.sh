@@ -29,7 +29,7 @@ ok $rc "simulate --steps 50 --out T.csv exits 0 (got $rc)"
 ok $? "T.csv is written"
 
 grep -v "^#" "$W/T.csv" | head -n 1 >"$W/header"
-want='t,xh,yh,phi1,phi2,xh'"'"',yh'"'"',phi1'"'"',phi2'"'"',F_foot1_n,F_foot1_t,F_foot2_n,F_foot2_t,gap_foot1,gap_foot2,kinetic,potential,energy,active'
+want='t,xh,yh,phi1,phi2,xh'"'"',yh'"'"',phi1'"'"',phi2'"'"',F_foot1_n,F_foot1_t,F_foot2_n,F_foot2_t,gap_foot1,gap_foot2,need_foot1,need_foot2,kinetic,potential,energy,active'
 [ "$(cat "$W/header")" = "$want" ]
 ok $? "CSV header names the columns: $(cat "$W/header")"
 
@@ -47,11 +47,11 @@ awk -F, -v out="$W/csvstat" '
     if (rows > 1 && $1 + 0 < t + 0) back++
     if (rows > 1 && $1 == t) { same++; if ($NF == act) sameact++ }
     # at an impact the energy drops by the loss of the step
-    if (rows > 1 && $1 == t && same == 1) first_loss = e - $18
+    if (rows > 1 && $1 == t && same == 1) first_loss = e - $20
     if (rows == 1) t0 = $1
-    t = $1; e = $18; act = $NF
+    t = $1; e = $20; act = $NF
     # energy column = kinetic + potential
-    d = $18 - $16 - $17; if (d < 0) d = -d; if (d > 1e-9) bade++
+    d = $20 - $18 - $19; if (d < 0) d = -d; if (d > 1e-9) bade++
   }
   END {
     printf "rows=%d badnf=%d badnum=%d badact=%d back=%d same=%d sameact=%d bade=%d t0=%s tlast=%s first_loss=%.12g\n",
@@ -61,7 +61,7 @@ stat=$(cat "$W/csvstat")
 diag "csv: $stat"
 get() { echo "$stat" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
 [ "$(get badnf)" = 0 ] && [ "$(get badnum)" = 0 ]
-ok $? "every CSV row has 19 fields, numeric but for 'active'"
+ok $? "every CSV row has 21 fields, numeric but for 'active'"
 [ "$(get badact)" = 0 ]
 ok $? "the 'active' column names the enforced contacts (foot1 or foot2)"
 [ "$(get back)" = 0 ] && [ "$(get t0)" = 0 ]

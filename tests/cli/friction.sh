@@ -1,0 +1,122 @@
+#!/bin/sh
+# tests/cli/friction.sh — the friction need in `simulate` (a text line per
+# step, JSON fields per step and for the run, a CSV column per foot) and
+# `fixedpoint` (the gait's need over one step), the outcome slip (mu on the
+# feet of tests/models/fr-compass.xml), an unbounded need at a lift-off, and
+# a bad mu.  TAP; POSIX sh (python3 for the JSON and CSV checks).
+
+: "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
+RUN="$MBD_BUILDDIR/mbd-run/mbd-run"
+MODEL="$MBD_SRCDIR/models/compass.xml"
+FR="$MBD_SRCDIR/tests/models/fr-compass.xml"
+W=$(mktemp -d "${TMPDIR:-/tmp}/mbd-friction.XXXXXX") || exit 1
+trap 'rm -rf "$W"' EXIT INT TERM
+
+n=0
+ok() {
+  n=$((n + 1))
+  if [ "$1" -eq 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi
+}
+skip() {
+  n=$((n + 1))
+  echo "ok $n # SKIP $1"
+}
+
+# ---- simulate: text ----
+"$RUN" simulate "$MODEL" --steps 2 >"$W/t.out" 2>"$W/t.err"
+ok $? "simulate --steps 2 exits 0"
+grep -q '^     friction need: foot1 stance 0.145133 at 0.000000 s; foot2 impact 0.166431$' "$W/t.out"
+ok $? "the first step's row: foot1's stance need and foot2's heel-strike ratio"
+grep -q '^     friction need: foot1 impact 0.16618[0-9]*; foot2 stance 0.145171 at 0.450117 s$' "$W/t.out"
+ok $? "the second step's row: the feet swapped"
+grep -q '^friction need of foot2 over the run: stance max 0.145171, impact max 0.166431$' "$W/t.out"
+ok $? "the run's need per foot"
+
+# ---- simulate: JSON and CSV ----
+"$RUN" simulate "$MODEL" --steps 2 --format json --out "$W/t.csv" >"$W/t.json" 2>"$W/j.err"
+ok $? "simulate --format json --out exits 0"
+"$RUN" simulate "$MODEL" --set gamma=-0.05 --steps 2 --format json >"$W/up.json" 2>/dev/null
+[ $? -eq 3 ]
+ok $? "uphill: lost contact (exit 3)"
+"$RUN" simulate "$FR" --set mu_f=0.16 --steps 2 --format json >"$W/slip.json" 2>/dev/null
+[ $? -eq 3 ]
+ok $? "mu_f = 0.16: slip (exit 3)"
+"$RUN" simulate "$FR" --set mu_f=0.16 --steps 2 >"$W/slip.out" 2>/dev/null
+grep -q '^outcome: slip of foot2 at t = 0.450117 s (at the impact, |P_t|/P_n: the friction need exceeds mu = 0.16) after 0 steps$' "$W/slip.out"
+ok $? "the slip's text names the contact, the time and mu"
+"$RUN" simulate "$FR" --set mu_f=0.145 --steps 2 >"$W/slip2.out" 2>/dev/null
+grep -q '^outcome: slip of foot1 at t = 0.000000 s (in stance' "$W/slip2.out"
+ok $? "mu_f = 0.145: slip of the stance foot at once (its need is 0.14513 just after heel strike)"
+if command -v python3 >/dev/null 2>&1; then
+  python3 - "$W" <<'PY'
+import csv, json, math, sys
+w = sys.argv[1]
+j = json.load(open(w + "/t.json"))
+s0 = j["steps"][0]["friction"]
+assert [f["contact"] for f in s0] == ["foot1", "foot2"], s0
+assert abs(s0[0]["stance"] - 0.1451328908) < 1e-9 and s0[0]["t_stance"] == 0 and "impact" not in s0[0], s0
+assert abs(s0[1]["impact"] - 0.16643070397) < 1e-10 and "stance" not in s0[1], s0
+assert s0[1]["t_impact"] == j["steps"][0]["t"] and s0[0]["mu"] is None, s0
+run = {f["contact"]: f for f in j["friction_need"]}
+assert run["foot1"]["stance"] >= s0[0]["stance"] and run["foot2"]["impact"] >= s0[1]["impact"], run
+# the CSV column need_C is |F_C_t|/F_C_n where C is enforced, 0 elsewhere
+rows = list(csv.reader(l for l in open(w + "/t.csv") if not l.startswith("#")))
+h = rows[0]
+for c in ("foot1", "foot2"):
+    i, fn, ft = h.index("need_" + c), h.index("F_%s_n" % c), h.index("F_%s_t" % c)
+    for r in rows[1:]:
+        on = c in r[-1].split("+")
+        want = abs(float(r[ft])) / float(r[fn]) if on else 0.0
+        assert abs(float(r[i]) - want) <= 1e-9 * max(1, want), (c, r)
+# the sampled needs never exceed the located maxima
+m1 = max(float(r[h.index("need_foot1")]) for r in rows[1:])
+assert m1 <= run["foot1"]["stance"] + 1e-9, (m1, run)   # (the CSV has 10 digits)
+u = json.load(open(w + "/up.json"))
+assert u["outcome"] == "lost-contact" and u["friction_need"][0]["stance"] == "unbounded", u["friction_need"]
+s = json.load(open(w + "/slip.json"))
+assert s["outcome"] == "slip" and s["slip"]["contact"] == "foot2" and s["slip"]["at"] == "impact", s
+assert abs(s["slip"]["t"] - 0.45011738420143) < 1e-12 and s["steps"][0]["friction"][1]["mu"] == 0.16, s
+PY
+  ok $? "JSON per step and per run, the CSV need columns = |F_t|/F_n, unbounded at a lift-off, the slip record"
+else
+  skip "python3 not available"
+fi
+
+# ---- fixedpoint ----
+"$RUN" fixedpoint "$MODEL" >"$W/fp.out" 2>"$W/fp.err"
+ok $? "fixedpoint exits 0"
+grep -q '^friction need of foot1 over the step: stance max 0.1451[0-9]* at t = 0.000000 s, impact -$' "$W/fp.out" &&
+  grep -q '^friction need of foot2 over the step: stance max 0.1451[0-9]* at t = 0.450270 s, impact 0.1660[0-9]*$' "$W/fp.out"
+ok $? "fixedpoint reports the gait's need per foot: $(grep 'friction need' "$W/fp.out" | tr '\n' ' ')"
+# at the fixed point foot2's stance starts (after its heel strike) as foot1's did
+s1=$(sed -n 's/^friction need of foot1 over the step: stance max \([0-9.]*\) .*/\1/p' "$W/fp.out")
+s2=$(sed -n 's/^friction need of foot2 over the step: stance max \([0-9.]*\) .*/\1/p' "$W/fp.out")
+[ -n "$s1" ] && [ "$s1" = "$s2" ]
+ok $? "the gait repeats: foot2's stance need after the step = foot1's at its start ($s1, $s2)"
+"$RUN" fixedpoint "$MODEL" --format json >"$W/fp.json" 2>/dev/null
+if command -v python3 >/dev/null 2>&1; then
+  python3 - "$W/fp.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+f = {x["contact"]: x for x in j["friction_need"]}
+assert 0.145 < f["foot1"]["stance"] < 0.1452 and 0.166 < f["foot2"]["impact"] < 0.1661, f
+assert abs(f["foot2"]["t_impact"] - j["step_period"]) < 1e-12, (f, j["step_period"])
+PY
+  ok $? "fixedpoint JSON: friction_need, the impact at the end of the step"
+else
+  skip "python3 not available"
+fi
+"$RUN" fixedpoint "$FR" --set mu_f=0.2 >"$W/fp2.out" 2>&1
+ok $? "fixedpoint with mu above the need converges"
+grep -q 'friction need of foot2 over the step: stance max 0.1451[0-9]* at t = 0.450270 s, impact 0.1660[0-9]* (mu = 0.2)' "$W/fp2.out"
+ok $? "... and names mu"
+"$RUN" fixedpoint "$FR" --set mu_f=0.16 >"$W/fp3.out" 2>"$W/fp3.err"
+[ $? -eq 1 ] && grep -q 'does not complete (slip (foot2) at t = 0.450117)' "$W/fp3.err"
+ok $? "fixedpoint on a gait that slips says so: $(cat "$W/fp3.err")"
+
+# ---- bad mu ----
+"$RUN" simulate "$MBD_SRCDIR/tests/models/bad-mu-nan.xml" >/dev/null 2>"$W/bad.err"
+[ $? -eq 1 ] && grep -q 'bad-mu-nan.xml:11: .*rim.*mu="sqrt(k)" = NaN (not a number) must be finite and >= 0' "$W/bad.err"
+ok $? "a NaN mu: exit 1 naming file, line and contact"
+
+echo "1..$n"
