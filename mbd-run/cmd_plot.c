@@ -404,6 +404,61 @@ static void panel(plot_doc *doc, const panels *P, int which, double x, double y,
   plot_axes_end(&a);
 }
 
+/* The friction need |F_t|/F_n of every foot over the run (friction.EXT, a
+ * panel of its own): from the force columns of the rows, a gap where the
+ * foot is not enforced or its need is unbounded (F_n <= 0); mu as a dotted
+ * line where the foot has one.  Returns -1 when there is nothing to draw
+ * (no foot with a tangential force) or out of memory. */
+static int panel_friction(plot_doc *doc, const panels *P, const double *mu, double x, double y, double w,
+                          double h)
+{
+  const mbd_model *m = P->m;
+  const plot_trace *tr = P->tr;
+  const double *R = P->rows;
+  int nc = tr->ncol, n = P->n, k = 0;
+  double *r = malloc((size_t)(n > 0 ? n : 1) * (size_t)(m->nc + 1) * sizeof *r);
+  char lab[96];
+  plot_axes a;
+  if (!r) return -1;
+  plot_axes_init(&a, doc, x, y, w, h, "Friction need", "t [s]", "|F_t| / F_n");
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_contact *ct = &m->contacts[c];
+    double *rc = r + (size_t)c * (size_t)n;
+    if (ct->ncomp < 2) continue;
+    k++;
+    for (int i = 0; i < n; i++) {
+      const double *f = R + (size_t)i * nc + tr->col_f + ct->comp0;
+      double ft = 0.0;
+      for (int j = 1; j < ct->ncomp; j++) ft = hypot(ft, f[j]);
+      rc[i] = f[0] > 0.0 ? ft / f[0] : NAN;   /* NaN: not enforced (the trace's NaN) or unbounded */
+    }
+    plot_axes_extend(&a, R, nc, rc, 1, n);
+    if (isfinite(mu[c])) plot_axes_extend_xy(&a, NAN, mu[c]);
+  }
+  plot_axes_extend_xy(&a, NAN, 0.0);
+  if (k == 0) {
+    free(r);
+    return -1;
+  }
+  if (n > 0) plot_axes_set_x(&a, R[0], R[(size_t)(n - 1) * nc] > R[0] ? R[(size_t)(n - 1) * nc] : R[0] + 1);
+  plot_axes_begin(&a);
+  mark_impacts(&a, tr);
+  for (int c = 0; c < m->nc; c++) {
+    const mbd_contact *ct = &m->contacts[c];
+    if (ct->ncomp < 2) continue;
+    plot_line(&a, R, nc, r + (size_t)c * (size_t)n, 1, n, plot_style_color(c), ct->name);
+    if (isfinite(mu[c])) {
+      plot_style s = plot_style_color(c);
+      s.dash = PLOT_DOTTED;
+      snprintf(lab, sizeof lab, "%s mu", ct->name);
+      plot_hline(&a, mu[c], s, lab);
+    }
+  }
+  plot_axes_end(&a);
+  free(r);
+  return 0;
+}
+
 /* keep at most ~max rows, always the rows at events (before and after) and
  * the last one */
 static double *decimate(const plot_trace *tr, int max, int *nout)
@@ -500,8 +555,48 @@ int cmd_plot(int argc, char **argv)
     if (plot_doc_close(doc, 1)) goto done;
     printf("%s\n", path);
   }
+  {
+    /* the friction need of the feet, a panel of its own */
+    double *mu = calloc((size_t)m->nc + 1, sizeof *mu);
+    mbd_err perr;
+    mbd_data *pd = mu ? mbd_data_alloc(m, &perr) : NULL;
+    int drawn = -1;
+    if (!pd) {
+      free(mu);
+      cli_error("out of memory");
+      goto done;
+    }
+    if (mbd_initial_state(m, pd, &perr) == MBD_OK) {   /* the run's parameters (--set) */
+      mbd_aux(m, pd);
+      for (int c = 0; c < m->nc; c++)
+        mu[c] = m->contacts[c].mu >= 0 ? pd->aux[m->aux.mu + m->contacts[c].mu] : INFINITY;
+    }
+    mbd_data_free(pd);
+    snprintf(path, sizeof path, "%s/friction.%s", dir, plot_format_ext(fmt));
+    plot_doc *doc = plot_doc_open(path, fmt, pw, ph);
+    if (!doc) {
+      free(mu);
+      goto done;
+    }
+    cli_record_output(path, oname, sizeof oname);
+    {
+      char full[900];
+      snprintf(full, sizeof full, "%s/%s", dname, oname);
+      plot_doc_output(doc, full);
+    }
+    snprintf(title, sizeof title, "%s: friction need", m->name);
+    plot_doc_title(doc, title);
+    drawn = panel_friction(doc, &P, mu, 0, 0, pw, ph);
+    free(mu);
+    if (plot_doc_close(doc, drawn == 0)) goto done;
+    if (drawn == 0) printf("%s\n", path);
+  }
   const char *outcome = mbd_outcome_name(res.outcome);
   if (res.outcome == MBD_OUT_FAIL && res.fail >= 0) outcome = m->fail_names[res.fail];
+  if ((res.outcome == MBD_OUT_SLIP || res.outcome == MBD_OUT_LOST_CONTACT) && res.fail >= 0 && res.fail < m->nc) {
+    snprintf(title, sizeof title, "%s of %s", mbd_outcome_name(res.outcome), m->contacts[res.fail].name);
+    outcome = title;
+  }
   printf("%s: %s at t = %.6f s after %d steps (%ld samples)\n", m->name, outcome,
           res.t, res.steps, tr.n_in);
   plot_trace_note(&tr);

@@ -114,6 +114,20 @@ ok $? "... and names mu"
 [ $? -eq 1 ] && grep -q 'does not complete (slip (foot2) at t = 0.450117)' "$W/fp3.err"
 ok $? "fixedpoint on a gait that slips says so: $(cat "$W/fp3.err")"
 
+# ---- plot: the friction panel ----
+"$RUN" plot "$FR" --set mu_f=0.3 --steps 2 --out "$W/pl" >"$W/pl.out" 2>&1
+ok $? "plot of the compass walker with mu exits 0"
+grep -qx "$W/pl/friction.svg" "$W/pl.out" && grep -q '<desc>Friction need; x: t \[s\]; y: |F_t| / F_n; legend: heel strike, foot1, foot1 mu, foot2, foot2 mu<' "$W/pl/friction.svg"
+ok $? "plot writes friction.svg: the need of both feet and their mu"
+! grep -q 'Friction need' "$W/pl/walk.svg"
+ok $? "the friction panel is a file of its own, not on the walk page"
+"$RUN" plot "$FR" --set mu_f=0.16 --steps 2 --out "$W/pl2" >"$W/pl2.out" 2>&1
+[ $? -eq 3 ] && grep -q '^compass-friction: slip of foot2 at t = 0.450117 s after 0 steps' "$W/pl2.out" && [ -s "$W/pl2/friction.svg" ]
+ok $? "plot of a slip: exit 3, the outcome names the foot, the panel is drawn"
+"$RUN" plot "$MBD_SRCDIR/tests/models/lin-pendulum.xml" --tmax 0.5 --steps 1 --out "$W/pl3" >"$W/pl3.out" 2>&1
+[ -s "$W/pl3/walk.svg" ] && [ ! -e "$W/pl3/friction.svg" ] && ! grep -q '/friction\.svg$' "$W/pl3.out"
+ok $? "a model without feet has no friction panel"
+
 # ---- bad mu ----
 "$RUN" simulate "$MBD_SRCDIR/tests/models/bad-mu-nan.xml" >/dev/null 2>"$W/bad.err"
 [ $? -eq 1 ] && grep -q 'bad-mu-nan.xml:11: .*rim.*mu="sqrt(k)" = NaN (not a number) must be finite and >= 0' "$W/bad.err"
