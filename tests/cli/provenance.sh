@@ -257,7 +257,7 @@ printf 't,x\n0,1\n' >plain.csv
 
 # ---- the CSV in numpy and Octave, with their default comment handling ----
 "$run" simulate m.xml --steps 2 --out traj.csv >/dev/null 2>&1
-cut -d, -f1-18 traj.csv >traj18.csv   # without the text column 'active'
+cut -d, -f1-20 traj.csv >traj20.csv   # without the text column 'active'
 "$run" basin m.xml --x "$X" --y "$Y" --steps 6 --out bas.csv >/dev/null 2>&1
 if [ -n "$py" ] && "$py" -c 'import numpy' 2>/dev/null; then
   "$py" - <<'PY'
@@ -266,7 +266,7 @@ a = np.genfromtxt("traj.csv", delimiter=",", names=True, dtype=None, encoding=No
 assert a.dtype.names[:3] == ("t", "xh", "yh"), a.dtype.names[:3]
 assert a["t"][0] == 0 and a.shape[0] > 900 and np.all(np.diff(a["t"]) >= 0), a.shape
 b = np.genfromtxt("traj.csv", delimiter=",", skip_header=1)
-assert b.shape[1] == 19 and not np.isnan(b[:, :18]).any(), b.shape
+assert b.shape[1] == 21 and not np.isnan(b[:, :20]).any(), b.shape
 c = np.genfromtxt("bas.csv", delimiter=",", names=True, dtype=None, encoding=None)
 assert c.shape == (16,) and c["ix"][5] == 1 and c["iy"][5] == 1, c
 s = np.genfromtxt("sfull.csv", delimiter=",", names=True)
@@ -282,15 +282,15 @@ if command -v octave >/dev/null 2>&1; then
   timeout 120 octave --no-gui -q --eval '
     t = strsplit(fileread("traj.csv"), "\n");
     nh = 1 + sum(strncmp(t, "#", 1));
-    s = importdata("traj18.csv", ",", nh);
-    assert(size(s.data, 2) == 18 && size(s.data, 1) > 900 && s.data(1, 1) == 0);
+    s = importdata("traj20.csv", ",", nh);
+    assert(size(s.data, 2) == 20 && size(s.data, 1) > 900 && s.data(1, 1) == 0);
     assert(strncmp(s.textdata{1}, "t,xh,yh,phi1,phi2", 17));
     d = dlmread("traj.csv", ",", nh, 0);
     assert(d(1, 1) == 0 && abs(d(2, 2) - s.data(2, 2)) < 1e-12 && size(d, 1) == size(s.data, 1));
     fid = fopen("traj.csv");
-    c = textscan(fid, [repmat("%f", 1, 18) "%s"], "Delimiter", ",", "HeaderLines", 1, "CommentStyle", "#");
+    c = textscan(fid, [repmat("%f", 1, 20) "%s"], "Delimiter", ",", "HeaderLines", 1, "CommentStyle", "#");
     fclose(fid);
-    assert(numel(c{1}) == size(s.data, 1) && c{1}(1) == 0 && strcmp(c{19}{1}, "foot1"));
+    assert(numel(c{1}) == size(s.data, 1) && c{1}(1) == 0 && strcmp(c{21}{1}, "foot1"));
     fid = fopen("sfull.csv");
     w = textscan(fid, "%f %f %*[^\n]", "Delimiter", ",", "HeaderLines", 1, "CommentStyle", "#");
     fclose(fid);
