@@ -7,6 +7,11 @@
  *   - the rimless wheel (models/rimless.xml, point-mass hub on massless
  *     spokes): the force and the impulse act along the spoke, so the stance
  *     maximum and the impact ratio are both tan(pi/n) (closed form);
+ *   - the spatial rimless wheel on point feet (tests/models/c3d-point-rimless.xml,
+ *     hub inertia J: two tangential rows per foot, |P_t| their 2-norm): the
+ *     impulse at the new foot is M (v+ − v−) with v± = ω± × r± about the
+ *     feet and ω+ = η ω−, η = (M l² cos 2α + J)/(M l² + J), so |P_t|/P_n =
+ *     (1 − η)/(1 + η) cot α (closed form);
  *   - an eccentric wheel rocking on the floor (tests/models/fr-rocker.xml):
  *     the stance maximum lies inside an integrator step, located as a root of
  *     d/dt(|F_t|/F_n) on the dense output, against a sampling of the same
@@ -236,6 +241,30 @@ static void test_rimless(void)
   mbd_model_free(m);
 }
 
+/* ---- 2b. the spatial rimless wheel on point feet: a closed form -------- */
+
+static void test_rimless3d(void)
+{
+  mbd_model *m = load("tests/models/c3d-point-rimless.xml", 0, NULL);
+  mbd_sim_result res;
+  mbd_friction_need need[8];
+  mbd_err err;
+  if (!m || m->nc != 8 || m->contacts[0].ncomp != 3) {
+    tap_ok(0, "spatial rimless: load (8 point feet of 3 rows)");
+    mbd_model_free(m);
+    return;
+  }
+  int rc = run(m, 1e-3, 2, INFINITY, NULL, &res, need, NULL, NULL, &err);
+  const double a = 3.14159265358979323846 / 8.0, M = 1.0, l = 1.0, J = 0.1;
+  double eta = (M * l * l * cos(2 * a) + J) / (M * l * l + J);
+  double want = (1.0 - eta) / (1.0 + eta) / tan(a);
+  int s1 = mbd_model_find_contact(m, "s1");
+  tap_ok(rc == MBD_OK && res.outcome == MBD_OUT_COMPLETED && s1 >= 0 && need[s1].has_impact,
+         "spatial rimless: two steps, s1 strikes");
+  tap_near(need[s1].impact, want, 1e-9, "spatial rimless: |P_t|/P_n = (1 - eta)/(1 + eta) cot(pi/8)");
+  mbd_model_free(m);
+}
+
 /* ---- 3. the rocker: an interior maximum, a slip inside a step ---------- */
 
 static void test_rocker(void)
@@ -430,6 +459,7 @@ int main(void)
 {
   test_compass_impact();
   test_rimless();
+  test_rimless3d();
   test_rocker();
   test_liftoff();
   test_compass_mu();
