@@ -99,15 +99,15 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
    * forces; inf: unbounded, F_n <= 0 with F_t != 0) */
   for (int c = 0; c < m->nc; c++) {
     if (m->contacts[c].ncomp < 2) continue;
-    double r = 0.0;
+    double need = 0.0;
     if (d->active[c]) {
       const int k = m->contacts[c].comp0;
       double fn = d->lambda[k], ft = 0.0;
       for (int j = 1; j < m->contacts[c].ncomp; j++) ft = hypot(ft, d->lambda[k + j]);
-      r = fn > 0.0 ? ft / fn : ft > 0.0 ? INFINITY : 0.0;
+      need = fn > 0.0 ? ft / fn : ft > 0.0 ? INFINITY : 0.0;
     }
-    if (r == INFINITY) fputs(",inf", f);
-    else fprintf(f, ",%.10g", r);
+    if (need == INFINITY) fputs(",inf", f);
+    else fprintf(f, ",%.10g", need);
   }
   double ke = s->aux[m->aux.kinetic], pe = s->aux[m->aux.potential];
   fprintf(f, ",%.12g,%.12g,%.12g,", ke, pe, ke + pe);

@@ -2,7 +2,7 @@
  * dynamics in a mode (a set of enforced contacts), find events on the
  * integrator's interpolant, and switch modes.
  *
- * Events, earliest first (ties: impact before lift-off before fail; among
+ * Events, earliest first (ties: impact before lift-off before fail before slip; among
  * impacts the lowest contact index names the event, and every other inactive
  * contact with |gap| <= 1e-10 that is closing, and whose guard holds, joins
  * the same impact):
