@@ -22,3 +22,4 @@ include tests/contact3d.mk
 include tests/compass3d.mk
 include tests/spatial_cmds.mk
 include tests/api.mk
+include tests/friction.mk
