@@ -189,10 +189,11 @@ typedef enum {
   MBD_RUN_STOPPED,         /* an impact left no motion */
   MBD_RUN_TIMEOUT,         /* no impact within step_time_max */
   MBD_RUN_ERROR,           /* a numerical failure (the call returns < 0) */
-  MBD_RUN_TIME_LIMIT       /* t_end came before the steps asked for */
+  MBD_RUN_TIME_LIMIT,      /* t_end came before the steps asked for */
+  MBD_RUN_SLIP             /* a contact needed more friction than its mu */
 } mbd_run_outcome;
 /* "completed", "fail", "lost-contact", "stopped", "timeout", "error",
- * "time-limit"; "unknown" for other values. */
+ * "time-limit", "slip"; "unknown" for other values. */
 MBD_API const char *mbd_run_outcome_name(int outcome);
 
 /* What a sample is (the callback's `kind`). */
@@ -201,7 +202,8 @@ typedef enum {
   MBD_SAMPLE_IMPACT_BEFORE,/* just before an impact (contact: the struck one) */
   MBD_SAMPLE_IMPACT_AFTER, /* just after it */
   MBD_SAMPLE_LIFTOFF,      /* a contact released (contact: it) */
-  MBD_SAMPLE_FAIL          /* a fail condition became true (contact: its index) */
+  MBD_SAMPLE_FAIL,         /* a fail condition became true (contact: its index) */
+  MBD_SAMPLE_SLIP          /* a contact's friction need passed its mu (contact: it) */
 } mbd_sample_kind;
 
 /* Called with the state at every sample; read it with mbd_state_time and

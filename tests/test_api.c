@@ -22,7 +22,7 @@
 #define MBD_SRCDIR "."
 #endif
 
-static char compass[4096], pendulum[4096];
+static char compass[4096], pendulum[4096], friction[4096], rocker[4096];
 
 static int has(const mbd_err *e, int code, const char *text)
 {
@@ -268,6 +268,47 @@ static void test_state(const mbd_model *m)
   mbd_state_free(s);
   mbd_state_free(NULL);
   tap_ok(mbd_state_new(NULL, &err) == NULL && has(&err, MBD_EINVAL, "model is NULL"), "state of a NULL model");
+}
+
+/* a contact with mu: the run ends with the outcome slip.  At an impact
+ * (tests/models/fr-compass.xml; mu 0.16 lies between the stance need 0.145
+ * and the heel-strike need 0.166) the impact's samples are the last; in
+ * stance (tests/models/fr-rocker.xml, mu 0.2 below its need 0.254) the
+ * callback sees the slip (mbd-run simulate: t = 0.180246). */
+static int count_slip(void *ctx, const mbd_state *s, int kind, int contact)
+{
+  (void)s;
+  if (kind == MBD_SAMPLE_SLIP) *(int *)ctx = 100 + contact;
+  return 0;
+}
+
+static void test_slip(void)
+{
+  mbd_err err;
+  const char *set[] = {"mu_f=0.16"}, *set2[] = {"mu_f=0.2"};
+  mbd_model *m = mbd_model_open(friction, 1, set, &err);
+  mbd_state *s = m ? mbd_state_new(m, &err) : NULL;
+  int outcome = 0, steps = -1, seen = -1, rc;
+  if (tap_ok(s != NULL, "fr-compass loads")) {
+    rc = mbd_state_simulate(s, 3, INFINITY, NULL, NULL, &outcome, &steps, &err);
+    tap_ok(rc == MBD_OK && outcome == MBD_RUN_SLIP && strcmp(mbd_run_outcome_name(outcome), "slip") == 0 &&
+           steps == 0 && fabs(mbd_state_time(s) - 0.450117) < 1e-6,
+           "mu below the heel-strike need: outcome %s at t = %.6f", mbd_run_outcome_name(outcome),
+           mbd_state_time(s));
+  }
+  mbd_state_free(s);
+  mbd_model_close(m);
+  m = mbd_model_open(rocker, 1, set2, &err);
+  s = m ? mbd_state_new(m, &err) : NULL;
+  if (tap_ok(s != NULL, "fr-rocker loads")) {
+    rc = mbd_state_simulate(s, 0, 0.5, count_slip, &seen, &outcome, &steps, &err);
+    tap_ok(rc == MBD_OK && outcome == MBD_RUN_SLIP && seen == 100 + mbd_model_index(m, MBD_CONTACT, "rim") &&
+           fabs(mbd_state_time(s) - 0.180246) < 1e-6,
+           "mu below the stance need: outcome %s, the callback saw the slip, t = %.6f",
+           mbd_run_outcome_name(outcome), mbd_state_time(s));
+  }
+  mbd_state_free(s);
+  mbd_model_close(m);
 }
 
 static void test_linearize(void)
@@ -623,6 +664,8 @@ int main(void)
   if (!src) src = MBD_SRCDIR;
   snprintf(compass, sizeof compass, "%s/models/compass.xml", src);
   snprintf(pendulum, sizeof pendulum, "%s/tests/models/lin-pendulum.xml", src);
+  snprintf(friction, sizeof friction, "%s/tests/models/fr-compass.xml", src);
+  snprintf(rocker, sizeof rocker, "%s/tests/models/fr-rocker.xml", src);
   test_versions_errors();
   test_load_errors();
   memset(&err, 0, sizeof err);
@@ -631,6 +674,7 @@ int main(void)
   test_names(m);
   test_state(m);
   test_linearize();
+  test_slip();
   test_analysis(m);
   test_shared_model(m);
   test_threads(m);

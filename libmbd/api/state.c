@@ -17,12 +17,13 @@ _Static_assert((int)MBD_RUN_COMPLETED == (int)MBD_OUT_COMPLETED &&
                (int)MBD_RUN_STOPPED == (int)MBD_OUT_STOPPED &&
                (int)MBD_RUN_TIMEOUT == (int)MBD_OUT_TIMEOUT &&
                (int)MBD_RUN_ERROR == (int)MBD_OUT_ERROR &&
-               (int)MBD_RUN_TIME_LIMIT == (int)MBD_OUT_TIME_LIMIT,
+               (int)MBD_RUN_TIME_LIMIT == (int)MBD_OUT_TIME_LIMIT &&
+               (int)MBD_RUN_SLIP == (int)MBD_OUT_SLIP,
                "mbd_run_outcome = mbd_outcome");
 
 const char *mbd_run_outcome_name(int outcome)
 {
-  if (outcome < MBD_RUN_COMPLETED || outcome > MBD_RUN_TIME_LIMIT) return "unknown";
+  if (outcome < MBD_RUN_COMPLETED || outcome > MBD_RUN_SLIP) return "unknown";
   return mbd_outcome_name((mbd_outcome)outcome);
 }
 
@@ -220,6 +221,10 @@ static int observe(void *vctx, const mbd_model *m, const mbd_data *d, const mbd_
     case MBD_EV_FAIL:
       if (ev->phase == 0) return 0;
       kind = MBD_SAMPLE_FAIL;
+      break;
+    case MBD_EV_SLIP:
+      if (ev->phase == 0) return 0;
+      kind = MBD_SAMPLE_SLIP;
       break;
     }
   }
