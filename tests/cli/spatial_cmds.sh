@@ -46,12 +46,13 @@ len=$(jnum step_length "$W/sim.json")
 ok $? "simulate --steps 2: completed (exit $rc), step length $len = 2 l sin(pi/8)"
 
 # the trajectory CSV: a column per force component, named (a spatial foot's
-# two tangential forces), as many names as numbers in every row
+# two tangential forces; then the friction need of each of the 8 spokes), as
+# many names as numbers in every row
 "$RUN" simulate "$RW" --steps 1 --out "$W/sim.csv" >/dev/null 2>&1
 rc=$?
 nf=$(grep -v '^#' "$W/sim.csv" | awk -F, '{ print NF }' | sort -u | tr '\n' ' ')
-[ $rc -eq 0 ] && [ "$nf" = "47 " ] && grep -q '^t,xh,yh,zh,phi,theta,.*,F_s0_n,F_s0_tx,F_s0_tz,F_s1_n,' "$W/sim.csv"
-ok $? "simulate --out: the header names the three force components of a pin, 47 fields in every line ($nf)"
+[ $rc -eq 0 ] && [ "$nf" = "55 " ] && grep -q '^t,xh,yh,zh,phi,theta,.*,F_s0_n,F_s0_tx,F_s0_tz,F_s1_n,' "$W/sim.csv"
+ok $? "simulate --out: the header names the three force components of a pin, 55 fields in every line ($nf)"
 
 # ---- fixedpoint: the sagittal gait and, with the lean, its lateral multipliers
 "$RUN" fixedpoint "$RW" --format json >"$W/fp.json" 2>&1
