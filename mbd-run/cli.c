@@ -344,6 +344,18 @@ int cli_parse_vec(const char *text, int n, double *v, const char *what)
   return 0;
 }
 
+int cli_start_point(const cli_opts *o, const mbd_model *m, mbd_gait *g, int use_guess, const char *what,
+                    double *v, mbd_err *err)
+{
+  int nv = mbd_gait_nv(g);
+  if (o->have_vec) return cli_parse_vec(o->vec, nv, v, what) ? 2 : 0;
+  if (use_guess && m->section.has_guess) {
+    memcpy(v, m->section.guess, (size_t)nv * sizeof(double));
+    return 0;
+  }
+  return mbd_gait_initial_v(g, v, err);
+}
+
 /* ---- output files ----
  *
  * The temporary files being written are listed here so that a fatal signal

@@ -62,6 +62,14 @@ int cli_format_ok(const cli_opts *o, const char *cmd, const char *formats);
 /* Parse "a,b,c" into exactly n finite numbers. */
 int cli_parse_vec(const char *text, int n, double *v, const char *what);
 
+/* The section point a search starts from, v[mbd_gait_nv(g)]: --guess or --at
+ * (o->vec, named what in a message), else, with use_guess, the model's
+ * <section guess> (for the paper's walker its {0.15, -1, -1}), else the
+ * section point of its <initial> state.  0; 2 for a bad vector (said);
+ * < 0 with err set. */
+int cli_start_point(const cli_opts *o, const mbd_model *m, mbd_gait *g, int use_guess, const char *what,
+                    double *v, mbd_err *err);
+
 /* Output files.  A regular file (or a new one) is written atomically: to
  * PATH.tmp.XXXXXX in the same directory, renamed over PATH on commit,
  * removed on abort and when a fatal signal (SIGINT, SIGTERM, SIGHUP,

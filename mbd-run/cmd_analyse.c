@@ -63,7 +63,7 @@ int cmd_analyse(int argc, char **argv)
   mbd_err err;
   mbd_fp_result res;
   double v[MBD_GAIT_MAX_NV];
-  int rc = 1, nv, json;
+  int rc = 1, nv, json, start;
   char nb[160];
   iter_log lg;
   cli_record rec;
@@ -93,14 +93,9 @@ int cmd_analyse(int argc, char **argv)
     goto done;
   }
   nv = lg.nv = mbd_gait_nv(g);
-  /* --guess, else the model's suggested guess (<section guess>; for the
-   * paper's walker its {0.15, -1, -1}), else its initial state */
-  if (o.have_vec) {
-    if (cli_parse_vec(o.vec, nv, v, "--guess")) { rc = 2; goto done; }
-  } else if (m->section.has_guess) {
-    memcpy(v, m->section.guess, (size_t)nv * sizeof(double));
-  } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
-    fail(json, &err);
+  if ((start = cli_start_point(&o, m, g, 1, "--guess", v, &err)) != 0) {
+    if (start == 2) rc = 2;
+    else fail(json, &err);
     goto done;
   }
   if (!json) {

@@ -472,7 +472,7 @@ int cmd_basin(int argc, char **argv)
   mbd_err err;
   axis ax = {0}, ay = {0};
   const char *out = "basin.csv", *plot_path = NULL;
-  int have_x = 0, have_y = 0, resume = 0, rc = 1, nv;
+  int have_x = 0, have_y = 0, resume = 0, rc = 1, nv, start;
   double v[MBD_GAIT_MAX_NV];
   char nb[160], list[512];
   char **rest = NULL;
@@ -627,16 +627,9 @@ int cmd_basin(int argc, char **argv)
   s.ny = ay.n;
 
   /* v*: Newton from --guess, the model's guess or its initial state (rank 0) */
-  if (rank != 0) {
-  } else if (o.have_vec) {
-    if (cli_parse_vec(o.vec, nv, v, "--guess")) {
-      rc = 2;
-      goto done;
-    }
-  } else if (m->section.has_guess) {
-    memcpy(v, m->section.guess, (size_t)nv * sizeof(double));
-  } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
-    cli_error("%s", err.msg);
+  if (rank == 0 && (start = cli_start_point(&o, m, g, 1, "--guess", v, &err)) != 0) {
+    if (start == 2) rc = 2;
+    else cli_error("%s", err.msg);
     goto done;
   }
   if (rank == 0 && (mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &err) != MBD_OK || !fp.converged)) {

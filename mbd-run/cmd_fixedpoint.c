@@ -187,7 +187,7 @@ static int run(int argc, char **argv, int fixed)
   hist h = {0};
   mbd_friction_need *need = NULL;
   double v[MBD_GAIT_MAX_NV];
-  int rc = 1, nv, json;
+  int rc = 1, nv, json, start;
   const char *cmd = fixed ? "fixedpoint" : "stability";
   cli_record rec;
   cli_record_init(&rec, cmd);
@@ -234,10 +234,9 @@ static int run(int argc, char **argv, int fixed)
     goto done;
   }
   nv = mbd_gait_nv(g);
-  if (o.have_vec) {
-    if (cli_parse_vec(o.vec, nv, v, fixed ? "--guess" : "--at")) { rc = 2; goto done; }
-  } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
-    fail(cmd, json, &err);
+  if ((start = cli_start_point(&o, m, g, 0, fixed ? "--guess" : "--at", v, &err)) != 0) {
+    if (start == 2) rc = 2;
+    else fail(cmd, json, &err);
     goto done;
   }
   if (fixed) {

@@ -261,7 +261,7 @@ int cmd_gsn(int argc, char **argv)
 {
   cli_opts o;
   gsn_opts go = {"period,length,speed", 0, 1e-5, 1e-6, 1e-3, 0.5, 100, {0}};
-  int load_rc, rc = 1, nv, n_ind, json, csv;
+  int load_rc, rc = 1, nv, n_ind, json, csv, start;
   mbd_model *m = NULL;
   mbd_gait *g = NULL;
   mbd_err err;
@@ -309,15 +309,9 @@ int cmd_gsn(int argc, char **argv)
     goto done;
   }
   nv = mbd_gait_nv(g);
-  if (o.have_vec) {
-    if (cli_parse_vec(o.vec, nv, v, "--guess")) {
-      rc = 2;
-      goto done;
-    }
-  } else if (m->section.has_guess) {
-    memcpy(v, m->section.guess, (size_t)nv * sizeof(double));
-  } else if (mbd_gait_initial_v(g, v, &err) != MBD_OK) {
-    fail(json, &err);
+  if ((start = cli_start_point(&o, m, g, 1, "--guess", v, &err)) != 0) {
+    if (start == 2) rc = 2;
+    else fail(json, &err);
     goto done;
   }
   if (o.param) {
