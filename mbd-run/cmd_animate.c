@@ -62,8 +62,12 @@ static const char page_body[] =
     "<span id=\"time\">t = 0.000 s</span></div>\n"
     "<div id=\"status\" data-state=\"loading\">loading</div>\n";
 
-/* the player; MODEL and FRAMES are defined before it */
-static const char page_script[] =
+/* The players: a common head (the page's elements), the model's drawing
+ * (page_draw2 for a planar model, page_draw3 for a spatial one: it defines
+ * draw(fi)), the clock (play/pause, #t=, the slider), the 3D camera for a
+ * spatial model, and the ticker that plays the frames.  MODEL and FRAMES
+ * are defined before the script. */
+static const char page_player_head[] =
     "<script>\n"
     "(function(){\n"
     "'use strict';\n"
@@ -71,7 +75,38 @@ static const char page_script[] =
     "var cv = document.getElementById('view'), cx = cv.getContext('2d');\n"
     "var play = document.getElementById('play'), speed = document.getElementById('speed');\n"
     "var slider = document.getElementById('slider'), tlab = document.getElementById('time');\n"
-    "var status = document.getElementById('status');\n"
+    "var status = document.getElementById('status');\n";
+
+static const char page_clock[] =
+    "var T1 = F[NF - 1][0], T0 = F[0][0];\n"
+    "function frameAt(t){ var k = Math.round((t - T0) * M.fps); return Math.max(0, Math.min(NF - 1, k)); }\n"
+    "var now = T0, running = true, last = null;\n"
+    "slider.max = NF - 1;\n"
+    "var m = /(?:^#|&)t=([0-9.eE+-]+)/.exec(location.hash);\n"
+    "if (m) { now = Math.max(T0, Math.min(T1, parseFloat(m[1]))); running = false; }\n"
+    "play.textContent = running ? 'pause' : 'play';\n"
+    "play.onclick = function(){ running = !running; last = null; if (running && now >= T1) now = T0;\n"
+    "  play.textContent = running ? 'pause' : 'play'; };\n"
+    "slider.oninput = function(){ now = T0 + slider.value / M.fps; draw(frameAt(now)); };\n";
+
+static const char page_ticker[] =
+    "function tick(ts){\n"
+    "  if (running) {\n"
+    "    if (last !== null) now += (ts - last) / 1000 * parseFloat(speed.value);\n"
+    "    last = ts;\n"
+    "    if (now > T1) now = T0;\n"
+    "    draw(frameAt(now));\n"
+    "  } else last = null;\n"
+    "  requestAnimationFrame(tick);\n"
+    "}\n"
+    "draw(frameAt(now));\n"
+    "status.setAttribute('data-state', 'ready'); status.textContent = 'ready: ' + NF + ' frames';\n"
+    "requestAnimationFrame(tick);\n"
+    "})();\n"
+    "</script>\n";
+
+/* the planar drawing */
+static const char page_draw2[] =
     "var NB = M.bodies.length, NCT = M.contacts.length, NM = M.masses.length;\n"
     "var ACT = 1, DRAW = 2;\n"
     "function bx(f, b){ return f[DRAW + 3*b]; }\n"
@@ -146,43 +181,11 @@ static const char page_script[] =
     "  cx.fillText(M.name + '   t = ' + f[0].toFixed(3) + ' s   step ' + st + ' of ' + M.steps.length, 10, 20);\n"
     "  tlab.textContent = 't = ' + f[0].toFixed(3) + ' s';\n"
     "  slider.value = fi;\n"
-    "}\n"
-    "var T1 = F[NF - 1][0], T0 = F[0][0];\n"
-    "function frameAt(t){ var k = Math.round((t - T0) * M.fps); return Math.max(0, Math.min(NF - 1, k)); }\n"
-    "var now = T0, running = true, last = null;\n"
-    "slider.max = NF - 1;\n"
-    "var m = /(?:^#|&)t=([0-9.eE+-]+)/.exec(location.hash);\n"
-    "if (m) { now = Math.max(T0, Math.min(T1, parseFloat(m[1]))); running = false; }\n"
-    "play.textContent = running ? 'pause' : 'play';\n"
-    "play.onclick = function(){ running = !running; last = null; if (running && now >= T1) now = T0;\n"
-    "  play.textContent = running ? 'pause' : 'play'; };\n"
-    "slider.oninput = function(){ now = T0 + slider.value / M.fps; draw(frameAt(now)); };\n"
-    "function tick(ts){\n"
-    "  if (running) {\n"
-    "    if (last !== null) now += (ts - last) / 1000 * parseFloat(speed.value);\n"
-    "    last = ts;\n"
-    "    if (now > T1) now = T0;\n"
-    "    draw(frameAt(now));\n"
-    "  } else last = null;\n"
-    "  requestAnimationFrame(tick);\n"
-    "}\n"
-    "draw(frameAt(now));\n"
-    "status.setAttribute('data-state', 'ready'); status.textContent = 'ready: ' + NF + ' frames';\n"
-    "requestAnimationFrame(tick);\n"
-    "})();\n"
-    "</script>\n";
+    "}\n";
 
-/* the 3D player (spatial models): a perspective projection of its own on
- * the canvas; MODEL and FRAMES are defined before it */
-static const char page_script3[] =
-    "<script>\n"
-    "(function(){\n"
-    "'use strict';\n"
-    "var M = MODEL, F = FRAMES, NF = F.length;\n"
-    "var cv = document.getElementById('view'), cx = cv.getContext('2d');\n"
-    "var play = document.getElementById('play'), speed = document.getElementById('speed');\n"
-    "var slider = document.getElementById('slider'), tlab = document.getElementById('time');\n"
-    "var status = document.getElementById('status');\n"
+/* the 3D drawing (spatial models): a perspective projection of its own on
+ * the canvas */
+static const char page_draw3[] =
     "/* the 3D view's own controls: the canvas takes the pointer (orbit, pinch),\n"
     " * zoom and view buttons after the time */\n"
     "cv.style.touchAction = 'none'; cv.style.cursor = 'move';\n"
@@ -372,17 +375,10 @@ static const char page_script3[] =
     "  cx.fillText('drag: rotate   wheel or pinch: zoom   grid ' + G + ' m', 10, cv.height - 8);\n"
     "  tlab.textContent = 't = ' + f[0].toFixed(3) + ' s';\n"
     "  slider.value = fi;\n"
-    "}\n"
-    "var T1 = F[NF - 1][0], T0 = F[0][0];\n"
-    "function frameAt(t){ var k = Math.round((t - T0) * M.fps); return Math.max(0, Math.min(NF - 1, k)); }\n"
-    "var now = T0, running = true, last = null;\n"
-    "slider.max = NF - 1;\n"
-    "var m = /(?:^#|&)t=([0-9.eE+-]+)/.exec(location.hash);\n"
-    "if (m) { now = Math.max(T0, Math.min(T1, parseFloat(m[1]))); running = false; }\n"
-    "play.textContent = running ? 'pause' : 'play';\n"
-    "play.onclick = function(){ running = !running; last = null; if (running && now >= T1) now = T0;\n"
-    "  play.textContent = running ? 'pause' : 'play'; };\n"
-    "slider.oninput = function(){ now = T0 + slider.value / M.fps; draw(frameAt(now)); };\n"
+    "}\n";
+
+/* the 3D view's camera control, after the clock */
+static const char page_camera3[] =
     "/* the camera: drag (one pointer) orbits, wheel, pinch and buttons zoom */\n"
     "function redraw(){ draw(frameAt(now)); }\n"
     "function zoom(k){ cam.d = Math.max(D0 / 50, Math.min(D0 * 50, cam.d * k)); redraw(); }\n"
@@ -407,21 +403,7 @@ static const char page_script3[] =
     "  zoom(Math.exp(Math.max(-5, Math.min(5, e.deltaY * 0.0015)))); }, {passive: false});\n"
     "zin.onclick = function(){ zoom(1 / 1.25); };\n"
     "zout.onclick = function(){ zoom(1.25); };\n"
-    "home.onclick = function(){ cam.az = AZ0; cam.el = EL0; cam.d = D0; redraw(); };\n"
-    "function tick(ts){\n"
-    "  if (running) {\n"
-    "    if (last !== null) now += (ts - last) / 1000 * parseFloat(speed.value);\n"
-    "    last = ts;\n"
-    "    if (now > T1) now = T0;\n"
-    "    draw(frameAt(now));\n"
-    "  } else last = null;\n"
-    "  requestAnimationFrame(tick);\n"
-    "}\n"
-    "draw(frameAt(now));\n"
-    "status.setAttribute('data-state', 'ready'); status.textContent = 'ready: ' + NF + ' frames';\n"
-    "requestAnimationFrame(tick);\n"
-    "})();\n"
-    "</script>\n";
+    "home.onclick = function(){ cam.az = AZ0; cam.el = EL0; cam.d = D0; redraw(); };\n";
 
 /* every string inside the <script>: a name cannot close the script element
  * (json_str_script escapes <, >, & and U+2028/2029) */
@@ -519,7 +501,11 @@ static int write_page(FILE *f, const mbd_model *m, const plot_trace *tr, double 
     fputs(k + 1 < nf ? "],\n" : "]\n", f);
   }
   fputs("];\n</script>\n", f);
-  fputs(d3 ? page_script3 : page_script, f);
+  fputs(page_player_head, f);
+  fputs(d3 ? page_draw3 : page_draw2, f);
+  fputs(page_clock, f);
+  if (d3) fputs(page_camera3, f);
+  fputs(page_ticker, f);
   fputs("</body>\n</html>\n", f);
   return ferror(f) ? -1 : 0;
 }
