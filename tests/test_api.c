@@ -518,7 +518,7 @@ static void test_analysis(const mbd_model *m)
   }
   /* basin: a 3 x 3 slice around v*, the centre cell converges */
   {
-    int cls[9], maps[9];
+    int cls[16], maps[9];   /* 16: the second slice has 4 x 4 cells */
     long seen = 0;
     rc = mbd_analysis_basin(a, VSTAR, 3, 0, VSTAR[0] - 0.003, VSTAR[0] + 0.003, 3, 1, VSTAR[1] - 0.03,
                                 VSTAR[1] + 0.03, 3, 30, 1e-6, cls, maps, NULL, NULL, &err);
@@ -529,9 +529,6 @@ static void test_analysis(const mbd_model *m)
     tap_ok(nconv == 9, "basin 3x3 near v*: all 9 cells converge (%d)", nconv);
     rc = mbd_analysis_basin(a, VSTAR, 3, 0, 0.1, 0.3, 4, 2, -1.3, -0.9, 4, 30, 1e-6, cls, NULL,
                             progress_stop, &seen, &err);
-    int nnot = 0;
-    for (int k = 0; k < 9; k++) nnot += cls[k] == MBD_CELL_NOT_COMPUTED;
-    (void)nnot;
     tap_ok(rc == MBD_OK && seen >= 3, "a progress callback that stops the basin after 3 cells (%ld)", seen);
     tap_ok(mbd_analysis_basin(a, VSTAR, 3, 0, 0, 1, 2, 0, 0, 1, 2, 0, 0, cls, NULL, NULL, NULL, &err) == MBD_EINVAL &&
            mbd_analysis_basin(a, VSTAR, 3, 0, 0, 1, 2, 5, 0, 1, 2, 0, 0, cls, NULL, NULL, NULL, &err) == MBD_EINVAL &&

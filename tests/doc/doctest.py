@@ -21,6 +21,8 @@ import subprocess
 import sys
 import tempfile
 
+TIMEOUT = 600   # seconds a documented command may take (a hang guard)
+
 # A number: optional ~ (its value varies: timing, round-off) and sign (ASCII
 # or U+2212), digits, optional fraction and exponent, an optional i (the
 # imaginary part of an eigenvalue); not glued to a word on its left (phi1,
@@ -66,14 +68,16 @@ class Runner:
                 # the run records' time (mbd-run/record.h) fixed: the shown
                 # provenance stays the program's output byte for byte
                 env = dict(os.environ, SOURCE_DATE_EPOCH="1767225600")
+                # a guard against a hang, not a speed check: the tutorial's
+                # 3D sweep takes ~8 s, 10-20 times that built with ASan
                 p = subprocess.run([self.prog] + argv[1:], cwd=tmp, stdout=subprocess.PIPE,
-                                   stderr=subprocess.PIPE, timeout=120, env=env)
+                                   stderr=subprocess.PIPE, timeout=TIMEOUT, env=env)
                 out, err = (x.decode("utf-8", "replace") for x in (p.stdout, p.stderr))
                 if out and err and not out.endswith("\n"):
                     out += "\n"
                 res = (p.returncode, out + err)
             except subprocess.TimeoutExpired:
-                res = (None, "the command did not finish within 120 s")
+                res = (None, "the command did not finish within %d s" % TIMEOUT)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         self.cache[key] = res
