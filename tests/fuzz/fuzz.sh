@@ -34,7 +34,7 @@ rm -f "$fdir/probe" "$fdir/probe.c"
 # the library sources (the generated schema.c is added from the build dir;
 # in an in-tree build it is also among them: leave it out here)
 libsrc=$(ls "$SRCDIR"/libmbd/*/*.c | grep -v "/libmbd/xml/schema\.c$")
-cflags="-g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -std=c11 -D_POSIX_C_SOURCE=200809L -I$SRCDIR -I$BUILDDIR $xml2_cflags"
+cflags="-g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -std=c11 -D_POSIX_C_SOURCE=200809L -DMBD_INTERNAL_API -I$SRCDIR -I$BUILDDIR $xml2_cflags"
 
 "$SRCDIR/tests/fuzz/seeds.sh" "$SRCDIR" "$fdir/seeds" || exit 1
 status=0
