@@ -51,6 +51,8 @@ include libmbd/gait/local.mk
 include libmbd/prov/local.mk
 include libmbd/api/local.mk
 include mbd-run/local.mk
+# the Octave / MATLAB binding (issue 17)
+include libmbd/bindings/octave/local.mk
 include tests/local.mk
 
 # Tests print TAP (one line per check); the driver counts every check.

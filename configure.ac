@@ -144,6 +144,31 @@ AC_SUBST([enable_sanitizers])
 AC_SUBST([SAN_LDFLAGS])
 AM_CONDITIONAL([SANITIZERS], [test "x$enable_sanitizers" = xyes])
 
+# --- Octave / MATLAB MEX binding (issue 17; libmbd/bindings/octave/):
+# built with mkoctfile --mex when it and octave-cli are found, on the shared
+# library, not in a sanitizer build (Octave would need the ASan runtime
+# preloaded); --without-octave disables it ---
+AC_ARG_WITH([octave],
+  [AS_HELP_STRING([--without-octave],
+    [do not build the Octave MEX binding (default: build it when mkoctfile and
+     octave-cli are found)])],
+  [], [with_octave=check])
+mbd_octave=no
+AS_IF([test "x$with_octave" != xno], [
+  AC_PATH_PROG([MKOCTFILE], [mkoctfile])
+  AC_PATH_PROG([OCTAVE_CLI], [octave-cli])
+  AC_MSG_CHECKING([whether to build the Octave MEX binding])
+  AS_IF([test -z "$MKOCTFILE" || test -z "$OCTAVE_CLI"], [mbd_octave_why="no mkoctfile or octave-cli"],
+        [test "x$enable_shared" = xno], [mbd_octave_why="--disable-shared"],
+        [test "x$enable_sanitizers" = xyes], [mbd_octave_why="--enable-sanitizers"],
+        [mbd_octave=yes])
+  AS_IF([test "x$mbd_octave" = xyes], [AC_MSG_RESULT([yes])], [AC_MSG_RESULT([no ($mbd_octave_why)])])
+  AS_IF([test "x$with_octave" = xyes && test "x$mbd_octave" = xno],
+    [AC_MSG_ERROR([--with-octave: cannot build the Octave binding ($mbd_octave_why). On Debian install it with: apt-get install octave octave-dev])])
+])
+AM_CONDITIONAL([MBD_OCTAVE], [test "x$mbd_octave" = xyes])
+# --- end of the Octave binding ---
+
 AC_CONFIG_HEADERS([config.h])
 AC_CONFIG_FILES([Makefile libmbd.pc])
 AC_OUTPUT
