@@ -34,7 +34,7 @@ trap 'rm -rf "$W"' EXIT INT TERM
 cd "$W" || exit 1
 oct() { HOME="$W" octave-cli --norc --no-history --quiet "$@"; }
 q() { printf "'%s'" "$(printf '%s' "$1" | sed "s/'/''/g")"; }
-paths=$(printf '%s' "$path" | tr ':' '\n' | while read -r d; do printf 'addpath (%s); ' "$(q "$d")"; done)
+paths=$(printf '%s\n' "$path" | tr ':' '\n' | while read -r d; do printf 'addpath (%s); ' "$(q "$d")"; done)
 paths="$paths addpath ($(q "$MBD_SRCDIR/tests/octave"));"
 
 oct --eval "$paths test_mbd ($(q "$compass"), $(q "$MBD_SRCDIR"));" >"$W/out" 2>"$W/err"

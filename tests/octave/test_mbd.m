@@ -92,8 +92,11 @@ function test_mbd (compass, srcdir)
   mbd_free (mg);
   mbd_set_option (m, 'method', 'dopri5', 'rtol', 1e-12, 'atol', 1e-12);
   vd = mbd_fixedpoint (m, [0.15; -1; -1]);
-  ok (max (abs (vd - paper_v)) < 1e-4 && max (abs (vd - paper_v)) > 0, ...
-      sprintf ('mbd_set_option method dopri5: phi1 = %.10f (RK4 at dt 1e-3: %.10f)', vd(1), paper_v(1)));
+  mbd_set_option (m, 'method', 'rk4', 'dt', '1e-2');
+  v10 = mbd_fixedpoint (m, [0.15; -1; -1]);
+  dd = max (abs (vd - v)); d10 = max (abs (v10 - v));   % v: RK4 at dt = 1e-3
+  ok (dd > 1e-12 && dd < 1e-9 && d10 > 1e-8 && d10 < 1e-5, ...
+      sprintf ('mbd_set_option: dopri5 at 1e-12 moves v by %.1e, RK4 at dt = 0.01 by %.1e', dd, d10));
   mbd_set_option (m, 'method', 'rk4', 'dt', 1e-3);
   expect_error (@() mbd_set_param (m, 'nosuch', 1), 'mbd:name', 'nosuch', 'mbd_set_param of an unknown parameter');
   expect_error (@() mbd_set_option (m, 'nosuch', 1), 'mbd:name', 'nosuch', 'an unknown option');
@@ -125,8 +128,8 @@ function test_mbd (compass, srcdir)
   expect_error (@() mbd_fixedpoint (m, [NaN; -1; -1]), 'mbd:', '', 'a NaN guess is an error');
   expect_error (@() mbd_step_map (m, {1, 2, 3}), 'mbd:args', '', 'a cell as v');
   expect_error (@() mbd_load (42), 'mbd:args', 'string', 'a number as file name');
-  expect_error (@() mbd_set_param (m, 'gamma', 'x'), 'mbd:args', 'real double', 'a string parameter value');
-  expect_error (@() mbd_set_param (m, 'gamma', [1 2]), 'mbd:args', '', 'a vector parameter value');
+  expect_error (@() mbd_set_param (m, 'gamma', 'x'), 'mbd:args', 'real double scalar', 'a string parameter value');
+  expect_error (@() mbd_set_param (m, 'gamma', [1 2]), 'mbd:args', 'scalar', 'a vector parameter value');
   expect_error (@() mbd_simulate (m, 'bogus', 1), 'mbd:args', 'unknown option', 'an unknown simulate option');
   expect_error (@() mbd_simulate (m, 'steps', -1), 'mbd:args', 'steps', 'steps -1');
   expect_error (@() mbd_simulate (m, 'steps', 1.5), 'mbd:args', 'steps', 'steps 1.5');

@@ -186,7 +186,9 @@ static const double *get_doubles(const mxArray *x, size_t n, const char *what)
 
 static double get_scalar(const mxArray *x, const char *what)
 {
-  return *get_doubles(x, 1, what);
+  if (!mxIsDouble(x) || mxIsComplex(x) || mxIsSparse(x) || mxGetNumberOfElements(x) != 1)
+    fail("mbd:args", "%s: %s must be a real double scalar", fname, what);
+  return *mxGetPr(x);
 }
 
 static mxArray *column(const double *x, size_t n)
