@@ -126,6 +126,8 @@ function test_mbd (compass, srcdir)
   expect_error (@() mbd_fixedpoint (m, single ([0.15 -1 -1])), 'mbd:args', 'double', 'a single guess');
   expect_error (@() mbd_fixedpoint (m, ones (3)), 'mbd:args', 'has 9 values', 'a matrix guess');
   expect_error (@() mbd_fixedpoint (m, [NaN; -1; -1]), 'mbd:', '', 'a NaN guess is an error');
+  expect_error (@() mbd_fixedpoint (m, [0.5; 3; 3]), 'mbd:noconv', 'does not complete', ...
+                'Newton from a guess that falls: mbd:noconv, the library''s reason');
   expect_error (@() mbd_step_map (m, {1, 2, 3}), 'mbd:args', '', 'a cell as v');
   expect_error (@() mbd_load (42), 'mbd:args', 'string', 'a number as file name');
   expect_error (@() mbd_set_param (m, 'gamma', 'x'), 'mbd:args', 'real double scalar', 'a string parameter value');
