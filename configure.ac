@@ -158,14 +158,16 @@ AS_IF([test "x$with_octave" != xno], [
   AC_PATH_PROG([MKOCTFILE], [mkoctfile])
   AC_PATH_PROG([OCTAVE_CLI], [octave-cli])
   AC_MSG_CHECKING([whether to build the Octave MEX binding])
-  AS_IF([test -z "$MKOCTFILE" || test -z "$OCTAVE_CLI"], [mbd_octave_why="no mkoctfile or octave-cli"],
+  AS_IF([test -z "$MKOCTFILE" || test -z "$OCTAVE_CLI"],
+          [mbd_octave_why="no mkoctfile or octave-cli; on Debian: apt-get install octave octave-dev"],
         [test "x$enable_shared" = xno], [mbd_octave_why="--disable-shared"],
         [test "x$enable_sanitizers" = xyes], [mbd_octave_why="--enable-sanitizers"],
         [mbd_octave=yes])
   AS_IF([test "x$mbd_octave" = xyes], [AC_MSG_RESULT([yes])], [AC_MSG_RESULT([no ($mbd_octave_why)])])
   AS_IF([test "x$with_octave" = xyes && test "x$mbd_octave" = xno],
-    [AC_MSG_ERROR([--with-octave: cannot build the Octave binding ($mbd_octave_why). On Debian install it with: apt-get install octave octave-dev])])
-])
+    [AC_MSG_ERROR([--with-octave: cannot build the Octave binding ($mbd_octave_why)])])
+], [AC_MSG_CHECKING([whether to build the Octave MEX binding])
+    AC_MSG_RESULT([no (--without-octave)])])
 AM_CONDITIONAL([MBD_OCTAVE], [test "x$mbd_octave" = xyes])
 # --- end of the Octave binding ---
 
