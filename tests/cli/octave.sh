@@ -85,5 +85,20 @@ grep -q '^mbd:interrupted after' "$W/int.out"
 ok $? "SIGINT during mbd_simulate: the error mbd:interrupted ($(grep -v started "$W/int.out" | head -n 1))"
 grep -q '^then phi1 = 0.2015446889$' "$W/int.out" && [ "$rc" -eq 0 ]
 ok $? "Octave goes on after the interrupt: the next call works (exit status $rc)"
+# ... and during mbd_sweep (5000 points, a few minutes): between points
+HOME="$W" env --default-signal=INT octave-cli --norc --no-history --quiet --eval "$paths
+  m = mbd_load ($(q "$compass")); printf ('started\n'); fflush (stdout);
+  tic; try, mbd_sweep (m, 'gamma', 0.005, 0.015, 5000, [0.15; -1; -1]); printf ('no error\n');
+  catch e, printf ('%s after %.2f s: %s\n', e.identifier, toc, e.message); end
+  printf ('gamma = %g\n', mbd_params (m).gamma); mbd_free (m);" >"$W/sw.out" 2>"$W/sw.err" &
+pid=$!
+i=0
+while [ $i -lt 300 ] && ! grep -q started "$W/sw.out" 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
+sleep 0.5
+kill -INT $pid 2>/dev/null
+wait $pid
+rc=$?
+grep -q '^mbd:interrupted after' "$W/sw.out" && grep -q '^gamma = 0.01$' "$W/sw.out" && [ "$rc" -eq 0 ]
+ok $? "SIGINT during mbd_sweep: mbd:interrupted, the parameter as it was ($(grep -v started "$W/sw.out" | head -n 1))"
 echo "1..$n"
 [ "$fails" -eq 0 ]

@@ -78,6 +78,17 @@ function test_mbd (compass, srcdir)
   expect_error (@() mbd_simulate (m, 'steps', 10, 'max_samples', 100), 'mbd:limit', 'max_samples', ...
                 'a run longer than max_samples');
 
+  % ---- sweep: mbd-run sweep --param gamma --from 0.005 --to 0.015 --points 11
+  sw = mbd_sweep (m, 'gamma', 0.005, 0.015, 11, [0.15; -1; -1]);
+  ok (sw.done == 11 && all (sw.ok) && all (sw.stable) && isequal (size (sw.v), [11 3]) ...
+      && abs (sw.v(1, 1) - 0.15891595) < 5e-9 && abs (sw.v(11, 1) - 0.23194846) < 5e-9 ...
+      && abs (max (abs (sw.lambda(1, :))) - 0.793454) < 5e-7 ...
+      && abs (max (abs (sw.lambda(11, :))) - 0.510807) < 5e-7 && max (abs (sw.v(6, :)' - paper_v)) < 1e-9, ...
+      'mbd_sweep gamma 0.005 .. 0.015: the fixed points and max |lambda| of mbd-run sweep');
+  ok (mbd_params (m).gamma == 0.01, 'mbd_sweep leaves the parameter as it was');
+  expect_error (@() mbd_sweep (m, 'nosuch', 0, 1, 3, v), 'mbd:name', 'nosuch', 'mbd_sweep of an unknown parameter');
+  expect_error (@() mbd_sweep (m, 'gamma', 0, 1, 0, v), 'mbd:args', 'npts', 'mbd_sweep of 0 points');
+
   % ---- parameters and options ------------------------------------------------
   mg = mbd_load (compass, 'gamma', 0.02, 'r', '0.5*0.2');
   pg = mbd_params (mg);

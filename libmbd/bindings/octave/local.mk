@@ -9,7 +9,7 @@ mbd_octave_m = libmbd/bindings/octave/mbd_load.m libmbd/bindings/octave/mbd_free
 	libmbd/bindings/octave/mbd_set_param.m libmbd/bindings/octave/mbd_set_option.m \
 	libmbd/bindings/octave/mbd_step_map.m libmbd/bindings/octave/mbd_jacobian.m \
 	libmbd/bindings/octave/mbd_fixedpoint.m libmbd/bindings/octave/mbd_stability.m \
-	libmbd/bindings/octave/mbd_simulate.m
+	libmbd/bindings/octave/mbd_simulate.m libmbd/bindings/octave/mbd_sweep.m
 EXTRA_DIST += libmbd/bindings/octave/mbd_mex.c $(mbd_octave_m) doc/octave.md \
 	tests/octave/test_mbd.m
 dist_check_SCRIPTS += tests/cli/octave.sh

@@ -588,6 +588,72 @@ static void cmd_simulate(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prh
   samples_free(&b);
 }
 
+/* ---- sweep: each point into the output arrays ---------------------------- */
+typedef struct sweep_out {
+  size_t npts, nv;
+  double *value, *v, *re, *im, *ok, *stable;
+  int interrupted;
+} sweep_out;
+
+static int on_point(void *ctx, int i, int n, double param, int ok, const double *v,
+                    const double *re, const double *im, int nv, int stable)
+{
+  sweep_out *o = ctx;
+  (void)n;
+  if (i >= 0 && (size_t)i < o->npts && (size_t)nv == o->nv) {
+    o->value[i] = param;
+    o->ok[i] = ok != 0;
+    o->stable[i] = ok && stable;
+    for (size_t j = 0; j < o->nv; j++) {   /* rows: points, columns: variables */
+      o->v[(size_t)i + j * o->npts] = ok ? v[j] : NAN;
+      o->re[(size_t)i + j * o->npts] = ok ? re[j] : NAN;
+      o->im[(size_t)i + j * o->npts] = ok ? im[j] : NAN;
+    }
+  }
+  if (interrupt_pending()) return o->interrupted = 1;
+  return 0;
+}
+
+/* sweep(h, param, from, to, npts, guess) -> [value, v, re, im, ok, stable,
+ * n_done]: the fixed point followed along a parameter (mbd_analysis_sweep) */
+static void cmd_sweep(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
+{
+  mbd_err err = {0};
+  sweep_out o;
+  slot *sl;
+  mbd_analysis *a;
+  char *param;
+  double from, to, npts;
+  const double *guess;
+  int done = 0;
+  (void)nlhs;
+  need_args(nrhs, 7, 7);
+  sl = get_slot(prhs[1]);
+  a = need_analysis(sl);
+  param = get_string(prhs[2], "the parameter name");
+  from = get_scalar(prhs[3], "from");
+  to = get_scalar(prhs[4], "to");
+  npts = get_scalar(prhs[5], "npts");
+  if (!(npts == floor(npts) && npts >= 1 && npts <= 1e6))
+    fail("mbd:args", "%s: npts must be a whole number in 1 .. 1e6, not %g", fname, npts);
+  memset(&o, 0, sizeof o);
+  o.nv = (size_t)mbd_analysis_nv(a);
+  o.npts = (size_t)npts;
+  guess = get_doubles(prhs[6], o.nv, "the guess");
+  for (int k = 0; k < 6; k++) {
+    plhs[k] = mxCreateDoubleMatrix(o.npts, k == 0 || k >= 4 ? 1 : o.nv, mxREAL);
+    double *x = mxGetPr(plhs[k]);
+    for (size_t j = 0; j < mxGetNumberOfElements(plhs[k]); j++) x[j] = k >= 4 ? 0 : NAN;
+  }
+  o.value = mxGetPr(plhs[0]), o.v = mxGetPr(plhs[1]), o.re = mxGetPr(plhs[2]);
+  o.im = mxGetPr(plhs[3]), o.ok = mxGetPr(plhs[4]), o.stable = mxGetPr(plhs[5]);
+  if (mbd_analysis_sweep(a, param, from, to, (int)o.npts, guess, o.nv, on_point, &o, &done, &err) != MBD_OK)
+    fail_lib(&err);
+  if (o.interrupted) fail("mbd:interrupted", "%s: interrupted (Ctrl-C) after %d of %lu points", fname, done,
+                          (unsigned long)o.npts);
+  plhs[6] = mxCreateDoubleScalar(done);
+}
+
 /* eigenvalues(A) -> [re, im] of any square matrix */
 static void cmd_eigenvalues(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
 {
@@ -629,14 +695,14 @@ static const struct {
   {"initial", cmd_initial, 1},     {"step_map", cmd_step_map, 4},
   {"jacobian", cmd_jacobian, 1},   {"fixedpoint", cmd_fp, 5},
   {"stability", cmd_stab, 5},      {"simulate", cmd_simulate, 8},
-  {"eigenvalues", cmd_eigenvalues, 2},
+  {"sweep", cmd_sweep, 7},         {"eigenvalues", cmd_eigenvalues, 2},
 };
 
 void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
 {
   static int registered;
   char cmd[32];
-  mxArray *out[8] = {0};
+  mxArray *out[8] = {0};   /* the most any command gives */
   size_t i, n = sizeof commands / sizeof *commands;
   if (!registered) {
     mexAtExit(free_all);
