@@ -26,6 +26,13 @@ PKG_CHECK_MODULES([XML2], [libxml-2.0 >= 2.9], [],
 # --- cairo (figures: mbd-run plot, the eigenvalue plot, basin images) ---
 PKG_CHECK_MODULES([CAIRO], [cairo >= 1.16], [],
   [AC_MSG_ERROR([cairo was not found. On Debian install it with: apt-get install libcairo2-dev])])
+# mbd-run is compiled against cairo's headers but opens the library with
+# dlopen on its first picture (mbd-run/cairo_dl.h): a run that draws nothing
+# does not load cairo and its dependencies.  This is the name it opens.
+AC_ARG_VAR([CAIRO_SONAME], [the cairo library mbd-run opens for pictures (default libcairo.so.2; libcairo.2.dylib on macOS)])
+AS_IF([test -z "$CAIRO_SONAME"],
+  [AS_CASE([$host_os], [darwin*], [CAIRO_SONAME=libcairo.2.dylib], [CAIRO_SONAME=libcairo.so.2])])
+AC_SUBST([CAIRO_SONAME])
 
 # --- LAPACK / BLAS ---
 AC_CHECK_LIB([blas], [dgemm_], [BLAS_LIBS=-lblas],

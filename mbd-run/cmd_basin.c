@@ -595,7 +595,8 @@ int cmd_basin(int argc, char **argv)
     goto done;
   }
   /* the output files can be written: checked before the work (rank 0 writes) */
-  if (rank == 0 && (cli_file_check(out) || (plot_path && cli_file_check(plot_path)))) goto done;
+  if (rank == 0 && (cli_file_check(out) || (plot_path && (plot_ready() || cli_file_check(plot_path)))))
+    goto done;
 
   /* --codegen auto weighs the grid's work: up to --steps maps a cell */
   if (o.points <= 0) o.points = ax.n * ay.n;

@@ -214,7 +214,7 @@ static int run(int argc, char **argv, int fixed)
       cli_error("%s: --plot %s: the file name must end in .svg, .png or .pdf", cmd, plot_path);
       return 2;
     }
-    if (plot_path && cli_file_check(plot_path)) return 1;   /* before the work */
+    if (plot_path && (plot_ready() || cli_file_check(plot_path))) return 1;   /* before the work */
   }
   if (cli_parse(argc, argv, cmd,
                 fixed ? "set method dt tol format guess jacobian map-steps max-iter fp-tol"

@@ -694,6 +694,7 @@ int cmd_plot(int argc, char **argv)
     return 2;
   if (o.steps < 0) o.steps = 4;
   const char *dir = o.out ? o.out : ".";
+  if (plot_ready()) return 1;   /* before the work */
   if (!(m = cli_load_status(&o, &load_rc))) return load_rc;
   if (cli_record_opts(&rec, "plot", m, &o, pc.fixedpoint)) goto done;
   cli_record_add(&rec, "start", "%s", pc.fixedpoint ? "fixedpoint" : "initial");

@@ -18,7 +18,6 @@
  * differs, 1 on an error (no record, an edited record, the model's hash,
  * the child writing nothing), 2 on bad usage.  -o OUT keeps the new file. */
 #define _DEFAULT_SOURCE   /* mkdtemp, timegm, realpath */
-#include <cairo.h>
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -31,6 +30,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "mbd-run/cairo_dl.h"
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
 #include "mbd-run/record.h"
@@ -419,10 +419,11 @@ static cairo_status_t png_read(void *closure, unsigned char *data, unsigned int 
 static int png_diff(const buf *a, const buf *b, long *npix)
 {
   png_src sa = {(const unsigned char *)a->p, a->n, 0}, sb = {(const unsigned char *)b->p, b->n, 0};
-  cairo_surface_t *x = cairo_image_surface_create_from_png_stream(png_read, &sa);
-  cairo_surface_t *y = cairo_image_surface_create_from_png_stream(png_read, &sb);
   int worst = -1;
   *npix = 0;
+  if (plot_cairo_load()) return -1;
+  cairo_surface_t *x = cairo_image_surface_create_from_png_stream(png_read, &sa);
+  cairo_surface_t *y = cairo_image_surface_create_from_png_stream(png_read, &sb);
   if (cairo_surface_status(x) == CAIRO_STATUS_SUCCESS && cairo_surface_status(y) == CAIRO_STATUS_SUCCESS &&
       cairo_image_surface_get_width(x) == cairo_image_surface_get_width(y) &&
       cairo_image_surface_get_height(x) == cairo_image_surface_get_height(y)) {

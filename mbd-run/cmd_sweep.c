@@ -433,6 +433,7 @@ int cmd_sweep(int argc, char **argv)
       cli_error("sweep: --plot %s: the file name must end in .svg, .png or .pdf", plot_path);
       return 2;
     }
+    if (plot_path && plot_ready()) return 1;   /* before the work */
   }
   if (cli_parse(argc, argv, "sweep",
                 "set method dt tol format guess jacobian map-steps max-iter param from to points out", &o))

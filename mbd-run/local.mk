@@ -3,6 +3,7 @@ bin_PROGRAMS += mbd-run/mbd-run
 mbd_run_mbd_run_SOURCES = mbd-run/main.c mbd-run/cli.c mbd-run/cli.h mbd-run/cmd_info.c \
 	mbd-run/cmd_simulate.c mbd-run/cmd_fixedpoint.c mbd-run/cmd_analyse.c \
 	mbd-run/cmd_sweep.c mbd-run/cmd_basin.c mbd-run/plot.c mbd-run/plot.h mbd-run/cmd_plot.c \
+	mbd-run/cairo_dl.c mbd-run/cairo_dl.h \
 	mbd-run/cmd_animate.c mbd-run/progress.c mbd-run/progress.h \
 	mbd-run/record.c mbd-run/record.h mbd-run/cmd_rerun.c
 # the linearisation about a steady motion
@@ -13,8 +14,11 @@ mbd_run_mbd_run_SOURCES += mbd-run/cmd_gsn.c
 # the C code names no model)
 mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \
 	-DMBD_DEFAULT_MODEL='"compass.xml"' \
-	-DMBD_SRC_MODELDIR='"$(abs_top_srcdir)/models"' $(CAIRO_CFLAGS)
-mbd_run_mbd_run_LDADD = libmbd/libmbd.la $(CAIRO_LIBS)
+	-DMBD_SRC_MODELDIR='"$(abs_top_srcdir)/models"' $(CAIRO_CFLAGS) \
+	-DMBD_CAIRO_SONAME='"$(CAIRO_SONAME)"'
+# not linked with $(CAIRO_LIBS): cairo is opened with dlopen on the first
+# picture (mbd-run/cairo_dl.h), so a run that draws nothing does not load it
+mbd_run_mbd_run_LDADD = libmbd/libmbd.la
 # libtool's -static: the program links libmbd's archive (libmbd/.libs/libmbd.a)
 # and the system's shared libraries, so that mbd-run/mbd-run in the build tree
 # is the real binary, not a wrapper script re-linking or setting

@@ -1,13 +1,12 @@
 /* mbd-run/plot.c — the axis layer on cairo (see plot.h). */
 #include "mbd-run/plot.h"
 
-#include <cairo-pdf.h>
-#include <cairo-svg.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "mbd-run/cairo_dl.h"
 #include "mbd-run/cli.h"
 #include "mbd-run/record.h"
 
@@ -81,8 +80,12 @@ static cairo_status_t collect(void *closure, const unsigned char *data, unsigned
   return CAIRO_STATUS_SUCCESS;
 }
 
+int plot_ready(void) { return plot_cairo_load(); }
+
 plot_doc *plot_doc_open(const char *path, plot_format fmt, double w, double h)
 {
+  /* before the file is opened: without cairo nothing is written */
+  if (plot_cairo_load()) return NULL;
   plot_doc *d = calloc(1, sizeof *d);
   if (!d) {
     cli_error("out of memory");

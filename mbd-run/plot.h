@@ -32,6 +32,12 @@ const char *plot_format_ext(plot_format f);
 
 typedef struct plot_doc plot_doc;
 
+/* cairo is not linked but opened on the first picture (mbd-run/cairo_dl.h),
+ * so that runs drawing nothing do not load it.  0 when it can be opened,
+ * else -1 after one error line; a command asked for a picture checks this
+ * before its work and before it writes anything. */
+int plot_ready(void);
+
 /* A page of w x h points (PNG: pixels at 1.5 per point).  NULL with a
  * message on failure.  The file appears only at plot_doc_close(doc, 1). */
 plot_doc *plot_doc_open(const char *path, plot_format fmt, double w, double h);

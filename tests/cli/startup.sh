@@ -5,6 +5,10 @@
 # (issue 16 item 4); it needs no LD_LIBRARY_PATH and carries no rpath into
 # the build tree.  A build configured --disable-static has no archive and
 # keeps the wrapper: the checks are skipped there.
+# Libraries needed only for pictures cost nothing to a run that draws
+# nothing: cairo is opened with dlopen on the first picture, so --version
+# and fixedpoint do not load it, and a plot without it is one clear error
+# that writes nothing.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
@@ -28,4 +32,30 @@ fi
 out=$(env -i "$run" --version 2>&1); rc=$?
 [ $rc = 0 ] && printf '%s\n' "$out" | grep -q '^mbd-run'
 ok $? "runs with an empty environment (no LD_LIBRARY_PATH): --version exits 0"
+# glibc's loader lists what it loads with LD_DEBUG=libs (elsewhere: skipped)
+libs=$(LD_DEBUG=libs "$run" --version 2>&1 >/dev/null)
+if printf '%s\n' "$libs" | grep -q 'calling init'; then
+  ! printf '%s\n' "$libs" | grep -q 'libcairo'
+  ok $? "--version does not load libcairo"
+  libs=$(LD_DEBUG=libs "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" 2>&1 >/dev/null)
+  ! printf '%s\n' "$libs" | grep -q 'libcairo'
+  ok $? "fixedpoint does not load libcairo"
+else
+  skip "LD_DEBUG=libs lists nothing (not glibc's loader)"
+  skip "LD_DEBUG=libs lists nothing"
+fi
+tmp=$(mktemp -d) || exit 1
+trap 'rm -rf "$tmp"' EXIT
+err=$(cd "$tmp" && MBD_LIBCAIRO=/nonexistent/libcairo.so.2 "$run" plot "$MBD_SRCDIR/models/compass.xml" \
+  --steps 1 --out pics 2>&1); rc=$?
+[ $rc = 1 ] && printf '%s\n' "$err" | grep -q 'cairo library /nonexistent/libcairo.so.2.*cannot be loaded' &&
+  [ ! -e "$tmp/pics" ]
+ok $? "plot without cairo: exit 1, one error naming the library, no directory written ($err)"
+err=$(cd "$tmp" && MBD_LIBCAIRO=/nonexistent "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" --plot e.svg 2>&1)
+rc=$?
+[ $rc = 1 ] && printf '%s\n' "$err" | grep -q 'cairo library' && [ ! -e "$tmp/e.svg" ]
+ok $? "fixedpoint --plot without cairo: exit 1 before the work, nothing written"
+(cd "$tmp" && "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" --plot e.svg >/dev/null 2>&1) &&
+  grep -q '<svg' "$tmp/e.svg"
+ok $? "with cairo the eigenvalue plot is drawn"
 echo "1..$n"
