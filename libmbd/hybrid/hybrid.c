@@ -133,6 +133,9 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   }
   if (!(s->integ = mbd_integ_alloc(s->o.method, 2 * nq, err))) goto fail;
   if (s->o.method == MBD_INTEG_DOPRI5) mbd_integ_set_tol(s->integ, s->o.rtol, s->o.atol);
+  /* ode() is mbd_forward, which rejects a non-finite state and never
+   * returns a non-finite q̈: the stepper need not check every stage again */
+  mbd_integ_set_f_finite(s->integ, 1);
   return s;
 oom:
   mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the simulation");

@@ -98,6 +98,8 @@ void mbd_integ_set_tol(mbd_integ *s, double rtol, double atol)
 
 /* hmin <= 0 (or NaN) restores the default 1e-14*max(1,|t|); hmax <= 0 (or
  * NaN) means no bound. */
+void mbd_integ_set_f_finite(mbd_integ *s, int yes) { s->f_finite = yes != 0; }
+
 void mbd_integ_set_hlimits(mbd_integ *s, double hmin, double hmax)
 {
   if (!s) return;
@@ -277,6 +279,11 @@ int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
 {
   size_t i;
   int rc;
+  if (s->f_finite) {
+    rc = f(ctx, t, y, dy, err);
+    s->nfev++;
+    return rc;
+  }
   if (!mbd_integ__finite(y, s->n))
     return mbd_err_set(err, MBD_ENONFINITE,
                        "integ: %s: non-finite stage state (stage %d) at t = %.17g",

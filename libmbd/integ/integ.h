@@ -58,6 +58,13 @@ void mbd_integ_set_tol(mbd_integ *s, double rtol, double atol);
 /* Step size bounds for the adaptive method (hmin: below it MBD_ESTEP). */
 void mbd_integ_set_hlimits(mbd_integ *s, double hmin, double hmax);
 
+/* yes != 0: the right-hand side f guarantees that it returns an error for a
+ * non-finite y and never MBD_OK with a non-finite dy (the hybrid driver's
+ * f, mbd_forward, checks both).  The stepper then leaves out its own checks
+ * of every stage state and slope (two passes over the state per
+ * evaluation).  Default 0: the stepper checks. */
+void mbd_integ_set_f_finite(mbd_integ *s, int yes);
+
 /* Forget everything cached (after a discontinuity such as an impact). */
 void mbd_integ_reset(mbd_integ *s);
 

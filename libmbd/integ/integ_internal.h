@@ -14,6 +14,7 @@ struct mbd_integ {
   double rtol, atol;       /* DOPRI5 error control */
   double hmin, hmax;       /* <= 0: default (1e-14*max(1,|t|)), inf */
   long nfev;
+  int f_finite;            /* f checks finiteness itself (mbd_integ_set_f_finite) */
   double facold;           /* DOPRI5 PI controller memory (Hairer) */
 
   /* The last accepted step [t0, t1], its end points and slopes. */
@@ -54,8 +55,9 @@ struct mbd_integ {
   double *tmem;            /* one block holding the tangent arrays */
 };
 
-/* f(t, y) into dy, counted; checks dy for NaN/Inf (MBD_ENONFINITE naming the
- * method, stage and t).  Returns f's code otherwise. */
+/* f(t, y) into dy, counted; checks y and dy for NaN/Inf (MBD_ENONFINITE
+ * naming the method, stage and t) unless f does (s->f_finite).  Returns f's
+ * code otherwise. */
 int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
                     const double *y, double *dy, int stage, mbd_err *err);
 
