@@ -465,6 +465,11 @@ static int choose_dependent(const mbd_model *m, mbd_data *d, int n, const unsign
                                                                                       : MBD_OK;
 }
 
+/* fmax(x, y) for x, y >= +0 or NaN, inline (gcc calls libm's fmax, as it
+ * must keep its treatment of NaN: the other argument); once per rate in
+ * every projection */
+static inline double max_abs(double x, double y) { return x > y || y != y ? x : y; }
+
 /* Dsub = D[rows, :], r = -g[rows] (or the velocity residual). */
 static void gather_rows(const mbd_model *m, mbd_data *d, int n, const int *rows)
 {
@@ -582,9 +587,9 @@ int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int
       double s = 0.0;
       for (int k = 0; k < nq; k++) s += d->Dsub[(size_t)i * nq + k] * d->qd[k];
       d->r[i] = -s;
-      rmax = fmax(rmax, fabs(s));
+      rmax = max_abs(rmax, fabs(s));
     }
-    for (int k = 0; k < nq; k++) vmax = fmax(vmax, fabs(d->qd[k]));
+    for (int k = 0; k < nq; k++) vmax = max_abs(vmax, fabs(d->qd[k]));
     if (!isfinite(rmax) || rmax > 1e-16 * (1.0 + vmax)) {
       int cached = !fixed && same_rows(d, nvel, vrows, 1);
       if (!cached && choose_dependent(m, d, nvel, fixed ? fixed + nq : NULL) != MBD_OK)

@@ -41,9 +41,13 @@ static const double
 #define FACMAX 10.0   /* new h <= h * FACMAX */
 #define CLIP_SLACK 1.01
 
+/* fmax(x, y) for x, y >= +0 or NaN, inline (gcc calls libm's fmax, as it
+ * must keep its treatment of NaN: the other argument) */
+static inline double max_abs(double x, double y) { return x > y || y != y ? x : y; }
+
 static double weight(const mbd_integ *s, double a, double b)
 {
-  return s->atol + s->rtol * fmax(fabs(a), fabs(b));
+  return s->atol + s->rtol * max_abs(fabs(a), fabs(b));
 }
 
 /* HINIT: h with h^5 * |y''| ~ 0.01 in the weighted norm, from one explicit

@@ -58,8 +58,39 @@ void mbd_dense_chol_solve(int n, const double *L, int lda, int nrhs, double *B, 
   }
 }
 
+/* mbd_dense_lu for n = 2, the operations of the loops below in their order
+ * (the projection onto a rolling foot's two rows solves one such system per
+ * step, twice: the loops' bookkeeping cost more than the arithmetic) */
+static int lu2(double *A, int lda, int *piv)
+{
+  double *c1 = A + lda, amax = 0.0;
+  if (fabs(A[0]) > amax) amax = fabs(A[0]);
+  if (fabs(A[1]) > amax) amax = fabs(A[1]);
+  if (fabs(c1[0]) > amax) amax = fabs(c1[0]);
+  if (fabs(c1[1]) > amax) amax = fabs(c1[1]);
+  if (!(amax > 0.0) || !isfinite(amax)) return 1;
+  int p = fabs(A[1]) > fabs(A[0]);
+  piv[0] = p;
+  if (fabs(A[p]) <= 1e-14 * amax) return 1;
+  if (p) {
+    double t = A[0];
+    A[0] = A[1];
+    A[1] = t;
+    t = c1[0];
+    c1[0] = c1[1];
+    c1[1] = t;
+  }
+  double l = A[1] / A[0];
+  A[1] = l;
+  c1[1] -= l * c1[0];
+  piv[1] = 1;
+  if (fabs(c1[1]) <= 1e-14 * amax) return 2;
+  return 0;
+}
+
 int mbd_dense_lu(int n, double *A, int lda, int *piv)
 {
+  if (n == 2) return lu2(A, lda, piv);
   double amax = 0.0;
   for (int j = 0; j < n; j++)
     for (int i = 0; i < n; i++)
@@ -89,6 +120,25 @@ int mbd_dense_lu(int n, double *A, int lda, int *piv)
 void mbd_dense_lu_solve(int n, const double *LU, int lda, const int *piv, int nrhs,
                         double *B, int ldb)
 {
+  if (n == 2) {   /* the loops below for n = 2, in their order */
+    for (int r = 0; r < nrhs; r++) {
+      double *b = B + r * ldb, t;
+      if (piv[0] != 0) {
+        t = b[0];
+        b[0] = b[piv[0]];
+        b[piv[0]] = t;
+      }
+      if (piv[1] != 1) {
+        t = b[1];
+        b[1] = b[piv[1]];
+        b[piv[1]] = t;
+      }
+      b[1] -= LU[1] * b[0];
+      b[1] = b[1] / LU[1 + lda];
+      b[0] = (b[0] - LU[lda] * b[1]) / LU[0];
+    }
+    return;
+  }
   for (int r = 0; r < nrhs; r++) {
     double *b = B + r * ldb;
     for (int j = 0; j < n; j++) {
