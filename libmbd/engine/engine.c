@@ -332,6 +332,27 @@ static int forward_generated(const mbd_model *m, mbd_data *d)
   return 0;
 }
 
+int mbd_forward_copy(const mbd_model *m, mbd_data *dst, const mbd_data *src)
+{
+  size_t nq = (size_t)m->nq, nc = (size_t)m->ncomp, D = sizeof(double);
+  if (!src->dyn_valid || src->t != dst->t || memcmp(src->in, dst->in, (size_t)m->nin * D) != 0 ||
+      memcmp(src->active, dst->active, (size_t)m->nc) != 0)
+    return 1;
+  if (mbd_la_copy_factor(dst->la, src->la)) return 1;
+  memcpy(dst->dyn, src->dyn, (size_t)m->dyn.n * D);
+  memcpy(dst->qdd, src->qdd, nq * D);
+  memcpy(dst->lambda, src->lambda, nc * D);
+  memcpy(dst->B, src->B, nq * (1 + nc) * D);
+  memcpy(dst->S, src->S, nc * (nc + nq) * D);
+  memcpy(dst->r, src->r, (nc + nq) * D);
+  memcpy(dst->rows, src->rows, nc * sizeof(int));
+  memcpy(dst->tmp, src->tmp, (2 * nq + nc) * D);
+  if (m->mass_singular) memcpy(dst->Mt, src->Mt, nq * nq * D);
+  dst->reg_s = src->reg_s;
+  dst->dyn_valid = 1;
+  return 0;
+}
+
 int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
 {
   int nq = m->nq, n, rc;

@@ -79,6 +79,16 @@ int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows);
  * MBD_ENONFINITE. */
 int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err);
 
+/* The forward dynamics of src, a successful mbd_forward at the state of dst
+ * (the same t, input vector and active set: checked), into dst: q̈, λ, the
+ * tape outputs and the factorisations the tangents reuse, exactly what
+ * mbd_forward(m, dst) would compute.  0 when copied; 1 when the states
+ * differ or the backend is not the dense one (nothing copied: call
+ * mbd_forward).  The hybrid driver uses it at a step's end, where the
+ * integrator's last stage (DOPRI5's FSAL stage) was evaluated at the state
+ * the projection left unchanged. */
+int mbd_forward_copy(const mbd_model *m, mbd_data *dst, const mbd_data *src);
+
 /* Impact (eq 6) with the constraint components `rows` (n of them): replaces
  * qd by the post-impact velocity; impulse[n] receives Λ. */
 int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *impulse,

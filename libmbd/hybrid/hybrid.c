@@ -1125,8 +1125,13 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     d->t = t1 = t;
     if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
 
-    /* the end of the step: forces, gaps, fails */
-    if ((rc = sim_forward(s, d, err)) != MBD_OK) goto error;
+    /* the end of the step: forces, gaps, fails.  Where the projection left
+     * the state as the integrator's last stage evaluated it in s->dw
+     * (DOPRI5's FSAL stage; at tight tolerances most steps), that
+     * evaluation is copied instead of repeated. */
+    if ((s->o.method != MBD_INTEG_DOPRI5 || mbd_forward_copy(m, d, s->dw) != 0) &&
+        (rc = sim_forward(s, d, err)) != MBD_OK)
+      goto error;
     give_slope(s, d);
     if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;

@@ -431,6 +431,17 @@ double *mbd_la_dense_small(mbd_la *la, double **dinv)
   return la->a;
 }
 
+int mbd_la_copy_factor(mbd_la *dst, const mbd_la *src)
+{
+  if (dst->kind != MBD_LA_DENSE || src->kind != MBD_LA_DENSE || dst->n != src->n) return 1;
+  size_t n = (size_t)src->n;
+  memcpy(dst->a, src->a, n * n * sizeof *dst->a);
+  memcpy(dst->dinv, src->dinv, (n + 1) * sizeof *dst->dinv);
+  dst->factored = src->factored;
+  dst->bad_col = src->bad_col;
+  return 0;
+}
+
 void mbd_la_set_factored(mbd_la *la)
 {
   la->factored = 1;

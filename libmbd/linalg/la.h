@@ -63,5 +63,9 @@ int mbd_la_reserve(mbd_la *la, int nrhs, mbd_err *err);
  * them and then calls mbd_la_set_factored. */
 double *mbd_la_dense_small(mbd_la *la, double **dinv);
 void mbd_la_set_factored(mbd_la *la);
+/* The factorisation of src (dense backend, same n) into dst, as if dst had
+ * factorised the same values: 0; 1 for another backend or size (nothing
+ * copied). */
+int mbd_la_copy_factor(mbd_la *dst, const mbd_la *src);
 
 #endif
