@@ -13,7 +13,11 @@
  * `--codegen auto` breaks even (evaluations of tape_dyn that pay for the
  * compilation).  The numbers are reported, never enforced.
  *
- *   bench_codegen [NLINKS]     (default 50) */
+ *   bench_codegen [NLINKS [LEVEL]]   (default 50 links; optimisation levels
+ *                                      0 .. LEVEL, default 2; a 50-link
+ *                                      chain at -O1 takes longer than
+ *                                      half an hour, so `bench_codegen 50 0`
+ *                                      measures -O0 alone) */
 #include <dlfcn.h>
 #include <fcntl.h>
 #include <math.h>
@@ -46,6 +50,7 @@ static double now(void)
 }
 
 static volatile double sink;
+static int max_level = 2;   /* the highest optimisation level measured */
 
 /* ns per call of f (or the interpreter when f is NULL), best of 5 */
 static double time_eval(const mbd_tape *t, mbd_tape_fn f, const double *in0, double *out, double *w)
@@ -129,7 +134,7 @@ static void bench_cc(const char *dir, mbd_tape *t, const double *in, double inte
     free(buf);
   }
   const char *opts[3] = {"-O0", "-O1", "-O2"};
-  for (int k = 0; k < (mbd_tape_n_instr(t) > 20000 ? 2 : 3); k++) {
+  for (int k = 0; k < (mbd_tape_n_instr(t) > 20000 ? 2 : 3) && k <= max_level; k++) {
     double best = INFINITY;
     snprintf(so, sizeof so, "%s/v%d.so", dir, k);
     int ok = 1;
@@ -319,7 +324,7 @@ static gcc_jit_result *jit_compile(const mbd_tape *t, int level, double *secs)
 
 static void bench_jit(mbd_tape *t, const double *in, double interp_ns)
 {
-  for (int level = 0; level <= (mbd_tape_n_instr(t) > 20000 ? 1 : 2); level++) {
+  for (int level = 0; level <= (mbd_tape_n_instr(t) > 20000 ? 1 : 2) && level <= max_level; level++) {
     double best = INFINITY, secs;
     gcc_jit_result *res = NULL;
     int reps = mbd_tape_n_instr(t) > 20000 ? 1 : 3;
@@ -430,6 +435,7 @@ static void bench_model(const char *label, const char *path, const char *dir)
 int main(int argc, char **argv)
 {
   int nlinks = argc > 1 ? atoi(argv[1]) : 50;
+  if (argc > 2) max_level = atoi(argv[2]);
   const char *src = getenv("MBD_SRCDIR");
   char path[4096];
   if (!src || !*src) src = MBD_SRCDIR;

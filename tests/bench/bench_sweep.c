@@ -2,7 +2,11 @@
  * (gamma 0.005 .. 0.03) by natural continuation (secant predictor, Newton
  * with the exact Jacobian), timed, with the share of the time spent in step
  * maps and Jacobians measured separately; and the same range by
- * pseudo-arclength continuation.  Target: < 2 s for the sweep. */
+ * pseudo-arclength continuation.  Target: < 2 s for the sweep.
+ * First the goal of issue 16 (item 8): the 100-point sweep (1 thread, the
+ * default RK4 dt = 1e-3, exact Jacobians) in <= 0.3 s of CPU time, best of
+ * 3, interpreted and with the tapes compiled (--codegen on), reported and
+ * never enforced. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -11,12 +15,40 @@
 #include <time.h>
 
 #include "libmbd/mbd.h"
+#include "libmbd/tape/codegen.h"
 
 static double now(void)
 {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static double cpu(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* the 100-point sweep on one thread from v0: best CPU time of 3, or -1 */
+static double sweep_cpu(mbd_gait *g, int ip, const double *v0, int nv)
+{
+  static mbd_sweep_point pts[100];
+  mbd_bifurcation bifs[8];
+  mbd_sweep_opts s1 = {.threads = 1};
+  mbd_err err;
+  double best = INFINITY;
+  for (int r = 0; r < 3; r++) {
+    double v[MBD_GAIT_MAX_NV];
+    int nb = 0, nd = 0;
+    memcpy(v, v0, (size_t)nv * sizeof *v);
+    double t0 = cpu();
+    if (mbd_gait_sweep_run(g, &s1, ip, 0.005, 0.03, 100, v, pts, bifs, 8, &nb, NULL, NULL, &nd, &err) != MBD_OK)
+      return -1.0;
+    best = fmin(best, cpu() - t0);
+  }
+  return best;
 }
 
 int main(void)
@@ -38,6 +70,23 @@ int main(void)
   if (!g || ip < 0 || mbd_gait_initial_v(g, v, &err) != MBD_OK) {
     fprintf(stderr, "bench_sweep: set-up failed\n");
     return 1;
+  }
+  {
+    int nv = mbd_gait_nv(g);
+    double t_int = sweep_cpu(g, ip, v, nv), t_gen = -1.0;
+    mbd_codegen_stats st;
+    int used = 0;
+    mbd_model *mc = mbd_model_load(path, 0, NULL, &err);
+    mbd_gait *gc = NULL;
+    if (mc && mbd_model_codegen(mc, MBD_CODEGEN_ON, -1.0, &used, &st, &err) == MBD_OK && used &&
+        (gc = mbd_gait_alloc(mc, &o, &err)))
+      t_gen = sweep_cpu(gc, ip, v, nv);
+    printf("bench_sweep: 100-point slope sweep, 1 thread, CPU time, best of 3 (issue 16 goal <= 0.3 s):\n");
+    printf("  interpreted %.3f s; --codegen on ", t_int);
+    if (t_gen >= 0) printf("%.3f s (%s)\n", t_gen, t_gen <= 0.3 ? "met" : "NOT met");
+    else printf("not available (%s)\n", used ? "sweep failed" : err.msg);
+    mbd_gait_free(gc);
+    mbd_model_free(mc);
   }
   enum { N = 100 };
   static mbd_sweep_point pts[N], pts2[N];
