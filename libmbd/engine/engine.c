@@ -332,6 +332,27 @@ static int forward_generated(const mbd_model *m, mbd_data *d)
   return 0;
 }
 
+int mbd_forward_copy(const mbd_model *m, mbd_data *dst, const mbd_data *src)
+{
+  size_t nq = (size_t)m->nq, nc = (size_t)m->ncomp, D = sizeof(double);
+  if (!src->dyn_valid || src->t != dst->t || memcmp(src->in, dst->in, (size_t)m->nin * D) != 0 ||
+      memcmp(src->active, dst->active, (size_t)m->nc) != 0)
+    return 1;
+  if (mbd_la_copy_factor(dst->la, src->la)) return 1;
+  memcpy(dst->dyn, src->dyn, (size_t)m->dyn.n * D);
+  memcpy(dst->qdd, src->qdd, nq * D);
+  memcpy(dst->lambda, src->lambda, nc * D);
+  memcpy(dst->B, src->B, nq * (1 + nc) * D);
+  memcpy(dst->S, src->S, nc * (nc + nq) * D);
+  memcpy(dst->r, src->r, (nc + nq) * D);
+  memcpy(dst->rows, src->rows, nc * sizeof(int));
+  memcpy(dst->tmp, src->tmp, (2 * nq + nc) * D);
+  if (m->mass_singular) memcpy(dst->Mt, src->Mt, nq * nq * D);
+  dst->reg_s = src->reg_s;
+  dst->dyn_valid = 1;
+  return 0;
+}
+
 int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
 {
   int nq = m->nq, n, rc;
@@ -465,6 +486,11 @@ static int choose_dependent(const mbd_model *m, mbd_data *d, int n, const unsign
                                                                                       : MBD_OK;
 }
 
+/* fmax(x, y) for x, y >= +0 or NaN, inline (gcc calls libm's fmax, as it
+ * must keep its treatment of NaN: the other argument); once per rate in
+ * every projection */
+static inline double max_abs(double x, double y) { return x > y || y != y ? x : y; }
+
 /* Dsub = D[rows, :], r = -g[rows] (or the velocity residual). */
 static void gather_rows(const mbd_model *m, mbd_data *d, int n, const int *rows)
 {
@@ -582,9 +608,9 @@ int mbd_project(const mbd_model *m, mbd_data *d, int npos, const int *prows, int
       double s = 0.0;
       for (int k = 0; k < nq; k++) s += d->Dsub[(size_t)i * nq + k] * d->qd[k];
       d->r[i] = -s;
-      rmax = fmax(rmax, fabs(s));
+      rmax = max_abs(rmax, fabs(s));
     }
-    for (int k = 0; k < nq; k++) vmax = fmax(vmax, fabs(d->qd[k]));
+    for (int k = 0; k < nq; k++) vmax = max_abs(vmax, fabs(d->qd[k]));
     if (!isfinite(rmax) || rmax > 1e-16 * (1.0 + vmax)) {
       int cached = !fixed && same_rows(d, nvel, vrows, 1);
       if (!cached && choose_dependent(m, d, nvel, fixed ? fixed + nq : NULL) != MBD_OK)

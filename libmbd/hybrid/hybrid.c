@@ -133,6 +133,9 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   }
   if (!(s->integ = mbd_integ_alloc(s->o.method, 2 * nq, err))) goto fail;
   if (s->o.method == MBD_INTEG_DOPRI5) mbd_integ_set_tol(s->integ, s->o.rtol, s->o.atol);
+  /* ode() is mbd_forward, which rejects a non-finite state and never
+   * returns a non-finite q̈: the stepper need not check every stage again */
+  mbd_integ_set_f_finite(s->integ, 1);
   return s;
 oom:
   mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the simulation");
@@ -1122,8 +1125,13 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     d->t = t1 = t;
     if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
 
-    /* the end of the step: forces, gaps, fails */
-    if ((rc = sim_forward(s, d, err)) != MBD_OK) goto error;
+    /* the end of the step: forces, gaps, fails.  Where the projection left
+     * the state as the integrator's last stage evaluated it in s->dw
+     * (DOPRI5's FSAL stage; at tight tolerances most steps), that
+     * evaluation is copied instead of repeated. */
+    if ((s->o.method != MBD_INTEG_DOPRI5 || mbd_forward_copy(m, d, s->dw) != 0) &&
+        (rc = sim_forward(s, d, err)) != MBD_OK)
+      goto error;
     give_slope(s, d);
     if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
