@@ -15,7 +15,7 @@ PKG_PROG_PKG_CONFIG
 
 # libtool version of the library (current:revision:age); the rules for
 # changing it, and the soname they give, are in doc/api.md "Versioning"
-AC_SUBST([MBD_LT_VERSION], [1:0:0])
+AC_SUBST([MBD_LT_VERSION], [2:0:1])
 
 AC_SEARCH_LIBS([cos], [m])
 

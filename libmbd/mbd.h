@@ -41,7 +41,7 @@ extern "C" {
 #endif
 
 #define MBD_VERSION "0.1.0"   /* the package version */
-#define MBD_API_VERSION 1     /* this header's interface (doc/api.md) */
+#define MBD_API_VERSION 2     /* this header's interface (doc/api.md) */
 
 /* The package version of the library that is running ("0.1.0"). */
 MBD_API const char *mbd_version(void);
@@ -69,7 +69,8 @@ MBD_API int mbd_api_version(void);
   X(MBD_ESTEP,     -13, "integration step size underflow")                  \
   X(MBD_ELAPACK,   -14, "LAPACK reported an error")                         \
   X(MBD_ECHOLMOD,  -15, "CHOLMOD reported an error")                        \
-  X(MBD_EDOMAIN,   -16, "argument outside the domain of a function")
+  X(MBD_EDOMAIN,   -16, "argument outside the domain of a function")      \
+  X(MBD_ECANCEL,   -17, "cancelled")
 
 enum mbd_code {
 #define MBD_X_ENUM(name, value, text) name = value,
@@ -264,6 +265,19 @@ MBD_API int mbd_analysis_set_option(mbd_analysis *a, const char *name, const cha
 MBD_API int mbd_analysis_set_param(mbd_analysis *a, const char *name, double value, mbd_err *err);
 MBD_API int mbd_analysis_get_param(const mbd_analysis *a, const char *name, double *value,
                                    mbd_err *err);
+
+/* A cancel hook: fn(ctx) is polled after every accepted integrator step of
+ * every run the analysis makes (step map, Jacobian, fixed point, stability,
+ * sweep, basin); once it returns non-zero the call in progress stops and
+ * returns MBD_ECANCEL ("mbd_analysis_fixedpoint: cancelled"), writing none
+ * of its outputs (the guess v of a fixed point is left as it was; a sweep's
+ * callback has seen only the points finished before).  fn must be cheap
+ * (once per integrator step: 450 times per step of the compass walker at
+ * dt = 1e-3) and, for a
+ * sweep or a basin with threads, safe to call from several threads at once
+ * (read a flag set by a signal handler, a clock).  fn NULL: no hook. */
+typedef int (*mbd_cancel_fn)(void *ctx);
+MBD_API int mbd_analysis_set_cancel(mbd_analysis *a, mbd_cancel_fn fn, void *ctx, mbd_err *err);
 
 /* The model's own section point (its <initial> state's independent values). */
 MBD_API int mbd_analysis_initial(mbd_analysis *a, double *v, size_t n, mbd_err *err);

@@ -2,11 +2,13 @@
  * library, compiled with that header alone (no internal header, no
  * -DMBD_INTERNAL_API): every function, and every error path — a bad file, a
  * bad XML string, unknown names, wrong sizes, NULL handles and arrays, bad
- * option values, a callback that stops the run, arrays too small.  The
+ * option values, a callback that stops the run, arrays too small, the cancel
+ * hook in every long call of an analysis.  The
  * numbers are the paper's (Wisse & Schwab 2005, Table 2 and the eigenvalues
  * 0.65, 0.22 ± 0.30i) and those mbd-run gives for the same model. */
 #include <math.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -546,6 +548,129 @@ static void test_analysis(const mbd_model *m)
   tap_ok(mbd_analysis_new(NULL, &err) == NULL && has(&err, MBD_EINVAL, "model is NULL"), "analysis of a NULL model");
 }
 
+/* The cancel hook: fires at poll number `at` (0: never); polls may come from
+ * the threads of a sweep or a basin at once. */
+typedef struct cancel_rec {
+  atomic_long polls;
+  long at;
+} cancel_rec;
+
+static int cancel_at(void *ctx)
+{
+  cancel_rec *c = ctx;
+  long k = atomic_fetch_add(&c->polls, 1) + 1;
+  return c->at > 0 && k >= c->at;
+}
+
+static int count_point(void *ctx, int i, int n, double param, int ok, const double *v,
+                       const double *re, const double *im, int nv, int stable)
+{
+  (void)i, (void)n, (void)param, (void)v, (void)re, (void)im, (void)nv, (void)stable;
+  if (!ok) ((int *)ctx)[1]++;
+  ((int *)ctx)[0]++;
+  return 0;
+}
+
+/* Every long call of an analysis stops at the hook with MBD_ECANCEL and
+ * writes none of its outputs; without it (or with one that never fires) the
+ * numbers are those of test_analysis. */
+static void test_cancel(const mbd_model *m)
+{
+  mbd_err err;
+  mbd_analysis *a = mbd_analysis_new(m, &err);
+  cancel_rec c;
+  const double guess[3] = {0.15, -1.0, -1.0};
+  double v[3], sv[3], J[9], re[3], im[3];
+  int rc, cls[16];
+  mbd_fixedpoint_info fi;
+  if (!tap_ok(a != NULL, "cancel: mbd_analysis_new")) return;
+  tap_ok(strcmp(mbd_strerror(MBD_ECANCEL), "cancelled") == 0 && MBD_ECANCEL < 0,
+         "MBD_ECANCEL: \"%s\"", mbd_strerror(MBD_ECANCEL));
+  tap_ok(mbd_analysis_set_cancel(NULL, cancel_at, &c, &err) == MBD_EINVAL, "set_cancel on NULL: MBD_EINVAL");
+  /* a hook that never fires is polled and changes nothing */
+  atomic_init(&c.polls, 0);
+  c.at = 0;
+  tap_ok(mbd_analysis_set_cancel(a, cancel_at, &c, &err) == MBD_OK, "set_cancel");
+  memcpy(v, guess, sizeof v);
+  rc = mbd_analysis_fixedpoint(a, v, 3, J, re, im, &fi, &err);
+  long full = atomic_load(&c.polls);
+  tap_ok(rc == MBD_OK && fabs(v[0] - VSTAR[0]) < 1e-9 && fabs(re[0] - 0.65444987210484) < 1e-8 && full > 1000,
+         "a hook that never fires: the paper's fixed point, %ld polls (every integrator step)", full);
+  /* fixed point: cancelled half-way, the guess is left as it was */
+  atomic_store(&c.polls, 0);
+  c.at = full / 2;
+  memcpy(v, guess, sizeof v);
+  re[0] = 42.0;
+  rc = mbd_analysis_fixedpoint(a, v, 3, J, re, im, &fi, &err);
+  tap_ok(rc == MBD_ECANCEL && has(&err, MBD_ECANCEL, "mbd_analysis_fixedpoint: cancelled") &&
+         atomic_load(&c.polls) == c.at, "fixedpoint cancelled at poll %ld: MBD_ECANCEL (%s)", c.at, err.msg);
+  tap_ok(memcmp(v, guess, sizeof v) == 0 && re[0] == 42.0 && fi.iterations == 0 && !fi.converged,
+         "a cancelled fixedpoint leaves the guess, the eigenvalues and info unwritten");
+  /* step map, Jacobian (differences and exact), stability */
+  memcpy(v, VSTAR, sizeof v);
+  atomic_store(&c.polls, 0);
+  c.at = 100;
+  sv[0] = 42.0;
+  rc = mbd_analysis_step_map(a, v, sv, 3, NULL, &err);
+  tap_ok(rc == MBD_ECANCEL && has(&err, MBD_ECANCEL, "mbd_analysis_step_map: cancelled") && sv[0] == 42.0,
+         "step_map cancelled at poll 100: MBD_ECANCEL, S(v) not written");
+  J[0] = 42.0;
+  atomic_store(&c.polls, 0);
+  rc = mbd_analysis_jacobian(a, v, J, 3, &err);
+  tap_ok(rc == MBD_ECANCEL && has(&err, MBD_ECANCEL, "mbd_analysis_jacobian") && J[0] == 42.0,
+         "exact jacobian cancelled: MBD_ECANCEL, J not written");
+  mbd_analysis_set_option(a, "jacobian", "forward", &err);
+  atomic_store(&c.polls, 0);
+  c.at = 1000;   /* within the second or third of the four maps */
+  rc = mbd_analysis_jacobian(a, v, J, 3, &err);
+  tap_ok(rc == MBD_ECANCEL && J[0] == 42.0, "forward-difference jacobian cancelled after a column: J not "
+         "written (%d)", rc);
+  mbd_analysis_set_option(a, "jacobian", "exact", &err);
+  atomic_store(&c.polls, 0);
+  c.at = 700;
+  rc = mbd_analysis_stability(a, v, 3, J, re, im, &fi, &err);
+  tap_ok(rc == MBD_ECANCEL && has(&err, MBD_ECANCEL, "mbd_analysis_stability") && J[0] == 42.0,
+         "stability cancelled in its Jacobian: MBD_ECANCEL");
+  /* sweep and basin with two threads: the latch stops every thread */
+  {
+    int rec[2] = {0, 0}, done = -1;
+    mbd_analysis_set_option(a, "threads", "2", &err);
+    atomic_store(&c.polls, 0);
+    c.at = 20000;
+    rc = mbd_analysis_sweep(a, "gamma", 0.005, 0.015, 40, v, 3, count_point, rec, &done, &err);
+    tap_ok(rc == MBD_ECANCEL && has(&err, MBD_ECANCEL, "mbd_analysis_sweep: cancelled") && done < 40 &&
+           rec[1] == 0, "sweep cancelled: MBD_ECANCEL after %d of 40 points, %d seen, none failed", done,
+           rec[0]);
+    double x;
+    tap_ok(mbd_analysis_get_param(a, "gamma", &x, &err) == MBD_OK && x == 0.01,
+           "a cancelled sweep leaves gamma at 0.01");
+    atomic_store(&c.polls, 0);
+    c.at = 0;
+    rc = mbd_analysis_basin(a, VSTAR, 3, 0, 0.1, 0.3, 4, 2, -1.3, -0.9, 4, 30, 1e-6, cls, NULL, NULL,
+                            NULL, &err);
+    full = atomic_load(&c.polls);
+    tap_ok(rc == MBD_OK && full > 100, "basin 4x4 with a hook that never fires: %ld polls", full);
+    for (int k = 0; k < 16; k++) cls[k] = -7;
+    atomic_store(&c.polls, 0);
+    c.at = full / 2;
+    rc = mbd_analysis_basin(a, VSTAR, 3, 0, 0.1, 0.3, 4, 2, -1.3, -0.9, 4, 30, 1e-6, cls, NULL, NULL,
+                            NULL, &err);
+    int untouched = 1;
+    for (int k = 0; k < 16; k++) untouched &= cls[k] == -7;
+    tap_ok(rc == MBD_ECANCEL && has(&err, MBD_ECANCEL, "mbd_analysis_basin: cancelled") && untouched,
+           "basin cancelled: MBD_ECANCEL, no class written (%d)", rc);
+    mbd_analysis_set_option(a, "threads", "0", &err);
+  }
+  /* the hook removed: the analysis works as before */
+  tap_ok(mbd_analysis_set_cancel(a, NULL, NULL, &err) == MBD_OK, "set_cancel NULL removes the hook");
+  atomic_store(&c.polls, 0);
+  memcpy(v, guess, sizeof v);
+  rc = mbd_analysis_fixedpoint(a, v, 3, NULL, re, im, &fi, &err);
+  tap_ok(rc == MBD_OK && fabs(v[0] - VSTAR[0]) < 1e-9 && atomic_load(&c.polls) == 0,
+         "after a cancel and without the hook: the paper's fixed point, no poll");
+  mbd_analysis_free(a);
+}
+
 /* One model, one state per thread is the rule; two states of one model give
  * the same numbers as one (nothing of a run lives in the model). */
 static void test_shared_model(const mbd_model *m)
@@ -673,6 +798,7 @@ int main(void)
   test_linearize();
   test_slip();
   test_analysis(m);
+  test_cancel(m);
   test_shared_model(m);
   test_threads(m);
   test_string();

@@ -60,9 +60,40 @@ void mbd_analysis_free(mbd_analysis *a)
 const mbd_model *mbd_analysis_model(const mbd_analysis *a) { return a ? a->m : NULL; }
 int mbd_analysis_nv(const mbd_analysis *a) { return a ? a->m->section.n_indep : -1; }
 
-/* The gait for the current options and parameters. */
+/* o.sim.cancel: the user's hook, latched (later polls, the other threads of
+ * a sweep or a basin, see it at once without calling the hook again). */
+static int cancel_poll(void *ctx)
+{
+  mbd_analysis *a = ctx;
+  if (a->cancelled) return 1;
+  if (a->cancel_fn(a->cancel_ctx)) a->cancelled = 1;
+  return a->cancelled != 0;
+}
+
+int mbd_analysis_set_cancel(mbd_analysis *a, mbd_cancel_fn fn, void *ctx, mbd_err *err)
+{
+  if (!a) return NULL_ANALYSIS("mbd_analysis_set_cancel");
+  a->cancel_fn = fn;
+  a->cancel_ctx = fn ? ctx : NULL;
+  a->o.sim.cancel = fn ? cancel_poll : NULL;
+  a->o.sim.cancel_ctx = fn ? a : NULL;
+  mbd_gait_free(a->g);   /* its runs copied the options */
+  a->g = NULL;
+  return MBD_OK;
+}
+
+/* The end of a call that polled the hook: MBD_ECANCEL once it fired. */
+static int finish(const char *fn, mbd_analysis *a, int rc, mbd_err *err)
+{
+  if (a->cancelled) return mbd_err_set(err, MBD_ECANCEL, "%s: cancelled", fn);
+  return rc;
+}
+
+/* The gait for the current options and parameters (a call starts here: the
+ * cancel latch is cleared). */
 static mbd_gait *gait(mbd_analysis *a, mbd_err *err)
 {
+  a->cancelled = 0;
   if (!a->g && !(a->g = mbd_gait_alloc(a->m, &a->o, err))) return NULL;
   memcpy(mbd_gait_data(a->g)->p, a->p, (size_t)a->m->np * sizeof *a->p);
   mbd_gait_data(a->g)->dyn_valid = 0;
@@ -172,7 +203,7 @@ int mbd_analysis_step_map(mbd_analysis *a, const double *v, double *sv, size_t n
   if (rc != MBD_OK) return rc;
   if (!(g = gait(a, err))) return err ? err->code : MBD_ENOMEM;
   memset(&info, 0, sizeof info);
-  rc = mbd_gait_map(g, v, sv, &info, err);
+  rc = finish("mbd_analysis_step_map", a, mbd_gait_map(g, v, sv, &info, err), err);
   if (r) {
     r->outcome = rc < 0 ? MBD_RUN_ERROR : (int)info.outcome;
     r->period = info.period;
@@ -184,10 +215,13 @@ int mbd_analysis_step_map(mbd_analysis *a, const double *v, double *sv, size_t n
 int mbd_analysis_jacobian(mbd_analysis *a, const double *v, double *J, size_t n, mbd_err *err)
 {
   mbd_gait *g;
+  double Jw[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV];   /* J only when complete */
   int rc = check("mbd_analysis_jacobian", a, v, J, n, err);
   if (rc != MBD_OK) return rc;
   if (!(g = gait(a, err))) return err ? err->code : MBD_ENOMEM;
-  return mbd_gait_jacobian(g, v, NULL, J, err);
+  rc = finish("mbd_analysis_jacobian", a, mbd_gait_jacobian(g, v, NULL, Jw, err), err);
+  if (rc == MBD_OK) memcpy(J, Jw, n * n * sizeof *J);
+  return rc;
 }
 
 static void fp_out(const mbd_fp_result *res, size_t n, double *J, double *re, double *im,
@@ -213,12 +247,15 @@ int mbd_analysis_fixedpoint(mbd_analysis *a, double *v, size_t n, double *J, dou
 {
   mbd_fp_result *res;
   mbd_gait *g;
+  double guess[MBD_GAIT_MAX_NV];
   int rc = check("mbd_analysis_fixedpoint", a, v, v, n, err);
   if (info) memset(info, 0, sizeof *info);
   if (rc != MBD_OK) return rc;
   if (!(g = gait(a, err))) return err ? err->code : MBD_ENOMEM;
   if (!(res = mbd_calloc(1, sizeof *res))) return mbd_err_set(err, MBD_ENOMEM, "out of memory");
-  rc = mbd_gait_fixedpoint(g, v, res, NULL, NULL, err);
+  memcpy(guess, v, n * sizeof *v);
+  rc = finish("mbd_analysis_fixedpoint", a, mbd_gait_fixedpoint(g, v, res, NULL, NULL, err), err);
+  if (rc == MBD_ECANCEL) memcpy(v, guess, n * sizeof *v);   /* as it was */
   if (rc == MBD_OK || rc == MBD_EMODEL) fp_out(res, n, J, re, im, info);
   mbd_free(res);
   return rc;
@@ -234,7 +271,7 @@ int mbd_analysis_stability(mbd_analysis *a, const double *v, size_t n, double *J
   if (rc != MBD_OK) return rc;
   if (!(g = gait(a, err))) return err ? err->code : MBD_ENOMEM;
   if (!(res = mbd_calloc(1, sizeof *res))) return mbd_err_set(err, MBD_ENOMEM, "out of memory");
-  rc = mbd_gait_stability(g, v, res, err);
+  rc = finish("mbd_analysis_stability", a, mbd_gait_stability(g, v, res, err), err);
   if (rc == MBD_OK) fp_out(res, n, J, re, im, info);
   mbd_free(res);
   return rc;
@@ -253,11 +290,13 @@ typedef struct sweep_ctx {
   mbd_sweep_fn f;
   void *ctx;
   int nv;
+  const mbd_analysis *a;
 } sweep_ctx;
 
 static int sweep_obs(void *vctx, int i, int n, const mbd_sweep_point *pt)
 {
   sweep_ctx *c = vctx;
+  if (c->a->cancelled) return 1;   /* a point the cancel cut short is no result */
   return c->f(c->ctx, i, n, pt->param, pt->ok, pt->v, pt->re, pt->im, c->nv, pt->stable);
 }
 
@@ -285,11 +324,14 @@ int mbd_analysis_sweep(mbd_analysis *a, const char *param, double from, double t
     return mbd_err_set(err, MBD_ENOMEM, "%s: out of memory for %d points", fn, npts);
   memset(&so, 0, sizeof so);
   so.threads = a->threads;
+  so.cancel = &a->cancelled;
   c.f = f;
   c.ctx = ctx;
   c.nv = (int)nv;
+  c.a = a;
   rc = mbd_gait_sweep_run(g, &so, ip, from, to, npts, v, pts, NULL, 0, &nb, f ? sweep_obs : NULL,
                           &c, n_done, err);
+  rc = finish(fn, a, rc, err);
   mbd_free(pts);
   return rc;
 }
@@ -299,11 +341,13 @@ int mbd_analysis_sweep(mbd_analysis *a, const char *param, double from, double t
 typedef struct basin_ctx {
   mbd_progress_fn f;
   void *ctx;
+  const mbd_analysis *a;
 } basin_ctx;
 
 static int basin_progress(void *vctx, long done, long total)
 {
   basin_ctx *c = vctx;
+  if (c->a->cancelled) return 1;
   return c->f(c->ctx, done, total);
 }
 
@@ -339,6 +383,7 @@ int mbd_analysis_basin(mbd_analysis *a, const double *vstar, size_t nv, int ix, 
   if (steps > 0) s.steps = steps;
   if (tol > 0) s.tol = tol;
   s.threads = a->threads;
+  a->cancelled = 0;   /* (no gait(): the basin allocates its own) */
   o = a->o;
   if (!a->method_set) mbd_basin_integrator_default(&o.sim, s.tol);
   ncell = (size_t)nx * (size_t)ny;
@@ -346,8 +391,13 @@ int mbd_analysis_basin(mbd_analysis *a, const double *vstar, size_t nv, int ix, 
     return mbd_err_set(err, MBD_ENOMEM, "%s: out of memory for %zu cells", fn, ncell);
   c.f = progress;
   c.ctx = ctx;
-  rc = mbd_basin(a->m, &o, a->p, vstar, &s, cells, progress ? basin_progress : NULL, &c, NULL,
-                 NULL, err);
+  c.a = a;
+  rc = mbd_basin(a->m, &o, a->p, vstar, &s, cells, progress ? basin_progress : NULL, &c,
+                 &a->cancelled, NULL, err);
+  if ((rc = finish(fn, a, rc, err)) == MBD_ECANCEL) {   /* cells cut short: no classes */
+    mbd_free(cells);
+    return rc;
+  }
   for (size_t k = 0; k < ncell; k++) {
     cls[k] = cells[k].cls;
     if (maps) maps[k] = cells[k].steps;

@@ -32,6 +32,12 @@ struct mbd_analysis {
   int method_set;          /* the user set method or dt (basins keep the integrator) */
   double *p;               /* np: the parameters */
   mbd_gait *g;             /* NULL until needed after an option change */
+  /* the cancel hook (mbd_analysis_set_cancel): o.sim.cancel polls it through
+   * mbd_api_cancel_poll, which latches `cancelled` for the rest of the call
+   * (the sweep's and the basin's own cancel flag) */
+  mbd_cancel_fn cancel_fn;
+  void *cancel_ctx;
+  volatile sig_atomic_t cancelled;
 };
 
 /* MBD_EINVAL "fn: what has n values, the model needs want" unless n == want. */

@@ -1093,6 +1093,10 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
 
   for (;;) {
     double t0 = d->t, t1;
+    if (s->o.cancel && s->o.cancel(s->o.cancel_ctx)) {
+      rc = mbd_err_set(err, MBD_ECANCEL, "t = %.9g: cancelled", d->t);
+      goto error;
+    }
     if (d->t >= t_end) {
       if (steps <= 0) goto completed;
       res->outcome = MBD_OUT_TIME_LIMIT;   /* cut short before the steps asked for */

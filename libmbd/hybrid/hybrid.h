@@ -85,6 +85,10 @@ typedef struct mbd_sim_opts {
   int energy;              /* track the energy drift per mode (costs an evaluation per step) */
   int friction;            /* track the friction need of every contact (mbd_sim_friction;
                               always on when a contact has mu) */
+  /* polled after every accepted step (may be NULL): non-zero ends the run
+   * with MBD_ECANCEL (mbd_analysis_set_cancel) */
+  int (*cancel)(void *ctx);
+  void *cancel_ctx;
 } mbd_sim_opts;
 
 void mbd_sim_opts_default(mbd_sim_opts *o);
