@@ -50,6 +50,7 @@ include libmbd/hybrid/local.mk
 include libmbd/gait/local.mk
 include libmbd/prov/local.mk
 include libmbd/api/local.mk
+include libmbd/bindings/python/local.mk
 include mbd-run/local.mk
 include tests/local.mk
 

@@ -122,6 +122,50 @@ AC_CHECK_HEADER([libgccjit.h],
   [AC_CHECK_LIB([gccjit], [gcc_jit_context_acquire], [mbd_gccjit=yes])])
 AM_CONDITIONAL([MBD_GCCJIT], [test "x$mbd_gccjit" = xyes])
 
+# --- Python binding (issue 17; libmbd/bindings/python): the module mbd,
+# built when a Python 3 with its headers and NumPy is found ---
+AC_ARG_WITH([python],
+  [AS_HELP_STRING([--with-python@<:@=PYTHON@:>@],
+    [build the Python module mbd for PYTHON (default: auto, /usr/bin/python3,
+     else python3 on PATH, when it has its headers and NumPy; --without-python:
+     none).  It is installed in PYTHON_SITE_DIR])],
+  [], [with_python=auto])
+AC_ARG_VAR([PYTHON_SITE_DIR],
+  [where the Python module mbd is installed (default: ${prefix}/lib/pythonX.Y/dist-packages
+   for Debian's Python, .../site-packages for others)])
+mbd_python=no
+PYTHON=
+AS_IF([test "x$with_python" != xno], [
+  AS_CASE([$with_python], [yes|auto], [mbd_py_try="/usr/bin/python3 python3"], [mbd_py_try=$with_python])
+  AC_MSG_CHECKING([for a Python 3 with headers and NumPy])
+  for mbd_py in $mbd_py_try; do
+    mbd_py_info=`$mbd_py -c 'import os, sys, sysconfig, numpy
+inc = sysconfig.get_path("include")
+assert sys.version_info >= (3, 8) and os.path.exists(os.path.join(inc, "Python.h"))
+dist = any(p.endswith("dist-packages") for p in sys.path)
+print("%d.%d" % sys.version_info[[:2]], "dist-packages" if dist else "site-packages", inc, numpy.get_include())' 2>/dev/null` || continue
+    PYTHON=$mbd_py
+    break
+  done
+  AS_IF([test -n "$PYTHON"], [
+    set dummy $mbd_py_info
+    AC_MSG_RESULT([$PYTHON (Python $[2])])
+    PYTHON_CPPFLAGS="-I$[4] -I$[5]"
+    AS_IF([test -z "$PYTHON_SITE_DIR"], [PYTHON_SITE_DIR="\${prefix}/lib/python$[2]/$[3]"])
+    mbd_python=yes
+  ], [
+    AC_MSG_RESULT([no])
+    AS_IF([test "x$with_python" != xauto],
+      [AC_MSG_ERROR([--with-python: no Python 3 with its headers and NumPy ($mbd_py_try). On Debian install them with: apt-get install python3-dev python3-numpy])])
+    AC_MSG_NOTICE([the Python module is not built (apt-get install python3-dev python3-numpy)])
+  ])
+])
+AC_SUBST([PYTHON])
+AC_SUBST([PYTHON_CPPFLAGS])
+AC_SUBST([PYTHON_SITE_DIR])
+AM_CONDITIONAL([MBD_PYTHON], [test "x$mbd_python" = xyes])
+# --- end of the Python binding ---
+
 # --- warnings and sanitizers ---
 WARN_CFLAGS="-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes"
 AC_ARG_ENABLE([werror],
