@@ -56,6 +56,7 @@ typedef struct call {
   PyThreadState *ts;        /* the caller's, saved while the library runs */
   pthread_t self;           /* the caller's thread: only it runs Python */
   struct timespec last;     /* the last look at the signals */
+  int active;               /* between call_begin and call_end (else the hook is inert) */
   volatile sig_atomic_t stop;   /* a Python exception is pending: stop */
 } call;
 
@@ -64,10 +65,15 @@ static void call_begin(call *c)
   c->self = pthread_self();
   c->stop = 0;
   clock_gettime(CLOCK_MONOTONIC, &c->last);
+  c->active = 1;
   c->ts = PyEval_SaveThread();
 }
 
-static void call_end(call *c) { PyEval_RestoreThread(c->ts); }
+static void call_end(call *c)
+{
+  PyEval_RestoreThread(c->ts);
+  c->active = 0;
+}
 
 /* The cancel hook: non-zero once Python's signal handlers raised. */
 static int call_poll(void *ctx)
@@ -75,7 +81,8 @@ static int call_poll(void *ctx)
   call *c = ctx;
   struct timespec now;
   if (c->stop) return 1;
-  if (!pthread_equal(pthread_self(), c->self)) return 0;   /* a worker thread */
+  /* a worker thread of a sweep or basin, or (never) a run outside a call */
+  if (!c->active || !pthread_equal(pthread_self(), c->self)) return 0;
   clock_gettime(CLOCK_MONOTONIC, &now);
   if ((now.tv_sec - c->last.tv_sec) * 1000000000L + (now.tv_nsec - c->last.tv_nsec) < 20000000L)
     return 0;
