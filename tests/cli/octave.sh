@@ -85,6 +85,23 @@ grep -q '^mbd:interrupted after' "$W/int.out"
 ok $? "SIGINT during mbd_simulate: the error mbd:interrupted ($(grep -v started "$W/int.out" | head -n 1))"
 grep -q '^then phi1 = 0.2015446889$' "$W/int.out" && [ "$rc" -eq 0 ]
 ok $? "Octave goes on after the interrupt: the next call works (exit status $rc)"
+# ... and during mbd_fixedpoint, through the C API's cancel hook: at
+# dt = 1e-6 each trial step of Newton takes seconds of integration
+HOME="$W" env --default-signal=INT octave-cli --norc --no-history --quiet --eval "$paths
+  m = mbd_load ($(q "$compass")); mbd_set_option (m, 'dt', 1e-6); printf ('started\n'); fflush (stdout);
+  tic; try, mbd_fixedpoint (m, [0.15; -1; -1]); printf ('no error\n');
+  catch e, printf ('%s after %.2f s: %s\n', e.identifier, toc, e.message); end
+  mbd_set_option (m, 'dt', 1e-3); v = mbd_fixedpoint (m, [0.15; -1; -1]); printf ('then phi1 = %.10f\n', v(1));
+  mbd_free (m);" >"$W/fp.out" 2>"$W/fp.err" &
+pid=$!
+i=0
+while [ $i -lt 300 ] && ! grep -q started "$W/fp.out" 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
+sleep 0.5
+kill -INT $pid 2>/dev/null
+wait $pid
+rc=$?
+grep -q '^mbd:interrupted after' "$W/fp.out" && grep -q '^then phi1 = 0.2015446889$' "$W/fp.out" && [ "$rc" -eq 0 ]
+ok $? "SIGINT during mbd_fixedpoint: mbd:interrupted, then the model works ($(grep -v started "$W/fp.out" | head -n 1))"
 # ... and during mbd_sweep (5000 points, a few minutes): between points
 HOME="$W" env --default-signal=INT octave-cli --norc --no-history --quiet --eval "$paths
   m = mbd_load ($(q "$compass")); printf ('started\n'); fflush (stdout);

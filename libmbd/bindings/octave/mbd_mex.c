@@ -114,8 +114,18 @@ static const char *code_id(int code)
   return "mbd:MBD_EUNKNOWN";
 }
 
+/* The analysis' cancel hook (mbd_analysis_set_cancel): polled after every
+ * integrator step of a step map, Jacobian, fixed point or stability run,
+ * also from the worker threads of a sweep (reading a sig_atomic_t). */
+static int cancel_poll(void *ctx)
+{
+  (void)ctx;
+  return interrupt_pending();
+}
+
 static void fail_lib(const mbd_err *err)
 {
+  if (err->code == MBD_ECANCEL) fail("mbd:interrupted", "%s: interrupted (Ctrl-C)", fname);
   const char *raw = code_id(err->code);   /* "mbd:MBD_EIO" */
   char id[48];
   size_t k = 4;
@@ -255,7 +265,8 @@ static void cmd_load(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
   }
   if (!(sl.m = mbd_model_open(file, nset, set, &err))) fail_lib(&err);
   if (!(sl.s = mbd_state_new(sl.m, &err)) ||
-      (mbd_model_count(sl.m, MBD_SECTION) > 0 && !(sl.a = mbd_analysis_new(sl.m, &err)))) {
+      (mbd_model_count(sl.m, MBD_SECTION) > 0 && (!(sl.a = mbd_analysis_new(sl.m, &err)) ||
+                                                  mbd_analysis_set_cancel(sl.a, cancel_poll, NULL, &err) != MBD_OK))) {
     slot_release(&sl);
     fail_lib(&err);
   }
