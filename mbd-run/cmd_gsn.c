@@ -1,13 +1,15 @@
 /* mbd-run/cmd_gsn.c — `mbd-run gsn`: how robust is the gait?  The Gait
  * Sensitivity Norm of the fixed point for floor steps (exact, from the
  * Jacobians: libmbd/gait/robust.h) and, with --survivable, the largest step
- * down and up the walker survives (bisection). */
+ * down and up the walker survives (bisection); with --param, both along a
+ * parameter (on --threads, drawn by --plot). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "mbd-run/cli.h"
+#include "mbd-run/plot.h"
 #include "mbd-run/record.h"
 
 #define GSN_CMD "gsn"
@@ -18,7 +20,9 @@ typedef struct gsn_opts {
   int survivable;
   double step_tol, return_tol, h0, hmax;
   int walk_steps;
-  const char *text[5];      /* as given, for the record */
+  int threads;              /* --threads (0: all cores) */
+  const char *plot;         /* --plot FILE (along a parameter) */
+  const char *text[7];      /* as given, for the record */
 } gsn_opts;
 
 /* a positive finite number; 2 (bad usage) naming the option otherwise */
@@ -36,7 +40,8 @@ static int positive(const char *opt, const char *val, double *x)
 
 static int take_own(int *argc, char **argv, gsn_opts *g)
 {
-  static const char *const names[] = {"--indicators", "--step-tol", "--return-tol", "--walk-steps", "--hmax"};
+  static const char *const names[] = {"--indicators", "--step-tol", "--return-tol", "--walk-steps", "--hmax",
+                                      "--threads", "--plot"};
   int k = 0, n = *argc;
   for (int i = 0; i < n; i++) {
     const char *a = argv[i], *val = NULL;
@@ -45,7 +50,7 @@ static int take_own(int *argc, char **argv, gsn_opts *g)
       g->survivable = 1;
       continue;
     }
-    for (int j = 0; j < 5 && which < 0; j++) {
+    for (int j = 0; j < 7 && which < 0; j++) {
       size_t l = strlen(names[j]);
       if (strcmp(a, names[j]) == 0) {
         if (i + 1 >= n) {
@@ -79,6 +84,17 @@ static int take_own(int *argc, char **argv, gsn_opts *g)
       break;
     }
     case 4: if (positive("--hmax", val, &g->hmax)) return 2; break;
+    case 5: {
+      char *end;
+      long t = strtol(val, &end, 10);
+      if (end == val || *end || t < 1 || t > 1024) {
+        cli_error(GSN_CMD ": --threads %s: expected an integer in [1, 1024]", val);
+        return 2;
+      }
+      g->threads = (int)t;
+      break;
+    }
+    case 6: g->plot = val; break;
     }
   }
   *argc = k;
@@ -143,67 +159,8 @@ static void json_surv(FILE *f, const char *key, const mbd_survivable *s)
   fprintf(f, "}");
 }
 
-/* one point of a sweep along a parameter */
-typedef struct gsn_point {
-  double param;
-  int ok;                  /* a fixed point and its GSN */
-  double v[MBD_GAIT_MAX_NV];
-  double gsn, max_abs;
-  mbd_survivable down, up;
-  char why[200];           /* when !ok */
-} gsn_point;
-
-/* --param NAME --from A --to B --points N: the fixed point followed from
- * point to point (each from the last one found), its GSN and (with
- * --survivable) the survivable steps; the parameter is restored after. */
-static int sweep(mbd_gait *g, int ip, const cli_opts *o, const gsn_opts *go, int n_ind,
-                 const mbd_indicator *ind, const double *v0, gsn_point *pts, mbd_err *err)
-{
-  mbd_data *d = mbd_gait_data(g);
-  int nv = mbd_gait_nv(g), n = o->points;
-  double v[MBD_GAIT_MAX_NV], keep = d->p[ip];
-  memcpy(v, v0, (size_t)nv * sizeof(double));
-  for (int i = 0; i < n; i++) {
-    gsn_point *pt = &pts[i];
-    mbd_fp_result fp;
-    mbd_gsn_result res;
-    mbd_err e2;
-    double w[MBD_GAIT_MAX_NV];
-    memset(pt, 0, sizeof *pt);
-    pt->param = n > 1 ? o->from + (o->to - o->from) * i / (n - 1) : o->from;
-    d->p[ip] = pt->param;
-    memcpy(w, v, (size_t)nv * sizeof(double));
-    if (mbd_gait_fixedpoint(g, w, &fp, NULL, NULL, &e2) != MBD_OK ||
-        mbd_gait_gsn(g, w, n_ind, ind, o->steps > 0 ? o->steps : 0, &res, &e2) != MBD_OK) {
-      if (e2.code == MBD_ENOMEM) {
-        *err = e2;
-        d->p[ip] = keep;
-        return e2.code;
-      }
-      snprintf(pt->why, sizeof pt->why, "%.199s", e2.msg);
-      continue;
-    }
-    memcpy(v, w, (size_t)nv * sizeof(double));
-    memcpy(pt->v, w, (size_t)nv * sizeof(double));
-    pt->gsn = res.gsn;
-    pt->max_abs = res.max_abs;
-    pt->ok = 1;
-    int rc;
-    if (go->survivable &&
-        ((rc = mbd_gait_survivable(g, w, -1, go->walk_steps, go->return_tol, go->step_tol, go->h0, go->hmax,
-                                   &pt->down, err)) != MBD_OK ||
-         (rc = mbd_gait_survivable(g, w, +1, go->walk_steps, go->return_tol, go->step_tol, go->h0, go->hmax,
-                                   &pt->up, err)) != MBD_OK)) {
-      d->p[ip] = keep;
-      return rc;
-    }
-  }
-  d->p[ip] = keep;
-  return MBD_OK;
-}
-
-static void write_sweep(FILE *f, const char *fmt, const char *pname, const gsn_point *pts, int n, int surv,
-                        const cli_record *rec, const char *oname, const mbd_model *m)
+static void write_sweep(FILE *f, const char *fmt, const char *pname, const mbd_robust_point *pts, int n, int nv,
+                        int surv, const cli_record *rec, const char *oname, const mbd_model *m)
 {
   if (strcmp(fmt, "csv") == 0) {
     fprintf(f, "%s,ok,gsn,max_abs_eigenvalue%s\n", pname, surv ? ",step_down,step_up" : "");
@@ -226,6 +183,10 @@ static void write_sweep(FILE *f, const char *fmt, const char *pname, const gsn_p
       fprintf(f, "%s{\"param\": ", i ? ", " : "");
       json_num(f, pts[i].param);
       fprintf(f, ", \"ok\": %s", pts[i].ok ? "true" : "false");
+      if (pts[i].fixed) {
+        fprintf(f, ", \"fixed_point\": ");
+        json_vec(f, pts[i].v, nv);
+      }
       if (pts[i].ok) {
         fprintf(f, ", \"gsn\": ");
         json_num(f, pts[i].gsn);
@@ -247,7 +208,7 @@ static void write_sweep(FILE *f, const char *fmt, const char *pname, const gsn_p
             "max|lambda|", surv ? "   step down [m]    step up [m]" : "");
     for (int i = 0; i < n; i++) {
       if (!pts[i].ok) {
-        fprintf(f, "%14.8g   no gait: %s\n", pts[i].param, pts[i].why);
+        fprintf(f, "%14.8g   %s: %s\n", pts[i].param, pts[i].fixed ? "no GSN" : "no gait", pts[i].why);
         continue;
       }
       fprintf(f, "%14.8g %14.8g %12.6f", pts[i].param, pts[i].gsn, pts[i].max_abs);
@@ -257,10 +218,66 @@ static void write_sweep(FILE *f, const char *fmt, const char *pname, const gsn_p
   }
 }
 
+/* --plot: the GSN against the parameter and, with the survivable steps,
+ * below it the largest step down and up (their heights in mm); a value
+ * without a gait breaks the lines. */
+static int write_plot(const char *path, const mbd_model *m, const char *pname, const mbd_robust_point *pts,
+                      int n, int surv)
+{
+  plot_format pf;
+  char title[240];
+  double w = 640, h1 = 340, h2 = surv ? 300 : 0;
+  if (plot_format_from_path(path, &pf)) return 1;
+  double *x = malloc(sizeof(double) * (size_t)n), *y = malloc(sizeof(double) * (size_t)n * 3);
+  plot_doc *doc = x && y ? plot_doc_open(path, pf, w, h1 + h2) : NULL;
+  if (!doc) {
+    if (!x || !y) cli_error("out of memory");
+    free(x);
+    free(y);
+    return 1;
+  }
+  for (int i = 0; i < n; i++) {
+    x[i] = pts[i].param;
+    y[i] = pts[i].ok ? pts[i].gsn : NAN;
+    y[n + i] = pts[i].ok && surv ? -1e3 * pts[i].down.h_ok : NAN;   /* its depth, positive */
+    y[2 * n + i] = pts[i].ok && surv ? 1e3 * pts[i].up.h_ok : NAN;
+  }
+  snprintf(title, sizeof title, "%s: Gait Sensitivity Norm along %s", m->name, pname);
+  plot_doc_title(doc, title);
+  plot_axes a;
+  plot_style s = plot_style_color(0);
+  s.marker = PLOT_MARK_CIRCLE;
+  s.marker_size = 3;
+  plot_axes_init(&a, doc, 0, 0, w, h1, title, pname, "GSN");
+  plot_axes_extend(&a, x, 1, y, 1, n);
+  plot_axes_begin(&a);
+  plot_line(&a, x, 1, y, 1, n, s, NULL);
+  plot_axes_end(&a);
+  if (surv) {
+    plot_axes_init(&a, doc, 0, h1, w, h2, "largest survivable floor step", pname, "step height [mm]");
+    plot_axes_extend(&a, x, 1, y + n, 1, n);
+    plot_axes_extend(&a, x, 1, y + 2 * n, 1, n);
+    plot_axes_extend_xy(&a, x[0], 0.0);
+    plot_axes_begin(&a);
+    s = plot_style_color(1);
+    s.marker = PLOT_MARK_SQUARE;
+    s.marker_size = 3;
+    plot_line(&a, x, 1, y + n, 1, n, s, "step down");
+    s = plot_style_color(2);
+    s.marker = PLOT_MARK_CIRCLE;
+    s.marker_size = 3;
+    plot_line(&a, x, 1, y + 2 * n, 1, n, s, "step up");
+    plot_axes_end(&a);
+  }
+  free(x);
+  free(y);
+  return plot_doc_close(doc, 1);
+}
+
 int cmd_gsn(int argc, char **argv)
 {
   cli_opts o;
-  gsn_opts go = {"period,length,speed", 0, 1e-5, 1e-6, 1e-3, 0.5, 100, {0}};
+  gsn_opts go = {"period,length,speed", 0, 1e-5, 1e-6, 1e-3, 0.5, 100, 0, NULL, {0}};
   int load_rc, rc = 1, nv, n_ind, json, csv, start;
   mbd_model *m = NULL;
   mbd_gait *g = NULL;
@@ -288,6 +305,23 @@ int cmd_gsn(int argc, char **argv)
     return 2;
   }
   if (o.param && o.points == 0) o.points = 11;
+  if (o.param && o.from == o.to && o.points > 1) {
+    cli_error(GSN_CMD ": --from and --to are the same value (%g): an empty range for %d points", o.from,
+              o.points);
+    return 2;
+  }
+  if (!o.param && (go.threads || go.plot)) {
+    cli_error(GSN_CMD ": %s is for a parameter study (--param NAME --from A --to B)",
+              go.plot ? "--plot" : "--threads");
+    return 2;
+  }
+  if (go.plot) {
+    plot_format pf;
+    if (plot_format_from_path(go.plot, &pf)) {
+      cli_error(GSN_CMD ": --plot %s: the file name must end in .svg, .png or .pdf", go.plot);
+      return 2;
+    }
+  }
   json = strcmp(o.format, "json") == 0;
   csv = strcmp(o.format, "csv") == 0;
   if (go.hmax < go.h0) go.h0 = go.hmax;
@@ -303,7 +337,7 @@ int cmd_gsn(int argc, char **argv)
     cli_record_add(&rec, "survivable.walk_steps", "%d", go.walk_steps);
     cli_record_add(&rec, "survivable.hmax", "%s", cli_record_g(go.hmax, b));
   }
-  if (o.out && cli_file_check(o.out)) goto done;
+  if ((o.out && cli_file_check(o.out)) || (go.plot && cli_file_check(go.plot))) goto done;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
     fail(json, &err);
     goto done;
@@ -326,12 +360,17 @@ int cmd_gsn(int argc, char **argv)
     cli_record_add(&rec, "sweep.from", "%s", cli_record_g(o.from, b));
     cli_record_add(&rec, "sweep.to", "%s", cli_record_g(o.to, b));
     cli_record_add(&rec, "sweep.points", "%d", o.points);
-    gsn_point *pts = calloc((size_t)o.points, sizeof *pts);
+    if (go.threads > 0) cli_record_add(&rec, "threads", "%d", go.threads);   /* a note: decides no number */
+    else cli_record_add(&rec, "threads", "auto");
+    mbd_robust_point *pts = calloc((size_t)o.points, sizeof *pts);
     if (!pts) {
       cli_error("out of memory");
       goto done;
     }
-    if (sweep(g, ip, &o, &go, n_ind, ind, v, pts, &err) != MBD_OK) {
+    mbd_robust_opts ro = {.n_ind = n_ind, .ind = ind, .gsn_steps = o.steps > 0 ? o.steps : 0,
+                          .survivable = go.survivable, .walk_steps = go.walk_steps, .ret_tol = go.return_tol,
+                          .tol = go.step_tol, .h0 = go.h0, .hmax = go.hmax, .threads = go.threads};
+    if (mbd_gait_robust_sweep(g, &ro, ip, o.from, o.to, o.points, v, pts, &err) != MBD_OK) {
       fail(json, &err);
       free(pts);
       goto done;
@@ -348,11 +387,17 @@ int cmd_gsn(int argc, char **argv)
       f = cf.f;
       cli_record_output(o.out, oname, sizeof oname);
     }
-    write_sweep(f, o.format, o.param, pts, o.points, go.survivable, &rec, oname, m);
+    if (go.plot && write_plot(go.plot, m, o.param, pts, o.points, go.survivable)) {
+      free(pts);
+      goto done;
+    }
+    write_sweep(f, o.format, o.param, pts, o.points, nv, go.survivable, &rec, oname, m);
     free(pts);
     if (o.out && cli_file_commit(&cf)) goto done;
+    if (o.out && !json && !csv) printf("written to %s\n", o.out);
+    if (go.plot && ((!json && !csv) || o.out)) printf("plot written to %s\n", go.plot);
     if (!any) {
-      cli_error(GSN_CMD ": no point of the sweep has a gait");
+      cli_error(GSN_CMD ": no value of the parameter has a gait with a GSN");
       goto done;
     }
     rc = 0;

@@ -5,8 +5,12 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "libmbd/gait/exact.h"
+#include "libmbd/util/alloc.h"
 
 int mbd_indicator_parse(const mbd_model *m, const char *name, mbd_indicator *ind, mbd_err *err)
 {
@@ -256,4 +260,128 @@ int mbd_gait_survivable(mbd_gait *g, const double *vstar, int dir, int steps, do
   res->h_fail = sgn * hi;
   res->k_back = kb_ok;
   return MBD_OK;
+}
+
+/* ---- along a parameter ---- */
+
+static double grid_at(double a, double b, int n, int i) { return n == 1 ? a : a + (b - a) * i / (n - 1); }
+
+int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double a, double b, int n,
+                          const double *v0, mbd_robust_point *pts, mbd_err *err)
+{
+  const mbd_model *m = mbd_gait_model(g);
+  mbd_data *d = mbd_gait_data(g);
+  int nv = mbd_gait_nv(g), nt = 1, rc = MBD_OK;
+  double v[MBD_GAIT_MAX_NV];
+  if (!o || !v0 || !pts || ip < 0 || ip >= m->np || n < 1 || !isfinite(a) || !isfinite(b))
+    return mbd_err_set(err, MBD_EINVAL, "robust sweep: bad parameter index, range or argument");
+  if (o->n_ind < 1 || o->n_ind > MBD_GSN_MAX_IND || !o->ind)
+    return mbd_err_set(err, MBD_EINVAL, "robust sweep: %d indicators (1 to %d)", o->n_ind, MBD_GSN_MAX_IND);
+  double keep = d->p[ip];
+  memcpy(v, v0, (size_t)nv * sizeof(double));
+  /* the fixed points, serially: each from the last one found */
+  for (int i = 0; i < n; i++) {
+    mbd_robust_point *pt = &pts[i];
+    mbd_fp_result fp;
+    mbd_err e2;
+    double w[MBD_GAIT_MAX_NV];
+    memset(pt, 0, sizeof *pt);
+    memset(&e2, 0, sizeof e2);
+    pt->param = grid_at(a, b, n, i);
+    d->p[ip] = pt->param;
+    memcpy(w, v, (size_t)nv * sizeof(double));
+    int r = mbd_gait_fixedpoint(g, w, &fp, NULL, NULL, &e2);
+    if (r == MBD_ENOMEM) {
+      if (err) *err = e2;
+      d->p[ip] = keep;
+      return r;
+    }
+    if (r != MBD_OK) {
+      snprintf(pt->why, sizeof pt->why, "%.199s", e2.msg);
+      continue;
+    }
+    memcpy(v, w, (size_t)nv * sizeof(double));
+    memcpy(pt->v, w, (size_t)nv * sizeof(double));
+    pt->fixed = 1;
+  }
+  /* then the GSN with the step down (task 2i) and the step up (2i + 1) of
+   * every point, each on its own: one gait per thread (allocated here,
+   * serially), g the first */
+  int parts = o->survivable ? 2 : 1, ntask = n * parts, bad = ntask;
+#ifdef _OPENMP
+  nt = o->threads > 0 ? o->threads : omp_get_max_threads();
+#endif
+  if (nt > ntask) nt = ntask;
+  if (nt < 1) nt = 1;
+  mbd_gait **gg = mbd_calloc((size_t)nt, sizeof *gg);
+  char *no_gsn = mbd_calloc((size_t)n, 1);
+  mbd_err first;
+  memset(&first, 0, sizeof first);
+  if (!gg || !no_gsn) {
+    rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
+    goto out;
+  }
+  gg[0] = g;
+  for (int t = 1; t < nt; t++) {
+    if (!(gg[t] = mbd_gait_alloc(m, mbd_gait_options(g), err))) {
+      rc = err ? err->code : MBD_ENOMEM;
+      goto out;
+    }
+    memcpy(mbd_gait_data(gg[t])->p, d->p, (size_t)m->np * sizeof(double));
+  }
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic) num_threads(nt) if (nt > 1)
+#endif
+  for (int k = 0; k < ntask; k++) {
+    int t = 0, i = k / parts, r = MBD_OK;
+#ifdef _OPENMP
+    t = omp_get_thread_num();
+#endif
+    mbd_robust_point *pt = &pts[i];
+    mbd_gait *gt = gg[t];
+    mbd_err e2;
+    if (!pt->fixed) continue;
+    memset(&e2, 0, sizeof e2);
+    mbd_gait_data(gt)->p[ip] = pt->param;
+    if (k % parts == 0) {
+      mbd_gsn_result res;
+      r = mbd_gait_gsn(gt, pt->v, o->n_ind, o->ind, o->gsn_steps, &res, &e2);
+      if (r == MBD_OK) {
+        pt->gsn = res.gsn;
+        pt->max_abs = res.max_abs;
+        pt->gsn_steps = res.steps;
+        if (o->survivable)
+          r = mbd_gait_survivable(gt, pt->v, -1, o->walk_steps, o->ret_tol, o->tol, o->h0, o->hmax, &pt->down,
+                                  &e2);
+      } else if (r != MBD_ENOMEM) {
+        /* no GSN here (an unstable gait, a step the exact derivatives do
+         * not cover): a point without one */
+        snprintf(pt->why, sizeof pt->why, "%.199s", e2.msg);
+        no_gsn[i] = 1;
+        r = MBD_OK;
+      }
+    } else
+      r = mbd_gait_survivable(gt, pt->v, +1, o->walk_steps, o->ret_tol, o->tol, o->h0, o->hmax, &pt->up, &e2);
+    if (r != MBD_OK) {
+#ifdef _OPENMP
+#pragma omp critical(mbd_robust_error)
+#endif
+      if (k < bad) {   /* the first failed task's error, whatever the schedule */
+        bad = k;
+        first = e2;
+      }
+    }
+  }
+  for (int i = 0; i < n; i++) pts[i].ok = pts[i].fixed && !no_gsn[i];
+  if (bad < ntask) {
+    if (err) *err = first;
+    rc = first.code ? first.code : MBD_EINVAL;
+  }
+out:
+  d->p[ip] = keep;
+  if (gg)
+    for (int t = 1; t < nt; t++) mbd_gait_free(gg[t]);
+  mbd_free(gg);
+  mbd_free(no_gsn);
+  return rc;
 }

@@ -102,4 +102,39 @@ typedef struct mbd_survivable {
 int mbd_gait_survivable(mbd_gait *g, const double *vstar, int dir, int steps, double ret_tol,
                         double tol, double h0, double hmax, mbd_survivable *res, mbd_err *err);
 
+/* ---- along a parameter ---- */
+
+typedef struct mbd_robust_opts {
+  int n_ind;                         /* the indicators (mbd_gait_gsn) */
+  const mbd_indicator *ind;
+  int gsn_steps;                     /* as mbd_gait_gsn's steps */
+  int survivable;                    /* also the steps down and up: */
+  int walk_steps;                    /*   as mbd_gait_survivable */
+  double ret_tol, tol, h0, hmax;
+  int threads;                       /* <= 0: OpenMP's default */
+} mbd_robust_opts;
+
+typedef struct mbd_robust_point {
+  double param;
+  int fixed;                         /* a fixed point was found: v */
+  int ok;                            /* and its GSN (not for an unstable one: why) */
+  double v[MBD_GAIT_MAX_NV];
+  double gsn, max_abs;
+  int gsn_steps;                     /* terms summed */
+  mbd_survivable down, up;           /* with o->survivable */
+  char why[200];                     /* why not ok */
+} mbd_robust_point;
+
+/* The GSN (and with o->survivable the largest steps down and up) at n
+ * values of parameter ip from a to b (a + (b − a) i / (n − 1)).  The fixed
+ * points are followed serially, each from the last one found (v0 for the
+ * first, so point 0 is what mbd_gait_fixedpoint and mbd_gait_gsn give from
+ * v0 at p = a); then the GSNs and the survivable steps, independent of one
+ * another, run on o->threads OpenMP threads (one gait each): the points do
+ * not depend on the thread count.  A value without a fixed point (fixed =
+ * 0) or without a GSN (an unstable one: ok = 0) says why; other errors (MBD_ENOMEM, MBD_EINVAL) are
+ * returned.  The parameter is restored. */
+int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double a, double b, int n,
+                          const double *v0, mbd_robust_point *pts, mbd_err *err);
+
 #endif
