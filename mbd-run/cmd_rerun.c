@@ -504,13 +504,28 @@ static const char *base_name(const char *p)
   return b && b[1] ? b + 1 : p;
 }
 
+/* the subcommands whose runs write a record (main.c's table, the spellings
+ * included): a recorded command that names none of them is the analysis
+ * of the bare `mbd-run [MODEL]` */
+static const char *const rerun_cmds[] = {"info", "simulate", "fixedpoint", "stability", "sweep", "basin",
+                                         "plot", "animate", "linearize", "linearise", "gsn", "analyse",
+                                         "analyze"};
+
 static int is_subcommand(const char *w)
 {
-  static const char *const cmds[] = {"info", "simulate", "fixedpoint", "stability", "sweep", "basin",
-                                     "plot", "animate", "analyse", "analyze"};
-  for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++)
-    if (strcmp(w, cmds[i]) == 0) return 1;
+  for (size_t i = 0; i < sizeof rerun_cmds / sizeof rerun_cmds[0]; i++)
+    if (strcmp(w, rerun_cmds[i]) == 0) return 1;
   return 0;
+}
+
+static void rerun_usage(void)
+{
+  printf("usage: mbd-run rerun FILE [--model PATH] [-o OUT]\n"
+         "Runs again the command recorded in FILE (any output of mbd-run: CSV, JSON, SVG, PNG, PDF, HTML)\n"
+         "and compares the new result with the file.  The commands it reruns:\n ");
+  for (size_t i = 0; i < sizeof rerun_cmds / sizeof rerun_cmds[0]; i++) printf(" %s", rerun_cmds[i]);
+  printf("\n  and mbd-run [MODEL] (the paper's analysis).\n"
+         "Exit 0: reproduced; 4: the result differs; 1: an error; 2: bad usage.  See mbd-run(1).\n");
 }
 
 static void remove_tree(const char *dir, int depth)
@@ -556,6 +571,10 @@ int cmd_rerun(int argc, char **argv)
   cli_record_init(&rec2, "rerun");
   for (int i = 0; i < argc; i++) {
     const char *s = argv[i];
+    if (strcmp(s, "--help") == 0 || strcmp(s, "-h") == 0) {
+      rerun_usage();
+      return 0;
+    }
     if (strcmp(s, "--model") == 0 || strcmp(s, "-o") == 0 || strcmp(s, "--out") == 0) {
       if (i + 1 >= argc) {
         cli_error("rerun: option '%s' needs a value", s);
