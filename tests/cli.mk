@@ -9,4 +9,4 @@ dist_check_SCRIPTS += tests/cli/vrolling.sh
 dist_check_SCRIPTS += tests/cli/provenance.sh
 dist_check_SCRIPTS += tests/cli/startup.sh tests/cli/codegen.sh
 # the Gait Sensitivity Norm, the survivable step, simulate --floor (issue 18)
-dist_check_SCRIPTS += tests/cli/gsn.sh
+dist_check_SCRIPTS += tests/cli/gsn.sh tests/cli/gsn_param.sh

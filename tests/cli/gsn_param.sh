@@ -1,0 +1,105 @@
+#!/bin/sh
+# tests/cli/gsn_param.sh — mbd-run gsn along a parameter (issue 18 items 3
+# and 6): the first value is the single run at that value, the rows do not
+# depend on --threads, the hip-spring walker at k = 0 is the paper's walker,
+# the rimless wheel's eigenvalue is cos^2(2 pi / 8) = 1/2 at every slope,
+# --plot, rerun; the bad input: an unknown parameter, an empty range, an
+# unknown indicator, --threads and --plot out of place.
+run="$MBD_BUILDDIR/mbd-run/mbd-run"
+compass="$MBD_SRCDIR/models/compass.xml"
+tmp=$(mktemp -d) || exit 1
+trap 'rm -rf "$tmp"' EXIT
+n=0
+ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
+rows() { grep -v '^#' "$1"; }
+# the value of "key": in the JSON file $2 (the first one: top level before "provenance" keys of the same name)
+jnum() { sed 's/.*"'"$1"'": \([^,}]*\).*/\1/' "$2"; }
+
+# ---- the paper's walker along the slope ----
+sweep="--param gamma --from 0.0075 --to 0.0125 --points 3 --survivable --format csv"
+"$run" gsn "$compass" $sweep --threads 1 --out "$tmp/t1.csv" >/dev/null 2>"$tmp/err"
+ok $? "gsn --param gamma --survivable --threads 1 exits 0"
+"$run" gsn "$compass" $sweep --threads 2 --out "$tmp/t2.csv" --plot "$tmp/g.svg" >"$tmp/out" 2>"$tmp/err"
+ok $? "... --threads 2 --plot exits 0"
+[ "$(rows "$tmp/t1.csv" | wc -l)" = 4 ] && rows "$tmp/t1.csv" >"$tmp/r1" && rows "$tmp/t2.csv" >"$tmp/r2" && cmp -s "$tmp/r1" "$tmp/r2"
+ok $? "the rows (header and 3 values) are the same on 1 and on 2 threads"
+grep -q '^# threads=2$' "$tmp/t2.csv" && grep -q '^# threads=1$' "$tmp/t1.csv"; ok $? "the record notes the thread count"
+awk -F, 'NR > 1 { if ($2 != 1 || !($5 < 0) || !($6 > 0)) bad = 1 } END { exit bad }' "$tmp/r1"
+ok $? "every value has a gait, a step down below 0 and a step up above"
+
+"$run" gsn "$compass" --set gamma=0.0075 --survivable --format json >"$tmp/one.json" 2>"$tmp/err"
+ok $? "the single run at gamma = 0.0075 exits 0"
+first=$(sed -n 2p "$tmp/r1")
+g1=$(jnum gsn "$tmp/one.json"); l1=$(jnum max_abs_eigenvalue "$tmp/one.json")
+d1=$(sed 's/.*"step_down": {"survived": \([^,]*\),.*/\1/' "$tmp/one.json")
+u1=$(sed 's/.*"step_up": {"survived": \([^,]*\),.*/\1/' "$tmp/one.json")
+[ "$first" = "0.0074999999999999997,1,$g1,$l1,$d1,$u1" ]
+ok $? "the first value's row is the single run's GSN, max |lambda| and steps, to the last digit: $first vs $g1,$l1,$d1,$u1"
+grep '^0.01,' "$tmp/r1" | awk -F, '{ exit !($3 > 57.157936 && $3 < 57.157937) }'
+ok $? "the row at gamma = 0.01 has the paper walker's GSN 57.157936"
+awk -F, 'NR > 1 { if (NR > 2 && !($3 < g && $5 < d && $6 > u)) bad = 1; g = $3; d = $5; u = $6 } END { exit bad }' "$tmp/r1"
+ok $? "steeper: a lower GSN, a deeper step down and a higher step up survived"
+
+grep -qx "plot written to $tmp/g.svg" "$tmp/out"; ok $? "--plot says where it wrote"
+grep -q '<desc>compass-round-feet: Gait Sensitivity Norm along gamma; x: gamma; y: GSN; largest survivable floor step; x: gamma; y: step height \[mm\]; legend: step down, step up<' "$tmp/g.svg"
+ok $? "the plot: the GSN and the steps down and up against gamma"
+grep -q '<metadata id="mbd-run-record">' "$tmp/g.svg"; ok $? "the plot carries the record"
+(cd "$tmp" && "$run" rerun t2.csv >"$tmp/rr" 2>&1)
+ok $? "rerun reproduces the parameter study on 2 threads: $(tail -1 "$tmp/rr")"
+
+"$run" gsn "$compass" --param gamma --from 0.0075 --to 0.0125 --points 3 --threads 2 --format json >"$tmp/s.json" 2>"$tmp/err"
+ok $? "gsn --param --format json exits 0"
+grep -q '"sweep": \[{"param": 0.0074999999999999997, "ok": true, "fixed_point": \[0\.[0-9]' "$tmp/s.json" && [ "$(grep -o '"gsn": ' "$tmp/s.json" | wc -l)" = 3 ]
+ok $? "JSON: one object per value with its fixed point and GSN"
+
+# ---- the hip-spring walker: from k = 0.2 down to 0, the paper's walker ----
+hip="$MBD_SRCDIR/models/hipspring.xml"
+"$run" gsn "$hip" --param k --from 0.2 --to 0 --points 3 --format csv --threads 2 >"$tmp/h.csv" 2>"$tmp/err"
+ok $? "gsn of the hip-spring walker along k exits 0"
+rows "$tmp/h.csv" | awk -F, 'NR == 2 { a = ($3 > 53.18663 && $3 < 53.18664) } NR == 4 { b = ($1 == 0 && $3 > 57.157936 && $3 < 57.157937) } END { exit !(a && b) }'
+ok $? "k = 0.2: the model's GSN 53.18663; k = 0: the paper walker's 57.157936: $(rows "$tmp/h.csv" | awk -F, 'NR > 1 { printf "%s:%s ", $1, $3 }')"
+"$run" gsn "$hip" --param k --from 0 --to 0.2 --points 2 >"$tmp/h0.txt" 2>"$tmp/err"
+ok $? "started at k = 0 from the model's state (the fixed point at k = 0.2), the sweep still exits 0"
+grep -Eq '^ +0   no GSN: gsn: the sum is not finite \(spectral radius 2\.0999' "$tmp/h0.txt"
+ok $? "... Newton finds an unstable gait at k = 0, reported as 'no GSN' with its spectral radius: $(grep 'no GSN' "$tmp/h0.txt")"
+
+# ---- the rimless wheel: one section variable ----
+rim="$MBD_SRCDIR/models/rimless.xml"
+"$run" gsn "$rim" --param gamma --from 0.08 --to 0.12 --points 3 --survivable --format csv >"$tmp/w.csv" 2>"$tmp/err"
+ok $? "gsn of the rimless wheel along gamma exits 0"
+rows "$tmp/w.csv" | awk -F, 'NR > 1 { k++; if ($2 != 1 || !($4 > 0.5 - 1e-8 && $4 < 0.5 + 1e-8)) bad = 1 } END { exit bad || k != 3 }'
+ok $? "the rimless wheel's eigenvalue is cos^2(2 pi / 8) = 1/2 at every slope (to 1e-8: RK4 at dt = 1e-3)"
+rows "$tmp/w.csv" | awk -F, 'NR > 2 { if (!($3 < g && $6 > u)) bad = 1 } NR > 1 { g = $3; u = $6 } END { exit bad }'
+ok $? "steeper: a lower GSN and a higher step up: $(rows "$tmp/w.csv" | awk -F, 'NR > 1 { printf "%s:%s,%s ", $1, $3, $6 }')"
+
+# ---- bad input ----
+"$run" gsn "$compass" --param nosuch --from 0 --to 1 --out "$tmp/bad.csv" --format csv >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "no (free) parameter named 'nosuch'" "$tmp/err" && [ ! -e "$tmp/bad.csv" ]
+ok $? "an unknown parameter is a usage error naming it, nothing written: $(cat "$tmp/err")"
+"$run" gsn "$compass" --param gamma --from 0.01 --to 0.01 --points 3 >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "the same value (0.01): an empty range for 3 points" "$tmp/err"
+ok $? "an empty range is a usage error: $(cat "$tmp/err")"
+"$run" gsn "$compass" --param gamma --from 0.01 --to 0.01 --points 1 --format csv >"$tmp/p1.csv" 2>"$tmp/err"
+[ $? = 0 ] && [ "$(rows "$tmp/p1.csv" | wc -l)" = 2 ]; ok $? "... but one point at --from = --to is one value"
+"$run" gsn "$compass" --param gamma --from 0.005 --to 0.01 --indicators period,nosuch >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "unknown gait indicator 'nosuch'" "$tmp/err"
+ok $? "an unknown indicator in a parameter study is a usage error naming it"
+"$run" gsn "$compass" --param gamma --from 0.005 --to 0.01 --threads 0 >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q -- "--threads 0: expected an integer in \[1, 1024\]" "$tmp/err"; ok $? "--threads 0 is a usage error"
+"$run" gsn "$compass" --threads 2 >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q -- "--threads is for a parameter study" "$tmp/err"; ok $? "--threads without --param is a usage error"
+"$run" gsn "$compass" --plot "$tmp/p.svg" >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && [ ! -e "$tmp/p.svg" ]; ok $? "--plot without --param is a usage error"
+"$run" gsn "$compass" --param gamma --from 0.005 --to 0.01 --plot "$tmp/p.txt" >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "must end in .svg, .png or .pdf" "$tmp/err" && [ ! -e "$tmp/p.txt" ]
+ok $? "a plot file that is not .svg, .png or .pdf is a usage error"
+"$run" gsn "$compass" --param gamma --from 0.2 --to 0.3 --points 2 --plot "$tmp/none.svg" >"$tmp/none.txt" 2>"$tmp/err"
+[ $? = 1 ] && grep -q "no value of the parameter has a gait with a GSN" "$tmp/err" && [ "$(grep -c 'no gait:' "$tmp/none.txt")" = 2 ]
+ok $? "no gait at any value: exit 1, each value says why"
+
+# ---- rerun: the commands it reruns ----
+"$run" rerun --help >"$tmp/h.txt" 2>&1
+[ $? = 0 ] && grep -q ' gsn ' "$tmp/h.txt" && grep -q ' linearize ' "$tmp/h.txt"; ok $? "rerun --help lists gsn and linearize"
+(cd "$tmp" && "$run" gsn --steps 5 --format csv --out d.csv >/dev/null 2>&1 && "$run" rerun d.csv >"$tmp/rd" 2>&1)
+ok $? "rerun of gsn on the bundled model (no MODEL argument): $(tail -1 "$tmp/rd")"
+echo "1..$n"
