@@ -28,3 +28,10 @@ check_PROGRAMS += tests/test_disturb
 tests_test_disturb_SOURCES = tests/test_disturb.c
 tests_test_disturb_LDADD = libmbd/libmbd.la
 tests_test_disturb_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+# the GSN against one exact Jacobian, the survivable-step bisection, the
+# parameter study on 1 and 2 threads (make bench)
+EXTRA_PROGRAMS += tests/bench/bench_gsn
+mbd_bench_list += tests/bench/bench_gsn
+tests_bench_bench_gsn_SOURCES = tests/bench/bench_gsn.c
+tests_bench_bench_gsn_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_bench_gsn_LDADD = libmbd/libmbd.la -lm
