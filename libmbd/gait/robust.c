@@ -278,19 +278,29 @@ int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double 
   if (o->n_ind < 1 || o->n_ind > MBD_GSN_MAX_IND || !o->ind)
     return mbd_err_set(err, MBD_EINVAL, "robust sweep: %d indicators (1 to %d)", o->n_ind, MBD_GSN_MAX_IND);
   double keep = d->p[ip];
-  memcpy(v, v0, (size_t)nv * sizeof(double));
-  /* the fixed points, serially: each from the last one found */
+  int last = -1, prev = -1;   /* the last two values with a fixed point */
+  /* the fixed points, serially: each from the secant through the last two
+   * found (the last one alone, v0 at first), again from the last one when
+   * that fails */
   for (int i = 0; i < n; i++) {
     mbd_robust_point *pt = &pts[i];
     mbd_fp_result fp;
     mbd_err e2;
-    double w[MBD_GAIT_MAX_NV];
+    int r;
     memset(pt, 0, sizeof *pt);
-    memset(&e2, 0, sizeof e2);
     pt->param = grid_at(a, b, n, i);
     d->p[ip] = pt->param;
-    memcpy(w, v, (size_t)nv * sizeof(double));
-    int r = mbd_gait_fixedpoint(g, w, &fp, NULL, NULL, &e2);
+    for (int tries = 0; tries < 2; tries++) {
+      if (last < 0) memcpy(v, v0, (size_t)nv * sizeof(double));
+      else if (prev < 0 || tries == 1) memcpy(v, pts[last].v, (size_t)nv * sizeof(double));
+      else {
+        double s = (pt->param - pts[last].param) / (pts[last].param - pts[prev].param);
+        for (int j = 0; j < nv; j++) v[j] = pts[last].v[j] + s * (pts[last].v[j] - pts[prev].v[j]);
+      }
+      memset(&e2, 0, sizeof e2);
+      r = mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &e2);
+      if (r == MBD_OK || r == MBD_ENOMEM || last < 0 || prev < 0) break;
+    }
     if (r == MBD_ENOMEM) {
       if (err) *err = e2;
       d->p[ip] = keep;
@@ -300,9 +310,10 @@ int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double 
       snprintf(pt->why, sizeof pt->why, "%.199s", e2.msg);
       continue;
     }
-    memcpy(v, w, (size_t)nv * sizeof(double));
-    memcpy(pt->v, w, (size_t)nv * sizeof(double));
+    memcpy(pt->v, v, (size_t)nv * sizeof(double));
     pt->fixed = 1;
+    prev = last;
+    last = i;
   }
   /* then the GSN with the step down (task 2i) and the step up (2i + 1) of
    * every point, each on its own: one gait per thread (allocated here,

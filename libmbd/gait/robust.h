@@ -127,9 +127,9 @@ typedef struct mbd_robust_point {
 
 /* The GSN (and with o->survivable the largest steps down and up) at n
  * values of parameter ip from a to b (a + (b − a) i / (n − 1)).  The fixed
- * points are followed serially, each from the last one found (v0 for the
- * first, so point 0 is what mbd_gait_fixedpoint and mbd_gait_gsn give from
- * v0 at p = a); then the GSNs and the survivable steps, independent of one
+ * points are followed serially, each from the secant through the last two
+ * found (from the last one when that fails; v0 for the first, so point 0 is
+ * what mbd_gait_fixedpoint and mbd_gait_gsn give from v0 at p = a); then the GSNs and the survivable steps, independent of one
  * another, run on o->threads OpenMP threads (one gait each): the points do
  * not depend on the thread count.  A value without a fixed point (fixed =
  * 0) or without a GSN (an unstable one: ok = 0) says why; other errors (MBD_ENOMEM, MBD_EINVAL) are
