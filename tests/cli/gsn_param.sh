@@ -52,12 +52,12 @@ ok $? "gsn --param --format json exits 0"
 grep -q '"sweep": \[{"param": 0.0074999999999999997, "ok": true, "fixed_point": \[0\.[0-9]' "$tmp/s.json" && [ "$(grep -o '"gsn": ' "$tmp/s.json" | wc -l)" = 3 ]
 ok $? "JSON: one object per value with its fixed point and GSN"
 
-# ---- the hip-spring walker: from k = 0.2 down to 0, the paper's walker ----
+# ---- the hip-spring walker: from k = 1 down to 0, the paper's walker ----
 hip="$MBD_SRCDIR/models/hipspring.xml"
-"$run" gsn "$hip" --param k --from 0.2 --to 0 --points 3 --format csv --threads 2 >"$tmp/h.csv" 2>"$tmp/err"
+"$run" gsn "$hip" --param k --from 1 --to 0 --points 6 --format csv --threads 2 >"$tmp/h.csv" 2>"$tmp/err"
 ok $? "gsn of the hip-spring walker along k exits 0"
-rows "$tmp/h.csv" | awk -F, 'NR == 2 { a = ($3 > 53.18663 && $3 < 53.18664) } NR == 4 { b = ($1 == 0 && $3 > 57.157936 && $3 < 57.157937) } END { exit !(a && b) }'
-ok $? "k = 0.2: the model's GSN 53.18663; k = 0: the paper walker's 57.157936: $(rows "$tmp/h.csv" | awk -F, 'NR > 1 { printf "%s:%s ", $1, $3 }')"
+rows "$tmp/h.csv" | awk -F, 'NR > 1 && $2 != 1 { bad = 1 } NR == 6 { a = ($3 > 53.18663 && $3 < 53.18664) } NR == 7 { b = ($1 == 0 && $3 > 57.157936 && $3 < 57.157937) } END { exit bad || !(a && b) }'
+ok $? "every k has its gait (the secant keeps Newton on it); k = 0.2: the model's GSN 53.18663; k = 0: the paper walker's 57.157936: $(rows "$tmp/h.csv" | awk -F, 'NR > 1 { printf "%s:%s ", $1, $3 }')"
 "$run" gsn "$hip" --param k --from 0 --to 0.2 --points 2 >"$tmp/h0.txt" 2>"$tmp/err"
 ok $? "started at k = 0 from the model's state (the fixed point at k = 0.2), the sweep still exits 0"
 grep -Eq '^ +0   no GSN: gsn: the sum is not finite \(spectral radius 2\.0999' "$tmp/h0.txt"
