@@ -7,7 +7,8 @@
  * the hybrid driver against the composed maps; the rimless wheel's closed
  * form for a step; the Gait Sensitivity Norm against the nonlinear response
  * to a small floor step (brute force, Richardson to 0); what happens when
- * the next contact is undefined; the survivable-step bisection. */
+ * the next contact is undefined; the survivable-step bisection; both
+ * along a parameter on 1 and 3 threads. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -384,6 +385,79 @@ done:
   mbd_model_free(m);
 }
 
+/* mbd_gait_robust_sweep: the same points on 1 and 3 threads, point 0 is the
+ * single computation at p = a, the parameter restored, the bad arguments */
+static void robust_sweep(void)
+{
+  mbd_model *m = load("compass");
+  mbd_err err;
+  mbd_gait_opts o;
+  mbd_gait_opts_default(&o);
+  mbd_gait *g = m ? mbd_gait_alloc(m, &o, &err) : NULL;
+  mbd_indicator ind[3] = {{MBD_IND_PERIOD, -1}, {MBD_IND_LENGTH, -1}, {MBD_IND_SPEED, -1}};
+  mbd_robust_point p1[3], p3[3];
+  double v0[3], v[3];
+  int ip = m ? mbd_model_find_p(m, "gamma") : -1, rc;
+  if (!tap_ok(g && ip >= 0, "robust sweep: the compass walker and its gamma")) goto done;
+  memcpy(v0, m->section.guess, sizeof v0);
+  mbd_robust_opts ro = {.n_ind = 3, .ind = ind, .survivable = 1, .walk_steps = 60, .ret_tol = 1e-6,
+                        .tol = 1e-4, .h0 = 1e-3, .hmax = 0.5, .threads = 1};
+  double keep = mbd_gait_data(g)->p[ip];
+  rc = mbd_gait_robust_sweep(g, &ro, ip, 0.0083, 0.0121, 3, v0, p1, &err);
+  tap_ok(rc == MBD_OK && p1[0].ok && p1[1].ok && p1[2].ok && mbd_gait_data(g)->p[ip] == keep,
+         "robust sweep: 3 values of gamma on 1 thread, each with a GSN; gamma restored%s%s", rc ? ": " : "",
+         rc ? err.msg : "");
+  ro.threads = 3;
+  rc = mbd_gait_robust_sweep(g, &ro, ip, 0.0083, 0.0121, 3, v0, p3, &err);
+  int same = rc == MBD_OK;
+  for (int i = 0; i < 3 && same; i++)
+    same = p1[i].ok == p3[i].ok && p1[i].param == p3[i].param && memcmp(p1[i].v, p3[i].v, sizeof v) == 0 &&
+           p1[i].gsn == p3[i].gsn && p1[i].max_abs == p3[i].max_abs && p1[i].down.h_ok == p3[i].down.h_ok &&
+           p1[i].up.h_ok == p3[i].up.h_ok && p1[i].down.walks == p3[i].down.walks;
+  tap_ok(same, "robust sweep: the same points, bit for bit, on 3 threads");
+  tap_ok(p1[1].param == 0.0102 && p1[0].gsn > p1[1].gsn && p1[1].gsn > p1[2].gsn && p1[0].down.h_ok > p1[2].down.h_ok,
+         "robust sweep: steeper, a lower GSN (%.8g, %.8g, %.8g) and a deeper step down (%.6g, %.6g m)", p1[0].gsn,
+         p1[1].gsn, p1[2].gsn, p1[0].down.h_ok, p1[2].down.h_ok);
+  /* point 0: Newton from v0 and the GSN at gamma = 0.0083, on a fresh gait */
+  {
+    mbd_gait *g2 = mbd_gait_alloc(m, &o, &err);
+    mbd_fp_result fp;
+    mbd_gsn_result res;
+    mbd_survivable sd;
+    memcpy(v, v0, sizeof v);
+    int r2 = g2 ? MBD_OK : MBD_ENOMEM;
+    if (g2) mbd_gait_data(g2)->p[ip] = 0.0083;
+    if (r2 == MBD_OK) r2 = mbd_gait_fixedpoint(g2, v, &fp, NULL, NULL, &err);
+    if (r2 == MBD_OK) r2 = mbd_gait_gsn(g2, v, 3, ind, 0, &res, &err);
+    if (r2 == MBD_OK) r2 = mbd_gait_survivable(g2, v, -1, 60, 1e-6, 1e-4, 1e-3, 0.5, &sd, &err);
+    tap_ok(r2 == MBD_OK && memcmp(v, p1[0].v, sizeof v) == 0 && res.gsn == p1[0].gsn &&
+               sd.h_ok == p1[0].down.h_ok,
+           "robust sweep: point 0 is the fixed point, GSN (%.17g) and step down of the single run (%.17g)",
+           r2 == MBD_OK ? res.gsn : NAN, p1[0].gsn);
+    mbd_gait_free(g2);
+  }
+  ro.threads = 1;
+  ro.survivable = 0;
+  rc = mbd_gait_robust_sweep(g, &ro, -1, 0.0083, 0.0121, 3, v0, p1, &err);
+  tap_ok(rc == MBD_EINVAL, "robust sweep: a parameter index -1 is refused (%s)", err.msg);
+  rc = mbd_gait_robust_sweep(g, &ro, ip, NAN, 0.0121, 3, v0, p1, &err);
+  tap_ok(rc == MBD_EINVAL, "robust sweep: a range from NaN is refused");
+  rc = mbd_gait_robust_sweep(g, &ro, ip, 0.0083, 0.0121, 0, v0, p1, &err);
+  tap_ok(rc == MBD_EINVAL, "robust sweep: no values is refused");
+  ro.n_ind = 0;
+  rc = mbd_gait_robust_sweep(g, &ro, ip, 0.0083, 0.0121, 3, v0, p1, &err);
+  tap_ok(rc == MBD_EINVAL && strstr(err.msg, "0 indicators"), "robust sweep: no indicators is refused (%s)", err.msg);
+  ro.n_ind = 3;
+  ro.survivable = 1;
+  ro.tol = -1e-4;
+  rc = mbd_gait_robust_sweep(g, &ro, ip, 0.0083, 0.0121, 2, v0, p1, &err);
+  tap_ok(rc == MBD_EINVAL && strstr(err.msg, "survivable step") && mbd_gait_data(g)->p[ip] == keep,
+         "robust sweep: a negative bisection tolerance is the bisection's error, gamma restored (%s)", err.msg);
+done:
+  mbd_gait_free(g);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   derivatives_on("compass", 1e-4);
@@ -401,5 +475,6 @@ int main(void)
     gsn_vs_brute("rimless", ind, 2, 30, 1e-4);
   }
   undefined_and_survivable();
+  robust_sweep();
   return tap_done();
 }
