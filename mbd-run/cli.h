@@ -176,5 +176,6 @@ int cmd_linearize(int argc, char **argv);
 int cmd_basin_mpi(void);   /* 1 when built with MPI (./configure --with-mpi) */
 int cmd_rerun(int argc, char **argv);   /* cmd_rerun.c */
 int cmd_gsn(int argc, char **argv);     /* cmd_gsn.c */
+int cmd_mfpt(int argc, char **argv);    /* cmd_mfpt.c */
 
 #endif

@@ -9,6 +9,8 @@ mbd_run_mbd_run_SOURCES = mbd-run/main.c mbd-run/cli.c mbd-run/cli.h mbd-run/cmd
 mbd_run_mbd_run_SOURCES += mbd-run/cmd_linearize.c
 # floor disturbances: the Gait Sensitivity Norm, the survivable step (issue 18)
 mbd_run_mbd_run_SOURCES += mbd-run/cmd_gsn.c
+# stochastic terrain: the mean first-passage time (issue 18)
+mbd_run_mbd_run_SOURCES += mbd-run/cmd_mfpt.c
 # the model run when none is given (a file name in the models directory:
 # the C code names no model)
 mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \

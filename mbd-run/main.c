@@ -42,6 +42,11 @@ static void usage(FILE *f)
         "                        [--hmax H]]] [--param NAME --from A --to B [--points N]]\n"
         "                        [--guess a,b,c] [--out FILE] [--format text|json|csv]\n"
         "                        Gait Sensitivity Norm and largest survivable floor step\n"
+        "       mbd-run mfpt MODEL --sigma S|S1,S2,...|FROM:TO:N [--method mc|markov|both]\n"
+        "                        [--walkers N] [--max-steps N] [--seed N] [--threads N]\n"
+        "                        [--mesh pca|axis] [--cells N] [--heights K] [--span S] [--pilot N]\n"
+        "                        [--integrator rk4|dopri] [--plot FILE] [--out FILE] [--format text|json|csv]\n"
+        "                        mean first-passage time on stochastic terrain (steps to a fall)\n"
         "       mbd-run rerun FILE [--model PATH] [-o OUT]\n"
         "                        run again the command recorded in an output file and compare\n"
         "       mbd-run --help | --version\n"
@@ -96,6 +101,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "linearize") == 0 || strcmp(c, "linearise") == 0) return cmd_linearize(argc - 2, argv + 2);
     if (strcmp(c, "rerun") == 0) return cmd_rerun(argc - 2, argv + 2);
     if (strcmp(c, "gsn") == 0) return cmd_gsn(argc - 2, argv + 2);
+    if (strcmp(c, "mfpt") == 0) return cmd_mfpt(argc - 2, argv + 2);
     if (strcmp(c, "analyse") == 0 || strcmp(c, "analyze") == 0)
       return cmd_analyse(argc - 2, argv + 2);
     if (c[0] == '-' && strncmp(c, "--", 2) != 0) {

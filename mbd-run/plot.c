@@ -477,6 +477,14 @@ void plot_axes_begin(plot_axes *a)
   a->ph = a->by + a->bh - 40 - a->py;
   nice_range(&a->xmin, &a->xmax, &a->xstep, a->fixed_x, (int)fmax(3, a->pw / 70));
   nice_range(&a->ymin, &a->ymax, &a->ystep, a->fixed_y, (int)fmax(3, a->ph / 45));
+  if (a->log_y && a->ystep < 1.0) {   /* whole decades */
+    a->ystep = 1.0;
+    if (!a->fixed_y) {
+      a->ymin = floor(a->ymin + 1e-9);
+      a->ymax = ceil(a->ymax - 1e-9);
+      if (a->ymax <= a->ymin) a->ymax = a->ymin + 1.0;
+    }
+  }
   if (a->equal) {
     double sx = (a->xmax - a->xmin) / a->pw, sy = (a->ymax - a->ymin) / a->ph;
     if (sx > sy) {
@@ -519,7 +527,8 @@ void plot_axes_begin(plot_axes *a)
         cairo_move_to(cr, a->px - 4, y);
         cairo_line_to(cr, a->px, y);
         cairo_stroke(cr);
-        tick_label(lab, sizeof lab, vv, st);
+        if (a->log_y) snprintf(lab, sizeof lab, "%g", pow(10.0, vv));
+        else tick_label(lab, sizeof lab, vv, st);
         text(cr, a->px - 6, y, fs, AL_RIGHT, 1, 0, lab);
       }
     }

@@ -75,6 +75,9 @@ typedef struct plot_axes {
                               x to the right, the normal y towards the
                               reader, z = x × y down the page) */
   int fixed_x, fixed_y;    /* limits given: no nice rounding */
+  int log_y;               /* y is log10 of the quantity (the caller takes the
+                              logarithms): ticks at whole decades, labelled
+                              with the quantity (1, 10, 100, 1e+04) */
   double xstep, ystep;
   char title[160], xlabel[80], ylabel[80];
   int nleg;

@@ -11,3 +11,6 @@ noinst_HEADERS += libmbd/gait/linear.h
 # floor disturbances: the Gait Sensitivity Norm, the largest survivable step
 libmbd_libmbd_la_SOURCES += libmbd/gait/robust.c
 noinst_HEADERS += libmbd/gait/robust.h
+# stochastic terrain: the mean first-passage time (Monte Carlo, Markov chain)
+libmbd_libmbd_la_SOURCES += libmbd/gait/mfpt.c
+noinst_HEADERS += libmbd/gait/mfpt.h
