@@ -323,7 +323,8 @@ static void write_csv(FILE *f, const cli_record *rec, const char *oname, const m
   cli_record_write(f, rec, oname);   /* after the column names (record.h) */
   for (int k = 0; k < g->n_sigma; k++) {
     const mfpt_point *p = &pt[k];
-    fprintf(f, "%.17g", p->sigma);
+    char sb[32];
+    fprintf(f, "%s", cli_record_g(p->sigma, sb));
     if (p->have_mc)
       fprintf(f, ",%.17g,%.17g,%.17g,%ld,%ld,%ld", p->mc.mean, p->mc.stderr_, p->mc.lower, p->mc.walkers,
               p->mc.fallen, p->mc.censored);

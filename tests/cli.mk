@@ -10,3 +10,5 @@ dist_check_SCRIPTS += tests/cli/provenance.sh
 dist_check_SCRIPTS += tests/cli/startup.sh tests/cli/codegen.sh
 # the Gait Sensitivity Norm, the survivable step, simulate --floor (issue 18)
 dist_check_SCRIPTS += tests/cli/gsn.sh
+# the mean first-passage time on stochastic terrain (issue 18)
+dist_check_SCRIPTS += tests/cli/mfpt.sh

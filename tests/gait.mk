@@ -28,3 +28,9 @@ check_PROGRAMS += tests/test_disturb
 tests_test_disturb_SOURCES = tests/test_disturb.c
 tests_test_disturb_LDADD = libmbd/libmbd.la
 tests_test_disturb_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+
+# stochastic terrain: the mean first-passage time (issue 18)
+check_PROGRAMS += tests/test_mfpt
+tests_test_mfpt_SOURCES = tests/test_mfpt.c
+tests_test_mfpt_LDADD = libmbd/libmbd.la
+tests_test_mfpt_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'

@@ -1,0 +1,233 @@
+/* tests/test_mfpt.c — stochastic terrain (issue 18, libmbd/gait/mfpt.h):
+ * the counter-based normal heights (a pure function; mean, variance, tail),
+ * the equal-probability height slices (closed forms for K = 1, 2, their
+ * variance approaching σ²), the principal axes of a mesh against a known
+ * covariance, and on the rimless wheel: Monte Carlo independent of the
+ * thread count (every walker's T), the censored estimate against its
+ * definition, the chain independent of the thread count, and the errors
+ * for bad arguments. */
+#include <math.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "libmbd/gait/mfpt.h"
+#include "libmbd/mbd.h"
+#include "tests/tap.h"
+
+static mbd_model *load(const char *name)
+{
+  char path[4096];
+  mbd_err err;
+  const char *src = getenv("MBD_SRCDIR");
+  snprintf(path, sizeof path, "%s/models/%s.xml", src ? src : MBD_SRCDIR, name);
+  mbd_model *m = mbd_model_load(path, 0, NULL, &err);
+  if (!m) tap_diag("load %s: %s", name, err.msg);
+  return m;
+}
+
+static void test_normal(void)
+{
+  const long n = 200000;
+  double s = 0.0, s2 = 0.0;
+  long tail = 0;
+  for (long i = 0; i < n; i++) {
+    double z = mbd_mfpt_normal(1, (uint64_t)(i / 100), (uint64_t)(i % 100));
+    s += z;
+    s2 += z * z;
+    if (fabs(z) > 1.959963984540054) tail++;
+  }
+  double mean = s / n, var = s2 / n - mean * mean, ft = (double)tail / n;
+  tap_ok(fabs(mean) < 0.01, "normal heights: mean %.5f (200000 draws, |mean| < 0.01 = 4.5 standard errors)", mean);
+  tap_ok(fabs(var - 1.0) < 0.015, "normal heights: variance %.5f", var);
+  tap_ok(fabs(ft - 0.05) < 0.0025, "normal heights: P(|z| > 1.96) = %.5f (0.05)", ft);
+  tap_ok(mbd_mfpt_normal(42, 7, 3) == mbd_mfpt_normal(42, 7, 3), "normal heights: a pure function of (seed, walker, step)");
+  tap_ok(mbd_mfpt_normal(42, 7, 3) != mbd_mfpt_normal(43, 7, 3) && mbd_mfpt_normal(42, 7, 3) != mbd_mfpt_normal(42, 8, 3) &&
+             mbd_mfpt_normal(42, 7, 3) != mbd_mfpt_normal(42, 7, 4),
+         "normal heights: another seed, walker or step, another height");
+}
+
+static void test_heights(void)
+{
+  double h[1000];
+  mbd_mfpt_heights(0.01, 1, h);
+  tap_ok(h[0] == 0.0, "1 slice: the mean, 0");
+  mbd_mfpt_heights(0.01, 2, h);
+  tap_near(h[1], 0.01 * sqrt(2.0 / M_PI), 1e-14, "2 slices: the half-normal mean sigma sqrt(2/pi)");
+  tap_ok(h[0] == -h[1], "2 slices: symmetric");
+  for (int K = 5; K <= 1000; K *= 200) {
+    mbd_mfpt_heights(0.02, K, h);
+    double s = 0.0, s2 = 0.0;
+    int inc = 1;
+    for (int j = 0; j < K; j++) {
+      s += h[j];
+      s2 += h[j] * h[j] / K;
+      if (j && !(h[j] > h[j - 1])) inc = 0;
+    }
+    tap_ok(inc && fabs(s) < 1e-12, "%d slices: increasing, sum 0 (%.3g)", K, s);
+    tap_ok(s2 < 0.02 * 0.02 && s2 > (K == 5 ? 0.85 : 0.995) * 0.02 * 0.02,
+           "%d slices: their variance %.6g below sigma^2 = 4e-4 (conditional means) and near it", K, s2);
+  }
+  /* K = 4: the slices' edges are the quartiles; the outer slice's mean is
+   * phi(z_0.75) / 0.25 sigma */
+  mbd_mfpt_heights(1.0, 4, h);
+  tap_near(h[3], 4.0 * exp(-0.5 * 0.6744897501960817 * 0.6744897501960817) / sqrt(2.0 * M_PI), 1e-12,
+           "4 slices: the outer slice's conditional mean 4 phi(0.67449)");
+}
+
+static void test_pca(void)
+{
+  /* states along a known ellipse: axis (cos a, sin a) with sd 2, the other sd 0.5 */
+  enum { N = 4000 };
+  double a = 0.3, c = cos(a), s = sin(a);
+  static double st[2 * N];
+  mbd_mfpt_mc_result r;
+  mbd_mfpt_mesh mh;
+  mbd_err err;
+  memset(&r, 0, sizeof r);
+  double m0 = 0, m1 = 0, c00 = 0, c01 = 0, c11 = 0;
+  for (int i = 0; i < N; i++) {
+    double u = 2.0 * mbd_mfpt_normal(5, (uint64_t)i, 0), w = 0.5 * mbd_mfpt_normal(5, (uint64_t)i, 1);
+    st[2 * i] = 1.0 + c * u - s * w;
+    st[2 * i + 1] = -2.0 + s * u + c * w;
+    m0 += st[2 * i] / N;
+    m1 += st[2 * i + 1] / N;
+  }
+  for (int i = 0; i < N; i++) {
+    double d0 = st[2 * i] - m0, d1 = st[2 * i + 1] - m1;
+    c00 += d0 * d0 / N;
+    c01 += d0 * d1 / N;
+    c11 += d1 * d1 / N;
+  }
+  r.vmean[0] = m0;
+  r.vmean[1] = m1;
+  r.vcov[0] = c00;
+  r.vcov[1] = r.vcov[2] = c01;
+  r.vcov[3] = c11;
+  r.states = st;
+  r.n_states = N;
+  int rc = mbd_mfpt_mesh_from_mc(&r, 2, 1, 0.0, 9, &mh, &err);
+  tap_ok(rc == MBD_OK, "mesh from 4000 states: %s", rc ? err.msg : "ok");
+  tap_ok(fabs(mh.U[0] * c + mh.U[1] * s) > 0.998 && mh.U[0] > 0,
+         "mesh: the first axis (%.4f, %.4f) is the long one (%.4f, %.4f), its largest component positive", mh.U[0],
+         mh.U[1], c, s);
+  tap_ok(fabs(mh.U[0] * mh.U[2] + mh.U[1] * mh.U[3]) < 1e-12, "mesh: the axes are orthogonal");
+  tap_ok(mh.z[0][8] - mh.z[0][0] > 3.0 * (mh.z[1][8] - mh.z[1][0]), "mesh: the long axis spans more (%.3g vs %.3g)",
+         mh.z[0][8] - mh.z[0][0], mh.z[1][8] - mh.z[1][0]);
+  int inc = 1;
+  for (int j = 1; j < 9; j++) inc &= mh.z[0][j] > mh.z[0][j - 1] && mh.z[1][j] > mh.z[1][j - 1];
+  tap_ok(inc, "mesh: vertices increasing");
+  /* the middle vertices closer together than the outer ones (the quantiles) */
+  tap_ok(mh.z[0][5] - mh.z[0][4] < mh.z[0][1] - mh.z[0][0], "mesh: finer in the core than in the tails");
+  rc = mbd_mfpt_mesh_from_mc(&r, 2, 0, 3.0, 5, &mh, &err);
+  tap_ok(rc == MBD_OK && mh.U[0] == 1.0 && mh.U[1] == 0.0 && fabs(mh.z[0][4] - 3.0 * sqrt(c00)) < 1e-12,
+         "mesh --mesh axis --span 3: the section variables, 3 standard deviations");
+  tap_ok(mbd_mfpt_mesh_from_mc(&r, 2, 1, 0.0, 1, &mh, &err) == MBD_EINVAL, "mesh: 1 vertex an axis is refused");
+  tap_ok(mbd_mfpt_mesh_from_mc(&r, 7, 1, 0.0, 4, &mh, &err) == MBD_EINVAL, "mesh: 7 dimensions are refused");
+}
+
+static void test_rimless(void)
+{
+  mbd_model *m = load("rimless");
+  mbd_err err;
+  if (!tap_ok(m != NULL, "load the rimless wheel")) return;
+  mbd_gait_opts o;
+  mbd_gait_opts_default(&o);
+  mbd_gait *g = mbd_gait_alloc(m, &o, &err);
+  double v[MBD_GAIT_MAX_NV];
+  mbd_fp_result fp;
+  mbd_gait_initial_v(g, v, &err);
+  int rc = mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &err);
+  tap_ok(rc == MBD_OK && fp.fixed, "rimless wheel: fixed point theta' = %.8f", v[0]);
+  mbd_sim_opts so = o.sim;
+  so.method = MBD_INTEG_DOPRI5;
+  so.rtol = so.atol = 1e-9;
+  o.sim = so;
+
+  enum { W = 120 };
+  int t1[W], t2[W];
+  mbd_mfpt_mc_spec s = {0.03, W, 1000, 11, 1, 0};
+  mbd_mfpt_mc_result r1, r2;
+  rc = mbd_mfpt_mc(m, &o, NULL, v, &s, &r1, t1, NULL, NULL, NULL, &err);
+  s.threads = 2;
+  int rc2 = mbd_mfpt_mc(m, &o, NULL, v, &s, &r2, t2, NULL, NULL, NULL, &err);
+  tap_ok(rc == MBD_OK && rc2 == MBD_OK && r1.complete, "Monte Carlo, 120 walkers: %s", rc ? err.msg : "ok");
+  tap_ok(memcmp(t1, t2, sizeof t1) == 0 && r1.mean == r2.mean && r1.stderr_ == r2.stderr_ &&
+             memcmp(r1.vcov, r2.vcov, sizeof r1.vcov) == 0,
+         "Monte Carlo: every walker's T, the estimate and the visited states' covariance equal with 1 and 2 threads");
+  double sum = 0.0;
+  for (int i = 0; i < W; i++) sum += t1[i];
+  tap_near(r1.mean, sum / W, 1e-15, "Monte Carlo: the mean of the walkers' T");
+  tap_ok(r1.fallen == W && r1.censored == 0 && r1.t_min >= 2, "Monte Carlo: all fell (none at the first step: %d)",
+         r1.t_min);
+  /* censored at 3 steps: the geometric estimate by its definition */
+  s.max_steps = 3;
+  rc = mbd_mfpt_mc(m, &o, NULL, v, &s, &r2, t2, NULL, NULL, NULL, &err);
+  double cs = 0.0;
+  for (int i = 0; i < W; i++) cs += t1[i] < 3 ? t1[i] : 3;
+  int same = 1;   /* a walk cut at 3 steps is the same walk: min(T, 3) */
+  for (int i = 0; i < W; i++) same &= t2[i] == (t1[i] < 3 ? t1[i] : 3);
+  tap_ok(rc == MBD_OK && same, "censored at 3 steps: every walk is the uncensored one cut at 3");
+  tap_ok(r2.censored > 0 && r2.fallen + r2.censored == W, "censored at 3 steps: %ld censored, %ld fell", r2.censored,
+         r2.fallen);
+  tap_near(r2.lower, cs / W, 1e-15, "censored: the plain mean (a lower bound)");
+  tap_near(r2.mean, cs / (double)r2.fallen, 1e-15, "censored: the geometric estimate, sum min(T, 3) / falls");
+  tap_near(r2.stderr_, r2.mean / sqrt((double)r2.fallen), 1e-15, "censored: its standard error mean/sqrt(falls)");
+
+  /* the chain, with 1 and 2 threads */
+  s.max_steps = 100;
+  s.keep = 1;
+  s.walkers = 40;
+  rc = mbd_mfpt_mc(m, &o, NULL, v, &s, &r2, NULL, NULL, NULL, NULL, &err);
+  mbd_mfpt_mesh mh;
+  rc |= mbd_mfpt_mesh_from_mc(&r2, 1, 1, 0.0, 16, &mh, &err);
+  mbd_mfpt_mc_result_free(&r2);
+  mbd_mfpt_chain_spec cs1 = {0.03, 6, 1, 0, 0.0}, cs2 = cs1;
+  cs2.threads = 2;
+  mbd_mfpt_chain_result c1, c2;
+  rc |= mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err);
+  rc |= mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs2, &c2, NULL, NULL, NULL, &err);
+  tap_ok(rc == MBD_OK && c1.converged && c1.states == 96, "chain: 16 vertices x 6 heights, converged: %s",
+         rc ? err.msg : "ok");
+  tap_ok(c1.lambda1 == c2.lambda1 && c1.mfpt_vstar == c2.mfpt_vstar, "chain: the same with 1 and 2 threads");
+  tap_near(c1.fall_rate + c1.leave_rate, 1.0 - c1.lambda1, 1e-9, "chain: falls + exits per step = 1 - lambda1");
+  tap_ok(c1.mfpt_inf > 1.0 && c1.mfpt_vstar > 1.0 && fabs(c1.mfpt_vstar - r1.mean) < 4.0 * r1.stderr_,
+         "chain: from v* %.4f, Monte Carlo %.4f +- %.3f (within 4 standard errors)", c1.mfpt_vstar, r1.mean,
+         r1.stderr_);
+
+  /* bad arguments */
+  mbd_mfpt_mc_spec bad = {-0.01, 10, 10, 1, 1, 0};
+  rc = mbd_mfpt_mc(m, &o, NULL, v, &bad, &r2, NULL, NULL, NULL, NULL, &err);
+  tap_ok(rc == MBD_EINVAL && strstr(err.msg, "sigma -0.01"), "a negative sigma: MBD_EINVAL: %s", err.msg);
+  bad.sigma = NAN;
+  tap_ok(mbd_mfpt_mc(m, &o, NULL, v, &bad, &r2, NULL, NULL, NULL, NULL, &err) == MBD_EINVAL, "sigma NaN: MBD_EINVAL");
+  bad.sigma = 0.01;
+  bad.walkers = 0;
+  tap_ok(mbd_mfpt_mc(m, &o, NULL, v, &bad, &r2, NULL, NULL, NULL, NULL, &err) == MBD_EINVAL, "0 walkers: MBD_EINVAL");
+  cs1.sigma = 0.0;
+  tap_ok(mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err) == MBD_EINVAL,
+         "the chain at sigma 0: MBD_EINVAL");
+  cs1.sigma = 0.01;
+  mh.z[0][3] = mh.z[0][2];
+  tap_ok(mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err) == MBD_EINVAL,
+         "a mesh whose vertices do not increase: MBD_EINVAL");
+  double vn[1] = {NAN};
+  bad.walkers = 5;
+  tap_ok(mbd_mfpt_mc(m, &o, NULL, vn, &bad, &r2, NULL, NULL, NULL, NULL, &err) == MBD_ENONFINITE,
+         "a start that is not finite: MBD_ENONFINITE");
+  mbd_gait_free(g);
+  mbd_model_free(m);
+}
+
+int main(void)
+{
+  test_normal();
+  test_heights();
+  test_pca();
+  test_rimless();
+  return tap_done();
+}
