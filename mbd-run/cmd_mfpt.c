@@ -268,8 +268,8 @@ static void write_json(FILE *f, const mbd_model *m, const cli_record *rec, const
   fprintf(f, ", \"results\": [");
   for (int k = 0; k < g->n_sigma; k++) {
     const mfpt_point *p = &pt[k];
-    fprintf(f, "%s{\"sigma\": ", k ? ", " : "");
-    json_num(f, p->sigma);
+    char sb[32];
+    fprintf(f, "%s{\"sigma\": %s", k ? ", " : "", cli_record_g(p->sigma, sb));
     if (p->have_mc) {
       const mbd_mfpt_mc_result *r = &p->mc;
       fprintf(f, ", \"monte_carlo\": {\"mfpt\": ");

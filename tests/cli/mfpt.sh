@@ -63,8 +63,8 @@ ok $? "mfpt --sigma FROM:TO:N --format json --plot exits 0"
 for key in provenance model fixed_point results monte_carlo markov mfpt stderr lower_bound lambda1 mfpt_stationary leave_rate mesh axes vertices; do
   grep -q "\"$key\": " "$tmp/m.json"; ok $? "JSON has key \"$key\""
 done
-[ "$(grep -o '"sigma": ' "$tmp/m.json" | wc -l)" = 3 ] &&
-  grep -o '"sigma": [0-9.e-]*' "$tmp/m.json" | sed -n 2p | awk '{ d = $2 - 0.03; exit !(d < 1e-15 && d > -1e-15) }'
+[ "$(grep -o '{"sigma": ' "$tmp/m.json" | wc -l)" = 3 ] &&
+  grep -o '{"sigma": [0-9.e-]*' "$tmp/m.json" | sed -n 2p | awk '{ d = $2 - 0.03; exit !(d < 1e-15 && d > -1e-15) }'
 ok $? "FROM:TO:N: three sigmas, evenly spaced"
 [ "$(wc -l <"$tmp/m.json")" = 1 ]; ok $? "one JSON object on one line"
 grep -q 'mbd-run-record' "$tmp/m.svg" && grep -q 'MFPT \[steps\] (log scale)' "$tmp/m.svg"
