@@ -8,10 +8,10 @@
  * maps is --integrator rk4|dopri (default: Dormand–Prince at rtol = atol =
  * 1e-10; the fixed point v* is found with the model's own settings).  The
  * chain's mesh is laid around the section states a pilot Monte Carlo run
- * (--pilot walkers, the same seed) visits: along their principal axes
- * (--mesh pca) or along the section variables (--mesh axis), --span
- * standard deviations each way, --cells vertices an axis, --heights slices
- * of the height distribution. */
+ * (--pilot walkers, the same seed) visits: along the section variables
+ * (--mesh axis, the default) or their principal axes (--mesh pca), over
+ * their range by their quantiles (or --span standard deviations each way),
+ * --cells vertices an axis, --heights slices of the height distribution. */
 #include <errno.h>
 #include <inttypes.h>
 #include <math.h>
@@ -464,7 +464,7 @@ int cmd_mfpt(int argc, char **argv)
   go.walkers = 1000;
   go.max_steps = 10000;
   go.seed = 1;
-  go.pca = 1;
+  go.pca = 0;   /* axis: measured closer to Monte Carlo than pca on the compass walker (doc/tutorial.md) */
   go.cells = 8;
   go.heights = 8;
   go.span = 0.0;   /* the pilot's range, half even, half by its quantiles */

@@ -34,3 +34,8 @@ check_PROGRAMS += tests/test_mfpt
 tests_test_mfpt_SOURCES = tests/test_mfpt.c
 tests_test_mfpt_LDADD = libmbd/libmbd.la
 tests_test_mfpt_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+EXTRA_PROGRAMS += tests/bench/bench_mfpt
+mbd_bench_list += tests/bench/bench_mfpt
+tests_bench_bench_mfpt_SOURCES = tests/bench/bench_mfpt.c
+tests_bench_bench_mfpt_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_bench_mfpt_LDADD = libmbd/libmbd.la

@@ -506,7 +506,7 @@ int mbd_mfpt_mesh_from_mc(const mbd_mfpt_mc_result *r, int nv, int pca, double s
       long q0 = (long)floor(pos);
       if (q0 > ns - 2) q0 = ns - 2;
       double quant = zs[q0] + (pos - q0) * (zs[q0 + 1] - zs[q0]);
-      z[j] = j == 0 ? lo : j == n - 1 ? hi : 0.5 * (even + quant);
+      z[j] = j == 0 ? lo : j == n - 1 ? hi : 0.1 * even + 0.9 * quant;
     }
     for (int j = 1; j < n; j++)   /* strictly increasing */
       if (!(z[j] > z[j - 1])) z[j] = z[j - 1] + 1e-9 * (hi - lo);

@@ -119,11 +119,14 @@ typedef struct mbd_mfpt_mesh {
  * largest first, each with its largest component positive) or the section
  * variables (pca = 0).  span > 0: the vertices evenly spaced over ±span
  * standard deviations along each axis.  span = 0: over the range of the
- * states' coordinates along the axis, widened by 5 % each way, half of the
- * resolution spread evenly and half by the coordinates' quantiles (vertex j
- * at the mean of the even point and the quantile j/(n−1)): the heavy tails
- * (states a step or two before a fall) are covered, the core, where the
- * walkers spend their time, is fine.  At least 1e-6 (1 + |c|) wide. */
+ * states' coordinates along the axis, widened by 5 % each way, the inner
+ * vertices mostly by the coordinates' quantiles (vertex j at 0.1 × the even
+ * point + 0.9 × the quantile j/(n−1)): the heavy tails (states a step or two
+ * before a fall) are covered, the core, where the walkers spend their time,
+ * is fine (on the compass walker 0.9 came closer to Monte Carlo than 0.5,
+ * 0.75 or 1, and the section variables' axes closer than the principal
+ * ones, whose covariance the tails dominate: doc/tutorial.md).  At least
+ * 1e-6 (1 + |c|) wide. */
 int mbd_mfpt_mesh_from_mc(const mbd_mfpt_mc_result *r, int nv, int pca, double span, int n,
                           mbd_mfpt_mesh *mesh, mbd_err *err);
 

@@ -4,8 +4,8 @@
 # Markov chain agree within three standard errors at two sigmas; the Monte
 # Carlo result is the same bytes with 1 and 2 threads (and the chain's
 # too); censored walks are reported as such; the compass walker's Monte
-# Carlo value and the chain's value on a small mesh (which under-estimates
-# it: doc/tutorial.md); the JSON and CSV outputs with their record, rerun,
+# Carlo value and the chain's on a small mesh (one along the principal axes
+# under-estimates it more: doc/tutorial.md); the JSON and CSV outputs with their record, rerun,
 # the plot; and the bad input: a negative sigma, a malformed list, sigma 0
 # for the chain, unknown methods, sizes out of range.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
@@ -77,8 +77,8 @@ ok $? "mfpt compass --sigma 0.002 exits 0: $(head -c 200 "$tmp/err")"
 row=$(data "$tmp/cw.csv" | tail -1)
 echo "$row" | awk -F, '{ exit !($2 > 4.6 && $2 < 6.2 && $3 > 0.1 && $3 < 0.4) }'
 ok $? "compass, sigma = 2 mm: Monte Carlo 5.4 +- 0.4 steps (1000 walkers: 5.40 +- 0.09): $row"
-echo "$row" | awk -F, '{ exit !($8 > 2 && $8 < $2) }'
-ok $? "compass: the 6^3-vertex chain under-estimates it (mesh too coarse for the thin basin): $row"
+echo "$row" | awk -F, '{ d = $8 - $2; if (d < 0) d = -d; exit !(d < 3 * $3) }'
+ok $? "compass: the chain on 6^3 vertices (along the section variables, by the quantiles) within 3 standard errors: $row"
 
 # bad input
 "$run" mfpt "$rimless" --sigma -0.01 >/dev/null 2>"$tmp/err"
