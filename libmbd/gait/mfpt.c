@@ -460,9 +460,9 @@ int mbd_mfpt_mesh_from_mc(const mbd_mfpt_mc_result *r, int nv, int pca, double s
   if (n < 2 || n > MBD_MFPT_MAX_N || !(span >= 0.0) || !isfinite(span))
     return mbd_err_set(err, MBD_EINVAL, "mfpt: a mesh needs 2 to %d vertices an axis and a span >= 0 (got %d, %g)",
                        MBD_MFPT_MAX_N, n, span);
-  if (span == 0.0 && (!r->states || r->n_states < 2))
-    return mbd_err_set(err, MBD_EINVAL, "mfpt: a mesh over the visited states needs at least two of them "
-                                        "(every pilot walker fell at once)");
+  if (span == 0.0 && !r->states && r->n_states > 0)
+    return mbd_err_set(err, MBD_EINVAL, "mfpt: a mesh over the visited states needs them kept");
+  if (span == 0.0 && r->n_states < 2) span = 1.0;   /* nearly every walk fell at once: a tiny box at v* */
   double w[MBD_GAIT_MAX_NV], V[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV];
   mesh->nv = nv;
   if (pca) sym_eig(nv, r->vcov, w, V);

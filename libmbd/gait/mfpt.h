@@ -126,7 +126,8 @@ typedef struct mbd_mfpt_mesh {
  * is fine (on the compass walker 0.9 came closer to Monte Carlo than 0.5,
  * 0.75 or 1, and the section variables' axes closer than the principal
  * ones, whose covariance the tails dominate: doc/tutorial.md).  At least
- * 1e-6 (1 + |c|) wide. */
+ * 1e-6 (1 + |c|) wide.  Fewer than two states (every walk fell at its
+ * first or second step): as span = 1, a box of that least width. */
 int mbd_mfpt_mesh_from_mc(const mbd_mfpt_mc_result *r, int nv, int pca, double span, int n,
                           mbd_mfpt_mesh *mesh, mbd_err *err);
 

@@ -80,6 +80,13 @@ ok $? "compass, sigma = 2 mm: Monte Carlo 5.4 +- 0.4 steps (1000 walkers: 5.40 +
 echo "$row" | awk -F, '{ d = $8 - $2; if (d < 0) d = -d; exit !(d < 3 * $3) }'
 ok $? "compass: the chain on 6^3 vertices (along the section variables, by the quantiles) within 3 standard errors: $row"
 
+# a sigma far beyond what the gait takes: every walker falls at once; the
+# chain's pilot visits nothing and its mesh is a tiny box at v*
+"$run" mfpt "$compass" --sigma 5 --walkers 5 --pilot 5 --cells 3 --heights 2 --format csv --out "$tmp/big.csv" >/dev/null 2>"$tmp/err"
+ok $? "sigma 5 m exits 0: $(head -c 200 "$tmp/err")"
+data "$tmp/big.csv" | tail -1 | awk -F, '{ exit !($2 == 1 && $8 == 1 && $10 == 0) }'
+ok $? "sigma 5 m: both methods say the first step falls (MFPT 1, lambda1 0): $(data "$tmp/big.csv" | tail -1)"
+
 # bad input
 "$run" mfpt "$rimless" --sigma -0.01 >/dev/null 2>"$tmp/err"
 [ $? = 2 ] && grep -q "must be >= 0 (-0.01 is negative)" "$tmp/err"; ok $? "a negative sigma is a usage error: $(cat "$tmp/err")"
