@@ -29,6 +29,7 @@
 
 #define MFPT_CMD "mfpt"
 #define MFPT_MAX_SIGMA 1000
+#define EXACT_DEFAULT 1
 #define MFPT_PILOT_STEPS 100   /* a pilot walk's longest: enough to visit the states that matter */
 
 enum { M_MC = 1, M_CHAIN = 2 };
@@ -45,6 +46,7 @@ typedef struct mfpt_opts {
   int threads;
   int pca;
   int cells, heights;
+  int exact;                /* steps from v* exact before the chain takes over */
   double span;
   long pilot;
   const char *integrator;   /* --integrator, passed to cli_parse as --method */
@@ -131,7 +133,7 @@ static int take_own(int *argc, char **argv, mfpt_opts *g)
 {
   static const char *const names[] = {"sigma", "method", "walkers", "max-steps", "seed",  "threads",
                                       "mesh",  "cells",  "heights", "span",      "pilot", "integrator",
-                                      "plot"};
+                                      "plot",  "exact-steps"};
   enum { N_NAMES = sizeof names / sizeof names[0] };
   int k = 0, n = *argc;
   long x;
@@ -212,6 +214,10 @@ static int take_own(int *argc, char **argv, mfpt_opts *g)
       break;
     case 12:
       g->plot = val;
+      break;
+    case 13:
+      if (get_long("--exact-steps", val, 1, 8, &x)) return 2;
+      g->exact = (int)x;
       break;
     }
   }
@@ -467,6 +473,7 @@ int cmd_mfpt(int argc, char **argv)
   go.pca = 0;   /* axis: measured closer to Monte Carlo than pca on the compass walker (doc/tutorial.md) */
   go.cells = 8;
   go.heights = 8;
+  go.exact = EXACT_DEFAULT;
   go.span = 0.0;   /* the pilot's range, half even, half by its quantiles */
   go.pilot = 200;
   cli_record_init(&rec, MFPT_CMD);
@@ -530,6 +537,11 @@ int cmd_mfpt(int argc, char **argv)
   }
   if (go.method & M_CHAIN) {
     double nvert = pow((double)go.cells, nv);
+    if (pow((double)go.heights, go.exact) > 1e7) {
+      cli_error(MFPT_CMD ": --exact-steps %d with %d heights: more than 1e7 maps", go.exact, go.heights);
+      rc = 2;
+      goto done;
+    }
     if (nvert * go.heights * go.heights > 2e9) {
       cli_error(MFPT_CMD ": %d^%d vertices x %d heights is too large a chain", go.cells, nv, go.heights);
       rc = 2;
@@ -570,6 +582,7 @@ int cmd_mfpt(int argc, char **argv)
       cli_record_add(&rec, "markov.heights", "%d", go.heights);
       cli_record_add(&rec, "markov.span", "%s", cli_record_g(go.span, bb));
       cli_record_add(&rec, "markov.pilot", "%ld", go.pilot);
+      cli_record_add(&rec, "markov.exact_steps", "%d", go.exact);
     }
     if (go.threads > 0) cli_record_add(&rec, "threads", "%d", go.threads);
     else cli_record_add(&rec, "threads", "auto");
@@ -601,7 +614,7 @@ int cmd_mfpt(int argc, char **argv)
     }
     if ((go.method & M_CHAIN) && !cli_interrupted) {
       mbd_mfpt_mc_spec ps = ms;
-      mbd_mfpt_chain_spec cs = {go.sigma[k], go.heights, go.threads, 0, 0.0};
+      mbd_mfpt_chain_spec cs = {go.sigma[k], go.heights, go.threads, go.exact, 0, 0.0};
       ps.walkers = go.pilot;
       ps.keep = 1;
       if (ps.max_steps > MFPT_PILOT_STEPS) ps.max_steps = MFPT_PILOT_STEPS;

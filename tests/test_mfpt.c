@@ -186,7 +186,7 @@ static void test_rimless(void)
   mbd_mfpt_mesh mh;
   rc |= mbd_mfpt_mesh_from_mc(&r2, 1, 1, 0.0, 16, &mh, &err);
   mbd_mfpt_mc_result_free(&r2);
-  mbd_mfpt_chain_spec cs1 = {0.03, 6, 1, 0, 0.0}, cs2 = cs1;
+  mbd_mfpt_chain_spec cs1 = {0.03, 6, 1, 1, 0, 0.0}, cs2 = cs1;
   cs2.threads = 2;
   mbd_mfpt_chain_result c1, c2;
   rc |= mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err);

@@ -612,6 +612,32 @@ static void scatter(const mbd_mfpt_mesh *mh, const ch_entry *e, double val, doub
   }
 }
 
+/* The expected T from (v, hp) with the next `depth` steps exact at the K
+ * slices and the chain's t (interpolated) after them. */
+static int exact_from(mbd_gait *g, const mbd_mfpt_mesh *mh, const double *t, const double *h, int K,
+                      const double *v, double hp, int depth, double *out, long *maps, mbd_err *err)
+{
+  double sv[MBD_GAIT_MAX_NV], tv = 1.0, wK = 1.0 / K;
+  for (int b = 0; b < K; b++) {
+    int r2 = step(g, v, hp, h[b], sv, err);
+    (*maps)++;
+    if (r2 < 0) return r2;
+    if (r2 == 0) continue;
+    if (depth > 1) {
+      double sub;
+      int rc = exact_from(g, mh, t, h, K, sv, h[b], depth - 1, &sub, maps, err);
+      if (rc != MBD_OK) return rc;
+      tv += wK * sub;
+    } else {
+      ch_entry e;
+      mesh_locate(mh, sv, &e);
+      if (e.base >= 0) tv += wK * interp(mh, &e, t, K, b);
+    }
+  }
+  *out = tv;
+  return MBD_OK;
+}
+
 int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, const double *vstar,
                    const mbd_mfpt_mesh *mh, const mbd_mfpt_chain_spec *s, mbd_mfpt_chain_result *r,
                    mbd_mfpt_progress progress, void *ctx, volatile sig_atomic_t *cancel, mbd_err *err)
@@ -623,6 +649,9 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
     return mbd_err_set(err, MBD_EINVAL, "mfpt: sigma %g: the chain needs a standard deviation > 0", s->sigma);
   if (s->heights < 1 || s->heights > 10000)
     return mbd_err_set(err, MBD_EINVAL, "mfpt: %d height slices (1 to 10000)", s->heights);
+  if (s->exact_steps < 0 || s->exact_steps > 8 || pow((double)s->heights, s->exact_steps) > 1e7)
+    return mbd_err_set(err, MBD_EINVAL, "mfpt: %d exact steps of %d heights (0 to 8, at most 1e7 maps)",
+                       s->exact_steps, s->heights);
   if ((rc = section_check(m, vstar, err)) != MBD_OK) return rc;
   int nv = m->section.n_indep, K = s->heights;
   if (mh->nv != nv)
@@ -809,21 +838,14 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   }
   r->iter_t = it > max_iter ? max_iter : it;
   r->converged = conv_p && conv_t;
-  /* from v*: one exact step at every slice */
+  /* from v*: the first exact_steps steps exact (K^E maps), then the chain */
   {
-    double sv[MBD_GAIT_MAX_NV], tv = 1.0;
-    for (int b = 0; b < K; b++) {
-      ch_entry e;
-      int r2 = step(g[0], vstar, 0.0, h[b], sv, err);
-      r->maps++;
-      if (r2 < 0) {
-        rc = r2;
-        mbd_err_prefix(err, "mfpt: the step from v*: ");
-        goto done;
-      }
-      if (r2 == 0) continue;
-      mesh_locate(mh, sv, &e);
-      if (e.base >= 0) tv += wK * interp(mh, &e, t, K, b);
+    int depth = s->exact_steps > 0 ? s->exact_steps : 1;
+    double tv;
+    rc = exact_from(g[0], mh, t, h, K, vstar, 0.0, depth, &tv, &r->maps, err);
+    if (rc != MBD_OK) {
+      mbd_err_prefix(err, "mfpt: the steps from v*: ");
+      goto done;
     }
     r->mfpt_vstar = tv;
   }

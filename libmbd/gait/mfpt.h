@@ -37,8 +37,8 @@
  * leading eigenvalue λ₁ (power iteration on πQ = λ₁π, π the quasi-stationary
  * distribution): once the start is forgotten a step falls with probability
  * 1 − λ₁, MFPT_∞ = 1/(1 − λ₁).  The expected steps from v*, t = 1 + Q t
- * (fixed-point iteration, extrapolated with λ₁), evaluated at v* through one
- * exact step from it, is what the Monte Carlo estimates. */
+ * (fixed-point iteration, extrapolated with λ₁), evaluated at v* through
+ * exact_steps exact steps from it, is what the Monte Carlo estimates. */
 #ifndef MBD_GAIT_MFPT_H
 #define MBD_GAIT_MFPT_H
 
@@ -135,6 +135,10 @@ typedef struct mbd_mfpt_chain_spec {
   double sigma;            /* > 0 */
   int heights;             /* K >= 1 */
   int threads;
+  int exact_steps;         /* E: the first E steps from v* exact at the K slices
+                            * (K^E maps; 0 as 1): the states they reach lie on
+                            * curves and surfaces of the section that a mesh
+                            * would blur */
   int max_iter;            /* power / fixed-point iterations (default 200000) */
   double tol;              /* relative (default 1e-12) */
 } mbd_mfpt_chain_spec;

@@ -106,7 +106,7 @@ int main(int argc, char **argv)
   mbd_mfpt_mc_spec ps = {0.002, 200, 100, 1, 2, 1};
   mbd_mfpt_mc_result pilot;
   mbd_mfpt_mesh mh;
-  mbd_mfpt_chain_spec cs = {0.002, K, 2, 0, 0.0};
+  mbd_mfpt_chain_spec cs = {0.002, K, 2, 1, 0, 0.0};
   mbd_mfpt_chain_result c;
   double w0 = now(), c0 = cpu();
   if (mbd_mfpt_mc(m, &co, NULL, v, &ps, &pilot, NULL, NULL, NULL, NULL, &err) != MBD_OK ||

@@ -87,6 +87,19 @@ ok $? "sigma 5 m exits 0: $(head -c 200 "$tmp/err")"
 data "$tmp/big.csv" | tail -1 | awk -F, '{ exit !($2 == 1 && $8 == 1 && $10 == 0) }'
 ok $? "sigma 5 m: both methods say the first step falls (MFPT 1, lambda1 0): $(data "$tmp/big.csv" | tail -1)"
 
+# the first steps from v* exact: the same chain, more maps from v*
+"$run" mfpt "$rimless" --sigma 0.03 --method markov --pilot 40 --cells 12 --heights 6 --exact-steps 3 --format csv \
+  --out "$tmp/e3.csv" >/dev/null 2>"$tmp/err"
+ok $? "--exact-steps 3 exits 0"
+grep -q '^# markov.exact_steps=3$' "$tmp/e3.csv" &&
+  [ "$(data "$tmp/e3.csv" | tail -1 | cut -d, -f10)" = "$(tail -1 "$tmp/d1" | cut -d, -f10)" ] &&
+  data "$tmp/e3.csv" | tail -1 | awk -F, -v t="$(tail -1 "$tmp/d1" | cut -d, -f8)" '{ d = $8 - t; if (d < 0) d = -d; exit !(d < 0.3) }'
+ok $? "--exact-steps 3: recorded, lambda1 unchanged, the MFPT from v* near the one-step value: $(data "$tmp/e3.csv" | tail -1)"
+"$run" mfpt "$rimless" --sigma 0.03 --exact-steps 0 >/dev/null 2>"$tmp/err"
+[ $? = 2 ]; ok $? "--exact-steps 0 is a usage error"
+"$run" mfpt "$rimless" --sigma 0.03 --heights 100 --exact-steps 4 >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "more than 1e7 maps" "$tmp/err"; ok $? "100 heights, 4 exact steps: refused: $(cat "$tmp/err")"
+
 # bad input
 "$run" mfpt "$rimless" --sigma -0.01 >/dev/null 2>"$tmp/err"
 [ $? = 2 ] && grep -q "must be >= 0 (-0.01 is negative)" "$tmp/err"; ok $? "a negative sigma is a usage error: $(cat "$tmp/err")"
