@@ -8,7 +8,8 @@
  * (clock(): on a machine shared with other work the wall clock says
  * little).  The goal (the 50^3 chain under a minute on 2 cores) is
  * reported, never enforced; exit 1 only when 1 and 2 threads differ.
- * Maps: Dormand–Prince at 1e-10 (as mbd-run mfpt).
+ * Maps: Dormand–Prince at 1e-10, the mesh along the section variables (as
+ * mbd-run mfpt).
  *
  *   bench_mfpt [--walkers W] [--cells N] [--heights K] [--codegen off|auto|on]
  * (defaults 1000, 10, 8, on).  The model is $MBD_SRCDIR/models/compass.xml. */
@@ -110,7 +111,7 @@ int main(int argc, char **argv)
   mbd_mfpt_chain_result c;
   double w0 = now(), c0 = cpu();
   if (mbd_mfpt_mc(m, &co, NULL, v, &ps, &pilot, NULL, NULL, NULL, NULL, &err) != MBD_OK ||
-      mbd_mfpt_mesh_from_mc(&pilot, 3, 1, 0.0, cells, &mh, &err) != MBD_OK ||
+      mbd_mfpt_mesh_from_mc(&pilot, 3, 0, 0.0, cells, &mh, &err) != MBD_OK ||
       mbd_mfpt_chain(m, &co, NULL, v, &mh, &cs, &c, NULL, NULL, NULL, &err) != MBD_OK) {
     fprintf(stderr, "bench_mfpt: chain: %s\n", err.msg);
     return 1;
