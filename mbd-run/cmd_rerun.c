@@ -509,7 +509,7 @@ static const char *base_name(const char *p)
  * included): a recorded command that names none of them is the analysis
  * of the bare `mbd-run [MODEL]` */
 static const char *const rerun_cmds[] = {"info", "simulate", "fixedpoint", "stability", "sweep", "basin",
-                                         "plot", "animate", "linearize", "linearise", "gsn", "analyse",
+                                         "plot", "animate", "linearize", "linearise", "gsn", "mfpt", "analyse",
                                          "analyze"};
 
 static int is_subcommand(const char *w)
