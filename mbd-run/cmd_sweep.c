@@ -536,6 +536,7 @@ int cmd_sweep(int argc, char **argv)
     goto done;
   }
   int cut = !arclength && npts < o.points;   /* interrupted: no period-2 branch */
+  const int nb1 = arclength ? 0 : nb;        /* the natural sweep's own bifurcations */
   /* branch switching at the first flip: the period-2 gait */
   for (int k = 0, n1 = cut ? 0 : nb; k < n1; k++) {
     if (bifs[k].kind != MBD_BIF_FLIP) continue;
@@ -629,8 +630,12 @@ int cmd_sweep(int argc, char **argv)
       printf(" %10.6f %8s %10.6f %10.6f %10.6f %9s\n", p->max_abs, p->stable ? "yes" : "no", p->period, p->length,
              p->period > 0 ? p->length / p->period : 0.0, branch_name(p->branch));
     }
-    for (int k = 0; k < nb; k++)
+    for (int k = 0; k < nb; k++) {
       printf("bifurcation: %s at %s = %.10g\n", mbd_bif_name(bifs[k].kind), o.param, bifs[k].param);
+      if (k < nb1 && bifs[k].index >= 0 && bifs[k].index < npts && !pts[bifs[k].index].ok)
+        printf("  (the branch turns back there: no fixed point on it past %s = %.10g; --arclength follows it)\n",
+               o.param, bifs[k].param);
+    }
   }
   rc = 0;
   {

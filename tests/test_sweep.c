@@ -291,6 +291,23 @@ int main(void)
       memcpy(w, bf[ifold].v, sizeof w);
       int ca = mbd_gait_fixedpoint(g, w, &r, NULL, NULL, &err) == MBD_OK && r.converged;
       tap_ok(!ca, "brute force at w_f + 2e-6: Newton from the fold point finds none");
+      /* the natural-parameter sweep cannot pass the fold: past it Newton
+       * fails with no sign change between two good points; the branch is
+       * followed from the last good point by arclength over the step, and
+       * the fold it turns back at is reported there */
+      int i0 = 0;
+      for (int i = 0; i < imax; i++)
+        if (fabs(pf[i].param - 3.8e-4) < fabs(pf[i0].param - 3.8e-4)) i0 = i;
+      mbd_sweep_point pn[5];
+      mbd_bifurcation bn[4];
+      int nbn = -1;
+      rc = mbd_gait_sweep(g, ip, 3.8e-4, 4.2e-4, 5, pf[i0].v, pn, bn, 4, &nbn, NULL, NULL, &err);
+      tap_ok(rc == MBD_OK && pn[0].ok && pn[1].ok && pn[2].ok && !pn[3].ok && !pn[4].ok,
+             "natural sweep w 3.8e-4 .. 4.2e-4 in 5 points: fixed points up to 4.0e-4, none past the fold");
+      tap_ok(rc == MBD_OK && nbn == 1 && bn[0].kind == MBD_BIF_FOLD && bn[0].index == 3 &&
+                 fabs(bn[0].param - wf) < 1e-9,
+             "and it reports the fold where the branch ends, at w = %.10g (arclength %.10g; %d found)",
+             nbn > 0 ? bn[0].param : NAN, wf, nbn);
     }
   } else {
     tap_ok(0, "compass fold set-up");

@@ -247,6 +247,41 @@ static int bridge(mbd_gait *g, int ip, int nv, const mbd_sweep_point *a, const m
   return 0;
 }
 
+/* The branch of point a (good) is lost at the parameter of point b (no fixed
+ * point there).  Natural-parameter continuation cannot pass a fold, where
+ * the branch turns back, and there Newton fails without any sign change
+ * between two good points to locate: follow the branch from a by
+ * pseudo-arclength continuation over the step and a step back, and if it
+ * turns back at a fold inside (a, b], report that fold (index i).  A
+ * non-smooth end (a walker that falls, an event that changes) finds none. */
+static void branch_end(mbd_gait *g, int ip, const mbd_sweep_point *a, double pb, int i, mbd_bifurcation *bifs,
+                       int max_bifs, int *n_bifs)
+{
+  mbd_data *d = mbd_gait_data(g);
+  double span = pb - a->param, saved = d->p[ip];
+  if (*n_bifs >= max_bifs || !(span != 0.0)) return;
+  mbd_arc_opts o;
+  mbd_arc_opts_default(&o);
+  o.pmin = fmin(a->param - span, pb);
+  o.pmax = fmax(a->param - span, pb);
+  o.dir = span > 0 ? 1 : -1;
+  o.max_points = 24;
+  o.ds = 0;   /* the first step advances p by a tenth of the span or so */
+  mbd_sweep_point pts[24];
+  mbd_bifurcation fb[4];
+  int np = 0, nb = 0;
+  d->p[ip] = a->param;
+  if (mbd_gait_arclength(g, ip, &o, a->v, pts, &np, fb, 4, &nb, NULL, NULL, NULL) == MBD_OK)
+    for (int k = 0; k < nb && *n_bifs < max_bifs; k++)
+      if (fb[k].kind == MBD_BIF_FOLD && (fb[k].param - a->param) * (pb - fb[k].param) >= 0.0) {
+        bifs[*n_bifs] = fb[k];
+        bifs[*n_bifs].index = i;
+        (*n_bifs)++;
+        break;
+      }
+  d->p[ip] = saved;
+}
+
 /* Point i after the points before it: locate the bifurcations between it and
  * its predecessor, advance last/prev.  A test function that changes sign is
  * first checked by continuation with step control (bridge): the point may
@@ -256,6 +291,8 @@ static void advance(mbd_gait *g, int ip, int nv, mbd_sweep_point *pts, int i, in
                     mbd_bifurcation *bifs, int max_bifs, int *n_bifs)
 {
   if (!pts[i].ok) {
+    /* the branch is lost after a good point: a fold it turned back at? */
+    if (*last >= 0 && *last == i - 1) branch_end(g, ip, &pts[*last], pts[i].param, i, bifs, max_bifs, n_bifs);
     *prev = -1;   /* restart the predictor after a gap (from the last good point) */
     return;
   }
