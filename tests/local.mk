@@ -20,6 +20,7 @@ include tests/spatial.mk
 include tests/linear.mk
 include tests/contact3d.mk
 include tests/compass3d.mk
+include tests/leansteer.mk
 include tests/spatial_cmds.mk
 include tests/api.mk
 include tests/friction.mk
