@@ -9,10 +9,13 @@
      a sin(alpha), so a leg that leans on its foot turns the foot's rolling
      direction, and the walker steers.  alpha = 0 is a pure roll ankle.
      The ankle is at the centre of the foot's sagittal circle, with a
-     torsion spring-damper (k, cd; rest 0).  The foot has a small mass mf:
+     torsion spring-damper (k, cd; rest 0; cd near the swing foot's critical
+     damping 2 sqrt(k If): a lightly damped swing foot rings at ~100 Hz and
+     makes the step map rough, doc/models.md).  The foot has a small mass mf:
      the mass matrix of the swing leg must be regular, and a massless foot
      between the ankle and nothing else is a free, massless degree of
-     freedom.  The section is compass3d's, mirrored, with both ankle angles
+     freedom.  With RK4 at dt = 1e-3 keep cd/If below ~2800 1/s (the
+     damped mode's decay rate against RK4's stability limit).  The section is compass3d's, mirrored, with both ankle angles
      (about an axis in the x-y plane, so the mirror z -> -z negates them)
      and their rates: 11 independent variables.  With the ankles locked and
      mf = 0 it is compass3d.xml (tests/test_leansteer). -->
