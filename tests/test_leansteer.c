@@ -104,11 +104,8 @@ static void locked_is_compass3d(void)
     return;
   }
   /* the section's guess has 11 values: drop it (the start is given) */
-  char *gs = strstr(s, "guess=\"");
-  if (gs) {
-    char *ge = strchr(gs + 7, '"');
-    memmove(gs, ge + 1, strlen(ge + 1) + 1);
-  }
+  char *gs = strstr(s, "guess=\""), *ge = gs ? strchr(gs + 7, '"') : NULL;
+  if (ge) memmove(gs, ge + 1, strlen(ge + 1) + 1);
   const char *set0[] = {"mf=0", "If=0", "b=0.02", "alpha=0"}, *set3[] = {"mf=0", "If=0", "b=0.02", "alpha=0.7"};
   const char *setc[] = {"b=0.02"};
   mbd_model *ml0 = compile_str(s, 4, set0, &err), *ml3 = ml0 ? compile_str(s, 4, set3, &err) : NULL;
