@@ -745,6 +745,17 @@ void cli_json_error(const char *cmd, int code, const char *msg)
 
 void json_str(FILE *f, const char *s) { json_esc(f, s, 0); }
 
+void json_independent(FILE *f, const mbd_model *m)
+{
+  char nb[160];
+  fprintf(f, "\"independent\": [");
+  for (int i = 0; i < m->section.n_indep; i++) {
+    fprintf(f, "%s", i ? ", " : "");
+    json_str(f, mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
+  }
+  fprintf(f, "]");
+}
+
 void json_str_script(FILE *f, const char *s) { json_esc(f, s, 1); }
 
 void json_num(FILE *f, double x)

@@ -134,6 +134,8 @@ void json_str(FILE *f, const char *s);
  * U+2028/U+2029 as \u escapes (no "</script>", "<!--" or line break) */
 void json_str_script(FILE *f, const char *s);
 void json_num(FILE *f, double x);
+/* "independent": [names of the section's independent variables] */
+void json_independent(FILE *f, const mbd_model *m);
 
 /* Friction need (mbd_sim_friction): a ratio as text ("0.1834", "unbounded"
  * for INFINITY) into buf; as JSON (a number or the string "unbounded"); and

@@ -63,12 +63,8 @@ void cli_json_fixedpoint(const mbd_model *m, const double *v, const mbd_fp_resul
                          const mbd_fp_iter *its, int n_its, int with_iter)
 {
   char nb[160];
-  printf("\"independent\": [");
-  for (int i = 0; i < nv; i++) {
-    printf("%s", i ? ", " : "");
-    json_str(stdout, mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
-  }
-  printf("], \"%s\": [", with_iter ? "fixed_point" : "at");
+  json_independent(stdout, m);
+  printf(", \"%s\": [", with_iter ? "fixed_point" : "at");
   for (int i = 0; i < nv; i++) {
     printf("%s", i ? ", " : "");
     json_num(stdout, v[i]);

@@ -457,12 +457,9 @@ int cmd_gsn(int argc, char **argv)
     cli_record_json(f, &rec, oname, 0);
     fprintf(f, ", \"model\": ");
     json_str(f, m->name);
-    fprintf(f, ", \"independent\": [");
-    for (int i = 0; i < nv; i++) {
-      fprintf(f, "%s", i ? ", " : "");
-      json_str(f, mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
-    }
-    fprintf(f, "], \"fixed_point\": ");
+    fprintf(f, ", ");
+    json_independent(f, m);
+    fprintf(f, ", \"fixed_point\": ");
     json_vec(f, v, nv);
     fprintf(f, ", \"max_abs_eigenvalue\": ");
     json_num(f, res.max_abs);

@@ -259,17 +259,13 @@ static void json_vec(FILE *f, const double *v, int n)
 static void write_json(FILE *f, const mbd_model *m, const cli_record *rec, const char *oname, const double *v,
                        int nv, const mfpt_opts *g, const mfpt_point *pt)
 {
-  char nb[160];
   fprintf(f, "{");
   cli_record_json(f, rec, oname, 0);
   fprintf(f, ", \"model\": ");
   json_str(f, m->name);
-  fprintf(f, ", \"independent\": [");
-  for (int i = 0; i < nv; i++) {
-    fprintf(f, "%s", i ? ", " : "");
-    json_str(f, mbd_model_state_name(m, m->section.indep[i], nb, sizeof nb));
-  }
-  fprintf(f, "], \"fixed_point\": ");
+  fprintf(f, ", ");
+  json_independent(f, m);
+  fprintf(f, ", \"fixed_point\": ");
   json_vec(f, v, nv);
   fprintf(f, ", \"results\": [");
   for (int k = 0; k < g->n_sigma; k++) {

@@ -572,12 +572,9 @@ int cmd_sweep(int argc, char **argv)
     json_str(stdout, m->name);
     printf(", \"param\": ");
     json_str(stdout, o.param);
-    printf(", \"independent\": [");
-    for (int i = 0; i < nv; i++) {
-      printf("%s", i ? ", " : "");
-      json_str(stdout, mbd_model_state_name(m, m->section.indep[i], nbuf, sizeof nbuf));
-    }
-    printf("], \"points\": [");
+    printf(", ");
+    json_independent(stdout, m);
+    printf(", \"points\": [");
     for (int k = 0; k < npts; k++) {
       const mbd_sweep_point *p = &pts[k];
       printf("%s{\"param\": ", k ? ", " : "");
