@@ -11,7 +11,12 @@
  * (--pilot walkers, the same seed) visits: along the section variables
  * (--mesh axis, the default) or their principal axes (--mesh pca), over
  * their range by their quantiles (or --span standard deviations each way),
- * --cells vertices an axis, --heights slices of the height distribution. */
+ * --cells vertices an axis, --heights slices of the height distribution.
+ *
+ * Built with ./configure --with-mpi and started by mpirun, the walkers (in
+ * blocks of 64) and the chain's states are distributed over the ranks and
+ * gathered to every rank (mpi.h), which sums them in the serial order: the
+ * output is the serial one byte for byte.  Rank 0 prints and writes. */
 #include <errno.h>
 #include <inttypes.h>
 #include <math.h>
@@ -26,6 +31,23 @@
 #include "mbd-run/plot.h"
 #include "mbd-run/progress.h"
 #include "mbd-run/record.h"
+
+#ifdef MBD_HAVE_MPI
+#include "mbd-run/mpi.h"
+#else
+/* the serial program: no MPI at all */
+#define mbdmpi_start() 1
+#define mbdmpi_rank() 0
+#define mbdmpi_size() 1
+#define mbdmpi_stop() ((void)0)
+#define mbdmpi_all_ok(ok) (ok)
+#define mbdmpi_bcast_doubles(x, n) 0
+#define mbdmpi_bcast_ints(x, n) 0
+#define mbdmpi_mfpt_share NULL
+#define mbdmpi_cancel_send() ((void)0)
+#define mbdmpi_cancel_poll() 0
+#define mbdmpi_cancel_drain() ((void)0)
+#endif
 
 #define MFPT_CMD "mfpt"
 #define MFPT_MAX_SIGMA 1000
@@ -236,14 +258,26 @@ typedef struct bar {
   cli_progress p;
   int on;
   double base;
+  int ranks;   /* rank 0 sees its own share: about 1/ranks of the work */
 } bar;
 
 static int show(void *ctx, long done, long total)
 {
   bar *b = ctx;
-  (void)total;
-  if (b->on) cli_progress_update(&b->p, b->base + (double)done);
+  if (b->on) cli_progress_update(&b->p, b->base + fmin((double)done * b->ranks, (double)total));
+  if (b->ranks > 1) {   /* rank 0's SIGINT: it tells the others, they stop when told */
+    if (cli_interrupted) mbdmpi_cancel_send();
+    else if (mbdmpi_cancel_poll()) cli_interrupted = 1;
+  }
   return cli_interrupted ? 1 : 0;
+}
+
+/* rank 0's stop (its SIGINT, or a phase cut short) for every rank, at the
+ * same point of every rank's run: the ranks go on or stop together */
+static int agree_stop(int stop)
+{
+  int x = stop != 0;
+  return mbdmpi_bcast_ints(&x, 1) ? 1 : x;
 }
 
 static void json_vec(FILE *f, const double *v, int n)
@@ -448,7 +482,7 @@ int cmd_mfpt(int argc, char **argv)
 {
   mfpt_opts go;
   cli_opts o;
-  int rc = 1, load_rc, json, csv, nv, start;
+  int rc = 1, load_rc, json, csv, nv, start, rank = 0, size = 1, sync_pending = 0, agreed = 0;
   mbd_model *m = NULL;
   mbd_gait *g = NULL;
   mbd_err err;
@@ -459,7 +493,7 @@ int cmd_mfpt(int argc, char **argv)
   mfpt_point *pt = NULL;
   char **rest = NULL;
   int nrest = 0;
-  bar b = {{0}, 0, 0.0};
+  bar b = {{0}, 0, 0.0, 1};
   memset(&go, 0, sizeof go);
   go.method = M_MC | M_CHAIN;
   go.method_text = "both";
@@ -506,6 +540,13 @@ int cmd_mfpt(int argc, char **argv)
     rc = 2;
     goto done;
   }
+  /* under mpirun every rank runs this; a failure before the agreement point
+   * below makes every rank stop there (see done:) */
+  if (mbdmpi_start() < 0) goto done;
+  rank = mbdmpi_rank();
+  size = mbdmpi_size();
+  sync_pending = 1;
+  if (rank > 0 && !freopen("/dev/null", "w", stdout)) goto done;   /* rank 0 prints */
   json = strcmp(o.format, "json") == 0;
   csv = strcmp(o.format, "csv") == 0;
   /* --codegen auto weighs the expected maps */
@@ -545,8 +586,8 @@ int cmd_mfpt(int argc, char **argv)
     }
   }
   if (cli_record_opts(&rec, MFPT_CMD, m, &o, 1)) goto done;
-  if (o.out && cli_file_check(o.out)) goto done;
-  if (go.plot && cli_file_check(go.plot)) goto done;
+  if (rank == 0 && o.out && cli_file_check(o.out)) goto done;   /* rank 0 writes */
+  if (rank == 0 && go.plot && cli_file_check(go.plot)) goto done;
   if ((start = cli_start_point(&o, m, g, 1, "--guess", v, &err)) != 0) {
     if (start == 2) rc = 2;
     else fail(json, &err);
@@ -582,22 +623,34 @@ int cmd_mfpt(int argc, char **argv)
     }
     if (go.threads > 0) cli_record_add(&rec, "threads", "%d", go.threads);
     else cli_record_add(&rec, "threads", "auto");
+    if (size > 1) cli_record_add(&rec, "mpi_ranks", "%d", size);
   }
   if (!(pt = calloc((size_t)go.n_sigma, sizeof *pt))) {
     cli_error("out of memory");
     goto done;
   }
-  cli_catch_sigint(1);
-  b.on = isatty(2);
+  /* the agreement point: every rank set up; rank 0's v* everywhere */
+  sync_pending = 0;
+  if (!mbdmpi_all_ok(1)) goto done;
+  agreed = 1;   /* from here every rank reaches done: at the same collective call */
+  if (mbdmpi_bcast_doubles(v, nv)) {
+    cli_error(MFPT_CMD ": MPI broadcast failed");
+    goto done;
+  }
+  mbd_mfpt_dist dist = {rank, size, mbdmpi_mfpt_share, NULL};
+  cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
+  b.on = rank == 0 && isatty(2);
+  b.ranks = size;
   if (b.on) {
     double total = 0.0, nvert = pow((double)go.cells, nv);
     for (int k = 0; k < go.n_sigma; k++)
       total += (go.method & M_MC ? go.walkers : 0) + (go.method & M_CHAIN ? go.pilot + nvert * go.heights : 0);
     cli_progress_init(&b.p, "mfpt", total);
   }
-  for (int k = 0; k < go.n_sigma && !cli_interrupted; k++) {
+  int halt = agree_stop(cli_interrupted);
+  for (int k = 0; k < go.n_sigma && !halt; k++) {
     mfpt_point *p = &pt[k];
-    mbd_mfpt_mc_spec ms = {go.sigma[k], go.walkers, go.max_steps, go.seed, go.threads, 0};
+    mbd_mfpt_mc_spec ms = {go.sigma[k], go.walkers, go.max_steps, go.seed, go.threads, 0, size > 1 ? &dist : NULL};
     p->sigma = go.sigma[k];
     if (go.method & M_MC) {
       if (mbd_mfpt_mc(m, &co, mbd_gait_data(g)->p, v, &ms, &p->mc, NULL, show, &b, &cli_interrupted, &err) !=
@@ -607,10 +660,11 @@ int cmd_mfpt(int argc, char **argv)
       }
       b.base += (double)go.walkers;
       p->have_mc = p->mc.complete;
+      halt = agree_stop(cli_interrupted || !p->mc.complete);
     }
-    if ((go.method & M_CHAIN) && !cli_interrupted) {
+    if ((go.method & M_CHAIN) && !halt) {
       mbd_mfpt_mc_spec ps = ms;
-      mbd_mfpt_chain_spec cs = {go.sigma[k], go.heights, go.threads, go.exact, 0, 0.0};
+      mbd_mfpt_chain_spec cs = {go.sigma[k], go.heights, go.threads, go.exact, 0, 0.0, ms.dist};
       ps.walkers = go.pilot;
       ps.keep = 1;
       if (ps.max_steps > MFPT_PILOT_STEPS) ps.max_steps = MFPT_PILOT_STEPS;
@@ -630,13 +684,20 @@ int cmd_mfpt(int argc, char **argv)
       }
       b.base += pow((double)go.cells, nv) * go.heights;
       p->have_ch = p->pilot.complete && p->ch.complete;
+      halt = agree_stop(cli_interrupted || !p->have_ch);
       mbd_mfpt_mc_result_free(&p->pilot);
     }
   }
   if (b.on) cli_progress_done(&b.p);
-  if (cli_interrupted) {
-    cli_error(MFPT_CMD ": interrupted: nothing written");
-    rc = 130;
+  if (halt) {
+    if (rank == 0) {
+      cli_error(MFPT_CMD ": interrupted: nothing written");
+      rc = 130;
+    } else rc = 0;   /* rank 0 tells */
+    goto done;
+  }
+  if (rank != 0) {   /* rank 0 writes */
+    rc = 0;
     goto done;
   }
   FILE *f = stdout;
@@ -655,6 +716,9 @@ int cmd_mfpt(int argc, char **argv)
     printf("written to %s%s%s\n", o.out ? o.out : "", o.out && go.plot ? " and " : "", go.plot ? go.plot : "");
   rc = 0;
 done:
+  if (sync_pending) (void)mbdmpi_all_ok(0);   /* failed before the agreement: release the others */
+  if (agreed && size > 1) mbdmpi_cancel_drain();
+  mbdmpi_stop();
   if (cf.f) cli_file_abort(&cf);
   if (pt)
     for (int k = 0; k < go.n_sigma; k++) mbd_mfpt_mc_result_free(&pt[k].pilot);

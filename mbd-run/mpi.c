@@ -25,7 +25,7 @@
 #include "mbd-run/cli.h"
 #include "mbd-run/mpi.h"
 
-enum { TAG_PROGRESS = 7101, TAG_CANCEL = 7102 };
+enum { TAG_PROGRESS = 7101, TAG_CANCEL = 7102, TAG_STOP = 7103 };
 
 static int started, rank_, size_ = 1;
 
@@ -117,6 +117,103 @@ int mbdmpi_sweep_share(void *ctx, mbd_sweep_point *pts, int i0, int cnt)
   if (rank_ == 0) stop = cancel && *cancel;
   if (MPI_Bcast(&stop, 1, MPI_INT, 0, MPI_COMM_WORLD) != MPI_SUCCESS) return -1;
   return stop;
+}
+
+/* the units (groups of `group` items) of rank q: q, q + size, ...; their
+ * items packed in order into buf (to) or out of it (!to) */
+static size_t mfpt_pack(char *items, char *buf, size_t item_size, long n, long group, int q, int to)
+{
+  size_t at = 0;
+  for (long u0 = (long)q * group; u0 < n; u0 += (long)size_ * group) {
+    size_t len = (size_t)(u0 + group < n ? group : n - u0) * item_size;
+    if (buf) {
+      if (to) memcpy(buf + at, items + (size_t)u0 * item_size, len);
+      else memcpy(items + (size_t)u0 * item_size, buf + at, len);
+    }
+    at += len;
+  }
+  return at;
+}
+
+int mbdmpi_mfpt_share(void *ctx, void *items, size_t item_size, long n, long group)
+{
+  int *counts = NULL, *displs = NULL, ok;
+  char *mine = NULL, *all = NULL;
+  double total = (double)n * (double)item_size;
+  (void)ctx;
+  if (!started || size_ == 1) return items ? 0 : -1;
+  /* the same on every rank: arguments, and whether the exchange fits an int count */
+  int fits = total < 2147483647.0;
+  ok = items != NULL && group >= 1 && fits;
+  if (ok) {
+    counts = malloc((size_t)size_ * sizeof *counts);
+    displs = malloc((size_t)size_ * sizeof *displs);
+    mine = malloc(mfpt_pack(items, NULL, item_size, n, group, rank_, 1) + 1);
+    all = malloc((size_t)total + 1);
+    ok = counts && displs && mine && all;
+  }
+  if (!mbdmpi_all_ok(ok)) {
+    if (items && !fits && rank_ == 0)
+      fprintf(stderr, "mbd-run: mfpt: %.3g bytes to exchange between the MPI ranks (at most 2^31 - 1)\n", total);
+    free(counts);
+    free(displs);
+    free(mine);
+    free(all);
+    return -1;
+  }
+  int off = 0;
+  for (int q = 0; q < size_; q++) {
+    counts[q] = (int)mfpt_pack(items, NULL, item_size, n, group, q, 1);
+    displs[q] = off;
+    off += counts[q];
+  }
+  mfpt_pack(items, mine, item_size, n, group, rank_, 1);
+  int rc = MPI_Allgatherv(mine, counts[rank_], MPI_BYTE, all, counts, displs, MPI_BYTE, MPI_COMM_WORLD) == MPI_SUCCESS
+               ? 0
+               : -1;
+  if (rc == 0)
+    for (int q = 0; q < size_; q++)
+      if (q != rank_) mfpt_pack(items, all + displs[q], item_size, n, group, q, 0);
+  free(counts);
+  free(displs);
+  free(mine);
+  free(all);
+  return rc;
+}
+
+static int stop_sent, stop_got;
+
+void mbdmpi_cancel_send(void)
+{
+  int one = 1;
+  /* started == 2: no MPI from the OpenMP threads; the exchange tells */
+  if (started != 1 || rank_ != 0 || stop_sent) return;
+  for (int q = 1; q < size_; q++) MPI_Send(&one, 1, MPI_INT, q, TAG_STOP, MPI_COMM_WORLD);
+  stop_sent = 1;
+}
+
+int mbdmpi_cancel_poll(void)
+{
+  int flag = 0, dummy;
+  if (started != 1 || rank_ == 0) return 0;
+  if (stop_got) return 1;
+  MPI_Iprobe(0, TAG_STOP, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE);
+  if (flag) {
+    MPI_Recv(&dummy, 1, MPI_INT, 0, TAG_STOP, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    stop_got = 1;
+  }
+  return stop_got;
+}
+
+void mbdmpi_cancel_drain(void)
+{
+  int sent = stop_sent, dummy;
+  if (!started) return;
+  MPI_Bcast(&sent, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (rank_ != 0 && sent && !stop_got) {
+    MPI_Recv(&dummy, 1, MPI_INT, 0, TAG_STOP, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    stop_got = 1;
+  }
 }
 
 enum { CELL_INTS = 5 };

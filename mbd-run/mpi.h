@@ -20,13 +20,25 @@
  * (mbd_sweep_opts.block): point j of a block is solved by rank j % size and
  * broadcast from it after the block (mbdmpi_sweep_share), so every rank
  * follows the same branch and rank 0 prints and writes.  Rank 0's SIGINT
- * flag travels with the same broadcast: every rank stops after that block. */
+ * flag travels with the same broadcast: every rank stops after that block.
+ *
+ * The MFPT (mbd-run mfpt) is distributed by the units of libmbd's
+ * mbd_mfpt_dist (mfpt.h): Monte Carlo block u of 64 walkers and chain state
+ * u on rank u % size; mbdmpi_mfpt_share gathers every rank's units to every
+ * rank (MPI_Allgatherv of bytes), which then sums them in unit order (the
+ * serial sums, the serial bytes) and runs the chain's iterations itself.
+ * Rank 0 prints and writes.  Rank 0's SIGINT stops its own units and is
+ * sent to the others (mbdmpi_cancel_send, from its progress callback), which
+ * look for it in theirs (mbdmpi_cancel_poll) and stop too; the phase is then
+ * incomplete on every rank (rank 0's units not done) and all stop at the
+ * exchange.  Without MPI_THREAD_SERIALIZED the others see it only there. */
 #ifndef MBD_RUN_MPI_H
 #define MBD_RUN_MPI_H
 
 #include <signal.h>
 
 #include "libmbd/gait/basin.h"
+#include "libmbd/gait/mfpt.h"
 
 /* Start MPI if launched by an MPI launcher.  Returns the number of ranks
  * (1: not under MPI, or a single rank), or −1 (with a message) on failure. */
@@ -50,6 +62,18 @@ int mbdmpi_bcast_bytes(void *x, size_t n);
 /* An mbd_sweep_share for mbd_gait_sweep_run (ctx: rank 0's SIGINT flag, a
  * volatile sig_atomic_t *): collective over the ranks. */
 int mbdmpi_sweep_share(void *ctx, mbd_sweep_point *pts, int i0, int cnt);
+
+/* An mbd_mfpt_share (mfpt.h; ctx unused): collective.  First the ranks
+ * agree (items NULL: this rank failed; then it fails on every rank), then
+ * every rank's items go to every rank. */
+int mbdmpi_mfpt_share(void *ctx, void *items, size_t item_size, long n, long group);
+/* Rank 0: tell every other rank to stop (once; nothing on other ranks). */
+void mbdmpi_cancel_send(void);
+/* Ranks > 0: 1 once rank 0 said stop (0 on rank 0). */
+int mbdmpi_cancel_poll(void);
+/* Collective, once the ranks agreed to end: a stop sent and not yet looked
+ * for is received, so that no message is left over. */
+void mbdmpi_cancel_drain(void);
 
 /* Collective: mbd_basin distributed over the ranks (same arguments).  The
  * cells on entry must be the same on every rank (mbdmpi_bcast_cells).  On

@@ -107,7 +107,25 @@ static int section_check(const mbd_model *m, const double *vstar, mbd_err *err)
 
 /* ---- Monte Carlo ---- */
 
-#define MC_BLOCK 64   /* walkers a task: the sums are added block by block, in order */
+#define MC_BLOCK MBD_MFPT_MC_BLOCK   /* walkers a task: the sums are added block by block, in order */
+
+/* this part and the number of parts of s's distribution (0 and 1: none) */
+static int dist_parts(const mbd_mfpt_dist *d, int *part)
+{
+  *part = 0;
+  if (!d || d->parts <= 1 || !d->share) return 1;
+  *part = d->part;
+  return d->parts;
+}
+
+/* the collective exchange (a no-op when not distributed); items NULL: this
+ * part failed, the call only lets the others know (and fails) */
+static int dist_share(const mbd_mfpt_dist *d, void *items, size_t item_size, long n, long group)
+{
+  int part;
+  if (dist_parts(d, &part) == 1) return items ? 0 : -1;
+  return d->share(d->ctx, items, item_size, n, group) || !items ? -1 : 0;
+}
 
 typedef struct mc_block {
   long fallen, censored, maps, n_states;
@@ -187,14 +205,15 @@ int mbd_mfpt_mc(const mbd_model *m, const mbd_gait_opts *o, const double *p, con
     return mbd_err_set(err, MBD_EINVAL, "mfpt: needs walkers >= 1 and max_steps >= 1 (got %ld, %d)", s->walkers,
                        s->max_steps);
   if ((rc = section_check(m, vstar, err)) != MBD_OK) return rc;
-  int nv = m->section.n_indep;
+  int nv = m->section.n_indep, part, parts = dist_parts(s->dist, &part);
   long nb = (s->walkers + MC_BLOCK - 1) / MC_BLOCK, done = 0;
-  int nt = threads_for(s->threads, nb);
+  long nown = nb / parts + (part < nb % parts ? 1 : 0);   /* blocks part, part + parts, ... */
+  int nt = threads_for(s->threads, nown);
   volatile int stop = 0;
   mc_block *blk = mbd_calloc((size_t)nb, sizeof *blk);
   double *keep = NULL;
   int *nkeep = NULL;
-  if (s->keep && (double)s->walkers * s->max_steps * nv > 5e8) {
+  if (s->keep && (double)s->walkers * s->max_steps * nv > 5e8) {   /* the same on every part */
     mbd_free(blk);
     return mbd_err_set(err, MBD_EINVAL, "mfpt: %ld walkers x %d steps are too many states to keep", s->walkers,
                        s->max_steps);
@@ -203,24 +222,22 @@ int mbd_mfpt_mc(const mbd_model *m, const mbd_gait_opts *o, const double *p, con
     keep = mbd_malloc((size_t)s->walkers * (size_t)s->max_steps * (size_t)nv * sizeof(double));
     nkeep = mbd_calloc((size_t)s->walkers, sizeof *nkeep);
   }
-  if (!blk || (s->keep && (!keep || !nkeep))) {
+  mbd_gait **g = NULL;
+  if (!blk || (s->keep && (!keep || !nkeep)) || !(g = gaits_alloc(m, o, p, nt, err))) {
+    if (!g && blk && (!s->keep || (keep && nkeep))) rc = err ? err->code : MBD_ENOMEM;
+    else rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
+    (void)dist_share(s->dist, NULL, 0, 0, 0);   /* the other parts fail too */
     mbd_free(blk);
     mbd_free(keep);
     mbd_free(nkeep);
-    return mbd_err_set(err, MBD_ENOMEM, "out of memory");
-  }
-  mbd_gait **g = gaits_alloc(m, o, p, nt, err);
-  if (!g) {
-    mbd_free(blk);
-    mbd_free(keep);
-    mbd_free(nkeep);
-    return err ? err->code : MBD_ENOMEM;
+    return rc;
   }
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic) num_threads(nt)
 #endif
-  for (long k = 0; k < nb; k++) {
+  for (long j = 0; j < nown; j++) {
     int th = 0;
+    long k = part + j * parts;
 #ifdef _OPENMP
     th = omp_get_thread_num();
 #endif
@@ -237,6 +254,16 @@ int mbd_mfpt_mc(const mbd_model *m, const mbd_gait_opts *o, const double *p, con
     }
   }
   gaits_free(g, nt);
+  /* every part's blocks (and their walkers' T and states) on every part */
+  if (parts > 1 &&
+      (dist_share(s->dist, blk, sizeof *blk, nb, 1) || (t && dist_share(s->dist, t, sizeof *t, s->walkers, MC_BLOCK)) ||
+       (keep && (dist_share(s->dist, keep, (size_t)s->max_steps * nv * sizeof *keep, s->walkers, MC_BLOCK) ||
+                 dist_share(s->dist, nkeep, sizeof *nkeep, s->walkers, MC_BLOCK))))) {
+    mbd_free(blk);
+    mbd_free(keep);
+    mbd_free(nkeep);
+    return mbd_err_set(err, MBD_EIO, "mfpt: the exchange between the processes failed");
+  }
   /* the first block that failed, in walker order (whatever the threads) */
   for (long k = 0; k < nb; k++)
     if (blk[k].rc) {
@@ -675,10 +702,12 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   double *x = mbd_calloc((size_t)ns, sizeof *x), *y = mbd_calloc((size_t)ns, sizeof *y);
   double *t = mbd_calloc((size_t)ns, sizeof *t);
   int *srow = mbd_calloc((size_t)ns, sizeof *srow);
-  mbd_err *serr = NULL;
+  mbd_err *serr = NULL, *perr = NULL;
   mbd_gait **g = NULL;
-  int nt = threads_for(s->threads, ns);
-  if (!h || !E || !x || !y || !t || !srow) {
+  int part, parts = dist_parts(s->dist, &part), pending = parts > 1;   /* pending: the exchange not yet made */
+  long nown = ns / parts + (part < ns % parts ? 1 : 0);   /* states part, part + parts, ... */
+  int nt = threads_for(s->threads, nown);
+  if (!h || !E || !x || !y || !t || !srow || !(perr = mbd_calloc((size_t)parts, sizeof *perr))) {
     rc = mbd_err_set(err, MBD_ENOMEM, "out of memory (a chain of %ld states)", ns);
     goto done;
   }
@@ -697,8 +726,9 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic, 4) num_threads(nt)
 #endif
-  for (long k = 0; k < ns; k++) {
+  for (long j = 0; j < nown; j++) {
     int th = 0;
+    long k = part + j * parts;
 #ifdef _OPENMP
     th = omp_get_thread_num();
 #endif
@@ -729,14 +759,29 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
       if (progress && progress(ctx, done_n, ns)) stop = 1;
     }
   }
-  for (long k = 0; k < ns; k++)
-    if (srow[k] < 0) {   /* the first failed state (an error message of the thread that met one) */
-      rc = srow[k];
+  /* this part's first failed state: an error message of the thread that met one */
+  for (long k = part; k < ns; k += parts)
+    if (srow[k] < 0) {
       for (int th = 0; th < nt; th++)
-        if (serr[th].code == rc) {
-          if (err) *err = serr[th];
+        if (serr[th].code == srow[k]) {
+          perr[part] = serr[th];
           break;
         }
+      break;
+    }
+  /* every part's states (and first error) on every part */
+  pending = 0;
+  if (parts > 1 && (dist_share(s->dist, E, (size_t)K * sizeof *E, ns, 1) ||
+                    dist_share(s->dist, srow, sizeof *srow, ns, 1) ||
+                    dist_share(s->dist, perr, sizeof *perr, parts, 1))) {
+    rc = mbd_err_set(err, MBD_EIO, "mfpt: the exchange between the processes failed");
+    goto done;
+  }
+  for (long k = 0; k < ns; k++)
+    if (srow[k] < 0) {   /* the first failed state */
+      rc = srow[k];
+      if (err && perr[k % parts].code == rc) *err = perr[k % parts];
+      else mbd_err_set(err, rc, "mfpt: chain state %ld: the step map failed", k);
       goto done;
     }
   r->complete = 1;
@@ -852,8 +897,10 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   if (cancel && *cancel) r->complete = 0;
   rc = MBD_OK;
 done:
+  if (pending) (void)dist_share(s->dist, NULL, 0, 0, 0);   /* failed before the exchange: the others fail too */
   gaits_free(g, nt);
   mbd_free(serr);
+  mbd_free(perr);
   mbd_free(h);
   mbd_free(E);
   mbd_free(x);

@@ -56,6 +56,24 @@ double mbd_mfpt_normal(uint64_t seed, uint64_t walker, uint64_t step);
  * estimates not computed. */
 typedef int (*mbd_mfpt_progress)(void *ctx, long done, long total);
 
+/* Distribution over processes (MPI ranks: mbd-run/mpi.c).  The work is cut
+ * into units (Monte Carlo: blocks of MBD_MFPT_MC_BLOCK walkers; the chain:
+ * its states) and unit u is computed by part u % parts only.  Then every
+ * part calls share with the same arguments: items[k] (n of them, item_size
+ * bytes each) belong to unit k / group; on return every part holds every
+ * item as its owner computed it (the same binary on every part: bytes).
+ * Non-zero: failed (the call fails with MBD_EIO).  The sums are then made
+ * in unit order on every part, so the result is the same bytes for any
+ * number of parts.  Cancel and progress look at this part's units only. */
+typedef int (*mbd_mfpt_share)(void *ctx, void *items, size_t item_size, long n, long group);
+typedef struct mbd_mfpt_dist {
+  int part, parts;         /* parts <= 1: everything here, share not called */
+  mbd_mfpt_share share;
+  void *ctx;
+} mbd_mfpt_dist;
+
+#define MBD_MFPT_MC_BLOCK 64   /* walkers a unit of the Monte Carlo */
+
 typedef struct mbd_mfpt_mc_spec {
   double sigma;            /* >= 0 (0: the level floor) */
   long walkers;            /* >= 1 */
@@ -63,6 +81,7 @@ typedef struct mbd_mfpt_mc_spec {
   uint64_t seed;
   int threads;             /* 0: the OpenMP default */
   int keep;                /* keep the visited states (for a mesh: r->states) */
+  const mbd_mfpt_dist *dist;   /* NULL: not distributed */
 } mbd_mfpt_mc_spec;
 
 typedef struct mbd_mfpt_mc_result {
@@ -141,6 +160,7 @@ typedef struct mbd_mfpt_chain_spec {
                             * would blur */
   int max_iter;            /* power / fixed-point iterations (default 200000) */
   double tol;              /* relative (default 1e-12) */
+  const mbd_mfpt_dist *dist;   /* NULL: not distributed (the iterations run on every part) */
 } mbd_mfpt_chain_spec;
 
 typedef struct mbd_mfpt_chain_result {

@@ -3,7 +3,9 @@
 # (./configure --with-mpi): the cells distributed over 2 ranks by mpirun give
 # the serial CSV byte for byte; SIGINT to rank 0 stops every rank cleanly
 # (exit 130) and --resume on 3 ranks (an uneven share) completes the file;
-# the sweep's points distributed over 2 and 3 ranks give the serial output.
+# the sweep's points distributed over 2 and 3 ranks give the serial output;
+# mfpt's walkers and chain states over 2 and 3 ranks give the serial output
+# (both methods), and SIGINT to rank 0 stops every rank (exit 130).
 # Without MPI: the serial build refuses to run under a launcher (else skipped).
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 # the SIGINT checks time the interpreted engine: no generated code
@@ -141,4 +143,64 @@ same "$tmp/sw0.csv" "$tmp/sw2.csv"; ok $? "mpirun -n 2 with blocks of 3 (an unev
 # shellcheck disable=SC2086
 mpi 2 $sw --arclength >/dev/null 2>"$tmp/err"
 [ $? != 0 ] && grep -q "not distributed" "$tmp/err"; ok $? "--arclength under mpirun is refused"
+
+# mfpt: the walkers (blocks of 64) and the chain's states over the ranks.
+# The rimless wheel, both methods at two sigmas: 200 walkers (an uneven
+# share of 4 blocks on 3 ranks, the last block part full), 12 x 6 states
+mf="mfpt $MBD_SRCDIR/models/rimless.xml --sigma 0.02,0.04 --walkers 200 --pilot 50 --cells 12 --heights 6"
+# shellcheck disable=SC2086
+"$run" $mf --threads 1 --format csv --out "$tmp/mf0.csv" >/dev/null 2>"$tmp/err"
+ok $? "serial mfpt (both methods, two sigmas) exits 0"
+[ "$(grep -vc '^#' "$tmp/mf0.csv")" = 3 ] && grep -Eq '^0.04,[0-9.]+,.*,[0-9.]+,72$' "$tmp/mf0.csv"
+ok $? "the serial mfpt CSV has both estimates at both sigmas"
+for np in 2 3; do
+  # shellcheck disable=SC2086
+  mpi $np $mf --format csv --out "$tmp/mf$np.csv" >"$tmp/mf$np.txt" 2>"$tmp/err"
+  ok $? "mpirun -n $np mbd-run mfpt exits 0"
+  same "$tmp/mf0.csv" "$tmp/mf$np.csv" && grep -qx "# mpi_ranks=$np" "$tmp/mf$np.csv"
+  ok $? "$np ranks write the serial mfpt CSV byte for byte (but for the record's notes)"
+  [ ! -s "$tmp/mf$np.txt" ]; ok $? "CSV to a file: no rank prints ($np ranks)"
+done
+# the compass walker's chain in 3 dimensions (6^3 x 4 states), the text output
+mc="mfpt $model --sigma 0.002 --walkers 130 --max-steps 200 --pilot 50 --cells 6 --heights 4"
+# shellcheck disable=SC2086
+"$run" $mc --threads 1 >"$tmp/mc0.txt" 2>/dev/null && grep -q '^  Markov chain: MFPT' "$tmp/mc0.txt"
+ok $? "serial mfpt of the compass walker exits 0"
+for np in 2 3; do
+  # shellcheck disable=SC2086
+  mpi $np $mc >"$tmp/mc$np.txt" 2>/dev/null && cmp -s "$tmp/mc0.txt" "$tmp/mc$np.txt"
+  ok $? "mpirun -n $np mfpt of the compass walker prints the serial text byte for byte"
+done
+# the JSON without the record's notes that differ (time, ranks, checksum)
+jnotes() { sed -e 's/"time": "[^"]*"//' -e 's/"mpi_ranks": "[^"]*", //' -e 's/"record_sha256": "[^"]*"//' "$1"; }
+# shellcheck disable=SC2086
+mpi 2 $mc --method mc --format json >"$tmp/mj2.json" 2>/dev/null &&
+  "$run" $mc --method mc --format json >"$tmp/mj0.json" 2>/dev/null && grep -q '"mpi_ranks": "2"' "$tmp/mj2.json" &&
+  jnotes "$tmp/mj0.json" >"$tmp/mj0.nn" && jnotes "$tmp/mj2.json" >"$tmp/mj2.nn" && cmp -s "$tmp/mj0.nn" "$tmp/mj2.nn"
+ok $? "mpirun -n 2 mfpt --method mc --format json: the serial JSON (but for the record's notes)"
+
+# SIGINT to rank 0 during a long Monte Carlo run (20000 walkers by RK4: minutes
+# of work a rank): every rank stops within a block, exit 130, nothing written
+rm -f "$tmp/pid"
+# shellcheck disable=SC2086
+"$mpirun" $mpiflags -x PIDFILE -n 2 "$tmp/wrap.sh" "$run" mfpt "$model" --sigma 0.001 --walkers 20000 --max-steps 50 \
+  --method mc --integrator rk4 --dt 4e-4 --threads 1 --out "$tmp/mint.txt" >/dev/null 2>"$tmp/mint.err" &
+pid=$!
+i=0
+while [ ! -s "$tmp/pid" ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done
+sleep 3   # the model loaded, v* found, the handler set: the walks have begun
+[ -s "$tmp/pid" ] && kill -INT "$(cat "$tmp/pid")"
+i=0
+while kill -0 $pid 2>/dev/null && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done
+if kill -0 $pid 2>/dev/null; then
+  kill -TERM $pid
+  late=1
+else late=0; fi
+wait $pid
+st=$?
+[ $late = 0 ] && [ $st = 130 ]
+ok $? "SIGINT to rank 0 of mfpt: every rank stops within a minute, mpirun exits 130 (got $st)"
+[ "$(grep -c "interrupted: nothing written" "$tmp/mint.err")" = 1 ] && [ ! -e "$tmp/mint.txt" ]
+ok $? "rank 0 says it was interrupted, once; no file written"
+ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT of mfpt"
 echo "1..$n"
