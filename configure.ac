@@ -54,10 +54,10 @@ CPPFLAGS=$mbd_save_CPPFLAGS
 # --- OpenMP (optional; parallel sweeps and basins) ---
 AC_OPENMP
 
-# --- MPI (optional: ./configure --with-mpi; mbd-run basin over MPI ranks) ---
+# --- MPI (optional: ./configure --with-mpi; mbd-run basin, sweep and mfpt over MPI ranks) ---
 AC_ARG_WITH([mpi],
   [AS_HELP_STRING([--with-mpi@<:@=MPICC@:>@],
-    [distribute mbd-run basin over MPI ranks (Open MPI or MPICH; MPICC is the
+    [distribute mbd-run basin, sweep and mfpt over MPI ranks (Open MPI or MPICH; MPICC is the
      compiler wrapper to ask for the flags, default mpicc; or set MPI_CFLAGS
      and MPI_LIBS) @<:@default=no@:>@])],
   [], [with_mpi=no])

@@ -30,7 +30,7 @@ mbd_run_mbd_run_LDADD = libmbd/libmbd.la
 # wrapper.)
 mbd_run_mbd_run_LDFLAGS = $(AM_LDFLAGS) -static
 dist_models_DATA += models/compass.xml
-# ./configure --with-mpi: mbd-run basin distributes its cells over MPI ranks
+# ./configure --with-mpi: mbd-run basin, sweep and mfpt distribute their work over MPI ranks
 if MBD_MPI
 mbd_run_mbd_run_SOURCES += mbd-run/mpi.c mbd-run/mpi.h
 mbd_run_mbd_run_CPPFLAGS += -DMBD_HAVE_MPI=1 $(MPI_CFLAGS)

@@ -119,12 +119,23 @@ static int dist_parts(const mbd_mfpt_dist *d, int *part)
 }
 
 /* the collective exchange (a no-op when not distributed); items NULL: this
- * part failed, the call only lets the others know (and fails) */
+ * part failed, the call only lets the others know (and fails).  In slices
+ * of whole rounds (group · parts items: the owners stay the same) of about
+ * 2^28 bytes, so that no single exchange is too large for an MPI count. */
 static int dist_share(const mbd_mfpt_dist *d, void *items, size_t item_size, long n, long group)
 {
-  int part;
-  if (dist_parts(d, &part) == 1) return items ? 0 : -1;
-  return d->share(d->ctx, items, item_size, n, group) || !items ? -1 : 0;
+  int part, parts = dist_parts(d, &part);
+  if (parts == 1) return items ? 0 : -1;
+  if (!items) {
+    (void)d->share(d->ctx, NULL, item_size, n, group);
+    return -1;
+  }
+  long round = group * parts, rounds = (long)((1UL << 28) / ((size_t)round * item_size + 1));
+  long chunk = (rounds > 1 ? rounds : 1) * round;
+  for (long a = 0; a < n; a += chunk)
+    if (d->share(d->ctx, (char *)items + (size_t)a * item_size, item_size, n - a < chunk ? n - a : chunk, group))
+      return -1;
+  return 0;
 }
 
 typedef struct mc_block {

@@ -62,6 +62,8 @@ typedef int (*mbd_mfpt_progress)(void *ctx, long done, long total);
  * part calls share with the same arguments: items[k] (n of them, item_size
  * bytes each) belong to unit k / group; on return every part holds every
  * item as its owner computed it (the same binary on every part: bytes).
+ * A large array is shared in several calls, each on a slice that starts at
+ * a whole round of group · parts items (so k / group % parts stays the owner).
  * Non-zero: failed (the call fails with MBD_EIO).  The sums are then made
  * in unit order on every part, so the result is the same bytes for any
  * number of parts.  Cancel and progress look at this part's units only. */
