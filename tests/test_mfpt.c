@@ -4,8 +4,10 @@
  * variance approaching σ²), the principal axes of a mesh against a known
  * covariance, and on the rimless wheel: Monte Carlo independent of the
  * thread count (every walker's T), the censored estimate against its
- * definition, the chain independent of the thread count, and the errors
- * for bad arguments. */
+ * definition, the chain independent of the thread count, the Monte Carlo
+ * (with its kept states) and the chain distributed over 2 and 3 parts
+ * (mbd_mfpt_dist, as over MPI ranks) equal to the undistributed run, and the
+ * errors for bad arguments. */
 #include <math.h>
 
 #ifndef M_PI
@@ -28,6 +30,52 @@ static mbd_model *load(const char *name)
   mbd_model *m = mbd_model_load(path, 0, NULL, &err);
   if (!m) tap_diag("load %s: %s", name, err.msg);
   return m;
+}
+
+/* The parts of a distributed run one after another, no MPI: in pass 0 each
+ * part leaves its own items of every exchange (by the exchange's number) in
+ * the store, in pass 1 each part takes the others' items from it. */
+enum { FAKE_CALLS = 16 };
+typedef struct fake_net {
+  int part, parts, pass, call;
+  char *store[FAKE_CALLS];
+  size_t size[FAKE_CALLS];
+} fake_net;
+
+static int fake_share(void *ctx, void *items, size_t isz, long n, long group)
+{
+  fake_net *f = ctx;
+  if (!items || f->call >= FAKE_CALLS) return -1;
+  int c = f->call++;
+  size_t bytes = (size_t)n * isz;
+  if (!f->store[c]) {
+    if (!(f->store[c] = calloc(bytes + 1, 1))) return -1;
+    f->size[c] = bytes;
+  }
+  if (f->size[c] != bytes) return -1;
+  for (long k = 0; k < n; k++) {
+    int own = (int)(k / group % f->parts) == f->part;
+    char *it = (char *)items + (size_t)k * isz, *st = f->store[c] + (size_t)k * isz;
+    if (f->pass == 0 && own) memcpy(st, it, isz);
+    if (f->pass == 1 && !own) memcpy(it, st, isz);
+  }
+  return 0;
+}
+
+static void fake_free(fake_net *f)
+{
+  for (int c = 0; c < FAKE_CALLS; c++) free(f->store[c]);
+  memset(f, 0, sizeof *f);
+}
+
+static int mc_same(const mbd_mfpt_mc_result *a, const mbd_mfpt_mc_result *b, int nv)
+{
+  return a->complete && b->complete && a->walkers == b->walkers && a->fallen == b->fallen &&
+         a->censored == b->censored && a->maps == b->maps && a->n_states == b->n_states && a->mean == b->mean &&
+         a->stderr_ == b->stderr_ && a->lower == b->lower && a->sd == b->sd && a->t_min == b->t_min &&
+         a->t_max == b->t_max && memcmp(a->vmean, b->vmean, sizeof a->vmean) == 0 &&
+         memcmp(a->vcov, b->vcov, sizeof a->vcov) == 0 && !a->states == !b->states &&
+         (!a->states || memcmp(a->states, b->states, (size_t)a->n_states * nv * sizeof(double)) == 0);
 }
 
 static void test_normal(void)
@@ -150,7 +198,7 @@ static void test_rimless(void)
 
   enum { W = 120 };
   int t1[W], t2[W];
-  mbd_mfpt_mc_spec s = {0.03, W, 1000, 11, 1, 0};
+  mbd_mfpt_mc_spec s = {0.03, W, 1000, 11, 1, 0, NULL};
   mbd_mfpt_mc_result r1, r2;
   rc = mbd_mfpt_mc(m, &o, NULL, v, &s, &r1, t1, NULL, NULL, NULL, &err);
   s.threads = 2;
@@ -186,7 +234,7 @@ static void test_rimless(void)
   mbd_mfpt_mesh mh;
   rc |= mbd_mfpt_mesh_from_mc(&r2, 1, 1, 0.0, 16, &mh, &err);
   mbd_mfpt_mc_result_free(&r2);
-  mbd_mfpt_chain_spec cs1 = {0.03, 6, 1, 1, 0, 0.0}, cs2 = cs1;
+  mbd_mfpt_chain_spec cs1 = {0.03, 6, 1, 1, 0, 0.0, NULL}, cs2 = cs1;
   cs2.threads = 2;
   mbd_mfpt_chain_result c1, c2;
   rc |= mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err);
@@ -199,8 +247,71 @@ static void test_rimless(void)
          "chain: from v* %.4f, Monte Carlo %.4f +- %.3f (within 4 standard errors)", c1.mfpt_vstar, r1.mean,
          r1.stderr_);
 
+  /* distributed over 2 and 3 parts (3: a part without a block of walkers) */
+  for (int parts = 2; parts <= 3; parts++) {
+    fake_net f;
+    mbd_mfpt_dist d = {0, parts, fake_share, &f};
+    mbd_mfpt_mc_spec sd = {0.03, W, 1000, 11, 1, 0, &d}, sk = {0.03, 150, 100, 11, 1, 1, &d}, su = sk;
+    mbd_mfpt_chain_spec cd = cs1;
+    mbd_mfpt_mc_result rk, rp;
+    mbd_mfpt_chain_result cp;
+    int tp[W], ok_mc = 1, ok_keep = 1, ok_ch = 1, inc = 1;
+    su.dist = NULL;
+    cd.dist = &d;
+    memset(&f, 0, sizeof f);
+    f.parts = parts;
+    for (f.pass = 0; f.pass < 2; f.pass++)
+      for (d.part = f.part = 0; f.part < parts; d.part = ++f.part) {
+        f.call = 0;
+        memset(tp, 0xff, sizeof tp);
+        rc = mbd_mfpt_mc(m, &o, NULL, v, &sd, &rp, tp, NULL, NULL, NULL, &err);
+        if (f.pass == 0) inc &= rc == MBD_OK && !rp.complete;   /* the others' walkers not yet there */
+        else ok_mc &= rc == MBD_OK && mc_same(&rp, &r1, 1) && memcmp(tp, t1, sizeof t1) == 0;
+        mbd_mfpt_mc_result_free(&rp);
+      }
+    fake_free(&f);
+    tap_ok(inc && ok_mc, "Monte Carlo over %d parts: every walker's T and the estimates equal the undistributed run",
+           parts);
+    rc = mbd_mfpt_mc(m, &o, NULL, v, &su, &rk, NULL, NULL, NULL, NULL, &err);
+    f.parts = parts;
+    for (f.pass = 0; f.pass < 2; f.pass++)
+      for (d.part = f.part = 0; f.part < parts; d.part = ++f.part) {
+        f.call = 0;
+        int rc3 = mbd_mfpt_mc(m, &o, NULL, v, &sk, &rp, NULL, NULL, NULL, NULL, &err);
+        if (f.pass == 1) ok_keep &= rc == MBD_OK && rc3 == MBD_OK && mc_same(&rp, &rk, 1);
+        mbd_mfpt_mc_result_free(&rp);
+      }
+    fake_free(&f);
+    mbd_mfpt_mc_result_free(&rk);
+    tap_ok(ok_keep, "Monte Carlo over %d parts, 150 walkers: the kept states equal the undistributed run's", parts);
+    f.parts = parts;
+    for (f.pass = 0; f.pass < 2; f.pass++)
+      for (d.part = f.part = 0; f.part < parts; d.part = ++f.part) {
+        f.call = 0;
+        rc = mbd_mfpt_chain(m, &o, NULL, v, &mh, &cd, &cp, NULL, NULL, NULL, &err);
+        if (f.pass == 1)
+          ok_ch &= rc == MBD_OK && cp.complete && cp.lambda1 == c1.lambda1 && cp.mfpt_vstar == c1.mfpt_vstar &&
+                   cp.mfpt_inf == c1.mfpt_inf && cp.nnz == c1.nnz && cp.fall_rate == c1.fall_rate &&
+                   cp.leave_rate == c1.leave_rate && cp.iter_power == c1.iter_power && cp.iter_t == c1.iter_t;
+      }
+    fake_free(&f);
+    tap_ok(ok_ch, "chain over %d parts: lambda1, the MFPT from v* and the rates equal the undistributed run's", parts);
+  }
+  /* a part that fails before the exchange makes the others fail too */
+  {
+    fake_net f;
+    mbd_mfpt_dist d = {1, 2, fake_share, &f};
+    mbd_mfpt_mc_spec sd = {0.03, W, 1000, 11, 1, 0, &d};
+    mbd_mfpt_mc_result rp;
+    memset(&f, 0, sizeof f);
+    f.parts = 2;
+    f.call = FAKE_CALLS;   /* the exchange fails */
+    rc = mbd_mfpt_mc(m, &o, NULL, v, &sd, &rp, NULL, NULL, NULL, NULL, &err);
+    tap_ok(rc == MBD_EIO && strstr(err.msg, "exchange"), "a failed exchange: MBD_EIO: %s", err.msg);
+  }
+
   /* bad arguments */
-  mbd_mfpt_mc_spec bad = {-0.01, 10, 10, 1, 1, 0};
+  mbd_mfpt_mc_spec bad = {-0.01, 10, 10, 1, 1, 0, NULL};
   rc = mbd_mfpt_mc(m, &o, NULL, v, &bad, &r2, NULL, NULL, NULL, NULL, &err);
   tap_ok(rc == MBD_EINVAL && strstr(err.msg, "sigma -0.01"), "a negative sigma: MBD_EINVAL: %s", err.msg);
   bad.sigma = NAN;

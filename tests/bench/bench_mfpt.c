@@ -86,7 +86,7 @@ int main(int argc, char **argv)
   int *t[2];
   double wall[2], proc[2];
   for (int k = 0; k < 2; k++) {
-    mbd_mfpt_mc_spec s = {0.002, walkers, 10000, 1, k + 1, 0};
+    mbd_mfpt_mc_spec s = {0.002, walkers, 10000, 1, k + 1, 0, NULL};
     t[k] = malloc((size_t)walkers * sizeof(int));
     double w0 = now(), c0 = cpu();
     if (!t[k] || mbd_mfpt_mc(m, &co, NULL, v, &s, &r[k], t[k], NULL, NULL, NULL, &err) != MBD_OK) {
@@ -104,10 +104,10 @@ int main(int argc, char **argv)
   printf("1 and 2 threads: %s; speed-up %.2f (wall)\n", same ? "the same walks" : "DIFFERENT WALKS", wall[0] / wall[1]);
 
   /* the chain, 2 threads */
-  mbd_mfpt_mc_spec ps = {0.002, 200, 100, 1, 2, 1};
+  mbd_mfpt_mc_spec ps = {0.002, 200, 100, 1, 2, 1, NULL};
   mbd_mfpt_mc_result pilot;
   mbd_mfpt_mesh mh;
-  mbd_mfpt_chain_spec cs = {0.002, K, 2, 1, 0, 0.0};
+  mbd_mfpt_chain_spec cs = {0.002, K, 2, 1, 0, 0.0, NULL};
   mbd_mfpt_chain_result c;
   double w0 = now(), c0 = cpu();
   if (mbd_mfpt_mc(m, &co, NULL, v, &ps, &pilot, NULL, NULL, NULL, NULL, &err) != MBD_OK ||
