@@ -1,5 +1,5 @@
 #!/bin/sh
-# tests/cli/mpi.sh — `mbd-run basin` and `mbd-run sweep` over MPI
+# tests/cli/mpi.sh — `mbd-run basin`, `sweep` and `mfpt` over MPI
 # (./configure --with-mpi): the cells distributed over 2 ranks by mpirun give
 # the serial CSV byte for byte; SIGINT to rank 0 stops every rank cleanly
 # (exit 130) and --resume on 3 ranks (an uneven share) completes the file;
@@ -161,6 +161,10 @@ for np in 2 3; do
   ok $? "$np ranks write the serial mfpt CSV byte for byte (but for the record's notes)"
   [ ! -s "$tmp/mf$np.txt" ]; ok $? "CSV to a file: no rank prints ($np ranks)"
 done
+(cd "$tmp" && "$run" rerun mf3.csv >rerun.out 2>&1) &&
+  grep -q "reproduced: the new result equals mf3.csv bit for bit (the record aside)" "$tmp/rerun.out" &&
+  grep -q "the records differ in mpi_ranks: 3 -> (none)" "$tmp/rerun.out"
+ok $? "rerun (serial) reproduces the 3 ranks' mfpt CSV, only mpi_ranks differs"
 # the compass walker's chain in 3 dimensions (6^3 x 4 states), the text output
 mc="mfpt $model --sigma 0.002 --walkers 130 --max-steps 200 --pilot 50 --cells 6 --heights 4"
 # shellcheck disable=SC2086
