@@ -308,6 +308,9 @@ static void test_rimless(void)
     f.call = FAKE_CALLS;   /* the exchange fails */
     rc = mbd_mfpt_mc(m, &o, NULL, v, &sd, &rp, NULL, NULL, NULL, NULL, &err);
     tap_ok(rc == MBD_EIO && strstr(err.msg, "exchange"), "a failed exchange: MBD_EIO: %s", err.msg);
+    d.part = 2;
+    rc = mbd_mfpt_mc(m, &o, NULL, v, &sd, &rp, NULL, NULL, NULL, NULL, &err);
+    tap_ok(rc == MBD_EINVAL && strstr(err.msg, "part 2 of 2"), "part 2 of 2 parts: MBD_EINVAL: %s", err.msg);
   }
 
   /* bad arguments */

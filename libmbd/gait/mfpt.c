@@ -96,6 +96,14 @@ static int threads_for(int asked, long work)
   return nt < 1 ? 1 : nt;
 }
 
+static int dist_check(const mbd_mfpt_dist *d, mbd_err *err)
+{
+  if (d && d->parts > 1 && (!d->share || d->part < 0 || d->part >= d->parts))
+    return mbd_err_set(err, MBD_EINVAL, "mfpt: part %d of %d parts (from 0), or no share function", d->part,
+                       d->parts);
+  return MBD_OK;
+}
+
 static int section_check(const mbd_model *m, const double *vstar, mbd_err *err)
 {
   if (!m->section.present || m->section.n_indep == 0)
@@ -215,7 +223,7 @@ int mbd_mfpt_mc(const mbd_model *m, const mbd_gait_opts *o, const double *p, con
   if (s->walkers < 1 || s->max_steps < 1)
     return mbd_err_set(err, MBD_EINVAL, "mfpt: needs walkers >= 1 and max_steps >= 1 (got %ld, %d)", s->walkers,
                        s->max_steps);
-  if ((rc = section_check(m, vstar, err)) != MBD_OK) return rc;
+  if ((rc = section_check(m, vstar, err)) != MBD_OK || (rc = dist_check(s->dist, err)) != MBD_OK) return rc;
   int nv = m->section.n_indep, part, parts = dist_parts(s->dist, &part);
   long nb = (s->walkers + MC_BLOCK - 1) / MC_BLOCK, done = 0;
   long nown = nb / parts + (part < nb % parts ? 1 : 0);   /* blocks part, part + parts, ... */
@@ -690,7 +698,7 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   if (s->exact_steps < 0 || s->exact_steps > 8 || pow((double)s->heights, s->exact_steps) > 1e7)
     return mbd_err_set(err, MBD_EINVAL, "mfpt: %d exact steps of %d heights (0 to 8, at most 1e7 maps)",
                        s->exact_steps, s->heights);
-  if ((rc = section_check(m, vstar, err)) != MBD_OK) return rc;
+  if ((rc = section_check(m, vstar, err)) != MBD_OK || (rc = dist_check(s->dist, err)) != MBD_OK) return rc;
   int nv = m->section.n_indep, K = s->heights;
   if (mh->nv != nv)
     return mbd_err_set(err, MBD_EINVAL, "mfpt: the mesh has %d dimensions, the section %d", mh->nv, nv);
