@@ -46,3 +46,9 @@ mbd_bench_list += tests/bench/bench_mfpt
 tests_bench_bench_mfpt_SOURCES = tests/bench/bench_mfpt.c
 tests_bench_bench_mfpt_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_bench_bench_mfpt_LDADD = libmbd/libmbd.la
+# where the chain loses steps against Monte Carlo (doc/tutorial.md); built on demand, never run by make bench
+EXTRA_PROGRAMS += tests/bench/mfpt_gap
+tests_bench_mfpt_gap_SOURCES = tests/bench/mfpt_gap.c
+tests_bench_mfpt_gap_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_mfpt_gap_CFLAGS = $(AM_CFLAGS) $(OPENMP_CFLAGS)
+tests_bench_mfpt_gap_LDADD = libmbd/libmbd.la -lm
