@@ -48,19 +48,7 @@
 #include "mbd-run/plot.h"
 #include "mbd-run/record.h"
 
-#ifdef MBD_HAVE_MPI
 #include "mbd-run/mpi.h"
-#else
-/* the serial program: no MPI at all */
-#define mbdmpi_start() 1
-#define mbdmpi_rank() 0
-#define mbdmpi_size() 1
-#define mbdmpi_stop() ((void)0)
-#define mbdmpi_all_ok(ok) (ok)
-#define mbdmpi_bcast_doubles(x, n) 0
-#define mbdmpi_bcast_cells(c, n) 0
-#define mbdmpi_basin mbd_basin
-#endif
 
 int cmd_basin(int argc, char **argv);
 int cmd_basin_mpi(void);

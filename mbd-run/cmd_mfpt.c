@@ -32,22 +32,7 @@
 #include "mbd-run/progress.h"
 #include "mbd-run/record.h"
 
-#ifdef MBD_HAVE_MPI
 #include "mbd-run/mpi.h"
-#else
-/* the serial program: no MPI at all */
-#define mbdmpi_start() 1
-#define mbdmpi_rank() 0
-#define mbdmpi_size() 1
-#define mbdmpi_stop() ((void)0)
-#define mbdmpi_all_ok(ok) (ok)
-#define mbdmpi_bcast_doubles(x, n) 0
-#define mbdmpi_bcast_ints(x, n) 0
-#define mbdmpi_mfpt_share NULL
-#define mbdmpi_cancel_send() ((void)0)
-#define mbdmpi_cancel_poll() 0
-#define mbdmpi_cancel_drain() ((void)0)
-#endif
 
 #define MFPT_CMD "mfpt"
 #define MFPT_MAX_SIGMA 1000

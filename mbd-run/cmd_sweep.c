@@ -14,18 +14,7 @@
 #include "mbd-run/plot.h"
 #include "mbd-run/record.h"
 
-#ifdef MBD_HAVE_MPI
 #include "mbd-run/mpi.h"
-#else
-/* the serial program: no MPI at all */
-#define mbdmpi_start() 1
-#define mbdmpi_rank() 0
-#define mbdmpi_size() 1
-#define mbdmpi_stop() ((void)0)
-#define mbdmpi_all_ok(ok) (ok)
-#define mbdmpi_bcast_bytes(x, n) 0
-#define mbdmpi_sweep_share NULL
-#endif
 
 #define MAX_BIFS 32
 

@@ -1,5 +1,6 @@
 /* mbd-run/mpi.h — the optional MPI layer of mbd-run (./configure --with-mpi;
- * compiled only then, with MBD_HAVE_MPI defined).  Every MPI call of the
+ * compiled only then, with MBD_HAVE_MPI defined; without it the commands get
+ * the one-rank stubs at the end of this file).  Every MPI call of the
  * program lives in mpi.c.
  *
  * MPI is started only when the process was launched by an MPI launcher
@@ -40,6 +41,7 @@
 #include "libmbd/gait/basin.h"
 #include "libmbd/gait/mfpt.h"
 
+#ifdef MBD_HAVE_MPI
 /* Start MPI if launched by an MPI launcher.  Returns the number of ranks
  * (1: not under MPI, or a single rank), or −1 (with a message) on failure. */
 int mbdmpi_start(void);
@@ -85,5 +87,24 @@ void mbdmpi_cancel_drain(void);
 int mbdmpi_basin(const mbd_model *m, const mbd_gait_opts *o, const double *p, const double *vstar,
                  const mbd_basin_spec *s, mbd_basin_cell *cells, mbd_basin_progress progress,
                  void *ctx, volatile sig_atomic_t *cancel, long *n_done, mbd_err *err);
+
+#else
+/* the serial program (configured without MPI): no MPI at all, one rank */
+#define mbdmpi_start() 1
+#define mbdmpi_rank() 0
+#define mbdmpi_size() 1
+#define mbdmpi_stop() ((void)0)
+#define mbdmpi_all_ok(ok) (ok)
+#define mbdmpi_bcast_doubles(x, n) 0
+#define mbdmpi_bcast_ints(x, n) 0
+#define mbdmpi_bcast_cells(c, n) 0
+#define mbdmpi_bcast_bytes(x, n) 0
+#define mbdmpi_sweep_share NULL
+#define mbdmpi_mfpt_share NULL
+#define mbdmpi_cancel_send() ((void)0)
+#define mbdmpi_cancel_poll() 0
+#define mbdmpi_cancel_drain() ((void)0)
+#define mbdmpi_basin mbd_basin
+#endif
 
 #endif
