@@ -345,15 +345,12 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
 {
   FILE *f = fopen(path, "r");
   char line[4096], xs[64], ys[64], shown[160];
-  long lineno = 0, rows = 0;
+  long rows = 0;
   unsigned char *seen;
   mbd_err err;
-  cli_record frec;
-  int have_rec = 0, have_head = 0, checked = 0;
-  char head[4096];
-  long head_line = 0;
+  cli_resume_csv rd;
+  int checked = 0;
   *kept = 0;
-  cli_record_init(&frec, "basin");
   if (!f) {
     if (errno == ENOENT) return 1;
     cli_error("basin: --resume: %s: %s", path, strerror(errno));
@@ -365,34 +362,19 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     cli_error("out of memory");
     return -1;
   }
+  cli_resume_init(&rd, f, "basin", path);
   for (;;) {
-    int got = cli_csv_line(f, line, sizeof line, "basin", path, &lineno);
+    int got = cli_resume_row(&rd, line, sizeof line);
     if (got < 0) goto bad;
     if (got == 0) break;
-    if (!have_head) {   /* the column names; the record follows */
-      snprintf(head, sizeof head, "%s", line);
-      head_line = lineno;
-      have_head = 1;
-      continue;
-    }
-    if (!checked && line[0] == '#') {   /* the record, after the column names */
-      int k = cli_record_parse_line(&frec, line);
-      if (k == 1) have_rec = 1;
-      else if (k < 0 || !have_rec) {
-        cli_text_quote(line, shown, sizeof shown);
-        cli_error("basin: --resume: %s:%ld: not a line of a basin record: '%s'", path, lineno, shown);
-        goto bad;
-      }
-      continue;
-    }
     if (!checked) {
-      if (check_head(path, head, head_line, &frec, have_rec, rec)) goto bad;
+      if (check_head(path, rd.head, rd.head_line, &rd.rec, rd.have_rec, rec)) goto bad;
       checked = 1;
     }
     char *fld[8];
     int nf = cli_csv_split(line, fld, 7);
     if (nf != 7) {
-      cli_error("basin: --resume: %s:%ld: expected 7 fields%s", path, lineno, nf < 0 ? " (bad quoting)" : "");
+      cli_error("basin: --resume: %s:%ld: expected 7 fields%s", path, rd.lineno, nf < 0 ? " (bad quoting)" : "");
       goto bad;
     }
     char *end;
@@ -404,11 +386,11 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     long st = strtol(fld[6], &end, 10);
     if (*end || end == fld[6] || errno == ERANGE || st < 0 || st > 1000000) {
       cli_text_quote(fld[6], shown, sizeof shown);
-      cli_error("basin: --resume: %s:%ld: steps '%s' is not an integer in [0, 1000000]", path, lineno, shown);
+      cli_error("basin: --resume: %s:%ld: steps '%s' is not an integer in [0, 1000000]", path, rd.lineno, shown);
       goto bad;
     }
     if (ix < 0 || ix >= s->nx || iy < 0 || iy >= s->ny) {
-      cli_error("basin: --resume: %s:%ld: cell (%s, %s) is not on the %d x %d grid", path, lineno,
+      cli_error("basin: --resume: %s:%ld: cell (%s, %s) is not on the %d x %d grid", path, rd.lineno,
                 fld[0], fld[1], s->nx, s->ny);
       goto bad;
     }
@@ -416,36 +398,36 @@ static int read_csv(const char *path, const mbd_model *m, const mbd_basin_spec *
     snprintf(ys, sizeof ys, "%.12g", mbd_basin_y(s, (int)iy));
     if (strcmp(xs, fld[2]) != 0 || strcmp(ys, fld[3]) != 0) {
       cli_error("basin: --resume: %s:%ld: cell (%ld, %ld) is at (%s, %s), this grid has it at (%s, %s): "
-                "not the same --x/--y", path, lineno, ix, iy, fld[2], fld[3], xs, ys);
+                "not the same --x/--y", path, rd.lineno, ix, iy, fld[2], fld[3], xs, ys);
       goto bad;
     }
     size_t k = (size_t)iy * s->nx + (size_t)ix;
     if (seen[k]) {
-      cli_error("basin: --resume: %s:%ld: cell (%ld, %ld) appears twice", path, lineno, ix, iy);
+      cli_error("basin: --resume: %s:%ld: cell (%ld, %ld) appears twice", path, rd.lineno, ix, iy);
       goto bad;
     }
     seen[k] = 1;
     if (mbd_basin_cell_parse(m, fld[4], fld[5], (int)st, &cells[k], &err) != MBD_OK) {
-      cli_error("basin: --resume: %s:%ld: %s", path, lineno, err.msg);
+      cli_error("basin: --resume: %s:%ld: %s", path, rd.lineno, err.msg);
       goto bad;
     }
     if (cells[k].cls != MBD_BASIN_NOT_COMPUTED) (*kept)++;
     rows++;
   }
-  if (ferror(f) || !have_head) {
-    cli_error("basin: --resume: %s: %s", path, ferror(f) ? "read error" : lineno == 0 ? "empty file" : "no header");
+  if (ferror(f) || !rd.have_head) {
+    cli_error("basin: --resume: %s: %s", path, ferror(f) ? "read error" : rd.lineno == 0 ? "empty file" : "no header");
     goto bad;
   }
-  if (!checked && check_head(path, head, head_line, &frec, have_rec, rec)) goto bad;
+  if (!checked && check_head(path, rd.head, rd.head_line, &rd.rec, rd.have_rec, rec)) goto bad;
   fclose(f);
   free(seen);
-  cli_record_free(&frec);
+  cli_record_free(&rd.rec);
   (void)rows;
   return 0;
 bad:
   fclose(f);
   free(seen);
-  cli_record_free(&frec);
+  cli_record_free(&rd.rec);
   return -1;
 }
 

@@ -250,11 +250,8 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
 {
   FILE *f = fopen(path, "r");
   char line[8192], head[8192], want[64], shown[200];
-  long lineno = 0;
-  cli_record frec;
-  int have_rec = 0, have_head = 0, checked = 0;
-  char fhead[8192];
-  long head_line = 0;
+  cli_resume_csv rd;
+  int checked = 0;
   *kept = 0;
   if (!f) {
     if (errno == ENOENT) return 1;
@@ -262,7 +259,6 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
     return -1;
   }
   /* the header this run would write */
-  cli_record_init(&frec, "sweep");
   FILE *hf = fmemopen(head, sizeof head, "w");
   if (!hf) {
     fclose(f);
@@ -273,46 +269,31 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
   fclose(hf);
   head[strcspn(head, "\n")] = '\0';
   int nfield = 2 + 3 * nv + 7;
+  cli_resume_init(&rd, f, "sweep", path);
   for (;;) {
-    int got = cli_csv_line(f, line, sizeof line, "sweep", path, &lineno);
+    int got = cli_resume_row(&rd, line, sizeof line);
     if (got < 0) goto bad;
     if (got == 0) break;
-    if (!have_head) {   /* the column names; the record follows */
-      snprintf(fhead, sizeof fhead, "%s", line);
-      head_line = lineno;
-      have_head = 1;
-      continue;
-    }
-    if (!checked && line[0] == '#') {   /* the record, after the column names */
-      int k = cli_record_parse_line(&frec, line);
-      if (k == 1) have_rec = 1;
-      else if (k < 0 || !have_rec) {
-        cli_text_quote(line, shown, sizeof shown);
-        cli_error("sweep: --resume: %s:%ld: not a line of a sweep record: '%s'", path, lineno, shown);
-        goto bad;
-      }
-      continue;
-    }
     if (!checked) {
-      if (check_head(path, m, o, head, fhead, head_line, &frec, have_rec, rec)) goto bad;
+      if (check_head(path, m, o, head, rd.head, rd.head_line, &rd.rec, rd.have_rec, rec)) goto bad;
       checked = 1;
     }
     char *fld[64];
     int nf = cli_csv_split(line, fld, 64);
     if (nf != nfield) {
-      cli_error("sweep: --resume: %s:%ld: expected %d fields%s", path, lineno, nfield, nf < 0 ? " (bad quoting)" : "");
+      cli_error("sweep: --resume: %s:%ld: expected %d fields%s", path, rd.lineno, nfield, nf < 0 ? " (bad quoting)" : "");
       goto bad;
     }
     if (strcmp(fld[nfield - 1], "period-1") != 0) break;   /* the period-2 branch follows */
     int i = *kept;
     if (i >= o->points) {
-      cli_error("sweep: --resume: %s:%ld: more points than --points %d", path, lineno, o->points);
+      cli_error("sweep: --resume: %s:%ld: more points than --points %d", path, rd.lineno, o->points);
       goto bad;
     }
     snprintf(want, sizeof want, "%.12g", grid_value(o, i));
     if (strcmp(fld[0], want) != 0) {
       cli_error("sweep: --resume: %s:%ld: %s = %s is not point %d of --from %g --to %g --points %d "
-                "(expected %s): not the same sweep", path, lineno, o->param, fld[0], i, o->from, o->to,
+                "(expected %s): not the same sweep", path, rd.lineno, o->param, fld[0], i, o->from, o->to,
                 o->points, want);
       goto bad;
     }
@@ -334,7 +315,7 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
       /* an iteration count: an integer Newton could have made (no float-to-int overflow) */
       if (num(fld[b + 2], &x) || x != floor(x) || x < 0 || x > 1000000) {
         cli_text_quote(fld[b + 2], shown, sizeof shown);
-        cli_error("sweep: --resume: %s:%ld: iterations '%s' is not an integer in [0, 1000000]", path, lineno,
+        cli_error("sweep: --resume: %s:%ld: iterations '%s' is not an integer in [0, 1000000]", path, rd.lineno,
                   shown);
         goto bad;
       }
@@ -344,20 +325,20 @@ static int read_csv(const char *path, const mbd_model *m, const cli_opts *o, con
     (*kept)++;
     continue;
   badrow:
-    cli_error("sweep: --resume: %s:%ld: a malformed value", path, lineno);
+    cli_error("sweep: --resume: %s:%ld: a malformed value", path, rd.lineno);
     goto bad;
   }
-  if (ferror(f) || !have_head) {
-    cli_error("sweep: --resume: %s: %s", path, ferror(f) ? "read error" : lineno == 0 ? "empty file" : "no header");
+  if (ferror(f) || !rd.have_head) {
+    cli_error("sweep: --resume: %s: %s", path, ferror(f) ? "read error" : rd.lineno == 0 ? "empty file" : "no header");
     goto bad;
   }
-  if (!checked && check_head(path, m, o, head, fhead, head_line, &frec, have_rec, rec)) goto bad;
+  if (!checked && check_head(path, m, o, head, rd.head, rd.head_line, &rd.rec, rd.have_rec, rec)) goto bad;
   fclose(f);
-  cli_record_free(&frec);
+  cli_record_free(&rd.rec);
   return 0;
 bad:
   fclose(f);
-  cli_record_free(&frec);
+  cli_record_free(&rd.rec);
   return -1;
 }
 

@@ -317,6 +317,43 @@ void cli_record_json(FILE *f, const cli_record *r, const char *output, int scrip
   free(t);
 }
 
+void cli_resume_init(cli_resume_csv *r, FILE *f, const char *cmd, const char *path)
+{
+  memset(r, 0, sizeof *r);
+  r->f = f;
+  r->cmd = cmd;
+  r->path = path;
+  cli_record_init(&r->rec, cmd);
+}
+
+int cli_resume_row(cli_resume_csv *r, char *line, size_t size)
+{
+  for (;;) {
+    int got = cli_csv_line(r->f, line, size, r->cmd, r->path, &r->lineno);
+    if (got <= 0) return got;
+    if (!r->have_head) {   /* the column names; the record follows */
+      snprintf(r->head, sizeof r->head, "%s", line);
+      r->head_line = r->lineno;
+      r->have_head = 1;
+      continue;
+    }
+    if (!r->in_rows && line[0] == '#') {   /* the record, after the column names */
+      int k = cli_record_parse_line(&r->rec, line);
+      if (k == 1) {
+        r->have_rec = 1;
+      } else if (k < 0 || !r->have_rec) {
+        char shown[200];
+        cli_text_quote(line, shown, sizeof shown);
+        cli_error("%s: --resume: %s:%ld: not a line of a %s record: '%s'", r->cmd, r->path, r->lineno, r->cmd, shown);
+        return -1;
+      }
+      continue;
+    }
+    r->in_rows = 1;
+    return 1;
+  }
+}
+
 int cli_record_parse_line(cli_record *r, const char *line)
 {
   char first[64];

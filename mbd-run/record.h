@@ -98,6 +98,22 @@ void cli_record_json(FILE *f, const cli_record *r, const char *output, int scrip
  * first line for r->cmd (any version; r->version says which), 0 for a
  * key=value line added to r, -1 if it is neither. */
 int cli_record_parse_line(cli_record *r, const char *line);
+
+/* A CSV read back by --resume (basin, sweep): its column names, then the
+ * lines of its record, then the rows.  cli_resume_row gives the next row in
+ * line: 1, or 0 at the end, or -1 after a message (a bad line, a comment
+ * among the record's lines that is none of them); by the first row (or the
+ * end) head, head_line, rec and have_rec say what came before it. */
+typedef struct cli_resume_csv {
+  FILE *f;
+  const char *cmd, *path;
+  long lineno, head_line;
+  int have_head, have_rec, in_rows;
+  char head[8192];
+  cli_record rec;
+} cli_resume_csv;
+void cli_resume_init(cli_resume_csv *r, FILE *f, const char *cmd, const char *path);
+int cli_resume_row(cli_resume_csv *r, char *line, size_t size);
 /* a record's whole text (lines "# ..."); r->cmd is taken from the first line.
  * 0, or -1 when the text is not a record */
 int cli_record_parse_text(cli_record *r, const char *text);

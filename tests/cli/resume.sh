@@ -181,4 +181,12 @@ cp "$tmp/nl.csv" "$tmp/nl0.csv"
 rc=$?
 [ $rc = 0 ] && grep -q "16 of 16 cells kept" "$tmp/out" && same "$tmp/nl.csv" "$tmp/nl0.csv"
 ok $? "and --resume reads it back (exit $rc: $(first "$tmp/err"))"
+
+# a comment among the record's lines that is none of them: refused by name
+awk 'NR == 3 { print "# a stray comment" } { print }' "$tmp/part.csv" >"$tmp/b.csv"
+refused "basin --resume with a stray comment in the record" "b.csv:3: not a line of a basin record: '# a stray comment'" \
+  "$tmp/b.csv" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/b.csv" --resume
+awk 'NR == 3 { print "# a stray comment" } { print }' "$tmp/spart.csv" >"$tmp/s.csv"
+refused "sweep --resume with a stray comment in the record" "s.csv:3: not a line of a sweep record: '# a stray comment'" \
+  "$tmp/s.csv" sweep "$model" --param gamma --from 0.009 --to 0.012 --points 6 --out "$tmp/s.csv" --resume
 echo "1..$n"
