@@ -745,6 +745,16 @@ void cli_json_error(const char *cmd, int code, const char *msg)
 
 void json_str(FILE *f, const char *s) { json_esc(f, s, 0); }
 
+void json_vec(FILE *f, const double *v, int n)
+{
+  fprintf(f, "[");
+  for (int i = 0; i < n; i++) {
+    fprintf(f, "%s", i ? ", " : "");
+    json_num(f, v[i]);
+  }
+  fprintf(f, "]");
+}
+
 void json_independent(FILE *f, const mbd_model *m)
 {
   char nb[160];

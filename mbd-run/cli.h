@@ -134,6 +134,8 @@ void json_str(FILE *f, const char *s);
  * U+2028/U+2029 as \u escapes (no "</script>", "<!--" or line break) */
 void json_str_script(FILE *f, const char *s);
 void json_num(FILE *f, double x);
+/* [v0, v1, ...] as JSON numbers */
+void json_vec(FILE *f, const double *v, int n);
 /* "independent": [names of the section's independent variables] */
 void json_independent(FILE *f, const mbd_model *m);
 

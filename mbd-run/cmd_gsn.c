@@ -137,16 +137,6 @@ static void fail(int json, const mbd_err *err)
   if (json) cli_json_error(GSN_CMD, err->code, err->msg);
 }
 
-static void json_vec(FILE *f, const double *v, int n)
-{
-  fprintf(f, "[");
-  for (int i = 0; i < n; i++) {
-    fprintf(f, "%s", i ? ", " : "");
-    json_num(f, v[i]);
-  }
-  fprintf(f, "]");
-}
-
 static void json_surv(FILE *f, const char *key, const mbd_survivable *s)
 {
   fprintf(f, ", \"%s\": {\"survived\": ", key);

@@ -265,16 +265,6 @@ static int agree_stop(int stop)
   return mbdmpi_bcast_ints(&x, 1) ? 1 : x;
 }
 
-static void json_vec(FILE *f, const double *v, int n)
-{
-  fprintf(f, "[");
-  for (int i = 0; i < n; i++) {
-    fprintf(f, "%s", i ? ", " : "");
-    json_num(f, v[i]);
-  }
-  fprintf(f, "]");
-}
-
 static void write_json(FILE *f, const mbd_model *m, const cli_record *rec, const char *oname, const double *v,
                        int nv, const mfpt_opts *g, const mfpt_point *pt)
 {
