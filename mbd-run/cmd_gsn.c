@@ -2,15 +2,32 @@
  * Sensitivity Norm of the fixed point for floor steps (exact, from the
  * Jacobians: libmbd/gait/robust.h) and, with --survivable, the largest step
  * down and up the walker survives (bisection); with --param, both along a
- * parameter (on --threads, drawn by --plot). */
+ * parameter (on --threads, drawn by --plot).
+ *
+ * The parameter study runs in two phases (mbd_gait_robust_fixed, then
+ * mbd_gait_robust_eval): the fixed points, followed serially by the secant
+ * (cheap: rank 0 alone), then each value's GSN and bisections on their own.
+ * Only the second phase is resumed and distributed, so the fixed points and
+ * hence every number are the serial run's: SIGINT stops after the tasks
+ * running (the bisections look between walks), and a CSV --out file gets
+ * the values done (the rest "not-computed"; other outputs: nothing is
+ * written), exit 130; --resume recomputes the fixed points, keeps the values
+ * of a file of the same study (its record, record.h) and computes the
+ * others.  Under mpirun (mpi.h) value i is computed on rank i % size and
+ * the values are gathered to every rank; rank 0 prints and writes. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
+#include "mbd-run/progress.h"
 #include "mbd-run/record.h"
+
+#include "mbd-run/mpi.h"
 
 #define GSN_CMD "gsn"
 
@@ -22,6 +39,7 @@ typedef struct gsn_opts {
   int walk_steps;
   int threads;              /* --threads (0: all cores) */
   const char *plot;         /* --plot FILE (along a parameter) */
+  int resume;               /* --resume (a study's CSV --out FILE) */
   const char *text[7];      /* as given, for the record */
 } gsn_opts;
 
@@ -48,6 +66,10 @@ static int take_own(int *argc, char **argv, gsn_opts *g)
     int which = -1;
     if (strcmp(a, "--survivable") == 0) {
       g->survivable = 1;
+      continue;
+    }
+    if (strcmp(a, "--resume") == 0) {
+      g->resume = 1;
       continue;
     }
     for (int j = 0; j < 7 && which < 0; j++) {
@@ -149,13 +171,26 @@ static void json_surv(FILE *f, const char *key, const mbd_survivable *s)
   fprintf(f, "}");
 }
 
+/* the column names of a study's CSV */
+static const char *study_header(const char *pname, int surv, char *buf, size_t size)
+{
+  snprintf(buf, size, "%s,ok,gsn,max_abs_eigenvalue%s", pname, surv ? ",step_down,step_up" : "");
+  return buf;
+}
+
 static void write_sweep(FILE *f, const char *fmt, const char *pname, const mbd_robust_point *pts, int n, int nv,
                         int surv, const cli_record *rec, const char *oname, const mbd_model *m)
 {
   if (strcmp(fmt, "csv") == 0) {
-    fprintf(f, "%s,ok,gsn,max_abs_eigenvalue%s\n", pname, surv ? ",step_down,step_up" : "");
+    char head[512];
+    fprintf(f, "%s\n", study_header(pname, surv, head, sizeof head));
     cli_record_write(f, rec, oname);   /* after the column names (record.h) */
     for (int i = 0; i < n; i++) {
+      if (!pts[i].done) {   /* interrupted: --resume computes it */
+        fprintf(f, "%.17g,not-computed,,%s\n", pts[i].param, surv ? ",," : "");
+        continue;
+      }
+      /* to the last bit (%.17g): what --resume reads back to write the same file */
       fprintf(f, "%.17g,%d,%.17g,%.17g", pts[i].param, pts[i].ok, pts[i].ok ? pts[i].gsn : NAN,
               pts[i].ok ? pts[i].max_abs : NAN);
       if (surv) fprintf(f, ",%.17g,%.17g", pts[i].ok ? pts[i].down.h_ok : NAN, pts[i].ok ? pts[i].up.h_ok : NAN);
@@ -264,11 +299,134 @@ static int write_plot(const char *path, const mbd_model *m, const char *pname, c
   return plot_doc_close(doc, 1);
 }
 
+/* ---- the parameter study: --resume, SIGINT, MPI ---- */
+
+/* a number of a resumed row: finite (nan: a value written without a GSN) */
+static int row_num(const char *s, int want_nan, double *x)
+{
+  char *end;
+  errno = 0;
+  *x = strtod(s, &end);
+  if (end == s || *end || errno == ERANGE) return -1;
+  return want_nan ? (isnan(*x) ? 0 : -1) : (isfinite(*x) ? 0 : -1);
+}
+
+/* the file's record (checked first: it names what differs), then its column names */
+static int check_head(const char *path, const char *pname, const char *head, const cli_resume_csv *rd,
+                      const cli_record *rec)
+{
+  char shown[200];
+  if (cli_record_check(&rd->rec, rd->have_rec, rec, path)) return -1;
+  if (strcmp(rd->head, head) != 0) {
+    cli_text_quote(rd->head, shown, sizeof shown);
+    cli_error(GSN_CMD ": --resume: %s:%ld: not a study along %s: the header is '%s', expected '%s'", path,
+              rd->head_line, pname, shown, head);
+    return -1;
+  }
+  return 0;
+}
+
+/* Read a study's CSV (written by this command for the same study: its
+ * record equal to rec) into pts, whose fixed points are this run's: the
+ * values done there become done here.  1 if the file does not exist, -1
+ * after a message (the file is left alone), else 0 with *kept values. */
+static int read_study(const char *path, const char *pname, int surv, int n, mbd_robust_point *pts,
+                      const cli_record *rec, int *kept)
+{
+  FILE *f = fopen(path, "r");
+  char line[4096], head[512], want[64], shown[200];
+  cli_resume_csv rd;
+  int checked = 0, i = 0, nfield = surv ? 6 : 4;
+  *kept = 0;
+  if (!f) {
+    if (errno == ENOENT) return 1;
+    cli_error(GSN_CMD ": --resume: %s: %s", path, strerror(errno));
+    return -1;
+  }
+  study_header(pname, surv, head, sizeof head);
+  cli_resume_init(&rd, f, GSN_CMD, path);
+  for (;;) {
+    int got = cli_resume_row(&rd, line, sizeof line);
+    if (got < 0) goto bad;
+    if (got == 0) break;
+    if (!checked) {
+      if (check_head(path, pname, head, &rd, rec)) goto bad;
+      checked = 1;
+    }
+    char *fld[8];
+    int nf = cli_csv_split(line, fld, 8);
+    if (nf != nfield) {
+      cli_error(GSN_CMD ": --resume: %s:%ld: expected %d fields%s", path, rd.lineno, nfield,
+                nf < 0 ? " (bad quoting)" : "");
+      goto bad;
+    }
+    if (i >= n) {
+      cli_error(GSN_CMD ": --resume: %s:%ld: more values than --points %d", path, rd.lineno, n);
+      goto bad;
+    }
+    mbd_robust_point *p = &pts[i];
+    snprintf(want, sizeof want, "%.17g", p->param);
+    if (strcmp(fld[0], want) != 0) {
+      cli_text_quote(fld[0], shown, sizeof shown);
+      cli_error(GSN_CMD ": --resume: %s:%ld: %s = %s is not value %d of the study (%s)", path, rd.lineno, pname,
+                shown, i, want);
+      goto bad;
+    }
+    i++;
+    if (strcmp(fld[1], "not-computed") == 0) {
+      for (int k = 2; k < nfield; k++)
+        if (fld[k][0]) goto badrow;
+      continue;
+    }
+    int ok = strcmp(fld[1], "1") == 0;
+    if (!ok && strcmp(fld[1], "0") != 0) goto badrow;
+    double x[4];
+    for (int k = 2; k < nfield; k++)
+      if (row_num(fld[k], !ok, &x[k - 2])) goto badrow;
+    if (ok && !p->fixed) {
+      cli_error(GSN_CMD ": --resume: %s:%ld: %s = %s has a GSN in the file, but no fixed point in this run: "
+                "not the same study", path, rd.lineno, pname, fld[0]);
+      goto bad;
+    }
+    if (!p->fixed) {   /* no gait here either: nothing to keep */
+      (*kept)++;
+      continue;
+    }
+    p->done = 1;
+    p->ok = ok;
+    if (ok) {
+      p->gsn = x[0];
+      p->max_abs = x[1];
+      if (surv) {
+        p->down.h_ok = x[2];
+        p->up.h_ok = x[3];
+      }
+    } else snprintf(p->why, sizeof p->why, "no GSN (kept from %s)", path);
+    (*kept)++;
+    continue;
+  badrow:
+    cli_error(GSN_CMD ": --resume: %s:%ld: a malformed value", path, rd.lineno);
+    goto bad;
+  }
+  if (ferror(f) || !rd.have_head) {
+    cli_error(GSN_CMD ": --resume: %s: %s", path, ferror(f) ? "read error" : rd.lineno == 0 ? "empty file" : "no header");
+    goto bad;
+  }
+  if (!checked && check_head(path, pname, head, &rd, rec)) goto bad;
+  fclose(f);
+  cli_record_free(&rd.rec);
+  return 0;
+bad:
+  fclose(f);
+  cli_record_free(&rd.rec);
+  return -1;
+}
+
 int cmd_gsn(int argc, char **argv)
 {
   cli_opts o;
-  gsn_opts go = {"period,length,speed", 0, 1e-5, 1e-6, 1e-3, 0.5, 100, 0, NULL, {0}};
-  int load_rc, rc = 1, nv, n_ind, json, csv, start;
+  gsn_opts go = {"period,length,speed", 0, 1e-5, 1e-6, 1e-3, 0.5, 100, 0, NULL, 0, {0}};
+  int load_rc, rc = 1, nv, n_ind, json, csv, start, rank = 0, size = 1, sync_pending = 0, agreed = 0;
   mbd_model *m = NULL;
   mbd_gait *g = NULL;
   mbd_err err;
@@ -277,6 +435,7 @@ int cmd_gsn(int argc, char **argv)
   mbd_indicator ind[MBD_GSN_MAX_IND];
   mbd_survivable sd = {0}, su = {0};
   double v[MBD_GAIT_MAX_NV], *resp = NULL;
+  mbd_robust_point *pts = NULL;
   cli_record rec;
   cli_file cf = {0};
   char nb[160];
@@ -300,9 +459,13 @@ int cmd_gsn(int argc, char **argv)
               o.points);
     return 2;
   }
-  if (!o.param && (go.threads || go.plot)) {
+  if (!o.param && (go.threads || go.plot || go.resume)) {
     cli_error(GSN_CMD ": %s is for a parameter study (--param NAME --from A --to B)",
-              go.plot ? "--plot" : "--threads");
+              go.plot ? "--plot" : go.threads ? "--threads" : "--resume");
+    return 2;
+  }
+  if (go.resume && (!o.out || strcmp(o.format, "csv") != 0)) {
+    cli_error(GSN_CMD ": --resume continues a parameter study written with --format csv --out FILE");
     return 2;
   }
   if (go.plot) {
@@ -315,7 +478,24 @@ int cmd_gsn(int argc, char **argv)
   json = strcmp(o.format, "json") == 0;
   csv = strcmp(o.format, "csv") == 0;
   if (go.hmax < go.h0) go.h0 = go.hmax;
-  if (!(m = cli_load_as(&o, json ? GSN_CMD : NULL, &load_rc))) return load_rc;
+  /* under mpirun every rank runs this; a failure before the agreement point
+   * of the study makes every rank stop there (see done:) */
+  if (mbdmpi_start() < 0) return 1;
+  rank = mbdmpi_rank();
+  size = mbdmpi_size();
+  sync_pending = 1;
+  if (rank > 0 && !freopen("/dev/null", "w", stdout)) goto done;   /* rank 0 prints */
+  if (size > 1 && !o.param) {
+    cli_error(GSN_CMD ": only a parameter study (--param) is distributed over MPI ranks; run a single gsn "
+                      "without mpirun");
+    rc = 2;
+    goto done;
+  }
+  cli_catch_sigint(rank == 0);   /* SIGINT is rank 0's */
+  if (!(m = cli_load_as(&o, json ? GSN_CMD : NULL, &load_rc))) {
+    rc = load_rc;
+    goto done;
+  }
   if ((rc = parse_indicators(m, go.indicators, ind, &n_ind))) goto done;
   rc = 1;
   if (cli_record_opts(&rec, GSN_CMD, m, &o, 1)) goto done;
@@ -327,7 +507,7 @@ int cmd_gsn(int argc, char **argv)
     cli_record_add(&rec, "survivable.walk_steps", "%d", go.walk_steps);
     cli_record_add(&rec, "survivable.hmax", "%s", cli_record_g(go.hmax, b));
   }
-  if ((o.out && cli_file_check(o.out)) || (go.plot && cli_file_check(go.plot))) goto done;
+  if (rank == 0 && ((o.out && cli_file_check(o.out)) || (go.plot && cli_file_check(go.plot)))) goto done;
   if (!(g = mbd_gait_alloc(m, &o.gait, &err))) {
     fail(json, &err);
     goto done;
@@ -350,39 +530,87 @@ int cmd_gsn(int argc, char **argv)
     cli_record_add(&rec, "sweep.from", "%s", cli_record_g(o.from, b));
     cli_record_add(&rec, "sweep.to", "%s", cli_record_g(o.to, b));
     cli_record_add(&rec, "sweep.points", "%d", o.points);
-    if (go.threads > 0) cli_record_add(&rec, "threads", "%d", go.threads);   /* a note: decides no number */
+    /* notes: they decide no number */
+    if (go.threads > 0) cli_record_add(&rec, "threads", "%d", go.threads);
     else cli_record_add(&rec, "threads", "auto");
-    mbd_robust_point *pts = calloc((size_t)o.points, sizeof *pts);
-    if (!pts) {
+    if (size > 1) cli_record_add(&rec, "mpi_ranks", "%d", size);
+    if (!(pts = calloc((size_t)o.points, sizeof *pts))) {
       cli_error("out of memory");
       goto done;
     }
-    mbd_robust_opts ro = {.n_ind = n_ind, .ind = ind, .gsn_steps = o.steps > 0 ? o.steps : 0,
-                          .survivable = go.survivable, .walk_steps = go.walk_steps, .ret_tol = go.return_tol,
-                          .tol = go.step_tol, .h0 = go.h0, .hmax = go.hmax, .threads = go.threads};
-    if (mbd_gait_robust_sweep(g, &ro, ip, o.from, o.to, o.points, v, pts, &err) != MBD_OK) {
+    /* the fixed points, serially, on rank 0; then the values the file has */
+    if (rank == 0 && mbd_gait_robust_fixed(g, ip, o.from, o.to, o.points, v, pts, &err) != MBD_OK) {
       fail(json, &err);
-      free(pts);
       goto done;
     }
-    int any = 0;
-    for (int i = 0; i < o.points; i++) any |= pts[i].ok;
-    char oname[256] = "-";
-    FILE *f = stdout;
-    if (o.out) {
-      if (cli_file_open(&cf, o.out)) {
-        free(pts);
+    if (rank == 0 && go.resume) {
+      int kept, r = read_study(o.out, o.param, go.survivable, o.points, pts, &rec, &kept);
+      if (r < 0) goto done;
+      if (r == 1) fprintf(stderr, "mbd-run: gsn: --resume: %s does not exist yet: computing every value\n", o.out);
+      else fprintf(stderr, "mbd-run: gsn: resuming %s: %d of %d values kept\n", o.out, kept, o.points);
+    }
+    /* the agreement point: every rank set up; rank 0's values everywhere */
+    sync_pending = 0;
+    if (!mbdmpi_all_ok(1)) goto done;
+    agreed = 1;   /* from here every rank reaches done: at the same collective call */
+    if (mbdmpi_bcast_bytes(pts, (size_t)o.points * sizeof *pts)) {
+      cli_error(GSN_CMD ": MPI broadcast failed");
+      goto done;
+    }
+    cli_rank_bar bar = {{0}, rank == 0 && isatty(2), 0.0, size};
+    mbd_robust_opts ro = {.n_ind = n_ind, .ind = ind, .gsn_steps = o.steps > 0 ? o.steps : 0,
+                          .survivable = go.survivable, .walk_steps = go.walk_steps, .ret_tol = go.return_tol,
+                          .tol = go.step_tol, .h0 = go.h0, .hmax = go.hmax, .threads = go.threads,
+                          .part = rank, .parts = size, .cancel = &cli_interrupted,
+                          .progress = cli_rank_bar_show, .ctx = &bar};
+    if (bar.on) {
+      long tasks = 0;
+      for (int i = 0; i < o.points; i++) tasks += !pts[i].done;
+      cli_progress_init(&bar.p, GSN_CMD, (double)tasks * (go.survivable ? 2 : 1));
+    }
+    int erc = mbd_gait_robust_eval(g, &ro, ip, o.points, pts, &err);
+    if (bar.on) cli_progress_done(&bar.p);
+    if (erc != MBD_OK) fail(json, &err);
+    if (size > 1) {   /* every rank's values to every rank (a failed rank: every rank fails) */
+      if (rank == 0 && cli_interrupted) mbdmpi_cancel_send();   /* if no task of rank 0's finished since */
+      mbd_mfpt_share share = mbdmpi_mfpt_share;   /* unit i on rank i % size, as the values were dealt */
+      if (!share || share(NULL, erc == MBD_OK ? pts : NULL, sizeof *pts, o.points, 1)) {
+        if (erc == MBD_OK) cli_error(GSN_CMD ": the MPI exchange of the values failed");
         goto done;
       }
+    } else if (erc != MBD_OK) goto done;
+    int any = 0, ndone = 0;
+    for (int i = 0; i < o.points; i++) {
+      any |= pts[i].ok;
+      ndone += pts[i].done;
+    }
+    if (rank != 0) {   /* rank 0 writes */
+      rc = 0;
+      goto done;
+    }
+    char oname[256] = "-";
+    FILE *f = stdout;
+    if (ndone < o.points) {   /* interrupted: a CSV file gets the values done, nothing else is written */
+      if (csv && o.out) {
+        if (cli_file_open(&cf, o.out)) goto done;
+        cli_record_output(o.out, oname, sizeof oname);
+        write_sweep(cf.f, o.format, o.param, pts, o.points, nv, go.survivable, &rec, oname, m);
+        if (cli_file_commit(&cf)) goto done;
+        cli_error(GSN_CMD ": interrupted: %d of %d values computed, written to %s; rerun with --resume to finish",
+                  ndone, o.points, o.out);
+      } else
+        cli_error(GSN_CMD ": interrupted: nothing written (a study written with --format csv --out FILE can be "
+                          "resumed)");
+      rc = 130;
+      goto done;
+    }
+    if (o.out) {
+      if (cli_file_open(&cf, o.out)) goto done;
       f = cf.f;
       cli_record_output(o.out, oname, sizeof oname);
     }
-    if (go.plot && write_plot(go.plot, m, o.param, pts, o.points, go.survivable)) {
-      free(pts);
-      goto done;
-    }
+    if (go.plot && write_plot(go.plot, m, o.param, pts, o.points, go.survivable)) goto done;
     write_sweep(f, o.format, o.param, pts, o.points, nv, go.survivable, &rec, oname, m);
-    free(pts);
     if (o.out && cli_file_commit(&cf)) goto done;
     if (o.out && !json && !csv) printf("written to %s\n", o.out);
     if (go.plot && ((!json && !csv) || o.out)) printf("plot written to %s\n", go.plot);
@@ -414,6 +642,11 @@ int cmd_gsn(int argc, char **argv)
        mbd_gait_survivable(g, v, +1, go.walk_steps, go.return_tol, go.step_tol, go.h0, go.hmax, &su, &err) !=
            MBD_OK)) {
     fail(json, &err);
+    goto done;
+  }
+  if (cli_interrupted) {   /* between the phases of one value: nothing to keep */
+    cli_error(GSN_CMD ": interrupted: nothing written");
+    rc = 130;
     goto done;
   }
   FILE *f = stdout;
@@ -516,7 +749,11 @@ int cmd_gsn(int argc, char **argv)
   }
   rc = 0;
 done:
+  if (sync_pending) (void)mbdmpi_all_ok(0);   /* failed before the agreement: release the others */
+  if (agreed && size > 1) mbdmpi_cancel_drain();
+  mbdmpi_stop();
   if (cf.f) cli_file_abort(&cf);
+  free(pts);
   free(resp);
   cli_record_free(&rec);
   mbd_gait_free(g);

@@ -238,25 +238,6 @@ static void fail(int json, const mbd_err *err)
   if (json) cli_json_error(MFPT_CMD, err->code, err->msg);
 }
 
-/* the progress bar over all the work (walkers and chain states) */
-typedef struct bar {
-  cli_progress p;
-  int on;
-  double base;
-  int ranks;   /* rank 0 sees its own share: about 1/ranks of the work */
-} bar;
-
-static int show(void *ctx, long done, long total)
-{
-  bar *b = ctx;
-  if (b->on) cli_progress_update(&b->p, b->base + fmin((double)done * b->ranks, (double)total));
-  if (b->ranks > 1) {   /* rank 0's SIGINT: it tells the others, they stop when told */
-    if (cli_interrupted) mbdmpi_cancel_send();
-    else if (mbdmpi_cancel_poll()) cli_interrupted = 1;
-  }
-  return cli_interrupted ? 1 : 0;
-}
-
 /* rank 0's stop (its SIGINT, or a phase cut short) for every rank, at the
  * same point of every rank's run: the ranks go on or stop together */
 static int agree_stop(int stop)
@@ -468,7 +449,7 @@ int cmd_mfpt(int argc, char **argv)
   mfpt_point *pt = NULL;
   char **rest = NULL;
   int nrest = 0;
-  bar b = {{0}, 0, 0.0, 1};
+  cli_rank_bar b = {{0}, 0, 0.0, 1};   /* over all the work (walkers and chain states) */
   memset(&go, 0, sizeof go);
   go.method = M_MC | M_CHAIN;
   go.method_text = "both";
@@ -628,8 +609,8 @@ int cmd_mfpt(int argc, char **argv)
     mbd_mfpt_mc_spec ms = {go.sigma[k], go.walkers, go.max_steps, go.seed, go.threads, 0, size > 1 ? &dist : NULL};
     p->sigma = go.sigma[k];
     if (go.method & M_MC) {
-      if (mbd_mfpt_mc(m, &co, mbd_gait_data(g)->p, v, &ms, &p->mc, NULL, show, &b, &cli_interrupted, &err) !=
-          MBD_OK) {
+      if (mbd_mfpt_mc(m, &co, mbd_gait_data(g)->p, v, &ms, &p->mc, NULL, cli_rank_bar_show, &b, &cli_interrupted,
+                      &err) != MBD_OK) {
         fail(json, &err);
         goto done;
       }
@@ -643,8 +624,8 @@ int cmd_mfpt(int argc, char **argv)
       ps.walkers = go.pilot;
       ps.keep = 1;
       if (ps.max_steps > MFPT_PILOT_STEPS) ps.max_steps = MFPT_PILOT_STEPS;
-      if (mbd_mfpt_mc(m, &co, mbd_gait_data(g)->p, v, &ps, &p->pilot, NULL, show, &b, &cli_interrupted, &err) !=
-              MBD_OK ||
+      if (mbd_mfpt_mc(m, &co, mbd_gait_data(g)->p, v, &ps, &p->pilot, NULL, cli_rank_bar_show, &b,
+                      &cli_interrupted, &err) != MBD_OK ||
           (p->pilot.complete &&
            mbd_mfpt_mesh_from_mc(&p->pilot, nv, go.pca, go.span, go.cells, &p->mesh, &err) != MBD_OK)) {
         fail(json, &err);
@@ -652,8 +633,8 @@ int cmd_mfpt(int argc, char **argv)
       }
       b.base += (double)go.pilot;
       if (p->pilot.complete &&
-          mbd_mfpt_chain(m, &co, mbd_gait_data(g)->p, v, &p->mesh, &cs, &p->ch, show, &b, &cli_interrupted, &err) !=
-              MBD_OK) {
+          mbd_mfpt_chain(m, &co, mbd_gait_data(g)->p, v, &p->mesh, &cs, &p->ch, cli_rank_bar_show, &b,
+                         &cli_interrupted, &err) != MBD_OK) {
         fail(json, &err);
         goto done;
       }

@@ -154,7 +154,7 @@ int mbdmpi_mfpt_share(void *ctx, void *items, size_t item_size, long n, long gro
   }
   if (!mbdmpi_all_ok(ok)) {
     if (items && !fits && rank_ == 0)
-      fprintf(stderr, "mbd-run: mfpt: %.3g bytes to exchange between the MPI ranks (at most 2^31 - 1)\n", total);
+      fprintf(stderr, "mbd-run: %.3g bytes to exchange between the MPI ranks (at most 2^31 - 1)\n", total);
     free(counts);
     free(displs);
     free(mine);

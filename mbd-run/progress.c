@@ -1,9 +1,13 @@
 /* mbd-run/progress.c — the progress bar (see progress.h). */
 #include "mbd-run/progress.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
+
+#include "mbd-run/cli.h"
+#include "mbd-run/mpi.h"
 
 #define BAR 40
 
@@ -38,4 +42,15 @@ void cli_progress_done(cli_progress *p)
   cli_progress_update(p, p->total);
   fputc('\n', stderr);
   p->shown = 0;
+}
+
+int cli_rank_bar_show(void *ctx, long done, long total)
+{
+  cli_rank_bar *b = ctx;
+  if (b->on) cli_progress_update(&b->p, b->base + fmin((double)done * b->ranks, (double)total));
+  if (b->ranks > 1) {   /* rank 0's SIGINT: it tells the others, they stop when told */
+    if (cli_interrupted) mbdmpi_cancel_send();
+    else if (mbdmpi_cancel_poll()) cli_interrupted = 1;
+  }
+  return cli_interrupted ? 1 : 0;
 }

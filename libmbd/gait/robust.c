@@ -217,19 +217,33 @@ int mbd_gait_survive(mbd_gait *g, const double *vstar, double h, int steps, doub
   return MBD_OK;
 }
 
-int mbd_gait_survivable(mbd_gait *g, const double *vstar, int dir, int steps, double ret_tol,
-                        double tol, double h0, double hmax, mbd_survivable *res, mbd_err *err)
+/* a run's stop flags (either may be NULL): the caller's cancel, the
+ * sweep's own (its progress said stop, or a task failed) */
+typedef struct halt {
+  volatile sig_atomic_t *cancel, *stop;
+} halt;
+
+static int halted(const halt *h)
+{
+  return h && ((h->cancel && *h->cancel) || (h->stop && *h->stop));
+}
+
+/* mbd_gait_survivable, looking at h between walks: stopped, *cut = 1 */
+static int survivable_run(mbd_gait *g, const double *vstar, int dir, int steps, double ret_tol, double tol,
+                          double h0, double hmax, const halt *hl, int *cut, mbd_survivable *res, mbd_err *err)
 {
   double sgn = dir < 0 ? -1.0 : 1.0, lo = 0.0, hi = INFINITY, a = h0;
   int ok, kb, rc, kb_ok = 0;
   char why[256];
   memset(res, 0, sizeof *res);
+  *cut = 0;
   if (!(tol > 0.0) || !(h0 > 0.0) || !(hmax >= h0) || !(ret_tol > 0.0) || steps < 1)
     return mbd_err_set(err, MBD_EINVAL,
                        "survivable step: needs tol > 0, h0 > 0, hmax >= h0, a return tolerance > 0 "
                        "and steps >= 1 (got %g, %g, %g, %g, %d)", tol, h0, hmax, ret_tol, steps);
   /* bracket: double until a walk fails */
   for (;;) {
+    if (halted(hl)) return *cut = 1, MBD_OK;
     if ((rc = mbd_gait_survive(g, vstar, sgn * a, steps, ret_tol, &ok, &kb, why, sizeof why, err)))
       return rc;
     res->walks++;
@@ -245,6 +259,7 @@ int mbd_gait_survivable(mbd_gait *g, const double *vstar, int dir, int steps, do
   }
   while (isfinite(hi) && hi - lo > tol) {
     double mid = 0.5 * (lo + hi);
+    if (halted(hl)) return *cut = 1, MBD_OK;
     if ((rc = mbd_gait_survive(g, vstar, sgn * mid, steps, ret_tol, &ok, &kb, why, sizeof why, err)))
       return rc;
     res->walks++;
@@ -262,26 +277,30 @@ int mbd_gait_survivable(mbd_gait *g, const double *vstar, int dir, int steps, do
   return MBD_OK;
 }
 
+int mbd_gait_survivable(mbd_gait *g, const double *vstar, int dir, int steps, double ret_tol,
+                        double tol, double h0, double hmax, mbd_survivable *res, mbd_err *err)
+{
+  int cut;
+  return survivable_run(g, vstar, dir, steps, ret_tol, tol, h0, hmax, NULL, &cut, res, err);
+}
+
 /* ---- along a parameter ---- */
 
 static double grid_at(double a, double b, int n, int i) { return n == 1 ? a : a + (b - a) * i / (n - 1); }
 
-int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double a, double b, int n,
-                          const double *v0, mbd_robust_point *pts, mbd_err *err)
+int mbd_gait_robust_fixed(mbd_gait *g, int ip, double a, double b, int n, const double *v0, mbd_robust_point *pts,
+                          mbd_err *err)
 {
   const mbd_model *m = mbd_gait_model(g);
   mbd_data *d = mbd_gait_data(g);
-  int nv = mbd_gait_nv(g), nt = 1, rc = MBD_OK;
+  int nv = mbd_gait_nv(g);
   double v[MBD_GAIT_MAX_NV];
-  if (!o || !v0 || !pts || ip < 0 || ip >= m->np || n < 1 || !isfinite(a) || !isfinite(b))
+  if (!v0 || !pts || ip < 0 || ip >= m->np || n < 1 || !isfinite(a) || !isfinite(b))
     return mbd_err_set(err, MBD_EINVAL, "robust sweep: bad parameter index, range or argument");
-  if (o->n_ind < 1 || o->n_ind > MBD_GSN_MAX_IND || !o->ind)
-    return mbd_err_set(err, MBD_EINVAL, "robust sweep: %d indicators (1 to %d)", o->n_ind, MBD_GSN_MAX_IND);
   double keep = d->p[ip];
   int last = -1, prev = -1;   /* the last two values with a fixed point */
-  /* the fixed points, serially: each from the secant through the last two
-   * found (the last one alone, v0 at first), again from the last one when
-   * that fails */
+  /* each from the secant through the last two found (the last one alone,
+   * v0 at first), again from the last one when that fails */
   for (int i = 0; i < n; i++) {
     mbd_robust_point *pt = &pts[i];
     mbd_fp_result fp;
@@ -308,6 +327,7 @@ int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double 
     }
     if (r != MBD_OK) {
       snprintf(pt->why, sizeof pt->why, "%.199s", e2.msg);
+      pt->done = 1;   /* nothing more to compute */
       continue;
     }
     memcpy(pt->v, v, (size_t)nv * sizeof(double));
@@ -315,20 +335,40 @@ int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double 
     prev = last;
     last = i;
   }
-  /* then the GSN with the step down (task 2i) and the step up (2i + 1) of
-   * every point, each on its own: one gait per thread (allocated here,
-   * serially), g the first */
-  int parts = o->survivable ? 2 : 1, ntask = n * parts, bad = ntask;
+  d->p[ip] = keep;
+  return MBD_OK;
+}
+
+int mbd_gait_robust_eval(mbd_gait *g, const mbd_robust_opts *o, int ip, int n, mbd_robust_point *pts,
+                         mbd_err *err)
+{
+  const mbd_model *m = mbd_gait_model(g);
+  mbd_data *d = mbd_gait_data(g);
+  int nt = 1, rc = MBD_OK;
+  if (!o || !pts || ip < 0 || ip >= m->np || n < 1)
+    return mbd_err_set(err, MBD_EINVAL, "robust sweep: bad parameter index, range or argument");
+  if (o->n_ind < 1 || o->n_ind > MBD_GSN_MAX_IND || !o->ind)
+    return mbd_err_set(err, MBD_EINVAL, "robust sweep: %d indicators (1 to %d)", o->n_ind, MBD_GSN_MAX_IND);
+  double keep = d->p[ip];
+  /* the GSN with the step down (task 2i) and the step up (2i + 1) of every
+   * value of this part still to do, each on its own: one gait per thread
+   * (allocated here, serially), g the first */
+  int parts = o->survivable ? 2 : 1, ntask = n * parts, bad = ntask, ranks = o->parts > 1 ? o->parts : 1;
+  long total = 0, ndone = 0;
+  volatile sig_atomic_t stop = 0;
+  halt hl = {o->cancel, &stop};
+  for (int i = 0; i < n; i++)
+    if ((ranks == 1 || i % ranks == o->part) && pts[i].fixed && !pts[i].done) total += parts;
 #ifdef _OPENMP
   nt = o->threads > 0 ? o->threads : omp_get_max_threads();
 #endif
-  if (nt > ntask) nt = ntask;
+  if (nt > total) nt = (int)total;
   if (nt < 1) nt = 1;
   mbd_gait **gg = mbd_calloc((size_t)nt, sizeof *gg);
-  char *no_gsn = mbd_calloc((size_t)n, 1);
+  char *no_gsn = mbd_calloc((size_t)n, 1), *task_done = mbd_calloc((size_t)ntask, 1);
   mbd_err first;
   memset(&first, 0, sizeof first);
-  if (!gg || !no_gsn) {
+  if (!gg || !no_gsn || !task_done) {
     rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
     goto out;
   }
@@ -344,14 +384,14 @@ int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double 
 #pragma omp parallel for schedule(dynamic) num_threads(nt) if (nt > 1)
 #endif
   for (int k = 0; k < ntask; k++) {
-    int t = 0, i = k / parts, r = MBD_OK;
+    int t = 0, i = k / parts, r = MBD_OK, cut = 0;
 #ifdef _OPENMP
     t = omp_get_thread_num();
 #endif
     mbd_robust_point *pt = &pts[i];
     mbd_gait *gt = gg[t];
     mbd_err e2;
-    if (!pt->fixed) continue;
+    if ((ranks > 1 && i % ranks != o->part) || !pt->fixed || pt->done || halted(&hl)) continue;
     memset(&e2, 0, sizeof e2);
     mbd_gait_data(gt)->p[ip] = pt->param;
     if (k % parts == 0) {
@@ -362,8 +402,8 @@ int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double 
         pt->max_abs = res.max_abs;
         pt->gsn_steps = res.steps;
         if (o->survivable)
-          r = mbd_gait_survivable(gt, pt->v, -1, o->walk_steps, o->ret_tol, o->tol, o->h0, o->hmax, &pt->down,
-                                  &e2);
+          r = survivable_run(gt, pt->v, -1, o->walk_steps, o->ret_tol, o->tol, o->h0, o->hmax, &hl, &cut,
+                             &pt->down, &e2);
       } else if (r != MBD_ENOMEM) {
         /* no GSN here (an unstable gait, a step the exact derivatives do
          * not cover): a point without one */
@@ -372,7 +412,8 @@ int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double 
         r = MBD_OK;
       }
     } else
-      r = mbd_gait_survivable(gt, pt->v, +1, o->walk_steps, o->ret_tol, o->tol, o->h0, o->hmax, &pt->up, &e2);
+      r = survivable_run(gt, pt->v, +1, o->walk_steps, o->ret_tol, o->tol, o->h0, o->hmax, &hl, &cut, &pt->up,
+                         &e2);
     if (r != MBD_OK) {
 #ifdef _OPENMP
 #pragma omp critical(mbd_robust_error)
@@ -381,9 +422,24 @@ int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double 
         bad = k;
         first = e2;
       }
+    } else if (!cut) {
+      task_done[k] = 1;
+#ifdef _OPENMP
+#pragma omp critical(mbd_robust_progress)
+#endif
+      {
+        ndone++;
+        if (o->progress && o->progress(o->ctx, ndone, total)) stop = 1;
+      }
     }
   }
-  for (int i = 0; i < n; i++) pts[i].ok = pts[i].fixed && !no_gsn[i];
+  for (int i = 0; i < n; i++) {
+    int all = pts[i].fixed && !pts[i].done && (ranks == 1 || i % ranks == o->part);
+    for (int j = 0; j < parts && all; j++) all = task_done[i * parts + j];
+    if (!all) continue;
+    pts[i].done = 1;
+    pts[i].ok = !no_gsn[i];
+  }
   if (bad < ntask) {
     if (err) *err = first;
     rc = first.code ? first.code : MBD_EINVAL;
@@ -394,5 +450,17 @@ out:
     for (int t = 1; t < nt; t++) mbd_gait_free(gg[t]);
   mbd_free(gg);
   mbd_free(no_gsn);
+  mbd_free(task_done);
   return rc;
+}
+
+int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double a, double b, int n,
+                          const double *v0, mbd_robust_point *pts, mbd_err *err)
+{
+  if (!o || !v0 || !pts || ip < 0 || ip >= mbd_gait_model(g)->np || n < 1 || !isfinite(a) || !isfinite(b))
+    return mbd_err_set(err, MBD_EINVAL, "robust sweep: bad parameter index, range or argument");
+  if (o->n_ind < 1 || o->n_ind > MBD_GSN_MAX_IND || !o->ind)
+    return mbd_err_set(err, MBD_EINVAL, "robust sweep: %d indicators (1 to %d)", o->n_ind, MBD_GSN_MAX_IND);
+  int rc = mbd_gait_robust_fixed(g, ip, a, b, n, v0, pts, err);
+  return rc != MBD_OK ? rc : mbd_gait_robust_eval(g, o, ip, n, pts, err);
 }

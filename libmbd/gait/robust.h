@@ -21,6 +21,8 @@
 #ifndef MBD_GAIT_ROBUST_H
 #define MBD_GAIT_ROBUST_H
 
+#include <signal.h>
+
 #include "libmbd/gait/gait.h"
 
 typedef enum {
@@ -112,12 +114,21 @@ typedef struct mbd_robust_opts {
   int walk_steps;                    /*   as mbd_gait_survivable */
   double ret_tol, tol, h0, hmax;
   int threads;                       /* <= 0: OpenMP's default */
+  /* a study resumed or distributed (mbd-run gsn --resume, mpirun): */
+  int part, parts;                   /* parts > 1: only the values i with i % parts == part here */
+  volatile sig_atomic_t *cancel;     /* set (e.g. by SIGINT): the values not finished stay done = 0 */
+  /* after each task (a value's GSN and step down, or its step up), one
+   * thread at a time: tasks done and in all on this part; non-zero: stop as
+   * cancel does */
+  int (*progress)(void *ctx, long done, long total);
+  void *ctx;
 } mbd_robust_opts;
 
 typedef struct mbd_robust_point {
   double param;
   int fixed;                         /* a fixed point was found: v */
   int ok;                            /* and its GSN (not for an unstable one: why) */
+  int done;                          /* its results are in (computed, kept by the caller, or no fixed point) */
   double v[MBD_GAIT_MAX_NV];
   double gsn, max_abs;
   int gsn_steps;                     /* terms summed */
@@ -136,5 +147,20 @@ typedef struct mbd_robust_point {
  * returned.  The parameter is restored. */
 int mbd_gait_robust_sweep(mbd_gait *g, const mbd_robust_opts *o, int ip, double a, double b, int n,
                           const double *v0, mbd_robust_point *pts, mbd_err *err);
+
+/* mbd_gait_robust_sweep in its two phases, for a study that is resumed
+ * (the caller fills in the values it has between them: done = 1) or
+ * distributed (every part gets the same fixed points, then its share of
+ * the values):
+ * the fixed points, serially (pts cleared first: param, fixed, v, why; a
+ * value without one is done); */
+int mbd_gait_robust_fixed(mbd_gait *g, int ip, double a, double b, int n, const double *v0, mbd_robust_point *pts,
+                          mbd_err *err);
+/* the GSN and the steps of every value of this part (o->part, o->parts)
+ * that has a fixed point and is not done, on o->threads threads; a value
+ * whose tasks all finished gets done = 1 (and ok), one cut short by
+ * o->cancel or o->progress keeps done = 0.  The parameter is restored. */
+int mbd_gait_robust_eval(mbd_gait *g, const mbd_robust_opts *o, int ip, int n, mbd_robust_point *pts,
+                         mbd_err *err);
 
 #endif
