@@ -4,7 +4,11 @@
 # depend on --threads, the hip-spring walker at k = 0 is the paper's walker,
 # the rimless wheel's eigenvalue is cos^2(2 pi / 8) = 1/2 at every slope,
 # --plot, rerun; the bad input: an unknown parameter, an empty range, an
-# unknown indicator, --threads and --plot out of place.
+# unknown indicator, --threads and --plot out of place.  SIGINT mid-study:
+# exit 130, a CSV --out file with the values done (the rest not-computed),
+# no other output, no temporary file; --resume completes it to the
+# uninterrupted file byte for byte (the record's notes aside), keeps the
+# values it has, and refuses a file of another study naming what differs.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 compass="$MBD_SRCDIR/models/compass.xml"
 tmp=$(mktemp -d) || exit 1
@@ -96,6 +100,151 @@ ok $? "a plot file that is not .svg, .png or .pdf is a usage error"
 "$run" gsn "$compass" --param gamma --from 0.2 --to 0.3 --points 2 --plot "$tmp/none.svg" >"$tmp/none.txt" 2>"$tmp/err"
 [ $? = 1 ] && grep -q "no value of the parameter has a gait with a GSN" "$tmp/err" && [ "$(grep -c 'no gait:' "$tmp/none.txt")" = 2 ]
 ok $? "no gait at any value: exit 1, each value says why"
+
+# ---- SIGINT and --resume ----
+# the file without the notes of its record (time, command, output, threads,
+# ranks, checksum: they decide no number); same A B: equal apart from them
+nonotes() { grep -Ev '^# (features|time|command|model_file|output|threads|mpi_ranks|record_sha256)=' "$1"; }
+same() { nonotes "$1" >"$tmp/.same1" && nonotes "$2" >"$tmp/.same2" && cmp -s "$tmp/.same1" "$tmp/.same2"; }
+# the interpreted engine, RK4 at dt = 4e-4: 6 values, about 0.4 s a task
+MBD_CODEGEN=off; export MBD_CODEGEN
+study="--param gamma --from 0.0075 --to 0.0125 --points 6 --survivable --method rk4 --dt 4e-4"
+# shellcheck disable=SC2086
+"$run" gsn "$compass" $study --format csv --out "$tmp/full.csv" >/dev/null 2>"$tmp/err"
+ok $? "the uninterrupted study (6 values, RK4) exits 0"
+# wait_handler PID: until mbd-run catches SIGINT (Linux: bit 2 of SigCgt in
+# /proc/PID/status; a background job ignores SIGINT until then; at most 30 s)
+wait_handler() {
+  i=0
+  while [ -r "/proc/$1/status" ] && [ $i -lt 600 ]; do
+    case $(sed -n 's/^SigCgt:[[:space:]]*//p' "/proc/$1/status" | tail -c 2) in
+    2 | 3 | 6 | 7 | a | b | e | f) return ;;
+    esac
+    sleep 0.05
+    i=$((i + 1))
+  done
+}
+# wait_cpu PID TICKS: until the process has run TICKS clock ticks (user +
+# system; /proc/PID/stat fields 14 and 15): the work done, however loaded
+# the machine (at most 60 s)
+tck=$(getconf CLK_TCK 2>/dev/null || echo 100)
+wait_cpu() {
+  i=0
+  while [ -r "/proc/$1/stat" ] && [ $i -lt 1200 ]; do
+    [ "$(awk '{ print $14 + $15 }' "/proc/$1/stat" 2>/dev/null || echo 0)" -ge "$2" ] && return
+    sleep 0.05
+    i=$((i + 1))
+  done
+}
+# (mbd-run itself in the background, not a function: $! must be its pid);
+# SIGINT after 2 s of work on one thread (a value takes about 0.8 s)
+# shellcheck disable=SC2086
+"$run" gsn "$compass" $study --threads 1 --format csv --out "$tmp/part.csv" >"$tmp/int.out" 2>"$tmp/int.err" &
+pid=$!
+wait_handler $pid
+wait_cpu $pid $((2 * tck))
+kill -INT $pid
+wait $pid
+st=$?
+[ $st = 130 ] && grep -q "interrupted: [0-9] of 6 values computed, written to $tmp/part.csv; rerun with --resume" "$tmp/int.err"
+ok $? "SIGINT mid-study: exit 130 ($st) and a message: $(head -c 160 "$tmp/int.err")"
+nc=$(grep -c ',not-computed,,,,$' "$tmp/part.csv")
+[ "$(grep -vc '^#' "$tmp/part.csv")" = 7 ] && [ "$nc" -ge 1 ] && [ "$nc" -le 5 ] && [ ! -s "$tmp/int.out" ]
+ok $? "the partial CSV has all 6 values, $nc of them not-computed; nothing printed"
+awk -F, 'NR == FNR { a[FNR] = $0; next } !/^#/ && $2 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' \
+  "$tmp/full.csv" "$tmp/part.csv" && [ "$(nonotes "$tmp/full.csv" | grep '^#')" = "$(nonotes "$tmp/part.csv" | grep '^#')" ]
+ok $? "the values done are the uninterrupted run's, the same record"
+ls "$tmp" | grep -q '\.tmp' && bad=1 || bad=0; ok $bad "no temporary file is left"
+# shellcheck disable=SC2086
+"$run" gsn "$compass" $study --format csv --out "$tmp/part.csv" --resume >/dev/null 2>"$tmp/err"
+ok $? "--resume of the interrupted study exits 0: $(cat "$tmp/err")"
+grep -q "resuming $tmp/part.csv: $((6 - nc)) of 6 values kept" "$tmp/err" && same "$tmp/full.csv" "$tmp/part.csv"
+ok $? "interrupted + --resume equals the uninterrupted file byte for byte (but for the record's notes)"
+# shellcheck disable=SC2086
+"$run" gsn "$compass" $study --format json --out "$tmp/int.json" >"$tmp/int.out" 2>"$tmp/int.err" &
+pid=$!
+wait_handler $pid
+wait_cpu $pid "$tck"
+kill -INT $pid
+wait $pid
+st=$?
+[ $st = 130 ] && grep -q "interrupted: nothing written" "$tmp/int.err" && [ ! -e "$tmp/int.json" ] && [ ! -s "$tmp/int.out" ]
+ok $? "SIGINT of a JSON study: exit 130 ($st), nothing written: $(head -c 120 "$tmp/int.err")"
+ls "$tmp" | grep -q '\.tmp' && bad=1 || bad=0; ok $bad "... and no temporary file"
+
+# a partial file made by hand: values 2 to 5 not computed, value 1's GSN
+# changed (the rows are not in the record's checksum): --resume keeps 0 and
+# 1 as they are (it does not compute them again) and computes 2 to 5
+awk -F, 'BEGIN { OFS = "," } /^#/ || $1 == "gamma" { print; next } { k++ } k == 2 { $3 = 1234.5 } k > 2 { $2 = "not-computed"; $3 = $4 = $5 = $6 = "" } { print }' \
+  "$tmp/full.csv" >"$tmp/hand.csv"
+# shellcheck disable=SC2086
+"$run" gsn "$compass" $study --format csv --out "$tmp/hand.csv" --resume >/dev/null 2>"$tmp/err"
+ok $? "--resume of a file with 2 of 6 values exits 0"
+sed 's/^\(0.0085000000000000006,1,\)1234.5,/\1/' "$tmp/hand.csv" >"$tmp/hand2.csv"
+grep -q '^0.0085000000000000006,1,1234.5,' "$tmp/hand.csv" && grep -q "2 of 6 values kept" "$tmp/err" &&
+  [ "$(grep -vc '^#' "$tmp/hand.csv")" = 7 ] && ! grep -q not-computed "$tmp/hand.csv"
+ok $? "the values kept are not computed again (value 1 keeps the GSN 1234.5 of the file)"
+sed 's/,1234.5,/,'"$(awk -F, '!/^#/ && ++k == 3 { print $3 }' "$tmp/full.csv")"',/' "$tmp/hand.csv" >"$tmp/hand3.csv"
+same "$tmp/full.csv" "$tmp/hand3.csv"; ok $? "... and the values computed are the uninterrupted run's"
+
+# refused: DESCRIPTION PATTERN FILE ARGS...: exit 1 or 2, the message, the file left alone
+refused() {
+  what=$1 pat=$2 file=$3
+  shift 3
+  cp "$file" "$tmp/before"
+  "$run" gsn "$@" >/dev/null 2>"$tmp/err"
+  rc=$?
+  [ $rc = 1 ] && grep -q -- "$pat" "$tmp/err" && cmp -s "$file" "$tmp/before"
+  ok $? "$what: refused, the file left alone (exit $rc: $(head -c 200 "$tmp/err"))"
+}
+awk -F, 'BEGIN { OFS = "," } /^#/ || $1 == "gamma" { print; next } { k++ } k > 3 { $2 = "not-computed"; $3 = $4 = $5 = $6 = "" } { print }' \
+  "$tmp/full.csv" >"$tmp/p.csv"
+# shellcheck disable=SC2086
+refused "--resume with --points 7" "not the same gsn: sweep.points = 6 in the file, 7 in this run" "$tmp/p.csv" \
+  "$compass" $study --points 7 --format csv --out "$tmp/p.csv" --resume
+# shellcheck disable=SC2086
+refused "--resume with --to 0.013" "sweep.to = 0.0125 in the file, 0.013 in this run" "$tmp/p.csv" \
+  "$compass" $study --to 0.013 --format csv --out "$tmp/p.csv" --resume
+# shellcheck disable=SC2086
+refused "--resume with --indicators period" "indicators = period,length,speed in the file, period in this run" \
+  "$tmp/p.csv" "$compass" $study --indicators period --format csv --out "$tmp/p.csv" --resume
+# shellcheck disable=SC2086
+refused "--resume with --step-tol 1e-4" "survivable.step_tol = 1e-05 in the file, 0.0001 in this run" "$tmp/p.csv" \
+  "$compass" $study --step-tol 1e-4 --format csv --out "$tmp/p.csv" --resume
+refused "--resume without --survivable" "the file's record has survivable" "$tmp/p.csv" \
+  "$compass" --param gamma --from 0.0075 --to 0.0125 --points 6 --method rk4 --dt 4e-4 --format csv --out "$tmp/p.csv" --resume
+# shellcheck disable=SC2086
+refused "--resume with --dt 2e-4" "sim.dt = 0.0004 in the file, 0.0002 in this run" "$tmp/p.csv" \
+  "$compass" $study --dt 2e-4 --format csv --out "$tmp/p.csv" --resume
+# shellcheck disable=SC2086
+refused "--resume with the hip-spring walker" "model = compass-round-feet in the file, compass-hipspring in this run" \
+  "$tmp/p.csv" "$hip" $study --format csv --out "$tmp/p.csv" --resume
+# shellcheck disable=SC2086
+refused "--resume with --set l=0.41" "param.l = 0.4 in the file, 0.41 in this run" "$tmp/p.csv" \
+  "$compass" $study --set l=0.41 --format csv --out "$tmp/p.csv" --resume
+# shellcheck disable=SC2086
+refused "--resume of a study with another time step (t1.csv: the model's dt)" "sim.dt = 0.001 in the file, 0.0004 in this run" \
+  "$tmp/t1.csv" "$compass" $study --format csv --out "$tmp/t1.csv" --resume
+"$run" sweep "$compass" --param gamma --from 0.0075 --to 0.0125 --points 2 --out "$tmp/sw.csv" >/dev/null 2>&1
+# shellcheck disable=SC2086
+refused "--resume of a sweep's CSV" "not a line of a gsn record" "$tmp/sw.csv" \
+  "$compass" $study --format csv --out "$tmp/sw.csv" --resume
+sed 's/^0.0085000000000000006,/0.0085,/' "$tmp/p.csv" >"$tmp/q.csv"
+# shellcheck disable=SC2086
+refused "--resume of a row at another value" "gamma = 0.0085 is not value 1 of the study (0.0085000000000000006)" \
+  "$tmp/q.csv" "$compass" $study --format csv --out "$tmp/q.csv" --resume
+sed 's/^\(0.0085000000000000006,1,\)[^,]*,/\1oops,/' "$tmp/p.csv" >"$tmp/q.csv"
+# shellcheck disable=SC2086
+refused "--resume of a malformed GSN" "q.csv:[0-9]*: a malformed value" "$tmp/q.csv" \
+  "$compass" $study --format csv --out "$tmp/q.csv" --resume
+"$run" gsn "$compass" --param gamma --from 0.0075 --to 0.0125 --resume --out "$tmp/x.json" --format json >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q -- "--resume continues a parameter study written with --format csv --out FILE" "$tmp/err" && [ ! -e "$tmp/x.json" ]
+ok $? "--resume of a JSON output is a usage error"
+"$run" gsn "$compass" --resume --format csv --out "$tmp/x.csv" >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q -- "--resume is for a parameter study" "$tmp/err"; ok $? "--resume without --param is a usage error"
+"$run" gsn "$compass" --param gamma --from 0.0075 --to 0.0125 --points 2 --format csv --out "$tmp/new.csv" --resume >/dev/null 2>"$tmp/err"
+[ $? = 0 ] && grep -q "new.csv does not exist yet: computing every value" "$tmp/err" && [ "$(grep -vc '^#' "$tmp/new.csv")" = 3 ]
+ok $? "--resume of a file not there yet computes every value"
 
 # ---- rerun: the commands it reruns ----
 "$run" rerun --help >"$tmp/h.txt" 2>&1
