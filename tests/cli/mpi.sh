@@ -5,7 +5,10 @@
 # (exit 130) and --resume on 3 ranks (an uneven share) completes the file;
 # the sweep's points distributed over 2 and 3 ranks give the serial output;
 # mfpt's walkers and chain states over 2 and 3 ranks give the serial output
-# (both methods), and SIGINT to rank 0 stops every rank (exit 130).
+# (both methods), and SIGINT to rank 0 stops every rank (exit 130); the gsn
+# parameter study's values over 2 and 3 ranks give the serial CSV, text and
+# JSON, SIGINT to rank 0 leaves the values done (exit 130) and --resume on 3
+# ranks completes the serial file.
 # Without MPI: the serial build refuses to run under a launcher (else skipped).
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 # the SIGINT checks time the interpreted engine: no generated code
@@ -207,4 +210,63 @@ ok $? "SIGINT to rank 0 of mfpt: every rank stops within a minute, mpirun exits 
 [ "$(grep -c "interrupted: nothing written" "$tmp/mint.err")" = 1 ] && [ ! -e "$tmp/mint.txt" ]
 ok $? "rank 0 says it was interrupted, once; no file written"
 ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT of mfpt"
+
+# gsn along a parameter: the fixed points on rank 0 (serially, the secant),
+# value i's GSN and bisections on rank i % size
+gs="gsn $model --param gamma --from 0.0075 --to 0.0125 --points 5 --survivable"
+# shellcheck disable=SC2086
+"$run" $gs --threads 1 --format csv --out "$tmp/gs0.csv" >/dev/null 2>"$tmp/err"
+ok $? "serial gsn study (5 values, the steps down and up) exits 0"
+for np in 2 3; do
+  # shellcheck disable=SC2086
+  mpi $np $gs --format csv --out "$tmp/gs$np.csv" >"$tmp/gs$np.txt" 2>"$tmp/err"
+  ok $? "mpirun -n $np mbd-run gsn --param exits 0"
+  same "$tmp/gs0.csv" "$tmp/gs$np.csv" && grep -qx "# mpi_ranks=$np" "$tmp/gs$np.csv" && [ ! -s "$tmp/gs$np.txt" ]
+  ok $? "$np ranks write the serial gsn CSV byte for byte (but for the record's notes); no rank prints"
+done
+# shellcheck disable=SC2086
+"$run" $gs >"$tmp/gt0.txt" 2>/dev/null && mpi 3 $gs >"$tmp/gt3.txt" 2>/dev/null && cmp -s "$tmp/gt0.txt" "$tmp/gt3.txt"
+ok $? "mpirun -n 3 gsn --param prints the serial table byte for byte"
+# shellcheck disable=SC2086
+mpi 2 $gs --format json >"$tmp/gj2.json" 2>/dev/null && "$run" $gs --format json >"$tmp/gj0.json" 2>/dev/null &&
+  jnotes "$tmp/gj0.json" >"$tmp/gj0.nn" && jnotes "$tmp/gj2.json" >"$tmp/gj2.nn" && cmp -s "$tmp/gj0.nn" "$tmp/gj2.nn"
+ok $? "mpirun -n 2 gsn --param --format json: the serial JSON (but for the record's notes)"
+mpi 2 gsn "$model" --out "$tmp/g1.txt" >/dev/null 2>"$tmp/err"
+[ $? != 0 ] && grep -q "only a parameter study (--param) is distributed" "$tmp/err" && [ ! -e "$tmp/g1.txt" ]
+ok $? "a single gsn under mpirun is refused, nothing written"
+
+# SIGINT to rank 0 mid-study (RK4 at dt = 4e-4: about 0.8 s of work a
+# value, 4 values a rank), after 1.5 s of rank 0's work; then --resume on 3
+# ranks (another share of the values) completes the file
+slow="--param gamma --from 0.0075 --to 0.0125 --points 8 --survivable --method rk4 --dt 4e-4 --format csv"
+# shellcheck disable=SC2086
+"$run" gsn "$model" $slow --threads 1 --out "$tmp/gfull.csv" >/dev/null 2>&1
+ok $? "serial gsn study (8 values, RK4) exits 0"
+tck=$(getconf CLK_TCK 2>/dev/null || echo 100)
+rm -f "$tmp/pid"
+# shellcheck disable=SC2086
+"$mpirun" $mpiflags -x PIDFILE -n 2 "$tmp/wrap.sh" "$run" gsn "$model" $slow --threads 1 --out "$tmp/gpart.csv" \
+  >/dev/null 2>"$tmp/gint.err" &
+pid=$!
+i=0
+while [ ! -s "$tmp/pid" ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done
+r0=$(cat "$tmp/pid" 2>/dev/null)
+i=0   # rank 0's user + system clock ticks (/proc/PID/stat fields 14, 15): its work, however loaded the machine
+while [ -n "$r0" ] && [ -r "/proc/$r0/stat" ] && [ "$(awk '{ print $14 + $15 }' "/proc/$r0/stat" 2>/dev/null || echo 0)" -lt $((3 * tck / 2)) ] &&
+  [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done
+[ -n "$r0" ] && kill -INT "$r0"
+wait $pid
+st=$?
+[ $st = 130 ] && grep -q "interrupted: [0-9] of 8 values computed" "$tmp/gint.err"
+ok $? "SIGINT to rank 0 of gsn: mpirun exits 130 ($st), rank 0 says how many values are done"
+nonotes "$tmp/gfull.csv" >"$tmp/gfull.nn"
+nonotes "$tmp/gpart.csv" >"$tmp/gpart.nn"
+[ "$(grep -vc '^#' "$tmp/gpart.csv")" = 9 ] && grep -q ',not-computed,' "$tmp/gpart.csv" &&
+  awk -F, 'NR == FNR { a[FNR] = $0; next } $2 != "not-computed" && a[FNR] != $0 { bad = 1 } END { exit bad }' "$tmp/gfull.nn" "$tmp/gpart.nn"
+ok $? "the partial CSV has every value, $(grep -c ',not-computed,' "$tmp/gpart.csv") not computed; those done equal the serial run"
+# shellcheck disable=SC2086
+mpi 3 gsn "$model" $slow --out "$tmp/gpart.csv" --resume >/dev/null 2>&1
+ok $? "mpirun -n 3 gsn --resume of the interrupted file exits 0"
+same "$tmp/gfull.csv" "$tmp/gpart.csv"; ok $? "interrupted + --resume over MPI equals the serial gsn file byte for byte"
+ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is left after SIGINT of gsn"
 echo "1..$n"
