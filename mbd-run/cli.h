@@ -101,7 +101,7 @@ int cli_file_check(const char *path);
  * NULL. */
 int cli_mpi_launcher(long *size, char *var, size_t var_size);
 
-/* SIGINT for the long runs (sweep, basin): cli_interrupted is set by the
+/* SIGINT for the long runs (sweep, basin, mfpt, gsn): cli_interrupted is set by the
  * handler, which cli_catch_sigint installs on rank 0 (on other MPI ranks
  * SIGINT is ignored: rank 0 tells them); a second SIGINT removes the
  * temporary files and kills. */

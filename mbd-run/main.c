@@ -40,7 +40,7 @@ static void usage(FILE *f)
         "       mbd-run gsn MODEL [--indicators period,length,speed,NAME...] [--steps N]\n"
         "                        [--survivable [--step-tol T] [--return-tol R] [--walk-steps N]\n"
         "                        [--hmax H]] [--param NAME --from A --to B [--points N]\n"
-        "                        [--threads N] [--plot FILE]]\n"
+        "                        [--threads N] [--plot FILE] [--resume]]\n"
         "                        [--guess a,b,c] [--out FILE] [--format text|json|csv]\n"
         "                        Gait Sensitivity Norm and largest survivable floor step\n"
         "       mbd-run mfpt MODEL --sigma S|S1,S2,...|FROM:TO:N [--method mc|markov|both]\n"

@@ -32,7 +32,12 @@
  * sent to the others (mbdmpi_cancel_send, from its progress callback), which
  * look for it in theirs (mbdmpi_cancel_poll) and stop too; the phase is then
  * incomplete on every rank (rank 0's units not done) and all stop at the
- * exchange.  Without MPI_THREAD_SERIALIZED the others see it only there. */
+ * exchange.  Without MPI_THREAD_SERIALIZED the others see it only there.
+ *
+ * A gsn parameter study (cmd_gsn.c) finds its fixed points on rank 0 and
+ * broadcasts them; value i's GSN and bisections run on rank i % size
+ * (mbd_robust_opts.part), and mbdmpi_mfpt_share (units of one value)
+ * gathers the values to every rank.  Its SIGINT travels as mfpt's. */
 #ifndef MBD_RUN_MPI_H
 #define MBD_RUN_MPI_H
 

@@ -18,7 +18,7 @@
  * MbdRunRecord and HTML as a <script type="application/json"
  * id="mbd-run-record"> (see plot.c, cmd_animate.c, cmd_rerun.c).
  *
- * --resume (basin, sweep) compares a file's record with the run's key by
+ * --resume (basin, sweep, gsn) compares a file's record with the run's key by
  * key, except the notes (cli_record_is_note: the keys that decide no number),
  * and refuses a file whose checksum does not match. */
 #ifndef MBD_RUN_RECORD_H
@@ -99,7 +99,7 @@ void cli_record_json(FILE *f, const cli_record *r, const char *output, int scrip
  * key=value line added to r, -1 if it is neither. */
 int cli_record_parse_line(cli_record *r, const char *line);
 
-/* A CSV read back by --resume (basin, sweep): its column names, then the
+/* A CSV read back by --resume (basin, sweep, gsn): its column names, then the
  * lines of its record, then the rows.  cli_resume_row gives the next row in
  * line: 1, or 0 at the end, or -1 after a message (a bad line, a comment
  * among the record's lines that is none of them); by the first row (or the
