@@ -109,9 +109,18 @@ same() { nonotes "$1" >"$tmp/.same1" && nonotes "$2" >"$tmp/.same2" && cmp -s "$
 # the interpreted engine, RK4 at dt = 4e-4: 6 values, about 0.4 s a task
 MBD_CODEGEN=off; export MBD_CODEGEN
 study="--param gamma --from 0.0075 --to 0.0125 --points 6 --survivable --method rk4 --dt 4e-4"
+# ticks PID: its user + system clock ticks so far (/proc/PID/stat fields
+# 14 and 15; empty once it is gone or a zombie)
+ticks() { awk '$3 != "Z" { print $14 + $15 }' "/proc/$1/stat" 2>/dev/null; }
+# the uninterrupted run on one thread, its work sampled to the end: T ticks
+# (whatever the machine's speed, load or sanitizers, T / 2 is half the work)
 # shellcheck disable=SC2086
-"$run" gsn "$compass" $study --format csv --out "$tmp/full.csv" >/dev/null 2>"$tmp/err"
-ok $? "the uninterrupted study (6 values, RK4) exits 0"
+"$run" gsn "$compass" $study --threads 1 --format csv --out "$tmp/full.csv" >/dev/null 2>"$tmp/err" &
+pid=$!
+T=0
+while t=$(ticks $pid) && [ -n "$t" ]; do T=$t; sleep 0.05; done
+wait $pid
+ok $? "the uninterrupted study (6 values, RK4) exits 0 ($T clock ticks of work)"
 # wait_handler PID: until mbd-run catches SIGINT (Linux: bit 2 of SigCgt in
 # /proc/PID/status; a background job ignores SIGINT until then; at most 30 s)
 wait_handler() {
@@ -124,25 +133,22 @@ wait_handler() {
     i=$((i + 1))
   done
 }
-# wait_cpu PID TICKS: until the process has run TICKS clock ticks (user +
-# system; /proc/PID/stat fields 14 and 15): the work done, however loaded
-# the machine (at most 60 s)
-tck=$(getconf CLK_TCK 2>/dev/null || echo 100)
+# wait_cpu PID TICKS: until the process has done TICKS clock ticks of work
+# (at most 2 minutes)
 wait_cpu() {
   i=0
-  while [ -r "/proc/$1/stat" ] && [ $i -lt 1200 ]; do
-    [ "$(awk '{ print $14 + $15 }' "/proc/$1/stat" 2>/dev/null || echo 0)" -ge "$2" ] && return
+  while t=$(ticks "$1") && [ -n "$t" ] && [ "$t" -lt "$2" ] && [ $i -lt 2400 ]; do
     sleep 0.05
     i=$((i + 1))
   done
 }
 # (mbd-run itself in the background, not a function: $! must be its pid);
-# SIGINT after 2 s of work on one thread (a value takes about 0.8 s)
+# SIGINT after half the work: about 3 of the 6 values are done
 # shellcheck disable=SC2086
 "$run" gsn "$compass" $study --threads 1 --format csv --out "$tmp/part.csv" >"$tmp/int.out" 2>"$tmp/int.err" &
 pid=$!
 wait_handler $pid
-wait_cpu $pid $((2 * tck))
+wait_cpu $pid $((T / 2))
 kill -INT $pid
 wait $pid
 st=$?
@@ -164,7 +170,7 @@ ok $? "interrupted + --resume equals the uninterrupted file byte for byte (but f
 "$run" gsn "$compass" $study --format json --out "$tmp/int.json" >"$tmp/int.out" 2>"$tmp/int.err" &
 pid=$!
 wait_handler $pid
-wait_cpu $pid "$tck"
+wait_cpu $pid $((T / 3))
 kill -INT $pid
 wait $pid
 st=$?

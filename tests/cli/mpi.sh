@@ -236,13 +236,18 @@ mpi 2 gsn "$model" --out "$tmp/g1.txt" >/dev/null 2>"$tmp/err"
 ok $? "a single gsn under mpirun is refused, nothing written"
 
 # SIGINT to rank 0 mid-study (RK4 at dt = 4e-4: about 0.8 s of work a
-# value, 4 values a rank), after 1.5 s of rank 0's work; then --resume on 3
-# ranks (another share of the values) completes the file
+# value, 4 values a rank) after half of rank 0's work (a quarter of the
+# serial run's clock ticks, /proc/PID/stat fields 14 and 15, whatever the
+# machine's load); then --resume on 3 ranks (another share) completes it
 slow="--param gamma --from 0.0075 --to 0.0125 --points 8 --survivable --method rk4 --dt 4e-4 --format csv"
+ticks() { awk '$3 != "Z" { print $14 + $15 }' "/proc/$1/stat" 2>/dev/null; }
 # shellcheck disable=SC2086
-"$run" gsn "$model" $slow --threads 1 --out "$tmp/gfull.csv" >/dev/null 2>&1
-ok $? "serial gsn study (8 values, RK4) exits 0"
-tck=$(getconf CLK_TCK 2>/dev/null || echo 100)
+"$run" gsn "$model" $slow --threads 1 --out "$tmp/gfull.csv" >/dev/null 2>&1 &
+pid=$!
+T=0
+while t=$(ticks $pid) && [ -n "$t" ]; do T=$t; sleep 0.05; done
+wait $pid
+ok $? "serial gsn study (8 values, RK4) exits 0 ($T clock ticks)"
 rm -f "$tmp/pid"
 # shellcheck disable=SC2086
 "$mpirun" $mpiflags -x PIDFILE -n 2 "$tmp/wrap.sh" "$run" gsn "$model" $slow --threads 1 --out "$tmp/gpart.csv" \
@@ -251,9 +256,11 @@ pid=$!
 i=0
 while [ ! -s "$tmp/pid" ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done
 r0=$(cat "$tmp/pid" 2>/dev/null)
-i=0   # rank 0's user + system clock ticks (/proc/PID/stat fields 14, 15): its work, however loaded the machine
-while [ -n "$r0" ] && [ -r "/proc/$r0/stat" ] && [ "$(awk '{ print $14 + $15 }' "/proc/$r0/stat" 2>/dev/null || echo 0)" -lt $((3 * tck / 2)) ] &&
-  [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done
+i=0
+while [ -n "$r0" ] && t=$(ticks "$r0") && [ -n "$t" ] && [ "$t" -lt $((T / 4)) ] && [ $i -lt 2400 ]; do
+  sleep 0.05
+  i=$((i + 1))
+done
 [ -n "$r0" ] && kill -INT "$r0"
 wait $pid
 st=$?
