@@ -3,7 +3,10 @@
 # step, JSON fields per step and for the run, a CSV column per foot) and
 # `fixedpoint` (the gait's need over one step), the outcome slip (mu on the
 # feet of tests/models/fr-compass.xml), an unbounded need at a lift-off, and
-# a bad mu.  TAP; POSIX sh (python3 for the JSON and CSV checks).
+# a bad mu; the same on the hip-spring walker and the rimless wheel (mu put
+# on the bundled models' contacts here: their need in every output, a slip
+# in stance and at an impact, the wheel's need tan(pi/8) both).  TAP; POSIX
+# sh (python3 for the JSON and CSV checks).
 
 : "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
 RUN="$MBD_BUILDDIR/mbd-run/mbd-run"
@@ -113,6 +116,97 @@ ok $? "... and names mu"
 "$RUN" fixedpoint "$FR" --set mu_f=0.16 >"$W/fp3.out" 2>"$W/fp3.err"
 [ $? -eq 1 ] && grep -q 'does not complete (slip (foot2) at t = 0.450117)' "$W/fp3.err"
 ok $? "fixedpoint on a gait that slips says so: $(cat "$W/fp3.err")"
+
+# ---- the hip-spring walker and the rimless wheel ----
+# the bundled models with mu_f on every contact (a parameter, default 0.5)
+sed -e 's|<world |<param name="mu_f" value="0.5" unit="" desc="friction coefficient"/>\
+  <world |' -e 's|liftoff="fail"/>|liftoff="fail" mu="mu_f"/>|' "$MBD_SRCDIR/models/hipspring.xml" >"$W/frh.xml"
+sed -e 's|<world |<param name="mu_f" value="0.5" unit="" desc="friction coefficient"/>\
+  <world |' -e 's|radius="0"/>|radius="0" mu="mu_f"/>|' "$MBD_SRCDIR/models/rimless.xml" >"$W/frr.xml"
+[ "$(grep -c 'mu="mu_f"' "$W/frh.xml")" = 2 ] && [ "$(grep -c 'mu="mu_f"' "$W/frr.xml")" = 8 ]
+ok $? "mu on the hip-spring walker's 2 feet and the rimless wheel's 8 spokes"
+HIP="$MBD_SRCDIR/models/hipspring.xml"
+RIM="$MBD_SRCDIR/models/rimless.xml"
+"$RUN" simulate "$HIP" --steps 2 >"$W/h.out" 2>&1 &&
+  grep -q '^     friction need: foot1 stance 0.130034 at 0.000000 s; foot2 impact 0.153606$' "$W/h.out" &&
+  grep -q '^friction need of foot2 over the run: stance max 0.130026, impact max 0.153606$' "$W/h.out"
+ok $? "hip-spring walker, simulate text: the need per step and over the run"
+"$RUN" simulate "$RIM" --steps 2 >"$W/r.out" 2>&1 &&
+  grep -q '^     friction need: s0 stance 0.414214 at [0-9.]* s; s1 impact 0.414214$' "$W/r.out" &&
+  grep -q '^friction need of s1 over the run: stance max 0.414214, impact max 0.414214$' "$W/r.out"
+ok $? "rimless wheel, simulate text: the need of the stance spoke and of the spoke landing, tan(pi/8)"
+"$RUN" fixedpoint "$HIP" >"$W/hf.out" 2>&1 &&
+  grep -q '^friction need of foot2 over the step: stance max 0.1300[0-9]* at t = 0.408149 s, impact 0.1537[0-9]*$' "$W/hf.out"
+ok $? "hip-spring walker, fixedpoint text: the gait's need"
+"$RUN" fixedpoint "$RIM" >"$W/rf.out" 2>&1 &&
+  grep -q '^friction need of s1 over the step: stance max 0.414214 at t = [0-9.]* s, impact 0.414214$' "$W/rf.out"
+ok $? "rimless wheel, fixedpoint text: the gait's need"
+for m in HIP RIM; do
+  eval "f=\$$m"
+  "$RUN" simulate "$f" --steps 2 --format json --out "$W/$m.csv" >"$W/$m.json" 2>/dev/null &&
+    "$RUN" fixedpoint "$f" --format json >"$W/${m}fp.json" 2>/dev/null
+  ok $? "$m: simulate --format json --out CSV and fixedpoint --format json exit 0"
+done
+"$RUN" fixedpoint "$HIP" --format csv >/dev/null 2>&1
+[ $? -eq 2 ]; ok $? "fixedpoint writes no CSV (a usage error): its need is in the text and the JSON"
+if command -v python3 >/dev/null 2>&1; then
+  python3 - "$W" <<'PY'
+import csv, json, math, sys
+w = sys.argv[1]
+t = math.tan(math.pi / 8)
+for m, feet in (("HIP", ["foot1", "foot2"]), ("RIM", ["s%d" % i for i in range(8)])):
+    j = json.load(open("%s/%s.json" % (w, m)))
+    run = {f["contact"]: f for f in j["friction_need"]}
+    fp = {f["contact"]: f for f in json.load(open("%s/%sfp.json" % (w, m)))["friction_need"]}
+    for f in list(run.values()) + list(fp.values()):
+        assert f["mu"] is None, f
+    if m == "HIP":
+        assert abs(run["foot1"]["stance"] - 0.1300340366) < 1e-9 and abs(run["foot2"]["impact"] - 0.1536059198) < 1e-9, run
+        assert abs(fp["foot2"]["impact"] - 0.1537289425) < 1e-9 and abs(fp["foot1"]["stance"] - fp["foot2"]["stance"]) < 1e-12, fp
+    else:   # the hub's force and the impulse lie along the spoke: tan(pi/8)
+        for c in ("s0", "s1", "s2"):
+            assert abs(run[c]["stance"] - t) < 1e-9, run
+        for c in ("s1", "s2"):
+            assert abs(run[c]["impact"] - t) < 1e-9, run
+        assert abs(fp["s1"]["impact"] - t) < 1e-9 and abs(fp["s0"]["stance"] - t) < 1e-9, fp
+    # the CSV has a need column per contact: |F_t|/F_n where it is enforced, 0 elsewhere
+    rows = list(csv.reader(l for l in open("%s/%s.csv" % (w, m)) if not l.startswith("#")))
+    h = rows[0]
+    assert [c for c in h if c.startswith("need_")] == ["need_" + c for c in feet], h
+    for c in feet:
+        i, fn, ft = h.index("need_" + c), h.index("F_%s_n" % c), h.index("F_%s_t" % c)
+        for r in rows[1:]:
+            on = c in r[-1].split("+")
+            want = abs(float(r[ft])) / float(r[fn]) if on else 0.0
+            assert abs(float(r[i]) - want) <= 1e-9 * max(1, want), (m, c, r)
+PY
+  ok $? "JSON (per run, per gait) and CSV (a column per contact = |F_t|/F_n) of both; the wheel's need is tan(pi/8)"
+else
+  skip "python3 not available"
+fi
+"$RUN" simulate "$W/frh.xml" --set mu_f=0.13 --steps 2 >"$W/hs.out" 2>/dev/null
+[ $? -eq 3 ] && grep -q '^outcome: slip of foot1 at t = 0.000000 s (in stance, |F_t|/F_n: the friction need exceeds mu = 0.13) after 0 steps$' "$W/hs.out"
+ok $? "hip-spring walker, mu = 0.13 (below its stance need 0.1300): slip of the stance foot at once, exit 3"
+"$RUN" simulate "$W/frh.xml" --set mu_f=0.14 --steps 2 --format json >"$W/hs.json" 2>/dev/null
+[ $? -eq 3 ] && grep -q '"outcome": "slip"' "$W/hs.json" &&
+  grep -q '"slip": {"contact": "foot2", "t": 0.408189917307[0-9]*, "at": "impact"}' "$W/hs.json"
+ok $? "hip-spring walker, mu = 0.14 (below its impact need 0.1536): slip of foot2 at its heel strike (JSON)"
+"$RUN" simulate "$W/frh.xml" --set mu_f=0.16 --steps 2 >/dev/null 2>&1 &&
+  "$RUN" fixedpoint "$W/frh.xml" --set mu_f=0.16 >"$W/hf2.out" 2>&1 &&
+  grep -q 'friction need of foot2 over the step: stance max 0.1300[0-9]* at t = 0.408149 s, impact 0.1537[0-9]* (mu = 0.16)' "$W/hf2.out"
+ok $? "hip-spring walker, mu = 0.16: walks, and fixedpoint names mu"
+"$RUN" fixedpoint "$W/frh.xml" --set mu_f=0.14 >/dev/null 2>"$W/hf3.err"
+[ $? -eq 1 ] && grep -q 'does not complete (slip (foot2) at t = 0.40819)' "$W/hf3.err"
+ok $? "hip-spring walker: fixedpoint on a gait that slips says so: $(cat "$W/hf3.err")"
+"$RUN" simulate "$W/frr.xml" --set mu_f=0.4142 --steps 2 >"$W/rs.out" 2>/dev/null
+[ $? -eq 3 ] && grep -q '^outcome: slip of s0 at t = 0.000000 s (in stance, |F_t|/F_n: the friction need exceeds mu = 0.4142) after 0 steps$' "$W/rs.out"
+ok $? "rimless wheel, mu = 0.4142 < tan(pi/8) = 0.41421356: slip of the stance spoke, exit 3"
+"$RUN" simulate "$W/frr.xml" --set mu_f=0.4143 --steps 2 >/dev/null 2>&1 &&
+  "$RUN" fixedpoint "$W/frr.xml" --set mu_f=0.4143 >"$W/rf2.out" 2>&1 && grep -q '(mu = 0.4143)$' "$W/rf2.out"
+ok $? "rimless wheel, mu = 0.4143 > tan(pi/8): it rolls, and fixedpoint names mu"
+"$RUN" fixedpoint "$W/frr.xml" --set mu_f=0.4142 >/dev/null 2>"$W/rf3.err"
+[ $? -eq 1 ] && grep -q 'does not complete (slip (s0) at t = 0)' "$W/rf3.err"
+ok $? "rimless wheel: fixedpoint on a gait that slips says so"
 
 # ---- plot: the friction panel ----
 "$RUN" plot "$FR" --set mu_f=0.3 --steps 2 --out "$W/pl" >"$W/pl.out" 2>&1
