@@ -418,6 +418,46 @@ static void robust_sweep(void)
   tap_ok(p1[1].param == 0.0102 && p1[0].gsn > p1[1].gsn && p1[1].gsn > p1[2].gsn && p1[0].down.h_ok > p1[2].down.h_ok,
          "robust sweep: steeper, a lower GSN (%.8g, %.8g, %.8g) and a deeper step down (%.6g, %.6g m)", p1[0].gsn,
          p1[1].gsn, p1[2].gsn, p1[0].down.h_ok, p1[2].down.h_ok);
+  /* the two phases by hand: the values dealt to 2 parts (as to MPI ranks)
+   * and merged give the sweep bit for bit; a value done is not computed
+   * again; a cancel set leaves every value to do */
+  {
+    mbd_robust_point q[2][3];
+    mbd_robust_opts po = ro;
+    po.threads = 1;
+    po.parts = 2;
+    int r2 = MBD_OK;
+    for (int part = 0; part < 2 && r2 == MBD_OK; part++) {
+      po.part = part;
+      r2 = mbd_gait_robust_fixed(g, ip, 0.0083, 0.0121, 3, v0, q[part], &err);
+      if (r2 == MBD_OK) r2 = mbd_gait_robust_eval(g, &po, ip, 3, q[part], &err);
+    }
+    int split = r2 == MBD_OK;
+    for (int i = 0; i < 3 && split; i++) {
+      const mbd_robust_point *a = &q[i % 2][i], *b = &q[1 - i % 2][i];
+      split = a->done && a->ok && !b->done && p1[i].done && a->gsn == p1[i].gsn && a->max_abs == p1[i].max_abs &&
+              a->down.h_ok == p1[i].down.h_ok && a->up.h_ok == p1[i].up.h_ok && a->up.walks == p1[i].up.walks &&
+              memcmp(a->v, p1[i].v, sizeof v) == 0;
+    }
+    tap_ok(split, "robust sweep: value i on part i %% 2 of 2, merged, is the sweep bit for bit; the other part leaves it");
+    po.parts = 1;
+    po.part = 0;
+    r2 = mbd_gait_robust_fixed(g, ip, 0.0083, 0.0121, 3, v0, q[0], &err);
+    q[0][1].done = 1;
+    q[0][1].ok = 1;
+    q[0][1].gsn = -1.0;
+    if (r2 == MBD_OK) r2 = mbd_gait_robust_eval(g, &po, ip, 3, q[0], &err);
+    tap_ok(r2 == MBD_OK && q[0][1].gsn == -1.0 && q[0][1].down.walks == 0 && q[0][0].done && q[0][2].done &&
+               q[0][2].gsn == p1[2].gsn,
+           "robust sweep: a value given as done is kept, not computed again; the others are");
+    volatile sig_atomic_t stop = 1;
+    po.cancel = &stop;
+    r2 = mbd_gait_robust_fixed(g, ip, 0.0083, 0.0121, 3, v0, q[0], &err);
+    if (r2 == MBD_OK) r2 = mbd_gait_robust_eval(g, &po, ip, 3, q[0], &err);
+    tap_ok(r2 == MBD_OK && q[0][0].fixed && !q[0][0].done && !q[0][1].done && !q[0][2].done &&
+               mbd_gait_data(g)->p[ip] == keep,
+           "robust sweep: cancelled, every value with a fixed point is left to do (done = 0), gamma restored");
+  }
   /* point 0: Newton from v0 and the GSN at gamma = 0.0083, on a fresh gait */
   {
     mbd_gait *g2 = mbd_gait_alloc(m, &o, &err);

@@ -354,11 +354,14 @@ int mbd_gait_robust_eval(mbd_gait *g, const mbd_robust_opts *o, int ip, int n, m
    * value of this part still to do, each on its own: one gait per thread
    * (allocated here, serially), g the first */
   int parts = o->survivable ? 2 : 1, ntask = n * parts, bad = ntask, ranks = o->parts > 1 ? o->parts : 1;
-  long total = 0, ndone = 0;
+  long total = 0, all = 0, ndone = 0;   /* tasks of this part, of every part */
   volatile sig_atomic_t stop = 0;
   halt hl = {o->cancel, &stop};
   for (int i = 0; i < n; i++)
-    if ((ranks == 1 || i % ranks == o->part) && pts[i].fixed && !pts[i].done) total += parts;
+    if (pts[i].fixed && !pts[i].done) {
+      all += parts;
+      if (ranks == 1 || i % ranks == o->part) total += parts;
+    }
 #ifdef _OPENMP
   nt = o->threads > 0 ? o->threads : omp_get_max_threads();
 #endif
@@ -429,14 +432,14 @@ int mbd_gait_robust_eval(mbd_gait *g, const mbd_robust_opts *o, int ip, int n, m
 #endif
       {
         ndone++;
-        if (o->progress && o->progress(o->ctx, ndone, total)) stop = 1;
+        if (o->progress && o->progress(o->ctx, ndone, all)) stop = 1;
       }
     }
   }
   for (int i = 0; i < n; i++) {
-    int all = pts[i].fixed && !pts[i].done && (ranks == 1 || i % ranks == o->part);
-    for (int j = 0; j < parts && all; j++) all = task_done[i * parts + j];
-    if (!all) continue;
+    int fin = pts[i].fixed && !pts[i].done && (ranks == 1 || i % ranks == o->part);
+    for (int j = 0; j < parts && fin; j++) fin = task_done[i * parts + j];
+    if (!fin) continue;
     pts[i].done = 1;
     pts[i].ok = !no_gsn[i];
   }

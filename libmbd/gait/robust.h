@@ -118,8 +118,8 @@ typedef struct mbd_robust_opts {
   int part, parts;                   /* parts > 1: only the values i with i % parts == part here */
   volatile sig_atomic_t *cancel;     /* set (e.g. by SIGINT): the values not finished stay done = 0 */
   /* after each task (a value's GSN and step down, or its step up), one
-   * thread at a time: tasks done and in all on this part; non-zero: stop as
-   * cancel does */
+   * thread at a time: the tasks done on this part, and those to do on all
+   * parts; non-zero: stop as cancel does */
   int (*progress)(void *ctx, long done, long total);
   void *ctx;
 } mbd_robust_opts;
