@@ -177,6 +177,16 @@ st=$?
 [ $st = 130 ] && grep -q "interrupted: nothing written" "$tmp/int.err" && [ ! -e "$tmp/int.json" ] && [ ! -s "$tmp/int.out" ]
 ok $? "SIGINT of a JSON study: exit 130 ($st), nothing written: $(head -c 120 "$tmp/int.err")"
 ls "$tmp" | grep -q '\.tmp' && bad=1 || bad=0; ok $bad "... and no temporary file"
+# one value (no --param): SIGINT as soon as it is caught; the value is
+# finished (its phases are not cut), then nothing is written, exit 130
+"$run" gsn "$compass" --survivable --method rk4 --dt 4e-4 --format csv --out "$tmp/one.csv" >"$tmp/int.out" 2>"$tmp/int.err" &
+pid=$!
+wait_handler $pid
+kill -INT $pid
+wait $pid
+st=$?
+[ $st = 130 ] && grep -q "gsn: interrupted: nothing written" "$tmp/int.err" && [ ! -e "$tmp/one.csv" ] && [ ! -s "$tmp/int.out" ]
+ok $? "SIGINT of a single gsn: exit 130 ($st), nothing written: $(head -c 120 "$tmp/int.err")"
 
 # a partial file made by hand: values 2 to 5 not computed, value 1's GSN
 # changed (the rows are not in the record's checksum): --resume keeps 0 and
