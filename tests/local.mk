@@ -24,3 +24,8 @@ include tests/leansteer.mk
 include tests/spatial_cmds.mk
 include tests/api.mk
 include tests/friction.mk
+# reduced equations per holonomic contact mode (issue 16, item 2) against the full ones
+check_PROGRAMS += tests/test_reduce
+tests_test_reduce_SOURCES = tests/test_reduce.c
+tests_test_reduce_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_test_reduce_LDADD = libmbd/libmbd.la -lm

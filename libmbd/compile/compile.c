@@ -119,6 +119,7 @@ mbd_model *mbd_compile(const mbd_spec *spec, mbd_err *err)
   m->graph_nodes = mbd_sym_node_count(c->g);
   m->tape_dyn_instr = mbd_tape_n_instr(m->tape_dyn);
   if ((rc = cmp_check_mass_matrix(c))) goto fail;
+  if ((rc = cmp_compile_reduced(c, &e, gc))) goto fail;
   m->gen_seconds = now_seconds() - t0;
   goto cleanup;
 
@@ -223,6 +224,13 @@ void mbd_model_free(mbd_model *m)
   mbd_tape_free(m->tape_fail);
   mbd_tape_free(m->tape_init);
   mbd_tape_free(m->tape_draw);
+  for (int k = 0; k < m->n_red; k++) {
+    mbd_free(m->red[k].qi);
+    mbd_free(m->red[k].qdep);
+    mbd_free(m->red[k].rows);
+    mbd_tape_free(m->red[k].tape);
+  }
+  mbd_free(m->red);
   mbd_free(m->mass_body);
   mbd_free(m->mass_value);
   mbd_free(m->section.guess);

@@ -234,4 +234,13 @@ int cmp_compile_initial(compiler *c, mbd_node *init_out);
 int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_node *guards,
                       const mbd_node *fails, const mbd_node *init);
 
+/* ------------------------------------- reduced equations (reduce.c) */
+
+/* When $MBD_REDUCE=1: the reduced equations of every contact mode that
+ * qualifies (model.h, mbd_reduced) into m->red, from the TMT quantities e
+ * (after cmp_compile_tapes: the M̄ pattern is the model's) and the
+ * constraint functions gc.  Modes that do not qualify are left out
+ * silently; MBD_OK, or an error (out of memory, a tape refused). */
+int cmp_compile_reduced(compiler *c, const cmp_tmt *e, const mbd_node *gc);
+
 #endif

@@ -111,6 +111,31 @@ typedef struct mbd_aux_layout {
   int n;
 } mbd_aux_layout;
 
+/* The reduced equations of one contact mode (libmbd/compile/reduce.c, built
+ * only when $MBD_REDUCE=1 at load time; issue 16, item 2): the mode's
+ * constraint rows (all holonomic) are linear in the nd dependent coordinates
+ * qdep with a constant invertible matrix C, so q_D = G(q_I) explicitly and
+ * q = q(q_I).  With T_r = dq/dq_I and the convective term c:
+ *   M_r q̈_I = f_r,   M_r = T_rᵀ M̄ T_r,   f_r = T_rᵀ (f̄ − M̄ c),
+ * q̈_D = T_D q̈_I + c_D, and the forces of the rows from the dependent rows
+ * of M̄ q̈ − f̄ = Dᵀλ:  λ = C⁻ᵀ (M̄ q̈ − f̄)_D = LA q̈_I + Lb.
+ * tape: inputs as every tape's, outputs at the offsets below. */
+typedef struct mbd_reduced {
+  unsigned mask;       /* the active contacts (bit c: contact c) */
+  int ni, nd;          /* independent and dependent coordinates; nd = rows */
+  int *qi, *qdep;      /* ni and nd coordinate indices, ascending */
+  int *rows;           /* nd component rows (the mode's, in order) */
+  mbd_tape *tape;
+  int Mr;              /* ni (ni+1)/2: M_r's lower triangle, row by row */
+  int fr;              /* ni */
+  int G, Gd;           /* nd each: q_D and q̇_D = T_D q̇_I */
+  int TD;              /* nd × ni, row-major */
+  int cD;              /* nd */
+  int LA;              /* nd × ni, row-major (row k: component rows[k]) */
+  int Lb;              /* nd */
+  int n;               /* outputs */
+} mbd_reduced;
+
 typedef struct mbd_model {
   char *name, *file;
   int nq, np, nc, ncomp, nbody;
@@ -178,6 +203,10 @@ typedef struct mbd_model {
    *                   point x, y, z (a stop: its body origin, all sizes 0)
    *   per mass k:     position x, y, z at draw3_masses + 3k */
   mbd_tape *tape_draw;
+  /* reduced equations per qualifying contact mode (n_red of them; 0 unless
+   * $MBD_REDUCE=1 at load: mbd_reduced above) */
+  int n_red;
+  mbd_reduced *red;
   int n_draw, draw_contacts, draw_masses, n_masses;
   int draw3, draw3_contacts, draw3_masses;
   int *mass_body;

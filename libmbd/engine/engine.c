@@ -24,6 +24,14 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   work = max_sz(work, mbd_tape_work_size(m->tape_fail));
   if (m->tape_draw) work = max_sz(work, mbd_tape_work_size(m->tape_draw));
   work = max_sz(work, mbd_tape_work_size(m->tape_init));
+  {
+    size_t nred = 0;
+    for (int k = 0; k < m->n_red; k++) {
+      work = max_sz(work, mbd_tape_work_size(m->red[k].tape));
+      nred = max_sz(nred, (size_t)m->red[k].n);
+    }
+    if (m->n_red > 0 && !(d->red = mbd_calloc(nred + 1, sizeof(double)))) goto oom;
+  }
   d->in = mbd_calloc((size_t)m->nin + 1, sizeof(double));
   d->active = mbd_calloc(nc + 1, 1);
   d->qdd = mbd_calloc(nq + 1, sizeof(double));
@@ -109,6 +117,7 @@ void mbd_data_free(mbd_data *d)
   mbd_free(d->cols);
   mbd_free(d->tmp);
   mbd_free(d->draw);
+  mbd_free(d->red);
   mbd_free(d->Mt);
   mbd_la_free(d->la);
   mbd_free(d);

@@ -56,6 +56,7 @@ typedef struct mbd_data {
   int *cols;                /* nq */
   double *tmp;              /* 2 nq + ncomp */
   double *draw;             /* m->n_draw (models with velocity-level rows: footprints) */
+  double *red;              /* outputs of a reduced-equations tape (m->n_red > 0; reduced.h) */
 } mbd_data;
 
 mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err);

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "libmbd/engine/reduced.h"
 #include "libmbd/engine/tangent.h"
 #include "libmbd/util/alloc.h"
 
@@ -54,6 +55,14 @@ struct mbd_sim {
                                (time fpt, -1: none; value fpr), the run's mu */
   mbd_friction_need *fwin, *frun;   /* nc each: the window, the run */
   int fslip;                /* contact over its mu at a mode start, -1 none */
+
+  /* reduced equations (libmbd/engine/reduced.h): use_red, the model has
+   * them and mbd_sim_set_reduced did not turn them off; red, those of the
+   * current mode while no tangents or friction needs are carried (else
+   * NULL: the full equations); dw_red, s->dw holds a successful reduced
+   * evaluation (its last ode() stage) */
+  int use_red, dw_red;
+  const mbd_reduced *red;
 };
 
 #define FR0(s, c) ((s)->fr[(c)])
@@ -136,6 +145,7 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   /* ode() is mbd_forward, which rejects a non-finite state and never
    * returns a non-finite q̈: the stepper need not check every stage again */
   mbd_integ_set_f_finite(s->integ, 1);
+  s->use_red = m->n_red > 0;
   return s;
 oom:
   mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the simulation");
@@ -257,6 +267,8 @@ void mbd_sim_set_observer(mbd_sim *s, mbd_sim_observer f, void *ctx)
   s->obs_ctx = ctx;
 }
 
+void mbd_sim_set_reduced(mbd_sim *s, int on) { s->use_red = on && s->m->n_red > 0; }
+
 long mbd_sim_nfev(const mbd_sim *s) { return mbd_integ_nfev(s->integ) + s->nfwd; }
 
 /* mbd_forward at a state of the run (a step's start or end, an event, a
@@ -278,7 +290,8 @@ static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
   int rc;
   memcpy(s->dw->in, y, 2 * nq * sizeof(double));
   s->dw->t = t;
-  if ((rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
+  s->dw_red = s->red && mbd_forward_reduced(m, s->dw, s->red) == 0;
+  if (!s->dw_red && (rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
   memcpy(dydt, y + nq, nq * sizeof(double));
   memcpy(dydt + nq, s->dw->qdd, nq * sizeof(double));
   return MBD_OK;
@@ -1037,12 +1050,41 @@ static int event_tangents(mbd_sim *s, int c, double tstar, mbd_err *err)
   return MBD_OK;
 }
 
+/* The end of a step in a mode with reduced equations: q̈ and λ at the
+ * independent state the integrator reached (copied from s->dw when its
+ * last stage, DOPRI5's FSAL stage, was evaluated there: the reduced
+ * equations do not read the dependent coordinates), then the dependent
+ * coordinates and rates from them, which puts the state on the
+ * constraints without a projection.  0, or 1 when the general path must
+ * run (project, evaluate, and report any error). */
+static int reduced_step_end(mbd_sim *s, mbd_data *d)
+{
+  const mbd_model *m = s->m;
+  const mbd_reduced *r = s->red;
+  mbd_data *w = s->dw;
+  if (s->o.method == MBD_INTEG_DOPRI5 && s->dw_red && w->t == d->t &&
+      memcmp(w->in, d->in, (size_t)m->nin * sizeof(double)) == 0 &&
+      memcmp(w->active, d->active, (size_t)m->nc) == 0) {
+    memcpy(d->red, w->red, (size_t)r->n * sizeof(double));
+    memcpy(d->qdd, w->qdd, (size_t)m->nq * sizeof(double));
+    memcpy(d->lambda, w->lambda, (size_t)m->ncomp * sizeof(double));
+    d->dyn_valid = 0;
+  } else {
+    s->nfwd++;
+    if (mbd_forward_reduced(m, d, r)) return 1;
+  }
+  mbd_reduced_complete(m, d, r);
+  return 0;
+}
+
 /* state at the start of a step: forces, gaps, fail flags */
 static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
 {
   const mbd_model *m = s->m;
   int rc = sim_forward(s, d, err);
   if (rc != MBD_OK) return rc;
+  s->red = s->use_red && s->nt == 0 && !s->o.friction ? mbd_reduced_mode(m, d) : NULL;
+  s->dw_red = 0;
   give_slope(s, d);
   if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;
   if ((rc = fr_start(s, d, err)) != MBD_OK) return rc;
@@ -1127,15 +1169,17 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     if (rc != MBD_OK) goto error;
     if (s->o.method == MBD_INTEG_RK4) h = s->o.dt;
     d->t = t1 = t;
-    if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
-
-    /* the end of the step: forces, gaps, fails.  Where the projection left
-     * the state as the integrator's last stage evaluated it in s->dw
-     * (DOPRI5's FSAL stage; at tight tolerances most steps), that
-     * evaluation is copied instead of repeated. */
-    if ((s->o.method != MBD_INTEG_DOPRI5 || mbd_forward_copy(m, d, s->dw) != 0) &&
-        (rc = sim_forward(s, d, err)) != MBD_OK)
-      goto error;
+    int red_end = s->red && reduced_step_end(s, d) == 0;
+    if (!red_end) {
+      if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
+      /* the end of the step: forces, gaps, fails.  Where the projection left
+       * the state as the integrator's last stage evaluated it in s->dw
+       * (DOPRI5's FSAL stage; at tight tolerances most steps), that
+       * evaluation is copied instead of repeated. */
+      if ((s->o.method != MBD_INTEG_DOPRI5 || mbd_forward_copy(m, d, s->dw) != 0) &&
+          (rc = sim_forward(s, d, err)) != MBD_OK)
+        goto error;
+    }
     give_slope(s, d);
     if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
@@ -1144,7 +1188,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       /* impacts: the first downward zero crossing of an inactive gap,
        * including dips below zero and back inside the step.  g and D at
        * the end of the step come with the forward evaluation. */
-      memcpy(d->pos, d->dyn + m->dyn.g, (size_t)m->ncomp * (nq + 1) * sizeof(double));
+      if (red_end) mbd_positions(m, d);
+      else memcpy(d->pos, d->dyn + m->dyn.g, (size_t)m->ncomp * (nq + 1) * sizeof(double));
       for (int c = 0; c < m->nc; c++) {
         if (d->active[c]) continue;
         int k = m->contacts[c].comp0;

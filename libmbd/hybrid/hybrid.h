@@ -170,6 +170,12 @@ int mbd_sim_friction(const mbd_sim *s, int contact, int which, mbd_friction_need
  * of N plain steps costs 1 + 4 N. */
 long mbd_sim_nfev(const mbd_sim *s);
 
+/* The reduced equations of the contact modes that have them
+ * (libmbd/compile/reduce.c: a model loaded with $MBD_REDUCE=1) are used
+ * while no tangents and no friction needs are carried; on = 0 turns them
+ * off for this simulation (the full equations, as without them). */
+void mbd_sim_set_reduced(mbd_sim *s, int on);
+
 /* Tangents (forward sensitivities) carried through the runs: nt directions
  * over the tape input [δq | δqd | δp | δanchor] (m->nin entries), column j at
  * dY + j*ld (ld >= m->nin), the caller's array.  Every following mbd_sim_run

@@ -766,14 +766,17 @@ mbd_codegen_mode mbd_codegen_mode_env(mbd_codegen_mode def)
 int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *used,
                       mbd_codegen_stats *stats, mbd_err *err)
 {
-  mbd_tape *t[6] = {m->tape_dyn, m->tape_pos, m->tape_aux, m->tape_fail, m->tape_init,
-                    m->tape_draw};
-  size_t ni = 0;
+  /* and the reduced equations' tapes (libmbd/compile/reduce.c), at most
+   * one per mode of at most 8 contacts */
+  mbd_tape *t[6 + 256] = {m->tape_dyn, m->tape_pos, m->tape_aux, m->tape_fail, m->tape_init,
+                          m->tape_draw};
+  size_t ni = 0, nt = 6;
   int rc;
+  for (int k = 0; k < m->n_red && nt < sizeof t / sizeof t[0]; k++) t[nt++] = m->red[k].tape;
   if (used) *used = 0;
   if (stats) memset(stats, 0, sizeof *stats);
   if (mode == MBD_CODEGEN_OFF) return MBD_OK;
-  for (int k = 0; k < 6; k++) ni += t[k] ? t[k]->n_instr : 0;
+  for (size_t k = 0; k < nt; k++) ni += t[k] ? t[k]->n_instr : 0;
   /* beyond CG_PROBE_MAX the compile time grows faster than the linear model
    * (the 50-link chain, 296 778 instructions: over 25 min at -O1): AUTO
    * leaves such a model to the interpreter */
@@ -783,12 +786,12 @@ int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *us
     double nd = m->tape_dyn ? (double)m->tape_dyn->n_instr : (double)ni;
     if (evals * nd * CG_SAVED_S < CG_FIXED_S + CG_PER_INSTR_S * (double)ni) {
       /* not worth a compilation, but a cached one costs nothing */
-      rc = codegen(t, 6, m, NULL, 1, stats, err);
+      rc = codegen(t, nt, m, NULL, 1, stats, err);
       if (used) *used = rc == MBD_OK && mbd_tape_is_compiled(m->tape_dyn);
       return MBD_OK;
     }
   }
-  rc = codegen(t, 6, m, NULL, 0, stats, err);
+  rc = codegen(t, nt, m, NULL, 0, stats, err);
   if (rc == MBD_OK) {
     if (used) *used = mbd_tape_is_compiled(m->tape_dyn);
     return MBD_OK;

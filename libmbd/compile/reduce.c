@@ -1,0 +1,347 @@
+/* libmbd/compile/reduce.c — the reduced equations per holonomic contact mode
+ * (issue 16, item 2: the TMT idea applied per mode; model.h, mbd_reduced).
+ *
+ * A mode qualifies when all its constraint rows R are position functions
+ * and a set of nd = |R| coordinates q_D enters every row linearly with a
+ * constant coefficient (the rows' D entries in those columns are numeric
+ * constants, C invertible): g_R = C q_D + h(q_I, anchors, floor, p), so
+ * q_D = G(q_I) = −C⁻¹ h, with h = g_R at q_D = 0 (exact, since g_R is linear
+ * in q_D).  The typical case is a floating base and a stance foot: the hip's
+ * slide joints in the rolling and normal-gap rows.  Everything else is
+ * obtained from the full TMT quantities by substitution (q_D → G,
+ * q̇_D → Ġ) and products with T_r, all symbolically, then compiled to one
+ * tape per mode like the model's other tapes. */
+#include "libmbd/compile/compiler.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "libmbd/util/alloc.h"
+
+#define RED_MAX_NQ 16     /* larger models keep the general path */
+#define RED_MAX_NC 8
+
+static int is_num(const mbd_sym *g, mbd_node n, double *v) { return mbd_sym_is_const(g, n, v); }
+
+/* Invert the n × n matrix a (row-major) into inv by Gauss–Jordan with
+ * partial pivoting; 1 when it is singular (a pivot below 1e-12 of the
+ * largest entry). */
+static int invert(int n, const double *a, double *inv)
+{
+  double w[RED_MAX_NQ * 2 * RED_MAX_NQ], big = 0.0;
+  int n2 = 2 * n;
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n2; j++) {
+      w[i * n2 + j] = j < n ? a[i * n + j] : (j - n == i ? 1.0 : 0.0);
+      if (j < n && fabs(a[i * n + j]) > big) big = fabs(a[i * n + j]);
+    }
+  if (!(big > 0.0)) return 1;
+  for (int k = 0; k < n; k++) {
+    int p = k;
+    for (int i = k + 1; i < n; i++)
+      if (fabs(w[i * n2 + k]) > fabs(w[p * n2 + k])) p = i;
+    if (!(fabs(w[p * n2 + k]) > 1e-12 * big)) return 1;
+    if (p != k)
+      for (int j = 0; j < n2; j++) {
+        double t = w[k * n2 + j];
+        w[k * n2 + j] = w[p * n2 + j];
+        w[p * n2 + j] = t;
+      }
+    double piv = w[k * n2 + k];
+    for (int j = 0; j < n2; j++) w[k * n2 + j] /= piv;
+    for (int i = 0; i < n; i++) {
+      if (i == k || w[i * n2 + k] == 0.0) continue;
+      double f = w[i * n2 + k];
+      for (int j = 0; j < n2; j++) w[i * n2 + j] -= f * w[k * n2 + j];
+    }
+  }
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++) inv[i * n + j] = w[i * n2 + n + j];
+  return 0;
+}
+
+/* sum_k a_k * b_k, leaving out the terms whose factor is a constant 0 */
+static mbd_node dot(mbd_sym *g, int n, const mbd_node *a, size_t sa, const mbd_node *b, size_t sb)
+{
+  mbd_node s = mbd_sym_const(g, 0.0);
+  double v;
+  for (int k = 0; k < n; k++) {
+    mbd_node x = a[(size_t)k * sa], y = b[(size_t)k * sb];
+    if ((is_num(g, x, &v) && v == 0.0) || (is_num(g, y, &v) && v == 0.0)) continue;
+    s = mbd_sym_add(g, s, mbd_sym_mul(g, x, y));
+  }
+  return s;
+}
+
+/* The dependent coordinates of the rows R (nr of them) into dep, or 1 when
+ * the mode does not qualify; C (nr × nr, row-major: row i, column of dep[a])
+ * their constant coefficients.  A coordinate is a candidate when every row's
+ * D entry in its column is a numeric constant; each row takes, in order,
+ * the candidate with its largest coefficient not taken yet. */
+static int choose_dependent(compiler *c, const cmp_tmt *e, int nr, const int *rows, int *dep, double *C)
+{
+  mbd_sym *g = c->g;
+  int nq = c->m->nq;
+  unsigned char cand[RED_MAX_NQ], taken[RED_MAX_NQ];
+  double v;
+  for (int j = 0; j < nq; j++) {
+    cand[j] = 1;
+    taken[j] = 0;
+    for (int i = 0; i < nr && cand[j]; i++) cand[j] = is_num(g, e->D[(size_t)rows[i] * nq + j], &v) != 0;
+  }
+  for (int i = 0; i < nr; i++) {
+    int best = -1;
+    double bv = 0.0;
+    for (int j = 0; j < nq; j++) {
+      if (!cand[j] || taken[j]) continue;
+      is_num(g, e->D[(size_t)rows[i] * nq + j], &v);
+      if (fabs(v) > bv) {
+        bv = fabs(v);
+        best = j;
+      }
+    }
+    if (best < 0) return 1;
+    taken[best] = 1;
+  }
+  for (int j = 0, a = 0; j < nq; j++)
+    if (taken[j]) dep[a++] = j;
+  for (int i = 0; i < nr; i++)
+    for (int a = 0; a < nr; a++) {
+      is_num(g, e->D[(size_t)rows[i] * nq + dep[a]], &v);
+      C[i * nr + a] = v;
+    }
+  return 0;
+}
+
+/* One mode's reduced equations into r (its mask, rows set by the caller);
+ * 1 when the mode does not qualify, else MBD_OK or an error. */
+static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const mbd_node *in,
+                       mbd_reduced *r)
+{
+  mbd_model *m = c->m;
+  mbd_sym *g = c->g;
+  int nq = m->nq, nd = r->nd, ni = nq - nd, rc = 1;
+  double C[RED_MAX_NQ * RED_MAX_NQ], Ci[RED_MAX_NQ * RED_MAX_NQ];
+  size_t nqq = (size_t)nq * nq;
+  /* one block of nodes: M̄ (nq²), f̄, T_r (nq × ni), c, M̄T_r, M̄c, outputs */
+  size_t nout_max = (size_t)ni * (ni + 1) / 2 + ni + (size_t)nd * (3 + 2 * (size_t)ni) + nd;
+  mbd_node *buf = mbd_calloc(nqq + 10 * (size_t)nq + 2 * (size_t)nq * ni + nout_max + 1, sizeof *buf);
+  if (!buf) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  mbd_node *M = buf, *f = M + nqq, *T = f + nq, *cv = T + (size_t)nq * ni, *MT = cv + nq,
+           *Mc = MT + (size_t)nq * ni, *from = Mc + nq, *to = from + 2 * (size_t)nq, *G = to + 2 * (size_t)nq,
+           *Gd = G + nq, *out = Gd + nq;
+  if (choose_dependent(c, e, nd, r->rows, r->qdep, C) || invert(nd, C, Ci)) goto done;
+  {
+    unsigned char isdep[RED_MAX_NQ] = {0};
+    for (int a = 0; a < nd; a++) isdep[r->qdep[a]] = 1;
+    for (int j = 0, k = 0; j < nq; j++)
+      if (!isdep[j]) r->qi[k++] = j;
+  }
+  /* h = g_R at q_D = 0; G = −C⁻¹ h */
+  mbd_node zero = mbd_sym_const(g, 0.0), h[RED_MAX_NQ];
+  for (int a = 0; a < nd; a++) {
+    from[a] = c->q[r->qdep[a]];
+    to[a] = zero;
+  }
+  for (int i = 0; i < nd; i++) h[i] = mbd_sym_subst(g, gc[r->rows[i]], (size_t)nd, from, to);
+  for (int a = 0; a < nd; a++) {
+    mbd_node s = zero;
+    for (int b = 0; b < nd; b++)
+      if (Ci[a * nd + b] != 0.0) s = mbd_sym_sub(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + b]), h[b]));
+    G[a] = s;
+  }
+  if ((rc = cmp_graph_status(c))) goto done;
+  /* a row that is not linear in q_D (its D entry constant but the function
+   * not) cannot happen, but G must not depend on q_D for q = q(q_I) */
+  for (int a = 0; a < nd; a++)
+    for (int b = 0; b < nd; b++)
+      if (mbd_sym_depends(g, G[a], c->q[r->qdep[b]])) {
+        rc = 1;
+        goto done;
+      }
+  /* T_r, Ġ, c: rows of the independent coordinates are the identity and 0 */
+  for (size_t k = 0; k < (size_t)nq * ni; k++) T[k] = zero;
+  for (int j = 0; j < nq; j++) cv[j] = zero;
+  for (int k = 0; k < ni; k++) T[(size_t)r->qi[k] * ni + k] = mbd_sym_const(g, 1.0);
+  for (int a = 0; a < nd; a++) {
+    mbd_node s = zero;
+    for (int k = 0; k < ni; k++) {
+      mbd_node t = mbd_sym_diff(g, G[a], c->q[r->qi[k]]);
+      T[(size_t)r->qdep[a] * ni + k] = t;
+      s = mbd_sym_add(g, s, mbd_sym_mul(g, t, c->qd[r->qi[k]]));
+    }
+    Gd[a] = s;
+  }
+  for (int a = 0; a < nd; a++) {
+    mbd_node s = zero;
+    for (int k = 0; k < ni; k++)
+      s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_diff(g, Gd[a], c->q[r->qi[k]]), c->qd[r->qi[k]]));
+    cv[r->qdep[a]] = s;
+  }
+  /* M̄ (symmetric, from its lower CSC pattern) and f̄ at q_D = G, q̇_D = Ġ */
+  for (int a = 0; a < nd; a++) {
+    from[a] = c->q[r->qdep[a]];
+    to[a] = G[a];
+    from[nd + a] = c->qd[r->qdep[a]];
+    to[nd + a] = Gd[a];
+  }
+  for (size_t k = 0; k < nqq; k++) M[k] = zero;
+  for (int j = 0; j < nq; j++)
+    for (int p = m->mbar_colptr[j]; p < m->mbar_colptr[j + 1]; p++) {
+      int i = m->mbar_rowidx[p];
+      mbd_node v = mbd_sym_subst(g, e->mbar[p], 2 * (size_t)nd, from, to);
+      M[(size_t)i * nq + j] = M[(size_t)j * nq + i] = v;
+    }
+  for (int i = 0; i < nq; i++) f[i] = mbd_sym_subst(g, e->fbar[i], 2 * (size_t)nd, from, to);
+  for (int i = 0; i < nq; i++) {
+    for (int k = 0; k < ni; k++) MT[(size_t)i * ni + k] = dot(g, nq, M + (size_t)i * nq, 1, T + k, (size_t)ni);
+    Mc[i] = dot(g, nq, M + (size_t)i * nq, 1, cv, 1);
+  }
+  if ((rc = cmp_graph_status(c))) goto done;
+  /* outputs: M_r (lower, row by row), f_r, G, Ġ, T_D, c_D, LA, Lb */
+  {
+    int n = 0;
+    mbd_node bD[RED_MAX_NQ];
+    r->Mr = n;
+    for (int k = 0; k < ni; k++)
+      for (int l = 0; l <= k; l++) out[n++] = dot(g, nq, T + k, (size_t)ni, MT + l, (size_t)ni);
+    r->fr = n;
+    for (int k = 0; k < ni; k++) {
+      mbd_node s = zero;
+      for (int i = 0; i < nq; i++) {
+        double v;
+        if (is_num(g, T[(size_t)i * ni + k], &v) && v == 0.0) continue;
+        s = mbd_sym_add(g, s, mbd_sym_mul(g, T[(size_t)i * ni + k], mbd_sym_sub(g, f[i], Mc[i])));
+      }
+      out[n++] = s;
+    }
+    r->G = n;
+    for (int a = 0; a < nd; a++) out[n++] = G[a];
+    r->Gd = n;
+    for (int a = 0; a < nd; a++) out[n++] = Gd[a];
+    r->TD = n;
+    for (int a = 0; a < nd; a++)
+      for (int k = 0; k < ni; k++) out[n++] = T[(size_t)r->qdep[a] * ni + k];
+    r->cD = n;
+    for (int a = 0; a < nd; a++) out[n++] = cv[r->qdep[a]];
+    /* λ = C⁻ᵀ (M̄ q̈ − f̄)_D with (M̄ q̈)_D = (M̄T_r)_D q̈_I + (M̄c)_D */
+    for (int a = 0; a < nd; a++) bD[a] = mbd_sym_sub(g, Mc[r->qdep[a]], f[r->qdep[a]]);
+    r->LA = n;
+    for (int i = 0; i < nd; i++)
+      for (int k = 0; k < ni; k++) {
+        mbd_node s = zero;
+        for (int a = 0; a < nd; a++)
+          if (Ci[a * nd + i] != 0.0)
+            s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + i]), MT[(size_t)r->qdep[a] * ni + k]));
+        out[n++] = s;
+      }
+    r->Lb = n;
+    for (int i = 0; i < nd; i++) {
+      mbd_node s = zero;
+      for (int a = 0; a < nd; a++)
+        if (Ci[a * nd + i] != 0.0) s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + i]), bD[a]));
+      out[n++] = s;
+    }
+    r->n = n;
+    if ((rc = cmp_graph_status(c))) goto done;
+    /* every output is a function of q_I, q̇_I (and p, anchors, floor) */
+    {
+      int nv = mbd_sym_var_count(g);
+      unsigned char *used = mbd_calloc((size_t)nv + 1, 1);
+      if (!used) {
+        rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+        goto done;
+      }
+      if ((rc = mbd_sym_vars_used(g, (size_t)n, out, used))) {
+        mbd_free(used);
+        rc = mbd_err_set(c->err, rc, "out of memory");
+        goto done;
+      }
+      for (int a = 0; a < nd && rc == MBD_OK; a++)
+        if (used[mbd_sym_var_index(g, c->q[r->qdep[a]])] || used[mbd_sym_var_index(g, c->qd[r->qdep[a]])])
+          rc = 1;
+      mbd_free(used);
+      if (rc) goto done;
+    }
+    mbd_err te;
+    r->tape = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)n, out, &te);
+    if (!r->tape) {
+      rc = mbd_err_set(c->err, te.code, "%s: reduced equations: %s", m->file, te.msg);
+      goto done;
+    }
+  }
+  rc = MBD_OK;
+done:
+  mbd_free(buf);
+  return rc;
+}
+
+int cmp_compile_reduced(compiler *c, const cmp_tmt *e, const mbd_node *gc)
+{
+  mbd_model *m = c->m;
+  const char *env = getenv("MBD_REDUCE");
+  int nq = m->nq, nc = m->nc, rc = MBD_OK;
+  mbd_node *in = NULL;
+  if (!env || strcmp(env, "1") != 0) return MBD_OK;
+  if (nq > RED_MAX_NQ || nc < 1 || nc > RED_MAX_NC || m->mass_singular) return MBD_OK;
+  in = mbd_calloc((size_t)m->nin + 1, sizeof *in);
+  m->red = mbd_calloc((size_t)1 << nc, sizeof *m->red);
+  if (!in || !m->red) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
+  }
+  /* the inputs of every tape: [q | qd | p | anchor | floor] (tapes.c) */
+  for (int i = 0; i < nq; i++) {
+    in[i] = c->q[i];
+    in[nq + i] = c->qd[i];
+  }
+  for (int i = 0; i < m->np; i++) in[2 * nq + i] = c->pvar[i];
+  for (int i = 0; i < nc; i++)
+    for (int a = 0; a < m->contacts[i].n_anchor; a++)
+      in[2 * nq + m->np + m->contacts[i].anchor0 + a] = c->anchor[a * nc + i];
+  for (int i = 0; i < nc; i++) in[2 * nq + m->np + m->n_anchor + i] = c->floor[i];
+  for (unsigned mask = 1; mask < (1u << nc); mask++) {
+    mbd_reduced *r = &m->red[m->n_red];
+    int nr = 0, ok = 1;
+    for (int k = 0; k < nc; k++)
+      if (mask >> k & 1) {
+        const mbd_contact *ct = &m->contacts[k];
+        for (int i = 0; i < ct->ncomp; i++) ok = ok && !m->comp_velocity[ct->comp0 + i];
+        nr += ct->ncomp;
+      }
+    if (!ok || nr >= nq) continue;
+    memset(r, 0, sizeof *r);
+    r->mask = mask;
+    r->nd = nr;
+    r->ni = nq - nr;
+    r->qi = mbd_calloc((size_t)nq + 1, sizeof(int));
+    r->qdep = mbd_calloc((size_t)nr + 1, sizeof(int));
+    r->rows = mbd_calloc((size_t)nr + 1, sizeof(int));
+    if (!r->qi || !r->qdep || !r->rows) {
+      rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+      m->n_red++;   /* freed with the model */
+      goto done;
+    }
+    nr = 0;
+    for (int k = 0; k < nc; k++)
+      if (mask >> k & 1)
+        for (int i = 0; i < m->contacts[k].ncomp; i++) r->rows[nr++] = m->contacts[k].comp0 + i;
+    rc = reduce_mode(c, e, gc, in, r);
+    m->n_red++;   /* kept to be freed; a mode that does not qualify is dropped below */
+    if (rc == 1) {
+      m->n_red--;
+      mbd_free(r->qi);
+      mbd_free(r->qdep);
+      mbd_free(r->rows);
+      mbd_tape_free(r->tape);
+      memset(r, 0, sizeof *r);
+      rc = MBD_OK;
+    } else if (rc) {
+      goto done;
+    }
+  }
+done:
+  mbd_free(in);
+  return rc;
+}

@@ -1,0 +1,27 @@
+/* libmbd/engine/reduced.h — the forward dynamics of a contact mode from its
+ * reduced equations (libmbd/compile/reduce.c, model.h mbd_reduced; issue
+ * 16, item 2): one tape evaluation and an ni × ni Cholesky solve instead of
+ * the dynamics tape, M̄'s factorisation and the Schur complement. */
+#ifndef MBD_ENGINE_REDUCED_H
+#define MBD_ENGINE_REDUCED_H
+
+#include "libmbd/engine/engine.h"
+
+/* The reduced equations of the mode of d (its active contacts), NULL when
+ * the mode has none (it does not qualify, or $MBD_REDUCE was not 1 when the
+ * model was loaded). */
+const mbd_reduced *mbd_reduced_mode(const mbd_model *m, const mbd_data *d);
+
+/* q̈ (all nq) and λ (the mode's rows; 0 elsewhere) at the independent
+ * coordinates and rates of d, from r's tape into d->red; the dependent q, q̇
+ * of d are not read.  d->dyn is not evaluated (d->dyn_valid = 0).  0 on
+ * success; 1 when the general path must decide (a value that is not finite,
+ * M_r not positive definite): nothing else is changed then. */
+int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
+
+/* After mbd_forward_reduced: the dependent coordinates and rates of d from
+ * its outputs, q_D = G(q_I), q̇_D = T_D q̇_I — the constraints of the mode hold
+ * by construction, no projection is needed. */
+void mbd_reduced_complete(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
+
+#endif
