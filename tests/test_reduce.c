@@ -83,7 +83,7 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
   mbd_err err = {0};
   mbd_data *d = mbd_data_alloc(mr, &err), *f = mbd_data_alloc(mf, &err);
   int nq = mr->nq, ni = r->ni, nd = r->nd, n_ok = 0, n_skip = 0;
-  double kappa = 1.0, w_qdd = 0.0, w_lam = 0.0, w_g = 0.0, w_TD = 0.0, w_Gd = 0.0, w_cD = 0.0;
+  double w_pos = 0.0, kappa = 1.0, w_qdd = 0.0, w_lam = 0.0, w_g = 0.0, w_TD = 0.0, w_Gd = 0.0, w_cD = 0.0;
   double *o = calloc((size_t)r->n + 1, sizeof *o), *op = calloc((size_t)r->n + 1, sizeof *op),
          *om = calloc((size_t)r->n + 1, sizeof *om), *x = calloc((size_t)mr->nin + 1, sizeof *x);
   if (!d || !f || !o || !op || !om || !x) {
@@ -129,8 +129,11 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
       w_lam = fmax(w_lam, rel(d->lambda[j], f->lambda[j], sl));
       if (d->lambda[j] != lam0[j]) w_lam = INFINITY;
     }
-    /* the constraints hold: g_R = 0 and D_R q̇ = 0 */
+    /* the constraints hold: g_R = 0 and D_R q̇ = 0; the tape's g and D (of
+     * every component) are tape_pos's at the completed state */
     mbd_positions(mf, f);
+    for (int i = 0; i < mf->ncomp * (nq + 1); i++)
+      w_pos = fmax(w_pos, rel(d->red[r->pos + i], f->pos[i], fabs(f->pos[i])));
     for (int a = 0; a < nd; a++) {
       int row = r->rows[a];
       double v = 0.0, sv = 0.0;
@@ -180,6 +183,7 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
          w_qdd, tol, kappa);
   tap_ok(w_lam <= tol, "%s mode %u: λ reduced = full to %.2e (%.0e)", name, r->mask, w_lam, tol);
   tap_ok(w_g <= 1e-13, "%s mode %u: the completed state is on the constraints (%.2e)", name, r->mask, w_g);
+  tap_ok(w_pos <= 1e-13, "%s mode %u: g and D at q(q_I) = mbd_positions (%.2e)", name, r->mask, w_pos);
   tap_ok(w_TD <= 1e-7, "%s mode %u: T_D = dG/dq_I, central differences %.2e (1e-7)", name, r->mask, w_TD);
   tap_ok(w_Gd <= 1e-14, "%s mode %u: Ġ = T_D q̇_I (%.2e)", name, r->mask, w_Gd);
   tap_ok(w_cD <= 1e-7, "%s mode %u: c_D = d(Ġ)/dq_I q̇_I, central differences %.2e (1e-7)", name, r->mask,

@@ -133,6 +133,10 @@ typedef struct mbd_reduced {
   int cD;              /* nd */
   int LA;              /* nd × ni, row-major (row k: component rows[k]) */
   int Lb;              /* nd */
+  int qdd;             /* nq: q̈ (all coordinates), from M_r = L diag(piv) Lᵀ */
+  int lam;             /* nd: λ of the rows */
+  int piv;             /* ni: the pivots of that factorisation (> 0 where defined) */
+  int pos;             /* ncomp (nq + 1): g, then D row-major, at q = q(q_I) (as tape_pos) */
   int n;               /* outputs */
 } mbd_reduced;
 

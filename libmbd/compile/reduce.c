@@ -125,7 +125,8 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
   double C[RED_MAX_NQ * RED_MAX_NQ], Ci[RED_MAX_NQ * RED_MAX_NQ];
   size_t nqq = (size_t)nq * nq;
   /* one block of nodes: M̄ (nq²), f̄, T_r (nq × ni), c, M̄T_r, M̄c, outputs */
-  size_t nout_max = (size_t)ni * (ni + 1) / 2 + ni + (size_t)nd * (3 + 2 * (size_t)ni) + nd;
+  size_t nout_max = (size_t)ni * (ni + 1) / 2 + ni + (size_t)nd * (3 + 2 * (size_t)ni) + nd + nq + nd + ni +
+                    (size_t)m->ncomp * (nq + 1);
   mbd_node *buf = mbd_calloc(nqq + 10 * (size_t)nq + 2 * (size_t)nq * ni + nout_max + 1, sizeof *buf);
   if (!buf) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   mbd_node *M = buf, *f = M + nqq, *T = f + nq, *cv = T + (size_t)nq * ni, *MT = cv + nq,
@@ -243,6 +244,56 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
         if (Ci[a * nd + i] != 0.0) s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + i]), bD[a]));
       out[n++] = s;
     }
+    /* the solve, straight-line: M_r = L diag(p) Lᵀ (no pivoting: M_r is
+     * positive definite where the mode's motion is defined; the engine
+     * checks the pivots p), then q̈ and λ */
+    {
+      mbd_node Lm[RED_MAX_NQ][RED_MAX_NQ], W[RED_MAX_NQ][RED_MAX_NQ], piv[RED_MAX_NQ], x[RED_MAX_NQ];
+      const mbd_node *Mr = out + r->Mr;
+#define MR(i, j) Mr[(i) * ((i) + 1) / 2 + (j)]
+      for (int i = 0; i < ni; i++) {
+        for (int j = 0; j < i; j++) {
+          mbd_node s = MR(i, j);
+          for (int k = 0; k < j; k++) s = mbd_sym_sub(g, s, mbd_sym_mul(g, W[i][k], Lm[j][k]));
+          W[i][j] = s;   /* L_ij p_j */
+          Lm[i][j] = mbd_sym_div(g, s, piv[j]);
+        }
+        mbd_node s = MR(i, i);
+        for (int k = 0; k < i; k++) s = mbd_sym_sub(g, s, mbd_sym_mul(g, W[i][k], Lm[i][k]));
+        piv[i] = s;
+      }
+#undef MR
+      for (int i = 0; i < ni; i++) {
+        mbd_node s = out[r->fr + i];
+        for (int k = 0; k < i; k++) s = mbd_sym_sub(g, s, mbd_sym_mul(g, Lm[i][k], x[k]));
+        x[i] = s;
+      }
+      for (int i = 0; i < ni; i++) x[i] = mbd_sym_div(g, x[i], piv[i]);
+      for (int i = ni - 1; i >= 0; i--)
+        for (int k = i + 1; k < ni; k++) x[i] = mbd_sym_sub(g, x[i], mbd_sym_mul(g, Lm[k][i], x[k]));
+      r->qdd = n;
+      for (int j = 0; j < nq; j++) out[n + j] = zero;
+      for (int k = 0; k < ni; k++) out[n + r->qi[k]] = x[k];
+      for (int a = 0; a < nd; a++) {
+        mbd_node s = out[r->cD + a];
+        for (int k = 0; k < ni; k++) s = mbd_sym_add(g, s, mbd_sym_mul(g, out[r->TD + a * ni + k], x[k]));
+        out[n + r->qdep[a]] = s;
+      }
+      n += nq;
+      r->lam = n;
+      for (int i = 0; i < nd; i++) {
+        mbd_node s = out[r->Lb + i];
+        for (int k = 0; k < ni; k++) s = mbd_sym_add(g, s, mbd_sym_mul(g, out[r->LA + i * ni + k], x[k]));
+        out[n++] = s;
+      }
+      r->piv = n;
+      for (int i = 0; i < ni; i++) out[n++] = piv[i];
+    }
+    /* g and D of every component at q = q(q_I): the gaps of the contacts
+     * that are not enforced, for the event checks after each step */
+    r->pos = n;
+    for (int i = 0; i < m->ncomp; i++) out[n++] = mbd_sym_subst(g, gc[i], (size_t)nd, from, to);
+    for (int i = 0; i < m->ncomp * nq; i++) out[n++] = mbd_sym_subst(g, e->D[i], (size_t)nd, from, to);
     r->n = n;
     if ((rc = cmp_graph_status(c))) goto done;
     /* every output is a function of q_I, q̇_I (and p, anchors, floor) */

@@ -21,7 +21,8 @@ int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
 
 /* After mbd_forward_reduced: the dependent coordinates and rates of d from
  * its outputs, q_D = G(q_I), q̇_D = T_D q̇_I — the constraints of the mode hold
- * by construction, no projection is needed. */
+ * by construction, no projection is needed — and d->pos (g and D of every
+ * component, as mbd_positions) at that state. */
 void mbd_reduced_complete(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
 
 #endif

@@ -1188,8 +1188,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       /* impacts: the first downward zero crossing of an inactive gap,
        * including dips below zero and back inside the step.  g and D at
        * the end of the step come with the forward evaluation. */
-      if (red_end) mbd_positions(m, d);
-      else memcpy(d->pos, d->dyn + m->dyn.g, (size_t)m->ncomp * (nq + 1) * sizeof(double));
+      if (!red_end) memcpy(d->pos, d->dyn + m->dyn.g, (size_t)m->ncomp * (nq + 1) * sizeof(double));
       for (int c = 0; c < m->nc; c++) {
         if (d->active[c]) continue;
         int k = m->contacts[c].comp0;
