@@ -52,7 +52,7 @@ static double rel(double a, double b, double scale)
 /* The reduced tape's outputs at state in (d's work) into out. */
 static void red_eval(const mbd_reduced *r, const double *in, double *out, mbd_data *d)
 {
-  mbd_tape_eval(r->tape, in, out, d->work);
+  mbd_tape_eval(r->tape_check, in, out, d->work);
 }
 
 /* The ratio of the largest to the smallest squared Cholesky pivot of the
@@ -84,8 +84,8 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
   mbd_data *d = mbd_data_alloc(mr, &err), *f = mbd_data_alloc(mf, &err);
   int nq = mr->nq, ni = r->ni, nd = r->nd, n_ok = 0, n_skip = 0;
   double w_pos = 0.0, kappa = 1.0, w_qdd = 0.0, w_lam = 0.0, w_g = 0.0, w_TD = 0.0, w_Gd = 0.0, w_cD = 0.0;
-  double *o = calloc((size_t)r->n + 1, sizeof *o), *op = calloc((size_t)r->n + 1, sizeof *op),
-         *om = calloc((size_t)r->n + 1, sizeof *om), *x = calloc((size_t)mr->nin + 1, sizeof *x);
+  double *o = calloc((size_t)r->n_check + 1, sizeof *o), *op = calloc((size_t)r->n_check + 1, sizeof *op),
+         *om = calloc((size_t)r->n_check + 1, sizeof *om), *x = calloc((size_t)mr->nin + 1, sizeof *x);
   if (!d || !f || !o || !op || !om || !x) {
     tap_ok(0, "%s: allocation", name);
     return 0;
@@ -155,7 +155,7 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
       x[j] = d->in[j] - h;
       red_eval(r, x, om, d);
       for (int a = 0; a < nd; a++)
-        w_TD = fmax(w_TD, rel((op[r->G + a] - om[r->G + a]) / (2 * h), o[r->TD + a * ni + k2],
+        w_TD = fmax(w_TD, rel((op[r->cG + a] - om[r->cG + a]) / (2 * h), o[r->TD + a * ni + k2],
                               fabs(o[r->TD + a * ni + k2])));
     }
     memcpy(x, d->in, (size_t)mr->nin * sizeof(double));
@@ -169,8 +169,8 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
         gd += o[r->TD + a * ni + k2] * d->qd[r->qi[k2]];
         sg = fmax(sg, fabs(o[r->TD + a * ni + k2] * d->qd[r->qi[k2]]));
       }
-      w_Gd = fmax(w_Gd, rel(o[r->Gd + a], gd, sg));
-      w_cD = fmax(w_cD, rel((op[r->Gd + a] - om[r->Gd + a]) / (2 * h), o[r->cD + a], fabs(o[r->cD + a])));
+      w_Gd = fmax(w_Gd, rel(o[r->cGd + a], gd, sg));
+      w_cD = fmax(w_cD, rel((op[r->cGd + a] - om[r->cGd + a]) / (2 * h), o[r->cD + a], fabs(o[r->cD + a])));
     }
     n_ok++;
   }
@@ -206,7 +206,7 @@ static void check_gait(const char *name, const mbd_model *mr, const mbd_model *m
     double tol, agree;
     const char *what;
   } run[] = {{MBD_INTEG_RK4, 0.0, 1e-9, "RK4 dt=1e-3"},
-             {MBD_INTEG_DOPRI5, 1e-8, 1e-6, "dopri 1e-8"},
+             {MBD_INTEG_DOPRI5, 1e-8, 1e-7, "dopri 1e-8"},
              {MBD_INTEG_DOPRI5, 1e-12, 1e-9, "dopri 1e-12"}};
   for (size_t k = 0; k < sizeof run / sizeof run[0]; k++) {
     mbd_gait_opts o;

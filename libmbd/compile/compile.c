@@ -229,6 +229,8 @@ void mbd_model_free(mbd_model *m)
     mbd_free(m->red[k].qdep);
     mbd_free(m->red[k].rows);
     mbd_tape_free(m->red[k].tape);
+    mbd_tape_free(m->red[k].tape_check);
+    mbd_tape_free(m->red[k].tape_pos);
   }
   mbd_free(m->red);
   mbd_free(m->mass_body);

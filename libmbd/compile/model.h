@@ -119,25 +119,33 @@ typedef struct mbd_aux_layout {
  *   M_r q̈_I = f_r,   M_r = T_rᵀ M̄ T_r,   f_r = T_rᵀ (f̄ − M̄ c),
  * q̈_D = T_D q̈_I + c_D, and the forces of the rows from the dependent rows
  * of M̄ q̈ − f̄ = Dᵀλ:  λ = C⁻ᵀ (M̄ q̈ − f̄)_D = LA q̈_I + Lb.
- * tape: inputs as every tape's, outputs at the offsets below. */
+ * tape: inputs as every tape's, outputs [q̈ | λ | pivots | G | Ġ | g, D] at
+ * the offsets below; tape_pos the positions [G | Ġ | g, D] alone; tape_check
+ * (tests only) the intermediate results too, at offsets of their own. */
 typedef struct mbd_reduced {
   unsigned mask;       /* the active contacts (bit c: contact c) */
   int ni, nd;          /* independent and dependent coordinates; nd = rows */
   int *qi, *qdep;      /* ni and nd coordinate indices, ascending */
   int *rows;           /* nd component rows (the mode's, in order) */
-  mbd_tape *tape;
-  int Mr;              /* ni (ni+1)/2: M_r's lower triangle, row by row */
-  int fr;              /* ni */
-  int G, Gd;           /* nd each: q_D and q̇_D = T_D q̇_I */
-  int TD;              /* nd × ni, row-major */
-  int cD;              /* nd */
-  int LA;              /* nd × ni, row-major (row k: component rows[k]) */
-  int Lb;              /* nd */
-  int qdd;             /* nq: q̈ (all coordinates), from M_r = L diag(piv) Lᵀ */
-  int lam;             /* nd: λ of the rows */
-  int piv;             /* ni: the pivots of that factorisation (> 0 where defined) */
-  int pos;             /* ncomp (nq + 1): g, then D row-major, at q = q(q_I) (as tape_pos) */
-  int n;               /* outputs */
+  mbd_tape *tape;      /* the run's: */
+  int qdd;             /*   nq: q̈ (all coordinates), from M_r = L diag(piv) Lᵀ */
+  int lam;             /*   nd: λ of the rows */
+  int piv;             /*   ni: the pivots of that factorisation (> 0 where defined) */
+  int G, Gd;           /*   nd each: q_D and q̇_D = T_D q̇_I */
+  int pos;             /*   ncomp (nq + 1): g, then D row-major, at q = q(q_I) (as tape_pos) */
+  int n;               /*   outputs */
+  mbd_tape *tape_pos;  /* positions alone, the completion of a state: */
+  int pG, pGd, ppos;   /*   G, Ġ (nd each), g and D (as pos above) */
+  int n_pos;           /*   outputs */
+  mbd_tape *tape_check;   /* the tests': */
+  int Mr;              /*   ni (ni+1)/2: M_r's lower triangle, row by row */
+  int fr;              /*   ni */
+  int cG, cGd;         /*   G and Ġ */
+  int TD;              /*   nd × ni, row-major */
+  int cD;              /*   nd */
+  int LA;              /*   nd × ni, row-major (row k: component rows[k]) */
+  int Lb;              /*   nd */
+  int n_check;         /*   outputs */
 } mbd_reduced;
 
 typedef struct mbd_model {

@@ -125,8 +125,9 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
   double C[RED_MAX_NQ * RED_MAX_NQ], Ci[RED_MAX_NQ * RED_MAX_NQ];
   size_t nqq = (size_t)nq * nq;
   /* one block of nodes: M̄ (nq²), f̄, T_r (nq × ni), c, M̄T_r, M̄c, outputs */
-  size_t nout_max = (size_t)ni * (ni + 1) / 2 + ni + (size_t)nd * (3 + 2 * (size_t)ni) + nd + nq + nd + ni +
-                    (size_t)m->ncomp * (nq + 1);
+  /* M_r, f_r, G, Ġ, T_D, c_D, LA, Lb; q̈, λ, pivots, G, Ġ, g and D */
+  size_t nout_max = (size_t)ni * (ni + 1) / 2 + ni + 4 * (size_t)nd + 2 * (size_t)nd * ni + nq + 3 * (size_t)nd +
+                    ni + (size_t)m->ncomp * (nq + 1);
   mbd_node *buf = mbd_calloc(nqq + 10 * (size_t)nq + 2 * (size_t)nq * ni + nout_max + 1, sizeof *buf);
   if (!buf) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   mbd_node *M = buf, *f = M + nqq, *T = f + nq, *cv = T + (size_t)nq * ni, *MT = cv + nq,
@@ -217,9 +218,9 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
       }
       out[n++] = s;
     }
-    r->G = n;
+    r->cG = n;
     for (int a = 0; a < nd; a++) out[n++] = G[a];
-    r->Gd = n;
+    r->cGd = n;
     for (int a = 0; a < nd; a++) out[n++] = Gd[a];
     r->TD = n;
     for (int a = 0; a < nd; a++)
@@ -289,12 +290,16 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
       r->piv = n;
       for (int i = 0; i < ni; i++) out[n++] = piv[i];
     }
+    r->G = n;
+    for (int a = 0; a < nd; a++) out[n++] = G[a];
+    r->Gd = n;
+    for (int a = 0; a < nd; a++) out[n++] = Gd[a];
     /* g and D of every component at q = q(q_I): the gaps of the contacts
      * that are not enforced, for the event checks after each step */
     r->pos = n;
     for (int i = 0; i < m->ncomp; i++) out[n++] = mbd_sym_subst(g, gc[i], (size_t)nd, from, to);
     for (int i = 0; i < m->ncomp * nq; i++) out[n++] = mbd_sym_subst(g, e->D[i], (size_t)nd, from, to);
-    r->n = n;
+    r->n_check = n;
     if ((rc = cmp_graph_status(c))) goto done;
     /* every output is a function of q_I, q̇_I (and p, anchors, floor) */
     {
@@ -315,9 +320,30 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
       mbd_free(used);
       if (rc) goto done;
     }
+    /* the run's tape: [q̈ | λ | pivots | G | Ġ | g, D]; the check tape (tests)
+     * has every output above */
+    int base = r->qdd;
+    r->qdd -= base;
+    r->lam -= base;
+    r->piv -= base;
+    r->G -= base;
+    r->Gd -= base;
+    r->pos -= base;
+    r->n = n - base;
     mbd_err te;
-    r->tape = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)n, out, &te);
-    if (!r->tape) {
+    r->tape = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)r->n, out + base, &te);
+    if (r->tape) r->tape_check = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)n, out, &te);
+    /* positions alone, [G | Ġ | g, D]: the completion of an interpolated
+     * state (event location) */
+    if (r->tape_check) {
+      int at = base + r->G;
+      r->tape_pos = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)(n - at), out + at, &te);
+      r->pG = 0;
+      r->pGd = nd;
+      r->ppos = r->pos - r->G;
+      r->n_pos = n - at;
+    }
+    if (!r->tape || !r->tape_check || !r->tape_pos) {
       rc = mbd_err_set(c->err, te.code, "%s: reduced equations: %s", m->file, te.msg);
       goto done;
     }
@@ -386,6 +412,8 @@ int cmp_compile_reduced(compiler *c, const cmp_tmt *e, const mbd_node *gc)
       mbd_free(r->qdep);
       mbd_free(r->rows);
       mbd_tape_free(r->tape);
+      mbd_tape_free(r->tape_check);
+      mbd_tape_free(r->tape_pos);
       memset(r, 0, sizeof *r);
       rc = MBD_OK;
     } else if (rc) {

@@ -43,3 +43,15 @@ void mbd_reduced_complete(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
     d->qd[r->qdep[a]] = d->red[r->Gd + a];
   }
 }
+
+void mbd_reduced_positions(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
+{
+  const double *o = d->red;
+  mbd_tape_eval(r->tape_pos, d->in, d->red, d->work);
+  d->dyn_valid = 0;
+  memcpy(d->pos, o + r->ppos, (size_t)m->ncomp * ((size_t)m->nq + 1) * sizeof(double));
+  for (int a = 0; a < r->nd; a++) {
+    d->q[r->qdep[a]] = o[r->pG + a];
+    d->qd[r->qdep[a]] = o[r->pGd + a];
+  }
+}

@@ -25,4 +25,8 @@ int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
  * component, as mbd_positions) at that state. */
 void mbd_reduced_complete(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
 
+/* The same completion (q_D, q̇_D and d->pos) from the independent state
+ * alone, by the mode's position tape (no dynamics; d->red is overwritten). */
+void mbd_reduced_positions(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
+
 #endif

@@ -59,10 +59,14 @@ struct mbd_sim {
   /* reduced equations (libmbd/engine/reduced.h): use_red, the model has
    * them and mbd_sim_set_reduced did not turn them off; red, those of the
    * current mode while no tangents or friction needs are carried (else
-   * NULL: the full equations); dw_red, s->dw holds a successful reduced
-   * evaluation (its last ode() stage) */
+   * NULL: the full equations), integrated in [q_I | q̇_I] (2 ni states) by
+   * ir = integ_r[ni] (one integrator per ni of the model's modes); dw_red,
+   * s->dw holds a successful reduced evaluation at its independent state;
+   * yr: 2 nq, the reduced state and its slope */
   int use_red, dw_red;
   const mbd_reduced *red;
+  mbd_integ **integ_r, *ir;
+  double *yr;
 };
 
 #define FR0(s, c) ((s)->fr[(c)])
@@ -146,6 +150,17 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
    * returns a non-finite q̈: the stepper need not check every stage again */
   mbd_integ_set_f_finite(s->integ, 1);
   s->use_red = m->n_red > 0;
+  if (m->n_red > 0) {
+    if (!(s->integ_r = mbd_calloc(nq + 1, sizeof *s->integ_r)) || !(s->yr = mbd_calloc(4 * nq + 1, sizeof(double))))
+      goto oom;
+    for (int k = 0; k < m->n_red; k++) {
+      int ni = m->red[k].ni;
+      if (s->integ_r[ni]) continue;
+      if (!(s->integ_r[ni] = mbd_integ_alloc(s->o.method, 2 * (size_t)ni, err))) goto fail;
+      if (s->o.method == MBD_INTEG_DOPRI5) mbd_integ_set_tol(s->integ_r[ni], s->o.rtol, s->o.atol);
+      mbd_integ_set_f_finite(s->integ_r[ni], 1);
+    }
+  }
   return s;
 oom:
   mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the simulation");
@@ -158,6 +173,10 @@ void mbd_sim_free(mbd_sim *s)
 {
   if (!s) return;
   mbd_integ_free(s->integ);
+  if (s->integ_r)
+    for (int k = 0; k <= s->m->nq; k++) mbd_integ_free(s->integ_r[k]);
+  mbd_free(s->integ_r);
+  mbd_free(s->yr);
   mbd_data_free(s->dw);
   mbd_free(s->yi);
   mbd_free(s->g0);
@@ -269,7 +288,14 @@ void mbd_sim_set_observer(mbd_sim *s, mbd_sim_observer f, void *ctx)
 
 void mbd_sim_set_reduced(mbd_sim *s, int on) { s->use_red = on && s->m->n_red > 0; }
 
-long mbd_sim_nfev(const mbd_sim *s) { return mbd_integ_nfev(s->integ) + s->nfwd; }
+long mbd_sim_nfev(const mbd_sim *s)
+{
+  long n = mbd_integ_nfev(s->integ) + s->nfwd;
+  if (s->integ_r)
+    for (int k = 0; k <= s->m->nq; k++)
+      if (s->integ_r[k]) n += mbd_integ_nfev(s->integ_r[k]);
+  return n;
+}
 
 /* mbd_forward at a state of the run (a step's start or end, an event, a
  * force on the interpolant), counted: the one at a step's end is the next
@@ -290,11 +316,48 @@ static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
   int rc;
   memcpy(s->dw->in, y, 2 * nq * sizeof(double));
   s->dw->t = t;
-  s->dw_red = s->red && mbd_forward_reduced(m, s->dw, s->red) == 0;
-  if (!s->dw_red && (rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
+  if ((rc = mbd_forward(m, s->dw, err)) != MBD_OK) return rc;
   memcpy(dydt, y + nq, nq * sizeof(double));
   memcpy(dydt + nq, s->dw->qdd, nq * sizeof(double));
   return MBD_OK;
+}
+
+/* dy/dt = [q̇_I, q̈_I] in a mode with reduced equations, y = [q_I | q̇_I]:
+ * the reduced equations do not read the dependent coordinates of s->dw.
+ * Where they cannot decide (a pivot, a value that is not finite), the
+ * dependent coordinates are completed and the general path runs. */
+static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
+{
+  mbd_sim *s = ctx;
+  const mbd_model *m = s->m;
+  const mbd_reduced *r = s->red;
+  mbd_data *w = s->dw;
+  const int ni = r->ni;
+  int rc;
+  for (int k = 0; k < ni; k++) {
+    w->q[r->qi[k]] = y[k];
+    w->qd[r->qi[k]] = y[ni + k];
+  }
+  w->t = t;
+  s->dw_red = mbd_forward_reduced(m, w, r) == 0;
+  if (!s->dw_red) {
+    mbd_reduced_complete(m, w, r);
+    if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
+  }
+  for (int k = 0; k < ni; k++) {
+    dydt[k] = y[ni + k];
+    dydt[ni + k] = w->qdd[r->qi[k]];
+  }
+  return MBD_OK;
+}
+
+/* [q_I | q̇_I] of d into y (2 ni) */
+static void pack_red(const mbd_reduced *r, const mbd_data *d, double *y)
+{
+  for (int k = 0; k < r->ni; k++) {
+    y[k] = d->q[r->qi[k]];
+    y[r->ni + k] = d->qd[r->qi[k]];
+  }
 }
 
 /* The tangents of the slope at the stage just evaluated by ode() (s->dw
@@ -331,10 +394,26 @@ static int ode_tangent(void *ctx, double t, const double *y, const double *dydt,
 /* the work data gets the run's parameters, anchors and mode */
 static void sync_work(mbd_sim *s, const mbd_data *d) { mbd_data_copy_state(s->m, s->dw, d); }
 
-/* interpolated state at time t into the work data */
+/* interpolated state at time t into the work data (and s->yi); in a mode
+ * with reduced equations the independent state, completed */
 static int interp(mbd_sim *s, double t, mbd_err *err)
 {
-  int rc = mbd_integ_interp(s->integ, t, s->yi, err);
+  int rc;
+  if (s->ir) {
+    const mbd_reduced *r = s->red;
+    double *y = s->yr + 2 * s->m->nq;
+    if ((rc = mbd_integ_interp(s->ir, t, y, err)) != MBD_OK) return rc;
+    for (int k = 0; k < r->ni; k++) {
+      s->dw->q[r->qi[k]] = y[k];
+      s->dw->qd[r->qi[k]] = y[r->ni + k];
+    }
+    s->dw->t = t;
+    s->dw_red = 0;   /* s->dw->red now holds the positions alone */
+    mbd_reduced_positions(s->m, s->dw, r);
+    memcpy(s->yi, s->dw->in, 2 * (size_t)s->m->nq * sizeof(double));
+    return MBD_OK;
+  }
+  rc = mbd_integ_interp(s->integ, t, s->yi, err);
   if (rc != MBD_OK) return rc;
   memcpy(s->dw->in, s->yi, 2 * (size_t)s->m->nq * sizeof(double));
   s->dw->t = t;
@@ -982,6 +1061,16 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
 static void give_slope(mbd_sim *s, const mbd_data *d)
 {
   size_t nq = (size_t)s->m->nq;
+  if (s->ir) {
+    const mbd_reduced *r = s->red;
+    pack_red(r, d, s->yr);
+    for (int k = 0; k < r->ni; k++) {
+      s->yi[k] = d->qd[r->qi[k]];
+      s->yi[r->ni + k] = d->qdd[r->qi[k]];
+    }
+    mbd_integ_set_slope(s->ir, d->t, s->yr, s->yi);
+    return;
+  }
   memcpy(s->yi, d->qd, nq * sizeof(double));
   memcpy(s->yi + nq, d->qdd, nq * sizeof(double));
   mbd_integ_set_slope(s->integ, d->t, d->in, s->yi);
@@ -1062,16 +1151,22 @@ static int reduced_step_end(mbd_sim *s, mbd_data *d)
   const mbd_model *m = s->m;
   const mbd_reduced *r = s->red;
   mbd_data *w = s->dw;
-  if (s->o.method == MBD_INTEG_DOPRI5 && s->dw_red && w->t == d->t &&
-      memcmp(w->in, d->in, (size_t)m->nin * sizeof(double)) == 0 &&
-      memcmp(w->active, d->active, (size_t)m->nc) == 0) {
+  int same = s->o.method == MBD_INTEG_DOPRI5 && s->dw_red && w->t == d->t &&
+             memcmp(w->in + 2 * m->nq, d->in + 2 * m->nq, (size_t)(m->nin - 2 * m->nq) * sizeof(double)) == 0 &&
+             memcmp(w->active, d->active, (size_t)m->nc) == 0;
+  for (int k = 0; k < r->ni && same; k++)
+    same = w->q[r->qi[k]] == d->q[r->qi[k]] && w->qd[r->qi[k]] == d->qd[r->qi[k]];
+  if (same) {
     memcpy(d->red, w->red, (size_t)r->n * sizeof(double));
     memcpy(d->qdd, w->qdd, (size_t)m->nq * sizeof(double));
     memcpy(d->lambda, w->lambda, (size_t)m->ncomp * sizeof(double));
     d->dyn_valid = 0;
   } else {
     s->nfwd++;
-    if (mbd_forward_reduced(m, d, r)) return 1;
+    if (mbd_forward_reduced(m, d, r)) {
+      mbd_reduced_complete(m, d, r);   /* then projected and evaluated in full */
+      return 1;
+    }
   }
   mbd_reduced_complete(m, d, r);
   return 0;
@@ -1084,6 +1179,8 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   int rc = sim_forward(s, d, err);
   if (rc != MBD_OK) return rc;
   s->red = s->use_red && s->nt == 0 && !s->o.friction ? mbd_reduced_mode(m, d) : NULL;
+  s->ir = s->red ? s->integ_r[s->red->ni] : NULL;
+  if (s->ir) mbd_integ_reset(s->ir);
   s->dw_red = 0;
   give_slope(s, d);
   if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;
@@ -1159,7 +1256,15 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         goto done;
       }
     double t = d->t;
-    if (s->nt == 0) {
+    if (s->ir) {
+      const mbd_reduced *r = s->red;
+      pack_red(r, d, s->yr);
+      rc = mbd_integ_step(s->ir, ode_red, s, &t, s->yr, &h, isfinite(t_end) ? t_end : 1e300, err);
+      for (int k = 0; k < r->ni; k++) {
+        d->q[r->qi[k]] = s->yr[k];
+        d->qd[r->qi[k]] = s->yr[r->ni + k];
+      }
+    } else if (s->nt == 0) {
       rc = mbd_integ_step(s->integ, ode, s, &t, d->in, &h, isfinite(t_end) ? t_end : 1e300, err);
     } else {
       rc = mbd_integ_step_tangents(s->integ, ode, ode_tangent, s, &t, d->in, s->tY, s->tld, &h,
