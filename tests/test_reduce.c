@@ -174,6 +174,15 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
     }
     n_ok++;
   }
+  /* a state that is not finite is left to the general path (which names it) */
+  {
+    int k0 = r->qi[0];
+    double keep = d->q[k0];
+    d->q[k0] = NAN;
+    tap_ok(mbd_forward_reduced(mr, d, r) == 1, "%s mode %u: a NaN coordinate goes to the general path", name,
+           r->mask);
+    d->q[k0] = keep;
+  }
   tap_ok(n_ok >= 150, "%s mode %u: %d random consistent states (%d skipped)", name, r->mask, n_ok, n_skip);
   /* both solves lose about κ ε: the tolerance is 1e-12 up to κ = 1e4
    * (every model but the simplest walker, whose foot mass ratio 1e-6 makes

@@ -119,7 +119,7 @@ typedef struct mbd_aux_layout {
  *   M_r q̈_I = f_r,   M_r = T_rᵀ M̄ T_r,   f_r = T_rᵀ (f̄ − M̄ c),
  * q̈_D = T_D q̈_I + c_D, and the forces of the rows from the dependent rows
  * of M̄ q̈ − f̄ = Dᵀλ:  λ = C⁻ᵀ (M̄ q̈ − f̄)_D = LA q̈_I + Lb.
- * tape: inputs as every tape's, outputs [q̈ | λ | pivots | G | Ġ | g, D] at
+ * tape: inputs as every tape's, outputs [q̈ | λ | check | G | Ġ | g, D] at
  * the offsets below; tape_pos the positions [G | Ġ | g, D] alone; tape_check
  * (tests only) the intermediate results too, at offsets of their own. */
 typedef struct mbd_reduced {
@@ -130,7 +130,8 @@ typedef struct mbd_reduced {
   mbd_tape *tape;      /* the run's: */
   int qdd;             /*   nq: q̈ (all coordinates), from M_r = L diag(piv) Lᵀ */
   int lam;             /*   nd: λ of the rows */
-  int piv;             /*   ni: the pivots of that factorisation (> 0 where defined) */
+  int chk;             /*   1: finite exactly when q̈, λ, G, Ġ, q_I, q̇_I are and every pivot of
+                              that factorisation is positive (the result may be used) */
   int G, Gd;           /*   nd each: q_D and q̇_D = T_D q̇_I */
   int pos;             /*   ncomp (nq + 1): g, then D row-major, at q = q(q_I) (as tape_pos) */
   int n;               /*   outputs */
@@ -145,6 +146,7 @@ typedef struct mbd_reduced {
   int cD;              /*   nd */
   int LA;              /*   nd × ni, row-major (row k: component rows[k]) */
   int Lb;              /*   nd */
+  int piv;             /*   ni: the pivots of M_r = L diag(piv) Lᵀ */
   int n_check;         /*   outputs */
 } mbd_reduced;
 

@@ -125,9 +125,9 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
   double C[RED_MAX_NQ * RED_MAX_NQ], Ci[RED_MAX_NQ * RED_MAX_NQ];
   size_t nqq = (size_t)nq * nq;
   /* one block of nodes: M̄ (nq²), f̄, T_r (nq × ni), c, M̄T_r, M̄c, outputs */
-  /* M_r, f_r, G, Ġ, T_D, c_D, LA, Lb; q̈, λ, pivots, G, Ġ, g and D */
-  size_t nout_max = (size_t)ni * (ni + 1) / 2 + ni + 4 * (size_t)nd + 2 * (size_t)nd * ni + nq + 3 * (size_t)nd +
-                    ni + (size_t)m->ncomp * (nq + 1);
+  /* M_r, f_r, G, Ġ, T_D, c_D, LA, Lb, pivots; q̈, λ, check, G, Ġ, g and D */
+  size_t nout_max = (size_t)ni * (ni + 1) / 2 + ni + 4 * (size_t)nd + 2 * (size_t)nd * ni + ni + nq +
+                    3 * (size_t)nd + 1 + (size_t)m->ncomp * (nq + 1);
   mbd_node *buf = mbd_calloc(nqq + 10 * (size_t)nq + 2 * (size_t)nq * ni + nout_max + 1, sizeof *buf);
   if (!buf) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   mbd_node *M = buf, *f = M + nqq, *T = f + nq, *cv = T + (size_t)nq * ni, *MT = cv + nq,
@@ -272,6 +272,8 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
       for (int i = 0; i < ni; i++) x[i] = mbd_sym_div(g, x[i], piv[i]);
       for (int i = ni - 1; i >= 0; i--)
         for (int k = i + 1; k < ni; k++) x[i] = mbd_sym_sub(g, x[i], mbd_sym_mul(g, Lm[k][i], x[k]));
+      r->piv = n;   /* (the check tape's) */
+      for (int i = 0; i < ni; i++) out[n++] = piv[i];
       r->qdd = n;
       for (int j = 0; j < nq; j++) out[n + j] = zero;
       for (int k = 0; k < ni; k++) out[n + r->qi[k]] = x[k];
@@ -287,8 +289,17 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
         for (int k = 0; k < ni; k++) s = mbd_sym_add(g, s, mbd_sym_mul(g, out[r->LA + i * ni + k], x[k]));
         out[n++] = s;
       }
-      r->piv = n;
-      for (int i = 0; i < ni; i++) out[n++] = piv[i];
+      /* one test for the engine: the sum of q̈, λ, G, Ġ and q_I, q̇_I over the truth
+       * of "every pivot is positive" (0: inf or NaN; NaN: NaN) is finite
+       * exactly when the result may be used */
+      mbd_node ok = mbd_sym_const(g, 1.0), sum = zero;
+      for (int i = 0; i < ni; i++) ok = mbd_sym_binary(g, MBD_OP_AND, ok, mbd_sym_binary(g, MBD_OP_GT, piv[i], zero));
+      for (int j = 0; j < nq + nd; j++) sum = mbd_sym_add(g, sum, out[r->qdd + j]);
+      for (int a = 0; a < nd; a++) sum = mbd_sym_add(g, mbd_sym_add(g, sum, G[a]), Gd[a]);
+      for (int k = 0; k < ni; k++)   /* and the state (as the general path checks it) */
+        sum = mbd_sym_add(g, mbd_sym_add(g, sum, c->q[r->qi[k]]), c->qd[r->qi[k]]);
+      r->chk = n;
+      out[n++] = mbd_sym_div(g, sum, ok);
     }
     r->G = n;
     for (int a = 0; a < nd; a++) out[n++] = G[a];
@@ -325,7 +336,7 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
     int base = r->qdd;
     r->qdd -= base;
     r->lam -= base;
-    r->piv -= base;
+    r->chk -= base;
     r->G -= base;
     r->Gd -= base;
     r->pos -= base;

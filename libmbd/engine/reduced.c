@@ -17,20 +17,15 @@ const mbd_reduced *mbd_reduced_mode(const mbd_model *m, const mbd_data *d)
 
 int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
 {
-  const int nq = m->nq, ni = r->ni, nd = r->nd;
+  const int nq = m->nq, nd = r->nd;
   const double *o = d->red;
-  double fin = 0.0;
   mbd_tape_eval(r->tape, d->in, d->red, d->work);
   d->dyn_valid = 0;
-  /* the tape solved M_r q̈_I = f_r by L diag(piv) Lᵀ: defined where every
-   * pivot is positive; one finiteness test of everything that is used */
-  for (int i = 0; i < ni; i++)
-    if (!(o[r->piv + i] > 0.0)) return 1;
-  for (int i = 0; i < nq; i++) fin += o[r->qdd + i];
-  for (int a = 0; a < nd; a++) fin += o[r->lam + a] + o[r->G + a] + o[r->Gd + a];
-  if (!isfinite(fin)) return 1;
-  memcpy(d->qdd, o + r->qdd, (size_t)nq * sizeof(double));
-  memset(d->lambda, 0, (size_t)m->ncomp * sizeof(double));
+  /* the tape solved M_r q̈_I = f_r by L diag(piv) Lᵀ; its check output is
+   * finite exactly when every pivot is positive and the results are finite */
+  if (!isfinite(o[r->chk])) return 1;
+  for (int i = 0; i < nq; i++) d->qdd[i] = o[r->qdd + i];
+  for (int i = 0; i < m->ncomp; i++) d->lambda[i] = 0.0;
   for (int a = 0; a < nd; a++) d->lambda[r->rows[a]] = o[r->lam + a];
   return 0;
 }
