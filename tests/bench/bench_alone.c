@@ -13,7 +13,10 @@
  *      the README runs it against `compass-alone fixedpoint` (fork/exec,
  *      best and median of 20);
  *   4. 1 and 2 again with the engine's tapes compiled (mbd_model_codegen,
- *      --codegen on).
+ *      --codegen on);
+ *   5. 1 and 2 again with the reduced equations per holonomic contact mode
+ *      (the model loaded with MBD_REDUCE=1, libmbd/compile/reduce.c), compiled.
+ * Sections 1-4 use the full equations whatever $MBD_REDUCE says.
  * Goals of issue 16 are printed beside the ratios, never enforced; exit 1
  * only when the two walkers disagree (step map beyond 1e-7 or fixed point).
  *
@@ -279,6 +282,7 @@ int main(int argc, char **argv)
   char model[4096];
   snprintf(model, sizeof model, "%s/models/compass.xml", srcdir);
   mbd_err err = {0};
+  unsetenv("MBD_REDUCE");
   mbd_model *m = mbd_model_load(model, 0, NULL, &err);
   if (!m) die(model, err.msg);
   printf("bench_alone: engine (%s) / stand-alone hand-written walker "
@@ -302,6 +306,26 @@ int main(int argc, char **argv)
       if (n > 0) basin(m, n);
     } else {
       printf("engine with generated code: not available: %s\n", err.msg);
+    }
+  }
+  mbd_model_free(m);
+  /* the reduced equations per holonomic mode (issue 16, item 2), compiled */
+  setenv("MBD_REDUCE", "1", 1);
+  m = mbd_model_load(model, 0, NULL, &err);
+  unsetenv("MBD_REDUCE");
+  if (!m) die(model, err.msg);
+  {
+    mbd_codegen_stats st;
+    int used = 0;
+    if (mbd_model_codegen(m, MBD_CODEGEN_ON, -1.0, &used, &st, &err) == MBD_OK && used) {
+      printf("engine with reduced equations (MBD_REDUCE=1, --codegen on; compiled in %.0f ms):\n",
+             1e3 * (st.t_emit + st.t_compile + st.t_load));
+      bad += step_maps(m, CA_RK4, 0.0, "rk4 1e-3");
+      bad += step_maps(m, CA_DOPRI, 1e-8, "dopri 1e-8");
+      bad += step_maps(m, CA_DOPRI, 1e-12, "dopri 1e-12");
+      if (n > 0) basin(m, n);
+    } else {
+      printf("engine with reduced equations: generated code not available: %s\n", err.msg);
     }
   }
   mbd_model_free(m);
