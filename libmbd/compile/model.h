@@ -113,12 +113,14 @@ typedef struct mbd_aux_layout {
 
 /* The reduced equations of one contact mode (libmbd/compile/reduce.c, built
  * only when $MBD_REDUCE=1 at load time; issue 16, item 2): the mode's
- * constraint rows (all holonomic) are linear in the nd dependent coordinates
- * qdep with a constant invertible matrix C, so q_D = G(q_I) explicitly and
- * q = q(q_I).  With T_r = dq/dq_I and the convective term c:
+ * constraint rows (all holonomic) can be solved one at a time for nd
+ * dependent coordinates qdep, each row linear in its coordinate with a
+ * numeric coefficient, so q_D = G(q_I) explicitly and q = q(q_I).  With
+ * T_r = dq/dq_I and the convective term c:
  *   M_r q̈_I = f_r,   M_r = T_rᵀ M̄ T_r,   f_r = T_rᵀ (f̄ − M̄ c),
  * q̈_D = T_D q̈_I + c_D, and the forces of the rows from the dependent rows
- * of M̄ q̈ − f̄ = Dᵀλ:  λ = C⁻ᵀ (M̄ q̈ − f̄)_D = LA q̈_I + Lb.
+ * of M̄ q̈ − f̄ = Dᵀλ: Cᵀ λ = (M̄ q̈ − f̄)_D with C = ∂g_R/∂q_D; for a numeric C
+ * λ = C⁻ᵀ (M̄ q̈ − f̄)_D = LA q̈_I + Lb in the tape.
  * tape: inputs as every tape's, outputs [q̈ | λ | check | G | Ġ | g, D] at
  * the offsets below; tape_pos the positions [G | Ġ | g, D] alone; tape_check
  * (tests only) the intermediate results too, at offsets of their own. */
@@ -129,11 +131,15 @@ typedef struct mbd_reduced {
   int *rows;           /* nd component rows (the mode's, in order) */
   mbd_tape *tape;      /* the run's: */
   int qdd;             /*   nq: q̈ (all coordinates), from M_r = L diag(piv) Lᵀ */
-  int lam;             /*   nd: λ of the rows */
+  int lam;             /*   nd: λ of the rows, or with lam_solve the right-hand
+                              side r_D = (M̄ q̈ − f̄)_D of Cᵀ λ = r_D */
   int chk;             /*   1: finite exactly when q̈, λ, G, Ġ, q_I, q̇_I are and every pivot of
                               that factorisation is positive (the result may be used) */
   int G, Gd;           /*   nd each: q_D and q̇_D = T_D q̇_I */
   int pos;             /*   ncomp (nq + 1): g, then D row-major, at q = q(q_I) (as tape_pos) */
+  int lam_solve, Cv;   /*   C = ∂g_R/∂q_D is not constant: it is at Cv (nd × nd,
+                              row-major, row i: component rows[i]) and the
+                              engine solves Cᵀ λ = r_D */
   int n;               /*   outputs */
   mbd_tape *tape_pos;  /* positions alone, the completion of a state: */
   int pG, pGd, ppos;   /*   G, Ġ (nd each), g and D (as pos above) */

@@ -74,44 +74,55 @@ static mbd_node dot(mbd_sym *g, int n, const mbd_node *a, size_t sa, const mbd_n
   return s;
 }
 
-/* The dependent coordinates of the rows R (nr of them) into dep, or 1 when
- * the mode does not qualify; C (nr × nr, row-major: row i, column of dep[a])
- * their constant coefficients.  A coordinate is a candidate when every row's
- * D entry in its column is a numeric constant; each row takes, in order,
- * the candidate with its largest coefficient not taken yet. */
-static int choose_dependent(compiler *c, const cmp_tmt *e, int nr, const int *rows, int *dep, double *C)
+/* The dependent coordinates and their functions G(q_I), solving the rows
+ * one at a time: a row that contains a coordinate not yet taken linearly
+ * with a numeric coefficient d (its derivative is that constant) gives
+ * q_j = −h/d, h the row at q_j = 0, which is substituted into the rows not
+ * yet solved and into the earlier solutions (a knee lock k − k0 first, then
+ * the foot on the locked shank: linear in the hip's slides).  Each row takes
+ * its candidate with the largest |d|; rows are tried in order.  1 when the
+ * mode does not qualify.  r->qdep ascending, G in that order. */
+static int eliminate(compiler *c, const mbd_node *gc, mbd_reduced *r, mbd_node *G)
 {
   mbd_sym *g = c->g;
-  int nq = c->m->nq;
-  unsigned char cand[RED_MAX_NQ], taken[RED_MAX_NQ];
+  int nq = c->m->nq, nd = r->nd, col[RED_MAX_NQ];
+  mbd_node R[RED_MAX_NQ], X[RED_MAX_NQ], zero = mbd_sym_const(g, 0.0);
+  unsigned char done[RED_MAX_NQ] = {0}, taken[RED_MAX_NQ] = {0};
   double v;
-  for (int j = 0; j < nq; j++) {
-    cand[j] = 1;
-    taken[j] = 0;
-    for (int i = 0; i < nr && cand[j]; i++) cand[j] = is_num(g, e->D[(size_t)rows[i] * nq + j], &v) != 0;
-  }
-  for (int i = 0; i < nr; i++) {
-    int best = -1;
-    double bv = 0.0;
-    for (int j = 0; j < nq; j++) {
-      if (!cand[j] || taken[j]) continue;
-      is_num(g, e->D[(size_t)rows[i] * nq + j], &v);
-      if (fabs(v) > bv) {
-        bv = fabs(v);
-        best = j;
-      }
+  for (int i = 0; i < nd; i++) R[i] = gc[r->rows[i]];
+  for (int st = 0; st < nd; st++) {
+    int bi = -1, bj = -1;
+    double bv = 0.0, coef = 0.0;
+    for (int i = 0; i < nd && bi < 0; i++) {
+      if (done[i]) continue;
+      for (int j = 0; j < nq; j++)
+        if (!taken[j] && is_num(g, mbd_sym_diff(g, R[i], c->q[j]), &v) && fabs(v) > bv) {
+          bv = fabs(v);
+          coef = v;
+          bj = j;
+        }
+      if (bj >= 0) bi = i;
     }
-    if (best < 0) return 1;
-    taken[best] = 1;
+    if (bi < 0 || cmp_graph_status(c)) return 1;
+    mbd_node h = mbd_sym_subst(g, R[bi], 1, &c->q[bj], &zero), x;
+    /* 0 − (1/d) h: for d = ±1 (the usual case) exact, and the form the
+     * graph simplifies best */
+    x = mbd_sym_sub(g, zero, mbd_sym_mul(g, mbd_sym_const(g, 1.0 / coef), h));
+    done[bi] = taken[bj] = 1;
+    col[st] = bj;
+    X[st] = x;
+    for (int i = 0; i < nd; i++)
+      if (!done[i]) R[i] = mbd_sym_subst(g, R[i], 1, &c->q[bj], &x);
+    for (int t = 0; t < st; t++) X[t] = mbd_sym_subst(g, X[t], 1, &c->q[bj], &x);
   }
   for (int j = 0, a = 0; j < nq; j++)
-    if (taken[j]) dep[a++] = j;
-  for (int i = 0; i < nr; i++)
-    for (int a = 0; a < nr; a++) {
-      is_num(g, e->D[(size_t)rows[i] * nq + dep[a]], &v);
-      C[i * nr + a] = v;
+    if (taken[j]) {
+      r->qdep[a] = j;
+      for (int st = 0; st < nd; st++)
+        if (col[st] == j) G[a] = X[st];
+      a++;
     }
-  return 0;
+  return cmp_graph_status(c) ? 1 : 0;
 }
 
 /* One mode's reduced equations into r (its mask, rows set by the caller);
@@ -127,31 +138,31 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
   /* one block of nodes: M̄ (nq²), f̄, T_r (nq × ni), c, M̄T_r, M̄c, outputs */
   /* M_r, f_r, G, Ġ, T_D, c_D, LA, Lb, pivots; q̈, λ, check, G, Ġ, g and D */
   size_t nout_max = (size_t)ni * (ni + 1) / 2 + ni + 4 * (size_t)nd + 2 * (size_t)nd * ni + ni + nq +
-                    3 * (size_t)nd + 1 + (size_t)m->ncomp * (nq + 1);
+                    3 * (size_t)nd + 1 + (size_t)m->ncomp * (nq + 1) + (size_t)nd * nd;
   mbd_node *buf = mbd_calloc(nqq + 10 * (size_t)nq + 2 * (size_t)nq * ni + nout_max + 1, sizeof *buf);
   if (!buf) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
   mbd_node *M = buf, *f = M + nqq, *T = f + nq, *cv = T + (size_t)nq * ni, *MT = cv + nq,
            *Mc = MT + (size_t)nq * ni, *from = Mc + nq, *to = from + 2 * (size_t)nq, *G = to + 2 * (size_t)nq,
            *Gd = G + nq, *out = Gd + nq;
-  if (choose_dependent(c, e, nd, r->rows, r->qdep, C) || invert(nd, C, Ci)) goto done;
+  if (eliminate(c, gc, r, G)) goto done;
   {
     unsigned char isdep[RED_MAX_NQ] = {0};
     for (int a = 0; a < nd; a++) isdep[r->qdep[a]] = 1;
     for (int j = 0, k = 0; j < nq; j++)
       if (!isdep[j]) r->qi[k++] = j;
   }
-  /* h = g_R at q_D = 0; G = −C⁻¹ h */
-  mbd_node zero = mbd_sym_const(g, 0.0), h[RED_MAX_NQ];
-  for (int a = 0; a < nd; a++) {
-    from[a] = c->q[r->qdep[a]];
-    to[a] = zero;
-  }
-  for (int i = 0; i < nd; i++) h[i] = mbd_sym_subst(g, gc[r->rows[i]], (size_t)nd, from, to);
-  for (int a = 0; a < nd; a++) {
-    mbd_node s = zero;
-    for (int b = 0; b < nd; b++)
-      if (Ci[a * nd + b] != 0.0) s = mbd_sym_sub(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + b]), h[b]));
-    G[a] = s;
+  /* λ from the dependent rows: Cᵀ λ = (M̄ q̈ − f̄)_D with C = ∂g_R/∂q_D;
+   * a numeric C is inverted here and folded into the tape, otherwise the
+   * engine solves with C from the tape (r->lam_solve) */
+  mbd_node zero = mbd_sym_const(g, 0.0);
+  r->lam_solve = 0;
+  for (int i = 0; i < nd && !r->lam_solve; i++)
+    for (int a = 0; a < nd && !r->lam_solve; a++)
+      if (!is_num(g, e->D[(size_t)r->rows[i] * nq + r->qdep[a]], &C[i * nd + a])) r->lam_solve = 1;
+  if (r->lam_solve) {
+    for (int i = 0; i < nd * nd; i++) Ci[i] = i % (nd + 1) == 0 ? 1.0 : 0.0;
+  } else if (invert(nd, C, Ci)) {
+    goto done;
   }
   if ((rc = cmp_graph_status(c))) goto done;
   /* a row that is not linear in q_D (its D entry constant but the function
@@ -310,6 +321,11 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
     r->pos = n;
     for (int i = 0; i < m->ncomp; i++) out[n++] = mbd_sym_subst(g, gc[i], (size_t)nd, from, to);
     for (int i = 0; i < m->ncomp * nq; i++) out[n++] = mbd_sym_subst(g, e->D[i], (size_t)nd, from, to);
+    r->Cv = n;
+    if (r->lam_solve)   /* C at q(q_I), row-major (row i: component rows[i]) */
+      for (int i = 0; i < nd; i++)
+        for (int a = 0; a < nd; a++)
+          out[n++] = out[r->pos + m->ncomp + r->rows[i] * nq + r->qdep[a]];
     r->n_check = n;
     if ((rc = cmp_graph_status(c))) goto done;
     /* every output is a function of q_I, q̇_I (and p, anchors, floor) */
@@ -340,6 +356,7 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
     r->G -= base;
     r->Gd -= base;
     r->pos -= base;
+    r->Cv -= base;
     r->n = n - base;
     mbd_err te;
     r->tape = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)r->n, out + base, &te);
@@ -347,12 +364,12 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
     /* positions alone, [G | Ġ | g, D]: the completion of an interpolated
      * state (event location) */
     if (r->tape_check) {
-      int at = base + r->G;
-      r->tape_pos = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)(n - at), out + at, &te);
+      int at = base + r->G, np = r->Cv - r->G;   /* without C */
+      r->tape_pos = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)np, out + at, &te);
       r->pG = 0;
       r->pGd = nd;
       r->ppos = r->pos - r->G;
-      r->n_pos = n - at;
+      r->n_pos = np;
     }
     if (!r->tape || !r->tape_check || !r->tape_pos) {
       rc = mbd_err_set(c->err, te.code, "%s: reduced equations: %s", m->file, te.msg);

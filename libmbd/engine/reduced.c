@@ -5,6 +5,10 @@
 #include <math.h>
 #include <string.h>
 
+#include "libmbd/util/dense.h"
+
+#define RED_MAX 16   /* coordinates (libmbd/compile/reduce.c) */
+
 const mbd_reduced *mbd_reduced_mode(const mbd_model *m, const mbd_data *d)
 {
   unsigned mask = 0;
@@ -18,15 +22,27 @@ const mbd_reduced *mbd_reduced_mode(const mbd_model *m, const mbd_data *d)
 int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
 {
   const int nq = m->nq, nd = r->nd;
-  const double *o = d->red;
+  const double *o = d->red, *lam = o + r->lam;
+  double A[RED_MAX * RED_MAX], b[RED_MAX];
   mbd_tape_eval(r->tape, d->in, d->red, d->work);
   d->dyn_valid = 0;
   /* the tape solved M_r q̈_I = f_r by L diag(piv) Lᵀ; its check output is
    * finite exactly when every pivot is positive and the results are finite */
   if (!isfinite(o[r->chk])) return 1;
+  if (r->lam_solve) {
+    /* Cᵀ λ = r_D (C row-major is Cᵀ column-major) */
+    int piv[RED_MAX];
+    memcpy(A, o + r->Cv, (size_t)nd * nd * sizeof(double));
+    memcpy(b, lam, (size_t)nd * sizeof(double));
+    if (mbd_dense_lu(nd, A, nd, piv)) return 1;
+    mbd_dense_lu_solve(nd, A, nd, piv, 1, b, nd);
+    for (int a = 0; a < nd; a++)
+      if (!isfinite(b[a])) return 1;
+    lam = b;
+  }
   for (int i = 0; i < nq; i++) d->qdd[i] = o[r->qdd + i];
   for (int i = 0; i < m->ncomp; i++) d->lambda[i] = 0.0;
-  for (int a = 0; a < nd; a++) d->lambda[r->rows[a]] = o[r->lam + a];
+  for (int a = 0; a < nd; a++) d->lambda[r->rows[a]] = lam[a];
   return 0;
 }
 
