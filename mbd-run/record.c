@@ -172,6 +172,9 @@ int cli_record_model(cli_record *r, const mbd_model *m, const char *path)
   replay = getenv("MBD_RUN_REPLAY_MODEL_FILE");
   cli_record_add(r, "model_file", "%s", replay ? replay : p.file);
   cli_record_add(r, "model_sha256", "%s", p.sha256);
+  /* the reduced equations per holonomic mode (MBD_REDUCE=1 at load) give
+   * results that differ from the full equations' at the integration error */
+  if (m->n_red > 0) cli_record_add(r, "equations", "reduced per holonomic mode (MBD_REDUCE=1, %d modes)", m->n_red);
   for (int i = 0; i < p.np; i++) {
     snprintf(key, sizeof key, "param.%s", p.p_names[i]);
     cli_record_add(r, key, "%s", cli_record_g(p.p_values[i], g));
