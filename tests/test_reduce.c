@@ -281,6 +281,51 @@ static void check_gait(const char *name, const mbd_model *mr, const mbd_model *m
   }
 }
 
+/* Two steps from the model's initial state: with mbd_sim_set_reduced(s, 0)
+ * the model with reduced equations runs the full equations, the same bits
+ * as the model without them; with them, the same steps to the integration
+ * error. */
+static void check_sim_switch(const char *name, const mbd_model *mr, const mbd_model *mf)
+{
+  mbd_err err = {0};
+  mbd_sim_opts so;
+  mbd_sim_opts_default(&so);
+  double qf[2][64];
+  int ok = 1;
+  {
+    /* a model whose initial state is refused (hf-shortleg, th-stop-violated) */
+    mbd_data *a = mbd_data_alloc(mf, &err), *b = mbd_data_alloc(mr, &err);
+    int ra = a ? mbd_initial_state(mf, a, &err) : -1, rb = b ? mbd_initial_state(mr, b, &err) : -1;
+    mbd_data_free(a);
+    mbd_data_free(b);
+    if (ra != MBD_OK || rb != MBD_OK) {
+      tap_ok(ra == rb, "%s: the initial state refused alike (%d / %d)", name, ra, rb);
+      return;
+    }
+  }
+  for (int k = 0; k < 3 && ok; k++) {
+    const mbd_model *m = k == 0 ? mf : mr;
+    mbd_sim *s = mbd_sim_alloc(m, &so, &err);
+    mbd_data *d = mbd_data_alloc(m, &err);
+    mbd_sim_result res;
+    ok = s && d && mbd_initial_state(m, d, &err) == MBD_OK;
+    if (ok && k == 1) mbd_sim_set_reduced(s, 0);
+    ok = ok && mbd_sim_run(s, d, 2, INFINITY, &res, &err) == MBD_OK && res.outcome == MBD_OUT_COMPLETED;
+    if (ok && k < 2) memcpy(qf[k], d->in, 2 * (size_t)m->nq * sizeof(double));
+    if (ok && k == 1)
+      tap_ok(memcmp(qf[0], qf[1], 2 * (size_t)m->nq * sizeof(double)) == 0,
+             "%s: mbd_sim_set_reduced(s, 0): two steps the same bits as without MBD_REDUCE", name);
+    if (ok && k == 2) {
+      double w = 0.0;
+      for (int i = 0; i < 2 * m->nq; i++) w = fmax(w, rel(d->in[i], qf[0][i], fabs(qf[0][i])));
+      tap_ok(w <= 1e-9, "%s: with the reduced equations the same two steps (RK4) to %.2e (1e-9)", name, w);
+    }
+    mbd_sim_free(s);
+    mbd_data_free(d);
+  }
+  if (!ok) tap_ok(0, "%s: two steps from the initial state (%s)", name, err.msg);
+}
+
 static int model_file(const char *n)
 {
   size_t len = strlen(n);
@@ -338,7 +383,10 @@ int main(void)
           for (int c = 0; c < mr->nc; c++) mask |= (unsigned)(mr->init_active[c] != 0) << c;
           if (mr->red[j].mask == mask) r0 = &mr->red[j];
         }
-        if (mr->section.present && r0 && mr->n_mu == 0) check_gait(name, mr, mf);
+        if (mr->section.present && r0 && mr->n_mu == 0) {
+          check_gait(name, mr, mf);
+          check_sim_switch(name, mr, mf);
+        }
       }
       mbd_model_free(mf);
       mbd_model_free(mr);
