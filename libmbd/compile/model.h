@@ -111,6 +111,51 @@ typedef struct mbd_aux_layout {
   int n;
 } mbd_aux_layout;
 
+/* The reduced equations of one contact mode (libmbd/compile/reduce.c, built
+ * only when $MBD_REDUCE=1 at load time; issue 16, item 2): the mode's
+ * constraint rows (all holonomic) can be solved one at a time for nd
+ * dependent coordinates qdep, each row linear in its coordinate with a
+ * numeric coefficient, so q_D = G(q_I) explicitly and q = q(q_I).  With
+ * T_r = dq/dq_I and the convective term c:
+ *   M_r q̈_I = f_r,   M_r = T_rᵀ M̄ T_r,   f_r = T_rᵀ (f̄ − M̄ c),
+ * q̈_D = T_D q̈_I + c_D, and the forces of the rows from the dependent rows
+ * of M̄ q̈ − f̄ = Dᵀλ: Cᵀ λ = (M̄ q̈ − f̄)_D with C = ∂g_R/∂q_D; for a numeric C
+ * λ = C⁻ᵀ (M̄ q̈ − f̄)_D = LA q̈_I + Lb in the tape.
+ * tape: inputs as every tape's, outputs [q̈ | λ | check | G | Ġ | g, D] at
+ * the offsets below; tape_pos the positions [G | Ġ | g, D] alone; tape_check
+ * (tests only) the intermediate results too, at offsets of their own. */
+typedef struct mbd_reduced {
+  unsigned mask;       /* the active contacts (bit c: contact c) */
+  int ni, nd;          /* independent and dependent coordinates; nd = rows */
+  int *qi, *qdep;      /* ni and nd coordinate indices, ascending */
+  int *rows;           /* nd component rows (the mode's, in order) */
+  mbd_tape *tape;      /* the run's: */
+  int qdd;             /*   nq: q̈ (all coordinates), from M_r = L diag(piv) Lᵀ */
+  int lam;             /*   nd: λ of the rows, or with lam_solve the right-hand
+                              side r_D = (M̄ q̈ − f̄)_D of Cᵀ λ = r_D */
+  int chk;             /*   1: finite exactly when q̈, λ, G, Ġ, q_I, q̇_I are and every pivot of
+                              that factorisation is positive (the result may be used) */
+  int G, Gd;           /*   nd each: q_D and q̇_D = T_D q̇_I */
+  int pos;             /*   ncomp (nq + 1): g, then D row-major, at q = q(q_I) (as tape_pos) */
+  int lam_solve, Cv;   /*   C = ∂g_R/∂q_D is not constant: it is at Cv (nd × nd,
+                              row-major, row i: component rows[i]) and the
+                              engine solves Cᵀ λ = r_D */
+  int n;               /*   outputs */
+  mbd_tape *tape_pos;  /* positions alone, the completion of a state: */
+  int pG, pGd, ppos;   /*   G, Ġ (nd each), g and D (as pos above) */
+  int n_pos;           /*   outputs */
+  mbd_tape *tape_check;   /* the tests': */
+  int Mr;              /*   ni (ni+1)/2: M_r's lower triangle, row by row */
+  int fr;              /*   ni */
+  int cG, cGd;         /*   G and Ġ */
+  int TD;              /*   nd × ni, row-major */
+  int cD;              /*   nd */
+  int LA;              /*   nd × ni, row-major (row k: component rows[k]) */
+  int Lb;              /*   nd */
+  int piv;             /*   ni: the pivots of M_r = L diag(piv) Lᵀ */
+  int n_check;         /*   outputs */
+} mbd_reduced;
+
 typedef struct mbd_model {
   char *name, *file;
   int nq, np, nc, ncomp, nbody;
@@ -178,6 +223,10 @@ typedef struct mbd_model {
    *                   point x, y, z (a stop: its body origin, all sizes 0)
    *   per mass k:     position x, y, z at draw3_masses + 3k */
   mbd_tape *tape_draw;
+  /* reduced equations per qualifying contact mode (n_red of them; 0 unless
+   * $MBD_REDUCE=1 at load: mbd_reduced above) */
+  int n_red;
+  mbd_reduced *red;
   int n_draw, draw_contacts, draw_masses, n_masses;
   int draw3, draw3_contacts, draw3_masses;
   int *mass_body;
