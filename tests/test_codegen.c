@@ -49,16 +49,22 @@ static double urand(void)   /* xorshift64*, uniform in (-1, 1) */
   return (double)((rng * 2685821657736338717ULL) >> 11) / 9007199254740992.0 * 2.0 - 1.0;
 }
 
-/* the two tapes agree bit for bit at npts random points near x0 */
-static long compare(const mbd_tape *t, const double *x0, double spread, int npts, long *nfinite)
+/* the two tapes agree bit for bit at npts random points near x0; so do the
+ * hoisted parameter-only prefix (mbd_tape_hoist) and the rest after it
+ * (mbd_tape_eval_hoisted), compiled and interpreted (*nhoist: the points
+ * where the tape had a prefix) */
+static long compare(const mbd_tape *t, const double *x0, double spread, int npts, long *nfinite,
+                    long *nhoist)
 {
   size_t ni = mbd_tape_n_in(t), no = mbd_tape_n_out(t), nw = mbd_tape_work_size(t);
+  size_t nh = mbd_tape_n_hoist(t);
+  double *h1 = calloc(nh + 1, sizeof *h1), *h2 = calloc(nh + 1, sizeof *h2);
   double *in = calloc(ni + 1, sizeof *in), *din = calloc(ni + 1, sizeof *din);
   double *o1 = calloc(no + 1, sizeof *o1), *o2 = calloc(no + 1, sizeof *o2);
   double *d1 = calloc(no + 1, sizeof *d1), *d2 = calloc(no + 1, sizeof *d2);
   double *w = calloc(2 * nw + 1, sizeof *w);
   long bad = 0;
-  if (!in || !din || !o1 || !o2 || !d1 || !d2 || !w) return -1;
+  if (!in || !din || !o1 || !o2 || !d1 || !d2 || !w || !h1 || !h2) return -1;
   for (int k = 0; k < npts; k++) {
     for (size_t i = 0; i < ni; i++) {
       in[i] = x0[i] * (1.0 + 0.1 * urand()) + spread * urand();
@@ -71,7 +77,20 @@ static long compare(const mbd_tape *t, const double *x0, double spread, int npts
     mbd_tape_eval_tangent_interp(t, in, din, o2, d2, w);
     if (memcmp(o1, o2, no * sizeof *o1) != 0 || memcmp(d1, d2, no * sizeof *d1) != 0) bad++;
     for (size_t i = 0; i < no; i++) *nfinite += isfinite(o1[i]) && isfinite(d1[i]);
+    if (nh) {
+      (*nhoist)++;
+      mbd_tape_hoist(t, in, h1, w);
+      mbd_tape_hoist_interp(t, in, h2, w);
+      if (memcmp(h1, h2, nh * sizeof *h1) != 0) bad++;
+      mbd_tape_eval_interp(t, in, o2, w);
+      mbd_tape_eval_hoisted(t, in, h1, o1, w);
+      if (memcmp(o1, o2, no * sizeof *o1) != 0) bad++;
+      mbd_tape_eval_hoisted_interp(t, in, h2, o1, w);
+      if (memcmp(o1, o2, no * sizeof *o1) != 0) bad++;
+    }
   }
+  free(h1);
+  free(h2);
   free(in);
   free(din);
   free(o1);
@@ -164,17 +183,22 @@ static void check_model(const char *path, int *n_models)
   const mbd_tape *tapes[6] = {m->tape_dyn, m->tape_pos, m->tape_aux, m->tape_fail, m->tape_init,
                               m->tape_draw};
   const char *names[6] = {"dyn", "pos", "aux", "fail", "init", "draw"};
-  long bad = 0, fin = 0;
+  long bad = 0, fin = 0, nhoist = 0;
   int all = 1;
   for (int k = 0; k < 6; k++) {
     if (!tapes[k]) continue;
     if (!mbd_tape_is_compiled(tapes[k])) all = 0;
-    long b = compare(tapes[k], x0, 1.3, 2000, &fin);
-    if (b) tap_diag("%s: tape %s: %ld of 4000 evaluations differ", base, names[k], b);
+    long b = compare(tapes[k], x0, 1.3, 2000, &fin, &nhoist);
+    if (b) tap_diag("%s: tape %s: %ld evaluations differ", base, names[k], b);
     bad += b;
   }
   tap_ok(all && bad == 0 && fin > 0, "%s: every tape = the interpreter bit for bit at 2000 points, "
-         "values and tangents (%ld finite outputs)", base, fin);
+         "values and tangents, and the hoisted prefix and rest (%ld finite outputs, %ld points "
+         "hoisted)", base, fin, nhoist);
+  if (!strcmp(base, "compass.xml"))
+    tap_ok(mbd_tape_n_hoist(m->tape_dyn) > 0 && nhoist >= 2000,
+           "compass.xml: the dynamics tape has a parameter-only prefix (%zu instructions)",
+           mbd_tape_n_pre(m->tape_dyn));
   /* the generated forward dynamics in every mode, against an interpreted copy */
   mbd_model *mi = mbd_model_load(path, 0, NULL, &err);
   long ngen = 0, nok = 0;
@@ -259,8 +283,12 @@ static void check_ops(void)
   int okb = 1;
   for (int i = 0; i < n; i++)
     if (out[i] < 0) okb = 0;
-  mbd_tape *t = okb ? mbd_tape_compile(g, 3, in, (size_t)n, out, &err) : NULL;
-  if (!tap_ok(t != NULL, "the all-instructions tape compiles (%d outputs)", n)) {
+  /* x as the parameter: its SINCOS, EXP, POWI, SUB, GT and the outputs of them
+   * are the hoisted prefix */
+  mbd_tape *t = okb ? mbd_tape_compile_split(g, 3, in, (size_t)n, out, 0, 1, &err) : NULL;
+  if (!tap_ok(t != NULL && mbd_tape_n_hoist(t) > 0,
+              "the all-instructions tape compiles (%d outputs; prefix of %zu instructions)", n,
+              t ? mbd_tape_n_pre(t) : (size_t)0)) {
     tap_diag("%s", err.msg);
     mbd_sym_free(g);
     return;
@@ -271,13 +299,13 @@ static void check_ops(void)
          st.compiler);
   if (rc != MBD_OK) tap_diag("%s", err.msg);
   const double x0[3] = {0.7, -0.4, 1.9};
-  long fin = 0, bad = compare(t, x0, 1.5, 2000, &fin);
+  long fin = 0, nh = 0, bad = compare(t, x0, 1.5, 2000, &fin, &nh);
   /* also exact zeros, NaN and infinite inputs */
   double specials[5] = {0.0, -0.0, NAN, INFINITY, -1.0};
   for (int a = 0; a < 5; a++)
     for (int b = 0; b < 5; b++) {
       double p[3] = {specials[a], specials[b], 2.385};
-      bad += compare(t, p, 0.0, 1, &fin);
+      bad += compare(t, p, 0.0, 1, &fin, &nh);
     }
   tap_ok(bad == 0, "every instruction = the interpreter bit for bit (2025 points, %ld differ)", bad);
   mbd_tape_free(t);
@@ -346,7 +374,7 @@ static int load_cg(const char *model, int *cached, char *entry, size_t size)
   if (entry) snprintf(entry, size, "%s", st.cache);
   double *x0 = calloc((size_t)m->nin + 1, sizeof *x0);
   for (int i = 0; i < m->np; i++) x0[2 * m->nq + i] = m->p_default[i];
-  long fin = 0, bad = rc == MBD_OK && used ? compare(m->tape_dyn, x0, 1.3, 200, &fin) : 1;
+  long fin = 0, nh = 0, bad = rc == MBD_OK && used ? compare(m->tape_dyn, x0, 1.3, 200, &fin, &nh) : 1;
   free(x0);
   mbd_model_free(m);
   return rc == MBD_OK && used && bad == 0;

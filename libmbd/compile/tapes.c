@@ -13,7 +13,10 @@
 static mbd_tape *make_tape(compiler *c, size_t n_out, const mbd_node *out, const mbd_node *in)
 {
   mbd_err e;
-  mbd_tape *t = mbd_tape_compile(c->g, (size_t)c->m->nin, in, n_out, out, &e);
+  /* the parameters' prefix is hoisted (tape.h): the engine evaluates it when
+   * they change */
+  size_t p0 = 2 * (size_t)c->m->nq, p1 = p0 + (size_t)c->m->np;
+  mbd_tape *t = mbd_tape_compile_split(c->g, (size_t)c->m->nin, in, n_out, out, p0, p1, &e);
   if (!t) mbd_err_set(c->err, e.code, "%s: %s", c->spec->file ? c->spec->file : "model", e.msg);
   return t;
 }

@@ -2,6 +2,7 @@
 #include "libmbd/engine/engine.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -53,6 +54,21 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   d->mask = mbd_calloc(3 * nq + 1, 1);   /* fixed flags (2 nq), carried coordinates (nq) */
   d->cols = mbd_calloc(nq + 1, sizeof(int));
   d->tmp = mbd_calloc(2 * nq + ncomp + 1, sizeof(double));
+  {
+    const mbd_tape *ht[MBD_HOIST_N] = {m->tape_dyn, m->tape_pos, m->tape_aux, m->tape_fail,
+                                       m->tape_draw};
+    for (int k = 0; k < MBD_HOIST_N; k++) {
+      mbd_hoist *h = &d->hoist[k];
+      const int32_t *idx;
+      size_t ni = mbd_tape_hoist_inputs(ht[k], &idx);
+      h->n = mbd_tape_n_hoist(ht[k]);
+      h->lo = ni ? (size_t)idx[0] : 0;
+      h->n_at = ni ? (size_t)idx[ni - 1] + 1 - h->lo : 0;
+      if (!(h->h = mbd_calloc(h->n + 1, sizeof(double))) ||
+          !(h->at = mbd_calloc(h->n_at + 1, sizeof(double))))
+        goto oom;
+    }
+  }
   if (m->n_velocity > 0 && !(d->draw = mbd_calloc((size_t)m->n_draw + 1, sizeof(double)))) goto oom;
   if (m->mass_singular && !(d->Mt = mbd_calloc(nq * nq + 1, sizeof(double)))) goto oom;
   if (!d->in || !d->active || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
@@ -110,6 +126,10 @@ void mbd_data_free(mbd_data *d)
   mbd_free(d->tmp);
   mbd_free(d->draw);
   mbd_free(d->Mt);
+  for (int k = 0; k < MBD_HOIST_N; k++) {
+    mbd_free(d->hoist[k].h);
+    mbd_free(d->hoist[k].at);
+  }
   mbd_la_free(d->la);
   mbd_free(d);
 }
@@ -291,6 +311,25 @@ static int check_finite(const mbd_model *m, mbd_data *d, const double *v, int n,
   return MBD_OK;
 }
 
+/* out = tape k (MBD_HOIST_*) at d->in: its parameter-only prefix from
+ * d->hoist[k], recomputed first unless the parameters it reads, in[lo, hi),
+ * have the bits it was computed from (memcmp: a NaN equals itself, -0
+ * differs from +0); the result is mbd_tape_eval's bit for bit. */
+static inline void eval_hoisted(mbd_data *d, int k, const mbd_tape *t, double *out)
+{
+  mbd_hoist *h = &d->hoist[k];
+  if (!h->n) {
+    mbd_tape_eval(t, d->in, out, d->work);
+    return;
+  }
+  if (!h->ok || memcmp(d->in + h->lo, h->at, h->n_at * sizeof(double)) != 0) {
+    mbd_tape_hoist(t, d->in, h->h, d->work);
+    memcpy(h->at, d->in + h->lo, h->n_at * sizeof(double));
+    h->ok = 1;
+  }
+  mbd_tape_eval_hoisted(t, d->in, h->h, out, d->work);
+}
+
 /* The first of the n components rows[] (NULL: all) whose g, D row (in pos,
  * the layout of d->pos) or D2 (NULL: none) is not finite: its contact, else
  * -1.  Where a contact's geometry is undefined (a disc whose axis is along
@@ -356,7 +395,7 @@ int mbd_forward_copy(const mbd_model *m, mbd_data *dst, const mbd_data *src)
 int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
 {
   int nq = m->nq, n, rc;
-  mbd_tape_eval(m->tape_dyn, d->in, d->dyn, d->work);
+  eval_hoisted(d, MBD_HOIST_DYN, m->tape_dyn, d->dyn);
   d->dyn_valid = 1;
   if (forward_generated(m, d) == 0) return MBD_OK;
   if ((rc = check_finite(m, d, d->in, 2 * nq, "the state", err))) return rc;
@@ -396,7 +435,7 @@ int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *
                mbd_err *err)
 {
   int nq = m->nq, rc;
-  mbd_tape_eval(m->tape_dyn, d->in, d->dyn, d->work);
+  eval_hoisted(d, MBD_HOIST_DYN, m->tape_dyn, d->dyn);
   d->dyn_valid = 0;
   if ((rc = factor_mass(m, d, n, rows, 1, err))) return rc;
   const double *D = d->dyn + m->dyn.D;
@@ -426,17 +465,17 @@ int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *
 
 void mbd_positions(const mbd_model *m, mbd_data *d)
 {
-  mbd_tape_eval(m->tape_pos, d->in, d->pos, d->work);
+  eval_hoisted(d, MBD_HOIST_POS, m->tape_pos, d->pos);
 }
 
 void mbd_aux(const mbd_model *m, mbd_data *d)
 {
-  mbd_tape_eval(m->tape_aux, d->in, d->aux, d->work);
+  eval_hoisted(d, MBD_HOIST_AUX, m->tape_aux, d->aux);
 }
 
 void mbd_fails(const mbd_model *m, mbd_data *d)
 {
-  mbd_tape_eval(m->tape_fail, d->in, d->aux + m->aux.fails, d->work);
+  eval_hoisted(d, MBD_HOIST_FAIL, m->tape_fail, d->aux + m->aux.fails);
 }
 
 int mbd_guard(const mbd_model *m, const mbd_data *d, int c, int *holds, mbd_err *err)
@@ -468,7 +507,7 @@ void mbd_anchor_contact(const mbd_model *m, mbd_data *d, int c)
   if (m->comp_velocity[mc->comp0 + 1]) {
     /* no equation uses it: the anchor records the footprint, the contact
      * point's x along the slope now (the step length between footprints) */
-    mbd_tape_eval(m->tape_draw, d->in, d->draw, d->work);
+    eval_hoisted(d, MBD_HOIST_DRAW, m->tape_draw, d->draw);
     a[0] = d->draw[m->draw_contacts + 3 * c];
     return;
   }

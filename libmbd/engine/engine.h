@@ -14,6 +14,19 @@
 #include "libmbd/compile/model.h"
 #include "libmbd/linalg/la.h"
 
+/* the tapes whose parameter-only prefix mbd_data keeps (hoist[]) */
+enum { MBD_HOIST_DYN, MBD_HOIST_POS, MBD_HOIST_AUX, MBD_HOIST_FAIL, MBD_HOIST_DRAW, MBD_HOIST_N };
+
+/* One tape's parameter-only prefix (mbd_tape_hoist): its values h (n of
+ * them; 0: the tape has no prefix), computed from the inputs at =
+ * in[lo, lo + n_at) (from the first to the last the prefix reads); ok once
+ * computed. */
+typedef struct mbd_hoist {
+  size_t n, lo, n_at;
+  double *h, *at;
+  int ok;
+} mbd_hoist;
+
 typedef struct mbd_data {
   double t;
   /* state, laid out as the tape input vector */
@@ -33,6 +46,13 @@ typedef struct mbd_data {
   /* auxiliary outputs (mbd_aux): energies, guards, fails */
   double *aux;              /* m->aux.n */
   double *pos;              /* ncomp*(nq+1): g then D (mbd_positions) */
+
+  /* each tape's parameter-only prefix, indexed by MBD_HOIST_*: an
+   * evaluation recomputes it when a parameter it reads differs in any bit
+   * from the value it was computed from, so no path that sets a parameter
+   * (mbd_state_set_param, sweeps, the analysis API, the bindings, a copied
+   * state) can leave it stale */
+  mbd_hoist hoist[MBD_HOIST_N];
 
   /* workspaces (no allocation after mbd_data_alloc) */
   double *work;             /* tape work, the largest of the model's tapes */

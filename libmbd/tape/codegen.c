@@ -216,14 +216,23 @@ static void epilogue(emitter *e, int tangent)
   }
 }
 
-static void emit_value(emitter *e, size_t k)
+/* part 0: the whole tape, mbd_cg<k>(in, out, w); 1: the parameter-only
+ * prefix, mbd_cg<k>_p(in, h), leaving the hoisted slots in h; 2: the rest,
+ * mbd_cg<k>_r(in, h, out), starting from them (tape.h) */
+static void emit_value(emitter *e, size_t k, int part)
 {
   const mbd_tape *t = e->t;
   FILE *f = e->f;
-  fprintf(f, "void mbd_cg%zu(const double *in, double *out, double *w_unused)\n{\n"
-          "  (void)w_unused;\n", k);
+  size_t i0 = part == 2 ? t->n_pre : 0, i1 = part == 1 ? t->n_pre : t->n_instr;
+  if (part == 0)
+    fprintf(f, "void mbd_cg%zu(const double *in, double *out, double *w_unused)\n{\n"
+            "  (void)w_unused;\n", k);
+  else if (part == 1) fprintf(f, "void mbd_cg%zu_p(const double *in, double *h)\n{\n", k);
+  else fprintf(f, "void mbd_cg%zu_r(const double *in, const double *h, double *out)\n{\n", k);
   declare(e, 0);
-  for (size_t i = 0; i < t->n_instr; i++) {
+  if (part == 2)
+    for (size_t j = 0; j < t->n_hoist; j++) fprintf(f, "  w%d = h[%zu];\n", (int)t->hslot[j], j);
+  for (size_t i = i0; i < i1; i++) {
     const tape_instr *I = &t->ins[i];
     const char *A = val(e, 0, I->a), *B = val(e, 1, I->b), *C = val(e, 2, I->c), *s;
     if ((s = infix(I->op))) fprintf(f, "  w%d = %s %s %s;\n", I->dst, A, s, B);
@@ -236,7 +245,9 @@ static void emit_value(emitter *e, size_t k)
     else if ((s = fn1(I->op))) fprintf(f, "  w%d = %s(%s);\n", I->dst, s, A);
     else if ((s = fn2(I->op))) fprintf(f, "  w%d = %s(%s, %s);\n", I->dst, s, A, B);
   }
-  epilogue(e, 0);
+  if (part == 1)
+    for (size_t j = 0; j < t->n_hoist; j++) fprintf(f, "  h[%zu] = w%d;\n", j, (int)t->hslot[j]);
+  else epilogue(e, 0);
   fprintf(f, "}\n\n");
 }
 
@@ -306,7 +317,11 @@ int mbd_tape_emit_c(FILE *f, mbd_tape *const *tapes, size_t n, mbd_err *err)
   for (size_t k = 0; k < n; k++) {
     if (!tapes[k]) continue;
     e.t = tapes[k];
-    emit_value(&e, k);
+    emit_value(&e, k, 0);
+    if (tapes[k]->n_hoist) {
+      emit_value(&e, k, 1);
+      emit_value(&e, k, 2);
+    }
     emit_tangent(&e, k);
   }
   if (fflush(f) != 0 || ferror(f))
@@ -502,6 +517,16 @@ static int attach(void *dl, mbd_tape *const *tapes, size_t n, mbd_err *err)
       dlclose(dl);
       return mbd_err_set(err, MBD_EIO, "codegen: the compiled code lacks %s", name);
     }
+    if (tapes[k]->n_hoist) {
+      snprintf(name, sizeof name, "mbd_cg%zu_p", k);
+      f = dlsym(dl, name);
+      snprintf(name, sizeof name, "mbd_cg%zu_r", k);
+      g = dlsym(dl, name);
+      if (!f || !g) {
+        dlclose(dl);
+        return mbd_err_set(err, MBD_EIO, "codegen: the compiled code lacks %s", name);
+      }
+    }
   }
   if (!(code = mbd_calloc(1, sizeof *code))) {
     dlclose(dl);
@@ -519,6 +544,14 @@ static int attach(void *dl, mbd_tape *const *tapes, size_t n, mbd_err *err)
     /* POSIX: a dlsym result converts to a function pointer */
     memcpy(&tapes[k]->fn, &f, sizeof f);
     memcpy(&tapes[k]->tfn, &g, sizeof g);
+    if (tapes[k]->n_hoist) {
+      snprintf(name, sizeof name, "mbd_cg%zu_p", k);
+      f = dlsym(dl, name);
+      snprintf(name, sizeof name, "mbd_cg%zu_r", k);
+      g = dlsym(dl, name);
+      memcpy(&tapes[k]->hfn, &f, sizeof f);
+      memcpy(&tapes[k]->rfn, &g, sizeof g);
+    }
     tapes[k]->code = code;
     code->refs++;
   }

@@ -14,6 +14,11 @@ check_PROGRAMS += tests/test_codegen
 tests_test_codegen_SOURCES = tests/test_codegen.c
 tests_test_codegen_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_test_codegen_LDADD = libmbd/libmbd.la -lm
+# the hoisted parameter-only prefix never survives a parameter change
+check_PROGRAMS += tests/test_hoist
+tests_test_hoist_SOURCES = tests/test_hoist.c
+tests_test_hoist_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_test_hoist_LDADD = libmbd/libmbd.la -lm
 # the back ends measured (make bench): cc against libgccjit (when found)
 EXTRA_PROGRAMS += tests/bench/bench_codegen
 mbd_bench_list += tests/bench/bench_codegen

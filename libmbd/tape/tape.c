@@ -48,6 +48,13 @@ size_t mbd_tape_n_in(const mbd_tape *t) { return t ? t->n_in : 0; }
 size_t mbd_tape_n_out(const mbd_tape *t) { return t ? t->n_out : 0; }
 size_t mbd_tape_n_instr(const mbd_tape *t) { return t ? t->n_instr : 0; }
 size_t mbd_tape_work_size(const mbd_tape *t) { return t ? t->work_size : 0; }
+size_t mbd_tape_n_hoist(const mbd_tape *t) { return t ? t->n_hoist : 0; }
+size_t mbd_tape_n_pre(const mbd_tape *t) { return t ? t->n_pre : 0; }
+size_t mbd_tape_hoist_inputs(const mbd_tape *t, const int32_t **idx)
+{
+  *idx = t ? t->hin : NULL;
+  return t ? t->n_hin : 0;
+}
 
 void mbd_tape_free(mbd_tape *t)
 {
@@ -55,6 +62,9 @@ void mbd_tape_free(mbd_tape *t)
   mbd_tape__code_release(t->code);
   mbd_free(t->fwd);
   mbd_free(t->ins);
+  mbd_free(t->pre);
+  mbd_free(t->hslot);
+  mbd_free(t->hin);
   mbd_free(t->imm);
   mbd_free(t->fix);
   mbd_free(t);
@@ -223,8 +233,8 @@ static int slot_operands(uint8_t op)
   }
 }
 
-static void tape_run(const mbd_tape *t, const double *in, double *out, double *w,
-                     const void *const **labels);
+static void tape_run(const mbd_tape *t, const tape_instr *I, const double *in, const double *h,
+                     double *hout, double *out, double *w, const void *const **labels);
 
 /* last[] value of registers that are never freed: inputs, constants, outputs. */
 #define PINNED INT32_MAX
@@ -236,8 +246,131 @@ static int32_t take_slot(int32_t *freel, size_t *n_free, size_t *n_slots)
   return *n_free ? freel[--*n_free] : (int32_t)(*n_slots)++;
 }
 
+/* Rough cost of an instruction in machine instructions (a libm call some
+ * 40; SINCOS two results of one call) for the decision to hoist. */
+#define HOIST_MIN_COST 40
+static long op_cost(uint8_t op)
+{
+  switch (op) {
+  case T_SIN: case T_COS: case T_TAN: case T_EXP: case T_LOG: case T_POW: case T_ATAN2:
+    return 40;
+  case T_SINCOS: return 60;
+  case T_DIV: case T_SQRT: case T_POWI: return 8;
+  default: return 1;
+  }
+}
+
+/* The parameter-only prefix (tape.h): with the instructions of t on virtual
+ * registers, in the order of the graph, mark every register whose value
+ * depends only on inputs [p0, p1) and constants, move the instructions
+ * defining them to the front (each part keeps its order: a topological
+ * order still, as a prefix instruction reads only prefix registers), and pin
+ * to slots of their own (from *n_slots on) the registers the rest or an
+ * output reads: they are t->hslot.  slot/last as in mbd_tape_compile (the
+ * output registers already pinned). */
+static int split_prefix(const compile_ctx *cx, mbd_tape *t, size_t p0, size_t p1, size_t n_reg,
+                        size_t n_out, const mbd_node *outputs, int32_t *slot, int32_t *last,
+                        size_t *n_slots)
+{
+  size_t n = t->n_instr, np = 0, nh = 0, k;
+  unsigned char *inv = mbd_calloc(n_reg + 1, 1), *need = mbd_calloc(n_reg + 1, 1);
+  unsigned char *in_pre = mbd_calloc(n + 1, 1), *in_read = mbd_calloc(p1 - p0 + 1, 1);
+  tape_instr *ins = mbd_malloc((n + 1) * sizeof *ins);
+  int rc = MBD_ENOMEM;
+  if (!inv || !need || !in_pre || !in_read || !ins) goto done;
+  for (k = 0; k < n_reg; k++) {
+    mbd_node nd = cx->order[k];
+    int op = (int)mbd_sym_node_op(cx->g, nd);
+    if (op == MBD_OP_CONST) inv[k] = 1;
+    else if (op == MBD_OP_VAR) {
+      int32_t pos = cx->var_input[mbd_sym_var_index(cx->g, nd)];
+      inv[k] = pos >= (int32_t)p0 && pos < (int32_t)p1;
+    }
+  }
+  for (k = 0; k < n; k++) {
+    const tape_instr *I = &t->ins[k];
+    int no = slot_operands(I->op), ok = 1;
+    if (no > 0) ok &= inv[I->a];
+    if (no > 1) ok &= inv[I->b];
+    if (no > 2) ok &= inv[I->c];
+    if (!ok) continue;
+    {   /* the parameters it reads: their values are what h depends on */
+      int32_t opnd[3] = {I->a, I->b, I->c};
+      for (int j = 0; j < no; j++)
+        if (mbd_sym_node_op(cx->g, cx->order[opnd[j]]) == MBD_OP_VAR)
+          in_read[cx->var_input[mbd_sym_var_index(cx->g, cx->order[opnd[j]])] - p0] = 1;
+    }
+    in_pre[k] = 1;
+    inv[I->dst] = 1;
+    if (I->op == T_SINCOS) inv[I->b] = 1;
+    np++;
+  }
+  /* Hoisting costs the caller a comparison of the parameters and the copy of
+   * h at every evaluation, some 40 instructions: a prefix that saves less
+   * (no libm call, a few products) stays where it is. */
+  {
+    long cost = 0;
+    for (k = 0; k < n; k++)
+      if (in_pre[k]) cost += op_cost(t->ins[k].op);
+    if (cost < HOIST_MIN_COST) np = 0;
+  }
+  if (np == 0) { rc = MBD_OK; goto done; }
+  /* what the rest and the outputs read of the prefix's results (not inputs
+   * or constants, which have their slots anyway) */
+  for (k = 0; k < n; k++) {
+    const tape_instr *I = &t->ins[k];
+    int32_t opnd[3] = {I->a, I->b, I->c};
+    if (in_pre[k]) continue;
+    for (int j = 0; j < slot_operands(I->op); j++) need[opnd[j]] |= inv[opnd[j]];
+  }
+  for (k = 0; k < n_out; k++) need[cx->pos[outputs[k]]] |= inv[cx->pos[outputs[k]]];
+  for (k = 0; k < n_reg; k++) {
+    int op = (int)mbd_sym_node_op(cx->g, cx->order[k]);
+    if (op == MBD_OP_VAR || op == MBD_OP_CONST) need[k] = 0;
+    nh += need[k];
+  }
+  if (!(t->hslot = mbd_malloc((nh + 1) * sizeof *t->hslot)) ||
+      !(t->pre = mbd_malloc((np + 1) * sizeof *t->pre)) ||
+      !(t->hin = mbd_malloc((p1 - p0 + 1) * sizeof *t->hin)))
+    goto done;
+  for (k = p0; k < p1; k++)
+    if (in_read[k - p0]) t->hin[t->n_hin++] = (int32_t)k;
+  for (k = 0, nh = 0; k < n_reg; k++) {
+    if (!need[k]) continue;
+    if (last[k] != PINNED) {
+      last[k] = PINNED;
+      slot[k] = (int32_t)(*n_slots)++;
+    }
+    t->hslot[nh++] = slot[k];
+  }
+  /* stable partition: the prefix, then the rest */
+  {
+    size_t a = 0, b = np;
+    for (k = 0; k < n; k++) ins[in_pre[k] ? a++ : b++] = t->ins[k];
+    ins[n] = t->ins[n];   /* END */
+    memcpy(t->ins, ins, (n + 1) * sizeof *ins);
+  }
+  t->n_pre = np;
+  t->n_hoist = nh;
+  rc = MBD_OK;
+done:
+  mbd_free(inv);
+  mbd_free(need);
+  mbd_free(in_pre);
+  mbd_free(in_read);
+  mbd_free(ins);
+  return rc;
+}
+
 mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs,
                            size_t n_out, const mbd_node *outputs, mbd_err *err)
+{
+  return mbd_tape_compile_split(g, n_in, inputs, n_out, outputs, 0, 0, err);
+}
+
+mbd_tape *mbd_tape_compile_split(const mbd_sym *g, size_t n_in, const mbd_node *inputs,
+                                 size_t n_out, const mbd_node *outputs, size_t p0, size_t p1,
+                                 mbd_err *err)
 {
   compile_ctx cx;
   mbd_tape *t = NULL;
@@ -422,6 +555,11 @@ mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs
     t->ins[ni].dst = t->ins[ni].a = t->ins[ni].b = t->ins[ni].c = 0;
   }
 
+  /* The parameter-only prefix first, its results the rest reads pinned. */
+  if (p1 > p0 && p1 <= n_in &&
+      split_prefix(&cx, t, p0, p1, n_reg, n_out, outputs, slot, last, &n_slots) != MBD_OK)
+    goto nomem;
+
   /* Pass 2: last instruction reading each register that is not pinned. */
   for (k = 0; k < n_instr; k++) {
     const tape_instr *I = &t->ins[k];
@@ -469,10 +607,14 @@ mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs
 #ifdef TAPE_THREADED
   {
     const void *const *lbl;
-    tape_run(NULL, NULL, NULL, NULL, &lbl);
+    tape_run(NULL, NULL, NULL, NULL, NULL, NULL, NULL, &lbl);
     for (k = 0; k <= n_instr; k++) t->ins[k].h = lbl[t->ins[k].op];
   }
 #endif
+  if (t->pre) {   /* the prefix alone, on slots, ended by END */
+    memcpy(t->pre, t->ins, t->n_pre * sizeof *t->pre);
+    t->pre[t->n_pre] = t->ins[n_instr];
+  }
 
   mbd_free(last);
   mbd_free(slot);
@@ -539,17 +681,20 @@ static inline void tape_prologue(const mbd_tape *t, const double *in, double *w)
   if (t->n_imm) memcpy(w + t->n_in, t->imm, t->n_imm * sizeof *w);
 }
 
-/* The interpreter of mbd_tape_eval.  With labels != NULL it only reports its
- * handler addresses (indexed by op) for mbd_tape_compile to store in I->h.
- * It must exist once: GCC neither inlines nor clones a function that keeps
- * label addresses in a static table, and noinline says so for others. */
+/* The interpreter of mbd_tape_eval: the instructions from I (t->ins: all;
+ * t->pre: the prefix; t->ins + n_pre: the rest) after the prologue and, with
+ * h, the hoisted values put back; then the outputs to out, or with hout the
+ * hoisted values to hout (and nothing to out).  With labels != NULL it only
+ * reports its handler addresses (indexed by op) for mbd_tape_compile to
+ * store in I->h.  It must exist once: GCC neither inlines nor clones a
+ * function that keeps label addresses in a static table, and noinline says
+ * so for others. */
 #ifdef TAPE_THREADED
 __attribute__((noinline))
 #endif
-static void tape_run(const mbd_tape *t, const double *in, double *out, double *w,
-                     const void *const **labels)
+static void tape_run(const mbd_tape *t, const tape_instr *I, const double *in, const double *h,
+                     double *hout, double *out, double *w, const void *const **labels)
 {
-  const tape_instr *I;
   const int32_t *fix;
   size_t i, n_fix;
 #ifdef TAPE_THREADED
@@ -558,10 +703,11 @@ static void tape_run(const mbd_tape *t, const double *in, double *out, double *w
 #else
   (void)labels;
 #endif
-  I = t->ins;
   fix = t->fix;
   n_fix = t->n_fix;
   tape_prologue(t, in, w);
+  if (h)
+    for (i = 0; i < t->n_hoist; i++) w[t->hslot[i]] = h[i];
   DISPATCH
   OP(END)   goto done;
   OP(ADD)   w[I->dst] = w[I->a] + w[I->b]; NEXT;
@@ -597,19 +743,49 @@ static void tape_run(const mbd_tape *t, const double *in, double *out, double *w
   OP(IF)    w[I->dst] = mbd_sym_eval_if(w[I->a], w[I->b], w[I->c]); NEXT;
   DISPATCH_END
 done:
+  if (hout) {
+    for (i = 0; i < t->n_hoist; i++) hout[i] = w[t->hslot[i]];
+    return;
+  }
   if (t->n_out) memcpy(out, w + t->n_in, t->n_out * sizeof *out);
   for (i = 0; i < n_fix; i++) out[fix[2 * i]] = w[fix[2 * i + 1]];
 }
 
 void mbd_tape_eval_interp(const mbd_tape *t, const double *in, double *out, double *w)
 {
-  tape_run(t, in, out, w, NULL);
+  tape_run(t, t->ins, in, NULL, NULL, out, w, NULL);
 }
 
 void mbd_tape_eval(const mbd_tape *t, const double *in, double *out, double *w)
 {
   if (t->fn) t->fn(in, out, w);
-  else tape_run(t, in, out, w, NULL);
+  else tape_run(t, t->ins, in, NULL, NULL, out, w, NULL);
+}
+
+void mbd_tape_hoist_interp(const mbd_tape *t, const double *in, double *h, double *w)
+{
+  if (t->n_hoist) tape_run(t, t->pre, in, NULL, h, NULL, w, NULL);
+}
+
+void mbd_tape_eval_hoisted_interp(const mbd_tape *t, const double *in, const double *h,
+                                  double *out, double *w)
+{
+  if (t->n_hoist) tape_run(t, t->ins + t->n_pre, in, h, NULL, out, w, NULL);
+  else tape_run(t, t->ins, in, NULL, NULL, out, w, NULL);
+}
+
+void mbd_tape_hoist(const mbd_tape *t, const double *in, double *h, double *w)
+{
+  if (t->hfn) t->hfn(in, h);
+  else mbd_tape_hoist_interp(t, in, h, w);
+}
+
+void mbd_tape_eval_hoisted(const mbd_tape *t, const double *in, const double *h, double *out,
+                           double *w)
+{
+  if (t->rfn) t->rfn(in, h, out);
+  else if (t->fn) t->fn(in, out, w);
+  else mbd_tape_eval_hoisted_interp(t, in, h, out, w);
 }
 
 void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *din,

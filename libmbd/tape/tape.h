@@ -9,6 +9,19 @@
  * immutable tape.  Parameters stay inputs, so changing
  * a parameter never recompiles.
  *
+ * Hoisting (mbd_tape_compile_split): the instructions whose operands are, transitively,
+ * only the inputs [p0, p1) (the parameters) and constants come first on the
+ * tape, as its parameter-only prefix (the slope's sin and cos, products like
+ * m l g).  mbd_tape_hoist runs the prefix alone and leaves the values the rest
+ * of the tape reads in h (mbd_tape_n_hoist doubles);
+ * mbd_tape_eval_hoisted runs only the rest, reading them from h.  The
+ * caller keeps h while the parameters stay the same bits (the engine's
+ * mbd_data compares them at every evaluation).  The order of the
+ * instructions within the prefix and within the rest is the tape's, and each
+ * instruction computes what it did before, so the results are bit for bit
+ * those of mbd_tape_eval.  Tangents always run the whole tape: their
+ * direction may have parameter components (∂/∂parameter in a sweep).
+ *
  * Evaluation uses caller-owned work memory (mbd_tape_work_size() doubles for
  * values; twice that for the tangent mode) and never allocates; the same tape
  * may be evaluated by several threads with separate work arrays.
@@ -25,6 +38,7 @@
 #define MBD_TAPE_TAPE_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "libmbd/sym/sym.h"
 #include "libmbd/util/err.h"
@@ -38,6 +52,11 @@ typedef struct mbd_tape mbd_tape;
  * MBD_EINVAL.  Returns NULL on error. */
 mbd_tape *mbd_tape_compile(const mbd_sym *g, size_t n_in, const mbd_node *inputs,
                            size_t n_out, const mbd_node *outputs, mbd_err *err);
+/* The same, with inputs [p0, p1) as the parameters whose prefix is hoisted
+ * (see above; p0 = p1: nothing hoisted, as mbd_tape_compile). */
+mbd_tape *mbd_tape_compile_split(const mbd_sym *g, size_t n_in, const mbd_node *inputs,
+                                 size_t n_out, const mbd_node *outputs, size_t p0, size_t p1,
+                                 mbd_err *err);
 void mbd_tape_free(mbd_tape *t);
 
 size_t mbd_tape_n_in(const mbd_tape *t);
@@ -47,6 +66,21 @@ size_t mbd_tape_work_size(const mbd_tape *t);   /* doubles needed by eval */
 
 /* out[n_out] = f(in[n_in]).  work: mbd_tape_work_size() doubles. */
 void mbd_tape_eval(const mbd_tape *t, const double *in, double *out, double *work);
+
+/* The parameter-only prefix: mbd_tape_n_hoist() values (0: nothing hoisted)
+ * that depend only on in[p0, p1); mbd_tape_n_pre() instructions. */
+size_t mbd_tape_n_hoist(const mbd_tape *t);
+size_t mbd_tape_n_pre(const mbd_tape *t);
+/* The inputs the prefix reads (*idx: their positions, ascending; the count
+ * returned): h is a function of these alone. */
+size_t mbd_tape_hoist_inputs(const mbd_tape *t, const int32_t **idx);
+/* h[n_hoist] from the parameters of in (the prefix).  work: as mbd_tape_eval. */
+void mbd_tape_hoist(const mbd_tape *t, const double *in, double *h, double *work);
+/* out = f(in) with the prefix's values from h, which mbd_tape_hoist computed
+ * from parameters equal (bit for bit) to those of in: the result is then
+ * mbd_tape_eval's.  In a tape without a prefix h is not read. */
+void mbd_tape_eval_hoisted(const mbd_tape *t, const double *in, const double *h, double *out,
+                           double *work);
 
 /* Values and directional derivatives: out = f(in), dout = f'(in) * din.
  * work: 2 * mbd_tape_work_size() doubles.  Comparisons and logicals have zero
@@ -59,11 +93,17 @@ void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *di
 void mbd_tape_eval_interp(const mbd_tape *t, const double *in, double *out, double *work);
 void mbd_tape_eval_tangent_interp(const mbd_tape *t, const double *in, const double *din,
                                   double *out, double *dout, double *work);
+void mbd_tape_hoist_interp(const mbd_tape *t, const double *in, double *h, double *work);
+void mbd_tape_eval_hoisted_interp(const mbd_tape *t, const double *in, const double *h,
+                                  double *out, double *work);
 
 /* Generated code for a tape (libmbd/tape/codegen.h): the signatures of
  * mbd_tape_eval and mbd_tape_eval_tangent, the same results bit for bit. */
 typedef void (*mbd_tape_fn)(const double *in, double *out, double *work);
 typedef void (*mbd_tape_tangent_fn)(const double *in, const double *din, double *out,
                                     double *dout, double *work);
+/* and of mbd_tape_hoist and mbd_tape_eval_hoisted (no work memory) */
+typedef void (*mbd_tape_hoist_fn)(const double *in, double *h);
+typedef void (*mbd_tape_rest_fn)(const double *in, const double *h, double *out);
 
 #endif

@@ -85,12 +85,21 @@ void mbd_tape__code_release(mbd_tape_code *c);
 
 struct mbd_tape {
   size_t n_in, n_out, n_instr, n_imm, n_fix, work_size;
-  tape_instr *ins;   /* n_instr instructions, then END */
+  tape_instr *ins;   /* n_instr instructions, then END; the first n_pre the prefix */
+  /* the parameter-only prefix (tape.h): pre is ins[0, n_pre) then END; the
+   * rest, ins + n_pre, reads w[hslot[j]] = h[j] (j < n_hoist), pinned slots
+   * the prefix wrote (outputs among them) */
+  size_t n_pre, n_hoist, n_hin;
+  tape_instr *pre;
+  int32_t *hslot;
+  int32_t *hin;      /* n_hin: the inputs the prefix reads, in order */
   double *imm;       /* n_imm values copied to w[n_in + i] (outputs, constants) */
   int32_t *fix;      /* n_fix pairs (i, s): out[i] = w[s] after the block copy */
   /* generated code (mbd_tape_codegen), NULL: interpreted */
   mbd_tape_fn fn;
   mbd_tape_tangent_fn tfn;
+  mbd_tape_hoist_fn hfn;   /* with n_hoist > 0 */
+  mbd_tape_rest_fn rfn;
   mbd_tape_code *code;
   /* the model's generated forward dynamics per contact mode (fwdgen.c; the
    * dynamics tape only): n_fwd entries indexed by the mask of active
