@@ -2,6 +2,8 @@
 #define _DEFAULT_SOURCE   /* timegm, gmtime_r */
 #include "mbd-run/record.h"
 
+#include "libmbd/tape/codegen.h"
+
 #include <errno.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -163,6 +165,12 @@ int cli_record_model(cli_record *r, const mbd_model *m, const char *path)
 #else
   cli_record_add(r, "features", "%s cairo", p.features);
 #endif
+  /* the back end that ran the equations (cli_codegen resolved --codegen
+   * before): a note, as both give the same bits */
+  if (mbd_tape_is_compiled(m->tape_dyn))
+    cli_record_add(r, "codegen", "cc %s -O1", mbd_codegen_cc() ? mbd_codegen_cc() : "?");
+  else
+    cli_record_add(r, "codegen", "interpreter");
   cli_record_add(r, "time", "%s", stamp);
   /* rerun (cmd_rerun.c) runs the recorded command with the paths changed:
    * it gives the child the original's command and model file to record */
@@ -239,7 +247,7 @@ void cli_record_vec(cli_record *r, const char *key, const double *v, int n)
 
 int cli_record_is_note(const char *key)
 {
-  static const char *const notes[] = {"features", "time",    "command",   "model_file",
+  static const char *const notes[] = {"features", "codegen", "time",      "command",      "model_file",
                                       "output",   "threads", "mpi_ranks", "record_sha256"};
   for (size_t i = 0; i < sizeof notes / sizeof notes[0]; i++)
     if (strcmp(key, notes[i]) == 0) return 1;

@@ -56,7 +56,9 @@ void cli_record_add(cli_record *r, const char *key, const char *fmt, ...)
 /* the value of key, NULL if absent */
 const char *cli_record_get(const cli_record *r, const char *key);
 /* The keys every run has (mbd_prov_fill): libmbd, features (with mbd-run's
- * own: cairo, mpi), time, command, model (name), model_file, model_sha256
+ * own: cairo, mpi), codegen (the back end that ran the model's equations:
+ * "interpreter" or "cc COMPILER -O1", as --codegen resolved), time,
+ * command, model (name), model_file, model_sha256
  * (of the file's bytes) and param.NAME (every compiled parameter, --set
  * included, exactly).  The record also becomes the current one
  * (cli_record_current).  -1 with a message if the file cannot be read. */
@@ -76,8 +78,9 @@ int cli_record_opts(cli_record *r, const char *cmd, const mbd_model *m, const cl
 const char *cli_record_g(double x, char buf[32]);
 /* key=a,b,c, each as cli_record_g */
 void cli_record_vec(cli_record *r, const char *key, const double *v, int n);
-/* 1 for a key that decides no number (features, time, command, model_file,
- * output, threads, mpi_ranks, record_sha256): not compared by --resume */
+/* 1 for a key that decides no number (features, codegen, time, command,
+ * model_file, output, threads, mpi_ranks, record_sha256): not compared by
+ * --resume */
 int cli_record_is_note(const char *key);
 
 /* The run's record that the plot and page writers put into their files

@@ -392,8 +392,15 @@ static void check_cache(const char *model, const char *tmp)
   tap_ok(ok && !cached && stat(dir, &sb) == 0 && (sb.st_mode & 0777) == 0700 &&
          stat(entry, &sb) == 0 && (sb.st_mode & 0777) == 0600,
          "cache: first load compiles; directory 0700, entry 0600 (%s)", entry);
+  /* the second load finds the entry by the fast key (codegen.c: no source
+   * emitted), a second name of the same file */
   ok = load_cg(model, &cached, e2, sizeof e2);
-  tap_ok(ok && cached && !strcmp(entry, e2), "cache: second load is a hit, bit for bit");
+  {
+    struct stat s1, s2;
+    tap_ok(ok && cached && strcmp(entry, e2) != 0 && stat(entry, &s1) == 0 && stat(e2, &s2) == 0 &&
+           s1.st_ino == s2.st_ino, "cache: second load is a hit by the fast key (%s, a link to "
+           "the entry), bit for bit", e2);
+  }
   {
     mbd_err err = {0};
     mbd_model *m = mbd_model_load(model, 0, NULL, &err);
@@ -454,14 +461,20 @@ static void check_cache(const char *model, const char *tmp)
     snprintf(d2, sizeof d2, "%s/libmbd", cache);
     DIR *d = opendir(d2);
     struct dirent *e;
-    int n = 0, tmps = 0;
+    int n = 0, tmps = 0, inodes = 0;
+    ino_t ino = 0;
     while (d && (e = readdir(d))) {
+      char f[4600];
+      struct stat fs;
       if (e->d_name[0] == '.' && (e->d_name[1] == 0 || e->d_name[1] == '.')) continue;
       n++;
-      if (!strncmp(e->d_name, ".tmp-", 5)) tmps++;
+      if (!strncmp(e->d_name, ".tmp-", 5) || !strncmp(e->d_name, ".lnk-", 5)) tmps++;
+      snprintf(f, sizeof f, "%s/%s", d2, e->d_name);
+      if (stat(f, &fs) == 0 && (inodes == 0 || fs.st_ino != ino)) inodes++, ino = fs.st_ino;
     }
     if (d) closedir(d);
-    tap_ok(n == 1 && tmps == 0, "cache: one entry, no temporary file left (%d files)", n);
+    tap_ok(n == 2 && inodes == 1 && tmps == 0, "cache: one entry under its two keys (source and "
+           "fast), no temporary file left (%d files)", n);
   }
   unsetenv("XDG_CACHE_HOME");
 }

@@ -464,6 +464,67 @@ done:
   return dl;
 }
 
+/* The fast key: instead of the generated source, what the emitters make it
+ * from, so that a cached model loads without emitting its source (which
+ * cost 8 % of the instructions of `mbd-run fixedpoint models/compass.xml`):
+ * the build ID of libmbd's code (the emitters and every constant they use),
+ * every field of the tapes that mbd_tape_emit_c reads, every field of the
+ * model that mbd_fwd_emit_c reads (m: NULL when it emits nothing), and the
+ * compiler's identity.  An emitter that comes to read more must hash it
+ * here.  0 without a build ID: then only the source's hash is used. */
+static int fast_key(mbd_tape *const *tapes, size_t n, const mbd_model *m, const char *id,
+                    hash2 *out)
+{
+  unsigned char bid[64];
+  size_t nb = mbd_codegen_build_id(bid, sizeof bid);
+  hash2 h = hash_init();
+  if (!nb) return 0;
+  fnv(&h, "MBDFK001", 8);
+  fnv(&h, bid, nb);
+  fnv(&h, &n, sizeof n);
+  for (size_t k = 0; k < n; k++) {
+    const mbd_tape *t = tapes[k];
+    unsigned char present = t != NULL;
+    fnv(&h, &present, 1);
+    if (!t) continue;
+    size_t hdr[8] = {t->n_in, t->n_out, t->n_instr, t->n_imm, t->n_fix, t->work_size, t->n_pre,
+                     t->n_hoist};
+    fnv(&h, hdr, sizeof hdr);
+    for (size_t i = 0; i <= t->n_instr; i++) {
+      int32_t v[5] = {t->ins[i].op, t->ins[i].dst, t->ins[i].a, t->ins[i].b, t->ins[i].c};
+      fnv(&h, v, sizeof v);
+    }
+    fnv(&h, t->imm, t->n_imm * sizeof *t->imm);
+    fnv(&h, t->fix, 2 * t->n_fix * sizeof *t->fix);
+    if (t->n_hoist) fnv(&h, t->hslot, t->n_hoist * sizeof *t->hslot);
+  }
+  if (m) {
+    int v[5] = {m->nq, m->nc, m->ncomp, m->mass_singular, m->mbar_nnz};
+    fnv(&h, v, sizeof v);
+    fnv(&h, m->mbar_colptr, ((size_t)m->nq + 1) * sizeof *m->mbar_colptr);
+    fnv(&h, m->mbar_rowidx, (size_t)m->mbar_nnz * sizeof *m->mbar_rowidx);
+    for (int c = 0; c < m->nc; c++) {
+      int cv[2] = {m->contacts[c].comp0, m->contacts[c].ncomp};
+      fnv(&h, cv, sizeof cv);
+    }
+    int dl[6] = {m->dyn.mbar, m->dyn.fbar, m->dyn.g, m->dyn.D, m->dyn.D2, m->dyn.n};
+    fnv(&h, dl, sizeof dl);
+  }
+  fnv(&h, id, strlen(id));
+  *out = h;
+  return 1;
+}
+
+/* the entry at path also under the name alias (a hard link, renamed into
+ * place); best effort */
+static void cache_alias(const char *dir, const char *path, const char *alias)
+{
+  char tmp[4200];
+  snprintf(tmp, sizeof tmp, "%s/.lnk-%ld-%p", dir, (long)getpid(), (const void *)&tmp);
+  if (link(path, tmp) != 0) return;
+  if (rename(tmp, alias) != 0) unlink(tmp);
+}
+
 /* so + trailer -> path, atomically; best effort */
 static void cache_store(const char *dir, const char *path, const char *so)
 {
@@ -567,8 +628,9 @@ static void attach_fwd(void *dl, mbd_tape *t, int nc, const unsigned *masks, siz
   t->n_fwd = (size_t)1 << nc;
   for (size_t i = 0; i < nmasks; i++) {
     char name[64];
-    snprintf(name, sizeof name, "mbd_fwd%u", masks[i]);
-    t->fwd[masks[i]] = dlsym(dl, name);
+    unsigned mask = masks ? masks[i] : (unsigned)i;
+    snprintf(name, sizeof name, "mbd_fwd%u", mask);
+    t->fwd[mask] = dlsym(dl, name);
   }
 }
 
@@ -602,9 +664,10 @@ static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const c
   const char *cc = mbd_codegen_cc();
   const char *tmp = getenv("TMPDIR");
   char dir[3900], src[4096], so[4096], log[4096], msg[512], cdir[4000], centry[4096];
+  char fentry[4096], id[256];
   char *text = NULL;
   size_t text_len = 0;
-  int have_cache = 0, made_dir = 0;
+  int have_cache = 0, have_fast = 0, made_dir = 0;
   mbd_codegen_stats st;
   size_t todo = 0;
   int rc = MBD_OK;
@@ -622,8 +685,39 @@ static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const c
   snprintf(st.compiler, sizeof st.compiler, "%s", cc);
   if (!opt) opt = "-O1";
 
-  /* the source, in memory: its hash is the cache key */
+  /* the compiler's identity, part of both keys */
+  {
+    struct stat sb;
+    if (stat(cc, &sb) == 0)
+      snprintf(id, sizeof id, "|%s|%lld|%lld|%s|%s", cc, (long long)sb.st_size,
+               (long long)sb.st_mtime, opt, PACKAGE_VERSION);
+    else snprintf(id, sizeof id, "|%s|%s|%s", cc, opt, PACKAGE_VERSION);
+  }
+  have_cache = cache_dir(cdir, sizeof cdir) == 0;
+  /* the fast key first: a hit loads without emitting the source */
   double t0 = now();
+  if (have_cache) {
+    hash2 fk;
+    if (fast_key(tapes, n, dyn_todo ? m : NULL, id, &fk) &&
+        (size_t)snprintf(fentry, sizeof fentry, "%s/%016llx%016llx.so", cdir,
+                         (unsigned long long)fk.a, (unsigned long long)fk.b) < sizeof fentry) {
+      have_fast = 1;
+      void *dl = cache_load(fentry);
+      if (dl) {
+        rc = attach(dl, tapes, n, err);
+        if (rc == MBD_OK && dyn_todo && m->nc <= 16)
+          attach_fwd(dl, m->tape_dyn, m->nc, NULL, (size_t)1 << m->nc);
+        st.t_load = now() - t0;
+        st.cached = rc == MBD_OK;
+        snprintf(st.cache, sizeof st.cache, "%s", fentry);
+        if (rc == MBD_OK) goto out;
+        rc = MBD_OK;   /* not usable after all: the source's key */
+      }
+    }
+  }
+
+  /* the source, in memory: its hash is the cache key */
+  t0 = now();
   {
     FILE *f = open_memstream(&text, &text_len);
     if (!f) return mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
@@ -633,19 +727,12 @@ static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const c
     if (rc != MBD_OK) goto out;
   }
   st.t_emit = now() - t0;
-  if (cache_dir(cdir, sizeof cdir) == 0) {
+  if (have_cache) {
     hash2 h = hash_init();
-    struct stat sb;
-    char id[256];
     fnv(&h, text, text_len);
-    if (stat(cc, &sb) == 0)
-      snprintf(id, sizeof id, "|%s|%lld|%lld|%s|%s", cc, (long long)sb.st_size,
-               (long long)sb.st_mtime, opt, PACKAGE_VERSION);
-    else snprintf(id, sizeof id, "|%s|%s|%s", cc, opt, PACKAGE_VERSION);
     fnv(&h, id, strlen(id));
     if ((size_t)snprintf(centry, sizeof centry, "%s/%016llx%016llx.so", cdir,
                          (unsigned long long)h.a, (unsigned long long)h.b) < sizeof centry) {
-      have_cache = 1;
       snprintf(st.cache, sizeof st.cache, "%s", centry);
       t0 = now();
       void *dl = cache_load(centry);
@@ -654,9 +741,14 @@ static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const c
         if (rc == MBD_OK && dyn_todo) attach_fwd(dl, m->tape_dyn, m->nc, masks, nmasks);
         st.t_load = now() - t0;
         st.cached = rc == MBD_OK;
-        if (rc == MBD_OK) goto out;
+        if (rc == MBD_OK) {
+          if (have_fast) cache_alias(cdir, centry, fentry);
+          goto out;
+        }
         rc = MBD_OK;   /* not usable after all: compile */
       }
+    } else {
+      have_cache = 0;
     }
   }
 
@@ -738,7 +830,10 @@ static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const c
     }
   }
   st.t_compile = now() - t0;
-  if (have_cache) cache_store(cdir, centry, so);
+  if (have_cache) {
+    cache_store(cdir, centry, so);
+    if (have_fast) cache_alias(cdir, centry, fentry);
+  }
 
   /* load and attach; the mapping outlives the unlinked file */
   t0 = now();

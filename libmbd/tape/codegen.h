@@ -58,6 +58,11 @@ int mbd_tape_codegen(mbd_tape *const *tapes, size_t n, const char *opt, mbd_code
 /* 1 if generated code is attached to t */
 int mbd_tape_is_compiled(const mbd_tape *t);
 
+/* The GNU build ID of the object holding libmbd's code into id (at most
+ * size bytes); its length, 0 when there is none (the cache then keys on the
+ * generated source alone). */
+size_t mbd_codegen_build_id(unsigned char *id, size_t size);
+
 /* The run-time C compiler: $MBD_CODEGEN_CC if set and not empty, else the
  * one configure found, else NULL (the build has no code generator). */
 const char *mbd_codegen_cc(void);

@@ -1,6 +1,6 @@
 # libmbd/tape — flat instruction tapes compiled from the symbolic graph.
 libmbd_libmbd_la_SOURCES += libmbd/tape/tape.c libmbd/tape/tape_internal.h \
-	libmbd/tape/codegen.c libmbd/tape/fwdgen.c
+	libmbd/tape/codegen.c libmbd/tape/fwdgen.c libmbd/tape/buildid.c
 noinst_HEADERS += libmbd/tape/tape.h libmbd/tape/codegen.h
 check_PROGRAMS += tests/test_tape
 tests_test_tape_SOURCES = tests/test_tape.c

@@ -49,7 +49,7 @@ n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
 # the file without the notes of its record (time, command, output, threads,
 # ranks, checksum: they decide no number); same A B: equal apart from them
-nonotes() { grep -Ev '^# (features|time|command|model_file|output|threads|mpi_ranks|record_sha256)=' "$1"; }
+nonotes() { grep -Ev '^# (features|codegen|time|command|model_file|output|threads|mpi_ranks|record_sha256)=' "$1"; }
 same() { nonotes "$1" >"$tmp/.same1" && nonotes "$2" >"$tmp/.same2" && cmp -s "$tmp/.same1" "$tmp/.same2"; }
 # Open MPI refuses root unless told; oversubscribe: more ranks than cores is fine here
 mpiflags="--oversubscribe"

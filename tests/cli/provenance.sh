@@ -75,7 +75,7 @@ for kv in sys.argv[2:]:
     assert v == "" or rec[k] == v, "%s = %s, not %s" % (k, rec[k], v)
 PY
 has() { "$py" record.py "$@" 2>"$tmp/py.err"; }
-common="libmbd= features= time=2026-01-01T00:00:00Z model=compass-round-feet model_file=m.xml model_sha256=$sha"
+common="libmbd= features= codegen= time=2026-01-01T00:00:00Z model=compass-round-feet model_file=m.xml model_sha256=$sha"
 
 if [ -z "$py" ]; then
   skip "python3 not available: the records are not read back"
@@ -89,6 +89,16 @@ else
   "$run" fixedpoint m.xml --guess 0.2,-1.4,-1.1 --jacobian central --map-steps 1 --format json --plot e.svg >fp.json 2>/dev/null
   has fp.json $common jacobian=central map_steps=1 guess=0.2,-1.4,-1.1 fp_tol= newton_tol= max_iter=
   ok $? "fixedpoint --format json: Newton's and the Jacobian's settings, the guess $(first py.err)"
+  # the back end that ran the equations, as --codegen resolved it
+  "$run" fixedpoint m.xml --codegen off --format json >fp0.json 2>/dev/null
+  has fp0.json $common codegen=interpreter
+  ok $? "--codegen off: the record says codegen=interpreter $(first py.err)"
+  if "$run" fixedpoint m.xml --codegen on --format json >fp1.json 2>/dev/null; then
+    has fp1.json $common && grep -q '"codegen": "cc [^"]* -O1"' fp1.json
+    ok $? "--codegen on: the record names the compiler (codegen=cc CC -O1) $(first py.err)"
+  else
+    skip "--codegen on: no C compiler for generated code"
+  fi
   has e.svg $common jacobian=central output=e.svg; ok $? "the eigenvalue plot (SVG): <metadata> $(first py.err)"
   "$run" stability m.xml --at 0.2,-1.4,-1.1 --plot e.png >/dev/null 2>&1
   has e.png $common guess=0.2,-1.4,-1.1 output=e.png; ok $? "stability --plot e.png: a tEXt chunk $(first py.err)"
