@@ -17,7 +17,8 @@ nodist_libmbd_libmbd_la_SOURCES =
 # -fvisibility=hidden: the shared library exports only the names libmbd/mbd.h
 # declares with MBD_API (doc/api.md)
 libmbd_libmbd_la_CFLAGS = $(AM_CFLAGS) $(XML2_CFLAGS) $(OPENMP_CFLAGS) -fvisibility=hidden
-libmbd_libmbd_la_LIBADD = $(XML2_LIBS) $(CHOLMOD_LIBS) $(LAPACK_LIBS)
+# CHOLMOD is opened with dlopen on first use (libmbd/linalg/la.c)
+libmbd_libmbd_la_LIBADD = $(XML2_LIBS) $(LAPACK_LIBS)
 libmbd_libmbd_la_LDFLAGS = -version-info $(MBD_LT_VERSION) $(OPENMP_CFLAGS)
 
 # the one installed header (internal headers are noinst_HEADERS)

@@ -50,6 +50,20 @@ AC_CHECK_LIB([cholmod], [cholmod_start], [CHOLMOD_LIBS=-lcholmod],
   [AC_MSG_ERROR([the CHOLMOD library was not found. On Debian install it with: apt-get install libsuitesparse-dev])])
 AC_SUBST([CHOLMOD_LIBS])
 CPPFLAGS=$mbd_save_CPPFLAGS
+# libmbd is compiled against CHOLMOD's header but opens the library with
+# dlopen when a model first needs the sparse backend (libmbd/linalg/la.c):
+# a run of a small model does not load CHOLMOD and its ordering libraries.
+# This is the name it opens: the soname of the library -lcholmod links.
+AC_ARG_VAR([CHOLMOD_SONAME], [the CHOLMOD library libmbd opens for the sparse backend (default: the soname of -lcholmod, else libcholmod.so.3)])
+AC_MSG_CHECKING([the CHOLMOD library to open])
+AS_IF([test -z "$CHOLMOD_SONAME"], [
+  mbd_cm_file=`$CC $LDFLAGS -print-file-name=libcholmod.so 2>/dev/null`
+  AS_IF([test -n "$mbd_cm_file" && test -f "$mbd_cm_file"],
+    [CHOLMOD_SONAME=`objdump -p "$mbd_cm_file" 2>/dev/null | sed -n 's/^ *SONAME *//p' | head -n 1`])
+  AS_IF([test -z "$CHOLMOD_SONAME"],
+    [AS_CASE([$host_os], [darwin*], [CHOLMOD_SONAME=libcholmod.dylib], [CHOLMOD_SONAME=libcholmod.so.3])])])
+AC_MSG_RESULT([$CHOLMOD_SONAME])
+AC_DEFINE_UNQUOTED([MBD_CHOLMOD_SONAME], ["$CHOLMOD_SONAME"], [the CHOLMOD library libmbd opens])
 
 # --- OpenMP (optional; parallel sweeps and basins) ---
 AC_OPENMP

@@ -5,7 +5,13 @@
 #include <math.h>
 #include <string.h>
 
+#include <dlfcn.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <suitesparse/cholmod.h>
+
+#include "config.h"
 
 #include "libmbd/util/alloc.h"
 
@@ -154,6 +160,63 @@ static int validate(int n, const int *colptr, const int *rowidx, mbd_err *err)
   return MBD_OK;
 }
 
+/* CHOLMOD is opened on first use: a model whose M̄ is dense (every walker of
+ * models/) neither loads it nor its ordering libraries (seven shared
+ * objects, a start-up cost of every run; issue 16).  The library is
+ * configure's CHOLMOD_SONAME or $MBD_LIBCHOLMOD; these seven functions are
+ * all la.c calls, through the table (the macros below keep the calls as
+ * CHOLMOD spells them).  pthread_once: threads allocate backends at once. */
+#ifndef MBD_CHOLMOD_SONAME
+#define MBD_CHOLMOD_SONAME "libcholmod.so.3"
+#endif
+#define LA_CHOLMOD_FUNCS(X) X(start) X(finish) X(analyze) X(factorize) X(solve2) X(free_dense) X(free_factor)
+static struct {
+#define LA_CM_FIELD(f) __typeof__(cholmod_##f) *f;
+  LA_CHOLMOD_FUNCS(LA_CM_FIELD)
+#undef LA_CM_FIELD
+} la_cm;
+static pthread_once_t la_cm_once = PTHREAD_ONCE_INIT;
+static int la_cm_ok;
+static char la_cm_why[600];
+
+static void la_cm_load(void)
+{
+  const char *name = getenv("MBD_LIBCHOLMOD");
+  void *dl;
+  if (!name || !*name) name = MBD_CHOLMOD_SONAME;
+  /* RTLD_LOCAL: the table is the only way in */
+  if (!(dl = dlopen(name, RTLD_NOW | RTLD_LOCAL))) {
+    const char *why = dlerror();
+    snprintf(la_cm_why, sizeof la_cm_why, "the sparse backend needs the CHOLMOD library %s, which "
+             "cannot be loaded (%s); on Debian: apt-get install libcholmod3", name,
+             why ? why : "unknown reason");
+    return;
+  }
+  /* POSIX: a dlsym result converts to a function pointer (memcpy spells it) */
+#define LA_CM_RESOLVE(f)                                                                           \
+  {                                                                                                \
+    void *p = dlsym(dl, "cholmod_" #f);                                                            \
+    if (!p) {                                                                                      \
+      snprintf(la_cm_why, sizeof la_cm_why, "the CHOLMOD library %s has no function cholmod_%s",   \
+               name, #f);                                                                          \
+      dlclose(dl);                                                                                 \
+      return;                                                                                      \
+    }                                                                                              \
+    memcpy(&la_cm.f, &p, sizeof p);                                                                \
+  }
+  LA_CHOLMOD_FUNCS(LA_CM_RESOLVE)
+#undef LA_CM_RESOLVE
+  la_cm_ok = 1;
+}
+
+#define cholmod_start (*la_cm.start)
+#define cholmod_finish (*la_cm.finish)
+#define cholmod_analyze (*la_cm.analyze)
+#define cholmod_factorize (*la_cm.factorize)
+#define cholmod_solve2 (*la_cm.solve2)
+#define cholmod_free_dense (*la_cm.free_dense)
+#define cholmod_free_factor (*la_cm.free_factor)
+
 /* Map a CHOLMOD failure to our codes; the status is kept in the message. */
 static int cholmod_fail(mbd_la *la, const char *what, mbd_err *err)
 {
@@ -190,6 +253,9 @@ static int cholmod_setup(mbd_la *la, mbd_err *err)
   la->values = mbd_malloc((size_t)la->nnz * sizeof *la->values);
   if (!la->values) return mbd_err_set(err, MBD_ENOMEM, "mbd_la_alloc: out of memory");
   memset(la->values, 0, (size_t)la->nnz * sizeof *la->values);
+  if (pthread_once(&la_cm_once, la_cm_load) != 0 || !la_cm_ok)
+    return mbd_err_set(err, MBD_ECHOLMOD, "mbd_la_alloc: %s",
+                       la_cm_why[0] ? la_cm_why : "CHOLMOD could not be loaded");
   if (!cholmod_start(&la->cm))
     return mbd_err_set(err, MBD_ECHOLMOD, "mbd_la_alloc: cholmod_start failed (status %d)",
                        la->cm.status);

@@ -8,7 +8,9 @@
 # Libraries needed only for pictures cost nothing to a run that draws
 # nothing: cairo is opened with dlopen on the first picture, so --version
 # and fixedpoint do not load it, and a plot without it is one clear error
-# that writes nothing.
+# that writes nothing.  So is CHOLMOD (with its ordering libraries), which
+# libmbd opens when a model first needs the sparse backend: the walkers
+# never do.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
@@ -37,13 +39,22 @@ libs=$(LD_DEBUG=libs "$run" --version 2>&1 >/dev/null)
 if printf '%s\n' "$libs" | grep -q 'calling init'; then
   ! printf '%s\n' "$libs" | grep -q 'libcairo'
   ok $? "--version does not load libcairo"
+  ! printf '%s\n' "$libs" | grep -Eq 'libcholmod|libamd|libmetis'
+  ok $? "--version does not load CHOLMOD or its ordering libraries"
   libs=$(LD_DEBUG=libs "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" 2>&1 >/dev/null)
   ! printf '%s\n' "$libs" | grep -q 'libcairo'
   ok $? "fixedpoint does not load libcairo"
+  ! printf '%s\n' "$libs" | grep -Eq 'libcholmod|libamd|libcolamd|libmetis|libsuitesparseconfig'
+  ok $? "fixedpoint does not load CHOLMOD or its ordering libraries"
 else
   skip "LD_DEBUG=libs lists nothing (not glibc's loader)"
   skip "LD_DEBUG=libs lists nothing"
+  skip "LD_DEBUG=libs lists nothing"
+  skip "LD_DEBUG=libs lists nothing"
 fi
+out=$(MBD_LIBCHOLMOD=/nonexistent/libcholmod.so.3 "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" 2>&1); rc=$?
+[ $rc = 0 ] && printf '%s\n' "$out" | grep -q 'verdict: stable'
+ok $? "fixedpoint runs without CHOLMOD (\$MBD_LIBCHOLMOD=/nonexistent: exit $rc)"
 tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
 err=$(cd "$tmp" && MBD_LIBCAIRO=/nonexistent/libcairo.so.2 "$run" plot "$MBD_SRCDIR/models/compass.xml" \
