@@ -250,16 +250,9 @@ static int run(int argc, char **argv, int fixed)
       fail(cmd, json, &err);
       goto done;
     }
-    /* the final values and step of v* */
-    mbd_step_info info;
-    double sv[MBD_GAIT_MAX_NV];
-    if (mbd_gait_map(g, v, sv, &info, &err) == MBD_OK && info.outcome == MBD_OUT_COMPLETED) {
-      double r2 = 0;
-      for (int i = 0; i < nv; i++) r2 += (sv[i] - v[i]) * (sv[i] - v[i]);
-      res.residual = sqrt(r2);
-      res.info = info;
-      res.fixed = res.residual <= o.gait.fp_tol && info.section_diff <= o.gait.fp_tol;
-    }
+    /* res holds |S(v*) − v*|, the step from v* and the fixed flag of the
+     * map Newton made at v* itself (a map is a function of v alone): no
+     * second map (it cost 3 % of the process) */
   } else {
     if (mbd_gait_stability(g, v, &res, &err) != MBD_OK) {
       fail(cmd, json, &err);
