@@ -8,7 +8,9 @@
  * have the recorded SHA-256.  The command then runs as a child process in a
  * new temporary directory: the model argument is the checked file, the
  * values of --out and --plot are their base names there (nothing outside is
- * written), --resume is dropped, and the child is given the original's time
+ * written), --resume is dropped, the recorded back end is asked for
+ * (--codegen off for codegen=interpreter, on for cc when this build has a
+ * compiler), and the child is given the original's time
  * (SOURCE_DATE_EPOCH), command and model file to record
  * (MBD_RUN_REPLAY_COMMAND, MBD_RUN_REPLAY_MODEL_FILE), so that an unchanged
  * computation writes the same bytes.  The file the record names (output) is
@@ -34,6 +36,8 @@
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
 #include "mbd-run/record.h"
+
+#include "libmbd/tape/codegen.h"
 
 typedef enum { F_CSV, F_JSON, F_SVG, F_HTML, F_PNG, F_PDF } fkind;
 static const char *const kind_name[] = {"CSV", "JSON", "SVG", "HTML", "PNG", "PDF"};
@@ -642,7 +646,7 @@ int cmd_rerun(int argc, char **argv)
     cli_error("rerun: %s: the recorded command cannot be read: %s", file, command);
     goto done;
   }
-  if (!(args = calloc((size_t)nw + 4, sizeof *args))) {
+  if (!(args = calloc((size_t)nw + 6, sizeof *args))) {
     cli_error("out of memory");
     goto done;
   }
@@ -672,6 +676,21 @@ int cmd_rerun(int argc, char **argv)
     memmove(args + at + 1, args + at, sizeof *args * (size_t)(na - at));
     args[at] = absmodel;
     na++;
+  }
+  /* the recorded back end (codegen=interpreter or cc ...) again, so that
+   * the new record says the same whatever the cache holds now (both back
+   * ends give the same numbers); without a compiler here a cc run is
+   * redone as --codegen auto decides, and the records may differ in codegen
+   * only */
+  {
+    const char *cg = cli_record_get(&rec, "codegen"), *cc = mbd_codegen_cc();
+    if (cg && strcmp(cg, "interpreter") == 0) {
+      args[na++] = "--codegen";
+      args[na++] = "off";
+    } else if (cg && strncmp(cg, "cc ", 3) == 0 && cc && (!strchr(cc, '/') || access(cc, X_OK) == 0)) {
+      args[na++] = "--codegen";
+      args[na++] = "on";
+    }
   }
   args[na] = NULL;
   /* the recorded time as SOURCE_DATE_EPOCH */

@@ -591,14 +591,16 @@ static void check_planar(void)
    * anchors since the anchor layout went per component); since the floor
    * disturbances (issue 18) every foot's normal gap is measured from its
    * floor level, a tape input per contact: one subtraction more per foot,
-   * one work slot more per contact */
+   * one work slot more per contact; since the parameter-only prefix is
+   * hoisted (libmbd/tape/tape.h) the values of it that the rest reads keep
+   * slots of their own: 3 to 12 more work slots, the instructions the same */
   static const struct {
     const char *model;
     size_t instr, work;
   } sizes[] = {
-      {"models/asymmetric.xml", 94, 71}, {"models/compass.xml", 92, 67},  {"models/goswami.xml", 77, 66},
-      {"models/hipspring.xml", 96, 68},  {"models/kneed.xml", 253, 130}, {"models/rimless.xml", 150, 132},
-      {"models/roundfoot-hipmass.xml", 97, 69}, {"models/simplest.xml", 65, 60},
+      {"models/asymmetric.xml", 94, 76}, {"models/compass.xml", 92, 70},  {"models/goswami.xml", 77, 70},
+      {"models/hipspring.xml", 96, 71},  {"models/kneed.xml", 253, 138}, {"models/rimless.xml", 150, 144},
+      {"models/roundfoot-hipmass.xml", 97, 73}, {"models/simplest.xml", 65, 63},
   };
   mbd_err err;
   for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {

@@ -96,8 +96,20 @@ else
   if "$run" fixedpoint m.xml --codegen on --format json >fp1.json 2>/dev/null; then
     has fp1.json $common && grep -q '"codegen": "cc [^"]* -O1"' fp1.json
     ok $? "--codegen on: the record names the compiler (codegen=cc CC -O1) $(first py.err)"
+    # rerun asks for the recorded back end: an interpreted run stays so with
+    # the model in the cache, a compiled one compiles with an empty cache
+    "$run" simulate m.xml --steps 1 --codegen off --out cg0.csv >/dev/null 2>&1
+    "$run" rerun cg0.csv >rr0.out 2>&1
+    grep -q "bit for bit (.*the record included)" rr0.out
+    ok $? "rerun of an interpreted run, the model now cached: the record too, bit for bit ($(tail -n 1 rr0.out))"
+    "$run" simulate m.xml --steps 1 --codegen on --out cg1.csv >/dev/null 2>&1
+    XDG_CACHE_HOME="$tmp/empty-cache" "$run" rerun cg1.csv >rr1.out 2>&1
+    grep -q "bit for bit (.*the record included)" rr1.out
+    ok $? "rerun of a compiled run with an empty cache: the record too, bit for bit ($(tail -n 1 rr1.out))"
   else
     skip "--codegen on: no C compiler for generated code"
+    skip "no C compiler"
+    skip "no C compiler"
   fi
   has e.svg $common jacobian=central output=e.svg; ok $? "the eigenvalue plot (SVG): <metadata> $(first py.err)"
   "$run" stability m.xml --at 0.2,-1.4,-1.1 --plot e.png >/dev/null 2>&1

@@ -67,7 +67,11 @@ class Runner:
             try:
                 # the run records' time (mbd-run/record.h) fixed: the shown
                 # provenance stays the program's output byte for byte
-                env = dict(os.environ, SOURCE_DATE_EPOCH="1767225600")
+                # and the back end it names (codegen=) independent of what
+                # other tests left in the cache: without a cache, a short run
+                # is interpreted and a long one compiled, as --codegen auto
+                # decides
+                env = dict(os.environ, SOURCE_DATE_EPOCH="1767225600", MBD_CODEGEN_CACHE="off")
                 # a guard against a hang, not a speed check: the tutorial's
                 # 3D sweep takes ~8 s, 10-20 times that built with ASan
                 p = subprocess.run([self.prog] + argv[1:], cwd=tmp, stdout=subprocess.PIPE,
