@@ -35,6 +35,12 @@ tests_bench_profile_map_SOURCES = tests/bench/profile_map.c tests/bench/compass_
 	tests/bench/compass_alone.h
 tests_bench_profile_map_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_bench_profile_map_LDADD = libmbd/libmbd.la -lm
+# N step maps of either walker, for callgrind (doc/performance.md)
+EXTRA_PROGRAMS += tests/bench/prof_map
+tests_bench_prof_map_SOURCES = tests/bench/prof_map.c tests/bench/compass_alone.c \
+	tests/bench/compass_alone.h
+tests_bench_prof_map_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_prof_map_LDADD = libmbd/libmbd.la -lm
 EXTRA_DIST += doc/performance.md
 
 # The spatial engine on the Whipple bicycle against the compass walker

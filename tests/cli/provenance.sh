@@ -75,7 +75,7 @@ for kv in sys.argv[2:]:
     assert v == "" or rec[k] == v, "%s = %s, not %s" % (k, rec[k], v)
 PY
 has() { "$py" record.py "$@" 2>"$tmp/py.err"; }
-common="libmbd= features= time=2026-01-01T00:00:00Z model=compass-round-feet model_file=m.xml model_sha256=$sha"
+common="libmbd= features= codegen= time=2026-01-01T00:00:00Z model=compass-round-feet model_file=m.xml model_sha256=$sha"
 
 if [ -z "$py" ]; then
   skip "python3 not available: the records are not read back"
@@ -89,6 +89,28 @@ else
   "$run" fixedpoint m.xml --guess 0.2,-1.4,-1.1 --jacobian central --map-steps 1 --format json --plot e.svg >fp.json 2>/dev/null
   has fp.json $common jacobian=central map_steps=1 guess=0.2,-1.4,-1.1 fp_tol= newton_tol= max_iter=
   ok $? "fixedpoint --format json: Newton's and the Jacobian's settings, the guess $(first py.err)"
+  # the back end that ran the equations, as --codegen resolved it
+  "$run" fixedpoint m.xml --codegen off --format json >fp0.json 2>/dev/null
+  has fp0.json $common codegen=interpreter
+  ok $? "--codegen off: the record says codegen=interpreter $(first py.err)"
+  if "$run" fixedpoint m.xml --codegen on --format json >fp1.json 2>/dev/null; then
+    has fp1.json $common && grep -q '"codegen": "cc [^"]* -O1"' fp1.json
+    ok $? "--codegen on: the record names the compiler (codegen=cc CC -O1) $(first py.err)"
+    # rerun asks for the recorded back end: an interpreted run stays so with
+    # the model in the cache, a compiled one compiles with an empty cache
+    "$run" simulate m.xml --steps 1 --codegen off --out cg0.csv >/dev/null 2>&1
+    "$run" rerun cg0.csv >rr0.out 2>&1
+    grep -q "bit for bit (.*the record included)" rr0.out
+    ok $? "rerun of an interpreted run, the model now cached: the record too, bit for bit ($(tail -n 1 rr0.out))"
+    "$run" simulate m.xml --steps 1 --codegen on --out cg1.csv >/dev/null 2>&1
+    XDG_CACHE_HOME="$tmp/empty-cache" "$run" rerun cg1.csv >rr1.out 2>&1
+    grep -q "bit for bit (.*the record included)" rr1.out
+    ok $? "rerun of a compiled run with an empty cache: the record too, bit for bit ($(tail -n 1 rr1.out))"
+  else
+    skip "--codegen on: no C compiler for generated code"
+    skip "no C compiler"
+    skip "no C compiler"
+  fi
   has e.svg $common jacobian=central output=e.svg; ok $? "the eigenvalue plot (SVG): <metadata> $(first py.err)"
   "$run" stability m.xml --at 0.2,-1.4,-1.1 --plot e.png >/dev/null 2>&1
   has e.png $common guess=0.2,-1.4,-1.1 output=e.png; ok $? "stability --plot e.png: a tEXt chunk $(first py.err)"
