@@ -359,13 +359,15 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
     r->Cv -= base;
     r->n = n - base;
     mbd_err te;
-    r->tape = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)r->n, out + base, &te);
+    /* the parameters' prefix hoisted, as in the model's other tapes */
+    size_t p0 = 2 * (size_t)m->nq, p1 = p0 + (size_t)m->np;
+    r->tape = mbd_tape_compile_split(g, (size_t)m->nin, in, (size_t)r->n, out + base, p0, p1, &te);
     if (r->tape) r->tape_check = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)n, out, &te);
     /* positions alone, [G | Ġ | g, D]: the completion of an interpolated
      * state (event location) */
     if (r->tape_check) {
       int at = base + r->G, np = r->Cv - r->G;   /* without C */
-      r->tape_pos = mbd_tape_compile(g, (size_t)m->nin, in, (size_t)np, out + at, &te);
+      r->tape_pos = mbd_tape_compile_split(g, (size_t)m->nin, in, (size_t)np, out + at, p0, p1, &te);
       r->pG = 0;
       r->pGd = nd;
       r->ppos = r->pos - r->G;

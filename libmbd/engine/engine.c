@@ -13,6 +13,20 @@
 static size_t max_sz(size_t a, size_t b) { return a > b ? a : b; }
 static const char *comp_contact(const mbd_model *m, int comp);
 
+/* h for tape t's parameter-only prefix (none: h->n = 0) */
+static int hoist_alloc(mbd_hoist *h, const mbd_tape *t)
+{
+  const int32_t *idx;
+  size_t ni = mbd_tape_hoist_inputs(t, &idx);
+  h->n = mbd_tape_n_hoist(t);
+  h->lo = ni ? (size_t)idx[0] : 0;
+  h->n_at = ni ? (size_t)idx[ni - 1] + 1 - h->lo : 0;
+  if (!(h->h = mbd_calloc(h->n + 1, sizeof(double))) ||
+      !(h->at = mbd_calloc(h->n_at + 1, sizeof(double))))
+    return MBD_ENOMEM;
+  return MBD_OK;
+}
+
 mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
 {
   mbd_data *d = mbd_calloc(1, sizeof *d);
@@ -67,17 +81,16 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   {
     const mbd_tape *ht[MBD_HOIST_N] = {m->tape_dyn, m->tape_pos, m->tape_aux, m->tape_fail,
                                        m->tape_draw};
-    for (int k = 0; k < MBD_HOIST_N; k++) {
-      mbd_hoist *h = &d->hoist[k];
-      const int32_t *idx;
-      size_t ni = mbd_tape_hoist_inputs(ht[k], &idx);
-      h->n = mbd_tape_n_hoist(ht[k]);
-      h->lo = ni ? (size_t)idx[0] : 0;
-      h->n_at = ni ? (size_t)idx[ni - 1] + 1 - h->lo : 0;
-      if (!(h->h = mbd_calloc(h->n + 1, sizeof(double))) ||
-          !(h->at = mbd_calloc(h->n_at + 1, sizeof(double))))
+    for (int k = 0; k < MBD_HOIST_N; k++)
+      if (hoist_alloc(&d->hoist[k], ht[k]) != MBD_OK) goto oom;
+    if (m->n_red > 0 &&
+        !(d->red_hoist = mbd_calloc(2 * (size_t)m->n_red, sizeof *d->red_hoist)))
+      goto oom;
+    d->n_red_hoist = 2 * m->n_red;
+    for (int k = 0; k < m->n_red; k++)
+      if (hoist_alloc(&d->red_hoist[2 * k], m->red[k].tape) != MBD_OK ||
+          hoist_alloc(&d->red_hoist[2 * k + 1], m->red[k].tape_pos) != MBD_OK)
         goto oom;
-    }
   }
   if (m->n_velocity > 0 && !(d->draw = mbd_calloc((size_t)m->n_draw + 1, sizeof(double)))) goto oom;
   if (m->mass_singular && !(d->Mt = mbd_calloc(nq * nq + 1, sizeof(double)))) goto oom;
@@ -141,6 +154,12 @@ void mbd_data_free(mbd_data *d)
     mbd_free(d->hoist[k].h);
     mbd_free(d->hoist[k].at);
   }
+  if (d->red_hoist)
+    for (int k = 0; k < d->n_red_hoist; k++) {
+      mbd_free(d->red_hoist[k].h);
+      mbd_free(d->red_hoist[k].at);
+    }
+  mbd_free(d->red_hoist);
   mbd_la_free(d->la);
   mbd_free(d);
 }
@@ -322,23 +341,10 @@ static int check_finite(const mbd_model *m, mbd_data *d, const double *v, int n,
   return MBD_OK;
 }
 
-/* out = tape k (MBD_HOIST_*) at d->in: its parameter-only prefix from
- * d->hoist[k], recomputed first unless the parameters it reads, in[lo, hi),
- * have the bits it was computed from (memcmp: a NaN equals itself, -0
- * differs from +0); the result is mbd_tape_eval's bit for bit. */
+/* out = tape k (MBD_HOIST_*) at d->in (mbd_eval_hoisted) */
 static inline void eval_hoisted(mbd_data *d, int k, const mbd_tape *t, double *out)
 {
-  mbd_hoist *h = &d->hoist[k];
-  if (!h->n) {
-    mbd_tape_eval(t, d->in, out, d->work);
-    return;
-  }
-  if (!h->ok || memcmp(d->in + h->lo, h->at, h->n_at * sizeof(double)) != 0) {
-    mbd_tape_hoist(t, d->in, h->h, d->work);
-    memcpy(h->at, d->in + h->lo, h->n_at * sizeof(double));
-    h->ok = 1;
-  }
-  mbd_tape_eval_hoisted(t, d->in, h->h, out, d->work);
+  mbd_eval_hoisted(d, &d->hoist[k], t, out);
 }
 
 /* The first of the n components rows[] (NULL: all) whose g, D row (in pos,

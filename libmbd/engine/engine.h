@@ -13,6 +13,9 @@
 
 #include "libmbd/compile/model.h"
 #include "libmbd/linalg/la.h"
+#include "libmbd/tape/tape.h"
+
+#include <string.h>
 
 /* the tapes whose parameter-only prefix mbd_data keeps (hoist[]) */
 enum { MBD_HOIST_DYN, MBD_HOIST_POS, MBD_HOIST_AUX, MBD_HOIST_FAIL, MBD_HOIST_DRAW, MBD_HOIST_N };
@@ -53,6 +56,9 @@ typedef struct mbd_data {
    * (mbd_state_set_param, sweeps, the analysis API, the bindings, a copied
    * state) can leave it stale */
   mbd_hoist hoist[MBD_HOIST_N];
+  mbd_hoist *red_hoist;     /* n_red_hoist = 2 m->n_red: each reduced mode's run and
+                               position tapes (libmbd/engine/reduced.c) */
+  int n_red_hoist;
 
   /* workspaces (no allocation after mbd_data_alloc) */
   double *work;             /* tape work, the largest of the model's tapes */
@@ -81,6 +87,25 @@ typedef struct mbd_data {
 
 mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err);
 void mbd_data_free(mbd_data *d);
+
+/* out = tape t at d->in with its parameter-only prefix from h (t's
+ * mbd_hoist in d), recomputed first unless the parameters it reads,
+ * in[lo, lo + n_at), have the bits it was computed from (memcmp: a NaN
+ * equals itself, -0 differs from +0); the result is mbd_tape_eval's bit for
+ * bit, and no parameter path can leave h stale. */
+static inline void mbd_eval_hoisted(mbd_data *d, mbd_hoist *h, const mbd_tape *t, double *out)
+{
+  if (!h->n) {
+    mbd_tape_eval(t, d->in, out, d->work);
+    return;
+  }
+  if (!h->ok || memcmp(d->in + h->lo, h->at, h->n_at * sizeof(double)) != 0) {
+    mbd_tape_hoist(t, d->in, h->h, d->work);
+    memcpy(h->at, d->in + h->lo, h->n_at * sizeof(double));
+    h->ok = 1;
+  }
+  mbd_tape_eval_hoisted(t, d->in, h->h, out, d->work);
+}
 /* Use a given linear-algebra backend for M̄ (default: MBD_LA_AUTO). */
 int mbd_data_set_backend(const mbd_model *m, mbd_data *d, mbd_la_kind kind, mbd_err *err);
 /* Copy state (t, q, qd, p, anchors, active) from src to dst. */
