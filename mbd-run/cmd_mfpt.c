@@ -54,6 +54,9 @@ typedef struct mfpt_opts {
   int pca;
   int cells, heights;
   int exact;                /* steps from v* exact before the chain takes over */
+  int boundary;             /* MBD_MFPT_BOUNDARY_MAP (default) or _SPREAD */
+  int simplex;              /* --interp simplex (1) or multilinear (0) */
+  int clamp;                /* --outside clamp (1) or leave (0) */
   double span;
   long pilot;
   const char *integrator;   /* --integrator, passed to cli_parse as --method */
@@ -140,7 +143,7 @@ static int take_own(int *argc, char **argv, mfpt_opts *g)
 {
   static const char *const names[] = {"sigma", "method", "walkers", "max-steps", "seed",  "threads",
                                       "mesh",  "cells",  "heights", "span",      "pilot", "integrator",
-                                      "plot",  "exact-steps"};
+                                      "plot",  "exact-steps", "boundary", "interp", "outside"};
   enum { N_NAMES = sizeof names / sizeof names[0] };
   int k = 0, n = *argc;
   long x;
@@ -225,6 +228,21 @@ static int take_own(int *argc, char **argv, mfpt_opts *g)
     case 13:
       if (get_long("--exact-steps", val, 1, 8, &x)) return 2;
       g->exact = (int)x;
+      break;
+    case 14:
+      if (strcmp(val, "map") == 0) g->boundary = MBD_MFPT_BOUNDARY_MAP;
+      else if (strcmp(val, "spread") == 0) g->boundary = MBD_MFPT_BOUNDARY_SPREAD;
+      else return bad("--boundary", val, "expected map or spread");
+      break;
+    case 15:
+      if (strcmp(val, "simplex") == 0) g->simplex = 1;
+      else if (strcmp(val, "multilinear") == 0) g->simplex = 0;
+      else return bad("--interp", val, "expected multilinear or simplex");
+      break;
+    case 16:
+      if (strcmp(val, "clamp") == 0) g->clamp = 1;
+      else if (strcmp(val, "leave") == 0) g->clamp = 0;
+      else return bad("--outside", val, "expected clamp or leave");
       break;
     }
   }
@@ -479,6 +497,8 @@ int cmd_mfpt(int argc, char **argv)
   go.cells = 8;
   go.heights = 8;
   go.exact = EXACT_DEFAULT;
+  go.boundary = MBD_MFPT_BOUNDARY_MAP;
+  go.clamp = 1;
   go.span = 0.0;   /* the pilot's range, half even, half by its quantiles */
   go.pilot = 200;
   cli_record_init(&rec, MFPT_CMD);
@@ -595,6 +615,9 @@ int cmd_mfpt(int argc, char **argv)
       cli_record_add(&rec, "markov.span", "%s", cli_record_g(go.span, bb));
       cli_record_add(&rec, "markov.pilot", "%ld", go.pilot);
       cli_record_add(&rec, "markov.exact_steps", "%d", go.exact);
+      cli_record_add(&rec, "markov.boundary", "%s", go.boundary == MBD_MFPT_BOUNDARY_MAP ? "map" : "spread");
+      cli_record_add(&rec, "markov.interp", "%s", go.simplex ? "simplex" : "multilinear");
+      cli_record_add(&rec, "markov.outside", "%s", go.clamp ? "clamp" : "leave");
     }
     if (go.threads > 0) cli_record_add(&rec, "threads", "%d", go.threads);
     else cli_record_add(&rec, "threads", "auto");
@@ -639,7 +662,8 @@ int cmd_mfpt(int argc, char **argv)
     }
     if ((go.method & M_CHAIN) && !halt) {
       mbd_mfpt_mc_spec ps = ms;
-      mbd_mfpt_chain_spec cs = {go.sigma[k], go.heights, go.threads, go.exact, 0, 0.0, ms.dist};
+      mbd_mfpt_chain_spec cs = {go.sigma[k], go.heights, go.threads, go.exact, 0, 0.0, ms.dist,
+                                go.boundary};
       ps.walkers = go.pilot;
       ps.keep = 1;
       if (ps.max_steps > MFPT_PILOT_STEPS) ps.max_steps = MFPT_PILOT_STEPS;
@@ -651,6 +675,8 @@ int cmd_mfpt(int argc, char **argv)
         goto done;
       }
       b.base += (double)go.pilot;
+      p->mesh.simplex = go.simplex;
+      p->mesh.clamp = go.clamp;
       if (p->pilot.complete &&
           mbd_mfpt_chain(m, &co, mbd_gait_data(g)->p, v, &p->mesh, &cs, &p->ch, show, &b, &cli_interrupted, &err) !=
               MBD_OK) {

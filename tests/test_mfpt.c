@@ -17,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "libmbd/gait/basin.h"
 #include "libmbd/gait/mfpt.h"
 #include "libmbd/mbd.h"
 #include "tests/tap.h"
@@ -32,9 +33,11 @@ static mbd_model *load(const char *name)
   return m;
 }
 
-/* The parts of a distributed run one after another, no MPI: in pass 0 each
- * part leaves its own items of every exchange (by the exchange's number) in
- * the store, in pass 1 each part takes the others' items from it. */
+/* The parts of a distributed run one after another, no MPI: in every pass
+ * each part leaves its own items of every exchange (by the exchange's
+ * number) in the store, from pass 1 on it takes the others' items from it
+ * (pass 0's).  A run with n exchanges one after another, each needing the
+ * one before, is right everywhere in pass n. */
 enum { FAKE_CALLS = 16 };
 typedef struct fake_net {
   int part, parts, pass, call;
@@ -56,8 +59,8 @@ static int fake_share(void *ctx, void *items, size_t isz, long n, long group)
   for (long k = 0; k < n; k++) {
     int own = (int)(k / group % f->parts) == f->part;
     char *it = (char *)items + (size_t)k * isz, *st = f->store[c] + (size_t)k * isz;
-    if (f->pass == 0 && own) memcpy(st, it, isz);
-    if (f->pass == 1 && !own) memcpy(it, st, isz);
+    if (own) memcpy(st, it, isz);
+    else if (f->pass >= 1) memcpy(it, st, isz);
   }
   return 0;
 }
@@ -234,18 +237,31 @@ static void test_rimless(void)
   mbd_mfpt_mesh mh;
   rc |= mbd_mfpt_mesh_from_mc(&r2, 1, 1, 0.0, 16, &mh, &err);
   mbd_mfpt_mc_result_free(&r2);
-  mbd_mfpt_chain_spec cs1 = {0.03, 6, 1, 1, 0, 0.0, NULL}, cs2 = cs1;
-  cs2.threads = 2;
-  mbd_mfpt_chain_result c1, c2;
-  rc |= mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err);
-  rc |= mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs2, &c2, NULL, NULL, NULL, &err);
-  tap_ok(rc == MBD_OK && c1.converged && c1.states == 96, "chain: 16 vertices x 6 heights, converged: %s",
-         rc ? err.msg : "ok");
-  tap_ok(c1.lambda1 == c2.lambda1 && c1.mfpt_vstar == c2.mfpt_vstar, "chain: the same with 1 and 2 threads");
-  tap_near(c1.fall_rate + c1.leave_rate, 1.0 - c1.lambda1, 1e-9, "chain: falls + exits per step = 1 - lambda1");
-  tap_ok(c1.mfpt_inf > 1.0 && c1.mfpt_vstar > 1.0 && fabs(c1.mfpt_vstar - r1.mean) < 4.0 * r1.stderr_,
-         "chain: from v* %.4f, Monte Carlo %.4f +- %.3f (within 4 standard errors)", c1.mfpt_vstar, r1.mean,
-         r1.stderr_);
+  mbd_mfpt_chain_spec cs1 = {0.03, 6, 1, 1, 0, 0.0, NULL, MBD_MFPT_BOUNDARY_SPREAD}, cs2 = cs1, cb1;
+  mbd_mfpt_chain_result c1, c2, cb;
+  for (int bd = MBD_MFPT_BOUNDARY_SPREAD; bd <= MBD_MFPT_BOUNDARY_MAP; bd++) {
+    const char *bn = bd == MBD_MFPT_BOUNDARY_MAP ? "boundary map" : "boundary spread";
+    cs1.boundary = cs2.boundary = bd;
+    cs2.threads = 2;
+    int rcb = rc | mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err);
+    rcb |= mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs2, &c2, NULL, NULL, NULL, &err);
+    tap_ok(rcb == MBD_OK && c1.converged && c1.states == 96, "chain, %s: 16 vertices x 6 heights, converged: %s", bn,
+           rcb ? err.msg : "ok");
+    tap_ok(memcmp(&c1, &c2, sizeof c1) == 0, "chain, %s: the same result with 1 and 2 threads", bn);
+    tap_ok(fabs(c1.fall_rate + c1.leave_rate - (1.0 - c1.lambda1)) <= 1e-9,
+           "chain, %s: falls + exits per step = 1 - lambda1: %.17g vs %.17g", bn, c1.fall_rate + c1.leave_rate,
+           1.0 - c1.lambda1);
+    tap_ok(c1.mfpt_inf > 1.0 && c1.mfpt_vstar > 1.0 && fabs(c1.mfpt_vstar - r1.mean) < 4.0 * r1.stderr_,
+           "chain, %s: from v* %.4f, Monte Carlo %.4f +- %.3f (within 4 standard errors)", bn, c1.mfpt_vstar, r1.mean,
+           r1.stderr_);
+    tap_ok(bd == MBD_MFPT_BOUNDARY_MAP ? c1.boundary_maps > 0 && c1.maps > 96 * 6 + c1.boundary_maps
+                                       : c1.boundary_maps == 0 && c1.maps == 96 * 6 + 6,
+           "chain, %s: %ld maps, %ld of them the boundary's", bn, c1.maps, c1.boundary_maps);
+    if (bd == MBD_MFPT_BOUNDARY_SPREAD) cb = c1;
+  }
+  cb1 = cs1;   /* the boundary's chain, for the distributed runs */
+  cs1.boundary = MBD_MFPT_BOUNDARY_SPREAD;
+  c1 = cb;
 
   /* distributed over 2 and 3 parts (3: a part without a block of walkers) */
   for (int parts = 2; parts <= 3; parts++) {
@@ -289,13 +305,27 @@ static void test_rimless(void)
       for (d.part = f.part = 0; f.part < parts; d.part = ++f.part) {
         f.call = 0;
         rc = mbd_mfpt_chain(m, &o, NULL, v, &mh, &cd, &cp, NULL, NULL, NULL, &err);
-        if (f.pass == 1)
-          ok_ch &= rc == MBD_OK && cp.complete && cp.lambda1 == c1.lambda1 && cp.mfpt_vstar == c1.mfpt_vstar &&
-                   cp.mfpt_inf == c1.mfpt_inf && cp.nnz == c1.nnz && cp.fall_rate == c1.fall_rate &&
-                   cp.leave_rate == c1.leave_rate && cp.iter_power == c1.iter_power && cp.iter_t == c1.iter_t;
+        if (f.pass == 1) ok_ch &= rc == MBD_OK && memcmp(&cp, &c1, sizeof cp) == 0;
       }
     fake_free(&f);
     tap_ok(ok_ch, "chain over %d parts: lambda1, the MFPT from v* and the rates equal the undistributed run's", parts);
+    /* the boundary's maps are a second exchange after the first: 3 passes */
+    mbd_mfpt_chain_result cq;
+    mbd_mfpt_chain(m, &o, NULL, v, &mh, &cb1, &cq, NULL, NULL, NULL, &err);
+    cd = cb1;
+    cd.dist = &d;
+    ok_ch = 1;
+    f.parts = parts;
+    for (f.pass = 0; f.pass < 3; f.pass++)
+      for (d.part = f.part = 0; f.part < parts; d.part = ++f.part) {
+        f.call = 0;
+        rc = mbd_mfpt_chain(m, &o, NULL, v, &mh, &cd, &cp, NULL, NULL, NULL, &err);
+        if (f.pass == 2) ok_ch &= rc == MBD_OK && memcmp(&cp, &cq, sizeof cp) == 0;
+        else ok_ch &= rc == MBD_OK;
+      }
+    fake_free(&f);
+    tap_ok(ok_ch && cq.complete && cq.boundary_maps > 0,
+           "chain, boundary map, over %d parts: the result equals the undistributed run's", parts);
   }
   /* a part that fails before the exchange makes the others fail too */
   {
@@ -337,11 +367,74 @@ static void test_rimless(void)
   mbd_model_free(m);
 }
 
+/* the sanitizer build or MBD_TEST_LIGHT: the compass chain on a tiny mesh
+ * (the code, not the agreement: that is 400 000 maps) */
+static int light(void)
+{
+  const char *e = getenv("MBD_TEST_LIGHT");
+#if defined(__SANITIZE_ADDRESS__)
+  return 1;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  return 1;
+#endif
+#endif
+  return e && *e && strcmp(e, "0") != 0;
+}
+
+/* The paper's walker at sigma = 2 mm: the chain (the boundary's maps, points
+ * outside the mesh clamped; 12^3 x 8, the pilot's mesh as mbd-run mfpt lays
+ * it: about 330 000 maps, 40 s of one core) against Monte Carlo walkers of
+ * another seed.  The bound is 3 standard errors of the walkers' mean; the
+ * chain's own error at this mesh is measured in doc/tutorial.md. */
+static void test_compass(void)
+{
+  mbd_model *m = load("compass");
+  mbd_err err;
+  if (!tap_ok(m != NULL, "load the compass walker")) return;
+  mbd_gait_opts o;
+  mbd_gait_opts_default(&o);
+  mbd_gait *g = mbd_gait_alloc(m, &o, &err);
+  double v[MBD_GAIT_MAX_NV];
+  mbd_fp_result fp;
+  mbd_gait_initial_v(g, v, &err);
+  int rc = mbd_gait_fixedpoint(g, v, &fp, NULL, NULL, &err);
+  tap_ok(rc == MBD_OK && fp.fixed, "compass walker: fixed point: %s", rc ? err.msg : "ok");
+  mbd_basin_integrator_default(&o.sim, 1e-8);   /* the maps of mbd-run mfpt */
+  mbd_mfpt_mc_spec ps = {0.002, 200, 100, 1, 0, 1, NULL}, ms = {0.002, 2000, 1000, 5, 0, 0, NULL};
+  mbd_mfpt_mc_result pr, mr;
+  mbd_mfpt_mesh mh;
+  rc |= mbd_mfpt_mc(m, &o, NULL, v, &ps, &pr, NULL, NULL, NULL, NULL, &err);
+  int lt = light(), cells = lt ? 4 : 12;
+  rc |= mbd_mfpt_mesh_from_mc(&pr, 3, 0, 0.0, cells, &mh, &err);
+  mbd_mfpt_mc_result_free(&pr);
+  mh.clamp = 1;
+  mbd_mfpt_chain_spec cs = {0.002, lt ? 3 : 8, 0, 1, 0, 0.0, NULL, MBD_MFPT_BOUNDARY_MAP};
+  mbd_mfpt_chain_result c;
+  rc |= mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs, &c, NULL, NULL, NULL, &err);
+  if (lt) ms.walkers = 64;
+  rc |= mbd_mfpt_mc(m, &o, NULL, v, &ms, &mr, NULL, NULL, NULL, NULL, &err);
+  tap_ok(rc == MBD_OK && c.converged && c.boundary_maps > 0 && mr.complete && mr.censored == 0,
+         "compass, sigma 2 mm: both ran (%ld maps, %ld of them the boundary's): %s", c.maps, c.boundary_maps,
+         rc ? err.msg : "ok");
+  if (lt)
+    tap_ok(1, "# SKIP sanitizer build or MBD_TEST_LIGHT: the chain on 4^3 x 3 only (%.4f steps)", c.mfpt_vstar);
+  else
+    tap_ok(fabs(c.mfpt_vstar - mr.mean) < 3.0 * mr.stderr_,
+           "compass, sigma 2 mm: the chain (12^3 x 8, boundary map) %.4f, Monte Carlo (2000 walkers) %.4f +- %.3f "
+           "(within 3 standard errors: %.2f)",
+           c.mfpt_vstar, mr.mean, mr.stderr_, (c.mfpt_vstar - mr.mean) / mr.stderr_);
+  tap_ok(c.leave_rate == 0.0 && c.left_frac == 0.0, "compass: with the points clamped onto the mesh none leave it");
+  mbd_gait_free(g);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   test_normal();
   test_heights();
   test_pca();
   test_rimless();
+  test_compass();
   return tap_done();
 }

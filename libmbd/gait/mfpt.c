@@ -604,6 +604,7 @@ static void mesh_locate(const mbd_mfpt_mesh *mh, const double *v, ch_entry *e)
     for (int k = 0; k < nv; k++) z += mh->U[k + i * nv] * (v[k] - mh->c[k]);
     const double *zz = mh->z[i];
     int nn = mh->n[i];
+    if (mh->clamp && isfinite(z)) z = fmin(fmax(z, zz[0]), zz[nn - 1]);
     if (!(z >= zz[0] && z <= zz[nn - 1])) {
       e->base = CH_LEFT;
       return;
@@ -621,47 +622,146 @@ static void mesh_locate(const mbd_mfpt_mesh *mh, const double *v, ch_entry *e)
   e->base = (int)base;
 }
 
-/* Σ over the 2^nv corners of e's cell of weight · x[vertex · K + b] */
-static double interp(const mbd_mfpt_mesh *mh, const ch_entry *e, const double *x, int K, int b)
+/* the corners of e's cell of non-zero weight: their vertices and weights;
+ * how many.  Multilinear: all 2^nv corners, in corner order.  Simplex (the
+ * Kuhn/Freudenthal triangulation of the cell, Byl & Tedrake's choice): the
+ * nv + 1 corners of the simplex holding the point, from the first vertex
+ * along the axes by falling fraction (ties by axis), barycentric weights. */
+static int corners(const mbd_mfpt_mesh *mh, const ch_entry *e, long *vert, double *w)
 {
-  int nv = mh->nv;
-  double s = 0.0;
+  int nv = mh->nv, n = 0;
+  long stride[MBD_MFPT_MAX_NV];
+  for (int i = 0, st = 1; i < nv; i++) {
+    stride[i] = st;
+    st *= mh->n[i];
+  }
+  if (mh->simplex) {
+    int ord[MBD_MFPT_MAX_NV];
+    for (int i = 0; i < nv; i++) {   /* insertion sort by falling fraction, stable */
+      int j = i;
+      for (; j > 0 && e->f[ord[j - 1]] < e->f[i]; j--) ord[j] = ord[j - 1];
+      ord[j] = i;
+    }
+    long at = e->base;
+    double prev = 1.0;
+    for (int j = 0; j <= nv; j++) {
+      double fj = j < nv ? (double)e->f[ord[j]] : 0.0, wj = prev - fj;
+      if (wj != 0.0) {
+        vert[n] = at;
+        w[n++] = wj;
+      }
+      if (j < nv) at += stride[ord[j]];
+      prev = fj;
+    }
+    return n;
+  }
   for (int c = 0; c < (1 << nv); c++) {
-    double w = 1.0;
-    long off = 0, stride = 1;
+    double wc = 1.0;
+    long off = 0;
     for (int i = 0; i < nv; i++) {
       if (c >> i & 1) {
-        w *= e->f[i];
-        off += stride;
-      } else w *= 1.0 - e->f[i];
-      stride *= mh->n[i];
+        wc *= e->f[i];
+        off += stride[i];
+      } else wc *= 1.0 - e->f[i];
     }
-    if (w != 0.0) s += w * x[(e->base + off) * K + b];
+    if (wc != 0.0) {
+      vert[n] = e->base + off;
+      w[n++] = wc;
+    }
+  }
+  return n;
+}
+
+#define CH_CORNERS (1 << MBD_MFPT_MAX_NV)
+
+/* the point e stands for (its fractions are floats: within 1e-7 of a cell) */
+static void entry_point(const mbd_mfpt_mesh *mh, const ch_entry *e, double *v)
+{
+  int nv = mh->nv;
+  long base = e->base;
+  double z[MBD_MFPT_MAX_NV];
+  for (int i = 0; i < nv; i++) {
+    int ii = (int)(base % mh->n[i]);
+    base /= mh->n[i];
+    z[i] = mh->z[i][ii] + (double)e->f[i] * (mh->z[i][ii + 1] - mh->z[i][ii]);
+  }
+  for (int k = 0; k < nv; k++) {
+    double s = mh->c[k];
+    for (int i = 0; i < nv; i++) s += mh->U[k + i * nv] * z[i];
+    v[k] = s;
+  }
+}
+
+/* landing flags for the next slice (MBD_MFPT_BOUNDARY_MAP) */
+#define FL_AGREE 0   /* the corners agree on falling at that slice */
+#define FL_LIVES 1   /* they do not; the point itself does not fall */
+#define FL_FALLS 2   /* they do not; the point falls */
+
+/* do the n corners (state vertex·K + b) disagree on falling at slice c? */
+static int corners_disagree(const ch_entry *E, const long *vert, int n, int K, int b, int c)
+{
+  int fell = 0;
+  for (int i = 0; i < n; i++) fell += E[(vert[i] * K + b) * K + c].base == CH_FELL;
+  return fell > 0 && fell < n;
+}
+
+/* φ_c of a landing with flag fl (doc in mfpt.h): 1, 1/W_c or 0 */
+static double landing_phi(const ch_entry *E, const long *vert, const double *w, int n, int K, int b, int c, int fl)
+{
+  if (fl == FL_AGREE) return 1.0;
+  if (fl == FL_FALLS) return 0.0;
+  double W = 0.0;
+  for (int i = 0; i < n; i++)
+    if (E[(vert[i] * K + b) * K + c].base != CH_FELL) W += w[i];
+  return 1.0 / W;   /* > 0: the corners disagree */
+}
+
+/* The expected steps from the landing e at slice b: Σ_x w_x t(x, b), and
+ * with the landing's flags fl (K of them, NULL: none) the boundary's
+ * correction 1/K Σ_c (φ_c − 1) Σ_x w_x U(x ⊕ c); U is 0 where a step fell
+ * or left the mesh. */
+static double landing_value(const mbd_mfpt_mesh *mh, const ch_entry *E, const ch_entry *e, int b, const double *t,
+                            const double *U, int K, const unsigned char *fl)
+{
+  long vert[CH_CORNERS];
+  double w[CH_CORNERS], s = 0.0;
+  int n = corners(mh, e, vert, w);
+  for (int i = 0; i < n; i++) s += w[i] * t[vert[i] * K + b];
+  if (!fl) return s;
+  for (int c = 0; c < K; c++) {
+    if (fl[c] == FL_AGREE) continue;
+    double u = 0.0, phi = landing_phi(E, vert, w, n, K, b, c, fl[c]);
+    for (int i = 0; i < n; i++) u += w[i] * U[(vert[i] * K + b) * K + c];
+    s += (phi - 1.0) * u / K;
   }
   return s;
 }
 
-static void scatter(const mbd_mfpt_mesh *mh, const ch_entry *e, double val, double *y, int K, int b)
+/* The flags of the point v (the landing e at slice b) for every next slice:
+ * one map where the corners disagree. */
+static int landing_flags(mbd_gait *g, const mbd_mfpt_mesh *mh, const ch_entry *E, const ch_entry *e, const double *v,
+                         const double *h, int K, int b, unsigned char *fl, long *maps, mbd_err *err)
 {
-  int nv = mh->nv;
-  for (int c = 0; c < (1 << nv); c++) {
-    double w = 1.0;
-    long off = 0, stride = 1;
-    for (int i = 0; i < nv; i++) {
-      if (c >> i & 1) {
-        w *= e->f[i];
-        off += stride;
-      } else w *= 1.0 - e->f[i];
-      stride *= mh->n[i];
-    }
-    if (w != 0.0) y[(e->base + off) * K + b] += w * val;
+  long vert[CH_CORNERS];
+  double w[CH_CORNERS], sv[MBD_GAIT_MAX_NV];
+  int n = corners(mh, e, vert, w);
+  for (int c = 0; c < K; c++) {
+    fl[c] = FL_AGREE;
+    if (!corners_disagree(E, vert, n, K, b, c)) continue;
+    int r2 = step(g, v, h[b], h[c], sv, err);
+    (*maps)++;
+    if (r2 < 0) return r2;
+    fl[c] = r2 ? FL_LIVES : FL_FALLS;
   }
+  return MBD_OK;
 }
 
 /* The expected T from (v, hp) with the next `depth` steps exact at the K
- * slices and the chain's t (interpolated) after them. */
-static int exact_from(mbd_gait *g, const mbd_mfpt_mesh *mh, const double *t, const double *h, int K,
-                      const double *v, double hp, int depth, double *out, long *maps, mbd_err *err)
+ * slices and the chain's t (interpolated; with fl, a scratch of K flags,
+ * the boundary's maps made at the exact points) after them. */
+static int exact_from(mbd_gait *g, const mbd_mfpt_mesh *mh, const ch_entry *E, const double *t, const double *U,
+                      const double *h, int K, const double *v, double hp, int depth, unsigned char *fl, double *out,
+                      long *maps, mbd_err *err)
 {
   double sv[MBD_GAIT_MAX_NV], tv = 1.0, wK = 1.0 / K;
   for (int b = 0; b < K; b++) {
@@ -671,16 +771,52 @@ static int exact_from(mbd_gait *g, const mbd_mfpt_mesh *mh, const double *t, con
     if (r2 == 0) continue;
     if (depth > 1) {
       double sub;
-      int rc = exact_from(g, mh, t, h, K, sv, h[b], depth - 1, &sub, maps, err);
+      int rc = exact_from(g, mh, E, t, U, h, K, sv, h[b], depth - 1, fl, &sub, maps, err);
       if (rc != MBD_OK) return rc;
       tv += wK * sub;
     } else {
       ch_entry e;
       mesh_locate(mh, sv, &e);
-      if (e.base >= 0) tv += wK * interp(mh, &e, t, K, b);
+      if (e.base < 0) continue;
+      if (fl) {
+        int rc = landing_flags(g, mh, E, &e, sv, h, K, b, fl, maps, err);
+        if (rc != MBD_OK) return rc;
+      }
+      tv += wK * landing_value(mh, E, &e, b, t, U, K, fl);
     }
   }
   *out = tv;
+  return MBD_OK;
+}
+
+/* this part's first failed state (srow[k] < 0): the message of the thread
+ * that met one into perr[part] */
+static void first_error(const int *srow, long ns, int part, int parts, const mbd_err *serr, int nt, mbd_err *perr)
+{
+  for (long k = part; k < ns; k += parts)
+    if (srow[k] < 0) {
+      for (int th = 0; th < nt; th++)
+        if (serr[th].code == srow[k]) {
+          perr[part] = serr[th];
+          break;
+        }
+      break;
+    }
+}
+
+/* after the exchange: the first failed state's error (in state order), or
+ * MBD_OK; *complete 0 when a state was not done */
+static int states_check(const int *srow, long ns, int parts, const mbd_err *perr, int *complete, mbd_err *err)
+{
+  for (long k = 0; k < ns; k++)
+    if (srow[k] < 0) {
+      if (err && perr[k % parts].code == srow[k]) *err = perr[k % parts];
+      else mbd_err_set(err, srow[k], "mfpt: chain state %ld: the step map failed", k);
+      return srow[k];
+    }
+  *complete = 1;
+  for (long k = 0; k < ns; k++)
+    if (srow[k] != 1) *complete = 0;
   return MBD_OK;
 }
 
@@ -698,10 +834,14 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   if (s->exact_steps < 0 || s->exact_steps > 8 || pow((double)s->heights, s->exact_steps) > 1e7)
     return mbd_err_set(err, MBD_EINVAL, "mfpt: %d exact steps of %d heights (0 to 8, at most 1e7 maps)",
                        s->exact_steps, s->heights);
+  if (s->boundary != MBD_MFPT_BOUNDARY_SPREAD && s->boundary != MBD_MFPT_BOUNDARY_MAP)
+    return mbd_err_set(err, MBD_EINVAL, "mfpt: boundary %d (0 spread, 1 map)", s->boundary);
   if ((rc = section_check(m, vstar, err)) != MBD_OK || (rc = dist_check(s->dist, err)) != MBD_OK) return rc;
-  int nv = m->section.n_indep, K = s->heights;
+  int nv = m->section.n_indep, K = s->heights, bmap = s->boundary == MBD_MFPT_BOUNDARY_MAP;
   if (mh->nv != nv)
     return mbd_err_set(err, MBD_EINVAL, "mfpt: the mesh has %d dimensions, the section %d", mh->nv, nv);
+  if (mh->simplex != 0 && mh->simplex != 1)
+    return mbd_err_set(err, MBD_EINVAL, "mfpt: the mesh's weights %d (0 multilinear, 1 simplex)", mh->simplex);
   for (int i = 0; i < nv; i++) {
     if (mh->n[i] < 2 || mh->n[i] > MBD_MFPT_MAX_N)
       return mbd_err_set(err, MBD_EINVAL, "mfpt: axis %d of the mesh: 2 to %d vertices", i, MBD_MFPT_MAX_N);
@@ -713,20 +853,26 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   double nstates_d = (double)nvert * K;
   if (nstates_d * K > 2e9)
     return mbd_err_set(err, MBD_EINVAL, "mfpt: %ld vertices x %d heights is too large a chain", nvert, K);
-  long ns = nvert * K;
+  if (bmap && nstates_d * K * K > 4e9)
+    return mbd_err_set(err, MBD_EINVAL,
+                       "mfpt: %ld vertices x %d heights is too large a chain for the boundary's flags (%.3g bytes)",
+                       nvert, K, nstates_d * K * K);
+  long ns = nvert * K, nl = ns * K;   /* states, landings */
   int max_iter = s->max_iter > 0 ? s->max_iter : 200000;
   double tol = s->tol > 0 ? s->tol : 1e-12;
   double *h = mbd_calloc((size_t)K, sizeof *h);
-  ch_entry *E = mbd_calloc((size_t)ns * K, sizeof *E);
-  double *x = mbd_calloc((size_t)ns, sizeof *x), *y = mbd_calloc((size_t)ns, sizeof *y);
+  ch_entry *E = mbd_calloc((size_t)nl, sizeof *E);
+  double *x = mbd_calloc((size_t)nl, sizeof *x), *y = mbd_calloc((size_t)nl, sizeof *y);
   double *t = mbd_calloc((size_t)ns, sizeof *t);
   int *srow = mbd_calloc((size_t)ns, sizeof *srow);
+  unsigned char *F = bmap ? mbd_calloc((size_t)nl, (size_t)K) : NULL, *fl = bmap ? mbd_calloc((size_t)K, 1) : NULL;
   mbd_err *serr = NULL, *perr = NULL;
   mbd_gait **g = NULL;
-  int part, parts = dist_parts(s->dist, &part), pending = parts > 1;   /* pending: the exchange not yet made */
+  int part, parts = dist_parts(s->dist, &part), pending = parts > 1;   /* pending: an exchange not yet made */
   long nown = ns / parts + (part < ns % parts ? 1 : 0);   /* states part, part + parts, ... */
   int nt = threads_for(s->threads, nown);
-  if (!h || !E || !x || !y || !t || !srow || !(perr = mbd_calloc((size_t)parts, sizeof *perr))) {
+  if (!h || !E || !x || !y || !t || !srow || (bmap && (!F || !fl)) ||
+      !(perr = mbd_calloc((size_t)parts, sizeof *perr))) {
     rc = mbd_err_set(err, MBD_ENOMEM, "out of memory (a chain of %ld states)", ns);
     goto done;
   }
@@ -778,81 +924,136 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
       if (progress && progress(ctx, done_n, ns)) stop = 1;
     }
   }
-  /* this part's first failed state: an error message of the thread that met one */
-  for (long k = part; k < ns; k += parts)
-    if (srow[k] < 0) {
-      for (int th = 0; th < nt; th++)
-        if (serr[th].code == srow[k]) {
-          perr[part] = serr[th];
-          break;
-        }
-      break;
-    }
+  first_error(srow, ns, part, parts, serr, nt, perr);
   /* every part's states (and first error) on every part */
-  pending = 0;
+  pending = bmap && parts > 1;   /* the boundary's exchange is still to come */
   if (parts > 1 && (dist_share(s->dist, E, (size_t)K * sizeof *E, ns, 1) ||
                     dist_share(s->dist, srow, sizeof *srow, ns, 1) ||
                     dist_share(s->dist, perr, sizeof *perr, parts, 1))) {
+    pending = 0;
     rc = mbd_err_set(err, MBD_EIO, "mfpt: the exchange between the processes failed");
     goto done;
   }
-  for (long k = 0; k < ns; k++)
-    if (srow[k] < 0) {   /* the first failed state */
-      rc = srow[k];
-      if (err && perr[k % parts].code == rc) *err = perr[k % parts];
-      else mbd_err_set(err, rc, "mfpt: chain state %ld: the step map failed", k);
-      goto done;
-    }
-  r->complete = 1;
-  for (long k = 0; k < ns; k++)
-    if (srow[k] != 1) r->complete = 0;
+  if ((rc = states_check(srow, ns, parts, perr, &r->complete, err)) != MBD_OK) {
+    pending = 0;   /* every part fails here */
+    goto done;
+  }
   r->states = ns;
   r->maps = ns * K;
   if (!r->complete) {
+    pending = 0;
     rc = MBD_OK;
     goto done;
   }
-  long fell = 0, left = 0, nnz = 0;
-  for (long k = 0; k < ns * K; k++) {
+  if (bmap) {
+    /* the boundary: a landing's own map at every next slice its corners
+     * disagree on (states as above; F[landing · K + c]) */
+    memset(serr, 0, (size_t)nt * sizeof *serr);
+    for (long j = 0; j < nown; j++) srow[part + j * parts] = 0;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 4) num_threads(nt)
+#endif
+    for (long j = 0; j < nown; j++) {
+      int th = 0;
+      long k = part + j * parts, nm = 0;
+#ifdef _OPENMP
+      th = omp_get_thread_num();
+#endif
+      if (stop || (cancel && *cancel)) continue;
+      int st = 1;
+      for (int b = 0; b < K && st == 1; b++) {
+        const ch_entry *e = &E[k * K + b];
+        double v[MBD_GAIT_MAX_NV];
+        mbd_err e2;
+        if (e->base < 0) continue;
+        entry_point(mh, e, v);
+        int r2 = landing_flags(g[th], mh, E, e, v, h, K, b, F + (size_t)(k * K + b) * K, &nm, &e2);
+        if (r2 < 0) {
+          st = r2;
+          mbd_err_prefix(&e2, "mfpt: chain state %ld, slice %d, the boundary's step: ", k, b);
+          serr[th] = e2;
+        }
+      }
+      srow[k] = st;
+      if (st < 0) stop = 1;
+    }
+    memset(perr, 0, (size_t)parts * sizeof *perr);
+    first_error(srow, ns, part, parts, serr, nt, perr);
+    pending = 0;
+    if (parts > 1 && (dist_share(s->dist, F, (size_t)K * K, ns, 1) || dist_share(s->dist, srow, sizeof *srow, ns, 1) ||
+                      dist_share(s->dist, perr, sizeof *perr, parts, 1))) {
+      rc = mbd_err_set(err, MBD_EIO, "mfpt: the exchange between the processes failed");
+      goto done;
+    }
+    if ((rc = states_check(srow, ns, parts, perr, &r->complete, err)) != MBD_OK) goto done;
+    if (!r->complete) {
+      rc = MBD_OK;
+      goto done;
+    }
+    for (long q = 0; q < nl * K; q++) r->boundary_maps += F[q] != FL_AGREE;
+    r->maps += r->boundary_maps;
+  }
+  long fell = 0, left = 0, nnz = 0, inside = 0;
+  for (long k = 0; k < nl; k++) {
     if (E[k].base == CH_FELL) fell++;
     else if (E[k].base == CH_LEFT) left++;
-    else
-      for (int c = 0; c < (1 << nv); c++) {
-        double w = 1.0;
-        for (int i = 0; i < nv; i++) w *= (c >> i & 1) ? E[k].f[i] : 1.0f - E[k].f[i];
-        if (w != 0.0) nnz++;
-      }
+    else {
+      long vert[CH_CORNERS];
+      double w[CH_CORNERS];
+      nnz += corners(mh, &E[k], vert, w);
+      inside++;
+    }
   }
   r->nnz = nnz;
-  r->fell_frac = (double)fell / (double)(ns * K);
-  r->left_frac = (double)left / (double)(ns * K);
+  r->fell_frac = (double)fell / (double)nl;
+  r->left_frac = (double)left / (double)nl;
 
-  /* λ₁ and the quasi-stationary π: π ← πQ / |πQ|₁ from the uniform π */
+  /* λ₁ and the quasi-stationary π over the landings: π ← πQ / |πQ|₁ from
+   * the uniform π; the landing's mass goes to the corners' states (y's
+   * first nl entries, t as scratch), then to their landings, φ_c − 1 of it
+   * to the boundary's corrections */
   double lam = 0.0, wK = 1.0 / K;
   int conv_p = 0, it;
-  for (long k = 0; k < ns; k++) x[k] = 1.0 / (double)ns;
+  for (long k = 0; k < nl; k++) x[k] = E[k].base >= 0 ? 1.0 / (double)inside : 0.0;
   for (it = 1; it <= max_iter; it++) {
     if (cancel && *cancel) break;
-    memset(y, 0, (size_t)ns * sizeof *y);
-    for (long k = 0; k < ns; k++) {
-      if (x[k] == 0.0) continue;
-      for (int b = 0; b < K; b++)
-        if (E[k * K + b].base >= 0) scatter(mh, &E[k * K + b], x[k] * wK, y, K, b);
+    memset(y, 0, (size_t)nl * sizeof *y);
+    memset(t, 0, (size_t)ns * sizeof *t);
+    for (long q = 0; q < nl; q++) {
+      if (x[q] == 0.0) continue;
+      long vert[CH_CORNERS];
+      double w[CH_CORNERS];
+      int b = (int)(q % K), n = corners(mh, &E[q], vert, w);
+      for (int i = 0; i < n; i++) t[vert[i] * K + b] += w[i] * x[q];
+      if (!bmap) continue;
+      for (int c = 0; c < K; c++) {
+        int f = F[(size_t)q * K + c];
+        if (f == FL_AGREE) continue;
+        double d = (landing_phi(E, vert, w, n, K, b, c, f) - 1.0) * x[q] * wK;
+        for (int i = 0; i < n; i++) {
+          long l = (vert[i] * K + b) * K + c;
+          if (E[l].base >= 0) y[l] += d * w[i];
+        }
+      }
     }
+    for (long k = 0; k < ns; k++)
+      if (t[k] != 0.0)
+        for (int c = 0; c < K; c++)
+          if (E[k * K + c].base >= 0) y[k * K + c] += t[k] * wK;
     double sum = 0.0, diff = 0.0;
-    for (long k = 0; k < ns; k++) sum += y[k];
+    for (long q = 0; q < nl; q++) sum += y[q];
     if (!(sum > 0.0)) {   /* everything falls in one step */
       lam = 0.0;
       conv_p = 1;
       break;
     }
-    for (long k = 0; k < ns; k++) {
-      y[k] /= sum;
-      diff += fabs(y[k] - x[k]);
+    for (long q = 0; q < nl; q++) {
+      y[q] /= sum;
+      diff += fabs(y[q] - x[q]);
     }
     double dl = fabs(sum - lam);
     lam = sum;
-    memcpy(x, y, (size_t)ns * sizeof *x);
+    memcpy(x, y, (size_t)nl * sizeof *x);
     if (it > 2 && dl <= tol * lam && diff <= 1e3 * tol) {
       conv_p = 1;
       break;
@@ -862,43 +1063,69 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   r->lambda1 = lam;
   r->mfpt_inf = 1.0 / (1.0 - lam);
   /* the falls and exits of the quasi-stationary distribution x */
-  for (long k = 0; k < ns; k++)
-    for (int b = 0; b < K; b++) {
-      if (E[k * K + b].base == CH_FELL) r->fall_rate += x[k] * wK;
-      else if (E[k * K + b].base == CH_LEFT) r->leave_rate += x[k] * wK;
+  for (long q = 0; q < nl; q++) {
+    if (x[q] == 0.0) continue;
+    long vert[CH_CORNERS];
+    double w[CH_CORNERS];
+    int b = (int)(q % K), n = corners(mh, &E[q], vert, w);
+    for (int c = 0; c < K; c++) {
+      int f = bmap ? F[(size_t)q * K + c] : FL_AGREE;
+      if (f == FL_FALLS) {
+        r->fall_rate += x[q] * wK;
+        continue;
+      }
+      double phi = landing_phi(E, vert, w, n, K, b, c, f), fr = 0.0, lr = 0.0;
+      for (int i = 0; i < n; i++) {
+        int cb = E[(vert[i] * K + b) * K + c].base;
+        if (cb == CH_FELL && f == FL_AGREE) fr += w[i];
+        else if (cb == CH_LEFT) lr += w[i];
+      }
+      r->fall_rate += x[q] * wK * fr;
+      r->leave_rate += x[q] * wK * phi * lr;
     }
+  }
 
-  /* t = 1 + Q t; once the differences shrink by λ₁ a step the rest of the
-   * geometric series is added at once */
+  /* U = 1 + Q U over the landings (t = 1 + 1/K Σ_b U at the states); once
+   * the differences shrink by λ₁ a step the rest of the geometric series is
+   * added at once.  x holds U, y the next U. */
   int conv_t = 0;
   double dprev = 0.0;
-  for (long k = 0; k < ns; k++) t[k] = 1.0;
+  memset(x, 0, (size_t)nl * sizeof *x);
   for (it = 1; it <= max_iter; it++) {
     if (cancel && *cancel) break;
     double dmax = 0.0, tmax = 0.0;
     for (long k = 0; k < ns; k++) {
       double sum = 1.0;
       for (int b = 0; b < K; b++)
-        if (E[k * K + b].base >= 0) sum += wK * interp(mh, &E[k * K + b], t, K, b);
-      y[k] = sum;
+        if (E[k * K + b].base >= 0) sum += wK * x[k * K + b];
+      t[k] = sum;
     }
-    for (long k = 0; k < ns; k++) {
-      x[k] = y[k] - t[k];   /* the difference */
-      dmax = fmax(dmax, fabs(x[k]));
-      tmax = fmax(tmax, y[k]);
+    for (long q = 0; q < nl; q++)
+      y[q] = E[q].base >= 0 ? landing_value(mh, E, &E[q], (int)(q % K), t, x, K, bmap ? F + (size_t)q * K : NULL)
+                            : 0.0;
+    for (long q = 0; q < nl; q++) {
+      dmax = fmax(dmax, fabs(y[q] - x[q]));
+      tmax = fmax(tmax, y[q]);
     }
-    memcpy(t, y, (size_t)ns * sizeof *t);
     double ratio = dprev > 0 ? dmax / dprev : 0.0;
     dprev = dmax;
     if (lam < 1.0 && dmax * lam / (1.0 - lam) <= tol * tmax) {
+      memcpy(x, y, (size_t)nl * sizeof *x);
       conv_t = 1;
       break;
     }
     if (lam < 1.0 && it > 10 && fabs(ratio - lam) <= 1e-9) {
-      for (long k = 0; k < ns; k++) t[k] += x[k] * lam / (1.0 - lam);
+      for (long q = 0; q < nl; q++) x[q] = y[q] + (y[q] - x[q]) * lam / (1.0 - lam);
       conv_t = 1;
       break;
     }
+    memcpy(x, y, (size_t)nl * sizeof *x);
+  }
+  for (long k = 0; k < ns; k++) {   /* t of the final U */
+    double sum = 1.0;
+    for (int b = 0; b < K; b++)
+      if (E[k * K + b].base >= 0) sum += wK * x[k * K + b];
+    t[k] = sum;
   }
   r->iter_t = it > max_iter ? max_iter : it;
   r->converged = conv_p && conv_t;
@@ -906,7 +1133,7 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   {
     int depth = s->exact_steps > 0 ? s->exact_steps : 1;
     double tv;
-    rc = exact_from(g[0], mh, t, h, K, vstar, 0.0, depth, &tv, &r->maps, err);
+    rc = exact_from(g[0], mh, E, t, x, h, K, vstar, 0.0, depth, fl, &tv, &r->maps, err);
     if (rc != MBD_OK) {
       mbd_err_prefix(err, "mfpt: the steps from v*: ");
       goto done;
@@ -916,7 +1143,7 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   if (cancel && *cancel) r->complete = 0;
   rc = MBD_OK;
 done:
-  if (pending) (void)dist_share(s->dist, NULL, 0, 0, 0);   /* failed before the exchange: the others fail too */
+  if (pending) (void)dist_share(s->dist, NULL, 0, 0, 0);   /* failed before an exchange: the others fail too */
   gaits_free(g, nt);
   mbd_free(serr);
   mbd_free(perr);
@@ -926,5 +1153,7 @@ done:
   mbd_free(y);
   mbd_free(t);
   mbd_free(srow);
+  mbd_free(F);
+  mbd_free(fl);
   return rc;
 }

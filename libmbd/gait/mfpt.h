@@ -38,7 +38,22 @@
  * distribution): once the start is forgotten a step falls with probability
  * 1 − λ₁, MFPT_∞ = 1/(1 − λ₁).  The expected steps from v*, t = 1 + Q t
  * (fixed-point iteration, extrapolated with λ₁), evaluated at v* through
- * exact_steps exact steps from it, is what the Monte Carlo estimates. */
+ * exact_steps exact steps from it, is what the Monte Carlo estimates.
+ *
+ * The fall boundary (boundary = MBD_MFPT_BOUNDARY_MAP): the expected steps
+ * jump where the next step starts to fall, and the basin of a thin-basined
+ * walker is only a few cells wide, so spreading a landing point over corners
+ * on both sides of the jump raises its hazard (doc/tutorial.md).  Then the
+ * chain's states are the landings (state, slice b) and from landing point y
+ * the next slice c (probability 1/K) goes on as follows: where the corners of
+ * y's cell (those of non-zero weight) agree on whether their step at c falls,
+ * as above; where they disagree, one more map S(y, h_b, h_c) decides whether
+ * y itself falls, and if it does not, its weight goes to the corners that do
+ * not fall, renormalised.  The extra maps are made only in the cells the
+ * boundary crosses.  The expected steps U at the landings solve
+ * U(y, b) = 1 + 1/K Σ_c φ_c Σ_x w_x U(x ⊕ c) with φ_c = 1 (agree), 1/W_c (y
+ * survives; W_c the weight of the corners that do not fall) or 0 (y falls);
+ * λ₁ is that operator's leading eigenvalue. */
 #ifndef MBD_GAIT_MFPT_H
 #define MBD_GAIT_MFPT_H
 
@@ -132,6 +147,10 @@ typedef struct mbd_mfpt_mesh {
   double U[MBD_MFPT_MAX_NV * MBD_MFPT_MAX_NV];   /* axes: column i is axis i (orthonormal) */
   double z[MBD_MFPT_MAX_NV][MBD_MFPT_MAX_N];     /* the vertices' coordinates along axis i,
                                                   * increasing; the box is [z_0, z_{n−1}] */
+  int simplex;                    /* a point's weights: 0 multilinear over its cell's 2^nv
+                                   * corners, 1 barycentric in its Kuhn simplex (nv + 1) */
+  int clamp;                      /* a point outside the box: 0 absorbed ("left the mesh"),
+                                   * 1 moved onto the box */
 } mbd_mfpt_mesh;
 
 /* A mesh around the section states a Monte Carlo run visited (r, with the
@@ -163,12 +182,17 @@ typedef struct mbd_mfpt_chain_spec {
   int max_iter;            /* power / fixed-point iterations (default 200000) */
   double tol;              /* relative (default 1e-12) */
   const mbd_mfpt_dist *dist;   /* NULL: not distributed (the iterations run on every part) */
+  int boundary;            /* MBD_MFPT_BOUNDARY_SPREAD (0) or _MAP: see above */
 } mbd_mfpt_chain_spec;
+
+#define MBD_MFPT_BOUNDARY_SPREAD 0   /* landing points spread over their cell's corners */
+#define MBD_MFPT_BOUNDARY_MAP 1      /* ... except across the fall boundary: one more map */
 
 typedef struct mbd_mfpt_chain_result {
   long states;             /* vertices · K */
   long nnz;                /* entries of Q */
-  long maps;               /* step maps evaluated (states · K + K from v*) */
+  long maps;               /* step maps evaluated (states · K + K from v*, + boundary maps) */
+  long boundary_maps;      /* of them: the boundary's (landing, slice) pairs */
   double lambda1;          /* leading eigenvalue of Q */
   double mfpt_inf;         /* 1/(1 − λ₁) */
   double mfpt_vstar;       /* expected T from v* (h_{−1} = 0) */
