@@ -323,8 +323,10 @@ static void write_json(FILE *f, const mbd_model *m, const cli_record *rec, const
       json_num(f, c->fall_rate);
       fprintf(f, ", \"leave_rate\": ");
       json_num(f, c->leave_rate);
-      fprintf(f, ", \"states\": %ld, \"nonzeros\": %ld, \"maps\": %ld, \"iterations\": [%d, %d], \"converged\": %s",
-              c->states, c->nnz, c->maps, c->iter_power, c->iter_t, c->converged ? "true" : "false");
+      fprintf(f,
+              ", \"states\": %ld, \"nonzeros\": %ld, \"maps\": %ld, \"boundary_maps\": %ld, \"iterations\": [%d, %d], "
+              "\"converged\": %s",
+              c->states, c->nnz, c->maps, c->boundary_maps, c->iter_power, c->iter_t, c->converged ? "true" : "false");
       fprintf(f, ", \"mesh\": {\"centre\": ");
       json_vec(f, p->mesh.c, nv);
       fprintf(f, ", \"vertices\": [");
@@ -397,10 +399,13 @@ static void write_text(FILE *f, const mbd_model *m, const double *v, int nv, con
       const mbd_mfpt_chain_result *c = &p->ch;
       fprintf(f, "  Markov chain: MFPT = %.4g steps from v*, 1/(1 - lambda1) = %.4g (lambda1 = %.6f)\n",
               c->mfpt_vstar, c->mfpt_inf, c->lambda1);
-      fprintf(f, "                %d^%d vertices (%s) x %d heights = %ld states, %ld maps; per step %.3g fall, "
-                 "%.3g leave the mesh%s\n",
-              g->cells, nv, g->pca ? "pca" : "axis", g->heights, c->states, c->maps, c->fall_rate,
-              c->leave_rate, c->converged ? "" : " (NOT converged)");
+      fprintf(f, "                %d^%d vertices (%s) x %d heights = %ld states, %ld maps", g->cells, nv,
+              g->pca ? "pca" : "axis", g->heights, c->states, c->maps);
+      if (g->boundary == MBD_MFPT_BOUNDARY_MAP) fprintf(f, " (%ld at the fall boundary)", c->boundary_maps);
+      if (g->clamp) fprintf(f, "; per step %.3g fall%s\n", c->fall_rate, c->converged ? "" : " (NOT converged)");
+      else
+        fprintf(f, "; per step %.3g fall, %.3g leave the mesh%s\n", c->fall_rate, c->leave_rate,
+                c->converged ? "" : " (NOT converged)");
     }
     if (p->have_mc && p->have_ch && p->mc.fallen > 0 && p->mc.stderr_ > 0)
       fprintf(f, "  difference:   %.2f standard errors\n", (p->ch.mfpt_vstar - p->mc.mean) / p->mc.stderr_);
@@ -571,6 +576,13 @@ int cmd_mfpt(int argc, char **argv)
     double nvert = pow((double)go.cells, nv);
     if (pow((double)go.heights, go.exact) > 1e7) {
       cli_error(MFPT_CMD ": --exact-steps %d with %d heights: more than 1e7 maps", go.exact, go.heights);
+      rc = 2;
+      goto done;
+    }
+    if (go.boundary == MBD_MFPT_BOUNDARY_MAP && nvert * go.heights * go.heights * go.heights > 4e9) {
+      cli_error(MFPT_CMD ": %d^%d vertices x %d heights is too large a chain for --boundary map (its flags: "
+                "%.3g bytes; --boundary spread needs none)",
+                go.cells, nv, go.heights, nvert * go.heights * go.heights * go.heights);
       rc = 2;
       goto done;
     }

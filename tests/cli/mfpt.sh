@@ -3,7 +3,9 @@
 # stochastic terrain.  On the rimless wheel the Monte Carlo estimate and the
 # Markov chain agree within three standard errors at two sigmas; the Monte
 # Carlo result is the same bytes with 1 and 2 threads (and the chain's
-# too); censored walks are reported as such; the compass walker's Monte
+# too, with its fall-boundary maps on the compass walker); the chain's
+# --boundary, --outside and --interp recorded and bad values refused;
+# censored walks are reported as such; the compass walker's Monte
 # Carlo value and the chain's on a small mesh (one along the principal axes
 # under-estimates it more: doc/tutorial.md); the JSON and CSV outputs with their record, rerun,
 # the plot; and the bad input: a negative sigma, a malformed list, sigma 0
@@ -99,6 +101,39 @@ ok $? "--exact-steps 3: recorded, lambda1 unchanged, the MFPT from v* near the o
 [ $? = 2 ]; ok $? "--exact-steps 0 is a usage error"
 "$run" mfpt "$rimless" --sigma 0.03 --heights 100 --exact-steps 4 >/dev/null 2>"$tmp/err"
 [ $? = 2 ] && grep -q "more than 1e7 maps" "$tmp/err"; ok $? "100 heights, 4 exact steps: refused: $(cat "$tmp/err")"
+
+# the chain's discretisation: the fall boundary by one more map (default)
+# or spread over the cell; points outside the mesh clamped (default) or
+# leaving it; multilinear (default) or simplex weights
+"$run" mfpt "$compass" --sigma 0.002 --method markov --pilot 60 --cells 5 --heights 3 >"$tmp/bm.txt" 2>"$tmp/err"
+ok $? "compass, the default chain (--boundary map --outside clamp) exits 0: $(head -c 200 "$tmp/err")"
+grep -q "maps ([0-9][0-9]* at the fall boundary); per step [0-9.e-]* fall$" "$tmp/bm.txt"
+ok $? "the text says the boundary's maps and no exits from the mesh: $(grep vertices "$tmp/bm.txt")"
+for t in 1 2; do
+  "$run" mfpt "$compass" --sigma 0.002 --method markov --pilot 60 --cells 5 --heights 3 --threads $t --format json \
+    --out "$tmp/bt$t.json" >/dev/null 2>&1
+  sed '/"threads"/d' "$tmp/bt$t.json" | tr ',' '\n' | grep -v '"threads\|"command\|"output\|"date' >"$tmp/bt$t"
+done
+grep -q '"boundary_maps": [1-9]' "$tmp/bt1.json" && cmp -s "$tmp/bt1" "$tmp/bt2"
+ok $? "compass, --boundary map: the JSON results the same bytes with 1 and 2 threads"
+"$run" mfpt "$compass" --sigma 0.002 --method markov --pilot 60 --cells 5 --heights 3 --boundary spread \
+  --outside leave --interp simplex --format csv --out "$tmp/bs.csv" >/dev/null 2>"$tmp/err"
+ok $? "--boundary spread --outside leave --interp simplex exits 0: $(head -c 200 "$tmp/err")"
+grep -q '^# markov.boundary=spread$' "$tmp/bs.csv" && grep -q '^# markov.outside=leave$' "$tmp/bs.csv" &&
+  grep -q '^# markov.interp=simplex$' "$tmp/bs.csv"
+ok $? "the record says the chain's boundary, outside and interp"
+"$run" mfpt "$compass" --sigma 0.002 --method markov --pilot 60 --cells 5 --heights 3 --format csv \
+  --out "$tmp/bd.csv" >/dev/null 2>"$tmp/err"
+grep -q '^# markov.boundary=map$' "$tmp/bd.csv" && grep -q '^# markov.outside=clamp$' "$tmp/bd.csv" &&
+  grep -q '^# markov.interp=multilinear$' "$tmp/bd.csv" &&
+  [ "$(data "$tmp/bd.csv" | tail -1 | cut -d, -f8)" != "$(data "$tmp/bs.csv" | tail -1 | cut -d, -f8)" ]
+ok $? "the defaults recorded (map, clamp, multilinear) and another chain than spread/leave/simplex: $(data "$tmp/bd.csv" | tail -1 | cut -d, -f8,9) vs $(data "$tmp/bs.csv" | tail -1 | cut -d, -f8,9)"
+"$run" mfpt "$rimless" --sigma 0.01 --boundary exact >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "expected map or spread" "$tmp/err"; ok $? "an unknown --boundary is a usage error: $(cat "$tmp/err")"
+"$run" mfpt "$rimless" --sigma 0.01 --interp cubic >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "expected multilinear or simplex" "$tmp/err"; ok $? "an unknown --interp is a usage error"
+"$run" mfpt "$rimless" --sigma 0.01 --outside wrap >/dev/null 2>"$tmp/err"
+[ $? = 2 ] && grep -q "expected clamp or leave" "$tmp/err"; ok $? "an unknown --outside is a usage error"
 
 # bad input
 "$run" mfpt "$rimless" --sigma -0.01 >/dev/null 2>"$tmp/err"
