@@ -11,7 +11,10 @@
  * (--pilot walkers, the same seed) visits: along the section variables
  * (--mesh axis, the default) or their principal axes (--mesh pca), over
  * their range by their quantiles (or --span standard deviations each way),
- * --cells vertices an axis, --heights slices of the height distribution.
+ * --cells vertices an axis, --heights slices of the height distribution;
+ * --boundary map (default: one more map where a cell's corners disagree on
+ * the next fall) or spread, --outside clamp (default) or leave, --interp
+ * multilinear (default) or simplex: the chain's discretisation (mfpt.h).
  *
  * Built with ./configure --with-mpi and started by mpirun, the walkers (in
  * blocks of 64) and the chain's states are distributed over the ranks and

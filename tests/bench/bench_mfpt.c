@@ -107,21 +107,23 @@ int main(int argc, char **argv)
   mbd_mfpt_mc_spec ps = {0.002, 200, 100, 1, 2, 1, NULL};
   mbd_mfpt_mc_result pilot;
   mbd_mfpt_mesh mh;
-  mbd_mfpt_chain_spec cs = {0.002, K, 2, 1, 0, 0.0, NULL};
+  mbd_mfpt_chain_spec cs = {0.002, K, 2, 1, 0, 0.0, NULL, MBD_MFPT_BOUNDARY_MAP};   /* mbd-run mfpt's chain */
   mbd_mfpt_chain_result c;
   double w0 = now(), c0 = cpu();
-  if (mbd_mfpt_mc(m, &co, NULL, v, &ps, &pilot, NULL, NULL, NULL, NULL, &err) != MBD_OK ||
-      mbd_mfpt_mesh_from_mc(&pilot, 3, 0, 0.0, cells, &mh, &err) != MBD_OK ||
-      mbd_mfpt_chain(m, &co, NULL, v, &mh, &cs, &c, NULL, NULL, NULL, &err) != MBD_OK) {
+  int crc = mbd_mfpt_mc(m, &co, NULL, v, &ps, &pilot, NULL, NULL, NULL, NULL, &err);
+  if (crc == MBD_OK) crc = mbd_mfpt_mesh_from_mc(&pilot, 3, 0, 0.0, cells, &mh, &err);
+  mh.clamp = 1;   /* --outside clamp */
+  if (crc != MBD_OK || mbd_mfpt_chain(m, &co, NULL, v, &mh, &cs, &c, NULL, NULL, NULL, &err) != MBD_OK) {
     fprintf(stderr, "bench_mfpt: chain: %s\n", err.msg);
     return 1;
   }
   double cw = now() - w0, cc = cpu() - c0;
   mbd_mfpt_mc_result_free(&pilot);
   long maps = c.maps + pilot.maps;
-  printf("Markov chain, 2 threads: %d^3 vertices x %d heights = %ld states, %ld maps (pilot included) in %.3f s wall, "
-         "%.3f s CPU: %.0f maps/s (wall), %.0f maps per CPU second; MFPT from v* %.4f, 1/(1 - lambda1) %.4f\n",
-         cells, K, c.states, maps, cw, cc, maps / cw, maps / cc, c.mfpt_vstar, c.mfpt_inf);
+  printf("Markov chain, 2 threads: %d^3 vertices x %d heights = %ld states, %ld maps (pilot included; %ld at the fall "
+         "boundary) in %.3f s wall, %.3f s CPU: %.0f maps/s (wall), %.0f maps per CPU second; MFPT from v* %.4f, "
+         "1/(1 - lambda1) %.4f\n",
+         cells, K, c.states, maps, c.boundary_maps, cw, cc, maps / cw, maps / cc, c.mfpt_vstar, c.mfpt_inf);
   /* the size: 50^3 vertices, 20 samples: 50^3 x 20 states, 20 maps each */
   double big = 125000.0 * 20.0 * 20.0, per_cpu = cc / maps;
   printf("50^3 vertices x 20 heights: %.3g maps; at %.0f maps per CPU second on 2 cores %.0f s (goal: under 60 s: %s); "

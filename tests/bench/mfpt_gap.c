@@ -164,7 +164,7 @@ int main(int argc, char **argv)
   mbd_mfpt_mesh mh;
   int meshed = mode >= CHAIN;
   if (meshed) {
-    mbd_mfpt_mc_spec ps = {sigma, 200, 100, 1, NT, 1};
+    mbd_mfpt_mc_spec ps = {sigma, 200, 100, 1, NT, 1, NULL};
     mbd_mfpt_mc_result pr;
     if (mbd_mfpt_mc(m, &co, NULL, vs, &ps, &pr, NULL, NULL, NULL, NULL, &err) != MBD_OK ||
         mbd_mfpt_mesh_from_mc(&pr, nv, 0, 0.0, cells, &mh, &err) != MBD_OK) {
