@@ -6,8 +6,10 @@
  * thread count (every walker's T), the censored estimate against its
  * definition, the chain independent of the thread count, the Monte Carlo
  * (with its kept states) and the chain distributed over 2 and 3 parts
- * (mbd_mfpt_dist, as over MPI ranks) equal to the undistributed run, and the
- * errors for bad arguments. */
+ * (mbd_mfpt_dist, as over MPI ranks) equal to the undistributed run, both
+ * with the chain's fall boundary spread and mapped, and the errors for bad
+ * arguments; on the compass walker the chain (boundary maps, clamped) within
+ * 3 standard errors of 2000 Monte Carlo walkers at sigma = 2 mm. */
 #include <math.h>
 
 #ifndef M_PI
@@ -259,6 +261,14 @@ static void test_rimless(void)
            "chain, %s: %ld maps, %ld of them the boundary's", bn, c1.maps, c1.boundary_maps);
     if (bd == MBD_MFPT_BOUNDARY_SPREAD) cb = c1;
   }
+  {   /* in one dimension the Kuhn simplex is the cell: the same weights */
+    mbd_mfpt_chain_result cx;
+    mh.simplex = 1;
+    rc = mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &cx, NULL, NULL, NULL, &err);
+    mh.simplex = 0;
+    tap_ok(rc == MBD_OK && memcmp(&cx, &c1, sizeof cx) == 0,
+           "chain, boundary map, simplex weights on one axis: the multilinear chain bit for bit");
+  }
   cb1 = cs1;   /* the boundary's chain, for the distributed runs */
   cs1.boundary = MBD_MFPT_BOUNDARY_SPREAD;
   c1 = cb;
@@ -356,6 +366,15 @@ static void test_rimless(void)
   tap_ok(mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err) == MBD_EINVAL,
          "the chain at sigma 0: MBD_EINVAL");
   cs1.sigma = 0.01;
+  cs1.boundary = 5;
+  tap_ok(mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err) == MBD_EINVAL &&
+             strstr(err.msg, "boundary 5"),
+         "the chain with boundary 5: MBD_EINVAL: %s", err.msg);
+  cs1.boundary = MBD_MFPT_BOUNDARY_MAP;
+  mh.simplex = 2;
+  tap_ok(mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err) == MBD_EINVAL,
+         "a mesh with weights 2: MBD_EINVAL: %s", err.msg);
+  mh.simplex = 0;
   mh.z[0][3] = mh.z[0][2];
   tap_ok(mbd_mfpt_chain(m, &o, NULL, v, &mh, &cs1, &c1, NULL, NULL, NULL, &err) == MBD_EINVAL,
          "a mesh whose vertices do not increase: MBD_EINVAL");
