@@ -403,7 +403,7 @@ static int light(void)
 
 /* The paper's walker at sigma = 2 mm: the chain (the boundary's maps, points
  * outside the mesh clamped; 12^3 x 8, the pilot's mesh as mbd-run mfpt lays
- * it: about 330 000 maps, 40 s of one core) against Monte Carlo walkers of
+ * it: about 320 000 maps, 40 s of one core) against Monte Carlo walkers of
  * another seed.  The bound is 3 standard errors of the walkers' mean; the
  * chain's own error at this mesh is measured in doc/tutorial.md. */
 static void test_compass(void)
