@@ -11,7 +11,10 @@
  * (--pilot walkers, the same seed) visits: along the section variables
  * (--mesh axis, the default) or their principal axes (--mesh pca), over
  * their range by their quantiles (or --span standard deviations each way),
- * --cells vertices an axis, --heights slices of the height distribution.
+ * --cells vertices an axis, --heights slices of the height distribution;
+ * --boundary map (default: one more map where a cell's corners disagree on
+ * the next fall) or spread, --outside clamp (default) or leave, --interp
+ * multilinear (default) or simplex: the chain's discretisation (mfpt.h).
  *
  * Built with ./configure --with-mpi and started by mpirun, the walkers (in
  * blocks of 64) and the chain's states are distributed over the ranks and
@@ -54,6 +57,9 @@ typedef struct mfpt_opts {
   int pca;
   int cells, heights;
   int exact;                /* steps from v* exact before the chain takes over */
+  int boundary;             /* MBD_MFPT_BOUNDARY_MAP (default) or _SPREAD */
+  int simplex;              /* --interp simplex (1) or multilinear (0) */
+  int clamp;                /* --outside clamp (1) or leave (0) */
   double span;
   long pilot;
   const char *integrator;   /* --integrator, passed to cli_parse as --method */
@@ -140,7 +146,7 @@ static int take_own(int *argc, char **argv, mfpt_opts *g)
 {
   static const char *const names[] = {"sigma", "method", "walkers", "max-steps", "seed",  "threads",
                                       "mesh",  "cells",  "heights", "span",      "pilot", "integrator",
-                                      "plot",  "exact-steps"};
+                                      "plot",  "exact-steps", "boundary", "interp", "outside"};
   enum { N_NAMES = sizeof names / sizeof names[0] };
   int k = 0, n = *argc;
   long x;
@@ -226,6 +232,21 @@ static int take_own(int *argc, char **argv, mfpt_opts *g)
       if (get_long("--exact-steps", val, 1, 8, &x)) return 2;
       g->exact = (int)x;
       break;
+    case 14:
+      if (strcmp(val, "map") == 0) g->boundary = MBD_MFPT_BOUNDARY_MAP;
+      else if (strcmp(val, "spread") == 0) g->boundary = MBD_MFPT_BOUNDARY_SPREAD;
+      else return bad("--boundary", val, "expected map or spread");
+      break;
+    case 15:
+      if (strcmp(val, "simplex") == 0) g->simplex = 1;
+      else if (strcmp(val, "multilinear") == 0) g->simplex = 0;
+      else return bad("--interp", val, "expected multilinear or simplex");
+      break;
+    case 16:
+      if (strcmp(val, "clamp") == 0) g->clamp = 1;
+      else if (strcmp(val, "leave") == 0) g->clamp = 0;
+      else return bad("--outside", val, "expected clamp or leave");
+      break;
     }
   }
   *argc = k;
@@ -286,8 +307,10 @@ static void write_json(FILE *f, const mbd_model *m, const cli_record *rec, const
       json_num(f, c->fall_rate);
       fprintf(f, ", \"leave_rate\": ");
       json_num(f, c->leave_rate);
-      fprintf(f, ", \"states\": %ld, \"nonzeros\": %ld, \"maps\": %ld, \"iterations\": [%d, %d], \"converged\": %s",
-              c->states, c->nnz, c->maps, c->iter_power, c->iter_t, c->converged ? "true" : "false");
+      fprintf(f,
+              ", \"states\": %ld, \"nonzeros\": %ld, \"maps\": %ld, \"boundary_maps\": %ld, \"iterations\": [%d, %d], "
+              "\"converged\": %s",
+              c->states, c->nnz, c->maps, c->boundary_maps, c->iter_power, c->iter_t, c->converged ? "true" : "false");
       fprintf(f, ", \"mesh\": {\"centre\": ");
       json_vec(f, p->mesh.c, nv);
       fprintf(f, ", \"vertices\": [");
@@ -360,10 +383,13 @@ static void write_text(FILE *f, const mbd_model *m, const double *v, int nv, con
       const mbd_mfpt_chain_result *c = &p->ch;
       fprintf(f, "  Markov chain: MFPT = %.4g steps from v*, 1/(1 - lambda1) = %.4g (lambda1 = %.6f)\n",
               c->mfpt_vstar, c->mfpt_inf, c->lambda1);
-      fprintf(f, "                %d^%d vertices (%s) x %d heights = %ld states, %ld maps; per step %.3g fall, "
-                 "%.3g leave the mesh%s\n",
-              g->cells, nv, g->pca ? "pca" : "axis", g->heights, c->states, c->maps, c->fall_rate,
-              c->leave_rate, c->converged ? "" : " (NOT converged)");
+      fprintf(f, "                %d^%d vertices (%s) x %d heights = %ld states, %ld maps", g->cells, nv,
+              g->pca ? "pca" : "axis", g->heights, c->states, c->maps);
+      if (g->boundary == MBD_MFPT_BOUNDARY_MAP) fprintf(f, " (%ld at the fall boundary)", c->boundary_maps);
+      if (g->clamp) fprintf(f, "; per step %.3g fall%s\n", c->fall_rate, c->converged ? "" : " (NOT converged)");
+      else
+        fprintf(f, "; per step %.3g fall, %.3g leave the mesh%s\n", c->fall_rate, c->leave_rate,
+                c->converged ? "" : " (NOT converged)");
     }
     if (p->have_mc && p->have_ch && p->mc.fallen > 0 && p->mc.stderr_ > 0)
       fprintf(f, "  difference:   %.2f standard errors\n", (p->ch.mfpt_vstar - p->mc.mean) / p->mc.stderr_);
@@ -460,6 +486,8 @@ int cmd_mfpt(int argc, char **argv)
   go.cells = 8;
   go.heights = 8;
   go.exact = EXACT_DEFAULT;
+  go.boundary = MBD_MFPT_BOUNDARY_MAP;
+  go.clamp = 1;
   go.span = 0.0;   /* the pilot's range, half even, half by its quantiles */
   go.pilot = 200;
   cli_record_init(&rec, MFPT_CMD);
@@ -535,6 +563,13 @@ int cmd_mfpt(int argc, char **argv)
       rc = 2;
       goto done;
     }
+    if (go.boundary == MBD_MFPT_BOUNDARY_MAP && nvert * go.heights * go.heights * go.heights > 4e9) {
+      cli_error(MFPT_CMD ": %d^%d vertices x %d heights is too large a chain for --boundary map (its flags: "
+                "%.3g bytes; --boundary spread needs none)",
+                go.cells, nv, go.heights, nvert * go.heights * go.heights * go.heights);
+      rc = 2;
+      goto done;
+    }
     if (nvert * go.heights * go.heights > 2e9) {
       cli_error(MFPT_CMD ": %d^%d vertices x %d heights is too large a chain", go.cells, nv, go.heights);
       rc = 2;
@@ -576,6 +611,9 @@ int cmd_mfpt(int argc, char **argv)
       cli_record_add(&rec, "markov.span", "%s", cli_record_g(go.span, bb));
       cli_record_add(&rec, "markov.pilot", "%ld", go.pilot);
       cli_record_add(&rec, "markov.exact_steps", "%d", go.exact);
+      cli_record_add(&rec, "markov.boundary", "%s", go.boundary == MBD_MFPT_BOUNDARY_MAP ? "map" : "spread");
+      cli_record_add(&rec, "markov.interp", "%s", go.simplex ? "simplex" : "multilinear");
+      cli_record_add(&rec, "markov.outside", "%s", go.clamp ? "clamp" : "leave");
     }
     if (go.threads > 0) cli_record_add(&rec, "threads", "%d", go.threads);
     else cli_record_add(&rec, "threads", "auto");
@@ -620,7 +658,8 @@ int cmd_mfpt(int argc, char **argv)
     }
     if ((go.method & M_CHAIN) && !halt) {
       mbd_mfpt_mc_spec ps = ms;
-      mbd_mfpt_chain_spec cs = {go.sigma[k], go.heights, go.threads, go.exact, 0, 0.0, ms.dist};
+      mbd_mfpt_chain_spec cs = {go.sigma[k], go.heights, go.threads, go.exact, 0, 0.0, ms.dist,
+                                go.boundary};
       ps.walkers = go.pilot;
       ps.keep = 1;
       if (ps.max_steps > MFPT_PILOT_STEPS) ps.max_steps = MFPT_PILOT_STEPS;
@@ -632,6 +671,8 @@ int cmd_mfpt(int argc, char **argv)
         goto done;
       }
       b.base += (double)go.pilot;
+      p->mesh.simplex = go.simplex;
+      p->mesh.clamp = go.clamp;
       if (p->pilot.complete &&
           mbd_mfpt_chain(m, &co, mbd_gait_data(g)->p, v, &p->mesh, &cs, &p->ch, cli_rank_bar_show, &b,
                          &cli_interrupted, &err) != MBD_OK) {
