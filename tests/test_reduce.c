@@ -7,7 +7,13 @@
  *   - the new symbolic derivatives (T_D = ∂G/∂q_I, Ġ, the convective term
  *     c_D) against central differences of the tape's own G and Ġ;
  *   - with a section: step maps (RK4 dt = 1e-3, dopri at 1e-8 and 1e-12),
- *     the heel-strike time, fixed points and eigenvalues (dopri 1e-12);
+ *     the heel-strike time, fixed points and eigenvalues (dopri 1e-12; the
+ *     Newton iteration's exact Jacobian runs the reduced equations too);
+ *   - the exact Jacobian through the reduced equations (the walkers of
+ *     tests/test_exact, at their fixed points): its S(v) is mbd_gait_map's
+ *     bit for bit (the tangents ride on the same reduced run), and J agrees
+ *     with Richardson central differences of the reduced map to 1e-8, the
+ *     tolerance tests/test_exact uses for the full equations;
  *   - a model without qualifying modes gets none, and the switch off (no
  *     $MBD_REDUCE) builds none. */
 #include <dirent.h>
@@ -18,6 +24,7 @@
 
 #include "libmbd/compile/model.h"
 #include "libmbd/engine/reduced.h"
+#include "libmbd/gait/exact.h"
 #include "libmbd/gait/gait.h"
 #include "tests/tap.h"
 
@@ -326,6 +333,104 @@ static void check_sim_switch(const char *name, const mbd_model *mr, const mbd_mo
   if (!ok) tap_ok(0, "%s: two steps from the initial state (%s)", name, err.msg);
 }
 
+/* Central differences of the map, Richardson-extrapolated over h0, h0/2,
+ * h0/4 (as tests/test_exact) */
+static int jac_richardson(mbd_gait *g, const double *v, double h0, double *J)
+{
+  int n = mbd_gait_nv(g);
+  mbd_err err;
+  mbd_step_info info;
+  for (int j = 0; j < n; j++) {
+    double D[3][MBD_GAIT_MAX_NV];
+    for (int l = 0; l < 3; l++) {
+      double vp[MBD_GAIT_MAX_NV], vm[MBD_GAIT_MAX_NV], sp[MBD_GAIT_MAX_NV], sm[MBD_GAIT_MAX_NV];
+      double h = h0 * fmax(1.0, fabs(v[j])) / (1 << l);
+      memcpy(vp, v, (size_t)n * sizeof(double));
+      memcpy(vm, v, (size_t)n * sizeof(double));
+      vp[j] += h;
+      vm[j] -= h;
+      if (mbd_gait_map(g, vp, sp, &info, &err) || info.outcome != MBD_OUT_COMPLETED) return -1;
+      if (mbd_gait_map(g, vm, sm, &info, &err) || info.outcome != MBD_OUT_COMPLETED) return -1;
+      for (int i = 0; i < n; i++) D[l][i] = (sp[i] - sm[i]) / (vp[j] - vm[j]);
+    }
+    for (int i = 0; i < n; i++) {
+      double r1 = (4.0 * D[1][i] - D[0][i]) / 3.0, r2 = (4.0 * D[2][i] - D[1][i]) / 3.0;
+      J[i + j * n] = (16.0 * r2 - r1) / 15.0;
+    }
+  }
+  return 0;
+}
+
+/* The exact Jacobian of the reduced map (mr) at its fixed point: S(v) bit
+ * for bit mbd_gait_map's, J against Richardson differences of the reduced
+ * map (h0 as tests/test_exact: the simplest walker's ill-conditioned M̄
+ * needs a larger step), and against the full equations' exact J (mf): they
+ * differ as the differences of the two maps do. */
+static void check_exact(const char *name, const mbd_model *mr, const mbd_model *mf, int steps, double h0,
+                        int dopri)
+{
+  mbd_err err = {0};
+  mbd_gait_opts o;
+  mbd_gait_opts_default(&o);
+  o.map_steps = steps;
+  if (dopri) o.sim.method = MBD_INTEG_DOPRI5, o.sim.rtol = o.sim.atol = 1e-12;
+  const char *what = dopri ? "dopri 1e-12" : "RK4 dt=1e-3";
+  mbd_gait *g = mbd_gait_alloc(mr, &o, &err);
+  mbd_gait_exact *x = mbd_gait_exact_alloc(mr, &o, &err), *xf = mbd_gait_exact_alloc(mf, &o, &err);
+  double v[MBD_GAIT_MAX_NV], sv[MBD_GAIT_MAX_NV], s0[MBD_GAIT_MAX_NV], sf[MBD_GAIT_MAX_NV];
+  double J[256], Jr[256], Jf[256];
+  mbd_fp_result res;
+  mbd_step_info info;
+  int n = g ? mbd_gait_nv(g) : 0;
+  o.jac = MBD_JAC_CENTRAL;   /* the fixed point by differences: nothing of the tangents in it */
+  mbd_gait *gd = g ? mbd_gait_alloc(mr, &o, &err) : NULL;
+  int ok = g && gd && x && xf && mbd_gait_initial_v(gd, v, &err) == MBD_OK &&
+           mbd_gait_fixedpoint(gd, v, &res, NULL, NULL, &err) == MBD_OK && res.converged;
+  if (!tap_ok(ok, "%s %s: the reduced gait is found (%d-step map, central differences)", name, what, steps)) {
+    tap_diag("%s", err.msg);
+    goto out;
+  }
+  ok = mbd_gait_exact_jacobian(x, v, sv, J, &info, &err) == MBD_OK;
+  if (!tap_ok(ok, "%s %s: exact Jacobian through the reduced equations", name, what)) {
+    tap_diag("%s", err.msg);
+    goto out;
+  }
+  ok = mbd_gait_map(g, v, s0, &info, &err) == MBD_OK && info.outcome == MBD_OUT_COMPLETED;
+  tap_ok(ok && memcmp(s0, sv, (size_t)n * sizeof(double)) == 0,
+         "%s %s: S(v) of the exact Jacobian = the reduced mbd_gait_map bit for bit", name, what);
+  double dr = INFINITY, df = INFINITY, big = 0.0, wdr = 0.0, wdf = 0.0;
+  if (jac_richardson(g, v, h0, Jr) == 0) {
+    for (int i = 0; i < n * n; i++) {
+      big = fmax(big, fabs(Jr[i]));
+      wdr = fmax(wdr, fabs(J[i] - Jr[i]));
+    }
+    dr = wdr / big;
+  }
+  tap_ok(dr <= 1e-8, "%s %s: exact J = Richardson central differences of the reduced map (h = %g): %.2e "
+         "relative (1e-8)", name, what, h0, dr);
+  if (mbd_gait_exact_jacobian(xf, v, sf, Jf, &info, &err) == MBD_OK) {
+    for (int i = 0; i < n * n; i++) wdf = fmax(wdf, fabs(J[i] - Jf[i]));
+    df = wdf / big;
+  }
+  /* the two maps are different computations (RK4's error on 4 states or
+   * 8): their derivatives differ by the derivative of the integration
+   * error, which the differences of the two maps show alike */
+  mbd_gait *gf = mbd_gait_alloc(mf, &o, &err);
+  double Jrf[256], dd = INFINITY, wdd = 0.0;
+  if (gf && jac_richardson(gf, v, h0, Jrf) == 0) {
+    for (int i = 0; i < n * n; i++) wdd = fmax(wdd, fabs(Jr[i] - Jrf[i]));
+    dd = wdd / big;
+  }
+  mbd_gait_free(gf);
+  tap_ok(df <= 1e-6 && fabs(df - dd) <= 1e-8, "%s %s: exact J reduced - full equations' %.2e relative "
+         "(1e-6); their Richardson differences differ alike: %.2e", name, what, df, dd);
+out:
+  mbd_gait_exact_free(x);
+  mbd_gait_exact_free(xf);
+  mbd_gait_free(gd);
+  mbd_gait_free(g);
+}
+
 static int model_file(const char *n)
 {
   size_t len = strlen(n);
@@ -387,6 +492,18 @@ int main(void)
           check_gait(name, mr, mf);
           check_sim_switch(name, mr, mf);
         }
+        /* the walkers of tests/test_exact, with its steps and h0 */
+        static const struct {
+          const char *name;
+          int steps;
+          double h0;
+          int dopri;
+        } ex[] = {{"models/compass.xml", 1, 1e-4, 0},     {"models/simplest.xml", 1, 8e-4, 0},
+                  {"models/goswami.xml", 1, 1e-4, 0},     {"models/roundfoot-hipmass.xml", 1, 1e-4, 0},
+                  {"models/hipspring.xml", 1, 1e-4, 0},   {"models/asymmetric.xml", 2, 1e-4, 0},
+                  {"models/compass.xml", 1, 1e-3, 1},     {"models/asymmetric.xml", 2, 1e-3, 1}};
+        for (size_t j = 0; j < sizeof ex / sizeof ex[0]; j++)
+          if (strcmp(name, ex[j].name) == 0) check_exact(name, mr, mf, ex[j].steps, ex[j].h0, ex[j].dopri);
       }
       mbd_model_free(mf);
       mbd_model_free(mr);

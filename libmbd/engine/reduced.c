@@ -66,3 +66,20 @@ void mbd_reduced_positions(const mbd_model *m, mbd_data *d, const mbd_reduced *r
     d->qd[r->qdep[a]] = o[r->pGd + a];
   }
 }
+
+void mbd_reduced_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
+                         const double *din, double *out, double *dout)
+{
+  (void)m;
+  mbd_tape_eval_tangent(r->tape, d->in, din, out, dout, d->work);
+}
+
+void mbd_reduced_complete_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
+                                  double *din, double *out, double *dout)
+{
+  mbd_tape_eval_tangent(r->tape_pos, d->in, din, out, dout, d->work);
+  for (int a = 0; a < r->nd; a++) {
+    din[r->qdep[a]] = dout[r->pG + a];
+    din[m->nq + r->qdep[a]] = dout[r->pGd + a];
+  }
+}

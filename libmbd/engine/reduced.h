@@ -29,4 +29,24 @@ void mbd_reduced_complete(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
  * alone, by the mode's position tape (no dynamics; d->red is overwritten). */
 void mbd_reduced_positions(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
 
+/* Tangents in a reduced mode (the variational equations of [q_I | q̇_I]).
+ * A direction is a tape input direction din (m->nin): its q_I, q̇_I entries
+ * and those of the parameters, anchors and floor levels are read, its q_D,
+ * q̇_D entries are not (the reduced tapes do not depend on them). */
+
+/* Forward mode on r's run tape at the independent state of d: the values
+ * into out and their derivatives along din into dout (r->n each), among
+ * them δq̈ (all nq, at r->qdd), δG and δĠ (at r->G, r->Gd).  The same
+ * tape, so δq̈ is the derivative of the q̈ the reduced run integrates. */
+void mbd_reduced_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
+                         const double *din, double *out, double *dout);
+
+/* The dependent entries of din from its independent ones, by forward mode
+ * on r's position tape at the independent state of d: δq_D = δG (T_D δq_I
+ * and G's derivatives in the parameters, anchors, floor), δq̇_D = δĠ.  The
+ * full direction is then tangent to the mode's constraints.  out, dout:
+ * r->n_pos doubles of work. */
+void mbd_reduced_complete_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
+                                  double *din, double *out, double *dout);
+
 #endif

@@ -58,15 +58,20 @@ struct mbd_sim {
 
   /* reduced equations (libmbd/engine/reduced.h): use_red, the model has
    * them and mbd_sim_set_reduced did not turn them off; red, those of the
-   * current mode while no tangents or friction needs are carried (else
-   * NULL: the full equations), integrated in [q_I | q̇_I] (2 ni states) by
-   * ir = integ_r[ni] (one integrator per ni of the model's modes); dw_red,
-   * s->dw holds a successful reduced evaluation at its independent state;
-   * yr: 2 nq, the reduced state and its slope */
+   * current mode while no friction needs are carried (else NULL: the full
+   * equations), integrated in [q_I | q̇_I] (2 ni states) by ir = integ_r[ni]
+   * (one integrator per ni of the model's modes); dw_red, s->dw holds a
+   * successful reduced evaluation at its independent state; yr: 2 nq, the
+   * reduced state and its slope.  With tangents: tYr, 2nq × nt (stride 2nq),
+   * the tangents of [q_I | q̇_I] the reduced integrator carries (s->tY is
+   * completed from them after every step); tydr, 2nq, the reduced
+   * interpolant's time derivative; rto, rtd, the reduced tapes' values and
+   * tangents (the largest r->n) */
   int use_red, dw_red;
   const mbd_reduced *red;
   mbd_integ **integ_r, *ir;
   double *yr;
+  double *tYr, *tydr, *rto, *rtd;
 };
 
 #define FR0(s, c) ((s)->fr[(c)])
@@ -177,6 +182,10 @@ void mbd_sim_free(mbd_sim *s)
     for (int k = 0; k <= s->m->nq; k++) mbd_integ_free(s->integ_r[k]);
   mbd_free(s->integ_r);
   mbd_free(s->yr);
+  mbd_free(s->tYr);
+  mbd_free(s->tydr);
+  mbd_free(s->rto);
+  mbd_free(s->rtd);
   mbd_data_free(s->dw);
   mbd_free(s->yi);
   mbd_free(s->g0);
@@ -222,6 +231,20 @@ int mbd_sim_set_tangents(mbd_sim *s, int nt, double *dY, size_t ld, unsigned fla
     s->tdq = mbd_calloc(nq * (size_t)nt + 1, sizeof(double));
     s->tk = mbd_calloc(2 * nq * (size_t)nt + 1, sizeof(double));
     if (!s->tydot) s->tydot = mbd_calloc(2 * nq + 1, sizeof(double));
+    if (m->n_red > 0) {   /* the reduced modes' tangents (red_tangents_*) */
+      size_t nr = 1;
+      for (int k = 0; k < m->n_red; k++)
+        if ((size_t)m->red[k].n > nr) nr = (size_t)m->red[k].n;
+      mbd_free(s->tYr);
+      s->tYr = mbd_calloc(2 * nq * (size_t)nt + 1, sizeof(double));
+      if (!s->tydr) s->tydr = mbd_calloc(2 * nq + 1, sizeof(double));
+      if (!s->rto) s->rto = mbd_calloc(nr + 1, sizeof(double));
+      if (!s->rtd) s->rtd = mbd_calloc(nr + 1, sizeof(double));
+      if (!s->tYr || !s->tydr || !s->rto || !s->rtd) {
+        s->nt = s->nt_cap = 0;
+        return mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the tangents");
+      }
+    }
     if (!s->tpos) s->tpos = mbd_calloc(2 * (size_t)m->ncomp * (nq + 1) + 1, sizeof(double));
     if (!s->tw && !(s->tw = mbd_tangent_ws_alloc(m, err))) {
       s->nt = s->nt_cap = 0;
@@ -237,6 +260,12 @@ int mbd_sim_set_tangents(mbd_sim *s, int nt, double *dY, size_t ld, unsigned fla
     s->nt = 0;
     return rc;
   }
+  if (s->integ_r)
+    for (int k = 0; k <= m->nq; k++)
+      if (s->integ_r[k] && (rc = mbd_integ_set_tangents(s->integ_r[k], nt, err)) != MBD_OK) {
+        s->nt = 0;
+        return rc;
+      }
   s->nt = nt;
   s->tY = nt > 0 ? dY : NULL;
   s->tld = ld;
@@ -389,6 +418,78 @@ static int ode_tangent(void *ctx, double t, const double *y, const double *dydt,
   }
   s->tst.tangents += nt;
   return MBD_OK;
+}
+
+/* Direction j of the tape input from the reduced tangent yr (2 ni): q_I,
+ * q̇_I from yr, the parameters', anchors' and floor's from the run's tY; the
+ * dependent entries 0 (the reduced tapes do not read them). */
+static void red_direction(const mbd_sim *s, const mbd_reduced *r, const double *yr, int j,
+                          double *din)
+{
+  const mbd_model *m = s->m;
+  size_t nq = (size_t)m->nq, nin = (size_t)m->nin;
+  memset(din, 0, 2 * nq * sizeof(double));
+  for (int k = 0; k < r->ni; k++) {
+    din[r->qi[k]] = yr[k];
+    din[nq + r->qi[k]] = yr[r->ni + k];
+  }
+  memcpy(din + 2 * nq, s->tY + (size_t)j * s->tld + 2 * nq, (nin - 2 * nq) * sizeof(double));
+}
+
+/* The tangents of ode_red's slope at the stage it just evaluated: δk =
+ * [δq̇_I ; δq̈_I], δq̈_I by forward mode on the same reduced tape.  Where ode_red
+ * ran the general path (s->dw_red = 0: the full forward dynamics at the
+ * completed state), the directions are completed onto the constraints and
+ * the full tangents taken there (mbd_forward_tangents), as the values. */
+static int ode_tangent_red(void *ctx, double t, const double *y, const double *dydt, int nt,
+                           const double *dy, size_t ldy, double *ddydt, size_t ldd, mbd_err *err)
+{
+  mbd_sim *s = ctx;
+  const mbd_model *m = s->m;
+  const mbd_reduced *r = s->red;
+  mbd_data *w = s->dw;
+  size_t nq = (size_t)m->nq, nin = (size_t)m->nin;
+  const int ni = r->ni;
+  int rc;
+  (void)t;
+  (void)y;
+  (void)dydt;
+  for (int j = 0; j < nt; j++) {
+    const double *dj = dy + (size_t)j * ldy;
+    double *din = s->tdin + (size_t)j * nin, *kj = ddydt + (size_t)j * ldd;
+    red_direction(s, r, dj, j, din);
+    memcpy(kj, dj + ni, (size_t)ni * sizeof(double));
+    if (!s->dw_red) {
+      mbd_reduced_complete_tangent(m, w, r, din, s->rto, s->rtd);
+      continue;
+    }
+    mbd_reduced_tangent(m, w, r, din, s->rto, s->rtd);
+    for (int k = 0; k < ni; k++) kj[ni + k] = s->rtd[r->qdd + r->qi[k]];
+  }
+  if (!s->dw_red) {
+    if ((rc = mbd_forward_tangents(m, w, s->tw, nt, s->tdin, nin, s->tdq, nq, NULL, 0, err)) != MBD_OK)
+      return rc;
+    for (int j = 0; j < nt; j++)
+      for (int k = 0; k < ni; k++) ddydt[(size_t)j * ldd + ni + k] = s->tdq[(size_t)j * nq + r->qi[k]];
+  }
+  s->tst.tangents += nt;
+  return MBD_OK;
+}
+
+/* The run's full tangents s->tY (their 2nq state entries) from the reduced
+ * ones s->tYr at the independent state of d: q_I, q̇_I copied, q_D and q̇_D
+ * by the position tape's derivatives (mbd_reduced_complete_tangent). */
+static void red_tangents_full(mbd_sim *s, mbd_data *d)
+{
+  const mbd_model *m = s->m;
+  const mbd_reduced *r = s->red;
+  size_t nq = (size_t)m->nq;
+  for (int j = 0; j < s->nt; j++) {
+    double *din = s->tdin;
+    red_direction(s, r, s->tYr + (size_t)j * 2 * nq, j, din);
+    mbd_reduced_complete_tangent(m, d, r, din, s->rto, s->rtd);
+    memcpy(s->tY + (size_t)j * s->tld, din, 2 * nq * sizeof(double));
+  }
 }
 
 /* the work data gets the run's parameters, anchors and mode */
@@ -1077,7 +1178,10 @@ static void give_slope(mbd_sim *s, const mbd_data *d)
 }
 
 /* With tangents: the slope's tangents too, from the same forward evaluation
- * (d's factorisation), for the next step's first stage. */
+ * (d's factorisation), for the next step's first stage.  In a mode with
+ * reduced equations (a mode's start, or a step the general path ended) the
+ * full tangents, which the projection made tangent to the constraints, are
+ * restricted to [q_I | q̇_I], and so is the slope's. */
 static int give_slope_tangents(mbd_sim *s, mbd_data *d, mbd_err *err)
 {
   const mbd_model *m = s->m;
@@ -1086,6 +1190,22 @@ static int give_slope_tangents(mbd_sim *s, mbd_data *d, mbd_err *err)
   if ((rc = mbd_forward_tangents(m, d, s->tw, s->nt, s->tY, s->tld, s->tdq, nq, NULL, 0, err)) !=
       MBD_OK)
     return rc;
+  if (s->ir) {
+    const mbd_reduced *r = s->red;
+    const int ni = r->ni;
+    for (int j = 0; j < s->nt; j++) {
+      const double *y = s->tY + (size_t)j * s->tld;
+      double *yr = s->tYr + (size_t)j * 2 * nq, *kj = s->tk + (size_t)j * 2 * nq;
+      for (int k = 0; k < ni; k++) {
+        yr[k] = y[r->qi[k]];
+        yr[ni + k] = kj[k] = y[nq + r->qi[k]];
+        kj[ni + k] = s->tdq[(size_t)j * nq + r->qi[k]];
+      }
+    }
+    s->tst.tangents += s->nt;
+    mbd_integ_set_slope_tangents(s->ir, s->tk, 2 * nq);
+    return MBD_OK;
+  }
   for (int j = 0; j < s->nt; j++) {
     double *kj = s->tk + (size_t)j * 2 * nq;
     memcpy(kj, s->tY + (size_t)j * s->tld + nq, nq * sizeof(double));
@@ -1094,6 +1214,33 @@ static int give_slope_tangents(mbd_sim *s, mbd_data *d, mbd_err *err)
   s->tst.tangents += s->nt;
   mbd_integ_set_slope_tangents(s->integ, s->tk, 2 * nq);
   return MBD_OK;
+}
+
+/* With tangents, the end of a step that reduced_step_end completed: the
+ * reduced run tape's forward mode at the new independent state gives the
+ * next slope's tangents (δq̇_I, δq̈_I) and the dependent tangents (δG, δĠ:
+ * the full s->tY, for events, the run's end and the caller). */
+static void red_tangents_end(mbd_sim *s, mbd_data *d)
+{
+  const mbd_model *m = s->m;
+  const mbd_reduced *r = s->red;
+  size_t nq = (size_t)m->nq;
+  const int ni = r->ni;
+  for (int j = 0; j < s->nt; j++) {
+    const double *yr = s->tYr + (size_t)j * 2 * nq;
+    double *din = s->tdin, *y = s->tY + (size_t)j * s->tld, *kj = s->tk + (size_t)j * 2 * nq;
+    red_direction(s, r, yr, j, din);
+    mbd_reduced_tangent(m, d, r, din, s->rto, s->rtd);
+    memcpy(y, din, 2 * nq * sizeof(double));
+    for (int a = 0; a < r->nd; a++) {
+      y[r->qdep[a]] = s->rtd[r->G + a];
+      y[nq + r->qdep[a]] = s->rtd[r->Gd + a];
+    }
+    memcpy(kj, yr + ni, (size_t)ni * sizeof(double));
+    for (int k = 0; k < ni; k++) kj[ni + k] = s->rtd[r->qdd + r->qi[k]];
+  }
+  s->tst.tangents += s->nt;
+  mbd_integ_set_slope_tangents(s->ir, s->tk, 2 * nq);
 }
 
 /* mbd_project_active, with the tangents when they are carried */
@@ -1113,11 +1260,32 @@ static int event_tangents(mbd_sim *s, int c, double tstar, mbd_err *err)
   int nq = m->nq, n2 = 2 * nq, k0 = m->contacts[c].comp0, rc;
   size_t npos = (size_t)m->ncomp * ((size_t)nq + 1);
   mbd_data *w = s->dw;
-  if ((rc = mbd_integ_interp_tangents(s->integ, tstar, s->tydot, s->tY, s->tld, err)) != MBD_OK)
-    return rc;
-  /* (RK4's end slope may have been evaluated in w since interp()) */
-  memcpy(w->in, s->yi, (size_t)n2 * sizeof(double));
-  w->t = tstar;
+  if (s->ir) {
+    /* a reduced mode: the interpolant of [q_I | q̇_I] and of its tangents,
+     * completed at the interpolated state (s->yi, from interp()): the
+     * dependent tangents as red_tangents_full, the dependent part of ẏ as
+     * the derivative of (G, Ġ) along ẏ_I with the parameters held */
+    const mbd_reduced *r = s->red;
+    if ((rc = mbd_integ_interp_tangents(s->ir, tstar, s->tydr, s->tYr, 2 * (size_t)nq, err)) != MBD_OK)
+      return rc;
+    memcpy(w->in, s->yi, (size_t)n2 * sizeof(double));
+    w->t = tstar;
+    red_tangents_full(s, w);
+    double *din = s->tdin;
+    memset(din, 0, (size_t)m->nin * sizeof(double));
+    for (int k = 0; k < r->ni; k++) {
+      din[r->qi[k]] = s->tydr[k];
+      din[nq + r->qi[k]] = s->tydr[r->ni + k];
+    }
+    mbd_reduced_complete_tangent(m, w, r, din, s->rto, s->rtd);
+    memcpy(s->tydot, din, (size_t)n2 * sizeof(double));
+  } else {
+    if ((rc = mbd_integ_interp_tangents(s->integ, tstar, s->tydot, s->tY, s->tld, err)) != MBD_OK)
+      return rc;
+    /* (RK4's end slope may have been evaluated in w since interp()) */
+    memcpy(w->in, s->yi, (size_t)n2 * sizeof(double));
+    w->t = tstar;
+  }
   mbd_positions(m, w);
   const double *Dn = w->pos + m->ncomp + (size_t)k0 * nq;
   double gdot = 0.0;
@@ -1178,7 +1346,7 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   const mbd_model *m = s->m;
   int rc = sim_forward(s, d, err);
   if (rc != MBD_OK) return rc;
-  s->red = s->use_red && s->nt == 0 && !s->o.friction ? mbd_reduced_mode(m, d) : NULL;
+  s->red = s->use_red && !s->o.friction ? mbd_reduced_mode(m, d) : NULL;
   s->ir = s->red ? s->integ_r[s->red->ni] : NULL;
   if (s->ir) mbd_integ_reset(s->ir);
   s->dw_red = 0;
@@ -1259,7 +1427,13 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     if (s->ir) {
       const mbd_reduced *r = s->red;
       pack_red(r, d, s->yr);
-      rc = mbd_integ_step(s->ir, ode_red, s, &t, s->yr, &h, isfinite(t_end) ? t_end : 1e300, err);
+      if (s->nt == 0) {
+        rc = mbd_integ_step(s->ir, ode_red, s, &t, s->yr, &h, isfinite(t_end) ? t_end : 1e300, err);
+      } else {
+        rc = mbd_integ_step_tangents(s->ir, ode_red, ode_tangent_red, s, &t, s->yr, s->tYr,
+                                     2 * (size_t)nq, &h, isfinite(t_end) ? t_end : 1e300, err);
+        s->tst.steps++;
+      }
       for (int k = 0; k < r->ni; k++) {
         d->q[r->qi[k]] = s->yr[k];
         d->qd[r->qi[k]] = s->yr[r->ni + k];
@@ -1276,6 +1450,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     d->t = t1 = t;
     int red_end = s->red && reduced_step_end(s, d) == 0;
     if (!red_end) {
+      if (s->red && s->nt > 0) red_tangents_full(s, d);   /* then projected */
       if ((rc = project_active(s, d, err)) != MBD_OK) goto error;
       /* the end of the step: forces, gaps, fails.  Where the projection left
        * the state as the integrator's last stage evaluated it in s->dw
@@ -1286,7 +1461,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         goto error;
     }
     give_slope(s, d);
-    if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
+    if (s->nt > 0 && red_end) red_tangents_end(s, d);
+    else if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
     int best_kind = -1, best_idx = -1;
     {

@@ -172,8 +172,11 @@ long mbd_sim_nfev(const mbd_sim *s);
 
 /* The reduced equations of the contact modes that have them
  * (libmbd/compile/reduce.c: a model loaded with $MBD_REDUCE=1) are used
- * while no tangents and no friction needs are carried; on = 0 turns them
- * off for this simulation (the full equations, as without them). */
+ * while no friction needs are carried, with tangents too (their variational
+ * equations: forward mode on the reduced tapes, the full tangents restricted
+ * to [q_I | q̇_I] at a mode's start and completed by δG, δĠ after every step
+ * and at events); on = 0 turns them off for this simulation (the full
+ * equations, as without them). */
 void mbd_sim_set_reduced(mbd_sim *s, int on);
 
 /* Tangents (forward sensitivities) carried through the runs: nt directions
