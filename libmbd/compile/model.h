@@ -122,8 +122,10 @@ typedef struct mbd_aux_layout {
  * of M̄ q̈ − f̄ = Dᵀλ: Cᵀ λ = (M̄ q̈ − f̄)_D with C = ∂g_R/∂q_D; for a numeric C
  * λ = C⁻ᵀ (M̄ q̈ − f̄)_D = LA q̈_I + Lb in the tape.
  * tape: inputs as every tape's, outputs [q̈ | λ | check | G | Ġ | g, D] at
- * the offsets below; tape_pos the positions [G | Ġ | g, D] alone; tape_check
- * (tests only) the intermediate results too, at offsets of their own. */
+ * the offsets below; tape_pos the positions [G | Ġ | g, D] alone; tape_tan
+ * [q̈_I | G | Ġ], the part of tape the tangents need (forward mode, with no
+ * λ, check or positions to differentiate); tape_check (tests only) the
+ * intermediate results too, at offsets of their own. */
 typedef struct mbd_reduced {
   unsigned mask;       /* the active contacts (bit c: contact c) */
   int ni, nd;          /* independent and dependent coordinates; nd = rows */
@@ -144,6 +146,8 @@ typedef struct mbd_reduced {
   mbd_tape *tape_pos;  /* positions alone, the completion of a state: */
   int pG, pGd, ppos;   /*   G, Ġ (nd each), g and D (as pos above) */
   int n_pos;           /*   outputs */
+  mbd_tape *tape_tan;  /* tangents: q̈_I at 0 (ni), G at ni, Ġ at ni + nd */
+  int n_tan;           /*   outputs: ni + 2 nd */
   mbd_tape *tape_check;   /* the tests': */
   int Mr;              /*   ni (ni+1)/2: M_r's lower triangle, row by row */
   int fr;              /*   ni */

@@ -125,6 +125,24 @@ static int eliminate(compiler *c, const mbd_node *gc, mbd_reduced *r, mbd_node *
   return cmp_graph_status(c) ? 1 : 0;
 }
 
+/* The tangents' tape of a mode (r->tape_tan): [q̈_I | G | Ġ] of the run's
+ * outputs o (offsets r->qdd, r->G, r->Gd), the only ones the variational
+ * equations differentiate (libmbd/hybrid/hybrid.c: δq̈_I for the stages,
+ * δG and δĠ to complete a tangent); the same nodes, so forward mode on it
+ * gives the derivatives of what the run computes. */
+static int compile_tangent_tape(compiler *c, mbd_reduced *r, const mbd_node *in, const mbd_node *o,
+                                mbd_err *te)
+{
+  mbd_node sel[3 * RED_MAX_NQ];
+  int n = 0;
+  for (int k = 0; k < r->ni; k++) sel[n++] = o[r->qdd + r->qi[k]];
+  for (int a = 0; a < r->nd; a++) sel[n++] = o[r->G + a];
+  for (int a = 0; a < r->nd; a++) sel[n++] = o[r->Gd + a];
+  r->n_tan = n;
+  r->tape_tan = mbd_tape_compile(c->g, (size_t)c->m->nin, in, (size_t)n, sel, te);
+  return r->tape_tan ? 0 : 1;
+}
+
 /* One mode's reduced equations into r (its mask, rows set by the caller);
  * 1 when the mode does not qualify, else MBD_OK or an error. */
 static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const mbd_node *in,
@@ -371,7 +389,8 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
       r->ppos = r->pos - r->G;
       r->n_pos = np;
     }
-    if (!r->tape || !r->tape_check || !r->tape_pos) {
+    if (r->tape_pos) compile_tangent_tape(c, r, in, out + base, &te);
+    if (!r->tape || !r->tape_check || !r->tape_pos || !r->tape_tan) {
       rc = mbd_err_set(c->err, te.code, "%s: reduced equations: %s", m->file, te.msg);
       goto done;
     }
@@ -442,6 +461,7 @@ int cmp_compile_reduced(compiler *c, const cmp_tmt *e, const mbd_node *gc)
       mbd_tape_free(r->tape);
       mbd_tape_free(r->tape_check);
       mbd_tape_free(r->tape_pos);
+      mbd_tape_free(r->tape_tan);
       memset(r, 0, sizeof *r);
       rc = MBD_OK;
     } else if (rc) {

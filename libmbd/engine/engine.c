@@ -30,6 +30,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
       work = max_sz(work, mbd_tape_work_size(m->red[k].tape));
       work = max_sz(work, mbd_tape_work_size(m->red[k].tape_check));
       work = max_sz(work, mbd_tape_work_size(m->red[k].tape_pos));
+      work = max_sz(work, mbd_tape_work_size(m->red[k].tape_tan));
       nred = max_sz(nred, (size_t)m->red[k].n);
     }
     if (m->n_red > 0 && !(d->red = mbd_calloc(nred + 1, sizeof(double)))) goto oom;

@@ -71,7 +71,7 @@ void mbd_reduced_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
                          const double *din, double *out, double *dout)
 {
   (void)m;
-  mbd_tape_eval_tangent(r->tape, d->in, din, out, dout, d->work);
+  mbd_tape_eval_tangent(r->tape_tan, d->in, din, out, dout, d->work);
 }
 
 void mbd_reduced_complete_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,

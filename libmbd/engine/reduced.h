@@ -34,10 +34,11 @@ void mbd_reduced_positions(const mbd_model *m, mbd_data *d, const mbd_reduced *r
  * and those of the parameters, anchors and floor levels are read, its q_D,
  * q̇_D entries are not (the reduced tapes do not depend on them). */
 
-/* Forward mode on r's run tape at the independent state of d: the values
- * into out and their derivatives along din into dout (r->n each), among
- * them δq̈ (all nq, at r->qdd), δG and δĠ (at r->G, r->Gd).  The same
- * tape, so δq̈ is the derivative of the q̈ the reduced run integrates. */
+/* Forward mode on r's tangent tape at the independent state of d: the
+ * values into out and their derivatives along din into dout (r->n_tan
+ * each): δq̈_I (ni, at 0), δG (nd, at ni) and δĠ (nd, at ni + nd).  The
+ * run tape's nodes, so δq̈_I is the derivative of the q̈_I the reduced run
+ * integrates. */
 void mbd_reduced_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
                          const double *din, double *out, double *dout);
 

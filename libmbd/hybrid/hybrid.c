@@ -464,7 +464,7 @@ static int ode_tangent_red(void *ctx, double t, const double *y, const double *d
       continue;
     }
     mbd_reduced_tangent(m, w, r, din, s->rto, s->rtd);
-    for (int k = 0; k < ni; k++) kj[ni + k] = s->rtd[r->qdd + r->qi[k]];
+    memcpy(kj + ni, s->rtd, (size_t)ni * sizeof(double));
   }
   if (!s->dw_red) {
     if ((rc = mbd_forward_tangents(m, w, s->tw, nt, s->tdin, nin, s->tdq, nq, NULL, 0, err)) != MBD_OK)
@@ -1233,11 +1233,11 @@ static void red_tangents_end(mbd_sim *s, mbd_data *d)
     mbd_reduced_tangent(m, d, r, din, s->rto, s->rtd);
     memcpy(y, din, 2 * nq * sizeof(double));
     for (int a = 0; a < r->nd; a++) {
-      y[r->qdep[a]] = s->rtd[r->G + a];
-      y[nq + r->qdep[a]] = s->rtd[r->Gd + a];
+      y[r->qdep[a]] = s->rtd[ni + a];
+      y[nq + r->qdep[a]] = s->rtd[ni + r->nd + a];
     }
     memcpy(kj, yr + ni, (size_t)ni * sizeof(double));
-    for (int k = 0; k < ni; k++) kj[ni + k] = s->rtd[r->qdd + r->qi[k]];
+    memcpy(kj + ni, s->rtd, (size_t)ni * sizeof(double));
   }
   s->tst.tangents += s->nt;
   mbd_integ_set_slope_tangents(s->ir, s->tk, 2 * nq);
