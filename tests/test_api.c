@@ -627,7 +627,7 @@ static void test_cancel(const mbd_model *m)
          "written (%d)", rc);
   mbd_analysis_set_option(a, "jacobian", "exact", &err);
   atomic_store(&c.polls, 0);
-  c.at = 700;
+  c.at = 300;   /* within its one run: S(v) and the exact Jacobian's tangents together */
   rc = mbd_analysis_stability(a, v, 3, J, re, im, &fi, &err);
   tap_ok(rc == MBD_ECANCEL && has(&err, MBD_ECANCEL, "mbd_analysis_stability") && J[0] == 42.0,
          "stability cancelled in its Jacobian: MBD_ECANCEL");

@@ -845,6 +845,61 @@ static void test_sim_tangents(int dopri)
   mbd_model_free(m);
 }
 
+/* ------------------------- S(v) and J from one run: mbd_gait_map_jacobian */
+
+static int info_same(const mbd_step_info *a, const mbd_step_info *b)
+{
+  return a->outcome == b->outcome && a->fail == b->fail && a->period == b->period &&
+         a->length == b->length && a->t_fail == b->t_fail && a->section_diff == b->section_diff &&
+         a->section_var == b->section_var && a->section_after == b->section_after &&
+         a->section_completed == b->section_completed;
+}
+
+/* mbd_gait_map_jacobian (the exact Jacobian's one run, as Newton uses it)
+ * against mbd_gait_map then mbd_gait_jacobian: S(v), J and the step
+ * information (the section check's too) bit for bit, or the same error. */
+static void test_map_jacobian(const char *dir, const char *name, const char *set, int steps,
+                              int dopri, const double *v0, const char *what)
+{
+  mbd_err err;
+  char path[4096];
+  const char *src = getenv("MBD_SRCDIR");
+  snprintf(path, sizeof path, "%s/%s/%s.xml", src ? src : MBD_SRCDIR, dir, name);
+  mbd_model *m = mbd_model_load(path, set ? 1 : 0, set ? &set : NULL, &err);
+  if (!m) {
+    tap_ok(0, "%s: load: %s", name, err.msg);
+    return;
+  }
+  mbd_gait_opts o;
+  mbd_gait_opts_default(&o);
+  o.map_steps = steps;
+  if (dopri) {
+    o.sim.method = MBD_INTEG_DOPRI5;
+    o.sim.rtol = o.sim.atol = 1e-10;
+  }
+  mbd_gait *g = mbd_gait_alloc(m, &o, &err), *g2 = mbd_gait_alloc(m, &o, &err);
+  int n = g ? mbd_gait_nv(g) : 0, rc1 = -1, rc2 = -2;
+  double v[MBD_GAIT_MAX_NV], sv1[MBD_GAIT_MAX_NV], sv2[MBD_GAIT_MAX_NV];
+  double J1[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV], J2[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV];
+  mbd_step_info i1, i2;
+  if (g && g2 && (v0 || mbd_gait_initial_v(g, v, &err) == MBD_OK)) {
+    if (v0) memcpy(v, v0, (size_t)n * sizeof *v);
+    rc1 = mbd_gait_map(g, v, sv1, &i1, &err);
+    if (rc1 == MBD_OK && i1.outcome == MBD_OUT_COMPLETED) rc1 = mbd_gait_jacobian(g, v, sv1, J1, &err);
+    else if (rc1 == MBD_OK) rc1 = MBD_ENOCONV;
+    rc2 = mbd_gait_map_jacobian(g2, v, sv2, J2, &i2, &err);
+  }
+  int same = rc1 == rc2 &&
+             (rc1 != MBD_OK || (memcmp(sv1, sv2, (size_t)n * sizeof *sv1) == 0 &&
+                                memcmp(J1, J2, (size_t)n * n * sizeof *J1) == 0 && info_same(&i1, &i2)));
+  tap_ok(same, "%s (%s, %s): S(v), J and the step information from one run = the map's and the "
+         "Jacobian's bit for bit (rc %d, %d; section difference %.3g)", name, dopri ? "dopri5" : "rk4", what,
+         rc1, rc2, rc1 == MBD_OK ? i1.section_diff : NAN);
+  mbd_gait_free(g);
+  mbd_gait_free(g2);
+  mbd_model_free(m);
+}
+
 int main(void)
 {
   /* forward tangent: no contact, the stance foot, both feet */
@@ -876,6 +931,17 @@ int main(void)
   for (size_t k = 0; k < sizeof REF / sizeof REF[0]; k++)   /* knee latches, stops */
     if (strcmp(REF[k].model, "kneed") == 0)
       test_primal_unchanged("models", "kneed", REF[k].v, 1, REF[k].dopri, 0);
+
+  for (size_t k = 0; k < sizeof REF / sizeof REF[0]; k++)
+    test_map_jacobian("models", REF[k].model, NULL, REF[k].steps, REF[k].dopri, REF[k].v, "near the gait");
+  test_map_jacobian("models", "compass3d", NULL, 1, 0, NULL, "its initial state");
+  test_map_jacobian("tests/models", "kneed-roundfoot", NULL, 1, 0, NULL, "its initial state");
+  /* a rate the section does not hold: the section check's difference */
+  test_map_jacobian("tests/models", "kneed-roundfoot", "k2rate=0.5", 1, 1, NULL, "k2rate = 0.5");
+  /* steps that do not complete: the same error */
+  test_map_jacobian("tests/models", "th-compass-release", NULL, 1, 0, vf, "a step that does not complete");
+  static const double vfall[3] = {0.2015, -4.0, 3.0};
+  test_map_jacobian("models", "compass", NULL, 1, 0, vfall, "a fall");
 
   test_sim_tangents(0);
   test_sim_tangents(1);

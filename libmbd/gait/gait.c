@@ -133,6 +133,40 @@ int mbd_gait_step_end(const mbd_model *m, int k, int i, const mbd_sim_result *r,
   return MBD_OK;
 }
 
+/* The section check: the state d after the step against the completion of
+ * its own independent variables sv at the same footholds, over the variables
+ * the completion does not hold (neither independent nor solved from a
+ * constraint: they are their <coordinate> values whatever v is), into
+ * info->section_*.  Those solved from the constraints follow from v and the
+ * contact state, which mbd_section_check has compared (a wheel's symmetric
+ * spokes may be touched by another one than <initial> names:
+ * models/rimless.xml).  A cyclic coordinate (the position along the slope of
+ * a walker whose rolling is on the velocities) is carried from d by the
+ * completion. */
+static int section_compare(mbd_gait *g, mbd_data *d, const double *sv, mbd_step_info *info, mbd_err *err)
+{
+  const mbd_model *m = g->m;
+  int rc;
+  info->section_var = -1;
+  info->section_diff = info->section_after = info->section_completed = 0.0;
+  mbd_data *c = g->dc;
+  memcpy(c->p, d->p, (size_t)m->np * sizeof(double));
+  if ((rc = mbd_section_complete(m, c, g->nv, m->section.indep, sv, d, err)) != MBD_OK ||
+      (rc = mbd_section_roles(m, c, g->held, err)) != MBD_OK)
+    return rc;
+  for (int i = 0; i < 2 * m->nq; i++) {
+    if (g->held[i] != MBD_HELD_INITIAL) continue;   /* MBD_HELD_CYCLIC: carried */
+    double e = fabs(d->q[i] - c->q[i]) / fmax(1.0, fabs(c->q[i]));
+    if (!(e <= info->section_diff)) {
+      info->section_diff = isnan(e) ? INFINITY : e;
+      info->section_var = i;
+      info->section_after = d->q[i];
+      info->section_completed = c->q[i];
+    }
+  }
+  return MBD_OK;
+}
+
 int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err)
 {
   return mbd_gait_map_floor(g, v, 0.0, 0.0, sv, info, err);
@@ -169,31 +203,7 @@ int mbd_gait_map_floor(mbd_gait *g, const double *v, double hp, double h, double
   }
   for (int i = 0; i < g->nv; i++) sv[i] = d->q[m->section.indep[i]];
   info->outcome = MBD_OUT_COMPLETED;
-  /* the section check: the state after the step against the completion of
-   * its own independent variables at the same footholds, over the variables
-   * the completion does not hold (neither independent nor solved from a
-   * constraint: they are their <coordinate> values whatever v is).  Those
-   * solved from the constraints follow from v and the contact state, which
-   * mbd_section_check has compared (a wheel's symmetric spokes may be
-   * touched by another one than <initial> names: models/rimless.xml).
-   * A cyclic coordinate (the position along the slope of a walker whose
-   * rolling is on the velocities) is carried from d by the completion. */
-  mbd_data *c = g->dc;
-  memcpy(c->p, d->p, (size_t)m->np * sizeof(double));
-  if ((rc = mbd_section_complete(m, c, g->nv, m->section.indep, sv, d, err)) != MBD_OK ||
-      (rc = mbd_section_roles(m, c, g->held, err)) != MBD_OK)
-    return rc;
-  for (int i = 0; i < 2 * m->nq; i++) {
-    if (g->held[i] != MBD_HELD_INITIAL) continue;   /* MBD_HELD_CYCLIC: carried */
-    double e = fabs(d->q[i] - c->q[i]) / fmax(1.0, fabs(c->q[i]));
-    if (!(e <= info->section_diff)) {
-      info->section_diff = isnan(e) ? INFINITY : e;
-      info->section_var = i;
-      info->section_after = d->q[i];
-      info->section_completed = c->q[i];
-    }
-  }
-  return MBD_OK;
+  return section_compare(g, d, sv, info, err);
 }
 
 /* res->fixed from the residual and the section check of res->info */
@@ -264,6 +274,34 @@ int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J,
     }
   }
   return MBD_OK;
+}
+
+/* S(v), J and the step information from the one run of the exact Jacobian,
+ * whose S(v) and state after the step are mbd_gait_map's bit for bit: the
+ * separate map before it is saved.  MBD_OK; MBD_ECANCEL (the caller stops);
+ * else non-zero when that run does not give them (another Jacobian, a step
+ * that does not complete, an event it does not differentiate, no memory):
+ * the caller then takes the separate map and mbd_gait_jacobian, as without
+ * this, which name what happened. */
+static int map_jacobian(mbd_gait *g, const double *v, double *sv, double *J, mbd_step_info *info,
+                        mbd_err *err)
+{
+  int rc;
+  if (g->o.jac != MBD_JAC_EXACT) return MBD_EINVAL;
+  if (!g->exact && !(g->exact = mbd_gait_exact_alloc(g->m, &g->o, NULL))) return MBD_ENOMEM;
+  mbd_data *x = mbd_gait_exact_data(g->exact);
+  memcpy(x->p, g->d->p, (size_t)g->m->np * sizeof(double));
+  if ((rc = mbd_gait_exact_jacobian(g->exact, v, sv, J, info, err)) != MBD_OK) return rc;
+  return section_compare(g, x, sv, info, err);
+}
+
+int mbd_gait_map_jacobian(mbd_gait *g, const double *v, double *sv, double *J, mbd_step_info *info,
+                          mbd_err *err)
+{
+  int rc = map_jacobian(g, v, sv, J, info, err);
+  if (rc == MBD_OK || rc == MBD_ECANCEL) return rc;
+  if ((rc = map_ok(g, v, sv, info, "Jacobian", err)) != MBD_OK) return rc;
+  return mbd_gait_jacobian(g, v, sv, J, err);
 }
 
 extern void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda,
@@ -368,13 +406,16 @@ int mbd_gait_stability(mbd_gait *g, const double *v, mbd_fp_result *res, mbd_err
 {
   int n = g->nv, rc;
   double sv[MBD_GAIT_MAX_NV];
+  int have_j;
   memset(res, 0, sizeof *res);
-  if ((rc = map_ok(g, v, sv, &res->info, "stability", err)) != MBD_OK) return rc;
+  if ((rc = map_jacobian(g, v, sv, res->J, &res->info, err)) == MBD_ECANCEL) return rc;
+  have_j = rc == MBD_OK;
+  if (!have_j && (rc = map_ok(g, v, sv, &res->info, "stability", err)) != MBD_OK) return rc;
   double r[MBD_GAIT_MAX_NV];
   for (int i = 0; i < n; i++) r[i] = sv[i] - v[i];
   res->residual = mbd_dense_norm2(n, r);
   fixed_flag(g, res);
-  if ((rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
+  if (!have_j && (rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
   if ((rc = mbd_eig(n, res->J, res->re, res->im, res->vecs, err)) != MBD_OK) return rc;
   if ((rc = family_of(n, res, err)) != MBD_OK) return rc;
   verdict(n, res);
@@ -422,14 +463,19 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
   double dv[MBD_GAIT_MAX_NV], vt[MBD_GAIT_MAX_NV], svt[MBD_GAIT_MAX_NV];
   mbd_step_info info, infot;
   mbd_fp_iter it;
-  double prev_step = INFINITY;
+  double prev_step = INFINITY, Jt[MBD_GAIT_MAX_NV * MBD_GAIT_MAX_NV];
+  /* J at v is known (from the run that gave S(v): map_jacobian) */
+  int have_j;
 
   memset(res, 0, sizeof *res);
-  if ((rc = map_ok(g, v, sv, &info, "fixed point: the initial guess", err)) != MBD_OK) return rc;
+  if ((rc = map_jacobian(g, v, sv, res->J, &info, err)) == MBD_ECANCEL) return rc;
+  have_j = rc == MBD_OK;
+  if (!have_j && (rc = map_ok(g, v, sv, &info, "fixed point: the initial guess", err)) != MBD_OK) return rc;
   for (int k = 0; k <= g->o.max_iter; k++) {
     for (int i = 0; i < n; i++) r[i] = sv[i] - v[i];
     double res_norm = mbd_dense_norm2(n, r);
-    if ((rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
+    if (!have_j && (rc = mbd_gait_jacobian(g, v, sv, res->J, err)) != MBD_OK) return rc;
+    have_j = 0;
     /* Δv = (I − J)⁻¹ (S(v) − v); on a family of fixed points (I − J of
      * rank n − f, f eigenvalues 1) the minimum-norm solution, which moves to
      * the nearest point of the family */
@@ -480,6 +526,14 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
     char why_full[400] = "", why_last[400] = "";
     for (int half = 0; half <= 12; half++, lam *= 0.5) {
       for (int i = 0; i < n; i++) vt[i] = v[i] + lam * dv[i];
+      /* the full step is taken when its map completes: its run gives J too */
+      if (half == 0 && g->o.jac == MBD_JAC_EXACT) {
+        if ((rc = map_jacobian(g, vt, svt, Jt, &infot, err)) == MBD_ECANCEL) return rc;
+        if (rc == MBD_OK) {
+          have_j = accepted = 1;
+          break;
+        }
+      }
       rc = mbd_gait_map(g, vt, svt, &infot, err);
       /* a trial that does not complete a step, or whose state breaks a
        * constraint (MBD_EDOMAIN: a foot below the floor), is halved */
@@ -517,6 +571,7 @@ int mbd_gait_fixedpoint(mbd_gait *g, double *v, mbd_fp_result *res, mbd_fp_obser
     }
     memcpy(v, vt, (size_t)n * sizeof(double));
     memcpy(sv, svt, (size_t)n * sizeof(double));
+    if (have_j) memcpy(res->J, Jt, (size_t)n * n * sizeof(double));
     info = infot;
     res->iterations = k + 1;
   }

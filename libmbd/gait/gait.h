@@ -108,6 +108,13 @@ int mbd_gait_step_end(const mbd_model *m, int k, int i, const mbd_sim_result *r,
  * NULL).  MBD_ENOCONV if a (perturbed) step does not complete. */
 int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J, mbd_err *err);
 
+/* S(v), its step information (as mbd_gait_map) and J = dS/dv (as
+ * mbd_gait_jacobian): with the exact Jacobian from its one run, whose S(v)
+ * is the map's bit for bit.  MBD_ENOCONV (the message naming the outcome)
+ * when the step from v does not complete. */
+int mbd_gait_map_jacobian(mbd_gait *g, const double *v, double *sv, double *J, mbd_step_info *info,
+                          mbd_err *err);
+
 /* Eigenvalues (and right eigenvectors, columns, may be NULL) of the n×n
  * column-major matrix J by LAPACK dgeev (any n >= 1; above MBD_GAIT_MAX_NV
  * with a workspace of its own). */

@@ -483,10 +483,10 @@ static int arc_eval_at(mbd_gait *g, int ip, const double *v, double p, arc_eval 
   double h = 1e-6 * fmax(1e-2, fabs(p)), sp[MBD_GAIT_MAX_NV], sm[MBD_GAIT_MAX_NV];
   mbd_step_info inf;
   *P = p;
-  rc = mbd_gait_map(g, v, e->sv, &e->info, err);
+  /* S and J (with the exact Jacobian from one run) */
+  rc = mbd_gait_map_jacobian(g, v, e->sv, e->J, &e->info, err);
+  if (rc == MBD_ENOCONV) return mbd_err_set(err, MBD_ENOCONV, "arclength: the step does not complete");
   if (rc != MBD_OK) return rc;
-  if (e->info.outcome != MBD_OUT_COMPLETED) return mbd_err_set(err, MBD_ENOCONV, "arclength: the step does not complete");
-  if ((rc = mbd_gait_jacobian(g, v, e->sv, e->J, err)) != MBD_OK) return rc;
   *P = p + h;
   rc = mbd_gait_map(g, v, sp, &inf, err);
   if (rc == MBD_OK && inf.outcome == MBD_OUT_COMPLETED) {
