@@ -18,6 +18,7 @@ struct mbd_gait {
   unsigned char *held;     /* 2 nq: how the completion holds each variable */
   int nv;
   mbd_gait_exact *exact;   /* the exact Jacobian's buffers (lazily) */
+  long n_maps, n_jacs;     /* mbd_gait_counts */
 };
 
 const char *mbd_jac_name(mbd_jac_kind k)
@@ -88,6 +89,11 @@ void mbd_gait_free(mbd_gait *g)
 }
 
 int mbd_gait_nv(const mbd_gait *g) { return g->nv; }
+void mbd_gait_counts(const mbd_gait *g, long *maps, long *jacobians)
+{
+  if (maps) *maps = g->n_maps;
+  if (jacobians) *jacobians = g->n_jacs;
+}
 const mbd_model *mbd_gait_model(const mbd_gait *g) { return g->m; }
 const mbd_gait_opts *mbd_gait_options(const mbd_gait *g) { return &g->o; }
 mbd_data *mbd_gait_data(mbd_gait *g) { return g->d; }
@@ -182,6 +188,7 @@ int mbd_gait_map_floor(mbd_gait *g, const double *v, double hp, double h, double
   memset(info, 0, sizeof *info);
   info->fail = -1;
   info->section_var = -1;
+  g->n_maps++;
   mbd_data_forget_choices(d);   /* S(v) depends on v alone */
   rc = mbd_section_state_floor(m, d, g->nv, m->section.indep, v, -hp, err);
   if (rc != MBD_OK) return rc;
@@ -250,6 +257,7 @@ int mbd_gait_jacobian(mbd_gait *g, const double *v, const double *sv, double *J,
     if (!g->exact && !(g->exact = mbd_gait_exact_alloc(g->m, &g->o, err))) return err ? err->code : MBD_ENOMEM;
     /* the run's parameters (a sweep changes them) */
     memcpy(mbd_gait_exact_data(g->exact)->p, g->d->p, (size_t)g->m->np * sizeof(double));
+    g->n_jacs++;
     rc = mbd_gait_exact_jacobian(g->exact, v, s0, J, NULL, err);
     if (rc != MBD_EINVAL) return rc;
     kind = MBD_JAC_FORWARD;   /* an event the replay does not cover: differences */
@@ -291,6 +299,7 @@ static int map_jacobian(mbd_gait *g, const double *v, double *sv, double *J, mbd
   if (!g->exact && !(g->exact = mbd_gait_exact_alloc(g->m, &g->o, NULL))) return MBD_ENOMEM;
   mbd_data *x = mbd_gait_exact_data(g->exact);
   memcpy(x->p, g->d->p, (size_t)g->m->np * sizeof(double));
+  g->n_jacs++;
   if ((rc = mbd_gait_exact_jacobian(g->exact, v, sv, J, info, err)) != MBD_OK) return rc;
   return section_compare(g, x, sv, info, err);
 }

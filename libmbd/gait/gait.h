@@ -60,6 +60,10 @@ typedef struct mbd_gait mbd_gait;
 mbd_gait *mbd_gait_alloc(const mbd_model *m, const mbd_gait_opts *o, mbd_err *err);
 void mbd_gait_free(mbd_gait *g);
 int mbd_gait_nv(const mbd_gait *g);
+/* The step maps (mbd_gait_map, mbd_gait_map_floor, a difference Jacobian's)
+ * and the runs of the exact Jacobian (each a map with its tangents) made
+ * with g since it was allocated (for benchmarks; not thread-safe). */
+void mbd_gait_counts(const mbd_gait *g, long *maps, long *jacobians);
 const mbd_model *mbd_gait_model(const mbd_gait *g);
 const mbd_gait_opts *mbd_gait_options(const mbd_gait *g);
 /* The run state (parameters live in it: change them with mbd_gait_data()->p). */
@@ -220,12 +224,15 @@ typedef int (*mbd_sweep_observer)(void *ctx, int i, int n, const mbd_sweep_point
 /* Follow the fixed point from v (a guess at the first value) along
  * parameter `ip` (index into d->p) at n equally spaced values from a to b.
  * The points are solved in blocks (mbd_sweep_opts.block, default
- * MBD_SWEEP_PAIR = 2 consecutive points), all from the secant extrapolation
- * of the last two solutions before the block, so that the points of a block
- * can be solved at the same time (OpenMP threads, MPI ranks); the numbers
- * depend on the block size only, never on the thread or rank count.  A point
- * where Newton fails is retried from the last good solution and else marked
- * !ok.  Between two consecutive points where an eigenvalue crosses the unit
+ * MBD_SWEEP_PAIR = 2 consecutive points), all from the extrapolation of
+ * the last solutions before the block (the polynomial through up to five
+ * of them, of the order 1 .. 4 that would have predicted the last one best),
+ * so that the points of a block can be solved at the same time (OpenMP
+ * threads, MPI ranks); the numbers depend on the block size only, never on
+ * the thread or rank count.  A point where Newton fails from it, or whose
+ * first Newton step from a polynomial of order 2 or more is longer than
+ * that guess's distance from the last solution, is retried from the secant,
+ * then from the last good solution, and else marked !ok.  Between two consecutive points where an eigenvalue crosses the unit
  * circle, the crossing is located on the parameter (to 1e-10 relative) by
  * the Illinois variant of regula falsi on the test function, after the
  * branch has been followed between the two points with step control, and

@@ -24,8 +24,15 @@ const char *mbd_bif_name(mbd_bif_kind k)
   return "?";
 }
 
-/* Newton at parameter value p from v (in/out). */
-static int solve_at(mbd_gait *g, int ip, double p, double *v, mbd_sweep_point *pt)
+/* Newton's first step is at most *ctx (else it stops) */
+static int first_step_within(void *ctx, const mbd_fp_iter *it)
+{
+  return it->iter == 0 && !(it->step <= *(const double *)ctx);
+}
+
+/* Newton at parameter value p from v (in/out); with max_first, given up
+ * when its first step is longer than that (a guess that is no good). */
+static int solve_at_within(mbd_gait *g, int ip, double p, double *v, mbd_sweep_point *pt, double max_first)
 {
   mbd_fp_result r;
   mbd_err e;
@@ -33,7 +40,9 @@ static int solve_at(mbd_gait *g, int ip, double p, double *v, mbd_sweep_point *p
   mbd_gait_data(g)->p[ip] = p;
   memset(pt, 0, sizeof *pt);
   pt->param = p;
-  if (mbd_gait_fixedpoint(g, v, &r, NULL, NULL, &e) != MBD_OK || !r.converged) return -1;
+  if (mbd_gait_fixedpoint(g, v, &r, isfinite(max_first) ? first_step_within : NULL, &max_first, &e) != MBD_OK ||
+      !r.converged)
+    return -1;
   pt->ok = 1;
   memcpy(pt->v, v, (size_t)nv * sizeof(double));
   memcpy(pt->re, r.re, (size_t)nv * sizeof(double));
@@ -45,6 +54,11 @@ static int solve_at(mbd_gait *g, int ip, double p, double *v, mbd_sweep_point *p
   pt->length = r.info.length;
   pt->family = r.family;
   return 0;
+}
+
+static int solve_at(mbd_gait *g, int ip, double p, double *v, mbd_sweep_point *pt)
+{
+  return solve_at_within(g, ip, p, v, pt, INFINITY);
 }
 
 /* Test functions whose sign changes at a bifurcation:
@@ -184,6 +198,43 @@ static void predict(int nv, const mbd_sweep_point *pts, int last, int prev, doub
   }
 }
 
+/* The predictor of the sweep's points: the polynomial through the last
+ * good points of the branch (hist[0] the newest) at p, by Lagrange's
+ * formula, of the given order (0: the last point; 1: the secant). */
+#define SWEEP_ORDER 4
+static void extrapolate(int nv, const mbd_sweep_point *pts, const int *hist, int order, double p, double *v)
+{
+  memset(v, 0, (size_t)nv * sizeof(double));
+  for (int j = 0; j <= order; j++) {
+    double w = 1.0, pj = pts[hist[j]].param;
+    for (int k = 0; k <= order; k++)
+      if (k != j) w *= (p - pts[hist[k]].param) / (pj - pts[hist[k]].param);
+    for (int i = 0; i < nv; i++) v[i] += w * pts[hist[j]].v[i];
+  }
+}
+
+/* The order of the predictor from the nh points of the history: the one
+ * (1 .. SWEEP_ORDER) that would have predicted the newest point best from
+ * the ones before it.  On a smooth branch sampled finely each order gains
+ * a factor of about the spacing over the last; where the spacing is coarse
+ * for the branch's curvature the higher orders lose, and Newton from a bad
+ * guess costs many Jacobians or fails.  Two points: the secant; one: itself. */
+static int predictor_order(int nv, const mbd_sweep_point *pts, const int *hist, int nh)
+{
+  int best = nh >= 2 ? 1 : nh - 1;
+  double best_err = INFINITY, v[MBD_GAIT_MAX_NV];
+  for (int q = 1; q <= SWEEP_ORDER && q + 2 <= nh; q++) {
+    double e = 0.0;
+    extrapolate(nv, pts, hist + 1, q, pts[hist[0]].param, v);
+    for (int i = 0; i < nv; i++) e = fmax(e, fabs(v[i] - pts[hist[0]].v[i]));
+    if (e < best_err) {   /* NaN: not better */
+      best_err = e;
+      best = q;
+    }
+  }
+  return best;
+}
+
 /* Two solutions are the same point of a branch. */
 static int same_point(int n, const mbd_sweep_point *x, const mbd_sweep_point *y)
 {
@@ -283,43 +334,48 @@ static void branch_end(mbd_gait *g, int ip, const mbd_sweep_point *a, double pb,
 }
 
 /* Point i after the points before it: locate the bifurcations between it and
- * its predecessor, advance last/prev.  A test function that changes sign is
- * first checked by continuation with step control (bridge): the point may
- * have been solved on another branch, and a bifurcation is only reported
- * between two points of one branch, located and confirmed (locate). */
-static void advance(mbd_gait *g, int ip, int nv, mbd_sweep_point *pts, int i, int *last, int *prev,
+ * its predecessor, advance the predictor's history (hist[0 .. *nh - 1]: the
+ * last good points of the branch, newest first; hist[0] the last good point).
+ * A test function that changes sign is first checked by continuation with
+ * step control (bridge): the point may have been solved on another branch,
+ * and a bifurcation is only reported between two points of one branch,
+ * located and confirmed (locate). */
+static void advance(mbd_gait *g, int ip, int nv, mbd_sweep_point *pts, int i, int *hist, int *nh,
                     mbd_bifurcation *bifs, int max_bifs, int *n_bifs)
 {
+  int last = *nh > 0 ? hist[0] : -1;
   if (!pts[i].ok) {
     /* the branch is lost after a good point: a fold it turned back at? */
-    if (*last >= 0 && *last == i - 1) branch_end(g, ip, &pts[*last], pts[i].param, i, bifs, max_bifs, n_bifs);
-    *prev = -1;   /* restart the predictor after a gap (from the last good point) */
+    if (last >= 0 && last == i - 1) branch_end(g, ip, &pts[last], pts[i].param, i, bifs, max_bifs, n_bifs);
+    if (*nh > 1) *nh = 1;   /* restart the predictor after a gap (from the last good point) */
     return;
   }
-  if (*last >= 0 && *last == i - 1) {
+  if (last >= 0 && last == i - 1) {
     double t0[3], t1[3];
     int change = 0;
-    tests_of(nv, &pts[*last], t0);
+    tests_of(nv, &pts[last], t0);
     tests_of(nv, &pts[i], t1);
     for (int k = 0; k < 3; k++) change |= (t0[k] > 0) != (t1[k] > 0);
-    if (change && bridge(g, ip, nv, &pts[*last], *prev >= 0 ? &pts[*prev] : NULL, &pts[i]) != 0) {
+    if (change && bridge(g, ip, nv, &pts[last], *nh > 1 ? &pts[hist[1]] : NULL, &pts[i]) != 0) {
       /* the branch of the last point does not reach this one: no
        * bifurcation can be confirmed between them; restart the predictor */
-      *prev = -1;
-      *last = i;
+      hist[0] = i;
+      *nh = 1;
       return;
     }
     tests_of(nv, &pts[i], t1);
     for (int k = 0; k < 3; k++)
       if ((t0[k] > 0) != (t1[k] > 0) && *n_bifs < max_bifs) {
-        if (locate(g, ip, k, &pts[*last], &pts[i], &bifs[*n_bifs]) == 0) {
+        if (locate(g, ip, k, &pts[last], &pts[i], &bifs[*n_bifs]) == 0) {
           bifs[*n_bifs].index = i;
           (*n_bifs)++;
         }
       }
   }
-  *prev = *last;
-  *last = i;
+  if (*nh == SWEEP_ORDER + 2) (*nh)--;
+  memmove(hist + 1, hist, (size_t)*nh * sizeof *hist);
+  hist[0] = i;
+  (*nh)++;
 }
 
 #define SWEEP_MAX_BLOCK 64
@@ -333,7 +389,7 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
   mbd_data *d = mbd_gait_data(g);
   mbd_gait *gg[SWEEP_MAX_BLOCK] = {g};
   double saved;
-  int last = -1, prev = -1, nt = 1, start = so ? so->start : 0, done, rc = MBD_OK, stop = 0;
+  int hist[SWEEP_ORDER + 2], nh = 0, nt = 1, start = so ? so->start : 0, done, rc = MBD_OK, stop = 0;
   int bs = so && so->block > 0 ? so->block : MBD_SWEEP_PAIR;
   int rank = so && so->nranks > 1 ? so->rank : 0, nranks = so && so->nranks > 1 ? so->nranks : 1;
   if (n_done) *n_done = 0;
@@ -362,13 +418,15 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
    * they had just been computed; blocks stay aligned to multiples of bs, so
    * the block a resumed sweep starts in is predicted from the points before it */
   int p0 = start - start % bs;
-  for (int i = 0; i < p0; i++) advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
+  for (int i = 0; i < p0; i++) advance(g, ip, nv, pts, i, hist, &nh, bifs, max_bifs, n_bifs);
   done = start;
   for (int i0 = p0; i0 < n && !stop; i0 += bs) {
     int cnt = n - i0 < bs ? n - i0 : bs, mine[SWEEP_MAX_BLOCK], nm = 0;
     if (so && so->cancel && *so->cancel) break;
     for (int j = 0; j < cnt; j++)
       if (i0 + j >= start && j % nranks == rank) mine[nm++] = j;
+    /* one predictor for the block: its points do not depend on each other */
+    int order = predictor_order(nv, pts, hist, nh);
 #ifdef _OPENMP
 #pragma omp parallel for schedule(static, 1) num_threads(nt) if (nt > 1 && nm > 1)
 #endif
@@ -380,11 +438,26 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
       int i = i0 + mine[jj];
       double p = grid(a, b, n, i), v[MBD_GAIT_MAX_NV];
       double keep = mbd_gait_data(gg[t])->p[ip];
-      predict(nv, pts, last, prev, p, v0, v);
-      if (solve_at(gg[t], ip, p, v, &pts[i]) != 0 && last >= 0) {
-        /* retry from the last solution itself */
-        memcpy(v, pts[last].v, (size_t)nv * sizeof(double));
-        solve_at(gg[t], ip, p, v, &pts[i]);
+      /* from the polynomial through the last points; where Newton fails from
+       * it, from the secant, then from the last solution itself */
+      int orders[3], no = 0;
+      orders[no++] = order;
+      if (order > 1) orders[no++] = 1;
+      if (order > 0) orders[no++] = 0;
+      for (int k = 0; k < no; k++) {
+        double reach = INFINITY;
+        if (nh == 0) memcpy(v, v0, (size_t)nv * sizeof(double));
+        else extrapolate(nv, pts, hist, orders[k], p, v);
+        if (orders[k] > 1) {
+          /* a polynomial guess is given up when Newton's first step from it
+           * is longer than the guess's own step from the last solution: it
+           * is then no better than that solution, the branch bends more
+           * than the polynomial follows, and Newton from it may wander */
+          reach = 0.0;
+          for (int c = 0; c < nv; c++) reach += (v[c] - pts[hist[0]].v[c]) * (v[c] - pts[hist[0]].v[c]);
+          reach = sqrt(reach);
+        }
+        if (solve_at_within(gg[t], ip, p, v, &pts[i], reach) == 0) break;
       }
       mbd_gait_data(gg[t])->p[ip] = keep;
       pts[i].param = p;
@@ -400,7 +473,7 @@ int mbd_gait_sweep_run(mbd_gait *g, const mbd_sweep_opts *so, int ip, double a, 
     }
     for (int j = 0; j < cnt && stop != 1; j++) {
       int i = i0 + j;
-      advance(g, ip, nv, pts, i, &last, &prev, bifs, max_bifs, n_bifs);
+      advance(g, ip, nv, pts, i, hist, &nh, bifs, max_bifs, n_bifs);
       if (i < start) continue;
       done = i + 1;
       if (obs && obs(ctx, i, n, &pts[i])) stop = 1;

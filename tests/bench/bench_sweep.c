@@ -1,6 +1,7 @@
 /* tests/bench/bench_sweep.c — a 100-point slope sweep of the compass walker
- * (gamma 0.005 .. 0.03) by natural continuation (secant predictor, Newton
- * with the exact Jacobian), timed, with the share of the time spent in step
+ * (gamma 0.005 .. 0.03) by natural continuation (polynomial predictor, Newton
+ * with the exact Jacobian), timed, with the step maps and exact Jacobians
+ * counted (mbd_gait_counts) and the share of the time spent in step
  * maps and Jacobians measured separately; and the same range by
  * pseudo-arclength continuation.  Target: < 2 s for the sweep.
  * First the goal of issue 16 (item 8): the 100-point sweep (1 thread, the
@@ -93,12 +94,15 @@ int main(void)
   mbd_bifurcation bifs[8];
   int nb = 0, nb2 = 0, iters = 0, ok = 0, nd = 0;
   mbd_sweep_opts s1 = {.threads = 1}, s2 = {.threads = 2};
+  long maps0, jacs0, maps1, jacs1;
+  mbd_gait_counts(g, &maps0, &jacs0);
   double t0 = now();
   if (mbd_gait_sweep_run(g, &s1, ip, 0.005, 0.03, N, v, pts, bifs, 8, &nb, NULL, NULL, &nd, &err) != MBD_OK) {
     fprintf(stderr, "bench_sweep: %s\n", err.msg);
     return 1;
   }
   double t_sweep = now() - t0;
+  mbd_gait_counts(g, &maps1, &jacs1);
   t0 = now();
   if (mbd_gait_sweep_run(g, &s2, ip, 0.005, 0.03, N, v, pts2, bifs, 8, &nb2, NULL, NULL, &nd, &err) != MBD_OK) {
     fprintf(stderr, "bench_sweep: %s\n", err.msg);
@@ -121,17 +125,18 @@ int main(void)
   t0 = now();
   for (int r = 0; r < reps; r++) mbd_gait_jacobian(g, pts[N / 2].v, sv, J, &err);
   double t_jac = (now() - t0) / reps;
-  /* per point mbd_gait_fixedpoint evaluates S once, then S and J per
-   * Newton step, and J at the converged point (whose eigenvalues are kept) */
-  double est = (iters + N) * (t_map + t_jac);
+  /* the maps and Jacobians counted above, at the middle point's cost */
+  double est = (maps1 - maps0) * t_map + (jacs1 - jacs0) * t_jac;
   printf("bench_sweep: compass, gamma 0.005 .. 0.03, %d points (%d ok), %d Newton iterations, %d bifurcations\n",
          N, ok, iters, nb);
-  printf("  natural continuation, 1 thread : %.3f s (%.2f ms/point)\n", t_sweep, 1e3 * t_sweep / N);
+  printf("  natural continuation, 1 thread : %.3f s (%.2f ms/point); %ld step maps and %ld exact Jacobians "
+         "(%.2f and %.2f a point)\n", t_sweep, 1e3 * t_sweep / N, maps1 - maps0, jacs1 - jacs0,
+         (double)(maps1 - maps0) / N, (double)(jacs1 - jacs0) / N);
   printf("  natural continuation, 2 threads: %.3f s, speed-up %.2f (target < 2 s: %s); %s points\n", t_sweep2,
          t_sweep / t_sweep2, t_sweep2 < 2.0 ? "met" : "NOT met", same ? "identical" : "DIFFERENT");
   printf("  one step map %.3f ms, one exact Jacobian %.3f ms: maps+Jacobians account for ~%.0f%% "
          "(Jacobians %.0f%%)\n",
-         1e3 * t_map, 1e3 * t_jac, 100 * est / t_sweep, 100 * (iters + N) * t_jac / t_sweep);
+         1e3 * t_map, 1e3 * t_jac, 100 * est / t_sweep, 100 * (jacs1 - jacs0) * t_jac / t_sweep);
   /* pseudo-arclength over the same range */
   mbd_arc_opts ao;
   int na = 0;
