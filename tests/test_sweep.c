@@ -408,6 +408,40 @@ int main(void)
     same = r3 == MBD_OK && n3 == NT;
     for (int i = 0; i < NT && same; i++) same &= memcmp(t1[i].v, t3[i].v, sizeof t1[i].v) == 0;
     tap_ok(same, "a sweep resumed after 3 points equals the whole sweep bit for bit");
+    /* the predictor: on 40 points (spacing 3.8e-4) the polynomial through
+     * the last solutions is close enough for one Newton step a point once
+     * the branch is gentle (the secant needed two everywhere: 94 in all),
+     * and every step is the exact Jacobian's one run (no separate map) */
+    enum { NP = 40 };
+    mbd_sweep_point tp[NP];
+    long maps0, jacs0, maps1, jacs1;
+    int np = 0, nbp = 0, total = 0, ones = 1;
+    mbd_gait_counts(g, &maps0, &jacs0);
+    int rp = mbd_gait_sweep_run(g, &so1, ip, 0.005, 0.02, NP, v, tp, bifs, 8, &nbp, NULL, NULL, &np, &err);
+    mbd_gait_counts(g, &maps1, &jacs1);
+    for (int i = 0; i < NP; i++) {
+      total += tp[i].iterations;
+      if (i >= 22) ones &= tp[i].ok && tp[i].iterations == 1;
+    }
+    tap_ok(rp == MBD_OK && np == NP && ones && total <= 70 && maps1 == maps0 && jacs1 - jacs0 == total + NP,
+           "40-point sweep: one Newton step a point from point 22 on, %d in all (<= 70), %ld exact Jacobians "
+           "(= steps + points), %ld separate maps", total, jacs1 - jacs0, maps1 - maps0);
+    /* a sweep from a to a: every point the first one; the first block's from
+     * the guess, the others from the last solution (no polynomial: the
+     * parameter values coincide) */
+    mbd_sweep_point ta[4];
+    int na = 0, nba = 0, eq = 1;
+    mbd_gait_counts(g, &maps0, &jacs0);
+    rp = mbd_gait_sweep_run(g, &so1, ip, 0.01, 0.01, 4, v, ta, bifs, 8, &nba, NULL, NULL, &na, &err);
+    mbd_gait_counts(g, &maps1, &jacs1);
+    /* one exact Jacobian's run a later point: no attempt from a polynomial
+     * through coinciding values (0/0) */
+    eq &= jacs1 - jacs0 == ta[0].iterations + ta[1].iterations + 4;
+    for (int i = 0; i < 4; i++)
+      eq &= ta[i].ok && ta[i].param == 0.01 && memcmp(ta[i].v, ta[0].v, sizeof ta[0].v) == 0 &&
+            (i < MBD_SWEEP_PAIR || ta[i].iterations == 0);
+    tap_ok(rp == MBD_OK && na == 4 && eq, "a sweep from 0.01 to 0.01: 4 equal points, each after the first "
+           "block converged at its guess");
   } else {
     tap_ok(0, "parallel sweep set-up");
   }

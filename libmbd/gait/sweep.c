@@ -200,10 +200,14 @@ static void predict(int nv, const mbd_sweep_point *pts, int last, int prev, doub
 
 /* The predictor of the sweep's points: the polynomial through the last
  * good points of the branch (hist[0] the newest) at p, by Lagrange's
- * formula, of the given order (0: the last point; 1: the secant). */
+ * formula, of the given order (0: the last point; 1: the secant); the last
+ * point where two of them share a parameter value (a sweep from a to a). */
 #define SWEEP_ORDER 4
 static void extrapolate(int nv, const mbd_sweep_point *pts, const int *hist, int order, double p, double *v)
 {
+  for (int j = 0; j <= order; j++)
+    for (int k = 0; k < j; k++)
+      if (!(pts[hist[j]].param != pts[hist[k]].param)) order = 0;
   memset(v, 0, (size_t)nv * sizeof(double));
   for (int j = 0; j <= order; j++) {
     double w = 1.0, pj = pts[hist[j]].param;
