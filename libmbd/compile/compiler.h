@@ -215,6 +215,23 @@ typedef struct {
  * elements and the constraint functions gc (e's fbar, D, D2 allocated by
  * the caller; the M̄ pattern and values allocated here). */
 int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e);
+/* A contact mode's coordinates q = q(q_I): the independent ones qi (ni,
+ * their rate VARs qdi), the dependent ones qdep (nd), and the substitution
+ * q_D → G(q_I), q̇_D → Ġ (ns pairs from → to). */
+typedef struct {
+  int ni, nd;
+  const int *qi, *qdep;
+  const mbd_node *qdi;
+  size_t ns;
+  const mbd_node *from, *to;
+} cmp_reduction;
+
+/* The TMT assembly directly in q_I (reduce.c): the mass coordinates and the
+ * force elements at q = q(q_I) first, then T_I = ∂x/∂q_I, h its convective
+ * accelerations, M_r = T_Iᵀ M T_I (Mr: lower triangle, row by row),
+ * f_r = T_Iᵀ (f − M h) + the force elements' (fr: ni); and the dependent rows
+ * of M̄ q̈ − f̄ = LA q̈_I + Lb (LA: nd × ni row-major, Lb: nd). */
+int cmp_tmt_reduced(compiler *c, const cmp_reduction *rd, mbd_node *Mr, mbd_node *fr, mbd_node *LA, mbd_node *Lb);
 /* M̄ positive definite (or made so by the contacts active in <initial>),
  * checked on the compiled dynamics tape. */
 int cmp_check_mass_matrix(compiler *c);

@@ -7,10 +7,11 @@
  * constants, C invertible): g_R = C q_D + h(q_I, anchors, floor, p), so
  * q_D = G(q_I) = −C⁻¹ h, with h = g_R at q_D = 0 (exact, since g_R is linear
  * in q_D).  The typical case is a floating base and a stance foot: the hip's
- * slide joints in the rolling and normal-gap rows.  Everything else is
- * obtained from the full TMT quantities by substitution (q_D → G,
- * q̇_D → Ġ) and products with T_r, all symbolically, then compiled to one
- * tape per mode like the model's other tapes. */
+ * slide joints in the rolling and normal-gap rows.  M_r and f_r are
+ * assembled either directly in q_I (tmt.c, cmp_tmt_reduced: the body
+ * coordinates x(q(q_I))) or from the full M̄, f̄ by substitution (q_D → G,
+ * q̇_D → Ġ) and products with T_r, whichever tape is smaller; all
+ * symbolically, then compiled to tapes per mode like the model's others. */
 #include "libmbd/compile/compiler.h"
 
 #include <math.h>
@@ -125,10 +126,11 @@ static int eliminate(compiler *c, const mbd_node *gc, mbd_reduced *r, mbd_node *
   return cmp_graph_status(c) ? 1 : 0;
 }
 
-/* One mode's reduced equations into r (its mask, rows set by the caller);
- * 1 when the mode does not qualify, else MBD_OK or an error. */
+/* One mode's reduced equations into r (its mask, rows set by the caller),
+ * M_r and f_r assembled directly in q_I (from_mbar 0) or from the full M̄
+ * and f̄; 1 when the mode does not qualify, else MBD_OK or an error. */
 static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const mbd_node *in,
-                       mbd_reduced *r)
+                       mbd_reduced *r, int from_mbar)
 {
   mbd_model *m = c->m;
   mbd_sym *g = c->g;
@@ -151,6 +153,8 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
     for (int j = 0, k = 0; j < nq; j++)
       if (!isdep[j]) r->qi[k++] = j;
   }
+  mbd_node qdi[RED_MAX_NQ];
+  for (int k = 0; k < ni; k++) qdi[k] = c->qd[r->qi[k]];
   /* λ from the dependent rows: Cᵀ λ = (M̄ q̈ − f̄)_D with C = ∂g_R/∂q_D;
    * a numeric C is inverted here and folded into the tape, otherwise the
    * engine solves with C from the tape (r->lam_solve) */
@@ -192,43 +196,62 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
       s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_diff(g, Gd[a], c->q[r->qi[k]]), c->qd[r->qi[k]]));
     cv[r->qdep[a]] = s;
   }
-  /* M̄ (symmetric, from its lower CSC pattern) and f̄ at q_D = G, q̇_D = Ġ */
   for (int a = 0; a < nd; a++) {
     from[a] = c->q[r->qdep[a]];
     to[a] = G[a];
     from[nd + a] = c->qd[r->qdep[a]];
     to[nd + a] = Gd[a];
   }
-  for (size_t k = 0; k < nqq; k++) M[k] = zero;
-  for (int j = 0; j < nq; j++)
-    for (int p = m->mbar_colptr[j]; p < m->mbar_colptr[j + 1]; p++) {
-      int i = m->mbar_rowidx[p];
-      mbd_node v = mbd_sym_subst(g, e->mbar[p], 2 * (size_t)nd, from, to);
-      M[(size_t)i * nq + j] = M[(size_t)j * nq + i] = v;
+  /* M_r, f_r and the dependent rows of M̄ q̈ − f̄ = A q̈_I + b */
+  mbd_node *A = MT, *b = Mc, *Mr0 = M, *fr0 = f;
+  if (from_mbar) {
+    /* from the full M̄ and f̄ at q_D = G, q̇_D = Ġ */
+    mbd_node *Mf = mbd_calloc(nqq + 3 * (size_t)nq * ni + 2 * (size_t)nq + 1, sizeof *Mf);
+    if (!Mf) {
+      rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+      goto done;
     }
-  for (int i = 0; i < nq; i++) f[i] = mbd_sym_subst(g, e->fbar[i], 2 * (size_t)nd, from, to);
-  for (int i = 0; i < nq; i++) {
-    for (int k = 0; k < ni; k++) MT[(size_t)i * ni + k] = dot(g, nq, M + (size_t)i * nq, 1, T + k, (size_t)ni);
-    Mc[i] = dot(g, nq, M + (size_t)i * nq, 1, cv, 1);
+    mbd_node *ff = Mf + nqq, *MTf = ff + nq, *Mcf = MTf + (size_t)nq * ni;
+    for (size_t k = 0; k < nqq; k++) Mf[k] = zero;
+    for (int j = 0; j < nq; j++)
+      for (int p = m->mbar_colptr[j]; p < m->mbar_colptr[j + 1]; p++) {
+        int i = m->mbar_rowidx[p];
+        mbd_node v = mbd_sym_subst(g, e->mbar[p], 2 * (size_t)nd, from, to);
+        Mf[(size_t)i * nq + j] = Mf[(size_t)j * nq + i] = v;
+      }
+    for (int i = 0; i < nq; i++) ff[i] = mbd_sym_subst(g, e->fbar[i], 2 * (size_t)nd, from, to);
+    for (int i = 0; i < nq; i++) {
+      for (int k = 0; k < ni; k++) MTf[(size_t)i * ni + k] = dot(g, nq, Mf + (size_t)i * nq, 1, T + k, (size_t)ni);
+      Mcf[i] = dot(g, nq, Mf + (size_t)i * nq, 1, cv, 1);
+    }
+    for (int k = 0, n = 0; k < ni; k++)
+      for (int l = 0; l <= k; l++) Mr0[n++] = dot(g, nq, T + k, (size_t)ni, MTf + l, (size_t)ni);
+    for (int k = 0; k < ni; k++) {
+      mbd_node sum = zero;
+      for (int i = 0; i < nq; i++) {
+        double v;
+        if (is_num(g, T[(size_t)i * ni + k], &v) && v == 0.0) continue;
+        sum = mbd_sym_add(g, sum, mbd_sym_mul(g, T[(size_t)i * ni + k], mbd_sym_sub(g, ff[i], Mcf[i])));
+      }
+      fr0[k] = sum;
+    }
+    for (int a = 0; a < nd; a++) {
+      for (int k = 0; k < ni; k++) A[(size_t)a * ni + k] = MTf[(size_t)r->qdep[a] * ni + k];
+      b[a] = mbd_sym_sub(g, Mcf[r->qdep[a]], ff[r->qdep[a]]);
+    }
+    mbd_free(Mf);
+  } else {
+    cmp_reduction rd = {ni, nd, r->qi, r->qdep, qdi, 2 * (size_t)nd, from, to};
+    if ((rc = cmp_tmt_reduced(c, &rd, Mr0, fr0, A, b))) goto done;
   }
   if ((rc = cmp_graph_status(c))) goto done;
   /* outputs: M_r (lower, row by row), f_r, G, Ġ, T_D, c_D, LA, Lb */
   {
     int n = 0;
-    mbd_node bD[RED_MAX_NQ];
     r->Mr = n;
-    for (int k = 0; k < ni; k++)
-      for (int l = 0; l <= k; l++) out[n++] = dot(g, nq, T + k, (size_t)ni, MT + l, (size_t)ni);
+    for (int k = 0; k < ni * (ni + 1) / 2; k++) out[n++] = Mr0[k];
     r->fr = n;
-    for (int k = 0; k < ni; k++) {
-      mbd_node s = zero;
-      for (int i = 0; i < nq; i++) {
-        double v;
-        if (is_num(g, T[(size_t)i * ni + k], &v) && v == 0.0) continue;
-        s = mbd_sym_add(g, s, mbd_sym_mul(g, T[(size_t)i * ni + k], mbd_sym_sub(g, f[i], Mc[i])));
-      }
-      out[n++] = s;
-    }
+    for (int k = 0; k < ni; k++) out[n++] = fr0[k];
     r->cG = n;
     for (int a = 0; a < nd; a++) out[n++] = G[a];
     r->cGd = n;
@@ -238,22 +261,21 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
       for (int k = 0; k < ni; k++) out[n++] = T[(size_t)r->qdep[a] * ni + k];
     r->cD = n;
     for (int a = 0; a < nd; a++) out[n++] = cv[r->qdep[a]];
-    /* λ = C⁻ᵀ (M̄ q̈ − f̄)_D with (M̄ q̈)_D = (M̄T_r)_D q̈_I + (M̄c)_D */
-    for (int a = 0; a < nd; a++) bD[a] = mbd_sym_sub(g, Mc[r->qdep[a]], f[r->qdep[a]]);
+    /* λ = C⁻ᵀ (M̄ q̈ − f̄)_D = C⁻ᵀ (A q̈_I + b) */
     r->LA = n;
     for (int i = 0; i < nd; i++)
       for (int k = 0; k < ni; k++) {
         mbd_node s = zero;
         for (int a = 0; a < nd; a++)
           if (Ci[a * nd + i] != 0.0)
-            s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + i]), MT[(size_t)r->qdep[a] * ni + k]));
+            s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + i]), A[(size_t)a * ni + k]));
         out[n++] = s;
       }
     r->Lb = n;
     for (int i = 0; i < nd; i++) {
       mbd_node s = zero;
       for (int a = 0; a < nd; a++)
-        if (Ci[a * nd + i] != 0.0) s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + i]), bD[a]));
+        if (Ci[a * nd + i] != 0.0) s = mbd_sym_add(g, s, mbd_sym_mul(g, mbd_sym_const(g, Ci[a * nd + i]), b[a]));
       out[n++] = s;
     }
     /* the solve, straight-line: M_r = L diag(p) Lᵀ (no pivoting: M_r is
@@ -382,6 +404,17 @@ done:
   return rc;
 }
 
+static void red_free(mbd_reduced *r)
+{
+  mbd_free(r->qi);
+  mbd_free(r->qdep);
+  mbd_free(r->rows);
+  mbd_tape_free(r->tape);
+  mbd_tape_free(r->tape_check);
+  mbd_tape_free(r->tape_pos);
+  memset(r, 0, sizeof *r);
+}
+
 int cmp_compile_reduced(compiler *c, const cmp_tmt *e, const mbd_node *gc)
 {
   mbd_model *m = c->m;
@@ -432,17 +465,32 @@ int cmp_compile_reduced(compiler *c, const cmp_tmt *e, const mbd_node *gc)
     for (int k = 0; k < nc; k++)
       if (mask >> k & 1)
         for (int i = 0; i < m->contacts[k].ncomp; i++) r->rows[nr++] = m->contacts[k].comp0 + i;
-    rc = reduce_mode(c, e, gc, in, r);
+    /* M_r, f_r assembled both ways; the smaller run tape is kept.  Neither
+     * is smaller for every model: the direct assembly repeats the hip's
+     * slides in every body's rows, where M̄ sums the masses on them once
+     * (doc/performance.md) */
+    mbd_reduced alt = *r;
+    alt.qi = mbd_calloc((size_t)nq + 1, sizeof(int));
+    alt.qdep = mbd_calloc((size_t)nr + 1, sizeof(int));
+    alt.rows = mbd_calloc((size_t)nr + 1, sizeof(int));
+    if (alt.rows) memcpy(alt.rows, r->rows, (size_t)nr * sizeof(int));
+    rc = alt.qi && alt.qdep && alt.rows ? reduce_mode(c, e, gc, in, r, 0)
+                                        : mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    if (rc == MBD_OK) {
+      int rc2 = reduce_mode(c, e, gc, in, &alt, 1);
+      if (rc2 == MBD_OK && mbd_tape_n_instr(alt.tape) < mbd_tape_n_instr(r->tape)) {
+        mbd_reduced t = *r;
+        *r = alt;
+        alt = t;
+      } else if (rc2 != MBD_OK && rc2 != 1) {
+        rc = rc2;
+      }
+    }
+    red_free(&alt);
     m->n_red++;   /* kept to be freed; a mode that does not qualify is dropped below */
     if (rc == 1) {
       m->n_red--;
-      mbd_free(r->qi);
-      mbd_free(r->qdep);
-      mbd_free(r->rows);
-      mbd_tape_free(r->tape);
-      mbd_tape_free(r->tape_check);
-      mbd_tape_free(r->tape_pos);
-      memset(r, 0, sizeof *r);
+      red_free(r);
       rc = MBD_OK;
     } else if (rc) {
       goto done;

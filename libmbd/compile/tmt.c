@@ -240,6 +240,142 @@ done:
   return rc;
 }
 
+/* A force element's generalised force is tau times the derivative of its
+ * angle by the coordinates dq (a spring's or a torque's angle), or, for a
+ * torque about a spatial axis (general), tau times the derivative of its
+ * power per unit torque pw by the rates.  The potential is added to *pot. */
+typedef struct {
+  mbd_node angle, tau, pw;
+  qlist dq;
+  int general;
+} force_term;
+
+static int force_element(compiler *c, const mbd_spec_force *sf, const size_t *bptr, const int *bq, int *ubuf,
+                       force_term *ft, mbd_node *pot)
+{
+  mbd_sym *g = c->g;
+  const mbd_spec *s = c->spec;
+  mbd_node zero = mbd_sym_const(g, 0.0);
+  int rc;
+#define BODY_Q(b) ((qlist){bq + bptr[b], (int)(bptr[(b) + 1] - bptr[b])})
+  int b2 = cmp_find_body(s, sf->body2), b1 = cmp_find_body(s, sf->body1);
+  const name_entry *je = sf->joint ? cmp_find_name(c, sf->joint) : NULL;
+  if (sf->joint && (!je || je->kind != NAME_COORD))
+    return cmp_loc_err(c, MBD_ENAME, &sf->loc, "spring '%s': no joint named '%s'", sf->name, sf->joint);
+  if (!sf->joint && b2 < 0)
+    return cmp_loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body2 ? sf->body2 : "");
+  if (sf->body1 && b1 < 0)
+    return cmp_loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body1);
+  mbd_node angle, tau, power_w[3] = {zero, zero, zero};
+  qlist dq;
+  int general = 0;   /* a torque about a spatial axis: by its power */
+  if (je) {   /* a spring on one coordinate */
+    angle = c->q[je->index];
+    dq = (qlist){&je->index, 1};
+  } else {
+    angle = c->th[b2];
+    dq = BODY_Q(b2);
+    if (b1 >= 0) {
+      angle = mbd_sym_sub(g, angle, c->th[b1]);
+      dq = qlist_union(dq, BODY_Q(b1), ubuf);
+    }
+  }
+#undef BODY_Q
+  if (c->dim == 3 && !je) {
+    int planar = c->planar[b2] && (b1 < 0 || c->planar[b1]);
+    if (sf->kind == MBD_FORCE_SPRING && !planar)
+      return cmp_loc_err(c, MBD_EMODEL, &sf->loc,
+                       "spring '%s' between bodies: in a spatial model a spring acts on the relative "
+                       "angle about z of two bodies that turn about z alone, and body '%s' does not; "
+                       "give it joint=\"...\" (a spring on one hinge or slide coordinate)",
+                       sf->name, c->planar[b2] ? sf->body1 : sf->body2);
+    if (sf->kind == MBD_FORCE_TORQUE) {
+      mbd_node a[3];
+      int zs;
+      if ((rc = cmp_unit_axis(c, sf->axis, &sf->loc, "torque", sf->name, a, &zs))) return rc;
+      if (planar && zs) {
+        if (zs < 0) angle = mbd_sym_neg(g, angle);
+      } else {
+        /* power tau a . (omega2 - R2^T R1 omega1), omega in body frames */
+        cmp_frame f2, f1;
+        mbd_node R2[9], R1[9], w1[3], rel[3];
+        cmp_body_frame(c, b2, &f2);
+        cmp_body_frame(c, b1, &f1);
+        for (int r = 0; r < 3; r++) rel[r] = f2.w[r];
+        if (b1 >= 0) {
+          cmp_frame_matrix(c, &f2, R2);
+          cmp_frame_matrix(c, &f1, R1);
+          for (int r = 0; r < 3; r++)   /* R1 omega1: in the world frame */
+            w1[r] = mbd_sym_add(g, mbd_sym_add(g, mbd_sym_mul(g, R1[3 * r], f1.w[0]), mbd_sym_mul(g, R1[3 * r + 1], f1.w[1])),
+                                mbd_sym_mul(g, R1[3 * r + 2], f1.w[2]));
+          for (int r = 0; r < 3; r++)   /* minus R2^T (R1 omega1) */
+            rel[r] = mbd_sym_sub(g, rel[r], mbd_sym_add(g, mbd_sym_add(g, mbd_sym_mul(g, R2[r], w1[0]), mbd_sym_mul(g, R2[3 + r], w1[1])),
+                                                        mbd_sym_mul(g, R2[6 + r], w1[2])));
+        }
+        for (int r = 0; r < 3; r++) power_w[r] = mbd_sym_mul(g, a[r], rel[r]);
+        general = 1;
+      }
+    }
+  }
+  if (sf->kind == MBD_FORCE_SPRING) {
+    mbd_node k, d = zero, rest = zero;
+    if ((rc = cmp_parse(c, sf->stiffness, &sf->loc, "stiffness", &k))) return rc;
+    if (sf->damping && (rc = cmp_parse(c, sf->damping, &sf->loc, "damping", &d))) return rc;
+    if (sf->rest && (rc = cmp_parse(c, sf->rest, &sf->loc, "rest", &rest))) return rc;
+    mbd_node dev = mbd_sym_sub(g, angle, rest);
+    tau = mbd_sym_neg(g, mbd_sym_add(g, mbd_sym_mul(g, k, dev),
+                                     mbd_sym_mul(g, d, time_deriv(c, angle, dq))));
+    *pot = mbd_sym_add(g, *pot, mbd_sym_mul(g, mbd_sym_mul(g, mbd_sym_const(g, 0.5), k),
+                                          mbd_sym_mul(g, dev, dev)));
+  } else {
+    if ((rc = cmp_parse(c, sf->value, &sf->loc, "value", &tau))) return rc;
+  }
+  ft->angle = angle;
+  ft->tau = tau;
+  ft->dq = dq;
+  ft->general = general;
+  ft->pw = general ? mbd_sym_add(g, mbd_sym_add(g, power_w[0], power_w[1]), power_w[2]) : zero;
+  return MBD_OK;
+}
+
+/* A body's rotation block (rows k .. k+2 of kind 4): the generalised force
+ * fw = -(I h + wf x I omega) of its three rows and the kinetic energy
+ * 1/2 omega . I omega added to *kin.  W: the inertia tensor (3 x 3,
+ * row-major), w: omega, hw: its convective part, wf: the angular velocity
+ * of the frame the block is taken in. */
+static void rotation_block(mbd_sym *g, const mbd_node *W, const mbd_node *w, const mbd_node *hw, const mbd_node *wf,
+                           mbd_node *fw, mbd_node *kin)
+{
+  mbd_node Iw[3], Ih[3], zero = mbd_sym_const(g, 0.0);
+  for (int r = 0; r < 3; r++) {
+    Iw[r] = Ih[r] = zero;
+    for (int q2 = 0; q2 < 3; q2++) {
+      Iw[r] = mbd_sym_add(g, Iw[r], mbd_sym_mul(g, W[3 * r + q2], w[q2]));
+      Ih[r] = mbd_sym_add(g, Ih[r], mbd_sym_mul(g, W[3 * r + q2], hw[q2]));
+    }
+  }
+  for (int r = 0; r < 3; r++) {
+    int r1 = (r + 1) % 3, r2 = (r + 2) % 3;
+    mbd_node gyro = mbd_sym_sub(g, mbd_sym_mul(g, wf[r1], Iw[r2]), mbd_sym_mul(g, wf[r2], Iw[r1]));
+    fw[r] = mbd_sym_neg(g, mbd_sym_add(g, Ih[r], gyro));
+    *kin = mbd_sym_add(g, *kin, mbd_sym_mul(g, mbd_sym_const(g, 0.5), mbd_sym_mul(g, w[r], Iw[r])));
+  }
+}
+
+/* Gravity in the slope frame: x downhill along the slope, y normal. */
+static int slope_gravity(compiler *c, mbd_node *gsx, mbd_node *gsy)
+{
+  const mbd_spec *s = c->spec;
+  mbd_node grav, slope;
+  int rc;
+  if ((rc = cmp_parse(c, s->gravity, &s->world_loc, "gravity", &grav)) ||
+      (rc = cmp_parse(c, s->slope, &s->world_loc, "slope", &slope)))
+    return rc;
+  *gsx = mbd_sym_mul(c->g, grav, mbd_sym_unary(c->g, MBD_OP_SIN, slope));
+  *gsy = mbd_sym_neg(c->g, mbd_sym_mul(c->g, grav, mbd_sym_unary(c->g, MBD_OP_COS, slope)));
+  return MBD_OK;
+}
+
 int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
 {
   mbd_model *m = c->m;
@@ -251,7 +387,7 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
   int *bq = NULL, *tcol = mbd_malloc(cap_t * sizeof *tcol), *ubuf = NULL;
   mbd_node *tval = mbd_malloc(cap_t * sizeof *tval);
   mbd_node *h = mbd_calloc(nx + 1, sizeof *h), *xdot = mbd_calloc(nx + 1, sizeof *xdot);
-  mbd_node grav, slope, gsx, gsy, zero = mbd_sym_const(g, 0.0);
+  mbd_node gsx, gsy, zero = mbd_sym_const(g, 0.0);
 #define BODY_Q(b) ((qlist){bq + bptr[b], (int)(bptr[(b) + 1] - bptr[b])})
 
   if (!tptr || !tcol || !tval || !h || !xdot) { rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory"); goto done; }
@@ -260,12 +396,7 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
     rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
     goto done;
   }
-  if ((rc = cmp_parse(c, s->gravity, &s->world_loc, "gravity", &grav)) ||
-      (rc = cmp_parse(c, s->slope, &s->world_loc, "slope", &slope)))
-    goto done;
-  /* gravity in the slope frame: x downhill along the slope, y normal */
-  gsx = mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_SIN, slope));
-  gsy = mbd_sym_neg(g, mbd_sym_mul(g, grav, mbd_sym_unary(g, MBD_OP_COS, slope)));
+  if ((rc = slope_gravity(c, &gsx, &gsy))) goto done;
 
   /* T = dx/dq by rows, its non-zeros only; ẋ = T qd; h = d(T qd)/dq qd.
    * An angular velocity row (kind 4) is omega_k(q, qd) itself: its T row
@@ -308,24 +439,12 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
       /* a body's rotation: -(I h + omega x I omega), the kinetic energy
        * 1/2 omega . I omega, over the block's three rows */
       if ((size_t)c->x_blk[k] != k) continue;
-      mbd_node Iw[3], Ih[3], fw[3];
+      mbd_node fw[3];
       const mbd_node *W = &c->x_iw[3 * k], *w = &xdot[k], *hw = &h[k];
       /* the frame the block is taken in turns at wf: the body frame at w,
        * a wheel's spin frame at the rate of the frame before its hinge */
       const mbd_node *wf = c->x_wf[3 * k] != MBD_NODE_ERR ? &c->x_wf[3 * k] : w;
-      for (int r = 0; r < 3; r++) {
-        Iw[r] = Ih[r] = zero;
-        for (int q2 = 0; q2 < 3; q2++) {
-          Iw[r] = mbd_sym_add(g, Iw[r], mbd_sym_mul(g, W[3 * r + q2], w[q2]));
-          Ih[r] = mbd_sym_add(g, Ih[r], mbd_sym_mul(g, W[3 * r + q2], hw[q2]));
-        }
-      }
-      for (int r = 0; r < 3; r++) {
-        int r1 = (r + 1) % 3, r2 = (r + 2) % 3;
-        mbd_node gyro = mbd_sym_sub(g, mbd_sym_mul(g, wf[r1], Iw[r2]), mbd_sym_mul(g, wf[r2], Iw[r1]));
-        fw[r] = mbd_sym_neg(g, mbd_sym_add(g, Ih[r], gyro));
-        kin = mbd_sym_add(g, kin, mbd_sym_mul(g, mbd_sym_const(g, 0.5), mbd_sym_mul(g, w[r], Iw[r])));
-      }
+      rotation_block(g, W, w, hw, wf, fw, &kin);
       for (int r = 0; r < 3; r++)
         for (size_t p = tptr[k + r]; p < tptr[k + r + 1]; p++)
           e->fbar[tcol[p]] = mbd_sym_add(g, e->fbar[tcol[p]], mbd_sym_mul(g, tval[p], fw[r]));
@@ -346,91 +465,12 @@ int cmp_compile_tmt(compiler *c, const mbd_node *gc, cmp_tmt *e)
   }
   /* force elements: generalised forces by virtual power */
   for (size_t i = 0; i < s->n_forces; i++) {
-    const mbd_spec_force *sf = &s->forces[i];
-    int b2 = cmp_find_body(s, sf->body2), b1 = cmp_find_body(s, sf->body1);
-    const name_entry *je = sf->joint ? cmp_find_name(c, sf->joint) : NULL;
-    if (sf->joint && (!je || je->kind != NAME_COORD))
-      { rc = cmp_loc_err(c, MBD_ENAME, &sf->loc, "spring '%s': no joint named '%s'", sf->name, sf->joint); goto done; }
-    if (!sf->joint && b2 < 0)
-      { rc = cmp_loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body2 ? sf->body2 : ""); goto done; }
-    if (sf->body1 && b1 < 0)
-      { rc = cmp_loc_err(c, MBD_ENAME, &sf->loc, "no body named '%s'", sf->body1); goto done; }
-    mbd_node angle, tau, power_w[3] = {zero, zero, zero};
-    qlist dq;
-    int general = 0;   /* a torque about a spatial axis: by its power */
-    if (je) {   /* a spring on one coordinate */
-      angle = c->q[je->index];
-      dq = (qlist){&je->index, 1};
-    } else {
-      angle = c->th[b2];
-      dq = BODY_Q(b2);
-      if (b1 >= 0) {
-        angle = mbd_sym_sub(g, angle, c->th[b1]);
-        dq = qlist_union(dq, BODY_Q(b1), ubuf);
-      }
-    }
-    if (c->dim == 3 && !je) {
-      int planar = c->planar[b2] && (b1 < 0 || c->planar[b1]);
-      if (sf->kind == MBD_FORCE_SPRING && !planar) {
-        rc = cmp_loc_err(c, MBD_EMODEL, &sf->loc,
-                         "spring '%s' between bodies: in a spatial model a spring acts on the relative "
-                         "angle about z of two bodies that turn about z alone, and body '%s' does not; "
-                         "give it joint=\"...\" (a spring on one hinge or slide coordinate)",
-                         sf->name, c->planar[b2] ? sf->body1 : sf->body2);
-        goto done;
-      }
-      if (sf->kind == MBD_FORCE_TORQUE) {
-        mbd_node a[3];
-        int zs;
-        if ((rc = cmp_unit_axis(c, sf->axis, &sf->loc, "torque", sf->name, a, &zs))) goto done;
-        if (planar && zs) {
-          if (zs < 0) angle = mbd_sym_neg(g, angle);
-        } else {
-          /* power tau a . (omega2 - R2^T R1 omega1), omega in body frames */
-          cmp_frame f2, f1;
-          mbd_node R2[9], R1[9], w1[3], rel[3];
-          cmp_body_frame(c, b2, &f2);
-          cmp_body_frame(c, b1, &f1);
-          for (int r = 0; r < 3; r++) rel[r] = f2.w[r];
-          if (b1 >= 0) {
-            cmp_frame_matrix(c, &f2, R2);
-            cmp_frame_matrix(c, &f1, R1);
-            for (int r = 0; r < 3; r++)   /* R1 omega1: in the world frame */
-              w1[r] = mbd_sym_add(g, mbd_sym_add(g, mbd_sym_mul(g, R1[3 * r], f1.w[0]), mbd_sym_mul(g, R1[3 * r + 1], f1.w[1])),
-                                  mbd_sym_mul(g, R1[3 * r + 2], f1.w[2]));
-            for (int r = 0; r < 3; r++)   /* minus R2^T (R1 omega1) */
-              rel[r] = mbd_sym_sub(g, rel[r], mbd_sym_add(g, mbd_sym_add(g, mbd_sym_mul(g, R2[r], w1[0]), mbd_sym_mul(g, R2[3 + r], w1[1])),
-                                                          mbd_sym_mul(g, R2[6 + r], w1[2])));
-          }
-          for (int r = 0; r < 3; r++) power_w[r] = mbd_sym_mul(g, a[r], rel[r]);
-          general = 1;
-        }
-      }
-    }
-    if (sf->kind == MBD_FORCE_SPRING) {
-      mbd_node k, d = zero, rest = zero;
-      if ((rc = cmp_parse(c, sf->stiffness, &sf->loc, "stiffness", &k))) goto done;
-      if (sf->damping && (rc = cmp_parse(c, sf->damping, &sf->loc, "damping", &d))) goto done;
-      if (sf->rest && (rc = cmp_parse(c, sf->rest, &sf->loc, "rest", &rest))) goto done;
-      mbd_node dev = mbd_sym_sub(g, angle, rest);
-      tau = mbd_sym_neg(g, mbd_sym_add(g, mbd_sym_mul(g, k, dev),
-                                       mbd_sym_mul(g, d, time_deriv(c, angle, dq))));
-      pot = mbd_sym_add(g, pot, mbd_sym_mul(g, mbd_sym_mul(g, mbd_sym_const(g, 0.5), k),
-                                            mbd_sym_mul(g, dev, dev)));
-    } else {
-      if ((rc = cmp_parse(c, sf->value, &sf->loc, "value", &tau))) goto done;
-    }
-    if (general) {
-      mbd_node pw = mbd_sym_add(g, mbd_sym_add(g, power_w[0], power_w[1]), power_w[2]);
-      for (int a = 0; a < dq.n; a++) {
-        int j = dq.q[a];
-        e->fbar[j] = mbd_sym_add(g, e->fbar[j], mbd_sym_mul(g, tau, mbd_sym_diff(g, pw, c->qd[j])));
-      }
-      continue;
-    }
-    for (int a = 0; a < dq.n; a++) {
-      int j = dq.q[a];
-      e->fbar[j] = mbd_sym_add(g, e->fbar[j], mbd_sym_mul(g, tau, mbd_sym_diff(g, angle, c->q[j])));
+    force_term ft;
+    if ((rc = force_element(c, &s->forces[i], bptr, bq, ubuf, &ft, &pot))) goto done;
+    for (int a = 0; a < ft.dq.n; a++) {
+      int j = ft.dq.q[a];
+      e->fbar[j] = mbd_sym_add(g, e->fbar[j], mbd_sym_mul(g, ft.tau, ft.general ? mbd_sym_diff(g, ft.pw, c->qd[j])
+                                                                              : mbd_sym_diff(g, ft.angle, c->q[j])));
     }
   }
   e->kin = kin;
@@ -461,6 +501,113 @@ done:
   mbd_free(tval);
   mbd_free(h);
   mbd_free(xdot);
+  return rc;
+}
+
+/* sum_k a_k b_k over the non-zero factors (strides sa, sb) */
+static mbd_node sparse_dot(mbd_sym *g, size_t n, const mbd_node *a, size_t sa, const mbd_node *b, size_t sb)
+{
+  mbd_node s = mbd_sym_const(g, 0.0);
+  for (size_t k = 0; k < n; k++)
+    if (!is_zero(g, a[k * sa]) && !is_zero(g, b[k * sb])) s = mbd_sym_add(g, s, mbd_sym_mul(g, a[k * sa], b[k * sb]));
+  return s;
+}
+
+int cmp_tmt_reduced(compiler *c, const cmp_reduction *rd, mbd_node *Mr, mbd_node *fr, mbd_node *LA, mbd_node *Lb)
+{
+  mbd_sym *g = c->g;
+  const mbd_spec *s = c->spec;
+  int ni = rd->ni, nd = rd->nd, rc;
+  size_t nx = c->nx, ns = rd->ns;
+  const mbd_node *from = rd->from, *to = rd->to;
+  size_t *bptr = NULL;
+  int *bq = NULL, *ubuf = mbd_malloc((2 * (size_t)c->m->nq + 1) * sizeof *ubuf);
+  /* per mass row k: T_I (ni), T_D (nd), M T_I (ni), x(q(q_I)) or omega, its rate, h, f */
+  mbd_node *buf = mbd_calloc(nx * (2 * (size_t)ni + nd + 4) + 1, sizeof *buf);
+  mbd_node gsx, gsy, zero = mbd_sym_const(g, 0.0), dummy = zero;
+  if (!buf || !ubuf) {
+    rc = mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+    goto done;
+  }
+  mbd_node *TI = buf, *TD = TI + nx * ni, *WT = TD + nx * nd, *xr = WT + nx * ni, *xd = xr + nx, *h = xd + nx,
+           *fk = h + nx;
+  if ((rc = body_coords(c, &bptr, &bq)) || (rc = slope_gravity(c, &gsx, &gsy))) goto done;
+  /* T_I = ∂x(q(q_I))/∂q_I (an angular velocity row: ∂omega/∂q̇_I, omega being
+   * linear in q̇_I after q̇_D = Ġ), ẋ = T_I q̇_I, h = ∂ẋ/∂q_I q̇_I; T_D =
+   * ∂x/∂q_D at q(q_I) */
+  for (size_t k = 0; k < nx; k++) {
+    int wrow = c->x_kind[k] == 4;
+    const mbd_node *vi = wrow ? c->qd : c->q;
+    xr[k] = mbd_sym_subst(g, c->x[k], ns, from, to);
+    for (int i = 0; i < ni; i++) TI[k * ni + i] = mbd_sym_diff(g, xr[k], vi[rd->qi[i]]);
+    for (int a = 0; a < nd; a++)
+      TD[k * nd + a] = mbd_sym_subst(g, mbd_sym_diff(g, c->x[k], vi[rd->qdep[a]]), ns, from, to);
+    xd[k] = wrow ? xr[k] : sparse_dot(g, (size_t)ni, TI + k * ni, 1, rd->qdi, 1);
+    mbd_node sum = zero;
+    for (int i = 0; i < ni; i++)
+      sum = mbd_sym_add(g, sum, mbd_sym_mul(g, mbd_sym_diff(g, xd[k], c->q[rd->qi[i]]), rd->qdi[i]));
+    h[k] = sum;
+  }
+  if ((rc = cmp_graph_status(c))) goto done;
+  /* f − M h per row, and M T_I (the inertia blocks couple their three rows) */
+  for (size_t k = 0; k < nx; k++) {
+    int b0 = c->x_blk[k];
+    if (b0 >= 0) {
+      if ((size_t)b0 == k) {
+        mbd_node W[9], wf[3];
+        for (int r = 0; r < 9; r++) W[r] = mbd_sym_subst(g, c->x_iw[3 * k + (size_t)r], ns, from, to);
+        for (int r = 0; r < 3; r++)
+          wf[r] = c->x_wf[3 * k] != MBD_NODE_ERR ? mbd_sym_subst(g, c->x_wf[3 * k + (size_t)r], ns, from, to) : xd[k + (size_t)r];
+        rotation_block(g, W, &xd[k], &h[k], wf, &fk[k], &dummy);
+      }
+      for (int i = 0; i < ni; i++) {
+        mbd_node sum = zero;
+        for (int l = 0; l < 3; l++) {
+          mbd_node w = mbd_sym_subst(g, c->x_iw[3 * k + (size_t)l], ns, from, to);
+          if (!is_zero(g, w) && !is_zero(g, TI[((size_t)b0 + (size_t)l) * ni + i]))
+            sum = mbd_sym_add(g, sum, mbd_sym_mul(g, w, TI[((size_t)b0 + (size_t)l) * ni + i]));
+        }
+        WT[k * ni + i] = sum;
+      }
+      continue;
+    }
+    mbd_node mk = mbd_sym_subst(g, c->mx[k], ns, from, to), f = zero;
+    if (c->x_kind[k] == 0) f = mbd_sym_mul(g, mk, gsx);
+    else if (c->x_kind[k] == 1) f = mbd_sym_mul(g, mk, gsy);
+    fk[k] = mbd_sym_sub(g, f, mbd_sym_mul(g, mk, h[k]));
+    for (int i = 0; i < ni; i++) WT[k * ni + i] = is_zero(g, TI[k * ni + i]) ? zero : mbd_sym_mul(g, mk, TI[k * ni + i]);
+  }
+  /* M_r = T_Iᵀ M T_I, f_r = T_Iᵀ (f − M h); the dependent rows of
+   * M̄ q̈ − f̄: T_Dᵀ M T_I q̈_I − T_Dᵀ (f − M h) */
+  for (int i = 0, n = 0; i < ni; i++)
+    for (int j = 0; j <= i; j++) Mr[n++] = sparse_dot(g, nx, TI + i, (size_t)ni, WT + j, (size_t)ni);
+  for (int i = 0; i < ni; i++) fr[i] = sparse_dot(g, nx, TI + i, (size_t)ni, fk, 1);
+  for (int a = 0; a < nd; a++) {
+    for (int j = 0; j < ni; j++) LA[a * ni + j] = sparse_dot(g, nx, TD + a, (size_t)nd, WT + j, (size_t)ni);
+    Lb[a] = mbd_sym_neg(g, sparse_dot(g, nx, TD + a, (size_t)nd, fk, 1));
+  }
+  /* force elements by virtual power in q_I; on q_D at q(q_I) */
+  for (size_t e = 0; e < s->n_forces; e++) {
+    force_term ft;
+    if ((rc = force_element(c, &s->forces[e], bptr, bq, ubuf, &ft, &dummy))) goto done;
+    mbd_node tau = mbd_sym_subst(g, ft.tau, ns, from, to), arg = ft.general ? ft.pw : ft.angle;
+    mbd_node argr = mbd_sym_subst(g, arg, ns, from, to);
+    const mbd_node *v = ft.general ? c->qd : c->q;
+    for (int i = 0; i < ni; i++) {
+      mbd_node d = mbd_sym_diff(g, argr, v[rd->qi[i]]);
+      if (!is_zero(g, d)) fr[i] = mbd_sym_add(g, fr[i], mbd_sym_mul(g, tau, d));
+    }
+    for (int a = 0; a < nd; a++) {
+      mbd_node d = mbd_sym_subst(g, mbd_sym_diff(g, arg, v[rd->qdep[a]]), ns, from, to);
+      if (!is_zero(g, d)) Lb[a] = mbd_sym_sub(g, Lb[a], mbd_sym_mul(g, tau, d));
+    }
+  }
+  rc = cmp_graph_status(c);
+done:
+  mbd_free(bptr);
+  mbd_free(bq);
+  mbd_free(ubuf);
+  mbd_free(buf);
   return rc;
 }
 
