@@ -4,8 +4,10 @@
  * energies.  A spatial body that does not turn about z alone adds its
  * body-frame angular velocity omega_b as three rows with T_w = d omega_b/d qd,
  * coupled through its inertia tensor: M̄ += T_wᵀ I T_w, f̄ −= T_wᵀ (I
- * omega_conv + omega_b × I omega_b).  And the check that M̄ (or M̄ + DᵀD over the contacts active in
- * <initial>) is positive definite. */
+ * omega_conv + omega_b × I omega_b).  The same assembly in a contact mode's
+ * independent coordinates, x(q(q_I)) (cmp_tmt_reduced, for reduce.c).  And
+ * the check that M̄ (or M̄ + DᵀD over the contacts active in <initial>) is
+ * positive definite. */
 #include "libmbd/compile/compiler.h"
 
 #include "libmbd/compile/compile_internal.h"
@@ -251,7 +253,7 @@ typedef struct {
 } force_term;
 
 static int force_element(compiler *c, const mbd_spec_force *sf, const size_t *bptr, const int *bq, int *ubuf,
-                       force_term *ft, mbd_node *pot)
+                         force_term *ft, mbd_node *pot)
 {
   mbd_sym *g = c->g;
   const mbd_spec *s = c->spec;
@@ -285,10 +287,10 @@ static int force_element(compiler *c, const mbd_spec_force *sf, const size_t *bp
     int planar = c->planar[b2] && (b1 < 0 || c->planar[b1]);
     if (sf->kind == MBD_FORCE_SPRING && !planar)
       return cmp_loc_err(c, MBD_EMODEL, &sf->loc,
-                       "spring '%s' between bodies: in a spatial model a spring acts on the relative "
-                       "angle about z of two bodies that turn about z alone, and body '%s' does not; "
-                       "give it joint=\"...\" (a spring on one hinge or slide coordinate)",
-                       sf->name, c->planar[b2] ? sf->body1 : sf->body2);
+                         "spring '%s' between bodies: in a spatial model a spring acts on the relative "
+                         "angle about z of two bodies that turn about z alone, and body '%s' does not; "
+                         "give it joint=\"...\" (a spring on one hinge or slide coordinate)",
+                         sf->name, c->planar[b2] ? sf->body1 : sf->body2);
     if (sf->kind == MBD_FORCE_TORQUE) {
       mbd_node a[3];
       int zs;
