@@ -28,13 +28,6 @@ tests_bench_bench_alone_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdi
 	-DMBD_BUILDDIR='"$(abs_top_builddir)"'
 tests_bench_bench_alone_LDADD = libmbd/libmbd.la -lm
 EXTRA_tests_bench_bench_alone_DEPENDENCIES = tests/bench/compass-alone$(EXEEXT)
-# N step maps of either walker for callgrind (not run by make bench):
-# doc/performance.md, "Reduced equations per holonomic mode"
-EXTRA_PROGRAMS += tests/bench/profile_map
-tests_bench_profile_map_SOURCES = tests/bench/profile_map.c tests/bench/compass_alone.c \
-	tests/bench/compass_alone.h
-tests_bench_profile_map_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
-tests_bench_profile_map_LDADD = libmbd/libmbd.la -lm
 # N step maps of either walker, for callgrind (doc/performance.md)
 EXTRA_PROGRAMS += tests/bench/prof_map
 tests_bench_prof_map_SOURCES = tests/bench/prof_map.c tests/bench/compass_alone.c \
