@@ -89,8 +89,10 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
 {
   mbd_err err = {0};
   mbd_data *d = mbd_data_alloc(mr, &err), *f = mbd_data_alloc(mf, &err);
+  printf("# %s mode %u: tape instructions: run %zu, stage %zu, positions %zu\n", name, r->mask,
+         mbd_tape_n_instr(r->tape), mbd_tape_n_instr(r->tape_stage), mbd_tape_n_instr(r->tape_pos));
   int nq = mr->nq, ni = r->ni, nd = r->nd, n_ok = 0, n_skip = 0;
-  double w_pos = 0.0, kappa = 1.0, w_qdd = 0.0, w_lam = 0.0, w_g = 0.0, w_TD = 0.0, w_Gd = 0.0, w_cD = 0.0;
+  double w_stage = 0.0, w_pos = 0.0, kappa = 1.0, w_qdd = 0.0, w_lam = 0.0, w_g = 0.0, w_TD = 0.0, w_Gd = 0.0, w_cD = 0.0;
   double *o = calloc((size_t)r->n_check + 1, sizeof *o), *op = calloc((size_t)r->n_check + 1, sizeof *op),
          *om = calloc((size_t)r->n_check + 1, sizeof *om), *x = calloc((size_t)mr->nin + 1, sizeof *x);
   if (!d || !f || !o || !op || !om || !x) {
@@ -150,6 +152,10 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
       }
       w_g = fmax(w_g, fmax(fabs(f->pos[row]), rel(v, 0.0, sv)));
     }
+    /* the stage tape: q̈_I the run tape's bits */
+    if (mbd_forward_reduced_stage(mr, d, r)) w_stage = INFINITY;
+    for (int i = 0; i < nq; i++)
+      if (memcmp(&d->qdd[i], &qdd0[i], sizeof(double)) != 0) w_stage = INFINITY;
     /* T_D and c_D against central differences of G and Ġ */
     red_eval(r, d->in, o, d);
     kappa = fmax(kappa, pivot_ratio(ni, o + r->Mr));
@@ -188,6 +194,7 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
     d->q[k0] = NAN;
     tap_ok(mbd_forward_reduced(mr, d, r) == 1, "%s mode %u: a NaN coordinate goes to the general path", name,
            r->mask);
+    tap_ok(mbd_forward_reduced_stage(mr, d, r) == 1, "%s mode %u: and so it does at a stage", name, r->mask);
     d->q[k0] = keep;
   }
   tap_ok(n_ok >= 150, "%s mode %u: %d random consistent states (%d skipped)", name, r->mask, n_ok, n_skip);
@@ -197,6 +204,7 @@ static int check_mode(const char *name, const mbd_model *mr, const mbd_model *mf
   double tol = kappa <= 1e4 ? 1e-12 : 1e-15 * kappa;
   tap_ok(w_qdd <= tol, "%s mode %u: q̈ reduced = full to %.2e (%.0e; M_r pivot ratio %.1e)", name, r->mask,
          w_qdd, tol, kappa);
+  tap_ok(w_stage == 0.0, "%s mode %u: the stage tape's q̈_I = the run tape's, bit for bit", name, r->mask);
   tap_ok(w_lam <= tol, "%s mode %u: λ reduced = full to %.2e (%.0e)", name, r->mask, w_lam, tol);
   tap_ok(w_g <= 1e-13, "%s mode %u: the completed state is on the constraints (%.2e)", name, r->mask, w_g);
   tap_ok(w_pos <= 1e-13, "%s mode %u: g and D at q(q_I) = mbd_positions (%.2e)", name, r->mask, w_pos);

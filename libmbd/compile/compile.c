@@ -232,6 +232,7 @@ void mbd_model_free(mbd_model *m)
     mbd_tape_free(m->red[k].tape_check);
     mbd_tape_free(m->red[k].tape_pos);
     mbd_tape_free(m->red[k].tape_tan);
+    mbd_tape_free(m->red[k].tape_stage);
   }
   mbd_free(m->red);
   mbd_free(m->mass_body);

@@ -124,7 +124,9 @@ typedef struct mbd_aux_layout {
  * tape: inputs as every tape's, outputs [q̈ | λ | check | G | Ġ | g, D] at
  * the offsets below; tape_pos the positions [G | Ġ | g, D] alone; tape_tan
  * [q̈_I | G | Ġ], the part of tape the tangents need (forward mode, with no
- * λ, check or positions to differentiate); tape_check (tests only) the
+ * λ, check or positions to differentiate); tape_stage [q̈_I | check], what
+ * an integrator's stage needs (the rest is needed at a step's end only);
+ * tape_check (tests only) the
  * intermediate results too, at offsets of their own. */
 typedef struct mbd_reduced {
   unsigned mask;       /* the active contacts (bit c: contact c) */
@@ -148,6 +150,9 @@ typedef struct mbd_reduced {
   int n_pos;           /*   outputs */
   mbd_tape *tape_tan;  /* tangents: q̈_I at 0 (ni), G at ni, Ġ at ni + nd */
   int n_tan;           /*   outputs: ni + 2 nd */
+  mbd_tape *tape_stage;   /* a stage of the integrator's: q̈_I at 0 (ni), */
+  int schk;            /*   at ni: finite exactly when q̈_I, q_I, q̇_I are and
+                              every pivot is positive (the run tape's nodes) */
   mbd_tape *tape_check;   /* the tests': */
   int Mr;              /*   ni (ni+1)/2: M_r's lower triangle, row by row */
   int fr;              /*   ni */

@@ -161,6 +161,7 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
                     3 * (size_t)nd + 1 + (size_t)m->ncomp * (nq + 1) + (size_t)nd * nd;
   mbd_node *buf = mbd_calloc(nqq + 10 * (size_t)nq + 2 * (size_t)nq * ni + nout_max + 1, sizeof *buf);
   if (!buf) return mbd_err_set(c->err, MBD_ENOMEM, "out of memory");
+  mbd_node stage[RED_MAX_NQ + 1];
   mbd_node *M = buf, *f = M + nqq, *T = f + nq, *cv = T + (size_t)nq * ni, *MT = cv + nq,
            *Mc = MT + (size_t)nq * ni, *from = Mc + nq, *to = from + 2 * (size_t)nq, *G = to + 2 * (size_t)nq,
            *Gd = G + nq, *out = Gd + nq;
@@ -351,6 +352,16 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
         sum = mbd_sym_add(g, mbd_sym_add(g, sum, c->q[r->qi[k]]), c->qd[r->qi[k]]);
       r->chk = n;
       out[n++] = mbd_sym_div(g, sum, ok);
+      /* the stage tape's: q̈_I and the same test over q̈_I and the state
+       * alone (a stage needs nothing else; the step's end checks all) */
+      sum = zero;
+      for (int k = 0; k < ni; k++) {
+        stage[k] = x[k];
+        sum = mbd_sym_add(g, sum, x[k]);
+      }
+      for (int k = 0; k < ni; k++)
+        sum = mbd_sym_add(g, mbd_sym_add(g, sum, c->q[r->qi[k]]), c->qd[r->qi[k]]);
+      stage[ni] = mbd_sym_div(g, sum, ok);
     }
     r->G = n;
     for (int a = 0; a < nd; a++) out[n++] = G[a];
@@ -414,7 +425,12 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
       r->n_pos = np;
     }
     if (r->tape_pos) compile_tangent_tape(c, r, in, out + base, &te);
-    if (!r->tape || !r->tape_check || !r->tape_pos || !r->tape_tan) {
+    /* the stages', [q̈_I | check] */
+    if (r->tape_tan) {
+      r->tape_stage = mbd_tape_compile_split(g, (size_t)m->nin, in, (size_t)ni + 1, stage, p0, p1, &te);
+      r->schk = ni;
+    }
+    if (!r->tape || !r->tape_check || !r->tape_pos || !r->tape_tan || !r->tape_stage) {
       rc = mbd_err_set(c->err, te.code, "%s: reduced equations: %s", m->file, te.msg);
       goto done;
     }
@@ -434,6 +450,7 @@ static void red_free(mbd_reduced *r)
   mbd_tape_free(r->tape_check);
   mbd_tape_free(r->tape_pos);
   mbd_tape_free(r->tape_tan);
+  mbd_tape_free(r->tape_stage);
   memset(r, 0, sizeof *r);
 }
 

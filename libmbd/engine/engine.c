@@ -46,6 +46,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
       work = max_sz(work, mbd_tape_work_size(m->red[k].tape_check));
       work = max_sz(work, mbd_tape_work_size(m->red[k].tape_pos));
       work = max_sz(work, mbd_tape_work_size(m->red[k].tape_tan));
+      work = max_sz(work, mbd_tape_work_size(m->red[k].tape_stage));
       nred = max_sz(nred, (size_t)m->red[k].n);
     }
     if (m->n_red > 0 && !(d->red = mbd_calloc(nred + 1, sizeof(double)))) goto oom;
@@ -85,12 +86,13 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
     for (int k = 0; k < MBD_HOIST_N; k++)
       if (hoist_alloc(&d->hoist[k], ht[k]) != MBD_OK) goto oom;
     if (m->n_red > 0 &&
-        !(d->red_hoist = mbd_calloc(2 * (size_t)m->n_red, sizeof *d->red_hoist)))
+        !(d->red_hoist = mbd_calloc(3 * (size_t)m->n_red, sizeof *d->red_hoist)))
       goto oom;
-    d->n_red_hoist = 2 * m->n_red;
+    d->n_red_hoist = 3 * m->n_red;
     for (int k = 0; k < m->n_red; k++)
-      if (hoist_alloc(&d->red_hoist[2 * k], m->red[k].tape) != MBD_OK ||
-          hoist_alloc(&d->red_hoist[2 * k + 1], m->red[k].tape_pos) != MBD_OK)
+      if (hoist_alloc(&d->red_hoist[3 * k], m->red[k].tape) != MBD_OK ||
+          hoist_alloc(&d->red_hoist[3 * k + 1], m->red[k].tape_pos) != MBD_OK ||
+          hoist_alloc(&d->red_hoist[3 * k + 2], m->red[k].tape_stage) != MBD_OK)
         goto oom;
   }
   if (m->n_velocity > 0 && !(d->draw = mbd_calloc((size_t)m->n_draw + 1, sizeof(double)))) goto oom;

@@ -56,8 +56,8 @@ typedef struct mbd_data {
    * (mbd_state_set_param, sweeps, the analysis API, the bindings, a copied
    * state) can leave it stale */
   mbd_hoist hoist[MBD_HOIST_N];
-  mbd_hoist *red_hoist;     /* n_red_hoist = 2 m->n_red: each reduced mode's run and
-                               position tapes (libmbd/engine/reduced.c) */
+  mbd_hoist *red_hoist;     /* n_red_hoist = 3 m->n_red: each reduced mode's run,
+                               position and stage tapes (libmbd/engine/reduced.c) */
   int n_red_hoist;
 
   /* workspaces (no allocation after mbd_data_alloc) */

@@ -24,7 +24,7 @@ int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
   const int nq = m->nq, nd = r->nd;
   const double *o = d->red, *lam = o + r->lam;
   double A[RED_MAX * RED_MAX], b[RED_MAX];
-  mbd_eval_hoisted(d, &d->red_hoist[2 * (r - m->red)], r->tape, d->red);
+  mbd_eval_hoisted(d, &d->red_hoist[3 * (r - m->red)], r->tape, d->red);
   d->dyn_valid = 0;
   /* the tape solved M_r q̈_I = f_r by L diag(piv) Lᵀ; its check output is
    * finite exactly when every pivot is positive and the results are finite */
@@ -46,6 +46,16 @@ int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
   return 0;
 }
 
+int mbd_forward_reduced_stage(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
+{
+  const double *o = d->red;
+  mbd_eval_hoisted(d, &d->red_hoist[3 * (r - m->red) + 2], r->tape_stage, d->red);
+  d->dyn_valid = 0;
+  if (!isfinite(o[r->schk])) return 1;
+  for (int k = 0; k < r->ni; k++) d->qdd[r->qi[k]] = o[k];
+  return 0;
+}
+
 void mbd_reduced_complete(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
 {
   memcpy(d->pos, d->red + r->pos, (size_t)m->ncomp * ((size_t)m->nq + 1) * sizeof(double));
@@ -58,7 +68,7 @@ void mbd_reduced_complete(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
 void mbd_reduced_positions(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
 {
   const double *o = d->red;
-  mbd_eval_hoisted(d, &d->red_hoist[2 * (r - m->red) + 1], r->tape_pos, d->red);
+  mbd_eval_hoisted(d, &d->red_hoist[3 * (r - m->red) + 1], r->tape_pos, d->red);
   d->dyn_valid = 0;
   memcpy(d->pos, o + r->ppos, (size_t)m->ncomp * ((size_t)m->nq + 1) * sizeof(double));
   for (int a = 0; a < r->nd; a++) {

@@ -19,6 +19,14 @@ const mbd_reduced *mbd_reduced_mode(const mbd_model *m, const mbd_data *d);
  * M_r not positive definite): nothing else is changed then. */
 int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
 
+/* q̈_I alone (d->qdd at the independent coordinates), from r's stage tape
+ * into d->red: what an integrator's stage needs, the same bits as
+ * mbd_forward_reduced's.  0, or 1 when the general path must decide (q̈_I
+ * or the state not finite, M_r not positive definite).  d->red then holds
+ * no completion (mbd_reduced_complete cannot follow; mbd_reduced_positions
+ * can). */
+int mbd_forward_reduced_stage(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
+
 /* After mbd_forward_reduced: the dependent coordinates and rates of d from
  * its outputs, q_D = G(q_I), q̇_D = T_D q̇_I — the constraints of the mode hold
  * by construction, no projection is needed — and d->pos (g and D of every

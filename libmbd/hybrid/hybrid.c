@@ -368,9 +368,9 @@ static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *
     w->qd[r->qi[k]] = y[ni + k];
   }
   w->t = t;
-  s->dw_red = mbd_forward_reduced(m, w, r) == 0;
+  s->dw_red = mbd_forward_reduced_stage(m, w, r) == 0;
   if (!s->dw_red) {
-    mbd_reduced_complete(m, w, r);
+    mbd_reduced_positions(m, w, r);
     if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
   }
   for (int k = 0; k < ni; k++) {
@@ -1307,34 +1307,20 @@ static int event_tangents(mbd_sim *s, int c, double tstar, mbd_err *err)
   return MBD_OK;
 }
 
-/* The end of a step in a mode with reduced equations: q̈ and λ at the
- * independent state the integrator reached (copied from s->dw when its
- * last stage, DOPRI5's FSAL stage, was evaluated there: the reduced
- * equations do not read the dependent coordinates), then the dependent
- * coordinates and rates from them, which puts the state on the
- * constraints without a projection.  0, or 1 when the general path must
- * run (project, evaluate, and report any error). */
+/* The end of a step in a mode with reduced equations: q̈, λ, G, Ġ and the
+ * gaps at the independent state the integrator reached, by the run tape
+ * (the stages computed q̈_I alone: ode_red), then the dependent coordinates
+ * and rates from them, which puts the state on the constraints without a
+ * projection.  0, or 1 when the general path must run (project, evaluate,
+ * and report any error). */
 static int reduced_step_end(mbd_sim *s, mbd_data *d)
 {
   const mbd_model *m = s->m;
   const mbd_reduced *r = s->red;
-  mbd_data *w = s->dw;
-  int same = s->o.method == MBD_INTEG_DOPRI5 && s->dw_red && w->t == d->t &&
-             memcmp(w->in + 2 * m->nq, d->in + 2 * m->nq, (size_t)(m->nin - 2 * m->nq) * sizeof(double)) == 0 &&
-             memcmp(w->active, d->active, (size_t)m->nc) == 0;
-  for (int k = 0; k < r->ni && same; k++)
-    same = w->q[r->qi[k]] == d->q[r->qi[k]] && w->qd[r->qi[k]] == d->qd[r->qi[k]];
-  if (same) {
-    memcpy(d->red, w->red, (size_t)r->n * sizeof(double));
-    memcpy(d->qdd, w->qdd, (size_t)m->nq * sizeof(double));
-    memcpy(d->lambda, w->lambda, (size_t)m->ncomp * sizeof(double));
-    d->dyn_valid = 0;
-  } else {
-    s->nfwd++;
-    if (mbd_forward_reduced(m, d, r)) {
-      mbd_reduced_complete(m, d, r);   /* then projected and evaluated in full */
-      return 1;
-    }
+  s->nfwd++;
+  if (mbd_forward_reduced(m, d, r)) {
+    mbd_reduced_complete(m, d, r);   /* then projected and evaluated in full */
+    return 1;
   }
   mbd_reduced_complete(m, d, r);
   return 0;

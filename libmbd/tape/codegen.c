@@ -895,15 +895,16 @@ int mbd_model_codegen(mbd_model *m, mbd_codegen_mode mode, double evals, int *us
                       mbd_codegen_stats *stats, mbd_err *err)
 {
   /* and the reduced equations' tapes (libmbd/compile/reduce.c), at most
-   * three per mode of at most 8 contacts */
-  mbd_tape *t[6 + 3 * 256] = {m->tape_dyn, m->tape_pos, m->tape_aux, m->tape_fail, m->tape_init,
+   * four per mode of at most 8 contacts */
+  mbd_tape *t[6 + 4 * 256] = {m->tape_dyn, m->tape_pos, m->tape_aux, m->tape_fail, m->tape_init,
                               m->tape_draw};
   size_t ni = 0, nt = 6;
   int rc;
-  for (int k = 0; k < m->n_red && nt + 3 <= sizeof t / sizeof t[0]; k++) {
+  for (int k = 0; k < m->n_red && nt + 4 <= sizeof t / sizeof t[0]; k++) {
     t[nt++] = m->red[k].tape;
     t[nt++] = m->red[k].tape_pos;
     t[nt++] = m->red[k].tape_tan;
+    t[nt++] = m->red[k].tape_stage;
   }
   if (used) *used = 0;
   if (stats) memset(stats, 0, sizeof *stats);
