@@ -164,7 +164,10 @@ static int reduce_mode(compiler *c, const cmp_tmt *e, const mbd_node *gc, const 
   mbd_node *M = buf, *f = M + nqq, *T = f + nq, *cv = T + (size_t)nq * ni, *MT = cv + nq,
            *Mc = MT + (size_t)nq * ni, *from = Mc + nq, *to = from + 2 * (size_t)nq, *G = to + 2 * (size_t)nq,
            *Gd = G + nq, *out = Gd + nq;
-  if (eliminate(c, gc, r, G)) goto done;
+  if (eliminate(c, gc, r, G)) {   /* does not qualify, unless the graph ran out of memory */
+    if ((rc = cmp_graph_status(c)) == MBD_OK) rc = 1;
+    goto done;
+  }
   {
     unsigned char isdep[RED_MAX_NQ] = {0};
     for (int a = 0; a < nd; a++) isdep[r->qdep[a]] = 1;
@@ -443,7 +446,11 @@ int cmp_compile_reduced(compiler *c, const cmp_tmt *e, const mbd_node *gc)
   const char *env = getenv("MBD_REDUCE");
   int nq = m->nq, nc = m->nc, rc = MBD_OK;
   mbd_node *in = NULL;
-  if (!env || strcmp(env, "1") != 0) return MBD_OK;
+  /* on by default; 0 keeps the full equations everywhere (the results of
+   * before); anything else is refused rather than guessed */
+  if (env && strcmp(env, "0") == 0) return MBD_OK;
+  if (env && strcmp(env, "1") != 0)
+    return mbd_err_set(c->err, MBD_EINVAL, "$MBD_REDUCE='%.40s': expected 1 (the reduced equations, the default) or 0 (the full equations)", env);
   if (nq > RED_MAX_NQ || nc < 1 || nc > RED_MAX_NC || m->mass_singular) return MBD_OK;
   in = mbd_calloc((size_t)m->nin + 1, sizeof *in);
   m->red = mbd_calloc((size_t)1 << nc, sizeof *m->red);
