@@ -115,6 +115,23 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *allowed, cli_o
       o->codegen = val;
       continue;
     }
+    /* --reduce on|off: the reduced equations per holonomic mode, decided
+     * when the model is compiled, which reads $MBD_REDUCE (reduce.c); set
+     * here so that every command and every model it loads agree */
+    if (strcmp(name, "reduce") == 0) {
+      if (eq) val = eq + 1;
+      else if (i + 1 < argc) val = argv[++i];
+      else {
+        cli_error("%s: option '--reduce' needs a value", cmd);
+        return -1;
+      }
+      if (strcmp(val, "on") != 0 && strcmp(val, "off") != 0) {
+        cli_error("%s: --reduce %s: expected one of: on off", cmd, val);
+        return -1;
+      }
+      setenv("MBD_REDUCE", strcmp(val, "on") == 0 ? "1" : "0", 1);
+      continue;
+    }
     if (!has_word(allowed, name)) {
       cli_error("%s: unknown option '--%s' (see mbd-run --help)", cmd, name);
       return -1;

@@ -10,7 +10,8 @@
  * values of --out and --plot are their base names there (nothing outside is
  * written), --resume is dropped, the recorded back end is asked for
  * (--codegen off for codegen=interpreter, on for cc when this build has a
- * compiler), and the child is given the original's time
+ * compiler), the recorded equations (--reduce on for a record with
+ * equations=reduced, else off), and the child is given the original's time
  * (SOURCE_DATE_EPOCH), command and model file to record
  * (MBD_RUN_REPLAY_COMMAND, MBD_RUN_REPLAY_MODEL_FILE), so that an unchanged
  * computation writes the same bytes.  The file the record names (output) is
@@ -646,7 +647,7 @@ int cmd_rerun(int argc, char **argv)
     cli_error("rerun: %s: the recorded command cannot be read: %s", file, command);
     goto done;
   }
-  if (!(args = calloc((size_t)nw + 6, sizeof *args))) {
+  if (!(args = calloc((size_t)nw + 8, sizeof *args))) {
     cli_error("out of memory");
     goto done;
   }
@@ -692,6 +693,10 @@ int cmd_rerun(int argc, char **argv)
       args[na++] = "on";
     }
   }
+  /* the recorded equations again: a record without the line was made with
+   * the full equations (--reduce off, or before they were the default) */
+  args[na++] = "--reduce";
+  args[na++] = cli_record_get(&rec, "equations") ? "on" : "off";
   args[na] = NULL;
   /* the recorded time as SOURCE_DATE_EPOCH */
   struct tm tm;

@@ -54,6 +54,7 @@ static void usage(FILE *f)
         "                        run again the command recorded in an output file and compare\n"
         "       mbd-run --help | --version\n"
         "Every command: [--codegen off|auto|on] (generated code; default auto, $MBD_CODEGEN).\n"
+        "               [--reduce on|off] (reduced equations per holonomic mode; default on, $MBD_REDUCE).\n"
         "See mbd-run(1).\n", f);
 }
 

@@ -407,11 +407,11 @@ static void test_analysis(const mbd_model *m)
          fi.iterations);
   tap_ok(fabs(v[0] - VSTAR[0]) < 1e-9 && fabs(v[1] - VSTAR[1]) < 1e-9 && fabs(v[2] - VSTAR[2]) < 1e-9,
          "v* = (%.10f, %.10f, %.10f) = mbd-run fixedpoint's, Table 2 to 4 digits", v[0], v[1], v[2]);
-  tap_ok(fabs(re[0] - 0.65444987210484) < 1e-8 && fabs(im[0]) == 0.0 &&
-         fabs(re[1] - 0.21718119001674) < 1e-8 && fabs(fabs(im[1]) - 0.30365548477448) < 1e-8 &&
-         im[1] == -im[2] && fabs(fi.max_abs - 0.65444987210484) < 1e-8,
+  tap_ok(fabs(re[0] - 0.65444986162052) < 1e-8 && fabs(im[0]) == 0.0 &&
+         fabs(re[1] - 0.21718120870606) < 1e-8 && fabs(fabs(im[1]) - 0.30365548070077) < 1e-8 &&
+         im[1] == -im[2] && fabs(fi.max_abs - 0.65444986162052) < 1e-8,
          "eigenvalues 0.65, 0.22 +- 0.30i (the paper): %.6f, %.6f %+.6fi", re[0], re[1], im[1]);
-  tap_ok(fabs(J[0] + 0.07301479363328) < 1e-7 && fabs(J[1] - 3.18618321566412) < 1e-7,
+  tap_ok(fabs(J[0] + 0.07301477614929) < 1e-7 && fabs(J[1] - 3.18618328422144) < 1e-7,
          "J column-major, as mbd-run's (J11 %.8f, J21 %.8f)", J[0], J[1]);
   {
     double ev_re[3], ev_im[3];
@@ -432,7 +432,7 @@ static void test_analysis(const mbd_model *m)
   }
   rc = mbd_analysis_stability(a, v, 3, NULL, re, im, &fi, &err);
   tap_ok(rc == MBD_OK && fi.fixed && fi.stable &&
-         fabs(re[0] - 0.65444987210484) < 1e-8 && fi.period > 0.45, "stability at v*: period %.6f", fi.period);
+         fabs(re[0] - 0.65444986162052) < 1e-8 && fi.period > 0.45, "stability at v*: period %.6f", fi.period);
   {
     double w[3] = {0.2, -1.4, -1.1};
     tap_ok(mbd_analysis_stability(a, w, 3, J, re, im, &fi, &err) == MBD_OK && !fi.fixed,
@@ -490,7 +490,7 @@ static void test_analysis(const mbd_model *m)
     double w[3] = {0.2, -1.4, -1.12};
     rc = mbd_analysis_fixedpoint(a, w, 3, NULL, re, im, &fi, &err);
     tap_ok(rc == MBD_OK && fabs(w[0] - VSTAR[0]) < 1e-8 &&
-           fabs(hypot(re[0], im[0]) - 0.65444987210484 * 0.65444987210484) < 1e-7,
+           fabs(hypot(re[0], im[0]) - 0.65444986162052 * 0.65444986162052) < 1e-7,
            "two-step map: the same v*, eigenvalue 0.6544^2 (%.8f)", hypot(re[0], im[0]));
     mbd_analysis_set_option(a, "map_steps", "1", &err);
   }
@@ -594,7 +594,7 @@ static void test_cancel(const mbd_model *m)
   memcpy(v, guess, sizeof v);
   rc = mbd_analysis_fixedpoint(a, v, 3, J, re, im, &fi, &err);
   long full = atomic_load(&c.polls);
-  tap_ok(rc == MBD_OK && fabs(v[0] - VSTAR[0]) < 1e-9 && fabs(re[0] - 0.65444987210484) < 1e-8 && full > 1000,
+  tap_ok(rc == MBD_OK && fabs(v[0] - VSTAR[0]) < 1e-9 && fabs(re[0] - 0.65444986162052) < 1e-8 && full > 1000,
          "a hook that never fires: the paper's fixed point, %ld polls (every integrator step)", full);
   /* fixed point: cancelled half-way, the guess is left as it was */
   atomic_store(&c.polls, 0);

@@ -346,6 +346,10 @@ done:
 
 int main(void)
 {
+  /* compared digit for digit with the planar / frictionless model's full
+   * equations (the reduced ones, the default, differ at the integration
+   * error; friction needs keep the full equations anyway) */
+  setenv("MBD_REDUCE", "0", 1);
   mirror_relabel();
   planar_limit();
   hip_width();

@@ -5,7 +5,7 @@
  * term; RK4 against dopri5 on the compass eigenvalues; quadratic convergence
  * of Newton (eq 10) with the exact Jacobian; the Jacobians of the bundled
  * models against those of the earlier implementation (a replay of the step
- * beside the simulation); the hybrid driver's tangents leave its state bit for
+ * beside the simulation; the full equations, as it used); the hybrid driver's tangents leave its state bit for
  * bit alone. */
 #include <math.h>
 #include <stdio.h>
@@ -26,6 +26,21 @@ static mbd_model *load(const char *dir, const char *name)
   snprintf(path, sizeof path, "%s/%s/%s.xml", src ? src : MBD_SRCDIR, dir, name);
   mbd_model *m = mbd_model_load(path, 0, NULL, &err);
   if (!m) tap_diag("load %s: %s", name, err.msg);
+  return m;
+}
+
+/* The model with the full equations everywhere ($MBD_REDUCE=0 at load):
+ * for references computed with them, which the reduced equations (the
+ * default) meet only to the integration error */
+static mbd_model *load_full(const char *dir, const char *name)
+{
+  const char *was = getenv("MBD_REDUCE");
+  char keep[16];
+  snprintf(keep, sizeof keep, "%s", was ? was : "");
+  setenv("MBD_REDUCE", "0", 1);
+  mbd_model *m = load(dir, name);
+  if (was) setenv("MBD_REDUCE", keep, 1);
+  else unsetenv("MBD_REDUCE");
   return m;
 }
 
@@ -654,7 +669,7 @@ static void test_reference(void)
 {
   for (size_t k = 0; k < sizeof REF / sizeof REF[0]; k++) {
     const ref_jac *r = &REF[k];
-    mbd_model *m = load("models", r->model);
+    mbd_model *m = load_full("models", r->model);
     if (!m) continue;
     mbd_err err;
     mbd_gait_opts o;

@@ -457,6 +457,10 @@ static void test_bad_mu(void)
 
 int main(void)
 {
+  /* compared digit for digit with the planar / frictionless model's full
+   * equations (the reduced ones, the default, differ at the integration
+   * error; friction needs keep the full equations anyway) */
+  setenv("MBD_REDUCE", "0", 1);
   test_compass_impact();
   test_rimless();
   test_rimless3d();

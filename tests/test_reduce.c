@@ -1,7 +1,7 @@
 /* tests/test_reduce.c — the reduced equations per holonomic contact mode
  * (libmbd/compile/reduce.c, libmbd/engine/reduced.c; issue 16, item 2)
  * against the full equations, on every bundled model whose modes qualify
- * (each model loaded twice: with $MBD_REDUCE=1 and without):
+ * (each model loaded twice: with $MBD_REDUCE=1 and with 0):
  *   - at random consistent states of each reduced mode: q̈ and λ against
  *     mbd_forward to 1e-12 relative, the constraints held by construction;
  *   - the new symbolic derivatives (T_D = ∂G/∂q_I, Ġ, the convective term
@@ -14,8 +14,8 @@
  *     bit for bit (the tangents ride on the same reduced run), and J agrees
  *     with Richardson central differences of the reduced map to 1e-8, the
  *     tolerance tests/test_exact uses for the full equations;
- *   - a model without qualifying modes gets none, and the switch off (no
- *     $MBD_REDUCE) builds none. */
+ *   - a model without qualifying modes gets none, and the switch off
+ *     ($MBD_REDUCE=0) builds none; unset is on, any other value refused. */
 #include <dirent.h>
 #include <math.h>
 #include <stdio.h>
@@ -44,8 +44,7 @@ static double urand(void)   /* xorshift64*, uniform in (-1, 1) */
 static mbd_model *load(const char *path, int reduce)
 {
   mbd_err err = {0};
-  if (reduce) setenv("MBD_REDUCE", "1", 1);
-  else unsetenv("MBD_REDUCE");
+  setenv("MBD_REDUCE", reduce ? "1" : "0", 1);
   mbd_model *m = mbd_model_load(path, 0, NULL, &err);
   unsetenv("MBD_REDUCE");
   return m;
@@ -321,7 +320,7 @@ static void check_sim_switch(const char *name, const mbd_model *mr, const mbd_mo
     if (ok && k < 2) memcpy(qf[k], d->in, 2 * (size_t)m->nq * sizeof(double));
     if (ok && k == 1)
       tap_ok(memcmp(qf[0], qf[1], 2 * (size_t)m->nq * sizeof(double)) == 0,
-             "%s: mbd_sim_set_reduced(s, 0): two steps the same bits as without MBD_REDUCE", name);
+             "%s: mbd_sim_set_reduced(s, 0): two steps the same bits as with MBD_REDUCE=0", name);
     if (ok && k == 2) {
       double w = 0.0;
       for (int i = 0; i < 2 * m->nq; i++) w = fmax(w, rel(d->in[i], qf[0][i], fabs(qf[0][i])));
@@ -464,14 +463,14 @@ int main(void)
       snprintf(name, sizeof name, "%s/%s", dirs[k], names[i]);
       mbd_model *mf = load(path, 0), *mr = load(path, 1);
       if (!mf || !mr) {
-        tap_ok(!mf && !mr, "%s: loads alike with and without MBD_REDUCE", name);
+        tap_ok(!mf && !mr, "%s: loads alike with MBD_REDUCE=1 and 0", name);
         mbd_model_free(mf);
         mbd_model_free(mr);
         free(names[i]);
         continue;
       }
       n_models++;
-      if (mf->n_red != 0) tap_ok(0, "%s: no reduced equations without MBD_REDUCE", name);
+      if (mf->n_red != 0) tap_ok(0, "%s: no reduced equations with MBD_REDUCE=0", name);
       if (mr->n_red > 0) {
         n_reduced++;
         char modes[512] = "";
@@ -509,6 +508,24 @@ int main(void)
       mbd_model_free(mr);
       free(names[i]);
     }
+  }
+  /* the switch: unset is on (the default), any value but 0 or 1 refused by
+   * name rather than read as either */
+  {
+    char path[4096];
+    mbd_err err = {0};
+    snprintf(path, sizeof path, "%s/models/compass.xml", MBD_SRCDIR);
+    unsetenv("MBD_REDUCE");
+    mbd_model *m = mbd_model_load(path, 0, NULL, &err);
+    tap_ok(m && m->n_red == 2, "models/compass.xml: $MBD_REDUCE unset: the reduced equations (%d modes)",
+           m ? m->n_red : -1);
+    mbd_model_free(m);
+    setenv("MBD_REDUCE", "yes", 1);
+    m = mbd_model_load(path, 0, NULL, &err);
+    unsetenv("MBD_REDUCE");
+    tap_ok(!m && err.code == MBD_EINVAL && strstr(err.msg, "MBD_REDUCE='yes'"),
+           "models/compass.xml: $MBD_REDUCE=yes refused: %s", m ? "(loaded)" : err.msg);
+    mbd_model_free(m);
   }
   tap_diag("%d models, %d with reduced modes", n_models, n_reduced);
   tap_ok(n_reduced >= 1, "at least the compass walker has reduced modes (%d models)", n_reduced);

@@ -278,6 +278,10 @@ static void family_unit(void)
 
 int main(void)
 {
+  /* compared digit for digit with the planar / frictionless model's full
+   * equations (the reduced ones, the default, differ at the integration
+   * error; friction needs keep the full equations anyway) */
+  setenv("MBD_REDUCE", "0", 1);
   family_unit();
   upright();
   planar();

@@ -128,6 +128,10 @@ static int fixedpoint(const mbd_model *m, double *v, mbd_fp_result *r, mbd_err *
 int main(void)
 {
   mbd_err err;
+  /* the holonomic model with its full equations, as the velocity rows have
+   * no reduced ones: the same equations, compared digit for digit (the
+   * reduced equations, the default, differ at the integration error) */
+  setenv("MBD_REDUCE", "0", 1);
   mbd_model *mh = load("models/compass.xml");
   mbd_model *mv = load("tests/models/compass-vrolling.xml");
   if (!tap_ok(mh && mv, "models/compass.xml and tests/models/compass-vrolling.xml load")) return tap_done();

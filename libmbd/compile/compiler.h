@@ -253,11 +253,12 @@ int cmp_compile_tapes(compiler *c, cmp_tmt *e, const mbd_node *gc, const mbd_nod
 
 /* ------------------------------------- reduced equations (reduce.c) */
 
-/* When $MBD_REDUCE=1: the reduced equations of every contact mode that
+/* Unless $MBD_REDUCE=0: the reduced equations of every contact mode that
  * qualifies (model.h, mbd_reduced) into m->red, from the TMT quantities e
  * (after cmp_compile_tapes: the M̄ pattern is the model's) and the
  * constraint functions gc.  Modes that do not qualify are left out
- * silently; MBD_OK, or an error (out of memory, a tape refused). */
+ * silently; MBD_OK, or an error (out of memory, a tape refused,
+ * $MBD_REDUCE neither unset, 0 nor 1). */
 int cmp_compile_reduced(compiler *c, const cmp_tmt *e, const mbd_node *gc);
 
 #endif

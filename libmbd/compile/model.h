@@ -112,7 +112,7 @@ typedef struct mbd_aux_layout {
 } mbd_aux_layout;
 
 /* The reduced equations of one contact mode (libmbd/compile/reduce.c, built
- * only when $MBD_REDUCE=1 at load time; issue 16, item 2): the mode's
+ * unless $MBD_REDUCE=0 at load time; issue 16, item 2): the mode's
  * constraint rows (all holonomic) can be solved one at a time for nd
  * dependent coordinates qdep, each row linear in its coordinate with a
  * numeric coefficient, so q_D = G(q_I) explicitly and q = q(q_I).  With
@@ -227,8 +227,8 @@ typedef struct mbd_model {
    *                   point x, y, z (a stop: its body origin, all sizes 0)
    *   per mass k:     position x, y, z at draw3_masses + 3k */
   mbd_tape *tape_draw;
-  /* reduced equations per qualifying contact mode (n_red of them; 0 unless
-   * $MBD_REDUCE=1 at load: mbd_reduced above) */
+  /* reduced equations per qualifying contact mode (n_red of them; 0 with
+   * $MBD_REDUCE=0 at load: mbd_reduced above) */
   int n_red;
   mbd_reduced *red;
   int n_draw, draw_contacts, draw_masses, n_masses;

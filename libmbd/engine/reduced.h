@@ -8,7 +8,7 @@
 #include "libmbd/engine/engine.h"
 
 /* The reduced equations of the mode of d (its active contacts), NULL when
- * the mode has none (it does not qualify, or $MBD_REDUCE was not 1 when the
+ * the mode has none (it does not qualify, or $MBD_REDUCE was 0 when the
  * model was loaded). */
 const mbd_reduced *mbd_reduced_mode(const mbd_model *m, const mbd_data *d);
 

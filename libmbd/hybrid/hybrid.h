@@ -171,7 +171,7 @@ int mbd_sim_friction(const mbd_sim *s, int contact, int which, mbd_friction_need
 long mbd_sim_nfev(const mbd_sim *s);
 
 /* The reduced equations of the contact modes that have them
- * (libmbd/compile/reduce.c: a model loaded with $MBD_REDUCE=1) are used
+ * (libmbd/compile/reduce.c: a model loaded without $MBD_REDUCE=0) are used
  * while no friction needs are carried, with tangents too (their variational
  * equations: forward mode on the reduced tapes, the full tangents restricted
  * to [q_I | q̇_I] at a mode's start and completed by δG, δĠ after every step

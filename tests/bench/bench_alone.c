@@ -16,7 +16,8 @@
  *      --codegen on);
  *   5. 1 and 2 again with the reduced equations per holonomic contact mode
  *      (the model loaded with MBD_REDUCE=1, libmbd/compile/reduce.c), compiled.
- * Sections 1-4 use the full equations whatever $MBD_REDUCE says.
+ * Sections 1-4 use the full equations ($MBD_REDUCE=0 at load) whatever
+ * $MBD_REDUCE says.
  * Goals of issue 16 are printed beside the ratios, never enforced; exit 1
  * only when the two walkers disagree (step map beyond 1e-7 or fixed point).
  *
@@ -282,7 +283,7 @@ int main(int argc, char **argv)
   char model[4096];
   snprintf(model, sizeof model, "%s/models/compass.xml", srcdir);
   mbd_err err = {0};
-  unsetenv("MBD_REDUCE");
+  setenv("MBD_REDUCE", "0", 1);   /* sections 1-4 (and their process) the full equations */
   mbd_model *m = mbd_model_load(model, 0, NULL, &err);
   if (!m) die(model, err.msg);
   printf("bench_alone: engine (%s) / stand-alone hand-written walker "
@@ -312,7 +313,6 @@ int main(int argc, char **argv)
   /* the reduced equations per holonomic mode (issue 16, item 2), compiled */
   setenv("MBD_REDUCE", "1", 1);
   m = mbd_model_load(model, 0, NULL, &err);
-  unsetenv("MBD_REDUCE");
   if (!m) die(model, err.msg);
   {
     mbd_codegen_stats st;

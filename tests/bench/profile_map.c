@@ -4,7 +4,7 @@
  *   profile_map engine|hand rk4|dopri [TOL [N]]
  *
  * engine: mbd_gait_map on models/compass.xml with its tapes compiled
- * (--codegen on; $MBD_REDUCE=1 for the reduced equations); hand: the
+ * (--codegen on; the reduced equations unless $MBD_REDUCE=0); hand: the
  * stand-alone walker's ca_step_map (tests/bench/compass_alone.c).  RK4 has
  * dt = 1e-3; dopri rtol = atol = TOL (default 1e-8); N maps (default 100).
  * Count the instructions of the maps alone with

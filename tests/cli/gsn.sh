@@ -13,7 +13,10 @@ ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok 
 
 "$run" gsn "$model" >"$tmp/t.txt" 2>"$tmp/err"
 ok $? "gsn exits 0"
-grep -q "^GSN = 57.157936" "$tmp/t.txt"; ok $? "text: the paper walker's GSN (period, length, speed) is 57.157936: $(grep GSN "$tmp/t.txt")"
+# 57.15793590 with the reduced equations (the default), 57.15793603 with the
+# full ones: the RK4 dt = 1e-3 integration error; either rounds to 57.157936
+awk '/^GSN = / { f = 1; exit !($3 > 57.1579355 && $3 < 57.1579365) } END { if (!f) exit 1 }' "$tmp/t.txt"
+ok $? "text: the paper walker's GSN (period, length, speed) is 57.157936: $(grep GSN "$tmp/t.txt")"
 grep -q "fixed point:  phi1 = 0.2015446889" "$tmp/t.txt"; ok $? "text: at the fixed point"
 
 "$run" gsn "$model" --indicators "period,phi1'" --format json >"$tmp/g.json" 2>"$tmp/err"

@@ -39,7 +39,8 @@ d1=$(sed 's/.*"step_down": {"survived": \([^,]*\),.*/\1/' "$tmp/one.json")
 u1=$(sed 's/.*"step_up": {"survived": \([^,]*\),.*/\1/' "$tmp/one.json")
 [ "$first" = "0.0074999999999999997,1,$g1,$l1,$d1,$u1" ]
 ok $? "the first value's row is the single run's GSN, max |lambda| and steps, to the last digit: $first vs $g1,$l1,$d1,$u1"
-grep '^0.01,' "$tmp/r1" | awk -F, '{ exit !($3 > 57.157936 && $3 < 57.157937) }'
+# (57.15793590 reduced, 57.15793603 full: either rounds to 57.157936)
+grep '^0.01,' "$tmp/r1" | awk -F, '{ exit !($3 > 57.1579355 && $3 < 57.1579365) }'
 ok $? "the row at gamma = 0.01 has the paper walker's GSN 57.157936"
 awk -F, 'NR > 1 { if (NR > 2 && !($3 < g && $5 < d && $6 > u)) bad = 1; g = $3; d = $5; u = $6 } END { exit bad }' "$tmp/r1"
 ok $? "steeper: a lower GSN, a deeper step down and a higher step up survived"
@@ -60,7 +61,7 @@ ok $? "JSON: one object per value with its fixed point and GSN"
 hip="$MBD_SRCDIR/models/hipspring.xml"
 "$run" gsn "$hip" --param k --from 1 --to 0 --points 6 --format csv --threads 2 >"$tmp/h.csv" 2>"$tmp/err"
 ok $? "gsn of the hip-spring walker along k exits 0"
-rows "$tmp/h.csv" | awk -F, 'NR > 1 && $2 != 1 { bad = 1 } NR == 6 { a = ($3 > 53.18663 && $3 < 53.18664) } NR == 7 { b = ($1 == 0 && $3 > 57.157936 && $3 < 57.157937) } END { exit bad || !(a && b) }'
+rows "$tmp/h.csv" | awk -F, 'NR > 1 && $2 != 1 { bad = 1 } NR == 6 { a = ($3 > 53.18663 && $3 < 53.18664) } NR == 7 { b = ($1 == 0 && $3 > 57.1579355 && $3 < 57.1579365) } END { exit bad || !(a && b) }'
 ok $? "every k has its gait (the secant keeps Newton on it); k = 0.2: the model's GSN 53.18663; k = 0: the paper walker's 57.157936: $(rows "$tmp/h.csv" | awk -F, 'NR > 1 { printf "%s:%s ", $1, $3 }')"
 "$run" gsn "$hip" --param k --from 0 --to 0.2 --points 2 >"$tmp/h0.txt" 2>"$tmp/err"
 ok $? "started at k = 0 from the model's state (the fixed point at k = 0.2), the sweep still exits 0"

@@ -189,4 +189,35 @@ refused "basin --resume with a stray comment in the record" "b.csv:3: not a line
 awk 'NR == 3 { print "# a stray comment" } { print }' "$tmp/spart.csv" >"$tmp/s.csv"
 refused "sweep --resume with a stray comment in the record" "s.csv:3: not a line of a sweep record: '# a stray comment'" \
   "$tmp/s.csv" sweep "$model" --param gamma --from 0.009 --to 0.012 --points 6 --out "$tmp/s.csv" --resume
+# the equations (--reduce, issue 16): the reduced ones by default, named in
+# the record; a file of one setting is not resumed with the other
+grep -q '^# equations=reduced per holonomic mode (MBD_REDUCE=1, 2 modes)$' "$tmp/part.csv"
+ok $? "the record of a default run says equations=reduced"
+cp "$tmp/part.csv" "$tmp/b.csv"
+# (the first key that differs is the grid's fixed point vstar, found by the
+# other equations)
+refused "basin --resume of a reduced file with --reduce off" "not the same basin: vstar = " \
+  "$tmp/b.csv" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/b.csv" --resume --reduce off
+bs "$model" --out "$tmp/off.csv" --reduce off >/dev/null 2>&1 && ! grep -q '^# equations=' "$tmp/off.csv"
+ok $? "basin --reduce off: no equations line in the record"
+cp "$tmp/off.csv" "$tmp/b.csv"
+refused "basin --resume of a full-equations file with the default" "equations is not in the file's record (this run: reduced per holonomic mode (MBD_REDUCE=1, 2 modes))" \
+  "$tmp/b.csv" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/b.csv" --resume
+MBD_REDUCE=0 "$run" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/b.csv" --resume >"$tmp/out" 2>"$tmp/err"
+rc=$?
+[ $rc = 0 ] && same "$tmp/b.csv" "$tmp/off.csv"
+ok $? "... and resumed with MBD_REDUCE=0, the same file (exit $rc: $(first "$tmp/err"))"
+# rerun asks for the recorded equations: a sweep of the full ones again
+# bit for bit (the reduced ones differ from them at the integration error)
+"$run" sweep "$model" --param gamma --from 0.009 --to 0.012 --points 2 --reduce off --out "$tmp/soff.csv" >/dev/null 2>&1 &&
+  (cd "$tmp" && "$run" rerun soff.csv >"$tmp/rr" 2>&1) && grep -q "bit for bit" "$tmp/rr"
+ok $? "rerun of a sweep made with --reduce off: $(tail -n 1 "$tmp/rr")"
+"$run" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/b3.csv" --reduce maybe >/dev/null 2>"$tmp/err"
+rc=$?
+[ $rc = 2 ] && grep -q "basin: --reduce maybe: expected one of: on off" "$tmp/err" && [ ! -e "$tmp/b3.csv" ]
+ok $? "--reduce maybe: a usage error, nothing written (exit $rc: $(first "$tmp/err"))"
+MBD_REDUCE=2 "$run" basin "$model" --x "$X" --y "$Y" --steps 8 --out "$tmp/b2.csv" >/dev/null 2>"$tmp/err"
+rc=$?
+[ $rc = 1 ] && grep -q "MBD_REDUCE='2': expected 1" "$tmp/err" && [ ! -e "$tmp/b2.csv" ]
+ok $? "MBD_REDUCE=2: refused by name, nothing written (exit $rc: $(first "$tmp/err"))"
 echo "1..$n"

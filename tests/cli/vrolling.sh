@@ -50,8 +50,10 @@ sed 's/rolling="velocity"/rolling="position"/' "$vr" >"$tmp/pos.xml"
   grep -q '^{"model"' "$tmp/c.np" && cmp -s "$tmp/pos.np" "$tmp/c.np"
 ok $? "rolling=\"position\" is the default: the same fixed point output as models/compass.xml"
 
+# (compass.xml with the full equations, as the velocity-level rows have no
+# reduced ones: the reduced equations differ at the integration error)
 "$run" fixedpoint "$vr" >"$tmp/out" 2>"$tmp/err" &&
-  "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" >"$tmp/c.out" 2>>"$tmp/err" &&
+  "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" --reduce off >"$tmp/c.out" 2>>"$tmp/err" &&
   sed -n '/^fixed point:/,$p' "$tmp/out" >"$tmp/a" && sed -n '/^fixed point:/,$p' "$tmp/c.out" >"$tmp/b" &&
   [ -s "$tmp/a" ] && cmp -s "$tmp/a" "$tmp/b"
 ok $? "--jacobian exact (the default): the compass's fixed point, eigenvalues, period and length, digit for digit $(cat "$tmp/err")"
