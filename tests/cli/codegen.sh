@@ -45,14 +45,16 @@ ok $? "no compiler, --codegen auto: the interpreter runs (exit 0)"
 "$run" fixedpoint "$models/compass.xml" --codegen maybe >/dev/null 2>"$tmp/err"
 [ $? = 2 ] && grep -q -- '--codegen maybe: expected one of: off auto on' "$tmp/err"
 ok $? "--codegen maybe: bad usage (exit 2)"
-# auto weighs a basin by its grid (cells x --steps maps): a 20 x 20 grid of
+# auto weighs a basin by its grid (cells x --steps maps): a 25 x 25 grid of
 # 30 maps pays for a compilation (here: tried, no compiler, one note), a 2 x 2
-# grid does not (no attempt, no note); it used to count 30 maps in all
+# grid does not (no attempt, no note); it used to count 30 maps in all.  (With
+# the reduced equations' tapes, about 935 instructions for the compass walker,
+# a 20 x 20 grid's 1.8e7 evaluations no longer pay: 3.4 s saved < 3.5 s.)
 X="phi1:0.19:0.21"; Y="phi1':-1.42:-1.39"
-MBD_CODEGEN_CC=/nonexistent/cc "$run" basin "$models/compass.xml" --x "$X:20" --y "$Y:20" \
+MBD_CODEGEN_CC=/nonexistent/cc "$run" basin "$models/compass.xml" --x "$X:25" --y "$Y:25" \
   --out "$tmp/b20.csv" --codegen auto >/dev/null 2>"$tmp/err"
 [ $? = 0 ] && grep -q 'note: --codegen auto: .*/nonexistent/cc' "$tmp/err"
-ok $? "basin 20 x 20, --codegen auto: the grid's work pays for a compilation (tried)"
+ok $? "basin 25 x 25, --codegen auto: the grid's work pays for a compilation (tried)"
 MBD_CODEGEN_CC=/nonexistent/cc "$run" basin "$models/compass.xml" --x "$X:2" --y "$Y:2" \
   --out "$tmp/b2.csv" --codegen auto >/dev/null 2>"$tmp/err"
 [ $? = 0 ] && ! grep -q 'codegen' "$tmp/err"
