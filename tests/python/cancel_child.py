@@ -5,8 +5,9 @@ an address-space limit there).
 A process started in the background by a non-interactive shell inherits
 SIGINT ignored, and Python then installs no handler: this script installs
 signal.default_int_handler itself.  For each call a timer thread sends SIGINT
-to the process after DELAY s while the call runs (at dt = 1e-6 each of them
-takes minutes); the call must raise KeyboardInterrupt soon after, leave its
+to the process after DELAY s while the call runs (at dt = 1e-7 each of them
+takes seconds to minutes: at 1e-6 the reduced equations made a step map
+0.42 s, which raced the timer); the call must raise KeyboardInterrupt soon after, leave its
 arguments alone, and the Model must work afterwards.  Prints one JSON object.
 """
 import json
@@ -22,7 +23,7 @@ DELAY = 0.4
 signal.signal(signal.SIGINT, signal.default_int_handler)
 model = sys.argv[1]
 m = mbd.Model(model)
-m.set_option("dt", 1e-6)
+m.set_option("dt", 1e-7)
 vstar = [0.20154469, -1.40516316, -1.12045882]
 guess = [0.15, -1.0, -1.0]
 calls = {
