@@ -84,11 +84,12 @@ ls "$tmp" | grep -q '\.tmp\.' && bad=1 || bad=0; ok $bad "no temporary file is l
 
 # SIGINT to rank 0 (mpirun itself aborts the job on SIGINT): exit 130, the
 # other rank is cancelled too, and --resume over MPI on 3 ranks (160 cells:
-# an uneven share, 2 threads each) completes the file.  RK4 at dt = 4e-4 so
-# that the 2 ranks need about 2 s: the default dopri cells take 0.05 s, done
+# an uneven share, 2 threads each) completes the file.  RK4 at dt = 1e-4 so
+# that the 2 ranks need a few seconds (at 4e-4 the reduced equations finished
+# before the SIGINT landed): the default dopri cells take 0.05 s, done
 # before the SIGINT lands
 X="phi1:0.1:0.3:16"; Y="phi1':-2:-0.8:10"
-slow="--method rk4 --dt 4e-4"
+slow="--method rk4 --dt 1e-4"
 # shellcheck disable=SC2086
 "$run" basin "$model" --x "$X" --y "$Y" $slow --threads 2 --out "$tmp/full.csv" >/dev/null 2>&1
 ok $? "serial 16 x 10 basin (30 maps) exits 0"
