@@ -20,6 +20,8 @@ typedef struct rec {
   mbd_event *ev;          /* every impact (steps and others, e.g. a knee) */
   int n_ev, cap;
   int n_steps;
+  mbd_event *sl;          /* Coulomb sliding: every slide and stick (phase 1), in time order */
+  int n_sl, cap_sl;
   double drift_since;     /* energy drift of the modes ended by lift-offs since the last impact */
   int oom;                /* the event log could not grow: the run was stopped */
   cli_progress progress;  /* on stderr when it is a terminal */
@@ -63,6 +65,19 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
   (void)m;
   if (ev && ev->kind == MBD_EV_LIFTOFF && ev->phase == 1 && ev->drift > r->drift_since)
     r->drift_since = ev->drift;
+  if (ev && (ev->kind == MBD_EV_SLIDE || ev->kind == MBD_EV_STICK) && ev->phase == 1) {
+    if (r->n_sl == r->cap_sl) {
+      int cap = r->cap_sl ? 2 * r->cap_sl : 16;
+      mbd_event *n = realloc(r->sl, (size_t)cap * sizeof *n);
+      if (!n) {
+        r->oom = 1;
+        return 1;
+      }
+      r->sl = n;
+      r->cap_sl = cap;
+    }
+    r->sl[r->n_sl++] = *ev;
+  }
   if (ev && ev->kind == MBD_EV_IMPACT && ev->phase == 1) {
     /* every impact is logged, the steps and the others (a knee striking
      * its stop); its energy drift covers every mode since the last impact,
@@ -132,10 +147,27 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
         if (quote && *p == '"') fputc('"', f);
         fputc(*p, f);
       }
+      if (d->slide[c]) fputs(":slide", f);   /* the mode: it slides (Coulomb) */
       first = 0;
     }
   if (quote) fputc('"', f);
   fputc('\n', f);
+  return 0;
+}
+
+/* A logged slide or stick: "slide", "stick", or "reverse" (it stuck where
+ * its slip stopped but needs more than mu there: it slides back) */
+static const char *slide_event_name(const mbd_event *e)
+{
+  if (e->kind == MBD_EV_SLIDE) return "slide";
+  return e->dir ? "reverse" : "stick";
+}
+
+/* a contact with slide="coulomb" */
+static int has_sliding(const mbd_model *m)
+{
+  for (int c = 0; c < m->nc; c++)
+    if (m->contacts[c].slide) return 1;
   return 0;
 }
 
@@ -340,6 +372,19 @@ int cmd_simulate(int argc, char **argv)
       cli_json_friction(stdout, m, c, &n);
     }
     printf("]");
+    if (r.n_sl > 0 || has_sliding(m)) {
+      /* Coulomb sliding: when each contact slid and stuck */
+      printf(", \"sliding\": [");
+      for (int i = 0; i < r.n_sl; i++) {
+        const mbd_event *e = &r.sl[i];
+        printf("%s{\"contact\": ", i ? ", " : "");
+        json_str(stdout, m->contacts[e->contact].name);
+        printf(", \"t\": ");
+        json_num(stdout, e->t);
+        printf(", \"event\": \"%s\", \"direction\": %d}", slide_event_name(e), e->dir);
+      }
+      printf("]");
+    }
     if (slip) {
       printf(", \"slip\": {\"contact\": ");
       json_str(stdout, m->contacts[res.fail].name);
@@ -362,6 +407,13 @@ int cmd_simulate(int argc, char **argv)
                e->impulse, "-", "-", e->energy_loss, e->drift,
                c->kind == MBD_CONTACT_STOP ? "stop" : "no step", cli_impulse_unit(c));
       text_window(&r, i);
+    }
+    for (int i = 0; i < r.n_sl; i++) {
+      const mbd_event *e = &r.sl[i];
+      printf("%s %s %s at t = %.6f s", i ? ";" : "sliding:", m->contacts[e->contact].name,
+             slide_event_name(e), e->t);
+      if (e->dir) printf(" (slip %s)", e->dir > 0 ? "+" : "-");
+      if (i == r.n_sl - 1) printf("\n");
     }
     if (src == MBD_OK) {
       char b1[32], b2[32];
@@ -397,6 +449,7 @@ done:
   if (r.csv) cli_file_abort(&cf);
   free(floor_h);
   free(r.ev);
+  free(r.sl);
   free(r.need);
   cli_record_free(&run);
   mbd_data_free(r.scratch);

@@ -226,6 +226,9 @@ static int observe(void *vctx, const mbd_model *m, const mbd_data *d, const mbd_
       if (ev->phase == 0) return 0;
       kind = MBD_SAMPLE_SLIP;
       break;
+    case MBD_EV_SLIDE:
+    case MBD_EV_STICK:
+      return 0;   /* no sample kind of their own: the samples go on */
     }
   }
   return r->f(r->ctx, r->s, kind, contact);

@@ -360,6 +360,16 @@ static int friction_coefficient(compiler *c, const mbd_spec_contact *sc, mbd_con
   }
   mc->mu = c->m->n_mu;
   c->mu[c->m->n_mu++] = e;
+  if (sc->slide) {
+    /* the sliding mode replaces one tangential row by the friction force:
+     * a planar circle (a spatial foot's two rows and its slip direction are
+     * not modelled) */
+    if (c->dim == 3 || sc->kind != MBD_CONTACT_CIRCLE || mc->ncomp != 2)
+      return cmp_loc_err(c, MBD_EMODEL, &sc->loc, "contact '%s': slide=\"coulomb\" is modelled "
+                         "for a circle in a planar model only (this %s is in a %s model)",
+                         sc->name, contact_kinds[sc->kind].name, c->dim == 3 ? "spatial" : "planar");
+    mc->slide = 1;
+  }
   return MBD_OK;
 }
 

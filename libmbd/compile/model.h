@@ -66,6 +66,8 @@ typedef struct mbd_contact {
                           force a torque (N m), its impulse N m s; else m, N, N s */
   int mu;              /* its friction coefficient (attribute mu, an expression
                           of parameters) is aux output aux.mu + mu; -1: none */
+  int slide;           /* slide="coulomb": over mu it slides (Coulomb friction,
+                          libmbd/hybrid) instead of ending the run with slip */
 } mbd_contact;
 
 typedef struct mbd_body_info {

@@ -12,6 +12,7 @@
 
 static size_t max_sz(size_t a, size_t b) { return a > b ? a : b; }
 static const char *comp_contact(const mbd_model *m, int comp);
+static int any_sliding(const mbd_model *m, const mbd_data *d);
 
 /* h for tape t's parameter-only prefix (none: h->n = 0) */
 static int hoist_alloc(mbd_hoist *h, const mbd_tape *t)
@@ -53,6 +54,8 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   }
   d->in = mbd_calloc((size_t)m->nin + 1, sizeof(double));
   d->active = mbd_calloc(nc + 1, 1);
+  d->slide = mbd_calloc(nc + 1, 1);
+  d->slide_mu = mbd_calloc(nc + 1, sizeof(double));
   d->qdd = mbd_calloc(nq + 1, sizeof(double));
   d->lambda = mbd_calloc(ncomp + 1, sizeof(double));
   d->dyn = mbd_calloc((size_t)m->dyn.n + 1, sizeof(double));
@@ -97,7 +100,7 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   }
   if (m->n_velocity > 0 && !(d->draw = mbd_calloc((size_t)m->n_draw + 1, sizeof(double)))) goto oom;
   if (m->mass_singular && !(d->Mt = mbd_calloc(nq * nq + 1, sizeof(double)))) goto oom;
-  if (!d->in || !d->active || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
+  if (!d->in || !d->active || !d->slide || !d->slide_mu || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
       !d->work || !d->B || !d->S || !d->r || !d->Dsub || !d->rows || !d->prow || !d->hrow || !d->cache_rows[0] || !d->cache_rows[1] || !d->cache_dep || !d->vrow || !d->piv || !d->dep ||
       !d->mask || !d->cols || !d->tmp)
     goto oom;
@@ -128,6 +131,8 @@ void mbd_data_free(mbd_data *d)
   if (!d) return;
   mbd_free(d->in);
   mbd_free(d->active);
+  mbd_free(d->slide);
+  mbd_free(d->slide_mu);
   mbd_free(d->qdd);
   mbd_free(d->lambda);
   mbd_free(d->dyn);
@@ -192,6 +197,8 @@ void mbd_data_copy_state(const mbd_model *m, mbd_data *dst, const mbd_data *src)
   dst->t = src->t;
   memcpy(dst->in, src->in, (size_t)m->nin * sizeof(double));
   memcpy(dst->active, src->active, (size_t)m->nc);
+  memcpy(dst->slide, src->slide, (size_t)m->nc);
+  memcpy(dst->slide_mu, src->slide_mu, (size_t)m->nc * sizeof(double));
   dst->dyn_valid = 0;
 }
 
@@ -205,7 +212,8 @@ int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows)
   int n = 0;
   for (int c = 0; c < m->nc; c++)
     if (d->active[c])
-      for (int k = 0; k < m->contacts[c].ncomp; k++) rows[n++] = m->contacts[c].comp0 + k;
+      for (int k = 0; k < (d->slide[c] ? 1 : m->contacts[c].ncomp); k++)
+        rows[n++] = m->contacts[c].comp0 + k;
   return n;
 }
 
@@ -395,7 +403,8 @@ int mbd_forward_copy(const mbd_model *m, mbd_data *dst, const mbd_data *src)
 {
   size_t nq = (size_t)m->nq, nc = (size_t)m->ncomp, D = sizeof(double);
   if (!src->dyn_valid || src->t != dst->t || memcmp(src->in, dst->in, (size_t)m->nin * D) != 0 ||
-      memcmp(src->active, dst->active, (size_t)m->nc) != 0)
+      memcmp(src->active, dst->active, (size_t)m->nc) != 0 ||
+      memcmp(src->slide, dst->slide, (size_t)m->nc) != 0 || any_sliding(m, src))
     return 1;
   if (mbd_la_copy_factor(dst->la, src->la)) return 1;
   memcpy(dst->dyn, src->dyn, (size_t)m->dyn.n * D);
@@ -412,12 +421,80 @@ int mbd_forward_copy(const mbd_model *m, mbd_data *dst, const mbd_data *src)
   return 0;
 }
 
+/* The contact whose normal row is component comp while it slides, else -1. */
+static int sliding_normal(const mbd_model *m, const mbd_data *d, int comp)
+{
+  for (int c = 0; c < m->nc; c++)
+    if (d->slide[c] && d->active[c] && m->contacts[c].comp0 == comp) return c;
+  return -1;
+}
+
+/* mbd_forward with sliding contacts (the n rows in d->rows, v = f̄ with the
+ * regularisation's term, M̄ factorised): B = M̄⁻¹ [v | Wᵀ] with W a sliding
+ * contact's normal row D_n − μ s D_t, the Schur complement S = D B (not
+ * symmetric) by LU, λ = S⁻¹(−D2 − D a0), q̈ = a0 + B λ; the sliding
+ * tangential component gets −μ s λ_n (the friction force). */
+static int forward_sliding(const mbd_model *m, mbd_data *d, int n, const double *v, mbd_err *err)
+{
+  int nq = m->nq, rc;
+  const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2;
+  memcpy(d->B, v, (size_t)nq * sizeof(double));
+  for (int i = 0; i < n; i++) {
+    double *w = d->B + (size_t)(1 + i) * nq;
+    int c = sliding_normal(m, d, d->rows[i]);
+    memcpy(w, D + (size_t)d->rows[i] * nq, (size_t)nq * sizeof(double));
+    if (c >= 0) {
+      const double *Dt = D + (size_t)(m->contacts[c].comp0 + 1) * nq, f = d->slide_mu[c] * d->slide[c];
+      for (int k = 0; k < nq; k++) w[k] -= f * Dt[k];
+    }
+  }
+  if ((rc = mbd_mass_solve(m, d, 1 + n, d->B, err))) return rc;
+  for (int i = 0; i < n; i++) {
+    const double *Di = D + (size_t)d->rows[i] * nq;
+    double s = -D2[d->rows[i]];
+    for (int k = 0; k < nq; k++) s -= Di[k] * d->B[k];
+    d->r[i] = s;
+    for (int j = 0; j < n; j++) {
+      const double *Yj = d->B + (size_t)(1 + j) * nq;
+      double a = 0.0;
+      for (int k = 0; k < nq; k++) a += Di[k] * Yj[k];
+      d->S[i + j * n] = a;
+    }
+  }
+  int bad = mbd_dense_lu(n, d->S, n, d->piv);
+  if (bad)
+    return mbd_err_set(err, MBD_ESINGULAR,
+                       "t = %.9g: the enforced constraints with the sliding friction are singular "
+                       "(constraint '%s')", d->t, comp_contact(m, d->rows[bad - 1]));
+  mbd_dense_lu_solve(n, d->S, n, d->piv, 1, d->r, n);
+  memset(d->lambda, 0, (size_t)m->ncomp * sizeof(double));
+  for (int k = 0; k < nq; k++) {
+    double s = d->B[k];
+    for (int i = 0; i < n; i++) s += d->B[(size_t)(1 + i) * nq + k] * d->r[i];
+    d->qdd[k] = s;
+  }
+  for (int i = 0; i < n; i++) {
+    int c = sliding_normal(m, d, d->rows[i]);
+    d->lambda[d->rows[i]] = d->r[i];
+    if (c >= 0) d->lambda[m->contacts[c].comp0 + 1] = -d->slide_mu[c] * d->slide[c] * d->r[i];
+  }
+  return check_finite(m, d, d->qdd, nq, "the acceleration", err);
+}
+
+/* any enforced contact sliding? */
+static int any_sliding(const mbd_model *m, const mbd_data *d)
+{
+  for (int c = 0; c < m->nc; c++)
+    if (d->slide[c] && d->active[c]) return 1;
+  return 0;
+}
+
 int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
 {
-  int nq = m->nq, n, rc;
+  int nq = m->nq, n, rc, sliding = any_sliding(m, d);
   eval_hoisted(d, MBD_HOIST_DYN, m->tape_dyn, d->dyn);
   d->dyn_valid = 1;
-  if (forward_generated(m, d) == 0) return MBD_OK;
+  if (!sliding && forward_generated(m, d) == 0) return MBD_OK;
   if ((rc = check_finite(m, d, d->in, 2 * nq, "the state", err))) return rc;
   n = mbd_active_rows(m, d, d->rows);
   int bad = nonfinite_contact(m, d->dyn + m->dyn.g, d->dyn + m->dyn.D2, n, d->rows);
@@ -433,6 +510,7 @@ int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
     mbd_mass_reg_rhs(m, d, n, d->rows, c, d->tmp);
     v = d->tmp;
   }
+  if (sliding) return forward_sliding(m, d, n, v, err);
   if ((rc = schur(m, d, n, d->rows, v, err))) return rc;
   /* S λ = −D2 − D a0 */
   for (int i = 0; i < n; i++) {
@@ -729,6 +807,12 @@ void mbd_section_relabel(const mbd_model *m, mbd_data *d)
     unsigned char a = d->active[c];
     d->active[c] = d->active[e];
     d->active[e] = a;
+    signed char sl = d->slide[c];
+    d->slide[c] = d->slide[e];
+    d->slide[e] = sl;
+    double f_mu = d->slide_mu[c];
+    d->slide_mu[c] = d->slide_mu[e];
+    d->slide_mu[e] = f_mu;
   }
   if (m->section.n_negate > 0) mbd_section_mirror(m, d->q, d->qd, d->anchor);
   d->dyn_valid = 0;
@@ -938,6 +1022,7 @@ static int section_complete(const mbd_model *m, mbd_data *d, int nv, const int *
   for (int c = 0; c < m->nc; c++)
     d->floor[c] = m->contacts[c].is_foot && !m->init_active[c] ? behind : 0.0;
   memcpy(d->active, m->init_active, (size_t)m->nc);
+  memset(d->slide, 0, (size_t)m->nc);   /* every contact sticks at a section */
   for (int i = 0; i < nv; i++) {
     if (idx[i] < 0 || idx[i] >= 2 * nq) return mbd_err_set(err, MBD_EINVAL, "bad state index");
     if (!isfinite(v[i]))

@@ -39,6 +39,14 @@ typedef struct mbd_data {
                                slope normal (its normal gap is measured from it; 0: the
                                slope itself; a stop ignores it) — see mbd_floor_ahead */
   unsigned char *active;    /* nc: constraint enforced */
+  /* Coulomb sliding (a contact with slide="coulomb"): slide[c] = +1 or -1
+   * while contact c slides, the sign s of its slip velocity v_t = D_t qd;
+   * 0 while it sticks.  A sliding contact keeps its normal row, its
+   * tangential row is not enforced, and the friction force -mu s F_n acts
+   * along it (mu = slide_mu[c]).  Set by the hybrid driver; 0 in every
+   * initial and section state. */
+  signed char *slide;
+  double *slide_mu;         /* nc */
 
   /* forward dynamics (mbd_forward) */
   double *qdd;              /* nq */
@@ -108,7 +116,7 @@ static inline void mbd_eval_hoisted(mbd_data *d, mbd_hoist *h, const mbd_tape *t
 }
 /* Use a given linear-algebra backend for M̄ (default: MBD_LA_AUTO). */
 int mbd_data_set_backend(const mbd_model *m, mbd_data *d, mbd_la_kind kind, mbd_err *err);
-/* Copy state (t, q, qd, p, anchors, active) from src to dst. */
+/* Copy state (t, q, qd, p, anchors, active, slide) from src to dst. */
 void mbd_data_copy_state(const mbd_model *m, mbd_data *dst, const mbd_data *src);
 
 /* Forget the dependent-coordinate choices remembered per mode (cache_*), so
@@ -117,12 +125,17 @@ void mbd_data_copy_state(const mbd_model *m, mbd_data *dst, const mbd_data *src)
  * parallel sweep or basin gives the same numbers on any thread). */
 void mbd_data_forget_choices(mbd_data *d);
 
-/* Component rows of the enforced constraints (active contacts), in order. */
+/* Component rows of the enforced constraints (active contacts), in order;
+ * a sliding contact (d->slide) gives its normal row alone. */
 int mbd_active_rows(const mbd_model *m, const mbd_data *d, int *rows);
 
-/* Forward dynamics at the current state: q̈ and λ (eq 5).  Errors:
- * MBD_ESINGULAR (M̄ not positive definite, or dependent constraints),
- * MBD_ENONFINITE. */
+/* Forward dynamics at the current state: q̈ and λ (eq 5).  With sliding
+ * contacts (d->slide) the system is M̄ q̈ = f̄ + Wᵀλ, D q̈ = −D2 with W the
+ * rows D but a sliding contact's normal row D_n − μ s D_t (not symmetric:
+ * its small Schur complement D M̄⁻¹ Wᵀ is solved by LU), and λ of the
+ * sliding contact's tangential component is set to the friction force
+ * −μ s λ_n.  Errors: MBD_ESINGULAR (M̄ not positive definite, or dependent
+ * constraints), MBD_ENONFINITE. */
 int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err);
 
 /* The forward dynamics of src, a successful mbd_forward at the state of dst

@@ -138,6 +138,12 @@ int mbd_forward_tangents(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int
   int nq = m->nq, rc;
   if (!d->dyn_valid)
     return mbd_err_set(err, MBD_EINVAL, "forward tangent: mbd_forward must be called first");
+  for (int c = 0; c < m->nc; c++)   /* its Schur complement is an LU, not this Cholesky */
+    if (d->slide[c] && d->active[c])
+      return mbd_err_set(err, MBD_EINVAL,
+                         "t = %.9g: contact '%s' slides: the tangents (the exact Jacobian) are not "
+                         "carried through Coulomb sliding (--jacobian central differences the map instead)", d->t,
+                         m->contacts[c].name);
   const double *D = d->dyn + m->dyn.D;
   const double *dM = w->dout + m->dyn.mbar, *df = w->dout + m->dyn.fbar;
   const double *dD = w->dout + m->dyn.D, *dD2 = w->dout + m->dyn.D2;

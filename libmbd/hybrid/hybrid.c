@@ -55,6 +55,11 @@ struct mbd_sim {
                                (time fpt, -1: none; value fpr), the run's mu */
   mbd_friction_need *fwin, *frun;   /* nc each: the window, the run */
   int fslip;                /* contact over its mu at a mode start, -1 none */
+  /* Coulomb sliding (slide="coulomb"): fslide, such a contact over its mu
+   * at a mode start (-1 none: it starts sliding there); vt0 (nc), s v_t of
+   * each sliding contact at the step start (its slip speed, > 0) */
+  int fslide;
+  double *vt0;
 
   /* reduced equations (libmbd/engine/reduced.h): use_red, the model has
    * them and mbd_sim_set_reduced did not turn them off; red, those of the
@@ -138,6 +143,7 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
     goto oom;
   if (!(s->dw = mbd_data_alloc(m, err))) goto fail;
   s->fslip = -1;
+  s->fslide = -1;
   if (s->o.friction || m->n_mu > 0) {
     s->o.friction = 1;
     s->fdin = mbd_calloc((size_t)m->nin + 1, sizeof(double));
@@ -146,7 +152,8 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
     s->fr = mbd_calloc(7 * nc + 1, sizeof(double));
     s->fwin = mbd_calloc(nc + 1, sizeof *s->fwin);
     s->frun = mbd_calloc(nc + 1, sizeof *s->frun);
-    if (!s->fdin || !s->fdqdd || !s->fdlam || !s->fr || !s->fwin || !s->frun) goto oom;
+    s->vt0 = mbd_calloc(nc + 1, sizeof(double));
+    if (!s->fdin || !s->fdqdd || !s->fdlam || !s->fr || !s->fwin || !s->frun || !s->vt0) goto oom;
     if (!(s->fw = mbd_tangent_ws_alloc(m, err))) goto fail;
   }
   if (!(s->integ = mbd_integ_alloc(s->o.method, 2 * nq, err))) goto fail;
@@ -209,6 +216,7 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->fdqdd);
   mbd_free(s->fdlam);
   mbd_free(s->fr);
+  mbd_free(s->vt0);
   mbd_free(s->fwin);
   mbd_free(s->frun);
   mbd_free(s);
@@ -620,7 +628,17 @@ static void fr_need(const mbd_model *m, const double *lam, const double *dlam, i
 }
 
 /* Event functions evaluated on the interpolant. */
-enum { FN_GAP, FN_FORCE, FN_FAIL, FN_SLIP };
+enum { FN_GAP, FN_FORCE, FN_FAIL, FN_SLIP, FN_STICK };
+
+/* s v_t = s D_t qd: the slip speed of sliding contact c (its tangential
+ * row's rate, signed by its slide direction s) at x, x->pos current */
+static double slip_speed(const mbd_model *m, const mbd_data *x, int c)
+{
+  const double *Dt = x->pos + m->ncomp + (size_t)(m->contacts[c].comp0 + 1) * m->nq;
+  double v = 0.0;
+  for (int j = 0; j < m->nq; j++) v += Dt[j] * x->qd[j];
+  return x->slide[c] * v;
+}
 
 static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_err *err)
 {
@@ -648,6 +666,10 @@ static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_er
     *val = FMU(s, idx) - r;
     break;
   }
+  case FN_STICK:   /* s v_t */
+    mbd_positions(m, s->dw);
+    *val = slip_speed(m, s->dw, idx);
+    break;
   }
   return MBD_OK;
 }
@@ -763,6 +785,13 @@ static int fr_lamdot(mbd_sim *s, mbd_data *x, mbd_err *err)
 {
   const mbd_model *m = s->m;
   size_t nq = (size_t)m->nq;
+  /* while a contact slides the rates are not computed (0: the needs at the
+   * step ends alone; a sliding contact's need is its mu) */
+  for (int c = 0; c < m->nc; c++)
+    if (x->slide[c] && x->active[c]) {
+      memset(s->fdlam, 0, (size_t)m->ncomp * sizeof(double));
+      return MBD_OK;
+    }
   memset(s->fdin, 0, (size_t)m->nin * sizeof(double));
   memcpy(s->fdin, x->qd, nq * sizeof(double));
   memcpy(s->fdin + nq, x->qdd, nq * sizeof(double));
@@ -815,12 +844,18 @@ static int fr_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   const mbd_model *m = s->m;
   int rc;
   s->fslip = -1;
+  s->fslide = -1;
   if (!s->fw) return MBD_OK;
   if ((rc = fr_lamdot(s, d, err)) != MBD_OK) return rc;
   for (int c = 0; c < m->nc; c++) {
     if (!fr_tracked(s, d, c)) continue;
     fr_need(m, d->lambda, s->fdlam, c, &FR0(s, c), &FRD0(s, c));
     fr_note(&s->frun[c], FR0(s, c), d->t);
+    if (d->slide[c]) continue;   /* its need is its mu */
+    if (FR0(s, c) > FMU(s, c) && m->contacts[c].slide) {   /* it starts sliding here */
+      if (s->fslide < 0) s->fslide = c;
+      continue;
+    }
     if (FR0(s, c) > FMU(s, c) && s->fslip < 0) {
       s->fslip = c;
       fr_note2(s, c, FR0(s, c), d->t);
@@ -890,7 +925,7 @@ static int fr_step(mbd_sim *s, mbd_data *d, double t0, double t1, double *ts, in
         FPR(s, c) = br;
       }
     }
-    if (!isfinite(FMU(s, c))) continue;
+    if (!isfinite(FMU(s, c)) || d->slide[c]) continue;
     double b = FPT(s, c) >= 0.0 && FPR(s, c) > FMU(s, c) ? FPT(s, c) : r1 > FMU(s, c) ? t1 : -1.0;
     if (b < 0.0 || !(r0 <= FMU(s, c))) continue;
     double fb, root;
@@ -990,6 +1025,81 @@ int mbd_sim_friction(const mbd_sim *s, int contact, int which, mbd_friction_need
 static int notify(mbd_sim *s, const mbd_data *d, const mbd_event *ev)
 {
   return s->obs ? s->obs(s->obs_ctx, s->m, d, ev) : 0;
+}
+
+/* ----------------------------------------------------- Coulomb sliding */
+
+/* s v_t of every sliding contact at d (d->pos current) into s->vt0 */
+static void slide_speeds(mbd_sim *s, const mbd_data *d)
+{
+  if (!s->vt0) return;
+  for (int c = 0; c < s->m->nc; c++)
+    s->vt0[c] = d->active[c] && d->slide[c] ? slip_speed(s->m, d, c) : 0.0;
+}
+
+/* Sticking contact c (d after mbd_forward, its need at mu or over it)
+ * starts sliding against its friction force: s = −sign(F_t), so the force
+ * −μ s F_n it slides with continues the sticking one. */
+static void slide_begin(mbd_sim *s, mbd_data *d, int c)
+{
+  d->slide[c] = d->lambda[s->m->contacts[c].comp0 + 1] > 0.0 ? -1 : 1;
+  d->slide_mu[c] = FMU(s, c);
+  d->dyn_valid = 0;
+}
+
+/* Sliding contact c where its slip velocity is zero: it sticks where it is
+ * (the foothold anchor re-set there, the velocities projected onto its
+ * rows), unless the need of sticking there exceeds mu: then it slides on,
+ * the other way. */
+static int slide_end(mbd_sim *s, mbd_data *d, int c, mbd_err *err)
+{
+  int rc;
+  double r;
+  d->slide[c] = 0;
+  d->dyn_valid = 0;
+  mbd_anchor_contact(s->m, d, c);
+  if ((rc = mbd_project_active(s->m, d, err)) != MBD_OK) return rc;
+  if ((rc = sim_forward(s, d, err)) != MBD_OK) return rc;
+  fr_need(s->m, d->lambda, NULL, c, &r, NULL);
+  if (r > FMU(s, c)) slide_begin(s, d, c);
+  return MBD_OK;
+}
+
+static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err);
+static int project_active(mbd_sim *s, mbd_data *d, mbd_err *err);
+
+/* At a mode start (after step_start): each contact with slide="coulomb"
+ * over its mu there (s->fslide) starts sliding, one at a time, each a new
+ * mode (at most nc).  *stop: the observer stopped the run. */
+static int slide_at_start(mbd_sim *s, mbd_data *d, int *stop, mbd_err *err)
+{
+  int rc;
+  *stop = 0;
+  for (int it = 0; s->fslide >= 0 && it <= s->m->nc; it++) {
+    mbd_event ev;
+    int c = s->fslide;
+    memset(&ev, 0, sizeof ev);
+    ev.kind = MBD_EV_SLIDE;
+    ev.t = d->t;
+    ev.contact = c;
+    ev.drift = s->drift;
+    if (notify(s, d, &ev)) {
+      *stop = 1;
+      return MBD_OK;
+    }
+    slide_begin(s, d, c);
+    ev.dir = d->slide[c];
+    ev.phase = 1;
+    if ((rc = project_active(s, d, err)) != MBD_OK) return rc;
+    mbd_integ_reset(s->integ);
+    sync_work(s, d);
+    if ((rc = step_start(s, d, err)) != MBD_OK) return rc;
+    if (notify(s, d, &ev)) {
+      *stop = 1;
+      return MBD_OK;
+    }
+  }
+  return MBD_OK;
 }
 
 /* An inactive contact whose gap is within this of zero at an impact, and
@@ -1341,6 +1451,7 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   if ((rc = fr_start(s, d, err)) != MBD_OK) return rc;
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
   gaps(m, d, s->g0, s->gd0);
+  slide_speeds(s, d);
   if (s->o.energy) mbd_aux(m, d);
   else mbd_fails(m, d);
   if ((rc = check_fails(m, d, d->t, err)) != MBD_OK) return rc;
@@ -1381,6 +1492,11 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
   s->drift = 0.0;
   if ((rc = step_start(s, d, err)) != MBD_OK) goto error;
   if (notify(s, d, NULL)) goto completed;
+  {
+    int stop;
+    if ((rc = slide_at_start(s, d, &stop, err)) != MBD_OK) goto error;
+    if (stop) goto completed;
+  }
   if (s->fslip >= 0) {   /* over its mu from the start */
     res->outcome = MBD_OUT_SLIP;
     res->fail = s->fslip;
@@ -1522,14 +1638,35 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         }
       }
     }
+    /* Coulomb sliding: the slip velocity of a sliding contact reaches zero */
+    for (int c = 0; s->vt0 && c < m->nc; c++) {
+      if (!d->active[c] || !d->slide[c]) continue;
+      double v0 = s->vt0[c], v1 = slip_speed(m, d, c), root;
+      if (v0 <= 0.0 && v1 < 0.0) {
+        /* it began sliding at t0 (zero slip) and slips the other way at once */
+        rc = mbd_err_set(err, MBD_ESINGULAR,
+                         "t = %.9g: contact '%s' slides against its friction force (the Coulomb "
+                         "contact problem has no consistent sliding solution here)", t0,
+                         m->contacts[c].name);
+        goto error;
+      }
+      if (!(v0 > 0.0) || !(v1 <= 0.0) || t0 >= best_t) continue;
+      if ((rc = locate(s, FN_STICK, c, t0, v0, t1, v1, &root, err)) != MBD_OK) goto error;
+      if (root < best_t) {
+        best_t = root;
+        best_kind = MBD_EV_STICK;
+        best_idx = c;
+      }
+    }
     {
-      /* friction: the first crossing of a contact's mu */
+      /* friction: the first crossing of a contact's mu (slide="coulomb": it
+       * starts sliding there) */
       double ts;
       int cs;
       if ((rc = fr_step(s, d, t0, t1, &ts, &cs, err)) != MBD_OK) goto error;
       if (ts < best_t) {
         best_t = ts;
-        best_kind = MBD_EV_SLIP;
+        best_kind = m->contacts[cs].slide ? MBD_EV_SLIDE : MBD_EV_SLIP;
         best_idx = cs;
       }
       fr_commit(s, d, t0, t1, best_kind < 0 ? t1 : best_t);
@@ -1545,6 +1682,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
        * gaps (d->pos, from the forward evaluation) and fail flags (d->aux) */
       memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
       gaps_from_pos(m, d, s->g0, s->gd0);
+      slide_speeds(s, d);
       for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
       if (notify(s, d, NULL)) goto completed;
       continue;
@@ -1590,7 +1728,13 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       notify(s, d, &ev);
       break;
     }
-    if (best_kind == MBD_EV_LIFTOFF) {
+    if (best_kind == MBD_EV_SLIDE) {
+      slide_begin(s, d, best_idx);
+      ev.dir = d->slide[best_idx];
+    } else if (best_kind == MBD_EV_STICK) {
+      if ((rc = slide_end(s, d, best_idx, err)) != MBD_OK) goto error;
+      ev.dir = d->slide[best_idx];   /* 0: stuck; else it slides on the other way */
+    } else if (best_kind == MBD_EV_LIFTOFF) {
       if (m->contacts[best_idx].liftoff == MBD_LIFTOFF_FAIL) {
         res->outcome = MBD_OUT_LOST_CONTACT;
         res->fail = best_idx;
@@ -1598,8 +1742,24 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         break;
       }
       d->active[best_idx] = 0;
+      d->slide[best_idx] = 0;
     } else {
       mbd_outcome oc;
+      /* a sliding contact sticks at an impact (its foothold where it is):
+       * the impact law is the sticking one, its |P_t|/P_n checked against mu */
+      for (int k = 0; k < m->nc; k++) {
+        if (!d->active[k] || !d->slide[k]) continue;
+        mbd_event se;
+        memset(&se, 0, sizeof se);
+        se.kind = MBD_EV_STICK;
+        se.phase = 1;
+        se.t = best_t;
+        se.contact = k;
+        d->slide[k] = 0;
+        d->dyn_valid = 0;
+        mbd_anchor_contact(m, d, k);
+        if (notify(s, d, &se)) goto completed;
+      }
       if ((rc = do_impact(s, d, best_idx, &ev, &oc, err)) != MBD_OK) goto error;
       /* a crossing whose contact would pull (no impact applied) is no step */
       ev.is_step = m->contacts[best_idx].is_foot && d->active[best_idx];
@@ -1644,6 +1804,16 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     }
     if (best_kind == MBD_EV_IMPACT && ev.is_step && steps > 0 && res->steps >= steps)
       goto completed;
+    {
+      int stop;
+      if ((rc = slide_at_start(s, d, &stop, err)) != MBD_OK) goto error;
+      if (stop) goto completed;
+      if (s->fslip >= 0) {
+        res->outcome = MBD_OUT_SLIP;
+        res->fail = s->fslip;
+        break;
+      }
+    }
   }
   goto done;
 completed:

@@ -30,6 +30,17 @@
  *            |F_t|/F_n of an enforced contact crosses mu during a mode, or
  *            |P_t|/P_n exceeds it at an impact: the run ends with outcome
  *            "slip" naming the contact and the time (see mbd_sim_friction).
+ *   slide    (a contact with slide="coulomb") its need crosses mu in stance,
+ *            or is over mu at a mode start: it slides — its tangential row
+ *            is dropped and the friction force −μ F_n s acts along it, s the
+ *            sign of the slip velocity v_t = D_t q̇ (s = −sign F_t at the
+ *            start: the force continues) — until
+ *   stick    v_t reaches zero (located like the others): it sticks there,
+ *            the foothold anchor re-set where it is, unless the need of
+ *            sticking exceeds mu (it slides on the other way); at an impact
+ *            every sliding contact sticks first (the sticking impact law:
+ *            |P_t|/P_n over mu is the outcome slip).  The exact Jacobian's
+ *            tangents are not carried through sliding (MBD_EINVAL).
  * After every step q and qd are projected back onto the enforced constraints
  * (the paper's wse_dep), so feet neither sink nor fly away.
  *
@@ -61,7 +72,13 @@ typedef enum {
 
 const char *mbd_outcome_name(mbd_outcome o);   /* "completed", "lost-contact", ... */
 
-typedef enum { MBD_EV_IMPACT = 0, MBD_EV_LIFTOFF, MBD_EV_FAIL, MBD_EV_SLIP } mbd_event_kind;
+typedef enum {
+  MBD_EV_IMPACT = 0, MBD_EV_LIFTOFF, MBD_EV_FAIL, MBD_EV_SLIP,
+  MBD_EV_SLIDE,            /* a slide="coulomb" contact starts sliding (dir) */
+  MBD_EV_STICK             /* a sliding contact's slip velocity reaches zero (or it
+                              is at an impact): it sticks (dir 0) or slides on the
+                              other way (dir) */
+} mbd_event_kind;
 
 typedef struct mbd_event {
   mbd_event_kind kind;
@@ -75,6 +92,9 @@ typedef struct mbd_event {
   double period;           /* time since the previous foot impact (or start) */
   double energy_loss;      /* E before − E after the impact */
   double drift;            /* max |E − E_mode_start| during the mode that ended */
+  int dir;                 /* SLIDE, STICK at phase 1: the contact's slide direction
+                              after the event (the sign of its slip velocity;
+                              0: it sticks) */
 } mbd_event;
 
 typedef struct mbd_sim_opts {

@@ -62,7 +62,7 @@ static const rule rules[E_COUNT] = {
   [E_JOINT]    = {"joint",      {"name", "type"},                {"axis"}},
   [E_INERTIAL] = {"inertial",   {"mass", "inertia"},             {"name", "com"}},
   [E_MASS]     = {"mass",       {"mass"},                        {"name", "pos"}},
-  [E_CONTACT]  = {"contact",    {"name", "shape", "center"},     {"liftoff", "rolling", "radius", "axis", "tube", "mu"}},
+  [E_CONTACT]  = {"contact",    {"name", "shape", "center"},     {"liftoff", "rolling", "radius", "axis", "tube", "mu", "slide"}},
   [E_STOP]     = {"stop",       {"name", "joint"},               {"min", "max", "liftoff", "release"}},
   [E_SPRING]   = {"spring",     {"name", "stiffness"},           {"body1", "body2", "joint", "damping", "rest"}},
   [E_TORQUE]   = {"torque",     {"name", "body", "value"},       {"body1", "axis"}},
@@ -739,6 +739,18 @@ static int walk_contact(loader *ld, const xmlNode *n, int k, int body)
     if (find_attr(n, "axis") && (rc = get_vec(ld, n, "axis", c->axis)) != 0) return rc;
     if ((rc = get(ld, n, "tube", NULL, &c->tube)) != 0) return rc;
     if ((rc = get(ld, n, "mu", NULL, &c->mu)) != 0) return rc;
+    if (find_attr(n, "slide")) {
+      char *v;
+      if ((rc = get(ld, n, "slide", NULL, &v)) != 0) return rc;
+      if (strcmp(v, "coulomb") == 0) c->slide = 1;
+      else if (strcmp(v, "slip") != 0)
+        rc = fail(ld, n, MBD_ESCHEMA, "attribute slide must be coulomb or slip, not \"%s\"", v);
+      mbd_free(v);
+      if (rc) return rc;
+      if (!c->mu)
+        return fail(ld, n, MBD_ESCHEMA, "attribute slide needs mu (the friction coefficient it "
+                                        "slides with)");
+    }
     return get(ld, n, "radius", NULL, &c->radius);
   }
   c->kind = MBD_CONTACT_STOP;

@@ -84,6 +84,9 @@ typedef struct mbd_spec_contact {
   char *release;           /* hold: the contact whose release frees it (NULL: never) */
   char *mu;                /* contact: friction coefficient, an expression of
                               parameters (NULL: none, the contact never slips) */
+  int slide;               /* contact: slide="coulomb" (1): over mu it slides with
+                              Coulomb friction; 0 (slide="slip", the default): a
+                              need over mu ends the run with the outcome slip */
 } mbd_spec_contact;
 
 typedef struct mbd_spec_body {
