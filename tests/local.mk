@@ -24,6 +24,7 @@ include tests/leansteer.mk
 include tests/spatial_cmds.mk
 include tests/api.mk
 include tests/friction.mk
+include tests/slide.mk
 # reduced equations per holonomic contact mode (issue 16, item 2) against the full ones
 check_PROGRAMS += tests/test_reduce
 tests_test_reduce_SOURCES = tests/test_reduce.c
