@@ -68,11 +68,11 @@ int cmd_info(int argc, char **argv)
     else if (c->liftoff == MBD_LIFTOFF_HOLD) snprintf(how, sizeof how, "latch, never opens");
     else snprintf(how, sizeof how, "lift-off %s", c->liftoff == MBD_LIFTOFF_FAIL ? "fails the run" : "releases");
     int vel = c->ncomp > 1 && m->comp_velocity[c->comp0 + 1];
-    printf("  %-10s %-15s on %-8s %d equation%s, %s%s\n", c->name, kind_name(c),
+    printf("  %-10s %-15s on %-8s %d equation%s, %s%s%s\n", c->name, kind_name(c),
            m->bodies[c->body].name, c->ncomp,
            c->kind == MBD_CONTACT_POINT ? "s (gap, pinned in x and z)"
            : c->ncomp > 1 ? (vel ? "s (gap, rolling on the velocities)" : "s (gap, rolling)") : " (gap)", how,
-           c->guard >= 0 ? ", guarded" : "");
+           c->guard >= 0 ? ", guarded" : "", c->slide ? ", slides over mu (Coulomb)" : "");
   }
   if (m->n_fails) {
     printf("\nfail conditions:");
