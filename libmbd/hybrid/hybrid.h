@@ -169,6 +169,10 @@ int mbd_sim_set_floor(mbd_sim *s, int n, const double *h, mbd_err *err);
  *            its lift-off) the need is unbounded: INFINITY.
  *   impact   |P_t|/P_n of the impulses at an impact the contact takes part in
  *            (INFINITY when P_n <= 0 and P_t != 0).
+ * A sliding contact (slide="coulomb") needs its mu (its F_t is −μ s F_n);
+ * while any contact slides the rates are not computed, so the stance
+ * maxima are the values at the step ends (and at the events); the run's
+ * maximum keeps the need over mu that started a slide.
  * which = 0: the window since the last impact (any impact, the steps and the
  * others), as an observer sees it at an impact's phase 1: the stance of the
  * window up to the impact and that impact's ratio; which = 1: the maximum

@@ -1,7 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- tests/test_friction.c, tests/cli/friction.sh: models/compass.xml with a
-     friction coefficient mu_f on both feet (the paper walker needs 0.1451 in
-     stance, just after heel strike, and 0.1664 at heel strike).
+<!-- tests/test_slide.c, tests/cli/slide.sh, doc/tutorial.md: the compass
+     walker of tests/models/fr-compass.xml with sliding feet
+     (slide="coulomb" beside mu="mu_f"): with mu_f = 0.14, just under the
+     stance need 0.1451, the stance foot slides and sticks again; the heel
+     strike needs 0.1664, so below that a step still ends in slip.
      The compass walker with round feet of Wisse & Schwab, "First steps in
      passive dynamic walking" (2005): Table 1's parameters, Table 2's initial
      state (which is the walker's fixed point).  Coordinates: x along the
