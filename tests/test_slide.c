@@ -20,9 +20,15 @@
  *     (tests/models/fr-compass.xml, the same mu);
  *   - the compass walker with mu = 0.14 just under its stance need 0.14513:
  *     the stance foot slides from the start and sticks again, slides again
- *     before heel strike, sticks at the impact, whose need 0.166 > mu ends
- *     the run with slip; the same event times on a second run (bit for bit)
- *     and with RK4 and DOPRI5 to their accuracy;
+ *     before heel strike, sticks at the impact, whose need 0.166 > mu makes
+ *     the struck foot slide through it (the step completes); the same event
+ *     times on a second run (bit for bit) and with RK4 and DOPRI5 to their
+ *     accuracy;
+ *   - the sliding impact (tests/models/sl-drop.xml, a block dropped with a
+ *     speed along a level floor): over mu it leaves the impact at
+ *     vx0 − mu |vy| and slides on until (vx0 − mu |vy|)/(mu g) later (the
+ *     energy lost at the impact, the stick time and place in closed form);
+ *     under mu the sticking impact stops it;
  *   - the tangents (the exact Jacobian) refuse sliding with a clear error;
  *   - bad input: slide without mu, on a stop, in a spatial model, a bad
  *     value — load errors naming the file, the line and the element. */
@@ -69,6 +75,8 @@ typedef struct obs {
   int n, cap;
   double *st, *se, *sp, *smom, *sft;
   int sliding_seen;
+  int n_imp;                 /* impacts (phase 1) and the energy lost at the first */
+  double e_loss;
 } obs;
 
 static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_event *ev)
@@ -87,6 +95,7 @@ static int observe(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_e
       o->anchor_stick = d->anchor[m->contacts[ev->contact].anchor0];
     }
   }
+  if (ev && ev->kind == MBD_EV_IMPACT && ev->phase == 1 && o->n_imp++ == 0) o->e_loss = ev->energy_loss;
   if (ev && ev->phase == 0) return 0;
   if (o->n == o->cap) {
     int cap = o->cap ? 2 * o->cap : 1024;
@@ -324,15 +333,16 @@ static void test_compass(void)
   int f1 = mbd_model_find_contact(ml, "foot1"), f2 = mbd_model_find_contact(ml, "foot2");
   rc = run(ml, MBD_INTEG_RK4, 2.5e-4, 1, INFINITY, &o, &r0, NULL, NULL, &err);
   if (rc != MBD_OK) tap_diag("%s", err.msg);
-  tap_ok(rc == MBD_OK && o.n_ev == 4 && o.kind[0] == MBD_EV_SLIDE && o.t[0] == 0.0 &&
+  tap_ok(rc == MBD_OK && o.n_ev == 5 && o.kind[0] == MBD_EV_SLIDE && o.t[0] == 0.0 &&
              o.kind[1] == MBD_EV_STICK && o.dir[1] == 0 && o.t[1] > 0.005 && o.t[1] < 0.02 &&
              o.kind[2] == MBD_EV_SLIDE && o.kind[3] == MBD_EV_STICK && o.dir[3] == 0 &&
              o.contact[0] == f1 && o.contact[3] == f1,
          "mu = 0.14 (just under the stance need 0.14513): foot1 slides at once, sticks at %.6f s, "
          "slides again at %.6f s and sticks at the heel strike (%d events)", o.t[1], o.t[2], o.n_ev);
-  tap_ok(r0.outcome == MBD_OUT_SLIP && r0.slip_impact && r0.fail == f2 && o.t[3] == r0.t,
-         "... the heel strike's need 0.166 > mu ends it with slip of foot2 at %.9g s (%s)", r0.t,
-         mbd_outcome_name(r0.outcome));
+  tap_ok(r0.outcome == MBD_OUT_COMPLETED && r0.steps == 1 && o.n_ev == 5 && o.kind[4] == MBD_EV_SLIDE &&
+             o.contact[4] == f2 && o.t[4] == r0.last.t && o.t[3] == r0.last.t && o.dir[4] != 0,
+         "... the heel strike's need 0.166 > mu: foot2 slides through the impact (at %.9g s) and on: "
+         "the step completes (%s)", r0.last.t, mbd_outcome_name(r0.outcome));
   tap_ok(o.gt_stick <= 1e-12, "... foot1's rolling function is 0 by its re-set foothold (%.2g)", o.gt_stick);
   rc = run(ml, MBD_INTEG_RK4, 2.5e-4, 1, INFINITY, &o2, &r1, NULL, NULL, &err);
   same = rc == MBD_OK && o2.n_ev == o.n_ev && r1.t == r0.t;
@@ -340,7 +350,7 @@ static void test_compass(void)
   tap_ok(same, "... deterministic: a second run has the same events bit for bit");
   rc = run(ml, MBD_INTEG_DOPRI5, 1e-3, 1, INFINITY, &o3, &r1, NULL, NULL, &err);
   double dmax = 0.0;
-  same = rc == MBD_OK && o3.n_ev == o.n_ev && r1.outcome == MBD_OUT_SLIP;
+  same = rc == MBD_OK && o3.n_ev == o.n_ev && r1.outcome == MBD_OUT_COMPLETED;
   for (int i = 0; same && i < o.n_ev; i++) {
     same = o3.kind[i] == o.kind[i] && o3.dir[i] == o.dir[i];
     dmax = fmax(dmax, fabs(o3.t[i] - o.t[i]));
@@ -355,7 +365,51 @@ out:
   mbd_model_free(ml);
 }
 
-/* ---- 5. tangents ------------------------------------------------------- */
+/* ---- 5. the sliding impact: a block dropped onto the floor -------------- */
+
+static void test_drop(void)
+{
+  const double g = 9.81, mass = 2.0, y0 = 0.05, mu = 0.3;
+  const double vy = sqrt(2.0 * g * y0), tf = sqrt(2.0 * y0 / g);
+  for (int fast = 1; fast >= 0; fast--) {
+    double vx0 = fast ? 1.0 : 0.2;   /* the sticking impulses need vx0/|vy|: 1.0096, 0.2019 */
+    char s1[64];
+    snprintf(s1, sizeof s1, "vx0=%.17g", vx0);
+    const char *set[] = {s1};
+    mbd_model *m = load("tests/models/sl-drop.xml", 1, set);
+    mbd_sim_result r;
+    mbd_err err;
+    double q[4];
+    obs o = {0};
+    if (!m) {
+      tap_ok(0, "drop: load");
+      continue;
+    }
+    int rc = run(m, MBD_INTEG_RK4, 1e-3, 0, 1.0, &o, &r, q, NULL, &err);
+    if (rc != MBD_OK) tap_diag("%s", err.msg);
+    if (fast) {
+      double vp = vx0 - mu * vy, ts = tf + vp / (mu * g), xs = vx0 * tf + vp * vp / (2.0 * mu * g);
+      tap_ok(rc == MBD_OK && o.n_imp == 1 && o.n_ev == 2 && o.kind[0] == MBD_EV_SLIDE && o.dir[0] == 1 &&
+                 o.kind[1] == MBD_EV_STICK && o.dir[1] == 0,
+             "drop, vx0/|vy| = %.4f > mu: it slides through the impact and on, then sticks (%d events)",
+             vx0 / vy, o.n_ev);
+      tap_near(o.t[0], tf, 1e-12, "... the impact at sqrt(2 y0/g)");
+      tap_near(o.e_loss, 0.5 * mass * (vx0 * vx0 + vy * vy - vp * vp), 1e-12,
+               "... the impact takes the normal speed and mu |P_n|/m of vx0: its energy loss");
+      tap_near(o.t[1], ts, 1e-10, "... it sticks after (vx0 - mu |vy|)/(mu g)");
+      tap_near(q[0], xs, 1e-10, "... where the closed form has it");
+    } else {
+      tap_ok(rc == MBD_OK && o.n_imp == 1 && o.n_ev == 0 && r.outcome == MBD_OUT_STOPPED,
+             "drop, vx0/|vy| = %.4f < mu: the sticking impact stops it (%d events, %s)", vx0 / vy,
+             o.n_ev, mbd_outcome_name(r.outcome));
+      tap_near(q[0], vx0 * tf, 1e-12, "... where it landed");
+    }
+    obs_free(&o);
+    mbd_model_free(m);
+  }
+}
+
+/* ---- 6. tangents ------------------------------------------------------- */
 
 static void test_tangents(void)
 {
@@ -385,7 +439,7 @@ static void test_tangents(void)
   mbd_model_free(m);
 }
 
-/* ---- 6. bad input ------------------------------------------------------ */
+/* ---- 7. bad input ------------------------------------------------------ */
 
 static void test_bad(void)
 {
@@ -415,6 +469,7 @@ int main(void)
   test_spring();
   test_frictionless();
   test_compass();
+  test_drop();
   test_tangents();
   test_bad();
   return tap_done();

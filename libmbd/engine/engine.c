@@ -529,14 +529,78 @@ int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err)
   return check_finite(m, d, d->qdd, nq, "the acceleration", err);
 }
 
+/* The contact whose normal row is component comp and that slides (d->slide,
+ * enforced or not: an impact's struck contact), else -1. */
+static int sliding_row(const mbd_model *m, const mbd_data *d, int comp)
+{
+  for (int c = 0; c < m->nc; c++)
+    if (d->slide[c] && m->contacts[c].comp0 == comp) return c;
+  return -1;
+}
+
+/* mbd_impact with sliding contacts among the rows (M̄ factorised, d->r =
+ * −D qd⁻): M̄ Δ = Wᵀ Λ, D Δ = −D qd⁻ with W a sliding contact's normal row
+ * D_n − μ s D_t, the Schur complement D M̄⁻¹ Wᵀ by LU; the regularised M̃
+ * adds s Dᵀ(D Δ) = s Dᵀ r on the right. */
+static int impact_sliding(const mbd_model *m, mbd_data *d, int n, const int *rows, double *impulse,
+                          mbd_err *err)
+{
+  int nq = m->nq, rc;
+  const double *D = d->dyn + m->dyn.D;
+  memset(d->B, 0, (size_t)nq * sizeof(double));
+  mbd_mass_reg_rhs(m, d, n, rows, d->r, d->B);
+  for (int i = 0; i < n; i++) {
+    double *w = d->B + (size_t)(1 + i) * nq;
+    int c = sliding_row(m, d, rows[i]);
+    memcpy(w, D + (size_t)rows[i] * nq, (size_t)nq * sizeof(double));
+    if (c >= 0) {
+      const double *Dt = D + (size_t)(m->contacts[c].comp0 + 1) * nq, f = d->slide_mu[c] * d->slide[c];
+      for (int k = 0; k < nq; k++) w[k] -= f * Dt[k];
+    }
+  }
+  if ((rc = mbd_mass_solve(m, d, 1 + n, d->B, err))) return rc;
+  for (int i = 0; i < n; i++) {
+    const double *Di = D + (size_t)rows[i] * nq;
+    for (int k = 0; k < nq; k++) d->r[i] -= Di[k] * d->B[k];
+    for (int j = 0; j < n; j++) {
+      const double *Yj = d->B + (size_t)(1 + j) * nq;
+      double a = 0.0;
+      for (int k = 0; k < nq; k++) a += Di[k] * Yj[k];
+      d->S[i + j * n] = a;
+    }
+  }
+  int bad = mbd_dense_lu(n, d->S, n, d->piv);
+  if (bad)
+    return mbd_err_set(err, MBD_ESINGULAR,
+                       "impact: t = %.9g: the impact's constraints with the sliding friction are "
+                       "singular (constraint '%s')", d->t, comp_contact(m, rows[bad - 1]));
+  mbd_dense_lu_solve(n, d->S, n, d->piv, 1, d->r, n);
+  for (int k = 0; k < nq; k++) {
+    double s = d->B[k];
+    for (int i = 0; i < n; i++) s += d->B[(size_t)(1 + i) * nq + k] * d->r[i];
+    d->qd[k] += s;
+  }
+  if (impulse) memcpy(impulse, d->r, (size_t)n * sizeof(double));
+  return check_finite(m, d, d->qd, nq, "the post-impact velocity", err);
+}
+
 int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *impulse,
                mbd_err *err)
 {
-  int nq = m->nq, rc;
+  int nq = m->nq, rc, sliding = 0;
   eval_hoisted(d, MBD_HOIST_DYN, m->tape_dyn, d->dyn);
   d->dyn_valid = 0;
   if ((rc = factor_mass(m, d, n, rows, 1, err))) return rc;
   const double *D = d->dyn + m->dyn.D;
+  for (int i = 0; i < n && !sliding; i++) sliding = sliding_row(m, d, rows[i]) >= 0;
+  if (sliding) {
+    for (int i = 0; i < n; i++) {
+      double s = 0.0;
+      for (int k = 0; k < nq; k++) s -= D[(size_t)rows[i] * nq + k] * d->qd[k];
+      d->r[i] = s;
+    }
+    return impact_sliding(m, d, n, rows, impulse, err);
+  }
   /* M̄ Δ − Dᵀ Λ = 0, D Δ = −D qd⁻ (r); with M̃ the first right-hand side is s Dᵀ r */
   for (int i = 0; i < n; i++) {
     double s = 0.0;

@@ -149,7 +149,10 @@ int mbd_forward(const mbd_model *m, mbd_data *d, mbd_err *err);
 int mbd_forward_copy(const mbd_model *m, mbd_data *dst, const mbd_data *src);
 
 /* Impact (eq 6) with the constraint components `rows` (n of them): replaces
- * qd by the post-impact velocity; impulse[n] receives Λ. */
+ * qd by the post-impact velocity; impulse[n] receives Λ.  A contact whose
+ * d->slide is set (a sliding impact: its normal row alone among the rows)
+ * takes the impulse P_n along D_n − μ s D_t, its tangential impulse −μ s P_n
+ * (the non-symmetric system by LU, as mbd_forward's). */
 int mbd_impact(const mbd_model *m, mbd_data *d, int n, const int *rows, double *impulse,
                mbd_err *err);
 

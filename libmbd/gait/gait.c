@@ -198,6 +198,18 @@ int mbd_gait_map_floor(mbd_gait *g, const double *v, double hp, double h, double
     rc = mbd_sim_run(g->sim, d, 1, INFINITY, &r, err);
     if (rc != MBD_OK) return rc;
     if ((rc = mbd_gait_step_end(m, k, i, &r, info, err)) != MBD_OK) return rc > 0 ? MBD_OK : rc;
+    /* a contact that slid through the section's impact and slides on: the
+     * section state (every contact sticking) cannot hold it */
+    for (int c = 0; i == k - 1 && c < m->nc; c++)
+      if (d->active[c] && d->slide[c]) {
+        info->outcome = MBD_OUT_SLIP;
+        info->fail = c;
+        info->t_fail = d->t;
+        return mbd_err_set(err, MBD_EDOMAIN,
+                           "the gait slides across the section: contact '%s' slides on after the "
+                           "impact that ends the step (slide=\"coulomb\"), and the section state has "
+                           "every contact sticking: no step map here", m->contacts[c].name);
+      }
     if (k % 2 == 1) mbd_section_relabel(m, d);
     /* the next step starts at time 0 from the new foothold */
     d->t = 0.0;

@@ -60,6 +60,11 @@ struct mbd_sim {
    * each sliding contact at the step start (its slip speed, > 0) */
   int fslide;
   double *vt0;
+  /* sliding impacts (a model with slide="coulomb"): dimp, the state before
+   * an impact; imp_slide (nc), the slide direction of each contact that
+   * slid through the last impact (0: none) */
+  mbd_data *dimp;
+  signed char *imp_slide;
 
   /* reduced equations (libmbd/engine/reduced.h): use_red, the model has
    * them and mbd_sim_set_reduced did not turn them off; red, those of the
@@ -155,6 +160,12 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
     s->vt0 = mbd_calloc(nc + 1, sizeof(double));
     if (!s->fdin || !s->fdqdd || !s->fdlam || !s->fr || !s->fwin || !s->frun || !s->vt0) goto oom;
     if (!(s->fw = mbd_tangent_ws_alloc(m, err))) goto fail;
+    int any_slide = 0;
+    for (int c = 0; c < m->nc; c++) any_slide |= m->contacts[c].slide;
+    if (any_slide) {
+      if (!(s->imp_slide = mbd_calloc(nc + 1, 1))) goto oom;
+      if (!(s->dimp = mbd_data_alloc(m, err))) goto fail;
+    }
   }
   if (!(s->integ = mbd_integ_alloc(s->o.method, 2 * nq, err))) goto fail;
   if (s->o.method == MBD_INTEG_DOPRI5) mbd_integ_set_tol(s->integ, s->o.rtol, s->o.atol);
@@ -217,6 +228,8 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->fdlam);
   mbd_free(s->fr);
   mbd_free(s->vt0);
+  mbd_free(s->imp_slide);
+  mbd_data_free(s->dimp);
   mbd_free(s->fwin);
   mbd_free(s->frun);
   mbd_free(s);
@@ -990,6 +1003,7 @@ static int fr_impact(mbd_sim *s, double t)
     }
     if (!in) continue;
     r = pn > 0.0 ? sqrt(pt2) / pn : pt2 > 0.0 ? INFINITY : 0.0;
+    if (s->imp_slide && s->imp_slide[c]) r = FMU(s, c);   /* it slid: P_t = −μ s P_n */
     s->fwin[c].has_impact = 1;
     s->fwin[c].impact = r;
     s->fwin[c].t_impact = t;
@@ -1174,8 +1188,9 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
   for (iter = 0; iter < 4 * m->nc + 4; iter++) {
     n = 0;
     for (int k = 0; k < m->nc; k++)
-      if (s->cand[k])
-        for (int j = 0; j < m->contacts[k].ncomp; j++) s->rows[n++] = m->contacts[k].comp0 + j;
+      if (s->cand[k])   /* a contact sliding through the impact: its normal row */
+        for (int j = 0; j < (d->slide[k] ? 1 : m->contacts[k].ncomp); j++)
+          s->rows[n++] = m->contacts[k].comp0 + j;
     memcpy(d->qd, s->qd_minus, (size_t)nq * sizeof(double));
     rc = n ? mbd_impact(m, d, n, s->rows, s->imp, err) : MBD_OK;
     if (rc == MBD_ESINGULAR) {
@@ -1264,6 +1279,96 @@ static int do_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome 
   ev->step_length = prev_foot >= 0 && m->contacts[c].n_anchor > 0 && m->contacts[prev_foot].n_anchor > 0
                         ? d->anchor[m->contacts[c].anchor0] - d->anchor[m->contacts[prev_foot].anchor0]
                         : 0.0;
+  return MBD_OK;
+}
+
+/* A sliding impact (slide="coulomb"), after do_impact's sticking law at
+ * the state s->dimp had before it: the first contact with slide="coulomb"
+ * whose impulses need more than its mu slides through the impact instead —
+ * the state restored, the contact marked sliding with s = −sign P_t (its
+ * friction impulse −μ s P_n keeps the sticking one's direction) and the
+ * impact solved again — until none does (at most nc contacts).  After it a
+ * contact that slid slides on in the new mode while its slip velocity is
+ * s-signed, or sticks at zero slip (its foothold where it struck); its
+ * impact need is its mu (fr_impact).  The observer sees a slide event (and
+ * a stick) at the impact, before the impact's phase 1. */
+static int slide_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outcome *oc, int *stop,
+                        mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  int rc, any = 0;
+  *stop = 0;
+  memset(s->imp_slide, 0, (size_t)m->nc);
+  for (int it = 0; it < m->nc && d->active[c]; it++) {   /* (a sticking law that stopped all motion may slide) */
+    int sc = -1;
+    double pt_sc = 0.0;
+    for (int k = 0; k < m->nc && sc < 0; k++) {
+      const mbd_contact *ct = &m->contacts[k];
+      double pn = 0.0, pt = 0.0;
+      int in = 0;
+      if (!ct->slide || s->imp_slide[k]) continue;
+      for (int i = 0; i < s->n_imp; i++) {
+        if (s->rows[i] == ct->comp0) pn = s->imp[i], in = 1;
+        if (s->rows[i] == ct->comp0 + 1) pt = s->imp[i];
+      }
+      if (in && (pn > 0.0 ? fabs(pt) / pn : pt != 0.0 ? INFINITY : 0.0) > FMU(s, k)) {
+        sc = k;
+        pt_sc = pt;
+      }
+    }
+    if (sc < 0) break;
+    if (s->nt > 0)
+      return mbd_err_set(err, MBD_EINVAL,
+                         "t = %.9g: contact '%s' slides through the impact: the tangents (the exact "
+                         "Jacobian) are not carried through Coulomb sliding (--jacobian central "
+                         "differences the map instead)", d->t, m->contacts[sc].name);
+    s->imp_slide[sc] = pt_sc > 0.0 ? -1 : 1;
+    any = 1;
+    mbd_data_copy_state(m, d, s->dimp);
+    for (int k = 0; k < m->nc; k++) {
+      d->slide[k] = s->imp_slide[k];
+      d->slide_mu[k] = FMU(s, k);
+    }
+    if ((rc = do_impact(s, d, c, ev, oc, err)) != MBD_OK) return rc;
+  }
+  if (!any) return MBD_OK;
+  /* after the impact: slides on, or sticks at zero slip */
+  mbd_positions(m, d);
+  double vmax = 0.0;
+  for (int k = 0; k < m->nq; k++) vmax = fmax(vmax, fabs(d->qd[k]));
+  for (int k = 0; k < m->nc; k++) {
+    if (!s->imp_slide[k]) continue;
+    mbd_event se;
+    memset(&se, 0, sizeof se);
+    se.kind = MBD_EV_SLIDE;
+    se.phase = 1;
+    se.t = d->t;
+    se.contact = k;
+    se.dir = s->imp_slide[k];
+    if (!d->active[k]) {   /* it left the impact's set */
+      d->slide[k] = 0;
+      continue;
+    }
+    double v = slip_speed(m, d, k);
+    if (v < -1e-9 * (1.0 + vmax))
+      return mbd_err_set(err, MBD_ESINGULAR,
+                         "t = %.9g: contact '%s': the sliding impact reverses its slip (the Coulomb "
+                         "impact has no consistent sliding solution here)", d->t, m->contacts[k].name);
+    if (notify(s, d, &se)) {
+      *stop = 1;
+      return MBD_OK;
+    }
+    if (v <= 1e-12 * (1.0 + vmax)) {   /* no slip left: it sticks where it struck */
+      d->slide[k] = 0;
+      se.kind = MBD_EV_STICK;
+      se.dir = 0;
+      if (notify(s, d, &se)) {
+        *stop = 1;
+        return MBD_OK;
+      }
+    }
+  }
+  d->dyn_valid = 0;
   return MBD_OK;
 }
 
@@ -1760,7 +1865,13 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         mbd_anchor_contact(m, d, k);
         if (notify(s, d, &se)) goto completed;
       }
+      if (s->dimp) mbd_data_copy_state(m, s->dimp, d);
       if ((rc = do_impact(s, d, best_idx, &ev, &oc, err)) != MBD_OK) goto error;
+      if (s->dimp) {   /* over mu: a contact with slide="coulomb" slides through it */
+        int stop;
+        if ((rc = slide_impact(s, d, best_idx, &ev, &oc, &stop, err)) != MBD_OK) goto error;
+        if (stop) goto completed;
+      }
       /* a crossing whose contact would pull (no impact applied) is no step */
       ev.is_step = m->contacts[best_idx].is_foot && d->active[best_idx];
       if (ev.is_step) {

@@ -3,9 +3,11 @@
 # text log's "sliding:" line, the JSON "sliding" events (slide, stick,
 # reverse, with the times and directions), the CSV mode (foot:slide in the
 # active column) on the block of tests/models/sl-block.xml and the compass
-# walker of tests/models/sl-compass.xml; `fixedpoint` (mu large: the
-# sticking gait; mu under the need: the step ends in slip at the heel
-# strike, said so); bad input naming file, line and element.  TAP; POSIX sh (python3 for the
+# walker of tests/models/sl-compass.xml (sliding in stance and through the
+# heel strikes), a block dropped onto the floor (tests/models/sl-drop.xml);
+# `fixedpoint` (mu large: the sticking gait; a gait whose struck foot slides
+# on across the section: refused, said so); bad input naming file, line and
+# element.  TAP; POSIX sh (python3 for the
 # JSON and CSV checks).
 
 : "${MBD_SRCDIR:?}" "${MBD_BUILDDIR:?}"
@@ -44,12 +46,19 @@ ok $? "the text log: slides, reverses at pi sqrt(m/k), sticks at 2 pi sqrt(m/k)"
 
 # ---- the compass walker with mu just under its stance need ----
 "$RUN" simulate "$SC" --set mu_f=0.14 --steps 2 --format json >"$W/c.json" 2>/dev/null
-[ $? -eq 3 ]
-ok $? "compass, mu 0.14: the run ends in slip at the heel strike (exit 3)"
-"$RUN" simulate "$SC" --set mu_f=0.14 --steps 2 >"$W/c.out" 2>/dev/null
-grep -q '^sliding: foot1 slide at t = 0.000000 s (slip [+-]); foot1 stick at t = 0.0108[0-9]* s; foot1 slide at t = 0.446[0-9]* s (slip [+-]); foot1 stick at t = 0.4502[0-9]* s$' "$W/c.out" &&
-  grep -q '^outcome: slip of foot2 at t = 0.4502[0-9]* s (at the impact' "$W/c.out"
-ok $? "the log: foot1 slides, sticks, slides again, sticks at the heel strike whose need ends it"
+ok $? "compass, mu 0.14: two steps, sliding in stance and through the heel strikes (exit 0)"
+"$RUN" simulate "$SC" --set mu_f=0.14 --steps 1 >"$W/c.out" 2>/dev/null
+grep -q '^sliding: foot1 slide at t = 0.000000 s (slip [+-]); foot1 stick at t = 0.0108[0-9]* s; foot1 slide at t = 0.446[0-9]* s (slip [+-]); foot1 stick at t = 0.4502[0-9]* s; foot2 slide at t = 0.4502[0-9]* s (slip [+-])$' "$W/c.out" &&
+  grep -q '^     friction need: foot1 stance 0.14 at 0.000000 s; foot2 impact 0.14$' "$W/c.out" &&
+  grep -q '^outcome: completed at t = 0.4502[0-9]* s after 1 steps' "$W/c.out"
+ok $? "the log: foot1 slides, sticks, slides again, sticks at the heel strike; foot2 slides through it (its need mu)"
+"$RUN" simulate "$SC" --set mu_f=0.16 --steps 10 >"$W/c16.out" 2>/dev/null
+[ $? -eq 0 ] && grep -q '^outcome: completed at .* after 10 steps' "$W/c16.out" && grep -q '^sliding: foot2 slide at t = 0.450117 s (slip +); foot2 stick at' "$W/c16.out"
+ok $? "compass, mu 0.16 (between the needs): ten steps, each heel strike sliding, the foot sticking soon after"
+"$RUN" simulate "$MBD_SRCDIR/tests/models/sl-drop.xml" --tmax 1 >"$W/d.out" 2>/dev/null
+grep -q '^sliding: foot slide at t = 0.100964 s (slip +); foot stick at t = 0.339789 s$' "$W/d.out" &&
+  grep -q '^     friction need: foot impact 0.3$' "$W/d.out"
+ok $? "a block dropped onto the floor slides through the impact and sticks (vx0 - mu |vy|)/(mu g) later"
 
 if command -v python3 >/dev/null 2>&1; then
   python3 - "$W" <<'PY'
@@ -73,9 +82,13 @@ for r in rows[1:]:
     if t > 2 * T + 0.01:
         assert r[a] == "foot" and abs(float(r[x]) + 0.31392) < 1e-9, r
 c = json.load(open(w + "/c.json"))
-assert c["outcome"] == "slip" and c["slip"]["contact"] == "foot2" and c["slip"]["at"] == "impact", c["slip"]
-assert [e["event"] for e in c["sliding"]] == ["slide", "stick", "slide", "stick"], c["sliding"]
-assert c["sliding"][-1]["t"] == c["slip"]["t"], c["sliding"]
+assert c["outcome"] == "completed" and len(c["steps"]) == 2 and "slip" not in c, c["outcome"]
+ev = [(e["contact"], e["event"]) for e in c["sliding"]]
+assert ev[:5] == [("foot1", "slide"), ("foot1", "stick"), ("foot1", "slide"), ("foot1", "stick"),
+                  ("foot2", "slide")], ev
+assert c["sliding"][4]["t"] == c["steps"][0]["t"] == c["sliding"][3]["t"], c["sliding"]
+f = {x["contact"]: x for x in c["steps"][0]["friction"]}
+assert f["foot2"]["impact"] == 0.14 and f["foot1"]["stance"] == 0.14, f
 PY
   ok $? "JSON: the sliding events with their times and directions; the CSV's mode column"
 else
@@ -93,9 +106,12 @@ ok $? "a model without slide=\"coulomb\": no sliding field (the output as before
 [ $? -eq 0 ] && [ "$(grep -v '^#' "$W/fp1.out" | sed 's/compass-sliding/M/')" = "$(grep -v '^#' "$W/fp2.out" | sed 's/compass-friction/M/')" ]
 ok $? "fixedpoint with mu 1: the same gait as the sticking walker's"
 
-"$RUN" fixedpoint "$SC" --set mu_f=0.14 --jacobian central >/dev/null 2>"$W/fp3.err"
-[ $? -eq 1 ] && grep -q 'the step does not complete (slip (foot2) at t = 0.4502' "$W/fp3.err"
-ok $? "fixedpoint with mu 0.14: the stance slides and sticks, the heel strike's slip ends the step (said so)"
+"$RUN" fixedpoint "$SC" --set mu_f=0.16 --jacobian central >/dev/null 2>"$W/fp3.err"
+[ $? -eq 1 ] && grep -q "the gait slides across the section: contact 'foot2' slides on after the impact that ends the step" "$W/fp3.err"
+ok $? "fixedpoint with mu 0.16: the struck foot slides on across the section: refused, said so"
+"$RUN" fixedpoint "$SC" --set mu_f=0.16 >/dev/null 2>"$W/fp4.err"
+[ $? -eq 1 ] && grep -q "slides" "$W/fp4.err"
+ok $? "... with the exact Jacobian too"
 
 # ---- bad input ----
 "$RUN" simulate "$MBD_SRCDIR/tests/models/bad-slide-nomu.xml" >/dev/null 2>"$W/bad1.err"
