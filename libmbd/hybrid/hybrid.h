@@ -38,8 +38,10 @@
  *   stick    v_t reaches zero (located like the others): it sticks there,
  *            the foothold anchor re-set where it is, unless the need of
  *            sticking exceeds mu (it slides on the other way); at an impact
- *            every sliding contact sticks first (the sticking impact law:
- *            |P_t|/P_n over mu is the outcome slip).  The exact Jacobian's
+ *            every sliding contact sticks first and the sticking impact law
+ *            is tried; a slide="coulomb" contact whose impulses need more
+ *            than mu slides through the impact (P_t = −μ s P_n) and on after
+ *            it (a slide event at the impact).  The exact Jacobian's
  *            tangents are not carried through sliding (MBD_EINVAL).
  * After every step q and qd are projected back onto the enforced constraints
  * (the paper's wse_dep), so feet neither sink nor fly away.
