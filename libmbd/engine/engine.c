@@ -100,7 +100,8 @@ mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err)
   }
   if (m->n_velocity > 0 && !(d->draw = mbd_calloc((size_t)m->n_draw + 1, sizeof(double)))) goto oom;
   if (m->mass_singular && !(d->Mt = mbd_calloc(nq * nq + 1, sizeof(double)))) goto oom;
-  if (!d->in || !d->active || !d->slide || !d->slide_mu || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
+  if (!d->slide || !d->slide_mu) goto oom;
+  if (!d->in || !d->active || !d->qdd || !d->lambda || !d->dyn || !d->aux || !d->pos ||
       !d->work || !d->B || !d->S || !d->r || !d->Dsub || !d->rows || !d->prow || !d->hrow || !d->cache_rows[0] || !d->cache_rows[1] || !d->cache_dep || !d->vrow || !d->piv || !d->dep ||
       !d->mask || !d->cols || !d->tmp)
     goto oom;

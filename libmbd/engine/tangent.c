@@ -142,8 +142,8 @@ int mbd_forward_tangents(const mbd_model *m, mbd_data *d, mbd_tangent_ws *w, int
     if (d->slide[c] && d->active[c])
       return mbd_err_set(err, MBD_EINVAL,
                          "t = %.9g: contact '%s' slides: the tangents (the exact Jacobian) are not "
-                         "carried through Coulomb sliding (--jacobian central differences the map instead)", d->t,
-                         m->contacts[c].name);
+                         "carried through Coulomb sliding (--jacobian central differences the map "
+                         "instead)", d->t, m->contacts[c].name);
   const double *D = d->dyn + m->dyn.D;
   const double *dM = w->dout + m->dyn.mbar, *df = w->dout + m->dyn.fbar;
   const double *dD = w->dout + m->dyn.D, *dD2 = w->dout + m->dyn.D2;

@@ -1299,7 +1299,8 @@ static int slide_impact(mbd_sim *s, mbd_data *d, int c, mbd_event *ev, mbd_outco
   int rc, any = 0;
   *stop = 0;
   memset(s->imp_slide, 0, (size_t)m->nc);
-  for (int it = 0; it < m->nc && d->active[c]; it++) {   /* (a sticking law that stopped all motion may slide) */
+  /* (also when the sticking law stopped all motion: sliding may leave some) */
+  for (int it = 0; it < m->nc && d->active[c]; it++) {
     int sc = -1;
     double pt_sc = 0.0;
     for (int k = 0; k < m->nc && sc < 0; k++) {
