@@ -52,3 +52,8 @@ tests_bench_mfpt_gap_SOURCES = tests/bench/mfpt_gap.c
 tests_bench_mfpt_gap_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_bench_mfpt_gap_CFLAGS = $(AM_CFLAGS) $(OPENMP_CFLAGS)
 tests_bench_mfpt_gap_LDADD = libmbd/libmbd.la -lm
+# the multi-floor step map = K separate maps, bit for bit
+check_PROGRAMS += tests/test_multifloor
+tests_test_multifloor_SOURCES = tests/test_multifloor.c
+tests_test_multifloor_LDADD = libmbd/libmbd.la
+tests_test_multifloor_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"' -DMBD_INTERNAL_API

@@ -173,6 +173,22 @@ static int section_compare(mbd_gait *g, mbd_data *d, const double *sv, mbd_step_
   return MBD_OK;
 }
 
+/* the end of a map whose steps completed, d after them */
+static int map_tail(mbd_gait *g, mbd_data *d, double *sv, mbd_step_info *info, mbd_err *err)
+{
+  const mbd_model *m = g->m;
+  int rc;
+  /* the step must end in the contact state the section is defined with;
+   * otherwise S(v) would silently impose the wrong constraints */
+  if ((rc = mbd_section_check(m, d, &info->fail, err)) != MBD_OK) {
+    info->outcome = MBD_OUT_STOPPED;
+    return rc;
+  }
+  for (int i = 0; i < g->nv; i++) sv[i] = d->q[m->section.indep[i]];
+  info->outcome = MBD_OUT_COMPLETED;
+  return section_compare(g, d, sv, info, err);
+}
+
 int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, mbd_err *err)
 {
   return mbd_gait_map_floor(g, v, 0.0, 0.0, sv, info, err);
@@ -202,16 +218,25 @@ int mbd_gait_map_floor(mbd_gait *g, const double *v, double hp, double h, double
     /* the next step starts at time 0 from the new foothold */
     d->t = 0.0;
   }
-  /* the step must end in the contact state the section is defined with;
-   * otherwise S(v) would silently impose the wrong constraints */
-  if ((rc = mbd_section_check(m, d, &info->fail, err)) != MBD_OK) {
-    info->outcome = MBD_OUT_STOPPED;
-    return rc;
-  }
-  for (int i = 0; i < g->nv; i++) sv[i] = d->q[m->section.indep[i]];
-  info->outcome = MBD_OUT_COMPLETED;
-  return section_compare(g, d, sv, info, err);
+  return map_tail(g, d, sv, info, err);
 }
+
+int mbd_gait__map_end(mbd_gait *g, mbd_data *d, const mbd_sim_result *r, double *sv, mbd_step_info *info,
+                      mbd_err *err)
+{
+  const mbd_model *m = g->m;
+  int rc;
+  memset(info, 0, sizeof *info);
+  info->fail = -1;
+  info->section_var = -1;
+  if (g->o.map_steps != 1) return mbd_err_set(err, MBD_EINVAL, "map end: a one-step map only");
+  if ((rc = mbd_gait_step_end(m, 1, 0, r, info, err)) != MBD_OK) return rc > 0 ? MBD_OK : rc;
+  mbd_section_relabel(m, d);
+  d->t = 0.0;
+  return map_tail(g, d, sv, info, err);
+}
+
+void mbd_gait__count_maps(mbd_gait *g, long n) { g->n_maps += n; }
 
 /* res->fixed from the residual and the section check of res->info */
 static void fixed_flag(const mbd_gait *g, mbd_fp_result *res)

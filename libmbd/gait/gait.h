@@ -97,6 +97,14 @@ int mbd_gait_map(mbd_gait *g, const double *v, double *sv, mbd_step_info *info, 
 int mbd_gait_map_floor(mbd_gait *g, const double *v, double hp, double h, double *sv,
                        mbd_step_info *info, mbd_err *err);
 
+/* Internal (libmbd/gait/multifloor.c): the end of a one-step map whose
+ * run on d (at the floors of mbd_gait_map_floor) gave r — what
+ * mbd_gait_map_floor does after its run, into sv and info; and the maps
+ * counter (mbd_gait_counts) advanced by n. */
+int mbd_gait__map_end(mbd_gait *g, mbd_data *d, const mbd_sim_result *r, double *sv, mbd_step_info *info,
+                      mbd_err *err);
+void mbd_gait__count_maps(mbd_gait *g, long n);
+
 /* Step i (0-based) of a k-step map ended with r (one mbd_sim_run of one
  * step): the judgement both step maps (mbd_gait_map and the exact
  * Jacobian's) make.  1 when the step did not complete (info's outcome,

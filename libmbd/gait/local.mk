@@ -14,3 +14,6 @@ noinst_HEADERS += libmbd/gait/robust.h
 # stochastic terrain: the mean first-passage time (Monte Carlo, Markov chain)
 libmbd_libmbd_la_SOURCES += libmbd/gait/mfpt.c
 noinst_HEADERS += libmbd/gait/mfpt.h
+# the step maps to K floor levels from one shared stance phase (the chain's states)
+libmbd_libmbd_la_SOURCES += libmbd/gait/multifloor.c
+noinst_HEADERS += libmbd/gait/multifloor.h

@@ -72,6 +72,14 @@ struct mbd_sim {
   mbd_integ **integ_r, *ir;
   double *yr;
   double *tYr, *tydr, *rto, *rtd;
+
+  /* a run continued on another sim (mbd_sim_fork): resume, the next
+   * mbd_sim_run enters the stepping loop with the step size h_next (the
+   * loop's h when the observer last saw an ordinary step); g0_src, how the
+   * gaps at the step start were computed (0 the position tape at a mode's
+   * start, 1 the forward dynamics at a step's end, 2 the reduced run tape) */
+  int resume, g0_src;
+  double h_next;
 };
 
 #define FR0(s, c) ((s)->fr[(c)])
@@ -1341,6 +1349,7 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   if ((rc = fr_start(s, d, err)) != MBD_OK) return rc;
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
   gaps(m, d, s->g0, s->gd0);
+  s->g0_src = 0;
   if (s->o.energy) mbd_aux(m, d);
   else mbd_fails(m, d);
   if ((rc = check_fails(m, d, d->t, err)) != MBD_OK) return rc;
@@ -1365,6 +1374,11 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
   memset(res, 0, sizeof *res);
   res->outcome = MBD_OUT_RUNNING;
   res->fail = -1;
+  if (s->resume) {   /* a fork (mbd_sim_fork): its start was the original's */
+    s->resume = 0;
+    h = s->h_next;
+    goto loop;
+  }
   mbd_integ_reset(s->integ);
   /* a non-finite start is named as given, before a projection spreads it */
   for (int i = 0; i < 2 * nq; i++)
@@ -1380,6 +1394,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
   s->e_mode = mbd_energy(m, d);
   s->drift = 0.0;
   if ((rc = step_start(s, d, err)) != MBD_OK) goto error;
+  s->h_next = h;
   if (notify(s, d, NULL)) goto completed;
   if (s->fslip >= 0) {   /* over its mu from the start */
     res->outcome = MBD_OUT_SLIP;
@@ -1387,6 +1402,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     goto done;
   }
 
+loop:
   for (;;) {
     double t0 = d->t, t1;
     if (s->o.cancel && s->o.cancel(s->o.cancel_ctx)) {
@@ -1545,7 +1561,9 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
        * gaps (d->pos, from the forward evaluation) and fail flags (d->aux) */
       memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
       gaps_from_pos(m, d, s->g0, s->gd0);
+      s->g0_src = red_end ? 2 : 1;
       for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
+      s->h_next = h;
       if (notify(s, d, NULL)) goto completed;
       continue;
     }
@@ -1658,4 +1676,78 @@ error:
   res->t = d->t;
   s->nt = nt;
   return rc;
+}
+
+/* ------------------------------------------------------------- forks */
+
+/* the run state of src into dst (mbd_sim_copy, mbd_sim_fork) */
+static int sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, mbd_err *err)
+{
+  const mbd_model *m = src->m;
+  int rc;
+  if (dst == src || dst->m != m || src->nt || dst->nt || src->fw || dst->fw || src->floor_n || dst->floor_n ||
+      dst->o.method != src->o.method || dst->o.energy != src->o.energy || dst->use_red != src->use_red)
+    return mbd_err_set(err, MBD_EINVAL, "sim copy: not the same kind of simulation (or tangents, friction needs "
+                       "or a floor sequence, which a copy does not carry)");
+  mbd_integ *di = src->ir ? dst->integ_r[src->red->ni] : dst->integ;
+  if ((rc = mbd_integ_copy(di, src->ir ? src->ir : src->integ, dst, err)) != MBD_OK) return rc;
+  dst->red = src->red;
+  dst->ir = src->ir ? di : NULL;
+  dst->dw_red = 0;
+  memcpy(dst->g0, src->g0, (size_t)m->nc * sizeof(double));
+  memcpy(dst->gd0, src->gd0, (size_t)m->nc * sizeof(double));
+  memcpy(dst->lam0, src->lam0, (size_t)m->ncomp * sizeof(double));
+  memcpy(dst->fail0, src->fail0, (size_t)m->n_fails);
+  dst->t_last_impact = src->t_last_impact;
+  dst->e_mode = src->e_mode;
+  dst->drift = src->drift;
+  dst->fslip = src->fslip;
+  dst->floor_i = src->floor_i;
+  dst->h_next = src->h_next;
+  dst->g0_src = src->g0_src;
+  dst->resume = 0;
+  /* the state and the projections' remembered dependent choices */
+  mbd_data_copy_state(m, dd, sd);
+  for (int k = 0; k < 2; k++) {
+    dd->cache_n[k] = sd->cache_n[k];
+    memcpy(dd->cache_rows[k], sd->cache_rows[k], (size_t)m->ncomp * sizeof(int));
+  }
+  memcpy(dd->cache_dep, sd->cache_dep, 2 * (size_t)m->nq * sizeof(int));
+  sync_work(dst, dd);
+  return MBD_OK;
+}
+
+int mbd_sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, mbd_err *err)
+{
+  return sim_copy(dst, dd, src, sd, err);
+}
+
+int mbd_sim_fork(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, double level, mbd_err *err)
+{
+  const mbd_model *m = src->m;
+  int rc;
+  if ((rc = sim_copy(dst, dd, src, sd, err)) != MBD_OK) return rc;
+  if ((rc = mbd_floor_ahead(m, dd, level, err)) != MBD_OK) return rc;
+  sync_work(dst, dd);
+  /* the step start's gaps at the new floor, from the tape that gave them */
+  switch (dst->g0_src) {
+  case 0:
+    if ((rc = sim_forward(dst, dd, err)) != MBD_OK) return rc;
+    gaps(m, dd, dst->g0, dst->gd0);
+    break;
+  case 1:
+    if ((rc = sim_forward(dst, dd, err)) != MBD_OK) return rc;
+    memcpy(dd->pos, dd->dyn + m->dyn.g, (size_t)m->ncomp * (m->nq + 1) * sizeof(double));
+    gaps_from_pos(m, dd, dst->g0, dst->gd0);
+    break;
+  default:
+    dst->nfwd++;
+    if (!dst->red || mbd_forward_reduced(m, dd, dst->red))
+      return mbd_err_set(err, MBD_EINVAL, "sim fork: the reduced equations do not decide at the new floor");
+    mbd_reduced_complete(m, dd, dst->red);
+    gaps_from_pos(m, dd, dst->g0, dst->gd0);
+    break;
+  }
+  dst->resume = 1;
+  return MBD_OK;
 }

@@ -135,6 +135,22 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
  * finite. */
 int mbd_sim_set_floor(mbd_sim *s, int n, const double *h, mbd_err *err);
 
+/* Forks (libmbd/gait/multifloor.c: one stance phase shared by the step maps
+ * to several floor levels).  mbd_sim_copy: the run state of src (its data
+ * sd), as its observer sees it after an ordinary step (or at the start),
+ * into dst and dd: the stepper, the step start's gaps, forces and fail
+ * flags, the mode, the projections' remembered choices.  mbd_sim_fork: the
+ * same, then the feet that are not enforced get the floor `level`
+ * (mbd_floor_ahead) and the step start's gaps are computed again at it by
+ * the tape that computed them; the next mbd_sim_run of dst continues the
+ * run from there, stepping exactly as src would and as a run at that floor
+ * from the same start would (the floor enters only the gaps).  dst and src
+ * are of the same model and options, without tangents, friction needs or a
+ * floor sequence (MBD_EINVAL; also when the reduced equations do not decide
+ * at the new floor: the caller runs the map itself then). */
+int mbd_sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, mbd_err *err);
+int mbd_sim_fork(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, double level, mbd_err *err);
+
 /* Friction need of a contact with a tangential force (a foot: ncomp > 1),
  * tracked when opts.friction is set or a contact has mu.  With the normal
  * force F_n (component 0 of λ) and the tangential F_t (the other components;

@@ -176,6 +176,36 @@ void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1)
 
 long mbd_integ_nfev(const mbd_integ *s) { return s ? s->nfev : 0; }
 
+int mbd_integ_copy(mbd_integ *dst, const mbd_integ *src, void *ctx, mbd_err *err)
+{
+  if (!dst || !src || dst->kind != src->kind || dst->n != src->n || src->nt != 0 || dst->nt != 0)
+    return mbd_err_set(err, MBD_EINVAL, "integ: copy: different steppers (or tangents)");
+  if (dst == src) return MBD_OK;
+  size_t nstage = src->kind == MBD_INTEG_RK4 ? 4 : 7;
+  size_t narr = 6 + nstage + (src->kind == MBD_INTEG_DOPRI5 ? 5 : 0) + 2;
+  double *mem = dst->mem;
+  long nfev = dst->nfev;
+  /* every field, then the arrays rebased onto dst's block */
+  *dst = *src;
+#define REBASE(p) ((p) ? mem + ((p) - src->mem) : NULL)
+  dst->mem = mem;
+  dst->nfev = nfev;
+  dst->y0 = REBASE(src->y0);
+  dst->y1 = REBASE(src->y1);
+  dst->dy0 = REBASE(src->dy0);
+  dst->dy1 = REBASE(src->dy1);
+  dst->ytmp = REBASE(src->ytmp);
+  dst->ynew = REBASE(src->ynew);
+  dst->given_y = REBASE(src->given_y);
+  dst->given_dy = REBASE(src->given_dy);
+  for (int i = 0; i < 7; i++) dst->k[i] = REBASE(src->k[i]);
+  for (int i = 0; i < 5; i++) dst->rc[i] = REBASE(src->rc[i]);
+#undef REBASE
+  memcpy(mem, src->mem, narr * src->n * sizeof(double));
+  if (src->ctx) dst->ctx = ctx;
+  return MBD_OK;
+}
+
 int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
                    double *h, double tmax, mbd_err *err)
 {

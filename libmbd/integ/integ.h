@@ -119,6 +119,14 @@ void mbd_integ_set_slope_tangents(mbd_integ *s, const double *ddydt, size_t ld);
 int mbd_integ_interp_tangents(mbd_integ *s, double t, double *ydot, double *dy, size_t ldy,
                               mbd_err *err);
 
+/* dst becomes src (the same kind and dimension, without tangents):
+ * its last step, cached slopes, given slope and step-size memory, so that
+ * dst steps and interpolates bit for bit as src would; ctx replaces src's
+ * context for the lazily evaluated end slope and the FSAL identity test
+ * (the copy belongs to another caller: libmbd/gait/multifloor.c).  The
+ * evaluation count is dst's own.  MBD_EINVAL when they do not match. */
+int mbd_integ_copy(mbd_integ *dst, const mbd_integ *src, void *ctx, mbd_err *err);
+
 /* Number of evaluations of f since alloc (for benchmarks and tests). */
 long mbd_integ_nfev(const mbd_integ *s);
 
