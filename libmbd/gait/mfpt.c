@@ -12,6 +12,7 @@
 #include <omp.h>
 #endif
 
+#include "libmbd/gait/multifloor.h"
 #include "libmbd/util/alloc.h"
 
 /* ---- random heights: a pure function of (seed, walker, step) ---- */
@@ -53,6 +54,98 @@ static int step(mbd_gait *g, const double *v, double hp, double h, double *sv, m
     if (!isfinite(sv[i]))
       return mbd_err_set(err, MBD_ENONFINITE, "mfpt: the step map gave a value that is not finite");
   return 1;
+}
+
+/* The chain's maps from one state to several levels at once (the
+ * multi-floor map: one shared stance phase, libmbd/gait/multifloor.h):
+ * a thread's buffers for up to K levels */
+typedef struct ch_work {
+  mbd_gait_floors *f;
+  double *sv, *hs;
+  mbd_step_info *info;
+  int *rc, *cs, *r;
+} ch_work;
+
+static void works_free(ch_work *w, int nt)
+{
+  if (!w) return;
+  for (int t = 0; t < nt; t++) {
+    mbd_gait_floors_free(w[t].f);
+    mbd_free(w[t].sv);
+    mbd_free(w[t].hs);
+    mbd_free(w[t].info);
+    mbd_free(w[t].rc);
+    mbd_free(w[t].cs);
+    mbd_free(w[t].r);
+  }
+  mbd_free(w);
+}
+
+/* one set per gait (serially, as gaits_alloc) */
+static ch_work *works_alloc(mbd_gait **g, int nt, int K, mbd_err *err)
+{
+  ch_work *w = mbd_calloc((size_t)nt, sizeof *w);
+  if (!w) goto oom;
+  for (int t = 0; t < nt; t++) {
+    int nv = mbd_gait_nv(g[t]);
+    if (!(w[t].f = mbd_gait_floors_alloc(g[t], err))) {
+      works_free(w, nt);
+      return NULL;
+    }
+    w[t].sv = mbd_calloc((size_t)K * (size_t)nv, sizeof(double));
+    w[t].hs = mbd_calloc((size_t)K, sizeof(double));
+    w[t].info = mbd_calloc((size_t)K, sizeof *w[t].info);
+    w[t].rc = mbd_calloc((size_t)K, sizeof(int));
+    w[t].cs = mbd_calloc((size_t)K, sizeof(int));
+    w[t].r = mbd_calloc((size_t)K, sizeof(int));
+    if (!w[t].sv || !w[t].hs || !w[t].info || !w[t].rc || !w[t].cs || !w[t].r) {
+      works_free(w, nt);
+      goto oom;
+    }
+  }
+  return w;
+oom:
+  mbd_err_set(err, MBD_ENOMEM, "out of memory");
+  return NULL;
+}
+
+/* step() at the n levels h from (v, hp), by one multi-floor map: r[b] as
+ * step's return for b below the first error (r[b] < 0, its message in err:
+ * the separate map made again for it), sv + b·nv the maps; the return is
+ * that error, or MBD_OK.  Bit for bit the n step() calls in order. */
+static int steps_at(ch_work *w, mbd_gait *g, const double *v, double hp, int n, const double *h, int *r, double *sv,
+                    mbd_err *err)
+{
+  int nv = mbd_gait_nv(g), rc;
+  if ((rc = mbd_gait_map_floors(w->f, v, hp, n, h, sv, w->info, w->rc, NULL, err)) != MBD_OK) {
+    for (int b = 0; b < n; b++) r[b] = rc;   /* (out of memory) */
+    return rc;
+  }
+  for (int b = 0; b < n; b++) {
+    int rb = w->rc[b];
+    if (rb == MBD_ENOCONV || rb == MBD_EDOMAIN || rb == MBD_ESINGULAR) {
+      r[b] = 0;
+      continue;
+    }
+    if (rb != MBD_OK) {   /* its message: the same map again */
+      double s1[MBD_GAIT_MAX_NV];
+      mbd_step_info i1;
+      mbd_err e2;
+      memset(&e2, 0, sizeof e2);
+      rc = mbd_gait_map_floor(g, v, hp, h[b], s1, &i1, &e2);
+      if (err) *err = e2;
+      return r[b] = rc != MBD_OK ? rc : rb;
+    }
+    if (w->info[b].outcome != MBD_OUT_COMPLETED) {
+      r[b] = 0;
+      continue;
+    }
+    for (int i = 0; i < nv; i++)
+      if (!isfinite(sv[(size_t)b * nv + i]))
+        return r[b] = mbd_err_set(err, MBD_ENONFINITE, "mfpt: the step map gave a value that is not finite");
+    r[b] = 1;
+  }
+  return MBD_OK;
 }
 
 /* one gait per thread, allocated serially (the allocator's failure-injection
@@ -739,54 +832,75 @@ static double landing_value(const mbd_mfpt_mesh *mh, const ch_entry *E, const ch
 
 /* The flags of the point v (the landing e at slice b) for every next slice:
  * one map where the corners disagree. */
-static int landing_flags(mbd_gait *g, const mbd_mfpt_mesh *mh, const ch_entry *E, const ch_entry *e, const double *v,
-                         const double *h, int K, int b, unsigned char *fl, long *maps, mbd_err *err)
+static int landing_flags(mbd_gait *g, ch_work *wk, const mbd_mfpt_mesh *mh, const ch_entry *E, const ch_entry *e,
+                         const double *v, const double *h, int K, int b, unsigned char *fl, long *maps, mbd_err *err)
 {
   long vert[CH_CORNERS];
-  double w[CH_CORNERS], sv[MBD_GAIT_MAX_NV];
-  int n = corners(mh, e, vert, w);
+  double w[CH_CORNERS];
+  int n = corners(mh, e, vert, w), nc = 0;
   for (int c = 0; c < K; c++) {
     fl[c] = FL_AGREE;
     if (!corners_disagree(E, vert, n, K, b, c)) continue;
-    int r2 = step(g, v, h[b], h[c], sv, err);
-    (*maps)++;
-    if (r2 < 0) return r2;
-    fl[c] = r2 ? FL_LIVES : FL_FALLS;
+    wk->cs[nc] = c;
+    wk->hs[nc++] = h[c];
   }
-  return MBD_OK;
+  if (nc == 0) return MBD_OK;
+  /* the slices the corners disagree on, from one multi-floor map */
+  int rc = steps_at(wk, g, v, h[b], nc, wk->hs, wk->r, wk->sv, err);
+  for (int i = 0; i < nc; i++) {
+    (*maps)++;
+    if (wk->r[i] < 0) return wk->r[i];
+    fl[wk->cs[i]] = wk->r[i] ? FL_LIVES : FL_FALLS;
+  }
+  return rc;
 }
 
 /* The expected T from (v, hp) with the next `depth` steps exact at the K
  * slices and the chain's t (interpolated; with fl, a scratch of K flags,
  * the boundary's maps made at the exact points) after them. */
-static int exact_from(mbd_gait *g, const mbd_mfpt_mesh *mh, const ch_entry *E, const double *t, const double *U,
-                      const double *h, int K, const double *v, double hp, int depth, unsigned char *fl, double *out,
-                      long *maps, mbd_err *err)
+static int exact_from(mbd_gait *g, ch_work *wk, const mbd_mfpt_mesh *mh, const ch_entry *E, const double *t,
+                      const double *U, const double *h, int K, const double *v, double hp, int depth, unsigned char *fl,
+                      double *out, long *maps, mbd_err *err)
 {
-  double sv[MBD_GAIT_MAX_NV], tv = 1.0, wK = 1.0 / K;
+  int nv = mbd_gait_nv(g), rc = MBD_OK;
+  double tv = 1.0, wK = 1.0 / K;
+  /* the K maps of this level at once (a level's own buffers: the deeper
+   * levels and the boundary's maps use the thread's) */
+  double *sv = mbd_calloc((size_t)K * (size_t)nv, sizeof(double));
+  int *r = mbd_calloc((size_t)K, sizeof(int));
+  if (!sv || !r) {
+    rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
+    goto out;
+  }
+  mbd_err e1;
+  memset(&e1, 0, sizeof e1);
+  (void)steps_at(wk, g, v, hp, K, h, r, sv, &e1);   /* its error: r[b] < 0 below */
   for (int b = 0; b < K; b++) {
-    int r2 = step(g, v, hp, h[b], sv, err);
+    const double *svb = sv + (size_t)b * nv;
     (*maps)++;
-    if (r2 < 0) return r2;
-    if (r2 == 0) continue;
+    if (r[b] < 0) {
+      if (err) *err = e1;
+      rc = r[b];
+      goto out;
+    }
+    if (r[b] == 0) continue;
     if (depth > 1) {
       double sub;
-      int rc = exact_from(g, mh, E, t, U, h, K, sv, h[b], depth - 1, fl, &sub, maps, err);
-      if (rc != MBD_OK) return rc;
+      if ((rc = exact_from(g, wk, mh, E, t, U, h, K, svb, h[b], depth - 1, fl, &sub, maps, err)) != MBD_OK) goto out;
       tv += wK * sub;
     } else {
       ch_entry e;
-      mesh_locate(mh, sv, &e);
+      mesh_locate(mh, svb, &e);
       if (e.base < 0) continue;
-      if (fl) {
-        int rc = landing_flags(g, mh, E, &e, sv, h, K, b, fl, maps, err);
-        if (rc != MBD_OK) return rc;
-      }
+      if (fl && (rc = landing_flags(g, wk, mh, E, &e, svb, h, K, b, fl, maps, err)) != MBD_OK) goto out;
       tv += wK * landing_value(mh, E, &e, b, t, U, K, fl);
     }
   }
   *out = tv;
-  return MBD_OK;
+out:
+  mbd_free(sv);
+  mbd_free(r);
+  return rc;
 }
 
 /* this part's first failed state (srow[k] < 0): the message of the thread
@@ -868,6 +982,7 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   unsigned char *F = bmap ? mbd_calloc((size_t)nl, (size_t)K) : NULL, *fl = bmap ? mbd_calloc((size_t)K, 1) : NULL;
   mbd_err *serr = NULL, *perr = NULL;
   mbd_gait **g = NULL;
+  ch_work *wk = NULL;
   int part, parts = dist_parts(s->dist, &part), pending = parts > 1;   /* pending: an exchange not yet made */
   long nown = ns / parts + (part < ns % parts ? 1 : 0);   /* states part, part + parts, ... */
   int nt = threads_for(s->threads, nown);
@@ -885,6 +1000,10 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
     rc = mbd_err_set(err, MBD_ENOMEM, "out of memory");
     goto done;
   }
+  if (!(wk = works_alloc(g, nt, K, err))) {
+    rc = err ? err->code : MBD_ENOMEM;
+    goto done;
+  }
   /* the maps: state (vertex, a) at every slice b; srow[k] = 1 done, < 0 error */
   long done_n = 0;
   volatile int stop = 0;
@@ -898,21 +1017,28 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
     th = omp_get_thread_num();
 #endif
     if (stop || (cancel && *cancel)) continue;
-    double v[MBD_GAIT_MAX_NV], sv[MBD_GAIT_MAX_NV];
+    double v[MBD_GAIT_MAX_NV];
     long vert = k / K;
     int a = (int)(k % K);
     mesh_point(mh, vert, v);
     int st = 1;
+    mbd_err e2;
+    /* the K slices from one multi-floor map: step() at each, in order */
+    memset(&e2, 0, sizeof e2);
+    int rk = steps_at(&wk[th], g[th], v, h[a], K, h, wk[th].r, wk[th].sv, &e2);
     for (int b = 0; b < K && st == 1; b++) {
       ch_entry *e = &E[k * K + b];
-      mbd_err e2;
-      int r2 = step(g[th], v, h[a], h[b], sv, &e2);
+      int r2 = wk[th].r[b];
       if (r2 < 0) {
         st = r2;
         mbd_err_prefix(&e2, "mfpt: chain state %ld (vertex %ld, slice %d), slice %d: ", k, vert, a, b);
         serr[th] = e2;
       } else if (r2 == 0) e->base = CH_FELL;
-      else mesh_locate(mh, sv, e);
+      else mesh_locate(mh, wk[th].sv + (size_t)b * nv, e);
+    }
+    if (st == 1 && rk != MBD_OK) {   /* the call itself failed (out of memory) */
+      st = rk;
+      serr[th] = e2;
     }
     srow[k] = st;
     if (st < 0) stop = 1;
@@ -967,7 +1093,7 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
         mbd_err e2;
         if (e->base < 0) continue;
         entry_point(mh, e, v);
-        int r2 = landing_flags(g[th], mh, E, e, v, h, K, b, F + (size_t)(k * K + b) * K, &nm, &e2);
+        int r2 = landing_flags(g[th], &wk[th], mh, E, e, v, h, K, b, F + (size_t)(k * K + b) * K, &nm, &e2);
         if (r2 < 0) {
           st = r2;
           mbd_err_prefix(&e2, "mfpt: chain state %ld, slice %d, the boundary's step: ", k, b);
@@ -1133,7 +1259,7 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   {
     int depth = s->exact_steps > 0 ? s->exact_steps : 1;
     double tv;
-    rc = exact_from(g[0], mh, E, t, x, h, K, vstar, 0.0, depth, fl, &tv, &r->maps, err);
+    rc = exact_from(g[0], &wk[0], mh, E, t, x, h, K, vstar, 0.0, depth, fl, &tv, &r->maps, err);
     if (rc != MBD_OK) {
       mbd_err_prefix(err, "mfpt: the steps from v*: ");
       goto done;
@@ -1144,6 +1270,7 @@ int mbd_mfpt_chain(const mbd_model *m, const mbd_gait_opts *o, const double *p, 
   rc = MBD_OK;
 done:
   if (pending) (void)dist_share(s->dist, NULL, 0, 0, 0);   /* failed before an exchange: the others fail too */
+  works_free(wk, nt);
   gaits_free(g, nt);
   mbd_free(serr);
   mbd_free(perr);
