@@ -57,3 +57,9 @@ check_PROGRAMS += tests/test_multifloor
 tests_test_multifloor_SOURCES = tests/test_multifloor.c
 tests_test_multifloor_LDADD = libmbd/libmbd.la
 tests_test_multifloor_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"' -DMBD_INTERNAL_API
+# the multi-floor map against K separate maps (CPU time, bits)
+EXTRA_PROGRAMS += tests/bench/bench_multifloor
+mbd_bench_list += tests/bench/bench_multifloor
+tests_bench_bench_multifloor_SOURCES = tests/bench/bench_multifloor.c
+tests_bench_bench_multifloor_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_bench_multifloor_LDADD = libmbd/libmbd.la

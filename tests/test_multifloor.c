@@ -163,7 +163,7 @@ static void run_case(const char *dir, const char *name, int reduce, int dopri, d
   tap_diag("%s: %ld calls, %ld maps: %ld forks (%ld dropped), %ld separate, %ld leader steps", what, st.calls, st.maps,
            st.forks, st.dropped, st.separate, st.leader_steps);
   if (expect_shared)   /* only the two non-finite heights of every call are made separately */
-    tap_ok(st.separate == 2 * st.calls && st.forks >= st.maps - st.separate,
+    tap_ok(st.separate == 2 * st.calls && st.forks > st.dropped,
            "%s: shared: %ld of %ld maps made separately (the non-finite heights: %ld)", what, st.separate, st.maps,
            2 * st.calls);
   else

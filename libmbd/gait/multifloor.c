@@ -116,9 +116,12 @@ static double hermite_min(double g0, double m0, double g1, double m1)
 /* May the run at level hb have found a crossing of a foot's floor in the
  * leader's step from the kept state (gaps g0) to d (gaps g1)?  A superset of
  * the run's own test (hybrid.c: gap > 0 at the start, and <= 0 at the end, or
- * a dip of the cubic below 0, or a fall and a rise: a searched minimum). */
-static int may_strike(const mbd_model *m, const mbd_data *d, const double *g0, const double *g1, double dt,
-                      double hb)
+ * a dip of the cubic Hermite below 0, or, where the gap falls and then
+ * rises, a point of the search for its minimum at or below 0: that search
+ * visits the same points at every floor, so the leader's least gap in it
+ * (mbd_sim_dip) decides). */
+static int may_strike(const mbd_sim *lead, const mbd_model *m, const mbd_data *d, const double *g0, const double *g1,
+                      double dt, double hb)
 {
   for (int c = 0; c < m->nc; c++) {
     if (!m->contacts[c].is_foot || d->active[c]) continue;
@@ -126,7 +129,12 @@ static int may_strike(const mbd_model *m, const mbd_data *d, const double *g0, c
     double a = g0[c] + s, b = g1[c] + s, ra = g0[m->nc + c], rb = g1[m->nc + c];
     if (!isfinite(a) || !isfinite(b) || !isfinite(ra) || !isfinite(rb)) return 1;
     if (a < -MARGIN) continue;   /* not above its floor at the start: no crossing there */
-    if (b <= MARGIN || (ra < 0.0 && rb > 0.0) || hermite_min(a, ra * dt, b, rb * dt) <= MARGIN) return 1;
+    if (b <= MARGIN || hermite_min(a, ra * dt, b, rb * dt) <= MARGIN) return 1;
+    if (ra < 0.0 && rb > 0.0) {
+      double t1, gmin;
+      mbd_sim_dip(lead, c, &t1, &gmin);
+      if (t1 != d->t || !(gmin == INFINITY || (isfinite(gmin) && gmin + s > MARGIN))) return 1;
+    }
   }
   return 0;
 }
@@ -197,7 +205,7 @@ static int lead_obs(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_
     double dt = d->t - f->ds[f->cur]->t, *gn = f->gs[1 - f->cur];
     gaps_of(m, d, gn);
     for (int b = 0; b < f->K; b++)
-      if (f->todo[b] == 1 && may_strike(m, d, f->gs[f->cur], gn, dt, f->h[b])) run_fork(f, b, 1);
+      if (f->todo[b] == 1 && may_strike(f->lead, m, d, f->gs[f->cur], gn, dt, f->h[b])) run_fork(f, b, 1);
   } else
     gaps_of(m, d, f->gs[0]);
   if (f->ntodo == 0) return 1;

@@ -8,7 +8,8 @@
  * decided.  Its state before every step is kept (mbd_sim_copy); after a step
  * in which level b's swing foot may have met its floor (a gap at most 1e-8
  * at the step's end, a dip of its cubic Hermite below that, or a gap that
- * falls and then rises: a superset of the steps in which the run's own event
+ * falls and then rises to a least gap, in the event location's own search, at
+ * most that: a superset of the steps in which the run's own event
  * location finds a crossing), the run at level b is forked from the state
  * before the step (mbd_sim_fork: the step start's gaps computed again at
  * h_b by the tape that computed them) and continued by mbd_sim_run itself:

@@ -80,6 +80,10 @@ struct mbd_sim {
    * start, 1 the forward dynamics at a step's end, 2 the reduced run tape) */
   int resume, g0_src;
   double h_next;
+  /* find_dip's search for an interior minimum of contact c's gap in the
+   * step ending at dip_t1[c]: the least gap it met (+INFINITY: no search,
+   * -INFINITY: not finished) — mbd_sim_dip */
+  double *dip_t1, *dip_min;
 };
 
 #define FR0(s, c) ((s)->fr[(c)])
@@ -141,6 +145,9 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   s->qd_minus = mbd_calloc(nq + 1, sizeof(double));
   s->cand = mbd_calloc(nc + 1, 1);
   s->zero = mbd_calloc(nc + 1, 1);
+  s->dip_t1 = mbd_calloc(nc + 1, sizeof(double));
+  s->dip_min = mbd_calloc(nc + 1, sizeof(double));
+  if (!s->dip_t1 || !s->dip_min) goto oom;
   if (!s->yi || !s->g0 || !s->gd0 || !s->lam0 || !s->fail0 || !s->rows || !s->imp ||
       !s->qd_minus || !s->cand || !s->zero)
     goto oom;
@@ -206,6 +213,8 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->qd_minus);
   mbd_free(s->cand);
   mbd_free(s->zero);
+  mbd_free(s->dip_t1);
+  mbd_free(s->dip_min);
   mbd_tangent_ws_free(s->tw);
   mbd_free(s->tdin);
   mbd_free(s->tdq);
@@ -689,6 +698,8 @@ static int find_dip(mbd_sim *s, int c, double t0, double t1, double g0, double g
   double h = t1 - t0, g, gd;
   int rc;
   *found = 0;
+  s->dip_t1[c] = t1;
+  s->dip_min[c] = -INFINITY;
   double sp = hermite_dip(g0, gd0, g1, gd1, h);
   if (sp >= 0.0) {
     *b = t0 + sp * h;
@@ -698,14 +709,18 @@ static int find_dip(mbd_sim *s, int c, double t0, double t1, double g0, double g
       return MBD_OK;
     }
   }
-  if (!(gd0 < 0.0 && gd1 > 0.0)) return MBD_OK;
-  double a = t0, ra = gd0, z = t1, rz = gd1;
+  if (!(gd0 < 0.0 && gd1 > 0.0)) {
+    s->dip_min[c] = INFINITY;
+    return MBD_OK;
+  }
+  double a = t0, ra = gd0, z = t1, rz = gd1, gmin = INFINITY;
   int side = 0;
   for (int it = 0; it < 100; it++) {
     if (z - a <= 1e-10 * h) break;
     double tc = (a * rz - z * ra) / (rz - ra);
     if (!(tc > a && tc < z)) tc = 0.5 * (a + z);
     if ((rc = gap_rate_at(s, c, tc, &g, &gd, err)) != MBD_OK) return rc;
+    if (!(g >= gmin)) gmin = g;
     if (g <= 0.0) {
       *b = tc;
       *fb = g;
@@ -725,6 +740,7 @@ static int find_dip(mbd_sim *s, int c, double t0, double t1, double g0, double g
       if (gd == 0.0) break;
     }
   }
+  s->dip_min[c] = gmin;
   return MBD_OK;
 }
 
@@ -1750,4 +1766,10 @@ int mbd_sim_fork(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data 
   }
   dst->resume = 1;
   return MBD_OK;
+}
+
+void mbd_sim_dip(const mbd_sim *s, int c, double *t1, double *gmin)
+{
+  *t1 = s->dip_t1[c];
+  *gmin = s->dip_min[c];
 }

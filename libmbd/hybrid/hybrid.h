@@ -151,6 +151,14 @@ int mbd_sim_set_floor(mbd_sim *s, int n, const double *h, mbd_err *err);
 int mbd_sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, mbd_err *err);
 int mbd_sim_fork(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, double level, mbd_err *err);
 
+/* The last search for an interior minimum of contact c's gap (the event
+ * location's, when the gap falls at a step's start and rises at its end:
+ * the points it visits depend on the gap's rate alone, not on the floor):
+ * the end of that step and the least gap the search met, +INFINITY when
+ * it did not search, -INFINITY when it stopped early (a crossing found, an
+ * error).  For the forks' trial (libmbd/gait/multifloor.c). */
+void mbd_sim_dip(const mbd_sim *s, int c, double *t1, double *gmin);
+
 /* Friction need of a contact with a tangential force (a foot: ncomp > 1),
  * tracked when opts.friction is set or a contact has mu.  With the normal
  * force F_n (component 0 of λ) and the tangential F_t (the other components;
