@@ -19,6 +19,7 @@ struct mbd_gait_floors {
   mbd_sim *lead, *snap[2], *fork;
   mbd_data *dl, *ds[2], *df;
   double *gs[2];           /* 2 nc: the gaps and rates at each kept state */
+  double *sc;              /* 4 nc: step_scan's */
   int cur, have;           /* snap[cur] holds the leader before its current step */
   /* the call in progress */
   int K, nv;
@@ -48,6 +49,7 @@ void mbd_gait_floors_free(mbd_gait_floors *f)
     mbd_free(f->gs[i]);
   }
   mbd_free(f->todo);
+  mbd_free(f->sc);
   mbd_free(f);
 }
 
@@ -67,6 +69,10 @@ mbd_gait_floors *mbd_gait_floors_alloc(mbd_gait *g, mbd_err *err)
       !(f->dl = mbd_data_alloc(m, err)) || !(f->df = mbd_data_alloc(m, err)) ||
       !(f->ds[0] = mbd_data_alloc(m, err)) || !(f->ds[1] = mbd_data_alloc(m, err)))
     goto fail;
+  if (!(f->sc = mbd_calloc(4 * (size_t)m->nc + 1, sizeof(double)))) {
+    mbd_err_set(err, MBD_ENOMEM, "out of memory");
+    goto fail;
+  }
   for (int i = 0; i < 2; i++)
     if (!(f->gs[i] = mbd_calloc(2 * (size_t)m->nc + 1, sizeof(double)))) {
       mbd_err_set(err, MBD_ENOMEM, "out of memory");
@@ -114,27 +120,44 @@ static double hermite_min(double g0, double m0, double g1, double m1)
 }
 
 /* May the run at level hb have found a crossing of a foot's floor in the
- * leader's step from the kept state (gaps g0) to d (gaps g1)?  A superset of
- * the run's own test (hybrid.c: gap > 0 at the start, and <= 0 at the end, or
- * a dip of the cubic Hermite below 0, or, where the gap falls and then
- * rises, a point of the search for its minimum at or below 0: that search
- * visits the same points at every floor, so the leader's least gap in it
- * (mbd_sim_dip) decides). */
-static int may_strike(const mbd_sim *lead, const mbd_model *m, const mbd_data *d, const double *g0, const double *g1,
-                      double dt, double hb)
+ * leader's step that ended at d?  A superset of the run's own test
+ * (hybrid.c: gap > 0 at the start, and <= 0 at the end, or a dip of the
+ * cubic Hermite below 0, or, where the gap falls and then rises, a point of
+ * the search for its minimum at or below 0).  At level hb every gap is the
+ * leader's + (LEADER_FLOOR − hb): so is the cubic's least value (shifting
+ * both ends shifts the cubic), and the search visits the same points at
+ * every floor (the gap's rate does not depend on it), so the leader's least
+ * gap in it (mbd_sim_dip) decides.  sc, per contact, from step_scan: the
+ * leader's gaps at the step's ends, the cubic's least value and the
+ * search's (+INFINITY: none; NAN: every level must be tried). */
+static void step_scan(const mbd_gait_floors *f, const mbd_data *d, const double *g0, const double *g1, double dt,
+                      double *sc)
 {
+  const mbd_model *m = f->m;
   for (int c = 0; c < m->nc; c++) {
-    if (!m->contacts[c].is_foot || d->active[c]) continue;
-    double s = LEADER_FLOOR - hb;
-    double a = g0[c] + s, b = g1[c] + s, ra = g0[m->nc + c], rb = g1[m->nc + c];
-    if (!isfinite(a) || !isfinite(b) || !isfinite(ra) || !isfinite(rb)) return 1;
-    if (a < -MARGIN) continue;   /* not above its floor at the start: no crossing there */
-    if (b <= MARGIN || hermite_min(a, ra * dt, b, rb * dt) <= MARGIN) return 1;
+    double *o = sc + 4 * c, ra = g0[m->nc + c], rb = g1[m->nc + c];
+    o[0] = g0[c];
+    o[1] = g1[c];
+    o[2] = hermite_min(g0[c], ra * dt, g1[c], rb * dt);
+    o[3] = INFINITY;
     if (ra < 0.0 && rb > 0.0) {
       double t1, gmin;
-      mbd_sim_dip(lead, c, &t1, &gmin);
-      if (t1 != d->t || !(gmin == INFINITY || (isfinite(gmin) && gmin + s > MARGIN))) return 1;
+      mbd_sim_dip(f->lead, c, &t1, &gmin);
+      o[3] = t1 == d->t && (gmin == INFINITY || isfinite(gmin)) ? gmin : NAN;
     }
+    if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(ra) || !isfinite(rb) || isnan(o[2])) o[3] = NAN;
+  }
+}
+
+static int may_strike(const mbd_model *m, const mbd_data *d, const double *sc, double hb)
+{
+  double s = LEADER_FLOOR - hb;
+  for (int c = 0; c < m->nc; c++) {
+    if (!m->contacts[c].is_foot || d->active[c]) continue;
+    const double *o = sc + 4 * c;
+    if (isnan(o[3])) return 1;
+    if (o[0] + s < -MARGIN) continue;   /* not above its floor at the start: no crossing there */
+    if (o[1] + s <= MARGIN || o[2] + s <= MARGIN || o[3] + s <= MARGIN) return 1;
   }
   return 0;
 }
@@ -204,8 +227,9 @@ static int lead_obs(void *ctx, const mbd_model *m, const mbd_data *d, const mbd_
     f->st.leader_steps++;
     double dt = d->t - f->ds[f->cur]->t, *gn = f->gs[1 - f->cur];
     gaps_of(m, d, gn);
+    step_scan(f, d, f->gs[f->cur], gn, dt, f->sc);
     for (int b = 0; b < f->K; b++)
-      if (f->todo[b] == 1 && may_strike(f->lead, m, d, f->gs[f->cur], gn, dt, f->h[b])) run_fork(f, b, 1);
+      if (f->todo[b] == 1 && may_strike(m, d, f->sc, f->h[b])) run_fork(f, b, 1);
   } else
     gaps_of(m, d, f->gs[0]);
   if (f->ntodo == 0) return 1;
@@ -254,6 +278,12 @@ int mbd_gait_map_floors(mbd_gait_floors *f, const double *v, double hp, int K, c
     f->todo[b] = shared && isfinite(h[b]) ? 1 : 2;
     f->ntodo += f->todo[b] == 1;
   }
+  if (f->ntodo == 1)   /* one level: its own map costs less than a leader and a fork */
+    for (int b = 0; b < K; b++)
+      if (f->todo[b] == 1) {
+        f->todo[b] = 2;
+        f->ntodo = 0;
+      }
   mbd_gait__count_maps(g, K);
   if (f->ntodo > 0) {
     /* the leader: mbd_gait_map_floor's start, over the far floor */

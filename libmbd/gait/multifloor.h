@@ -21,7 +21,8 @@
  * every undecided level is forked from the last kept state and run to its
  * end.  So every result is what mbd_gait_map_floor gives, bit for bit
  * (tests/test_multifloor).  The maps that cannot be shared this way are made
- * by mbd_gait_map_floor itself, counted in `separate`: a map of more than one
+ * by mbd_gait_map_floor itself, counted in `separate`: a single level (its
+ * own map costs less than a leader and a fork), a map of more than one
  * step (map_steps), friction needs tracked (a contact with mu, or
  * sim.friction), a height that is not finite, a leader that fails before
  * its first step, a fork the reduced equations do not decide. */
