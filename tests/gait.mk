@@ -63,3 +63,9 @@ mbd_bench_list += tests/bench/bench_multifloor
 tests_bench_bench_multifloor_SOURCES = tests/bench/bench_multifloor.c
 tests_bench_bench_multifloor_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_bench_bench_multifloor_LDADD = libmbd/libmbd.la
+# the issue's chain benchmark: 50^3 vertices x 20 heights in full (long)
+EXTRA_PROGRAMS += tests/bench/bench_mfpt_chain
+mbd_bench_list += tests/bench/bench_mfpt_chain
+tests_bench_bench_mfpt_chain_SOURCES = tests/bench/bench_mfpt_chain.c
+tests_bench_bench_mfpt_chain_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_bench_mfpt_chain_LDADD = libmbd/libmbd.la

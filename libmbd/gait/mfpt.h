@@ -53,7 +53,12 @@
  * boundary crosses.  The expected steps U at the landings solve
  * U(y, b) = 1 + 1/K Σ_c φ_c Σ_x w_x U(x ⊕ c) with φ_c = 1 (agree), 1/W_c (y
  * survives; W_c the weight of the corners that do not fall) or 0 (y falls);
- * λ₁ is that operator's leading eigenvalue. */
+ * λ₁ is that operator's leading eigenvalue.
+ *
+ * A state's K maps (and a landing's boundary maps, and each level of the
+ * exact steps from v*) are one multi-floor map (libmbd/gait/multifloor.h):
+ * one stance phase shared until each level's swing foot meets its floor,
+ * every result the separate mbd_gait_map_floor's bit for bit. */
 #ifndef MBD_GAIT_MFPT_H
 #define MBD_GAIT_MFPT_H
 

@@ -2,9 +2,8 @@
  * walker (models/compass.xml) at sigma = 2 mm (issue 18 item 8): Monte
  * Carlo walkers per second with 1 and 2 threads (and the check that both
  * give the same walks), and the Markov chain on an N^3-vertex mesh with K
- * height slices on 2 threads: its time, step maps per second, and from
- * them the time and memory the issue's size (50^3 vertices, 20 samples)
- * would take.  Times are wall clock (CLOCK_MONOTONIC) and process CPU time
+ * height slices on 2 threads: its time and step maps per second (the
+ * issue's size, 50^3 vertices with 20 samples, is bench_mfpt_chain's).  Times are wall clock (CLOCK_MONOTONIC) and process CPU time
  * (clock(): on a machine shared with other work the wall clock says
  * little).  The goal (the 50^3 chain under a minute on 2 cores) is
  * reported, never enforced; exit 1 only when 1 and 2 threads differ.
@@ -124,12 +123,10 @@ int main(int argc, char **argv)
          "boundary) in %.3f s wall, %.3f s CPU: %.0f maps/s (wall), %.0f maps per CPU second; MFPT from v* %.4f, "
          "1/(1 - lambda1) %.4f\n",
          cells, K, c.states, maps, c.boundary_maps, cw, cc, maps / cw, maps / cc, c.mfpt_vstar, c.mfpt_inf);
-  /* the issue's size: 50^3 vertices, 20 samples: 50^3 x 20 states, 20 maps each */
-  double big = 125000.0 * 20.0 * 20.0, per_cpu = cc / maps;
-  printf("50^3 vertices x 20 heights: %.3g maps; at %.0f maps per CPU second on 2 cores %.0f s (goal: under 60 s: %s); "
-         "its transitions %.2g GB\n",
-         big, 1.0 / per_cpu, big * per_cpu / 2.0, big * per_cpu / 2.0 < 60.0 ? "reached" : "NOT reached",
-         125000.0 * 20.0 * 20.0 * sizeof(float) * 7 / 1e9);
+  /* the issue's size is run in full by bench_mfpt_chain: a state's K maps
+   * share one stance phase (the multi-floor map), so the chain's cost is no
+   * longer its maps times one map's */
+  printf("50^3 vertices x 20 heights: run in full by tests/bench/bench_mfpt_chain\n");
   free(t[0]);
   free(t[1]);
   mbd_gait_free(g);
