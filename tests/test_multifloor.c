@@ -7,7 +7,7 @@
  * some levels' strike and after others), steps up and down, heights the
  * next contact is undefined at (a floor above the leg, one far below, not
  * finite), a short time limit (timeouts), RK4 and DOPRI5, the reduced
- * equations and MBD_REDUCE=0, and friction limits (mu: made separately).
+ * equations and MBD_REDUCE=0, and friction limits (mu: slips).
  * The share of maps made by forks of the shared run is checked too, so that
  * a silent fall back to the separate maps fails. */
 #include <math.h>
@@ -95,11 +95,13 @@ static int compare(mbd_gait *g, mbd_gait_floors *f, const double *v, double hp, 
 }
 
 /* many states and floors for one model and set of options */
-static void run_case(const char *dir, const char *name, int reduce, int dopri, double tmax, int expect_shared)
+static void run_case(const char *dir, const char *name, int reduce, int dopri, double tmax, double mu)
 {
   char what[200];
-  snprintf(what, sizeof what, "%s, %s, %s%s", name, reduce ? "reduced" : "MBD_REDUCE=0", dopri ? "dopri5 1e-8" : "rk4",
-           tmax > 0 ? ", step time limit" : "");
+  char mus[40] = "";
+  if (mu > 0) snprintf(mus, sizeof mus, ", mu %g", mu);
+  snprintf(what, sizeof what, "%s, %s, %s%s%s", name, reduce ? "reduced" : "MBD_REDUCE=0", dopri ? "dopri5 1e-8" : "rk4",
+           tmax > 0 ? ", step time limit" : "", mus);
   mbd_model *m = load(dir, name, reduce);
   if (!m) {
     tap_ok(0, "%s: loads", what);
@@ -123,6 +125,8 @@ static void run_case(const char *dir, const char *name, int reduce, int dopri, d
   }
   int nv = mbd_gait_nv(g);
   double vs[8], v[8];
+  for (int i = 0; i < m->np && mu > 0; i++)   /* the feet's friction coefficient */
+    if (strcmp(m->p_names[i], "mu_f") == 0) mbd_gait_data(g)->p[i] = mu;
   mbd_fp_result fp;
   if (m->section.has_guess) memcpy(vs, m->section.guess, (size_t)nv * sizeof(double));
   else mbd_gait_initial_v(g, vs, &err);
@@ -156,19 +160,17 @@ static void run_case(const char *dir, const char *name, int reduce, int dopri, d
       }
   mbd_floors_stats st;
   mbd_gait_floors_stats(f, &st);
-  tap_ok(t.differ == 0, "%s: %ld maps (%ld completed, %ld fail, %ld stopped, %ld timeout, %ld lost-contact, %ld errors) "
-         "= the separate maps bit for bit (%ld differ)", what, t.maps, t.outcomes[MBD_OUT_COMPLETED],
+  tap_ok(t.differ == 0, "%s: %ld maps (%ld completed, %ld fail, %ld stopped, %ld timeout, %ld lost-contact, %ld slip, "
+         "%ld errors) = the separate maps bit for bit (%ld differ)", what, t.maps, t.outcomes[MBD_OUT_COMPLETED],
          t.outcomes[MBD_OUT_FAIL], t.outcomes[MBD_OUT_STOPPED], t.outcomes[MBD_OUT_TIMEOUT],
-         t.outcomes[MBD_OUT_LOST_CONTACT], t.errors, t.differ);
+         t.outcomes[MBD_OUT_LOST_CONTACT], t.outcomes[MBD_OUT_SLIP], t.errors, t.differ);
   tap_diag("%s: %ld calls, %ld maps: %ld forks (%ld dropped), %ld separate, %ld leader steps", what, st.calls, st.maps,
            st.forks, st.dropped, st.separate, st.leader_steps);
-  if (expect_shared)   /* only the two non-finite heights of every call are made separately */
-    tap_ok(st.separate == 2 * st.calls && st.forks > st.dropped,
-           "%s: shared: %ld of %ld maps made separately (the non-finite heights: %ld)", what, st.separate, st.maps,
-           2 * st.calls);
-  else
-    tap_ok(st.separate == st.maps, "%s: friction needs tracked: every map made separately (%ld of %ld)", what,
-           st.separate, st.maps);
+  /* only the two non-finite heights of every call are made separately */
+  tap_ok(st.separate == 2 * st.calls && st.forks > st.dropped,
+         "%s: shared: %ld of %ld maps made separately (the non-finite heights: %ld)", what, st.separate, st.maps,
+         2 * st.calls);
+  if (mu > 0) tap_ok(t.outcomes[MBD_OUT_SLIP] > 0, "%s: %ld slips among them", what, t.outcomes[MBD_OUT_SLIP]);
   mbd_gait_floors_free(f);
   mbd_gait_free(g);
   mbd_model_free(m);
@@ -176,16 +178,17 @@ static void run_case(const char *dir, const char *name, int reduce, int dopri, d
 
 int main(void)
 {
-  run_case("models", "compass", 1, 0, 0, 1);
-  run_case("models", "compass", 0, 0, 0, 1);
-  run_case("models", "compass", 1, 1, 0, 1);
-  run_case("models", "compass", 0, 1, 0, 1);
-  run_case("models", "compass", 1, 0, 0.3, 1);
-  run_case("models", "hipspring", 1, 0, 0, 1);
-  run_case("models", "hipspring", 1, 1, 0, 1);
-  run_case("models", "rimless", 1, 0, 0, 1);
-  run_case("models", "rimless", 1, 1, 0.2, 1);
-  run_case("models", "kneed", 1, 0, 0, 1);
-  run_case("tests/models", "fr-compass", 1, 0, 0, 0);
+  run_case("models", "compass", 1, 0, 0, 0);
+  run_case("models", "compass", 0, 0, 0, 0);
+  run_case("models", "compass", 1, 1, 0, 0);
+  run_case("models", "compass", 0, 1, 0, 0);
+  run_case("models", "compass", 1, 0, 0.3, 0);
+  run_case("models", "hipspring", 1, 0, 0, 0);
+  run_case("models", "hipspring", 1, 1, 0, 0);
+  run_case("models", "rimless", 1, 0, 0, 0);
+  run_case("models", "rimless", 1, 1, 0.2, 0);
+  run_case("models", "kneed", 1, 0, 0, 0);
+  run_case("tests/models", "fr-compass", 1, 0, 0, 0.15);   /* slips */
+  run_case("tests/models", "fr-compass", 1, 1, 0, 0.13);
   return tap_done();
 }

@@ -273,7 +273,7 @@ int mbd_gait_map_floors(mbd_gait_floors *f, const double *v, double hp, int K, c
   f->ntodo = 0;
   f->have = f->cur = 0;
   f->fatal = 0;
-  int shared = o->map_steps == 1 && !o->sim.friction && m->n_mu == 0;
+  int shared = o->map_steps == 1;
   for (int b = 0; b < K; b++) {
     f->todo[b] = shared && isfinite(h[b]) ? 1 : 2;
     f->ntodo += f->todo[b] == 1;

@@ -23,8 +23,7 @@
  * (tests/test_multifloor).  The maps that cannot be shared this way are made
  * by mbd_gait_map_floor itself, counted in `separate`: a single level (its
  * own map costs less than a leader and a fork), a map of more than one
- * step (map_steps), friction needs tracked (a contact with mu, or
- * sim.friction), a height that is not finite, a leader that fails before
+ * step (map_steps), a height that is not finite, a leader that fails before
  * its first step, a fork the reduced equations do not decide. */
 #ifndef MBD_GAIT_MULTIFLOOR_H
 #define MBD_GAIT_MULTIFLOOR_H

@@ -1393,7 +1393,10 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
   if (s->resume) {   /* a fork (mbd_sim_fork): its start was the original's */
     s->resume = 0;
     h = s->h_next;
-    goto loop;
+    if (s->fslip < 0) goto loop;
+    res->outcome = MBD_OUT_SLIP;   /* forked at the start, over its mu there (below) */
+    res->fail = s->fslip;
+    goto done;
   }
   mbd_integ_reset(s->integ);
   /* a non-finite start is named as given, before a projection spreads it */
@@ -1701,10 +1704,10 @@ static int sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_da
 {
   const mbd_model *m = src->m;
   int rc;
-  if (dst == src || dst->m != m || src->nt || dst->nt || src->fw || dst->fw || src->floor_n || dst->floor_n ||
+  if (dst == src || dst->m != m || src->nt || dst->nt || !src->fw != !dst->fw || src->floor_n || dst->floor_n ||
       dst->o.method != src->o.method || dst->o.energy != src->o.energy || dst->use_red != src->use_red)
-    return mbd_err_set(err, MBD_EINVAL, "sim copy: not the same kind of simulation (or tangents, friction needs "
-                       "or a floor sequence, which a copy does not carry)");
+    return mbd_err_set(err, MBD_EINVAL, "sim copy: not the same kind of simulation (or tangents or a floor "
+                       "sequence, which a copy does not carry)");
   mbd_integ *di = src->ir ? dst->integ_r[src->red->ni] : dst->integ;
   if ((rc = mbd_integ_copy(di, src->ir ? src->ir : src->integ, dst, err)) != MBD_OK) return rc;
   dst->red = src->red;
@@ -1722,6 +1725,11 @@ static int sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_da
   dst->h_next = src->h_next;
   dst->g0_src = src->g0_src;
   dst->resume = 0;
+  if (src->fw) {   /* the friction needs so far, their step start and mu */
+    memcpy(dst->fr, src->fr, 7 * (size_t)m->nc * sizeof(double));
+    memcpy(dst->fwin, src->fwin, (size_t)m->nc * sizeof *dst->fwin);
+    memcpy(dst->frun, src->frun, (size_t)m->nc * sizeof *dst->frun);
+  }
   /* the state and the projections' remembered dependent choices */
   mbd_data_copy_state(m, dd, sd);
   for (int k = 0; k < 2; k++) {

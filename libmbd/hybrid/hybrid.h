@@ -144,10 +144,11 @@ int mbd_sim_set_floor(mbd_sim *s, int n, const double *h, mbd_err *err);
  * (mbd_floor_ahead) and the step start's gaps are computed again at it by
  * the tape that computed them; the next mbd_sim_run of dst continues the
  * run from there, stepping exactly as src would and as a run at that floor
- * from the same start would (the floor enters only the gaps).  dst and src
- * are of the same model and options, without tangents, friction needs or a
- * floor sequence (MBD_EINVAL; also when the reduced equations do not decide
- * at the new floor: the caller runs the map itself then). */
+ * from the same start would (the floor enters only the gaps; the friction
+ * needs tracked so far are copied).  dst and src are of the same model and
+ * options, without tangents or a floor sequence (MBD_EINVAL; also when the
+ * reduced equations do not decide at the new floor: the caller runs the map
+ * itself then). */
 int mbd_sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, mbd_err *err);
 int mbd_sim_fork(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, double level, mbd_err *err);
 
