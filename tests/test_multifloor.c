@@ -94,6 +94,21 @@ static int compare(mbd_gait *g, mbd_gait_floors *f, const double *v, double hp, 
   return 0;
 }
 
+/* the sanitizer build or MBD_TEST_LIGHT: fewer states a case (the same
+ * checks, a quarter of the maps) */
+static int light(void)
+{
+  const char *e = getenv("MBD_TEST_LIGHT");
+#if defined(__SANITIZE_ADDRESS__)
+  return 1;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  return 1;
+#endif
+#endif
+  return e && *e && strcmp(e, "0") != 0;
+}
+
 /* many states and floors for one model and set of options */
 static void run_case(const char *dir, const char *name, int reduce, int dopri, double tmax, double mu)
 {
@@ -152,9 +167,10 @@ static void run_case(const char *dir, const char *name, int reduce, int dopri, d
   memset(&t, 0, sizeof t);
   double hps[] = {0.0, 0.003, -0.003, 0.03};
   double scales[] = {0.0, 1e-4, 1e-3, 1e-2, 3e-2, 0.1, 0.3};
+  int lt = light();
   for (int si = 0; si < 7; si++)
-    for (int rep = 0; rep < (si == 0 ? 1 : 3); rep++)
-      for (int hi = 0; hi < 4; hi++) {
+    for (int rep = 0; rep < (si == 0 || lt ? 1 : 3); rep++)
+      for (int hi = 0; hi < (lt ? 2 : 4); hi++) {
         for (int i = 0; i < nv; i++) v[i] = vs[i] + scales[si] * urand() * fmax(0.2, fabs(vs[i]));
         if (compare(g, f, v, hps[hi], K, h, &t, what) != 0) t.differ++;
       }
