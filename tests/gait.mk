@@ -52,3 +52,20 @@ tests_bench_mfpt_gap_SOURCES = tests/bench/mfpt_gap.c
 tests_bench_mfpt_gap_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
 tests_bench_mfpt_gap_CFLAGS = $(AM_CFLAGS) $(OPENMP_CFLAGS)
 tests_bench_mfpt_gap_LDADD = libmbd/libmbd.la -lm
+# the multi-floor step map = K separate maps, bit for bit
+check_PROGRAMS += tests/test_multifloor
+tests_test_multifloor_SOURCES = tests/test_multifloor.c
+tests_test_multifloor_LDADD = libmbd/libmbd.la
+tests_test_multifloor_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"' -DMBD_INTERNAL_API
+# the multi-floor map against K separate maps (CPU time, bits)
+EXTRA_PROGRAMS += tests/bench/bench_multifloor
+mbd_bench_list += tests/bench/bench_multifloor
+tests_bench_bench_multifloor_SOURCES = tests/bench/bench_multifloor.c
+tests_bench_bench_multifloor_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_bench_multifloor_LDADD = libmbd/libmbd.la
+# the issue's chain benchmark: 50^3 vertices x 20 heights in full (long)
+EXTRA_PROGRAMS += tests/bench/bench_mfpt_chain
+mbd_bench_list += tests/bench/bench_mfpt_chain
+tests_bench_bench_mfpt_chain_SOURCES = tests/bench/bench_mfpt_chain.c
+tests_bench_bench_mfpt_chain_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_SRCDIR='"$(abs_top_srcdir)"'
+tests_bench_bench_mfpt_chain_LDADD = libmbd/libmbd.la

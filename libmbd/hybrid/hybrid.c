@@ -82,6 +82,18 @@ struct mbd_sim {
   mbd_integ **integ_r, *ir;
   double *yr;
   double *tYr, *tydr, *rto, *rtd;
+
+  /* a run continued on another sim (mbd_sim_fork): resume, the next
+   * mbd_sim_run enters the stepping loop with the step size h_next (the
+   * loop's h when the observer last saw an ordinary step); g0_src, how the
+   * gaps at the step start were computed (0 the position tape at a mode's
+   * start, 1 the forward dynamics at a step's end, 2 the reduced run tape) */
+  int resume, g0_src;
+  double h_next;
+  /* find_dip's search for an interior minimum of contact c's gap in the
+   * step ending at dip_t1[c]: the least gap it met (+INFINITY: no search,
+   * -INFINITY: not finished) — mbd_sim_dip */
+  double *dip_t1, *dip_min;
 };
 
 #define FR0(s, c) ((s)->fr[(c)])
@@ -143,6 +155,9 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   s->qd_minus = mbd_calloc(nq + 1, sizeof(double));
   s->cand = mbd_calloc(nc + 1, 1);
   s->zero = mbd_calloc(nc + 1, 1);
+  s->dip_t1 = mbd_calloc(nc + 1, sizeof(double));
+  s->dip_min = mbd_calloc(nc + 1, sizeof(double));
+  if (!s->dip_t1 || !s->dip_min) goto oom;
   if (!s->yi || !s->g0 || !s->gd0 || !s->lam0 || !s->fail0 || !s->rows || !s->imp ||
       !s->qd_minus || !s->cand || !s->zero)
     goto oom;
@@ -216,6 +231,8 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->qd_minus);
   mbd_free(s->cand);
   mbd_free(s->zero);
+  mbd_free(s->dip_t1);
+  mbd_free(s->dip_min);
   mbd_tangent_ws_free(s->tw);
   mbd_free(s->tdin);
   mbd_free(s->tdq);
@@ -716,6 +733,8 @@ static int find_dip(mbd_sim *s, int c, double t0, double t1, double g0, double g
   double h = t1 - t0, g, gd;
   int rc;
   *found = 0;
+  s->dip_t1[c] = t1;
+  s->dip_min[c] = -INFINITY;
   double sp = hermite_dip(g0, gd0, g1, gd1, h);
   if (sp >= 0.0) {
     *b = t0 + sp * h;
@@ -725,14 +744,18 @@ static int find_dip(mbd_sim *s, int c, double t0, double t1, double g0, double g
       return MBD_OK;
     }
   }
-  if (!(gd0 < 0.0 && gd1 > 0.0)) return MBD_OK;
-  double a = t0, ra = gd0, z = t1, rz = gd1;
+  if (!(gd0 < 0.0 && gd1 > 0.0)) {
+    s->dip_min[c] = INFINITY;
+    return MBD_OK;
+  }
+  double a = t0, ra = gd0, z = t1, rz = gd1, gmin = INFINITY;
   int side = 0;
   for (int it = 0; it < 100; it++) {
     if (z - a <= 1e-10 * h) break;
     double tc = (a * rz - z * ra) / (rz - ra);
     if (!(tc > a && tc < z)) tc = 0.5 * (a + z);
     if ((rc = gap_rate_at(s, c, tc, &g, &gd, err)) != MBD_OK) return rc;
+    if (!(g >= gmin)) gmin = g;
     if (g <= 0.0) {
       *b = tc;
       *fb = g;
@@ -752,6 +775,7 @@ static int find_dip(mbd_sim *s, int c, double t0, double t1, double g0, double g
       if (gd == 0.0) break;
     }
   }
+  s->dip_min[c] = gmin;
   return MBD_OK;
 }
 
@@ -1558,6 +1582,7 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
   gaps(m, d, s->g0, s->gd0);
   slide_speeds(s, d);
+  s->g0_src = 0;
   if (s->o.energy) mbd_aux(m, d);
   else mbd_fails(m, d);
   if ((rc = check_fails(m, d, d->t, err)) != MBD_OK) return rc;
@@ -1582,6 +1607,14 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
   memset(res, 0, sizeof *res);
   res->outcome = MBD_OUT_RUNNING;
   res->fail = -1;
+  if (s->resume) {   /* a fork (mbd_sim_fork): its start was the original's */
+    s->resume = 0;
+    h = s->h_next;
+    if (s->fslip < 0) goto loop;
+    res->outcome = MBD_OUT_SLIP;   /* forked at the start, over its mu there (below) */
+    res->fail = s->fslip;
+    goto done;
+  }
   mbd_integ_reset(s->integ);
   /* a non-finite start is named as given, before a projection spreads it */
   for (int i = 0; i < 2 * nq; i++)
@@ -1597,6 +1630,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
   s->e_mode = mbd_energy(m, d);
   s->drift = 0.0;
   if ((rc = step_start(s, d, err)) != MBD_OK) goto error;
+  s->h_next = h;
   if (notify(s, d, NULL)) goto completed;
   {
     int stop;
@@ -1609,6 +1643,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     goto done;
   }
 
+loop:
   for (;;) {
     double t0 = d->t, t1;
     if (s->o.cancel && s->o.cancel(s->o.cancel_ctx)) {
@@ -1789,7 +1824,9 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
       gaps_from_pos(m, d, s->g0, s->gd0);
       slide_speeds(s, d);
+      s->g0_src = red_end ? 2 : 1;
       for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
+      s->h_next = h;
       if (notify(s, d, NULL)) goto completed;
       continue;
     }
@@ -1940,4 +1977,90 @@ error:
   res->t = d->t;
   s->nt = nt;
   return rc;
+}
+
+/* ------------------------------------------------------------- forks */
+
+/* the run state of src into dst (mbd_sim_copy, mbd_sim_fork) */
+static int sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, mbd_err *err)
+{
+  const mbd_model *m = src->m;
+  int rc;
+  if (dst == src || dst->m != m || src->nt || dst->nt || !src->fw != !dst->fw || src->floor_n || dst->floor_n ||
+      dst->o.method != src->o.method || dst->o.energy != src->o.energy || dst->use_red != src->use_red ||
+      src->dimp)
+    return mbd_err_set(err, MBD_EINVAL, "sim copy: not the same kind of simulation (or tangents, a floor "
+                       "sequence or Coulomb sliding, which a copy does not carry)");
+  mbd_integ *di = src->ir ? dst->integ_r[src->red->ni] : dst->integ;
+  if ((rc = mbd_integ_copy(di, src->ir ? src->ir : src->integ, dst, err)) != MBD_OK) return rc;
+  dst->red = src->red;
+  dst->ir = src->ir ? di : NULL;
+  dst->dw_red = 0;
+  memcpy(dst->g0, src->g0, (size_t)m->nc * sizeof(double));
+  memcpy(dst->gd0, src->gd0, (size_t)m->nc * sizeof(double));
+  memcpy(dst->lam0, src->lam0, (size_t)m->ncomp * sizeof(double));
+  memcpy(dst->fail0, src->fail0, (size_t)m->n_fails);
+  dst->t_last_impact = src->t_last_impact;
+  dst->e_mode = src->e_mode;
+  dst->drift = src->drift;
+  dst->fslip = src->fslip;
+  dst->floor_i = src->floor_i;
+  dst->h_next = src->h_next;
+  dst->g0_src = src->g0_src;
+  dst->resume = 0;
+  if (src->fw) {   /* the friction needs so far, their step start and mu */
+    memcpy(dst->fr, src->fr, 7 * (size_t)m->nc * sizeof(double));
+    memcpy(dst->fwin, src->fwin, (size_t)m->nc * sizeof *dst->fwin);
+    memcpy(dst->frun, src->frun, (size_t)m->nc * sizeof *dst->frun);
+  }
+  /* the state and the projections' remembered dependent choices */
+  mbd_data_copy_state(m, dd, sd);
+  for (int k = 0; k < 2; k++) {
+    dd->cache_n[k] = sd->cache_n[k];
+    memcpy(dd->cache_rows[k], sd->cache_rows[k], (size_t)m->ncomp * sizeof(int));
+  }
+  memcpy(dd->cache_dep, sd->cache_dep, 2 * (size_t)m->nq * sizeof(int));
+  sync_work(dst, dd);
+  return MBD_OK;
+}
+
+int mbd_sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, mbd_err *err)
+{
+  return sim_copy(dst, dd, src, sd, err);
+}
+
+int mbd_sim_fork(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data *sd, double level, mbd_err *err)
+{
+  const mbd_model *m = src->m;
+  int rc;
+  if ((rc = sim_copy(dst, dd, src, sd, err)) != MBD_OK) return rc;
+  if ((rc = mbd_floor_ahead(m, dd, level, err)) != MBD_OK) return rc;
+  sync_work(dst, dd);
+  /* the step start's gaps at the new floor, from the tape that gave them */
+  switch (dst->g0_src) {
+  case 0:
+    if ((rc = sim_forward(dst, dd, err)) != MBD_OK) return rc;
+    gaps(m, dd, dst->g0, dst->gd0);
+    break;
+  case 1:
+    if ((rc = sim_forward(dst, dd, err)) != MBD_OK) return rc;
+    memcpy(dd->pos, dd->dyn + m->dyn.g, (size_t)m->ncomp * (m->nq + 1) * sizeof(double));
+    gaps_from_pos(m, dd, dst->g0, dst->gd0);
+    break;
+  default:
+    dst->nfwd++;
+    if (!dst->red || mbd_forward_reduced(m, dd, dst->red))
+      return mbd_err_set(err, MBD_EINVAL, "sim fork: the reduced equations do not decide at the new floor");
+    mbd_reduced_complete(m, dd, dst->red);
+    gaps_from_pos(m, dd, dst->g0, dst->gd0);
+    break;
+  }
+  dst->resume = 1;
+  return MBD_OK;
+}
+
+void mbd_sim_dip(const mbd_sim *s, int c, double *t1, double *gmin)
+{
+  *t1 = s->dip_t1[c];
+  *gmin = s->dip_min[c];
 }
