@@ -88,23 +88,33 @@ typedef struct mbd_data {
 mbd_data *mbd_data_alloc(const mbd_model *m, mbd_err *err);
 void mbd_data_free(mbd_data *d);
 
-/* out = tape t at d->in with its parameter-only prefix from h (t's
- * mbd_hoist in d), recomputed first unless the parameters it reads,
- * in[lo, lo + n_at), have the bits it was computed from (memcmp: a NaN
- * equals itself, -0 differs from +0); the result is mbd_tape_eval's bit for
- * bit, and no parameter path can leave h stale. */
-static inline void mbd_eval_hoisted(mbd_data *d, mbd_hoist *h, const mbd_tape *t, double *out)
+/* t's parameter-only prefix h (t's mbd_hoist in d) recomputed unless the
+ * parameters it reads, in[lo, lo + n_at), have the bits it was computed
+ * from (memcmp: a NaN equals itself, -0 differs from +0). */
+static inline void mbd_hoist_refresh(mbd_data *d, mbd_hoist *h, const mbd_tape *t)
 {
-  if (!h->n) {
-    mbd_tape_eval(t, d->in, out, d->work);
-    return;
-  }
-  if (!h->ok || memcmp(d->in + h->lo, h->at, h->n_at * sizeof(double)) != 0) {
+  if (h->n && (!h->ok || memcmp(d->in + h->lo, h->at, h->n_at * sizeof(double)) != 0)) {
     mbd_tape_hoist(t, d->in, h->h, d->work);
     memcpy(h->at, d->in + h->lo, h->n_at * sizeof(double));
     h->ok = 1;
   }
-  mbd_tape_eval_hoisted(t, d->in, h->h, out, d->work);
+}
+
+/* mbd_eval_hoisted without the comparison: only where h was refreshed
+ * (mbd_hoist_refresh) since the last write to a parameter of d */
+static inline void mbd_eval_prepared(mbd_data *d, const mbd_hoist *h, const mbd_tape *t, double *out)
+{
+  if (!h->n) mbd_tape_eval(t, d->in, out, d->work);
+  else mbd_tape_eval_hoisted(t, d->in, h->h, out, d->work);
+}
+
+/* out = tape t at d->in with its prefix from h, refreshed first: the
+ * result is mbd_tape_eval's bit for bit, and no parameter path can leave h
+ * stale. */
+static inline void mbd_eval_hoisted(mbd_data *d, mbd_hoist *h, const mbd_tape *t, double *out)
+{
+  mbd_hoist_refresh(d, h, t);
+  mbd_eval_prepared(d, h, t, out);
 }
 /* Use a given linear-algebra backend for M̄ (default: MBD_LA_AUTO). */
 int mbd_data_set_backend(const mbd_model *m, mbd_data *d, mbd_la_kind kind, mbd_err *err);

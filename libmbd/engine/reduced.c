@@ -19,13 +19,14 @@ const mbd_reduced *mbd_reduced_mode(const mbd_model *m, const mbd_data *d)
   return NULL;
 }
 
-int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
+/* q̈ and λ into d from the run tape's outputs o (d->red, or another data's
+ * at the same independent state); 0, or 1 when the general path must
+ * decide (d unchanged then) */
+static int run_results(const mbd_model *m, mbd_data *d, const mbd_reduced *r, const double *o)
 {
   const int nq = m->nq, nd = r->nd;
-  const double *o = d->red, *lam = o + r->lam;
+  const double *lam = o + r->lam;
   double A[RED_MAX * RED_MAX], b[RED_MAX];
-  mbd_eval_hoisted(d, &d->red_hoist[3 * (r - m->red)], r->tape, d->red);
-  d->dyn_valid = 0;
   /* the tape solved M_r q̈_I = f_r by L diag(piv) Lᵀ; its check output is
    * finite exactly when every pivot is positive and the results are finite */
   if (!isfinite(o[r->chk])) return 1;
@@ -46,6 +47,37 @@ int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
   return 0;
 }
 
+int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
+{
+  mbd_eval_hoisted(d, &d->red_hoist[3 * (r - m->red)], r->tape, d->red);
+  d->dyn_valid = 0;
+  return run_results(m, d, r, d->red);
+}
+
+void mbd_reduced_refresh(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
+{
+  mbd_hoist_refresh(d, &d->red_hoist[3 * (r - m->red)], r->tape);
+  mbd_hoist_refresh(d, &d->red_hoist[3 * (r - m->red) + 2], r->tape_stage);
+}
+
+/* the completion of d from run-tape outputs o */
+static void complete_from(const mbd_model *m, mbd_data *d, const mbd_reduced *r, const double *o)
+{
+  memcpy(d->pos, o + r->pos, (size_t)m->ncomp * ((size_t)m->nq + 1) * sizeof(double));
+  for (int a = 0; a < r->nd; a++) {
+    d->q[r->qdep[a]] = o[r->G + a];
+    d->qd[r->qdep[a]] = o[r->Gd + a];
+  }
+}
+
+int mbd_reduced_take(const mbd_model *m, mbd_data *d, const mbd_data *w, const mbd_reduced *r)
+{
+  int rc = run_results(m, d, r, w->red);
+  d->dyn_valid = 0;
+  complete_from(m, d, r, w->red);
+  return rc;
+}
+
 int mbd_forward_reduced_stage(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
 {
   const double *o = d->red;
@@ -58,11 +90,7 @@ int mbd_forward_reduced_stage(const mbd_model *m, mbd_data *d, const mbd_reduced
 
 void mbd_reduced_complete(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
 {
-  memcpy(d->pos, d->red + r->pos, (size_t)m->ncomp * ((size_t)m->nq + 1) * sizeof(double));
-  for (int a = 0; a < r->nd; a++) {
-    d->q[r->qdep[a]] = d->red[r->G + a];
-    d->qd[r->qdep[a]] = d->red[r->Gd + a];
-  }
+  complete_from(m, d, r, d->red);
 }
 
 void mbd_reduced_positions(const mbd_model *m, mbd_data *d, const mbd_reduced *r)

@@ -5,6 +5,8 @@
 #ifndef MBD_ENGINE_REDUCED_H
 #define MBD_ENGINE_REDUCED_H
 
+#include <math.h>
+
 #include "libmbd/engine/engine.h"
 
 /* The reduced equations of the mode of d (its active contacts), NULL when
@@ -26,6 +28,44 @@ int mbd_forward_reduced(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
  * no completion (mbd_reduced_complete cannot follow; mbd_reduced_positions
  * can). */
 int mbd_forward_reduced_stage(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
+
+/* The parameter-only prefixes of r's run and stage tapes in d made current
+ * (mbd_hoist_refresh).  Until a parameter of d is written again, the
+ * _prepared evaluations below may then leave out the comparison of the
+ * parameters that every other evaluation makes: the stages of an
+ * integrator, where nothing writes one. */
+void mbd_reduced_refresh(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
+
+/* mbd_forward_reduced_stage after mbd_reduced_refresh: the same bits */
+static inline int mbd_forward_reduced_stage_prepared(const mbd_model *m, mbd_data *d,
+                                                     const mbd_reduced *r)
+{
+  const double *o = d->red;
+  mbd_eval_prepared(d, &d->red_hoist[3 * (r - m->red) + 2], r->tape_stage, d->red);
+  d->dyn_valid = 0;
+  if (!isfinite(o[r->schk])) return 1;
+  for (int k = 0; k < r->ni; k++) d->qdd[r->qi[k]] = o[k];
+  return 0;
+}
+
+/* r's run tape at the independent state of d into d->red, after
+ * mbd_reduced_refresh; 1 when its check output says the general path must
+ * decide (q̈_I is at o[r->qdd + qi[k]] otherwise).  d->qdd, d->lambda and
+ * the dependent coordinates are not written: mbd_reduced_take moves the
+ * results to where they are needed. */
+static inline int mbd_reduced_run_prepared(const mbd_model *m, mbd_data *d, const mbd_reduced *r)
+{
+  mbd_eval_prepared(d, &d->red_hoist[3 * (r - m->red)], r->tape, d->red);
+  d->dyn_valid = 0;
+  return !isfinite(d->red[r->chk]);
+}
+
+/* mbd_forward_reduced and mbd_reduced_complete for d, from the run tape's
+ * outputs in w->red, evaluated at the same independent state (and
+ * parameters, anchors, floor) in w: q̈, λ, q_D, q̇_D and d->pos.  0; or 1
+ * when the general path must decide (q̈ and λ of d unchanged then; q_D, q̇_D
+ * and d->pos completed all the same). */
+int mbd_reduced_take(const mbd_model *m, mbd_data *d, const mbd_data *w, const mbd_reduced *r);
 
 /* After mbd_forward_reduced: the dependent coordinates and rates of d from
  * its outputs, q_D = G(q_I), q̇_D = T_D q̇_I — the constraints of the mode hold

@@ -68,6 +68,9 @@ struct mbd_sim {
    * interpolant's time derivative; rto, rtd, the reduced tapes' values and
    * tangents (the largest r->n) */
   int use_red, dw_red;
+  int end_ok;               /* s->dw->red holds the run tape at the reduced
+                               integrator's new point, evaluated as its last
+                               stage (DOPRI5's k7: ode_red_end); used once */
   const mbd_reduced *red;
   mbd_integ **integ_r, *ir;
   double *yr;
@@ -81,6 +84,8 @@ struct mbd_sim {
 #define FPT(s, c) ((s)->fr[4 * (s)->m->nc + (c)])
 #define FPR(s, c) ((s)->fr[5 * (s)->m->nc + (c)])
 #define FMU(s, c) ((s)->fr[6 * (s)->m->nc + (c)])
+
+static int ode_red_end(void *ctx, double t, const double *y, double *dydt, mbd_err *err);
 
 const char *mbd_outcome_name(mbd_outcome o)
 {
@@ -163,6 +168,8 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
       if (s->integ_r[ni]) continue;
       if (!(s->integ_r[ni] = mbd_integ_alloc(s->o.method, 2 * (size_t)ni, err))) goto fail;
       if (s->o.method == MBD_INTEG_DOPRI5) mbd_integ_set_tol(s->integ_r[ni], s->o.rtol, s->o.atol);
+      /* the step's end is evaluated once, by its last stage (DOPRI5) */
+      mbd_integ_set_end_fn(s->integ_r[ni], ode_red_end);
       mbd_integ_set_f_finite(s->integ_r[ni], 1);
     }
   }
@@ -352,30 +359,59 @@ static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
 }
 
 /* dy/dt = [q̇_I, q̈_I] in a mode with reduced equations, y = [q_I | q̇_I]:
- * the reduced equations do not read the dependent coordinates of s->dw.
- * Where they cannot decide (a pivot, a value that is not finite), the
- * dependent coordinates are completed and the general path runs. */
+ * the reduced equations do not read the dependent coordinates of s->dw, and
+ * its stage tape's prefix is current (step_start: nothing in a run writes
+ * the parameters of s->dw after it).  Where they cannot decide (a pivot, a
+ * value that is not finite), the dependent coordinates are completed and
+ * the general path runs. */
 static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
 {
   mbd_sim *s = ctx;
   const mbd_model *m = s->m;
   const mbd_reduced *r = s->red;
   mbd_data *w = s->dw;
-  const int ni = r->ni;
+  const int ni = r->ni, *qi = r->qi;
   int rc;
   for (int k = 0; k < ni; k++) {
-    w->q[r->qi[k]] = y[k];
-    w->qd[r->qi[k]] = y[ni + k];
+    w->q[qi[k]] = y[k];
+    w->qd[qi[k]] = y[ni + k];
   }
   w->t = t;
-  s->dw_red = mbd_forward_reduced_stage(m, w, r) == 0;
+  s->end_ok = 0;
+  s->dw_red = mbd_forward_reduced_stage_prepared(m, w, r) == 0;
   if (!s->dw_red) {
     mbd_reduced_positions(m, w, r);
     if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
   }
   for (int k = 0; k < ni; k++) {
     dydt[k] = y[ni + k];
-    dydt[ni + k] = w->qdd[r->qi[k]];
+    dydt[ni + k] = w->qdd[qi[k]];
+  }
+  return MBD_OK;
+}
+
+/* ode_red at the new point of a step (DOPRI5's last stage): the run tape
+ * instead of the stage tape, whose q̈_I it gives bit for bit, so that the
+ * step's end (reduced_step_end) needs no evaluation of its own.  Where the
+ * run tape's check fails, the stage decides as ode_red would, and the
+ * step's end evaluates again (and then takes the general path). */
+static int ode_red_end(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
+{
+  mbd_sim *s = ctx;
+  const mbd_model *m = s->m;
+  const mbd_reduced *r = s->red;
+  mbd_data *w = s->dw;
+  const int ni = r->ni, *qi = r->qi;
+  for (int k = 0; k < ni; k++) {
+    w->q[qi[k]] = y[k];
+    w->qd[qi[k]] = y[ni + k];
+  }
+  w->t = t;
+  if (mbd_reduced_run_prepared(m, w, r)) return ode_red(ctx, t, y, dydt, err);
+  s->end_ok = s->dw_red = 1;
+  for (int k = 0; k < ni; k++) {
+    dydt[k] = y[ni + k];
+    dydt[ni + k] = w->red[r->qdd + qi[k]];
   }
   return MBD_OK;
 }
@@ -1311,19 +1347,27 @@ static int event_tangents(mbd_sim *s, int c, double tstar, mbd_err *err)
  * gaps at the independent state the integrator reached, by the run tape
  * (the stages computed q̈_I alone: ode_red), then the dependent coordinates
  * and rates from them, which puts the state on the constraints without a
- * projection.  0, or 1 when the general path must run (project, evaluate,
- * and report any error). */
+ * projection.  DOPRI5's last stage was that evaluation (ode_red_end, in
+ * s->dw); RK4's end is evaluated here, in s->dw too (its prefix is
+ * current), and is the next step's first stage (give_slope).  0, or 1 when
+ * the general path must run (project, evaluate, and report any error). */
 static int reduced_step_end(mbd_sim *s, mbd_data *d)
 {
   const mbd_model *m = s->m;
   const mbd_reduced *r = s->red;
-  s->nfwd++;
-  if (mbd_forward_reduced(m, d, r)) {
-    mbd_reduced_complete(m, d, r);   /* then projected and evaluated in full */
-    return 1;
+  mbd_data *w = s->dw;
+  if (!s->end_ok) {
+    const int *qi = r->qi;
+    s->nfwd++;
+    for (int k = 0; k < r->ni; k++) {
+      w->q[qi[k]] = d->q[qi[k]];
+      w->qd[qi[k]] = d->qd[qi[k]];
+    }
+    w->t = d->t;
+    (void)mbd_reduced_run_prepared(m, w, r);   /* checked by mbd_reduced_take */
   }
-  mbd_reduced_complete(m, d, r);
-  return 0;
+  s->end_ok = 0;
+  return mbd_reduced_take(m, d, w, r);
 }
 
 /* state at the start of a step: forces, gaps, fail flags */
@@ -1335,7 +1379,11 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   s->red = s->use_red && !s->o.friction ? mbd_reduced_mode(m, d) : NULL;
   s->ir = s->red ? s->integ_r[s->red->ni] : NULL;
   if (s->ir) mbd_integ_reset(s->ir);
-  s->dw_red = 0;
+  /* s->dw has the run's parameters now (sync_work before every mode start)
+   * and nothing writes them until the next: the reduced tapes' prefixes
+   * are made current once here, not at every stage */
+  if (s->red) mbd_reduced_refresh(m, s->dw, s->red);
+  s->dw_red = s->end_ok = 0;
   give_slope(s, d);
   if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;
   if ((rc = fr_start(s, d, err)) != MBD_OK) return rc;

@@ -146,7 +146,8 @@ static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
   for (i = 0; i < n; i++)
     yn[i] = y[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i]
                         + a76 * k6[i]);
-  if ((rc = mbd_integ__eval(s, f, ctx, t1, yn, k7, 7, err))) return rc;
+  /* the new point's slope, by f_end when the caller wants more there */
+  if ((rc = mbd_integ__eval(s, s->f_end ? s->f_end : f, ctx, t1, yn, k7, 7, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t1, yn, 6, A7, h, 1, err)))
     return rc;
 

@@ -96,10 +96,12 @@ void mbd_integ_set_tol(mbd_integ *s, double rtol, double atol)
   s->atol = atol;
 }
 
-/* hmin <= 0 (or NaN) restores the default 1e-14*max(1,|t|); hmax <= 0 (or
- * NaN) means no bound. */
 void mbd_integ_set_f_finite(mbd_integ *s, int yes) { s->f_finite = yes != 0; }
 
+void mbd_integ_set_end_fn(mbd_integ *s, mbd_ode_fn f_end) { s->f_end = f_end; }
+
+/* hmin <= 0 (or NaN) restores the default 1e-14*max(1,|t|); hmax <= 0 (or
+ * NaN) means no bound. */
 void mbd_integ_set_hlimits(mbd_integ *s, double hmin, double hmax)
 {
   if (!s) return;
@@ -274,16 +276,11 @@ int mbd_integ__finite(const double *v, size_t n)
   return 1;
 }
 
-int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
-                    const double *y, double *dy, int stage, mbd_err *err)
+int mbd_integ__eval_checked(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                            const double *y, double *dy, int stage, mbd_err *err)
 {
   size_t i;
   int rc;
-  if (s->f_finite) {
-    rc = f(ctx, t, y, dy, err);
-    s->nfev++;
-    return rc;
-  }
   if (!mbd_integ__finite(y, s->n))
     return mbd_err_set(err, MBD_ENONFINITE,
                        "integ: %s: non-finite stage state (stage %d) at t = %.17g",

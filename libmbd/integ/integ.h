@@ -65,6 +65,17 @@ void mbd_integ_set_hlimits(mbd_integ *s, double hmin, double hmax);
  * evaluation).  Default 0: the stepper checks. */
 void mbd_integ_set_f_finite(mbd_integ *s, int yes);
 
+/* The evaluation at a step's end point (NULL: f itself).  DOPRI5's last
+ * stage k7 = f(t1, y1), the slope at the new point (first same as last),
+ * is computed by f_end with the step's ctx, on rejected steps too: the same
+ * slope as f's, and whatever more the caller wants at every end point (the
+ * hybrid driver: the forces, gaps and dependent coordinates of its reduced
+ * equations there, in the same evaluation).  So when an accepted DOPRI5
+ * step returns, the last call of f_end was at the new (t, y), and no other
+ * evaluation came after it.  RK4 does not call it: its end point is no
+ * stage of its step. */
+void mbd_integ_set_end_fn(mbd_integ *s, mbd_ode_fn f_end);
+
 /* Forget everything cached (after a discontinuity such as an impact). */
 void mbd_integ_reset(mbd_integ *s);
 

@@ -15,6 +15,7 @@ struct mbd_integ {
   double hmin, hmax;       /* <= 0: default (1e-14*max(1,|t|)), inf */
   long nfev;
   int f_finite;            /* f checks finiteness itself (mbd_integ_set_f_finite) */
+  mbd_ode_fn f_end;        /* the end point's evaluation (mbd_integ_set_end_fn), or NULL */
   double facold;           /* DOPRI5 PI controller memory (Hairer) */
 
   /* The last accepted step [t0, t1], its end points and slopes. */
@@ -55,11 +56,20 @@ struct mbd_integ {
   double *tmem;            /* one block holding the tangent arrays */
 };
 
+/* mbd_integ__eval with the checks of y and dy */
+int mbd_integ__eval_checked(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                            const double *y, double *dy, int stage, mbd_err *err);
+
 /* f(t, y) into dy, counted; checks y and dy for NaN/Inf (MBD_ENONFINITE
  * naming the method, stage and t) unless f does (s->f_finite).  Returns f's
- * code otherwise. */
-int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
-                    const double *y, double *dy, int stage, mbd_err *err);
+ * code otherwise.  Inline: it is every stage's. */
+static inline int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                                  const double *y, double *dy, int stage, mbd_err *err)
+{
+  if (!s->f_finite) return mbd_integ__eval_checked(s, f, ctx, t, y, dy, stage, err);
+  s->nfev++;
+  return f(ctx, t, y, dy, err);
+}
 
 /* 1 if every v[i] is finite. */
 int mbd_integ__finite(const double *v, size_t n);
