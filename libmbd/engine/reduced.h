@@ -36,18 +36,6 @@ int mbd_forward_reduced_stage(const mbd_model *m, mbd_data *d, const mbd_reduced
  * integrator, where nothing writes one. */
 void mbd_reduced_refresh(const mbd_model *m, mbd_data *d, const mbd_reduced *r);
 
-/* mbd_forward_reduced_stage after mbd_reduced_refresh: the same bits */
-static inline int mbd_forward_reduced_stage_prepared(const mbd_model *m, mbd_data *d,
-                                                     const mbd_reduced *r)
-{
-  const double *o = d->red;
-  mbd_eval_prepared(d, &d->red_hoist[3 * (r - m->red) + 2], r->tape_stage, d->red);
-  d->dyn_valid = 0;
-  if (!isfinite(o[r->schk])) return 1;
-  for (int k = 0; k < r->ni; k++) d->qdd[r->qi[k]] = o[k];
-  return 0;
-}
-
 /* r's run tape at the independent state of d into d->red, after
  * mbd_reduced_refresh; 1 when its check output says the general path must
  * decide (q̈_I is at o[r->qdd + qi[k]] otherwise).  d->qdd, d->lambda and

@@ -14,7 +14,10 @@ struct mbd_sim {
   mbd_integ *integ;
   mbd_data *dw;             /* evaluations at stages and interpolated states */
   double *yi;               /* 2nq interpolated state */
-  double *g0, *gd0;         /* nc: normal gap and rate at the step start */
+  double *g0, *gd0;         /* nc: normal gap and rate at the step start (in the
+                               step loop only those of the contacts not enforced
+                               are read, and kept) */
+  double *g1, *gd1;         /* nc: the same at the step's end (those not enforced) */
   double *lam0;             /* ncomp: forces at the step start */
   unsigned char *fail0;     /* n_fails: conditions at the step start */
   int *rows;                /* ncomp */
@@ -131,6 +134,8 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   s->yi = mbd_calloc(2 * nq + 1, sizeof(double));
   s->g0 = mbd_calloc(nc + 1, sizeof(double));
   s->gd0 = mbd_calloc(nc + 1, sizeof(double));
+  s->g1 = mbd_calloc(nc + 1, sizeof(double));
+  s->gd1 = mbd_calloc(nc + 1, sizeof(double));
   s->lam0 = mbd_calloc(ncomp + 1, sizeof(double));
   s->fail0 = mbd_calloc((size_t)m->n_fails + 1, 1);
   s->rows = mbd_calloc(ncomp + 1, sizeof(int));
@@ -138,7 +143,7 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   s->qd_minus = mbd_calloc(nq + 1, sizeof(double));
   s->cand = mbd_calloc(nc + 1, 1);
   s->zero = mbd_calloc(nc + 1, 1);
-  if (!s->yi || !s->g0 || !s->gd0 || !s->lam0 || !s->fail0 || !s->rows || !s->imp ||
+  if (!s->yi || !s->g0 || !s->gd0 || !s->g1 || !s->gd1 || !s->lam0 || !s->fail0 || !s->rows || !s->imp ||
       !s->qd_minus || !s->cand || !s->zero)
     goto oom;
   if (!(s->dw = mbd_data_alloc(m, err))) goto fail;
@@ -197,6 +202,8 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->yi);
   mbd_free(s->g0);
   mbd_free(s->gd0);
+  mbd_free(s->g1);
+  mbd_free(s->gd1);
   mbd_free(s->lam0);
   mbd_free(s->fail0);
   mbd_free(s->rows);
@@ -371,18 +378,28 @@ static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *
   const mbd_reduced *r = s->red;
   mbd_data *w = s->dw;
   const int ni = r->ni, *qi = r->qi;
+  double *q = w->q, *qd = w->qd;
+  const double *o = w->red;
   int rc;
   for (int k = 0; k < ni; k++) {
-    w->q[qi[k]] = y[k];
-    w->qd[qi[k]] = y[ni + k];
+    q[qi[k]] = y[k];
+    qd[qi[k]] = y[ni + k];
   }
   w->t = t;
   s->end_ok = 0;
-  s->dw_red = mbd_forward_reduced_stage_prepared(m, w, r) == 0;
-  if (!s->dw_red) {
-    mbd_reduced_positions(m, w, r);
-    if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
+  /* mbd_forward_reduced_stage (prepared), writing the slope directly */
+  mbd_eval_prepared(w, &w->red_hoist[3 * (r - m->red) + 2], r->tape_stage, w->red);
+  w->dyn_valid = 0;
+  if ((s->dw_red = isfinite(o[r->schk]) != 0)) {
+    double *qdd = w->qdd;
+    for (int k = 0; k < ni; k++) {
+      dydt[k] = y[ni + k];
+      dydt[ni + k] = qdd[qi[k]] = o[k];
+    }
+    return MBD_OK;
   }
+  mbd_reduced_positions(m, w, r);
+  if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
   for (int k = 0; k < ni; k++) {
     dydt[k] = y[ni + k];
     dydt[ni + k] = w->qdd[qi[k]];
@@ -1460,7 +1477,9 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     double t = d->t;
     if (s->ir) {
       const mbd_reduced *r = s->red;
-      pack_red(r, d, s->yr);
+      /* s->yr is [q_I | q̇_I] of d already: the integrator left it there,
+       * or give_slope packed it (a mode start, a step the general path
+       * ended), and nothing writes d's q_I in between */
       if (s->nt == 0) {
         rc = mbd_integ_step(s->ir, ode_red, s, &t, s->yr, &h, isfinite(t_end) ? t_end : 1e300, err);
       } else {
@@ -1494,7 +1513,22 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
           (rc = sim_forward(s, d, err)) != MBD_OK)
         goto error;
     }
-    give_slope(s, d);
+    if (red_end && s->nt == 0) {
+      /* the integrator's own end point: DOPRI5 has its slope (k7, the run
+       * tape's); RK4 gets the run tape's as its end slope, the next step's
+       * first stage (first same as last), which an interpolation of this
+       * step then need not evaluate */
+      if (s->o.method == MBD_INTEG_RK4) {
+        const mbd_reduced *r = s->red;
+        for (int k = 0; k < r->ni; k++) {
+          s->yi[k] = d->qd[r->qi[k]];
+          s->yi[r->ni + k] = d->qdd[r->qi[k]];
+        }
+        mbd_integ_set_end_slope(s->ir, s->yi);
+      }
+    } else {
+      give_slope(s, d);
+    }
     if (s->nt > 0 && red_end) red_tangents_end(s, d);
     else if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
@@ -1510,6 +1544,8 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
         const double *D = d->pos + m->ncomp + (size_t)k * nq;
         double gc1 = d->pos[k], gdc1 = 0.0;
         for (int j = 0; j < nq; j++) gdc1 += D[j] * d->qd[j];
+        s->g1[c] = gc1;   /* the next step's start, if this one ends without an event */
+        s->gd1[c] = gdc1;
         double a = t0, b;
         double fa = s->g0[c], fb;
         if (!(fa > 0.0)) continue;
@@ -1592,7 +1628,11 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       /* the end of this step is the start of the next: reuse its forces,
        * gaps (d->pos, from the forward evaluation) and fail flags (d->aux) */
       memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
-      gaps_from_pos(m, d, s->g0, s->gd0);
+      for (int c = 0; c < m->nc; c++)
+        if (!d->active[c]) {
+          s->g0[c] = s->g1[c];
+          s->gd0[c] = s->gd1[c];
+        }
       for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
       if (notify(s, d, NULL)) goto completed;
       continue;

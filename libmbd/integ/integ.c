@@ -170,6 +170,13 @@ void mbd_integ_set_slope(mbd_integ *s, double t, const double *y, const double *
   s->tgiven_ok = 0;   /* its tangents, if any, come after (set_slope_tangents) */
 }
 
+void mbd_integ_set_end_slope(mbd_integ *s, const double *dydt)
+{
+  if (!s->have_step || s->dy1_ok) return;
+  memcpy(s->dy1, dydt, s->n * sizeof(double));
+  s->dy1_ok = 1;
+}
+
 void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1)
 {
   if (t0) *t0 = s && s->have_step ? s->t0 : NAN;

@@ -94,6 +94,14 @@ int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
  * Cleared by mbd_integ_reset. */
 void mbd_integ_set_slope(mbd_integ *s, double t, const double *y, const double *dydt);
 
+/* The slope f(t1, y1) at the end point of the last step, computed by the
+ * caller there (y as the step returned it): kept as the step's end slope,
+ * so that the next step from that unchanged point starts with it (first
+ * same as last) and an interpolation of the step (RK4's cubic Hermite)
+ * does not evaluate it.  Ignored when the end slope is known already
+ * (DOPRI5: k7) or there is no step. */
+void mbd_integ_set_end_slope(mbd_integ *s, const double *dydt);
+
 /* Bounds of the last step. */
 void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1);
 
