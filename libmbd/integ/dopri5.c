@@ -107,12 +107,14 @@ static const double A2[] = {a21}, A3[] = {a31, a32}, A4[] = {a41, a42, a43},
 
 /* Stages 2..7 of a step of size h from (t, y); k1 given.  ynew = the 5th
  * order result, k[6] = f(t + h, ynew).  *errn = RMS weighted error.  With
- * tangents (s->step_ft) each stage's tangent right after it. */
-
-static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
-                  const double *y, double h, double *errn, mbd_err *err)
+ * tangents (s->step_ft) each stage's tangent right after it.  n = s->n,
+ * given as a constant by stages() for the common small sizes, so that the
+ * compiler unrolls the loops over the state (the same operations in the
+ * same order: the same bits). */
+MBD_INTEG_ALWAYS_INLINE
+static inline int stages_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
+                           const double *y, double h, double *errn, mbd_err *err, const size_t n)
 {
-  const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3],
          *k5 = s->k[4], *k6 = s->k[5], *k7 = s->k[6];
   double *yt = s->ytmp, *yn = s->ynew, sum = 0.0, e, sk;
@@ -163,6 +165,42 @@ static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
   return MBD_OK;
 }
 
+static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
+                  const double *y, double h, double *errn, mbd_err *err)
+{
+  switch (s->n) {   /* the reduced walkers' [q_I | q̇_I]: 2, 3 coordinates */
+  case 4: return stages_n(s, f, ctx, t, t1, y, h, errn, err, 4);
+  case 6: return stages_n(s, f, ctx, t, t1, y, h, errn, err, 6);
+  default: return stages_n(s, f, ctx, t, t1, y, h, errn, err, s->n);
+  }
+}
+
+/* The dense-output coefficients of the accepted step (n as in stages_n). */
+MBD_INTEG_ALWAYS_INLINE
+static inline void dense_coeffs_n(mbd_integ *s, const double *y, double hs, const size_t n)
+{
+  const double *y1 = s->ynew, *k1 = s->k[0], *k3 = s->k[2], *k4 = s->k[3], *k5 = s->k[4],
+               *k6 = s->k[5], *k7 = s->k[6];
+  double *r1 = s->rc[0], *r2 = s->rc[1], *r3 = s->rc[2], *r4 = s->rc[3], *r5 = s->rc[4];
+  for (size_t i = 0; i < n; i++) {
+    double ydiff = y1[i] - y[i], bspl = hs * k1[i] - ydiff;
+    r1[i] = y[i];
+    r2[i] = ydiff;
+    r3[i] = bspl;
+    r4[i] = ydiff - hs * k7[i] - bspl;
+    r5[i] = hs * (d1 * k1[i] + d3 * k3[i] + d4 * k4[i] + d5 * k5[i] + d6 * k6[i] + d7 * k7[i]);
+  }
+}
+
+static void dense_coeffs(mbd_integ *s, const double *y, double hs)
+{
+  switch (s->n) {
+  case 4: dense_coeffs_n(s, y, hs, 4); break;
+  case 6: dense_coeffs_n(s, y, hs, 6); break;
+  default: dense_coeffs_n(s, y, hs, s->n); break;
+  }
+}
+
 int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
                            double *y, double *h, double tmax, mbd_err *err)
 {
@@ -173,7 +211,6 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   double *k1 = s->k[0], *k7 = s->k[6];
   double hh, hs = 0.0, t1, errn, fac11, fac, hnew = 0.0, hreq;
   int rc, retries = 0, rejected = 0, clipped;
-  size_t i;
 
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
   if (rc != MBD_OK) return rc;
@@ -223,19 +260,7 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
     rejected = 1;
   }
 
-  {
-    double *y1 = s->ynew, *r1 = s->rc[0], *r2 = s->rc[1], *r3 = s->rc[2],
-           *r4 = s->rc[3], *r5 = s->rc[4];
-    for (i = 0; i < n; i++) {
-      double ydiff = y1[i] - y[i], bspl = hs * k1[i] - ydiff;
-      r1[i] = y[i];
-      r2[i] = ydiff;
-      r3[i] = bspl;
-      r4[i] = ydiff - hs * k7[i] - bspl;
-      r5[i] = hs * (d1 * k1[i] + d3 * s->k[2][i] + d4 * s->k[3][i]
-                    + d5 * s->k[4][i] + d6 * s->k[5][i] + d7 * k7[i]);
-    }
-  }
+  dense_coeffs(s, y, hs);
   mbd_integ__accept(s, f, ctx, t0, t1, y);
   memcpy(s->dy1, k7, n * sizeof *k7);
   s->dy1_ok = 1;

@@ -275,14 +275,6 @@ int mbd_integ_interp(mbd_integ *s, double t, double *y, mbd_err *err)
 
 /* ---- shared helpers ---------------------------------------------------- */
 
-int mbd_integ__finite(const double *v, size_t n)
-{
-  size_t i;
-  for (i = 0; i < n; i++)
-    if (!isfinite(v[i])) return 0;
-  return 1;
-}
-
 int mbd_integ__eval_checked(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
                             const double *y, double *dy, int stage, mbd_err *err)
 {

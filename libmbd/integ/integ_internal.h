@@ -3,7 +3,18 @@
 #ifndef MBD_INTEG_INTEG_INTERNAL_H
 #define MBD_INTEG_INTEG_INTERNAL_H
 
+#include <math.h>
+
 #include "libmbd/integ/integ.h"
+
+/* For the step functions specialised to a constant state size (rk4.c,
+ * dopri5.c): inlined into each specialisation, whatever gcc's size model
+ * thinks. */
+#if defined(__GNUC__)
+#define MBD_INTEG_ALWAYS_INLINE __attribute__((always_inline))
+#else
+#define MBD_INTEG_ALWAYS_INLINE
+#endif
 
 /* f > 0 answers (and the matching h/4 cuts) allowed within one step. */
 #define MBD_INTEG_MAX_RETRY 20
@@ -72,7 +83,12 @@ static inline int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double 
 }
 
 /* 1 if every v[i] is finite. */
-int mbd_integ__finite(const double *v, size_t n);
+static inline int mbd_integ__finite(const double *v, size_t n)
+{
+  for (size_t i = 0; i < n; i++)
+    if (!isfinite(v[i])) return 0;
+  return 1;
+}
 
 /* k1 = f(t, y): the cached end slope of the last step when y is bit-identical
  * to the state it produced (same t, f, ctx), else a fresh evaluation.  f > 0

@@ -25,10 +25,13 @@
 static const double A2[] = {0.5}, A3[] = {0.0, 0.5}, A4[] = {0.0, 0.0, 1.0},
                     B[] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
 
-int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
-                        double *y, double *h, double tmax, mbd_err *err)
+/* The step with n = s->n, a constant for the common small sizes
+ * (mbd_integ__rk4_step), so that the compiler unrolls the loops over the
+ * state: the same operations in the same order, the same bits. */
+MBD_INTEG_ALWAYS_INLINE
+static inline int rk4_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
+                             double *h, double tmax, mbd_err *err, const size_t n)
 {
-  const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3];
   double *yt = s->ytmp, *yn = s->ynew;
   const double t0 = *t;
@@ -95,6 +98,16 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   memcpy(y, yn, n * sizeof *y);
   *t = t1;
   return MBD_OK;
+}
+
+int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
+                        double *y, double *h, double tmax, mbd_err *err)
+{
+  switch (s->n) {   /* the reduced walkers' [q_I | q̇_I]: 2, 3 coordinates */
+  case 4: return rk4_step_n(s, f, ctx, t, y, h, tmax, err, 4);
+  case 6: return rk4_step_n(s, f, ctx, t, y, h, tmax, err, 6);
+  default: return rk4_step_n(s, f, ctx, t, y, h, tmax, err, s->n);
+  }
 }
 
 /* The end slope dy1 = f(t1, y1), evaluated when first needed; with the
