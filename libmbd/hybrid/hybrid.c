@@ -1532,7 +1532,7 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
     if (s->nt > 0 && red_end) red_tangents_end(s, d);
     else if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
-    int best_kind = -1, best_idx = -1;
+    int best_kind = -1, best_idx = -1, fail_nan = 0;
     {
       /* impacts: the first downward zero crossing of an inactive gap,
        * including dips below zero and back inside the step.  g and D at
@@ -1596,7 +1596,12 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       else mbd_fails(m, d);
       for (int i = 0; i < m->n_fails; i++) {
         /* NaN at the end of the step: an error unless an event comes first */
-        if (d->aux[m->aux.fails + i] == 0.0 || isnan(d->aux[m->aux.fails + i])) continue;
+        double fi = d->aux[m->aux.fails + i];
+        if (fi == 0.0) continue;
+        if (isnan(fi)) {
+          fail_nan = 1;
+          continue;
+        }
         double root;
         if ((rc = locate(s, FN_FAIL, i, t0, 1.0, t1, -1.0, &root, err)) != MBD_OK) goto error;
         if (root < best_t) {
@@ -1618,22 +1623,23 @@ int mbd_sim_run(mbd_sim *s, mbd_data *d, int steps, double t_end, mbd_sim_result
       }
       fr_commit(s, d, t0, t1, best_kind < 0 ? t1 : best_t);
     }
-    if (best_kind < 0 && (rc = check_fails(m, d, t1, err)) != MBD_OK) goto error;
+    if (best_kind < 0 && fail_nan && (rc = check_fails(m, d, t1, err)) != MBD_OK) goto error;
     if (best_kind < 0) {
       /* an ordinary step */
       if (s->o.energy) {
         double e = d->aux[m->aux.kinetic] + d->aux[m->aux.potential];
         if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);
       }
-      /* the end of this step is the start of the next: reuse its forces,
-       * gaps (d->pos, from the forward evaluation) and fail flags (d->aux) */
+      /* the end of this step is the start of the next: reuse its forces and
+       * gaps (from the forward evaluation).  Its fail flags are all 0, as
+       * s->fail0 is already: a condition that holds is an event, a NaN an
+       * error (check_fails). */
       memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
       for (int c = 0; c < m->nc; c++)
         if (!d->active[c]) {
           s->g0[c] = s->g1[c];
           s->gd0[c] = s->gd1[c];
         }
-      for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
       if (notify(s, d, NULL)) goto completed;
       continue;
     }

@@ -107,10 +107,8 @@ static const double A2[] = {a21}, A3[] = {a31, a32}, A4[] = {a41, a42, a43},
 
 /* Stages 2..7 of a step of size h from (t, y); k1 given.  ynew = the 5th
  * order result, k[6] = f(t + h, ynew).  *errn = RMS weighted error.  With
- * tangents (s->step_ft) each stage's tangent right after it.  n = s->n,
- * given as a constant by stages() for the common small sizes, so that the
- * compiler unrolls the loops over the state (the same operations in the
- * same order: the same bits). */
+ * tangents (s->step_ft) each stage's tangent right after it.  n = s->n
+ * (a constant in the specialised steps: mbd_integ__dopri5_step). */
 MBD_INTEG_ALWAYS_INLINE
 static inline int stages_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
                            const double *y, double h, double *errn, mbd_err *err, const size_t n)
@@ -165,16 +163,6 @@ static inline int stages_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, doub
   return MBD_OK;
 }
 
-static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
-                  const double *y, double h, double *errn, mbd_err *err)
-{
-  switch (s->n) {   /* the reduced walkers' [q_I | q̇_I]: 2, 3 coordinates */
-  case 4: return stages_n(s, f, ctx, t, t1, y, h, errn, err, 4);
-  case 6: return stages_n(s, f, ctx, t, t1, y, h, errn, err, 6);
-  default: return stages_n(s, f, ctx, t, t1, y, h, errn, err, s->n);
-  }
-}
-
 /* The dense-output coefficients of the accepted step (n as in stages_n). */
 MBD_INTEG_ALWAYS_INLINE
 static inline void dense_coeffs_n(mbd_integ *s, const double *y, double hs, const size_t n)
@@ -192,19 +180,14 @@ static inline void dense_coeffs_n(mbd_integ *s, const double *y, double hs, cons
   }
 }
 
-static void dense_coeffs(mbd_integ *s, const double *y, double hs)
-{
-  switch (s->n) {
-  case 4: dense_coeffs_n(s, y, hs, 4); break;
-  case 6: dense_coeffs_n(s, y, hs, 6); break;
-  default: dense_coeffs_n(s, y, hs, s->n); break;
-  }
-}
 
-int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
-                           double *y, double *h, double tmax, mbd_err *err)
+/* The step with n = s->n, a constant for the common small sizes
+ * (mbd_integ__dopri5_step), so that the compiler unrolls the loops over the
+ * state: the same operations in the same order, the same bits. */
+MBD_INTEG_ALWAYS_INLINE
+static inline int dopri5_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
+                                double *h, double tmax, mbd_err *err, const size_t n)
 {
-  const size_t n = s->n;
   const double t0 = *t;
   const double hmax = s->hmax > 0.0 ? s->hmax : HUGE_VAL;
   const double hmin = s->hmin > 0.0 ? s->hmin : 1e-14 * fmax(1.0, fabs(t0));
@@ -212,7 +195,7 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   double hh, hs = 0.0, t1, errn, fac11, fac, hnew = 0.0, hreq;
   int rc, retries = 0, rejected = 0, clipped;
 
-  rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
+  rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err, n);
   if (rc != MBD_OK) return rc;
   if (s->step_ft && (rc = mbd_integ__start_tangent(s, f, s->step_ft, ctx, t0, y, s->step_dy,
                                                    s->step_ldy, err)) != 0)
@@ -234,7 +217,7 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
     hs = clipped ? tmax - t0 : hh;
     t1 = clipped ? tmax : t0 + hs;
 
-    rc = stages(s, f, ctx, t0, t1, y, hs, &errn, err);
+    rc = stages_n(s, f, ctx, t0, t1, y, hs, &errn, err, n);
     if (rc < 0) return rc;
     if (rc > 0) {   /* f asked for a smaller step */
       if (++retries > MBD_INTEG_MAX_RETRY)
@@ -260,8 +243,8 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
     rejected = 1;
   }
 
-  dense_coeffs(s, y, hs);
-  mbd_integ__accept(s, f, ctx, t0, t1, y);
+  dense_coeffs_n(s, y, hs, n);
+  mbd_integ__accept(s, f, ctx, t0, t1, y, n);
   memcpy(s->dy1, k7, n * sizeof *k7);
   s->dy1_ok = 1;
   if (s->step_ft) {
@@ -272,6 +255,16 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   *t = t1;
   *h = hnew;
   return MBD_OK;
+}
+
+int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
+                           double *y, double *h, double tmax, mbd_err *err)
+{
+  switch (s->n) {   /* the reduced walkers' [q_I | q̇_I]: 2, 3 coordinates */
+  case 4: return dopri5_step_n(s, f, ctx, t, y, h, tmax, err, 4);
+  case 6: return dopri5_step_n(s, f, ctx, t, y, h, tmax, err, 6);
+  default: return dopri5_step_n(s, f, ctx, t, y, h, tmax, err, s->n);
+  }
 }
 
 /* CONTD5: y(t0 + theta h) on the last accepted step. */

@@ -296,15 +296,10 @@ int mbd_integ__eval_checked(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
   return MBD_OK;
 }
 
-int mbd_integ__start_slope(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
-                           const double *y, double *k1, mbd_err *err)
+int mbd_integ__start_slope_given(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                                 const double *y, double *k1, mbd_err *err)
 {
   int rc;
-  if (s->have_step && s->dy1_ok && f == s->f && ctx == s->ctx && t == s->t1
-      && memcmp(y, s->y1, s->n * sizeof *y) == 0) {
-    memcpy(k1, s->dy1, s->n * sizeof *k1);
-    return MBD_OK;
-  }
   if (s->given_ok && t == s->given_t && memcmp(y, s->given_y, s->n * sizeof *y) == 0) {
     memcpy(k1, s->given_dy, s->n * sizeof *k1);
     return MBD_OK;
@@ -371,16 +366,3 @@ void mbd_integ__tan_accept(mbd_integ *s, mbd_ode_tangent_fn ft, double *dy, size
   s->have_tan = 1;
 }
 
-void mbd_integ__accept(mbd_integ *s, mbd_ode_fn f, void *ctx, double t0,
-                       double t1, const double *y)
-{
-  size_t bytes = s->n * sizeof(double);
-  memcpy(s->y0, y, bytes);
-  memcpy(s->dy0, s->k[0], bytes);
-  memcpy(s->y1, s->ynew, bytes);
-  s->t0 = t0;
-  s->t1 = t1;
-  s->f = f;
-  s->ctx = ctx;
-  s->have_step = 1;
-}

@@ -4,6 +4,7 @@
 #define MBD_INTEG_INTEG_INTERNAL_H
 
 #include <math.h>
+#include <string.h>
 
 #include "libmbd/integ/integ.h"
 
@@ -90,11 +91,24 @@ static inline int mbd_integ__finite(const double *v, size_t n)
   return 1;
 }
 
+/* mbd_integ__start_slope without the cached end slope */
+int mbd_integ__start_slope_given(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                                 const double *y, double *k1, mbd_err *err);
+
 /* k1 = f(t, y): the cached end slope of the last step when y is bit-identical
  * to the state it produced (same t, f, ctx), else a fresh evaluation.  f > 0
- * here is MBD_ESTEP: no smaller step can move the start point. */
-int mbd_integ__start_slope(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
-                           const double *y, double *k1, mbd_err *err);
+ * here is MBD_ESTEP: no smaller step can move the start point.  Inline, for
+ * the steps specialised to a state size (n = s->n). */
+static inline int mbd_integ__start_slope(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                                         const double *y, double *k1, mbd_err *err, size_t n)
+{
+  if (s->have_step && s->dy1_ok && f == s->f && ctx == s->ctx && t == s->t1
+      && memcmp(y, s->y1, n * sizeof *y) == 0) {
+    memcpy(k1, s->dy1, n * sizeof *k1);
+    return MBD_OK;
+  }
+  return mbd_integ__start_slope_given(s, f, ctx, t, y, k1, err);
+}
 
 /* Tangents of the start slope: tk[0] from the given slope when (t, y) is
  * the given start, else f and ft at (t, y).  Copies the caller's dy into ty0. */
@@ -118,9 +132,20 @@ int mbd_integ__stage_tangent(mbd_integ *s, mbd_ode_tangent_fn ft, void *ctx, dou
  * them to the caller's dy and mark the step's tangents valid. */
 void mbd_integ__tan_accept(mbd_integ *s, mbd_ode_tangent_fn ft, double *dy, size_t ldy);
 
-/* Record the accepted step (t0, y) -> (t1, ynew) with start slope k1. */
-void mbd_integ__accept(mbd_integ *s, mbd_ode_fn f, void *ctx, double t0,
-                       double t1, const double *y);
+/* Record the accepted step (t0, y) -> (t1, ynew) with start slope k1
+ * (n = s->n). */
+static inline void mbd_integ__accept(mbd_integ *s, mbd_ode_fn f, void *ctx, double t0,
+                                     double t1, const double *y, size_t n)
+{
+  memcpy(s->y0, y, n * sizeof(double));
+  memcpy(s->dy0, s->k[0], n * sizeof(double));
+  memcpy(s->y1, s->ynew, n * sizeof(double));
+  s->t0 = t0;
+  s->t1 = t1;
+  s->f = f;
+  s->ctx = ctx;
+  s->have_step = 1;
+}
 
 /* With tangents when s->step_ft is set (for this step, by
  * mbd_integ_step_tangents; NULL: none). */

@@ -39,7 +39,7 @@ static inline int rk4_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, d
   int rc, retries = 0;
   size_t i;
 
-  rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
+  rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err, n);
   if (rc != MBD_OK) return rc;
   if (s->step_ft && (rc = mbd_integ__start_tangent(s, f, s->step_ft, ctx, t0, y, s->step_dy,
                                                    s->step_ldy, err)) != 0)
@@ -88,7 +88,7 @@ static inline int rk4_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, d
                        "integ: rk4: non-finite result of the step at t = %.17g "
                        "(h = %g)", t0, hs);
 
-  mbd_integ__accept(s, f, ctx, t0, t1, y);
+  mbd_integ__accept(s, f, ctx, t0, t1, y, n);
   s->dy1_ok = 0;
   if (s->step_ft) {
     mbd_integ__tan_comb(s, s->ty1, B, 4, hs);
