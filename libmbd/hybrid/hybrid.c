@@ -75,6 +75,10 @@ struct mbd_sim {
                                integrator's new point, evaluated as its last
                                stage (DOPRI5's k7: ode_red_end); used once */
   const mbd_reduced *red;
+  /* the generated code of red's stage and run tapes with their prefixes in
+   * s->dw (mbd_tape_rest; NULL: mbd_eval_prepared), set with red */
+  mbd_tape_rest_fn st_fn, rt_fn;
+  const double *st_h, *rt_h;
   mbd_integ **integ_r, *ir;
   double *yr;
   double *tYr, *tydr, *rto, *rtd;
@@ -388,7 +392,8 @@ static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *
   w->t = t;
   s->end_ok = 0;
   /* mbd_forward_reduced_stage (prepared), writing the slope directly */
-  mbd_eval_prepared(w, &w->red_hoist[3 * (r - m->red) + 2], r->tape_stage, w->red);
+  if (s->st_fn) s->st_fn(w->in, s->st_h, w->red);
+  else mbd_eval_prepared(w, &w->red_hoist[3 * (r - m->red) + 2], r->tape_stage, w->red);
   w->dyn_valid = 0;
   if ((s->dw_red = isfinite(o[r->schk]) != 0)) {
     double *qdd = w->qdd;
@@ -407,6 +412,15 @@ static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *
   return MBD_OK;
 }
 
+/* mbd_reduced_run_prepared on s->dw, by the generated code directly */
+static inline int red_run(mbd_sim *s, mbd_data *w)
+{
+  if (!s->rt_fn) return mbd_reduced_run_prepared(s->m, w, s->red);
+  s->rt_fn(w->in, s->rt_h, w->red);
+  w->dyn_valid = 0;
+  return !isfinite(w->red[s->red->chk]);
+}
+
 /* ode_red at the new point of a step (DOPRI5's last stage): the run tape
  * instead of the stage tape, whose q̈_I it gives bit for bit, so that the
  * step's end (reduced_step_end) needs no evaluation of its own.  Where the
@@ -415,7 +429,6 @@ static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *
 static int ode_red_end(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
 {
   mbd_sim *s = ctx;
-  const mbd_model *m = s->m;
   const mbd_reduced *r = s->red;
   mbd_data *w = s->dw;
   const int ni = r->ni, *qi = r->qi;
@@ -424,7 +437,7 @@ static int ode_red_end(void *ctx, double t, const double *y, double *dydt, mbd_e
     w->qd[qi[k]] = y[ni + k];
   }
   w->t = t;
-  if (mbd_reduced_run_prepared(m, w, r)) return ode_red(ctx, t, y, dydt, err);
+  if (red_run(s, w)) return ode_red(ctx, t, y, dydt, err);
   s->end_ok = s->dw_red = 1;
   for (int k = 0; k < ni; k++) {
     dydt[k] = y[ni + k];
@@ -1381,7 +1394,7 @@ static int reduced_step_end(mbd_sim *s, mbd_data *d)
       w->qd[qi[k]] = d->qd[qi[k]];
     }
     w->t = d->t;
-    (void)mbd_reduced_run_prepared(m, w, r);   /* checked by mbd_reduced_take */
+    (void)red_run(s, w);   /* checked by mbd_reduced_take */
   }
   s->end_ok = 0;
   return mbd_reduced_take(m, d, w, r);
@@ -1399,7 +1412,13 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   /* s->dw has the run's parameters now (sync_work before every mode start)
    * and nothing writes them until the next: the reduced tapes' prefixes
    * are made current once here, not at every stage */
-  if (s->red) mbd_reduced_refresh(m, s->dw, s->red);
+  s->st_fn = s->rt_fn = NULL;
+  if (s->red) {
+    const mbd_hoist *h = &s->dw->red_hoist[3 * (s->red - m->red)];
+    mbd_reduced_refresh(m, s->dw, s->red);
+    if (h[0].n && (s->rt_fn = mbd_tape_rest(s->red->tape))) s->rt_h = h[0].h;
+    if (h[2].n && (s->st_fn = mbd_tape_rest(s->red->tape_stage))) s->st_h = h[2].h;
+  }
   s->dw_red = s->end_ok = 0;
   give_slope(s, d);
   if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;

@@ -780,6 +780,8 @@ void mbd_tape_hoist(const mbd_tape *t, const double *in, double *h, double *w)
   else mbd_tape_hoist_interp(t, in, h, w);
 }
 
+mbd_tape_rest_fn mbd_tape_rest(const mbd_tape *t) { return t->n_hoist ? t->rfn : NULL; }
+
 void mbd_tape_eval_hoisted(const mbd_tape *t, const double *in, const double *h, double *out,
                            double *w)
 {

@@ -106,4 +106,10 @@ typedef void (*mbd_tape_tangent_fn)(const double *in, const double *din, double 
 typedef void (*mbd_tape_hoist_fn)(const double *in, double *h);
 typedef void (*mbd_tape_rest_fn)(const double *in, const double *h, double *out);
 
+/* The generated code of mbd_tape_eval_hoisted for t (a tape with a
+ * parameter-only prefix, compiled), or NULL: for a caller that evaluates t
+ * many times with a prefix it keeps current itself (an integrator's
+ * stages), without the dispatch at every call. */
+mbd_tape_rest_fn mbd_tape_rest(const mbd_tape *t);
+
 #endif
