@@ -695,7 +695,9 @@ static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_er
   if (rc != MBD_OK) return rc;
   switch (kind) {
   case FN_GAP:
-    mbd_positions(m, s->dw);
+    /* in a reduced mode interp() completed g and D with the state (the
+     * mode's position tape: the gaps the step's end saw too) */
+    if (!s->ir) mbd_positions(m, s->dw);
     *val = s->dw->pos[m->contacts[idx].comp0];
     break;
   case FN_FORCE:
@@ -724,7 +726,7 @@ static int gap_rate_at(mbd_sim *s, int c, double t, double *g, double *gd, mbd_e
   const mbd_model *m = s->m;
   int rc = interp(s, t, err), k = m->contacts[c].comp0;
   if (rc != MBD_OK) return rc;
-  mbd_positions(m, s->dw);
+  if (!s->ir) mbd_positions(m, s->dw);   /* (a reduced mode's interp() did) */
   const double *D = s->dw->pos + m->ncomp + (size_t)k * m->nq;
   double r = 0.0;
   for (int j = 0; j < m->nq; j++) r += D[j] * s->dw->qd[j];
