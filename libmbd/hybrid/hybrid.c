@@ -375,40 +375,46 @@ static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
  * the parameters of s->dw after it).  Where they cannot decide (a pivot, a
  * value that is not finite), the dependent coordinates are completed and
  * the general path runs. */
+/* ode_red where the reduced equations cannot decide (s->dw holds the
+ * stage's independent state): the state completed by the position tape and
+ * the general path; out of line, so that the stages' path stays short */
+static __attribute__((noinline)) int ode_red_general(mbd_sim *s, const double *y, double *dydt,
+                                                     mbd_err *err)
+{
+  const mbd_model *m = s->m;
+  const mbd_reduced *r = s->red;
+  mbd_data *w = s->dw;
+  int rc;
+  mbd_reduced_positions(m, w, r);
+  if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
+  for (int k = 0; k < r->ni; k++) {
+    dydt[k] = y[r->ni + k];
+    dydt[r->ni + k] = w->qdd[r->qi[k]];
+  }
+  return MBD_OK;
+}
+
 static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
 {
   mbd_sim *s = ctx;
-  const mbd_model *m = s->m;
   const mbd_reduced *r = s->red;
   mbd_data *w = s->dw;
   const int ni = r->ni, *qi = r->qi;
   double *q = w->q, *qd = w->qd;
   const double *o = w->red;
-  int rc;
   for (int k = 0; k < ni; k++) {
     q[qi[k]] = y[k];
-    qd[qi[k]] = y[ni + k];
+    qd[qi[k]] = dydt[k] = y[ni + k];
   }
   w->t = t;
   s->end_ok = 0;
-  /* mbd_forward_reduced_stage (prepared), writing the slope directly */
+  /* mbd_forward_reduced_stage (prepared), the slope written directly (the
+   * stage's q̈_I is read from dydt alone, not from w->qdd) */
   if (s->st_fn) s->st_fn(w->in, s->st_h, w->red);
-  else mbd_eval_prepared(w, &w->red_hoist[3 * (r - m->red) + 2], r->tape_stage, w->red);
+  else mbd_eval_prepared(w, &w->red_hoist[3 * (r - s->m->red) + 2], r->tape_stage, w->red);
   w->dyn_valid = 0;
-  if ((s->dw_red = isfinite(o[r->schk]) != 0)) {
-    double *qdd = w->qdd;
-    for (int k = 0; k < ni; k++) {
-      dydt[k] = y[ni + k];
-      dydt[ni + k] = qdd[qi[k]] = o[k];
-    }
-    return MBD_OK;
-  }
-  mbd_reduced_positions(m, w, r);
-  if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
-  for (int k = 0; k < ni; k++) {
-    dydt[k] = y[ni + k];
-    dydt[ni + k] = w->qdd[qi[k]];
-  }
+  if (!(s->dw_red = isfinite(o[r->schk]) != 0)) return ode_red_general(s, y, dydt, err);
+  for (int k = 0; k < ni; k++) dydt[ni + k] = o[k];
   return MBD_OK;
 }
 
@@ -432,17 +438,16 @@ static int ode_red_end(void *ctx, double t, const double *y, double *dydt, mbd_e
   const mbd_reduced *r = s->red;
   mbd_data *w = s->dw;
   const int ni = r->ni, *qi = r->qi;
+  double *q = w->q, *qd = w->qd;
+  const double *o = w->red + r->qdd;
   for (int k = 0; k < ni; k++) {
-    w->q[qi[k]] = y[k];
-    w->qd[qi[k]] = y[ni + k];
+    q[qi[k]] = y[k];
+    qd[qi[k]] = dydt[k] = y[ni + k];
   }
   w->t = t;
   if (red_run(s, w)) return ode_red(ctx, t, y, dydt, err);
   s->end_ok = s->dw_red = 1;
-  for (int k = 0; k < ni; k++) {
-    dydt[k] = y[ni + k];
-    dydt[ni + k] = w->red[r->qdd + qi[k]];
-  }
+  for (int k = 0; k < ni; k++) dydt[ni + k] = o[qi[k]];
   return MBD_OK;
 }
 
@@ -1426,7 +1431,14 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;
   if ((rc = fr_start(s, d, err)) != MBD_OK) return rc;
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
-  gaps(m, d, s->g0, s->gd0);
+  /* g and D came with the forward evaluation (the dynamics tape's outputs
+   * are the position tape's nodes) */
+  if (d->dyn_valid) {
+    memcpy(d->pos, d->dyn + m->dyn.g, (size_t)m->ncomp * ((size_t)m->nq + 1) * sizeof(double));
+    gaps_from_pos(m, d, s->g0, s->gd0);
+  } else {
+    gaps(m, d, s->g0, s->gd0);
+  }
   if (s->o.energy) mbd_aux(m, d);
   else mbd_fails(m, d);
   if ((rc = check_fails(m, d, d->t, err)) != MBD_OK) return rc;

@@ -119,30 +119,37 @@ static inline int stages_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, doub
   size_t i;
   int rc;
 
+  MBD_INTEG_UNROLL
+
   for (i = 0; i < n; i++) yt[i] = y[i] + h * a21 * k1[i];
   if ((rc = mbd_integ__eval(s, f, ctx, t + c2 * h, yt, k2, 2, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c2 * h, yt, 1, A2, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++) yt[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c3 * h, yt, k3, 3, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c3 * h, yt, 2, A3, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c4 * h, yt, k4, 4, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c4 * h, yt, 3, A4, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c5 * h, yt, k5, 5, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c5 * h, yt, 4, A5, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i]
                         + a65 * k5[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t1, yt, k6, 6, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t1, yt, 5, A6, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++)
     yn[i] = y[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i]
                         + a76 * k6[i]);
@@ -150,6 +157,8 @@ static inline int stages_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, doub
   if ((rc = mbd_integ__eval(s, s->f_end ? s->f_end : f, ctx, t1, yn, k7, 7, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t1, yn, 6, A7, h, 1, err)))
     return rc;
+
+  MBD_INTEG_UNROLL
 
   for (i = 0; i < n; i++) {
     e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i]
@@ -170,6 +179,7 @@ static inline void dense_coeffs_n(mbd_integ *s, const double *y, double hs, cons
   const double *y1 = s->ynew, *k1 = s->k[0], *k3 = s->k[2], *k4 = s->k[3], *k5 = s->k[4],
                *k6 = s->k[5], *k7 = s->k[6];
   double *r1 = s->rc[0], *r2 = s->rc[1], *r3 = s->rc[2], *r4 = s->rc[3], *r5 = s->rc[4];
+  MBD_INTEG_UNROLL
   for (size_t i = 0; i < n; i++) {
     double ydiff = y1[i] - y[i], bspl = hs * k1[i] - ydiff;
     r1[i] = y[i];

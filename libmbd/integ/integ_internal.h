@@ -13,8 +13,12 @@
  * thinks. */
 #if defined(__GNUC__)
 #define MBD_INTEG_ALWAYS_INLINE __attribute__((always_inline))
+/* and their loops over the state unrolled (gcc -O2 leaves a 4-iteration
+ * loop with a large body rolled) */
+#define MBD_INTEG_UNROLL _Pragma("GCC unroll 8")
 #else
 #define MBD_INTEG_ALWAYS_INLINE
+#define MBD_INTEG_UNROLL
 #endif
 
 /* f > 0 answers (and the matching h/4 cuts) allowed within one step. */

@@ -54,17 +54,20 @@ static inline int rk4_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, d
       t1 = t0 + hs;
     }
     /* each stage's tangent right after the stage (ft reuses f's work) */
+    MBD_INTEG_UNROLL
     for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k1[i];
     rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k2, 2, err);
     if (rc == MBD_OK && s->step_ft)
       rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t0 + 0.5 * hs, yt, 1, A2, hs, 0, err);
     if (rc == MBD_OK) {
+      MBD_INTEG_UNROLL
       for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k2[i];
       rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k3, 3, err);
     }
     if (rc == MBD_OK && s->step_ft)
       rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t0 + 0.5 * hs, yt, 2, A3, hs, 0, err);
     if (rc == MBD_OK) {
+      MBD_INTEG_UNROLL
       for (i = 0; i < n; i++) yt[i] = y[i] + hs * k3[i];
       rc = mbd_integ__eval(s, f, ctx, t1, yt, k4, 4, err);
     }
@@ -80,6 +83,8 @@ static inline int rk4_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, d
                          "retries at t = %.17g (h = %g)",
                          retries, t0, hh);
   }
+
+  MBD_INTEG_UNROLL
 
   for (i = 0; i < n; i++)
     yn[i] = y[i] + hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
