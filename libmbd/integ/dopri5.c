@@ -45,6 +45,12 @@ static const double
  * must keep its treatment of NaN: the other argument) */
 static inline double max_abs(double x, double y) { return x > y || y != y ? x : y; }
 
+/* C's fmax and fmin, inline, with glibc's results on x86-64 (maxsd/minsd:
+ * of two equal values the second; a NaN gives the other argument): gcc
+ * calls libm for them, seven times a step */
+static inline double max2(double x, double y) { return x != x ? y : y != y ? x : x > y ? x : y; }
+static inline double min2(double x, double y) { return x != x ? y : y != y ? x : x < y ? x : y; }
+
 static double weight(const mbd_integ *s, double a, double b)
 {
   return s->atol + s->rtol * max_abs(fabs(a), fabs(b));
@@ -200,11 +206,12 @@ static inline int dopri5_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t
 {
   const double t0 = *t;
   const double hmax = s->hmax > 0.0 ? s->hmax : HUGE_VAL;
-  const double hmin = s->hmin > 0.0 ? s->hmin : 1e-14 * fmax(1.0, fabs(t0));
+  const double hmin = s->hmin > 0.0 ? s->hmin : 1e-14 * max2(1.0, fabs(t0));
   double *k1 = s->k[0], *k7 = s->k[6];
   double hh, hs = 0.0, t1, errn, fac11, fac, hnew = 0.0, hreq;
   int rc, retries = 0, rejected = 0, clipped;
 
+  if ((rc = mbd_integ__state_ok(s, y, t0, err, n)) != MBD_OK) return rc;
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err, n);
   if (rc != MBD_OK) return rc;
   if (s->step_ft && (rc = mbd_integ__start_tangent(s, f, s->step_ft, ctx, t0, y, s->step_dy,
@@ -215,7 +222,7 @@ static inline int dopri5_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t
     rc = hinit(s, f, ctx, t0, y, hmax, &hh, err);
     if (rc != MBD_OK) return rc;
   }
-  hh = fmin(hh, hmax);
+  hh = min2(hh, hmax);
   hreq = hh;
 
   for (;;) {
@@ -241,15 +248,15 @@ static inline int dopri5_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t
     }
     fac11 = pow(errn, 0.2 - 0.75 * BETA);
     fac = fac11 / pow(s->facold, BETA);
-    fac = fmax(1.0 / FACMAX, fmin(1.0 / FACMIN, fac / SAFE));
+    fac = max2(1.0 / FACMAX, min2(1.0 / FACMIN, fac / SAFE));
     if (errn <= 1.0) {
-      hnew = fmin(hs / fac, hmax);
-      s->facold = fmax(errn, 1e-4);
-      if (rejected) hnew = fmin(hnew, hs);
-      else if (clipped) hnew = fmax(hnew, hreq);
+      hnew = min2(hs / fac, hmax);
+      s->facold = max2(errn, 1e-4);
+      if (rejected) hnew = min2(hnew, hs);
+      else if (clipped) hnew = max2(hnew, hreq);
       break;
     }
-    hh = hs / fmin(1.0 / FACMIN, fac11 / SAFE);
+    hh = hs / min2(1.0 / FACMIN, fac11 / SAFE);
     rejected = 1;
   }
 

@@ -188,21 +188,17 @@ long mbd_integ_nfev(const mbd_integ *s) { return s ? s->nfev : 0; }
 int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
                    double *h, double tmax, mbd_err *err)
 {
-  const char *name;
   if (!s || !f || !t || !y || !h)
     return mbd_err_set(err, MBD_EINVAL, "integ: step: NULL argument");
-  name = mbd_integ_name(s->kind);
   if (!isfinite(*t) || !isfinite(tmax) || !(tmax > *t))
     return mbd_err_set(err, MBD_EINVAL,
                        "integ: %s: need finite t < tmax (t = %.17g, tmax = %.17g)",
-                       name, *t, tmax);
+                       mbd_integ_name(s->kind), *t, tmax);
   if (isnan(*h) || (s->kind == MBD_INTEG_RK4 && !(*h > 0.0)))
     return mbd_err_set(err, MBD_EINVAL, "integ: %s: invalid step size h = %g at t = %.17g",
-                       name, *h, *t);
-  if (!mbd_integ__finite(y, s->n))
-    return mbd_err_set(err, MBD_ENONFINITE,
-                       "integ: %s: non-finite state at t = %.17g", name, *t);
-  s->have_tan = 0;
+                       mbd_integ_name(s->kind), *h, *t);
+  /* the state's finiteness is checked by the steps (mbd_integ__state_ok), at
+   * their constant size */
   if (s->kind == MBD_INTEG_RK4)
     return mbd_integ__rk4_step(s, f, ctx, t, y, h, tmax, err);
   return mbd_integ__dopri5_step(s, f, ctx, t, y, h, tmax, err);

@@ -95,6 +95,19 @@ static inline int mbd_integ__finite(const double *v, size_t n)
   return 1;
 }
 
+/* The start of every step (n = s->n): MBD_ENONFINITE for a state y that
+ * is not finite, else the last step's tangents forgotten (a new step) and
+ * MBD_OK. */
+static inline int mbd_integ__state_ok(mbd_integ *s, const double *y, double t, mbd_err *err,
+                                      size_t n)
+{
+  if (!mbd_integ__finite(y, n))
+    return mbd_err_set(err, MBD_ENONFINITE, "integ: %s: non-finite state at t = %.17g",
+                       mbd_integ_name(s->kind), t);
+  s->have_tan = 0;
+  return MBD_OK;
+}
+
 /* mbd_integ__start_slope without the cached end slope */
 int mbd_integ__start_slope_given(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
                                  const double *y, double *k1, mbd_err *err);

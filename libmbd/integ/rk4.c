@@ -39,6 +39,7 @@ static inline int rk4_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, d
   int rc, retries = 0;
   size_t i;
 
+  if ((rc = mbd_integ__state_ok(s, y, t0, err, n)) != MBD_OK) return rc;
   rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err, n);
   if (rc != MBD_OK) return rc;
   if (s->step_ft && (rc = mbd_integ__start_tangent(s, f, s->step_ft, ctx, t0, y, s->step_dy,
