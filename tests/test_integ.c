@@ -306,6 +306,88 @@ static void test_rk4_cache(void)
   mbd_integ_free(s);
 }
 
+/* ---- the step's end evaluated once (mbd_integ_set_end_fn, _set_end_slope) */
+
+/* a linear system of lin_n states (4: a size the steps are specialised to) */
+static size_t lin_n;
+static int lin(void *ctx, double t, const double *y, double *dy, mbd_err *err)
+{
+  const double w = *(const double *)ctx;
+  (void)t;
+  (void)err;
+  for (size_t i = 0; i < lin_n; i++) dy[i] = -w * (double)(i + 1) * y[(i + 1) % lin_n] + 0.1 * y[i];
+  return MBD_OK;
+}
+
+/* lin as the end function: counts its calls and keeps the point of the last */
+static double end_w = W, end_t, end_y[8];
+static long end_calls;
+static int lin_end(void *ctx, double t, const double *y, double *dy, mbd_err *err)
+{
+  end_calls++;
+  end_t = t;
+  memcpy(end_y, y, lin_n * sizeof(double));
+  return lin(ctx, t, y, dy, err);
+}
+
+static void test_end_fn(size_t n)
+{
+  const double y0[8] = {0.731, -1.294, 0.402, 0.918, -0.217, 0.555, 0.1, 0.2};
+  double ya[8], yb[8], ta = 0.0, tb = 0.0, ha = 0.05, hb = 0.05;
+  mbd_integ *a = mbd_integ_alloc(MBD_INTEG_DOPRI5, n, NULL), *b = mbd_integ_alloc(MBD_INTEG_DOPRI5, n, NULL);
+  int same = 1, at_end = 1, k;
+  long nf;
+  lin_n = n;
+  memcpy(ya, y0, sizeof ya);
+  memcpy(yb, y0, sizeof yb);
+  mbd_integ_set_tol(a, 1e-9, 1e-9);
+  mbd_integ_set_tol(b, 1e-9, 1e-9);
+  mbd_integ_set_end_fn(b, lin_end);
+  end_calls = 0;
+  for (k = 0; k < 40; k++) {
+    int ra = mbd_integ_step(a, lin, &end_w, &ta, ya, &ha, 100.0, NULL);
+    int rb = mbd_integ_step(b, lin, &end_w, &tb, yb, &hb, 100.0, NULL);
+    same = same && ra == MBD_OK && rb == MBD_OK && ta == tb && ha == hb && memcmp(ya, yb, n * sizeof(double)) == 0;
+    at_end = at_end && end_t == tb && memcmp(end_y, yb, n * sizeof(double)) == 0;
+  }
+  nf = mbd_integ_nfev(b);
+  tap_ok(same, "dopri5 (%zu states) with an end function: the same steps bit for bit", n);
+  tap_ok(at_end && end_calls >= 40 && nf == mbd_integ_nfev(a),
+         "dopri5 (%zu states): the end function is the last evaluation, at the new point, of every step (%ld calls, %ld evaluations)",
+         n, end_calls, nf);
+  mbd_integ_free(a);
+  mbd_integ_free(b);
+
+  /* RK4: the caller's end slope is the next k1 and the interpolant's */
+  a = mbd_integ_alloc(MBD_INTEG_RK4, n, NULL);
+  b = mbd_integ_alloc(MBD_INTEG_RK4, n, NULL);
+  memcpy(ya, y0, sizeof ya);
+  memcpy(yb, y0, sizeof yb);
+  ta = tb = 0.0;
+  ha = hb = 0.01;
+  int interp_same = 1, no_eval = 1;
+  for (k = 0; k < 20; k++) {
+    double yia[8], yib[8], dy[8], t0, t1;
+    long before;
+    mbd_integ_step(a, lin, &end_w, &ta, ya, &ha, 100.0, NULL);
+    mbd_integ_step(b, lin, &end_w, &tb, yb, &hb, 100.0, NULL);
+    lin(&end_w, tb, yb, dy, NULL);
+    mbd_integ_set_end_slope(b, dy);
+    mbd_integ_last_step(a, &t0, &t1);
+    mbd_integ_interp(a, t0 + 0.37 * (t1 - t0), yia, NULL);
+    before = mbd_integ_nfev(b);
+    mbd_integ_interp(b, t0 + 0.37 * (t1 - t0), yib, NULL);
+    no_eval = no_eval && mbd_integ_nfev(b) == before;
+    interp_same = interp_same && memcmp(yia, yib, n * sizeof(double)) == 0 && memcmp(ya, yb, n * sizeof(double)) == 0;
+  }
+  tap_ok(interp_same && no_eval,
+         "rk4 (%zu states) with the end slope given: the same steps and interpolants bit for bit, no evaluation for the interpolant", n);
+  tap_ok(mbd_integ_nfev(b) == 1 + 3 * 20,
+         "rk4 (%zu states): the given end slope is the next k1 (1 + 3 a step: %ld)", n, mbd_integ_nfev(b));
+  mbd_integ_free(a);
+  mbd_integ_free(b);
+}
+
 /* ---- DOPRI5 ------------------------------------------------------------- */
 
 static void test_dopri5_tol(void)
@@ -786,6 +868,8 @@ int main(void)
   test_dopri5_clip_hmin();
   test_tangents(MBD_INTEG_RK4);
   test_tangents(MBD_INTEG_DOPRI5);
+  test_end_fn(4);
+  test_end_fn(5);   /* (a size of the generic loops) */
   test_errors();
   return tap_done();
 }
