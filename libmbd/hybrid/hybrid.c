@@ -369,12 +369,6 @@ static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
   return MBD_OK;
 }
 
-/* dy/dt = [q̇_I, q̈_I] in a mode with reduced equations, y = [q_I | q̇_I]:
- * the reduced equations do not read the dependent coordinates of s->dw, and
- * its stage tape's prefix is current (step_start: nothing in a run writes
- * the parameters of s->dw after it).  Where they cannot decide (a pivot, a
- * value that is not finite), the dependent coordinates are completed and
- * the general path runs. */
 /* ode_red where the reduced equations cannot decide (s->dw holds the
  * stage's independent state): the state completed by the position tape and
  * the general path; out of line, so that the stages' path stays short */
@@ -394,6 +388,12 @@ static __attribute__((noinline)) int ode_red_general(mbd_sim *s, const double *y
   return MBD_OK;
 }
 
+/* dy/dt = [q̇_I, q̈_I] in a mode with reduced equations, y = [q_I | q̇_I]:
+ * the reduced equations do not read the dependent coordinates of s->dw, and
+ * its stage tape's prefix is current (step_start: nothing in a run writes
+ * the parameters of s->dw after it).  Where they cannot decide (a pivot, a
+ * value that is not finite), the dependent coordinates are completed and
+ * the general path runs. */
 static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
 {
   mbd_sim *s = ctx;
