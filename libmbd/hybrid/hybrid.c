@@ -14,7 +14,10 @@ struct mbd_sim {
   mbd_integ *integ;
   mbd_data *dw;             /* evaluations at stages and interpolated states */
   double *yi;               /* 2nq interpolated state */
-  double *g0, *gd0;         /* nc: normal gap and rate at the step start */
+  double *g0, *gd0;         /* nc: normal gap and rate at the step start (in the
+                               step loop only those of the contacts not enforced
+                               are read, and kept) */
+  double *g1, *gd1;         /* nc: the same at the step's end (those not enforced) */
   double *lam0;             /* ncomp: forces at the step start */
   unsigned char *fail0;     /* n_fails: conditions at the step start */
   int *rows;                /* ncomp */
@@ -78,7 +81,14 @@ struct mbd_sim {
    * interpolant's time derivative; rto, rtd, the reduced tapes' values and
    * tangents (the largest r->n) */
   int use_red, dw_red;
+  int end_ok;               /* s->dw->red holds the run tape at the reduced
+                               integrator's new point, evaluated as its last
+                               stage (DOPRI5's k7: ode_red_end); used once */
   const mbd_reduced *red;
+  /* the generated code of red's stage and run tapes with their prefixes in
+   * s->dw (mbd_tape_rest; NULL: mbd_eval_prepared), set with red */
+  mbd_tape_rest_fn st_fn, rt_fn;
+  const double *st_h, *rt_h;
   mbd_integ **integ_r, *ir;
   double *yr;
   double *tYr, *tydr, *rto, *rtd;
@@ -103,6 +113,8 @@ struct mbd_sim {
 #define FPT(s, c) ((s)->fr[4 * (s)->m->nc + (c)])
 #define FPR(s, c) ((s)->fr[5 * (s)->m->nc + (c)])
 #define FMU(s, c) ((s)->fr[6 * (s)->m->nc + (c)])
+
+static int ode_red_end(void *ctx, double t, const double *y, double *dydt, mbd_err *err);
 
 const char *mbd_outcome_name(mbd_outcome o)
 {
@@ -148,6 +160,8 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   s->yi = mbd_calloc(2 * nq + 1, sizeof(double));
   s->g0 = mbd_calloc(nc + 1, sizeof(double));
   s->gd0 = mbd_calloc(nc + 1, sizeof(double));
+  s->g1 = mbd_calloc(nc + 1, sizeof(double));
+  s->gd1 = mbd_calloc(nc + 1, sizeof(double));
   s->lam0 = mbd_calloc(ncomp + 1, sizeof(double));
   s->fail0 = mbd_calloc((size_t)m->n_fails + 1, 1);
   s->rows = mbd_calloc(ncomp + 1, sizeof(int));
@@ -158,7 +172,7 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
   s->dip_t1 = mbd_calloc(nc + 1, sizeof(double));
   s->dip_min = mbd_calloc(nc + 1, sizeof(double));
   if (!s->dip_t1 || !s->dip_min) goto oom;
-  if (!s->yi || !s->g0 || !s->gd0 || !s->lam0 || !s->fail0 || !s->rows || !s->imp ||
+  if (!s->yi || !s->g0 || !s->gd0 || !s->g1 || !s->gd1 || !s->lam0 || !s->fail0 || !s->rows || !s->imp ||
       !s->qd_minus || !s->cand || !s->zero)
     goto oom;
   if (!(s->dw = mbd_data_alloc(m, err))) goto fail;
@@ -196,6 +210,8 @@ mbd_sim *mbd_sim_alloc(const mbd_model *m, const mbd_sim_opts *o, mbd_err *err)
       if (s->integ_r[ni]) continue;
       if (!(s->integ_r[ni] = mbd_integ_alloc(s->o.method, 2 * (size_t)ni, err))) goto fail;
       if (s->o.method == MBD_INTEG_DOPRI5) mbd_integ_set_tol(s->integ_r[ni], s->o.rtol, s->o.atol);
+      /* the step's end is evaluated once, by its last stage (DOPRI5) */
+      mbd_integ_set_end_fn(s->integ_r[ni], ode_red_end);
       mbd_integ_set_f_finite(s->integ_r[ni], 1);
     }
   }
@@ -223,6 +239,8 @@ void mbd_sim_free(mbd_sim *s)
   mbd_free(s->yi);
   mbd_free(s->g0);
   mbd_free(s->gd0);
+  mbd_free(s->g1);
+  mbd_free(s->gd1);
   mbd_free(s->lam0);
   mbd_free(s->fail0);
   mbd_free(s->rows);
@@ -389,32 +407,85 @@ static int ode(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
   return MBD_OK;
 }
 
-/* dy/dt = [q̇_I, q̈_I] in a mode with reduced equations, y = [q_I | q̇_I]:
- * the reduced equations do not read the dependent coordinates of s->dw.
- * Where they cannot decide (a pivot, a value that is not finite), the
- * dependent coordinates are completed and the general path runs. */
-static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
+/* ode_red where the reduced equations cannot decide (s->dw holds the
+ * stage's independent state): the state completed by the position tape and
+ * the general path; out of line, so that the stages' path stays short */
+static __attribute__((noinline)) int ode_red_general(mbd_sim *s, const double *y, double *dydt,
+                                                     mbd_err *err)
 {
-  mbd_sim *s = ctx;
   const mbd_model *m = s->m;
   const mbd_reduced *r = s->red;
   mbd_data *w = s->dw;
-  const int ni = r->ni;
   int rc;
+  mbd_reduced_positions(m, w, r);
+  if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
+  for (int k = 0; k < r->ni; k++) {
+    dydt[k] = y[r->ni + k];
+    dydt[r->ni + k] = w->qdd[r->qi[k]];
+  }
+  return MBD_OK;
+}
+
+/* dy/dt = [q̇_I, q̈_I] in a mode with reduced equations, y = [q_I | q̇_I]:
+ * the reduced equations do not read the dependent coordinates of s->dw, and
+ * its stage tape's prefix is current (step_start: nothing in a run writes
+ * the parameters of s->dw after it).  Where they cannot decide (a pivot, a
+ * value that is not finite), the dependent coordinates are completed and
+ * the general path runs. */
+static int ode_red(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
+{
+  mbd_sim *s = ctx;
+  const mbd_reduced *r = s->red;
+  mbd_data *w = s->dw;
+  const int ni = r->ni, *qi = r->qi;
+  double *q = w->q, *qd = w->qd;
+  const double *o = w->red;
   for (int k = 0; k < ni; k++) {
-    w->q[r->qi[k]] = y[k];
-    w->qd[r->qi[k]] = y[ni + k];
+    q[qi[k]] = y[k];
+    qd[qi[k]] = dydt[k] = y[ni + k];
   }
   w->t = t;
-  s->dw_red = mbd_forward_reduced_stage(m, w, r) == 0;
-  if (!s->dw_red) {
-    mbd_reduced_positions(m, w, r);
-    if ((rc = mbd_forward(m, w, err)) != MBD_OK) return rc;
-  }
+  s->end_ok = 0;
+  /* mbd_forward_reduced_stage (prepared), the slope written directly (the
+   * stage's q̈_I is read from dydt alone, not from w->qdd) */
+  if (s->st_fn) s->st_fn(w->in, s->st_h, w->red);
+  else mbd_eval_prepared(w, &w->red_hoist[3 * (r - s->m->red) + 2], r->tape_stage, w->red);
+  w->dyn_valid = 0;
+  if (!(s->dw_red = isfinite(o[r->schk]) != 0)) return ode_red_general(s, y, dydt, err);
+  for (int k = 0; k < ni; k++) dydt[ni + k] = o[k];
+  return MBD_OK;
+}
+
+/* mbd_reduced_run_prepared on s->dw, by the generated code directly */
+static inline int red_run(mbd_sim *s, mbd_data *w)
+{
+  if (!s->rt_fn) return mbd_reduced_run_prepared(s->m, w, s->red);
+  s->rt_fn(w->in, s->rt_h, w->red);
+  w->dyn_valid = 0;
+  return !isfinite(w->red[s->red->chk]);
+}
+
+/* ode_red at the new point of a step (DOPRI5's last stage): the run tape
+ * instead of the stage tape, whose q̈_I it gives bit for bit, so that the
+ * step's end (reduced_step_end) needs no evaluation of its own.  Where the
+ * run tape's check fails, the stage decides as ode_red would, and the
+ * step's end evaluates again (and then takes the general path). */
+static int ode_red_end(void *ctx, double t, const double *y, double *dydt, mbd_err *err)
+{
+  mbd_sim *s = ctx;
+  const mbd_reduced *r = s->red;
+  mbd_data *w = s->dw;
+  const int ni = r->ni, *qi = r->qi;
+  double *q = w->q, *qd = w->qd;
+  const double *o = w->red + r->qdd;
   for (int k = 0; k < ni; k++) {
-    dydt[k] = y[ni + k];
-    dydt[ni + k] = w->qdd[r->qi[k]];
+    q[qi[k]] = y[k];
+    qd[qi[k]] = dydt[k] = y[ni + k];
   }
+  w->t = t;
+  if (red_run(s, w)) return ode_red(ctx, t, y, dydt, err);
+  s->end_ok = s->dw_red = 1;
+  for (int k = 0; k < ni; k++) dydt[ni + k] = o[qi[k]];
   return MBD_OK;
 }
 
@@ -677,7 +748,9 @@ static int event_fn(mbd_sim *s, int kind, int idx, double t, double *val, mbd_er
   if (rc != MBD_OK) return rc;
   switch (kind) {
   case FN_GAP:
-    mbd_positions(m, s->dw);
+    /* in a reduced mode interp() completed g and D with the state (the
+     * mode's position tape: the gaps the step's end saw too) */
+    if (!s->ir) mbd_positions(m, s->dw);
     *val = s->dw->pos[m->contacts[idx].comp0];
     break;
   case FN_FORCE:
@@ -710,7 +783,7 @@ static int gap_rate_at(mbd_sim *s, int c, double t, double *g, double *gd, mbd_e
   const mbd_model *m = s->m;
   int rc = interp(s, t, err), k = m->contacts[c].comp0;
   if (rc != MBD_OK) return rc;
-  mbd_positions(m, s->dw);
+  if (!s->ir) mbd_positions(m, s->dw);   /* (a reduced mode's interp() did) */
   const double *D = s->dw->pos + m->ncomp + (size_t)k * m->nq;
   double r = 0.0;
   for (int j = 0; j < m->nq; j++) r += D[j] * s->dw->qd[j];
@@ -1551,19 +1624,43 @@ static int event_tangents(mbd_sim *s, int c, double tstar, mbd_err *err)
  * gaps at the independent state the integrator reached, by the run tape
  * (the stages computed q̈_I alone: ode_red), then the dependent coordinates
  * and rates from them, which puts the state on the constraints without a
- * projection.  0, or 1 when the general path must run (project, evaluate,
- * and report any error). */
+ * projection.  DOPRI5's last stage was that evaluation (ode_red_end, in
+ * s->dw); RK4's end is evaluated here, in s->dw too (its prefix is
+ * current), and is the next step's first stage (give_slope).  0, or 1 when
+ * the general path must run (project, evaluate, and report any error). */
 static int reduced_step_end(mbd_sim *s, mbd_data *d)
 {
   const mbd_model *m = s->m;
   const mbd_reduced *r = s->red;
-  s->nfwd++;
-  if (mbd_forward_reduced(m, d, r)) {
-    mbd_reduced_complete(m, d, r);   /* then projected and evaluated in full */
-    return 1;
+  mbd_data *w = s->dw;
+  if (!s->end_ok) {
+    const int *qi = r->qi;
+    s->nfwd++;
+    for (int k = 0; k < r->ni; k++) {
+      w->q[qi[k]] = d->q[qi[k]];
+      w->qd[qi[k]] = d->qd[qi[k]];
+    }
+    w->t = d->t;
+    (void)red_run(s, w);   /* checked by mbd_reduced_take */
   }
-  mbd_reduced_complete(m, d, r);
-  return 0;
+  s->end_ok = 0;
+  return mbd_reduced_take(m, d, w, r);
+}
+
+/* The reduced tapes' prefixes made current in s->dw and their generated
+ * code taken (at a mode start, after sync_work; and in a copy or fork of a
+ * run, whose s->dw is its own) */
+static void red_prepare(mbd_sim *s)
+{
+  const mbd_model *m = s->m;
+  s->st_fn = s->rt_fn = NULL;
+  if (s->red) {
+    const mbd_hoist *h = &s->dw->red_hoist[3 * (s->red - m->red)];
+    mbd_reduced_refresh(m, s->dw, s->red);
+    if (h[0].n && (s->rt_fn = mbd_tape_rest(s->red->tape))) s->rt_h = h[0].h;
+    if (h[2].n && (s->st_fn = mbd_tape_rest(s->red->tape_stage))) s->st_h = h[2].h;
+  }
+  s->dw_red = s->end_ok = 0;
 }
 
 /* state at the start of a step: forces, gaps, fail flags */
@@ -1575,14 +1672,25 @@ static int step_start(mbd_sim *s, mbd_data *d, mbd_err *err)
   s->red = s->use_red && !s->o.friction ? mbd_reduced_mode(m, d) : NULL;
   s->ir = s->red ? s->integ_r[s->red->ni] : NULL;
   if (s->ir) mbd_integ_reset(s->ir);
-  s->dw_red = 0;
+  /* s->dw has the run's parameters now (sync_work before every mode start)
+   * and nothing writes them until the next: the reduced tapes' prefixes
+   * are made current once here, not at every stage */
+  red_prepare(s);
   give_slope(s, d);
   if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) return rc;
   if ((rc = fr_start(s, d, err)) != MBD_OK) return rc;
   memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
-  gaps(m, d, s->g0, s->gd0);
+  /* g and D came with the forward evaluation (the dynamics tape's outputs
+   * are the position tape's nodes); g0_src says which for mbd_sim_fork */
+  if (d->dyn_valid) {
+    memcpy(d->pos, d->dyn + m->dyn.g, (size_t)m->ncomp * ((size_t)m->nq + 1) * sizeof(double));
+    gaps_from_pos(m, d, s->g0, s->gd0);
+    s->g0_src = 1;
+  } else {
+    gaps(m, d, s->g0, s->gd0);
+    s->g0_src = 0;
+  }
   slide_speeds(s, d);
-  s->g0_src = 0;
   if (s->o.energy) mbd_aux(m, d);
   else mbd_fails(m, d);
   if ((rc = check_fails(m, d, d->t, err)) != MBD_OK) return rc;
@@ -1669,7 +1777,9 @@ loop:
     double t = d->t;
     if (s->ir) {
       const mbd_reduced *r = s->red;
-      pack_red(r, d, s->yr);
+      /* s->yr is [q_I | q̇_I] of d already: the integrator left it there,
+       * or give_slope packed it (a mode start, a step the general path
+       * ended), and nothing writes d's q_I in between */
       if (s->nt == 0) {
         rc = mbd_integ_step(s->ir, ode_red, s, &t, s->yr, &h, isfinite(t_end) ? t_end : 1e300, err);
       } else {
@@ -1703,11 +1813,26 @@ loop:
           (rc = sim_forward(s, d, err)) != MBD_OK)
         goto error;
     }
-    give_slope(s, d);
+    if (red_end && s->nt == 0) {
+      /* the integrator's own end point: DOPRI5 has its slope (k7, the run
+       * tape's); RK4 gets the run tape's as its end slope, the next step's
+       * first stage (first same as last), which an interpolation of this
+       * step then need not evaluate */
+      if (s->o.method == MBD_INTEG_RK4) {
+        const mbd_reduced *r = s->red;
+        for (int k = 0; k < r->ni; k++) {
+          s->yi[k] = d->qd[r->qi[k]];
+          s->yi[r->ni + k] = d->qdd[r->qi[k]];
+        }
+        mbd_integ_set_end_slope(s->ir, s->yi);
+      }
+    } else {
+      give_slope(s, d);
+    }
     if (s->nt > 0 && red_end) red_tangents_end(s, d);
     else if (s->nt > 0 && (rc = give_slope_tangents(s, d, err)) != MBD_OK) goto error;
     double best_t = INFINITY;
-    int best_kind = -1, best_idx = -1;
+    int best_kind = -1, best_idx = -1, fail_nan = 0;
     {
       /* impacts: the first downward zero crossing of an inactive gap,
        * including dips below zero and back inside the step.  g and D at
@@ -1719,6 +1844,8 @@ loop:
         const double *D = d->pos + m->ncomp + (size_t)k * nq;
         double gc1 = d->pos[k], gdc1 = 0.0;
         for (int j = 0; j < nq; j++) gdc1 += D[j] * d->qd[j];
+        s->g1[c] = gc1;   /* the next step's start, if this one ends without an event */
+        s->gd1[c] = gdc1;
         double a = t0, b;
         double fa = s->g0[c], fb;
         if (!(fa > 0.0)) continue;
@@ -1769,7 +1896,12 @@ loop:
       else mbd_fails(m, d);
       for (int i = 0; i < m->n_fails; i++) {
         /* NaN at the end of the step: an error unless an event comes first */
-        if (d->aux[m->aux.fails + i] == 0.0 || isnan(d->aux[m->aux.fails + i])) continue;
+        double fi = d->aux[m->aux.fails + i];
+        if (fi == 0.0) continue;
+        if (isnan(fi)) {
+          fail_nan = 1;
+          continue;
+        }
         double root;
         if ((rc = locate(s, FN_FAIL, i, t0, 1.0, t1, -1.0, &root, err)) != MBD_OK) goto error;
         if (root < best_t) {
@@ -1812,20 +1944,25 @@ loop:
       }
       fr_commit(s, d, t0, t1, best_kind < 0 ? t1 : best_t);
     }
-    if (best_kind < 0 && (rc = check_fails(m, d, t1, err)) != MBD_OK) goto error;
+    if (best_kind < 0 && fail_nan && (rc = check_fails(m, d, t1, err)) != MBD_OK) goto error;
     if (best_kind < 0) {
       /* an ordinary step */
       if (s->o.energy) {
         double e = d->aux[m->aux.kinetic] + d->aux[m->aux.potential];
         if (fabs(e - s->e_mode) > s->drift) s->drift = fabs(e - s->e_mode);
       }
-      /* the end of this step is the start of the next: reuse its forces,
-       * gaps (d->pos, from the forward evaluation) and fail flags (d->aux) */
+      /* the end of this step is the start of the next: reuse its forces and
+       * gaps (from the forward evaluation).  Its fail flags are all 0, as
+       * s->fail0 is already: a condition that holds is an event, a NaN an
+       * error (check_fails). */
       memcpy(s->lam0, d->lambda, (size_t)m->ncomp * sizeof(double));
-      gaps_from_pos(m, d, s->g0, s->gd0);
+      for (int c = 0; c < m->nc; c++)
+        if (!d->active[c]) {
+          s->g0[c] = s->g1[c];
+          s->gd0[c] = s->gd1[c];
+        }
       slide_speeds(s, d);
       s->g0_src = red_end ? 2 : 1;
-      for (int i = 0; i < m->n_fails; i++) s->fail0[i] = d->aux[m->aux.fails + i] != 0.0;
       s->h_next = h;
       if (notify(s, d, NULL)) goto completed;
       continue;
@@ -1995,6 +2132,8 @@ static int sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_da
   if ((rc = mbd_integ_copy(di, src->ir ? src->ir : src->integ, dst, err)) != MBD_OK) return rc;
   dst->red = src->red;
   dst->ir = src->ir ? di : NULL;
+  if (src->red)   /* the reduced integrator's state, which the step loop reads as it is */
+    memcpy(dst->yr, src->yr, 2 * (size_t)src->red->ni * sizeof(double));
   dst->dw_red = 0;
   memcpy(dst->g0, src->g0, (size_t)m->nc * sizeof(double));
   memcpy(dst->gd0, src->gd0, (size_t)m->nc * sizeof(double));
@@ -2021,6 +2160,7 @@ static int sim_copy(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_da
   }
   memcpy(dd->cache_dep, sd->cache_dep, 2 * (size_t)m->nq * sizeof(int));
   sync_work(dst, dd);
+  red_prepare(dst);
   return MBD_OK;
 }
 
@@ -2036,6 +2176,7 @@ int mbd_sim_fork(mbd_sim *dst, mbd_data *dd, const mbd_sim *src, const mbd_data 
   if ((rc = sim_copy(dst, dd, src, sd, err)) != MBD_OK) return rc;
   if ((rc = mbd_floor_ahead(m, dd, level, err)) != MBD_OK) return rc;
   sync_work(dst, dd);
+  red_prepare(dst);   /* at the new floor */
   /* the step start's gaps at the new floor, from the tape that gave them */
   switch (dst->g0_src) {
   case 0:

@@ -45,6 +45,12 @@ static const double
  * must keep its treatment of NaN: the other argument) */
 static inline double max_abs(double x, double y) { return x > y || y != y ? x : y; }
 
+/* C's fmax and fmin, inline, with glibc's results on x86-64 (maxsd/minsd:
+ * of two equal values the second; a NaN gives the other argument): gcc
+ * calls libm for them, seven times a step */
+static inline double max2(double x, double y) { return x != x ? y : y != y ? x : x > y ? x : y; }
+static inline double min2(double x, double y) { return x != x ? y : y != y ? x : x < y ? x : y; }
+
 static double weight(const mbd_integ *s, double a, double b)
 {
   return s->atol + s->rtol * max_abs(fabs(a), fabs(b));
@@ -107,48 +113,58 @@ static const double A2[] = {a21}, A3[] = {a31, a32}, A4[] = {a41, a42, a43},
 
 /* Stages 2..7 of a step of size h from (t, y); k1 given.  ynew = the 5th
  * order result, k[6] = f(t + h, ynew).  *errn = RMS weighted error.  With
- * tangents (s->step_ft) each stage's tangent right after it. */
-
-static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
-                  const double *y, double h, double *errn, mbd_err *err)
+ * tangents (s->step_ft) each stage's tangent right after it.  n = s->n
+ * (a constant in the specialised steps: mbd_integ__dopri5_step). */
+MBD_INTEG_ALWAYS_INLINE
+static inline int stages_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
+                           const double *y, double h, double *errn, mbd_err *err, const size_t n)
 {
-  const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3],
          *k5 = s->k[4], *k6 = s->k[5], *k7 = s->k[6];
   double *yt = s->ytmp, *yn = s->ynew, sum = 0.0, e, sk;
   size_t i;
   int rc;
 
+  MBD_INTEG_UNROLL
+
   for (i = 0; i < n; i++) yt[i] = y[i] + h * a21 * k1[i];
   if ((rc = mbd_integ__eval(s, f, ctx, t + c2 * h, yt, k2, 2, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c2 * h, yt, 1, A2, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++) yt[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c3 * h, yt, k3, 3, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c3 * h, yt, 2, A3, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c4 * h, yt, k4, 4, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c4 * h, yt, 3, A4, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t + c5 * h, yt, k5, 5, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t + c5 * h, yt, 4, A5, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++)
     yt[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i]
                         + a65 * k5[i]);
   if ((rc = mbd_integ__eval(s, f, ctx, t1, yt, k6, 6, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t1, yt, 5, A6, h, 0, err)))
     return rc;
+  MBD_INTEG_UNROLL
   for (i = 0; i < n; i++)
     yn[i] = y[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i]
                         + a76 * k6[i]);
-  if ((rc = mbd_integ__eval(s, f, ctx, t1, yn, k7, 7, err))) return rc;
+  /* the new point's slope, by f_end when the caller wants more there */
+  if ((rc = mbd_integ__eval(s, s->f_end ? s->f_end : f, ctx, t1, yn, k7, 7, err))) return rc;
   if (s->step_ft && (rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t1, yn, 6, A7, h, 1, err)))
     return rc;
+
+  MBD_INTEG_UNROLL
 
   for (i = 0; i < n; i++) {
     e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i]
@@ -162,19 +178,41 @@ static int stages(mbd_integ *s, mbd_ode_fn f, void *ctx, double t, double t1,
   return MBD_OK;
 }
 
-int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
-                           double *y, double *h, double tmax, mbd_err *err)
+/* The dense-output coefficients of the accepted step (n as in stages_n). */
+MBD_INTEG_ALWAYS_INLINE
+static inline void dense_coeffs_n(mbd_integ *s, const double *y, double hs, const size_t n)
 {
-  const size_t n = s->n;
+  const double *y1 = s->ynew, *k1 = s->k[0], *k3 = s->k[2], *k4 = s->k[3], *k5 = s->k[4],
+               *k6 = s->k[5], *k7 = s->k[6];
+  double *r1 = s->rc[0], *r2 = s->rc[1], *r3 = s->rc[2], *r4 = s->rc[3], *r5 = s->rc[4];
+  MBD_INTEG_UNROLL
+  for (size_t i = 0; i < n; i++) {
+    double ydiff = y1[i] - y[i], bspl = hs * k1[i] - ydiff;
+    r1[i] = y[i];
+    r2[i] = ydiff;
+    r3[i] = bspl;
+    r4[i] = ydiff - hs * k7[i] - bspl;
+    r5[i] = hs * (d1 * k1[i] + d3 * k3[i] + d4 * k4[i] + d5 * k5[i] + d6 * k6[i] + d7 * k7[i]);
+  }
+}
+
+
+/* The step with n = s->n, a constant for the common small sizes
+ * (mbd_integ__dopri5_step), so that the compiler unrolls the loops over the
+ * state: the same operations in the same order, the same bits. */
+MBD_INTEG_ALWAYS_INLINE
+static inline int dopri5_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
+                                double *h, double tmax, mbd_err *err, const size_t n)
+{
   const double t0 = *t;
   const double hmax = s->hmax > 0.0 ? s->hmax : HUGE_VAL;
-  const double hmin = s->hmin > 0.0 ? s->hmin : 1e-14 * fmax(1.0, fabs(t0));
+  const double hmin = s->hmin > 0.0 ? s->hmin : 1e-14 * max2(1.0, fabs(t0));
   double *k1 = s->k[0], *k7 = s->k[6];
   double hh, hs = 0.0, t1, errn, fac11, fac, hnew = 0.0, hreq;
   int rc, retries = 0, rejected = 0, clipped;
-  size_t i;
 
-  rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
+  if ((rc = mbd_integ__state_ok(s, y, t0, err, n)) != MBD_OK) return rc;
+  rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err, n);
   if (rc != MBD_OK) return rc;
   if (s->step_ft && (rc = mbd_integ__start_tangent(s, f, s->step_ft, ctx, t0, y, s->step_dy,
                                                    s->step_ldy, err)) != 0)
@@ -184,7 +222,7 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
     rc = hinit(s, f, ctx, t0, y, hmax, &hh, err);
     if (rc != MBD_OK) return rc;
   }
-  hh = fmin(hh, hmax);
+  hh = min2(hh, hmax);
   hreq = hh;
 
   for (;;) {
@@ -196,7 +234,7 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
     hs = clipped ? tmax - t0 : hh;
     t1 = clipped ? tmax : t0 + hs;
 
-    rc = stages(s, f, ctx, t0, t1, y, hs, &errn, err);
+    rc = stages_n(s, f, ctx, t0, t1, y, hs, &errn, err, n);
     if (rc < 0) return rc;
     if (rc > 0) {   /* f asked for a smaller step */
       if (++retries > MBD_INTEG_MAX_RETRY)
@@ -210,32 +248,20 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
     }
     fac11 = pow(errn, 0.2 - 0.75 * BETA);
     fac = fac11 / pow(s->facold, BETA);
-    fac = fmax(1.0 / FACMAX, fmin(1.0 / FACMIN, fac / SAFE));
+    fac = max2(1.0 / FACMAX, min2(1.0 / FACMIN, fac / SAFE));
     if (errn <= 1.0) {
-      hnew = fmin(hs / fac, hmax);
-      s->facold = fmax(errn, 1e-4);
-      if (rejected) hnew = fmin(hnew, hs);
-      else if (clipped) hnew = fmax(hnew, hreq);
+      hnew = min2(hs / fac, hmax);
+      s->facold = max2(errn, 1e-4);
+      if (rejected) hnew = min2(hnew, hs);
+      else if (clipped) hnew = max2(hnew, hreq);
       break;
     }
-    hh = hs / fmin(1.0 / FACMIN, fac11 / SAFE);
+    hh = hs / min2(1.0 / FACMIN, fac11 / SAFE);
     rejected = 1;
   }
 
-  {
-    double *y1 = s->ynew, *r1 = s->rc[0], *r2 = s->rc[1], *r3 = s->rc[2],
-           *r4 = s->rc[3], *r5 = s->rc[4];
-    for (i = 0; i < n; i++) {
-      double ydiff = y1[i] - y[i], bspl = hs * k1[i] - ydiff;
-      r1[i] = y[i];
-      r2[i] = ydiff;
-      r3[i] = bspl;
-      r4[i] = ydiff - hs * k7[i] - bspl;
-      r5[i] = hs * (d1 * k1[i] + d3 * s->k[2][i] + d4 * s->k[3][i]
-                    + d5 * s->k[4][i] + d6 * s->k[5][i] + d7 * k7[i]);
-    }
-  }
-  mbd_integ__accept(s, f, ctx, t0, t1, y);
+  dense_coeffs_n(s, y, hs, n);
+  mbd_integ__accept(s, f, ctx, t0, t1, y, n);
   memcpy(s->dy1, k7, n * sizeof *k7);
   s->dy1_ok = 1;
   if (s->step_ft) {
@@ -246,6 +272,16 @@ int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   *t = t1;
   *h = hnew;
   return MBD_OK;
+}
+
+int mbd_integ__dopri5_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
+                           double *y, double *h, double tmax, mbd_err *err)
+{
+  switch (s->n) {   /* the reduced walkers' [q_I | q̇_I]: 2, 3 coordinates */
+  case 4: return dopri5_step_n(s, f, ctx, t, y, h, tmax, err, 4);
+  case 6: return dopri5_step_n(s, f, ctx, t, y, h, tmax, err, 6);
+  default: return dopri5_step_n(s, f, ctx, t, y, h, tmax, err, s->n);
+  }
 }
 
 /* CONTD5: y(t0 + theta h) on the last accepted step. */

@@ -96,10 +96,12 @@ void mbd_integ_set_tol(mbd_integ *s, double rtol, double atol)
   s->atol = atol;
 }
 
-/* hmin <= 0 (or NaN) restores the default 1e-14*max(1,|t|); hmax <= 0 (or
- * NaN) means no bound. */
 void mbd_integ_set_f_finite(mbd_integ *s, int yes) { s->f_finite = yes != 0; }
 
+void mbd_integ_set_end_fn(mbd_integ *s, mbd_ode_fn f_end) { s->f_end = f_end; }
+
+/* hmin <= 0 (or NaN) restores the default 1e-14*max(1,|t|); hmax <= 0 (or
+ * NaN) means no bound. */
 void mbd_integ_set_hlimits(mbd_integ *s, double hmin, double hmax)
 {
   if (!s) return;
@@ -168,6 +170,13 @@ void mbd_integ_set_slope(mbd_integ *s, double t, const double *y, const double *
   s->tgiven_ok = 0;   /* its tangents, if any, come after (set_slope_tangents) */
 }
 
+void mbd_integ_set_end_slope(mbd_integ *s, const double *dydt)
+{
+  if (!s->have_step || s->dy1_ok) return;
+  memcpy(s->dy1, dydt, s->n * sizeof(double));
+  s->dy1_ok = 1;
+}
+
 void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1)
 {
   if (t0) *t0 = s && s->have_step ? s->t0 : NAN;
@@ -209,21 +218,17 @@ int mbd_integ_copy(mbd_integ *dst, const mbd_integ *src, void *ctx, mbd_err *err
 int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
                    double *h, double tmax, mbd_err *err)
 {
-  const char *name;
   if (!s || !f || !t || !y || !h)
     return mbd_err_set(err, MBD_EINVAL, "integ: step: NULL argument");
-  name = mbd_integ_name(s->kind);
   if (!isfinite(*t) || !isfinite(tmax) || !(tmax > *t))
     return mbd_err_set(err, MBD_EINVAL,
                        "integ: %s: need finite t < tmax (t = %.17g, tmax = %.17g)",
-                       name, *t, tmax);
+                       mbd_integ_name(s->kind), *t, tmax);
   if (isnan(*h) || (s->kind == MBD_INTEG_RK4 && !(*h > 0.0)))
     return mbd_err_set(err, MBD_EINVAL, "integ: %s: invalid step size h = %g at t = %.17g",
-                       name, *h, *t);
-  if (!mbd_integ__finite(y, s->n))
-    return mbd_err_set(err, MBD_ENONFINITE,
-                       "integ: %s: non-finite state at t = %.17g", name, *t);
-  s->have_tan = 0;
+                       mbd_integ_name(s->kind), *h, *t);
+  /* the state's finiteness is checked by the steps (mbd_integ__state_ok), at
+   * their constant size */
   if (s->kind == MBD_INTEG_RK4)
     return mbd_integ__rk4_step(s, f, ctx, t, y, h, tmax, err);
   return mbd_integ__dopri5_step(s, f, ctx, t, y, h, tmax, err);
@@ -296,24 +301,11 @@ int mbd_integ_interp(mbd_integ *s, double t, double *y, mbd_err *err)
 
 /* ---- shared helpers ---------------------------------------------------- */
 
-int mbd_integ__finite(const double *v, size_t n)
-{
-  size_t i;
-  for (i = 0; i < n; i++)
-    if (!isfinite(v[i])) return 0;
-  return 1;
-}
-
-int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
-                    const double *y, double *dy, int stage, mbd_err *err)
+int mbd_integ__eval_checked(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                            const double *y, double *dy, int stage, mbd_err *err)
 {
   size_t i;
   int rc;
-  if (s->f_finite) {
-    rc = f(ctx, t, y, dy, err);
-    s->nfev++;
-    return rc;
-  }
   if (!mbd_integ__finite(y, s->n))
     return mbd_err_set(err, MBD_ENONFINITE,
                        "integ: %s: non-finite stage state (stage %d) at t = %.17g",
@@ -330,15 +322,10 @@ int mbd_integ__eval(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
   return MBD_OK;
 }
 
-int mbd_integ__start_slope(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
-                           const double *y, double *k1, mbd_err *err)
+int mbd_integ__start_slope_given(mbd_integ *s, mbd_ode_fn f, void *ctx, double t,
+                                 const double *y, double *k1, mbd_err *err)
 {
   int rc;
-  if (s->have_step && s->dy1_ok && f == s->f && ctx == s->ctx && t == s->t1
-      && memcmp(y, s->y1, s->n * sizeof *y) == 0) {
-    memcpy(k1, s->dy1, s->n * sizeof *k1);
-    return MBD_OK;
-  }
   if (s->given_ok && t == s->given_t && memcmp(y, s->given_y, s->n * sizeof *y) == 0) {
     memcpy(k1, s->given_dy, s->n * sizeof *k1);
     return MBD_OK;
@@ -405,16 +392,3 @@ void mbd_integ__tan_accept(mbd_integ *s, mbd_ode_tangent_fn ft, double *dy, size
   s->have_tan = 1;
 }
 
-void mbd_integ__accept(mbd_integ *s, mbd_ode_fn f, void *ctx, double t0,
-                       double t1, const double *y)
-{
-  size_t bytes = s->n * sizeof(double);
-  memcpy(s->y0, y, bytes);
-  memcpy(s->dy0, s->k[0], bytes);
-  memcpy(s->y1, s->ynew, bytes);
-  s->t0 = t0;
-  s->t1 = t1;
-  s->f = f;
-  s->ctx = ctx;
-  s->have_step = 1;
-}

@@ -65,6 +65,17 @@ void mbd_integ_set_hlimits(mbd_integ *s, double hmin, double hmax);
  * evaluation).  Default 0: the stepper checks. */
 void mbd_integ_set_f_finite(mbd_integ *s, int yes);
 
+/* The evaluation at a step's end point (NULL: f itself).  DOPRI5's last
+ * stage k7 = f(t1, y1), the slope at the new point (first same as last),
+ * is computed by f_end with the step's ctx, on rejected steps too: the same
+ * slope as f's, and whatever more the caller wants at every end point (the
+ * hybrid driver: the forces, gaps and dependent coordinates of its reduced
+ * equations there, in the same evaluation).  So when an accepted DOPRI5
+ * step returns, the last call of f_end was at the new (t, y), and no other
+ * evaluation came after it.  RK4 does not call it: its end point is no
+ * stage of its step. */
+void mbd_integ_set_end_fn(mbd_integ *s, mbd_ode_fn f_end);
+
 /* Forget everything cached (after a discontinuity such as an impact). */
 void mbd_integ_reset(mbd_integ *s);
 
@@ -82,6 +93,14 @@ int mbd_integ_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
  * exactly this (t, y) uses it as its first stage instead of evaluating f.
  * Cleared by mbd_integ_reset. */
 void mbd_integ_set_slope(mbd_integ *s, double t, const double *y, const double *dydt);
+
+/* The slope f(t1, y1) at the end point of the last step, computed by the
+ * caller there (y as the step returned it): kept as the step's end slope,
+ * so that the next step from that unchanged point starts with it (first
+ * same as last) and an interpolation of the step (RK4's cubic Hermite)
+ * does not evaluate it.  Ignored when the end slope is known already
+ * (DOPRI5: k7) or there is no step. */
+void mbd_integ_set_end_slope(mbd_integ *s, const double *dydt);
 
 /* Bounds of the last step. */
 void mbd_integ_last_step(const mbd_integ *s, double *t0, double *t1);

@@ -25,10 +25,13 @@
 static const double A2[] = {0.5}, A3[] = {0.0, 0.5}, A4[] = {0.0, 0.0, 1.0},
                     B[] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
 
-int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
-                        double *y, double *h, double tmax, mbd_err *err)
+/* The step with n = s->n, a constant for the common small sizes
+ * (mbd_integ__rk4_step), so that the compiler unrolls the loops over the
+ * state: the same operations in the same order, the same bits. */
+MBD_INTEG_ALWAYS_INLINE
+static inline int rk4_step_n(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t, double *y,
+                             double *h, double tmax, mbd_err *err, const size_t n)
 {
-  const size_t n = s->n;
   double *k1 = s->k[0], *k2 = s->k[1], *k3 = s->k[2], *k4 = s->k[3];
   double *yt = s->ytmp, *yn = s->ynew;
   const double t0 = *t;
@@ -36,7 +39,8 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   int rc, retries = 0;
   size_t i;
 
-  rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err);
+  if ((rc = mbd_integ__state_ok(s, y, t0, err, n)) != MBD_OK) return rc;
+  rc = mbd_integ__start_slope(s, f, ctx, t0, y, k1, err, n);
   if (rc != MBD_OK) return rc;
   if (s->step_ft && (rc = mbd_integ__start_tangent(s, f, s->step_ft, ctx, t0, y, s->step_dy,
                                                    s->step_ldy, err)) != 0)
@@ -51,17 +55,20 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
       t1 = t0 + hs;
     }
     /* each stage's tangent right after the stage (ft reuses f's work) */
+    MBD_INTEG_UNROLL
     for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k1[i];
     rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k2, 2, err);
     if (rc == MBD_OK && s->step_ft)
       rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t0 + 0.5 * hs, yt, 1, A2, hs, 0, err);
     if (rc == MBD_OK) {
+      MBD_INTEG_UNROLL
       for (i = 0; i < n; i++) yt[i] = y[i] + 0.5 * hs * k2[i];
       rc = mbd_integ__eval(s, f, ctx, t0 + 0.5 * hs, yt, k3, 3, err);
     }
     if (rc == MBD_OK && s->step_ft)
       rc = mbd_integ__stage_tangent(s, s->step_ft, ctx, t0 + 0.5 * hs, yt, 2, A3, hs, 0, err);
     if (rc == MBD_OK) {
+      MBD_INTEG_UNROLL
       for (i = 0; i < n; i++) yt[i] = y[i] + hs * k3[i];
       rc = mbd_integ__eval(s, f, ctx, t1, yt, k4, 4, err);
     }
@@ -78,6 +85,8 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
                          retries, t0, hh);
   }
 
+  MBD_INTEG_UNROLL
+
   for (i = 0; i < n; i++)
     yn[i] = y[i] + hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
   if (!mbd_integ__finite(yn, n))
@@ -85,7 +94,7 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
                        "integ: rk4: non-finite result of the step at t = %.17g "
                        "(h = %g)", t0, hs);
 
-  mbd_integ__accept(s, f, ctx, t0, t1, y);
+  mbd_integ__accept(s, f, ctx, t0, t1, y, n);
   s->dy1_ok = 0;
   if (s->step_ft) {
     mbd_integ__tan_comb(s, s->ty1, B, 4, hs);
@@ -95,6 +104,16 @@ int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
   memcpy(y, yn, n * sizeof *y);
   *t = t1;
   return MBD_OK;
+}
+
+int mbd_integ__rk4_step(mbd_integ *s, mbd_ode_fn f, void *ctx, double *t,
+                        double *y, double *h, double tmax, mbd_err *err)
+{
+  switch (s->n) {   /* the reduced walkers' [q_I | q̇_I]: 2, 3 coordinates */
+  case 4: return rk4_step_n(s, f, ctx, t, y, h, tmax, err, 4);
+  case 6: return rk4_step_n(s, f, ctx, t, y, h, tmax, err, 6);
+  default: return rk4_step_n(s, f, ctx, t, y, h, tmax, err, s->n);
+  }
 }
 
 /* The end slope dy1 = f(t1, y1), evaluated when first needed; with the
