@@ -183,6 +183,36 @@ static void test_pca(void)
   tap_ok(mbd_mfpt_mesh_from_mc(&r, 7, 1, 0.0, 4, &mh, &err) == MBD_EINVAL, "mesh: 7 dimensions are refused");
 }
 
+/* the box over the visited states' 1 % ... 99 % quantiles: one far state
+ * (as the compass walker's phi1 = 5.96 among states near 0.2 at 3 mm) does
+ * not stretch it; meshes whose n - 1 doubles are nested */
+static void test_mesh_box(void)
+{
+  enum { N = 1000 };
+  static double st[N];
+  mbd_mfpt_mc_result r;
+  mbd_mfpt_mesh a, b, c9, c17;
+  mbd_err err;
+  memset(&r, 0, sizeof r);
+  for (int i = 0; i < N; i++) st[i] = 0.2 + 0.02 * mbd_mfpt_normal(3, (uint64_t)i, 0);
+  r.n_states = N;
+  r.states = st;
+  r.vmean[0] = 0.2;
+  r.vcov[0] = 0.02 * 0.02;
+  int rc = mbd_mfpt_mesh_from_mc(&r, 1, 0, 0.0, 12, &a, &err);
+  st[N / 2] = 5.96;   /* one far state */
+  rc |= mbd_mfpt_mesh_from_mc(&r, 1, 0, 0.0, 12, &b, &err);
+  double wa = a.z[0][11] - a.z[0][0], wb = b.z[0][11] - b.z[0][0], dmax = 0.0;
+  for (int j = 0; j < 12; j++) dmax = fmax(dmax, fabs(b.z[0][j] - a.z[0][j]));
+  tap_ok(rc == MBD_OK && wa > 4 * 0.02 && wa < 6 * 0.02 && fabs(wb - wa) < 0.05 * wa && dmax < 0.02 * wa,
+         "mesh: the box spans the 1 %% ... 99 %% quantiles widened by 5 %% each way (%.4g: 5.1 sd), one far state moves it by %.2g, "
+         "no vertex by more than %.2g", wa, wb - wa, dmax);
+  rc = mbd_mfpt_mesh_from_mc(&r, 1, 0, 0.0, 9, &c9, &err) | mbd_mfpt_mesh_from_mc(&r, 1, 0, 0.0, 17, &c17, &err);
+  int nested = rc == MBD_OK;
+  for (int j = 0; j < 9; j++) nested &= c9.z[0][j] == c17.z[0][2 * j];
+  tap_ok(nested, "mesh: the 9 vertices are every other of the 17 (refinement nested)");
+}
+
 static void test_rimless(void)
 {
   mbd_model *m = load("rimless");
@@ -454,6 +484,7 @@ int main(void)
   test_heights();
   test_pca();
   test_rimless();
+  test_mesh_box();
   test_compass();
   return tap_done();
 }

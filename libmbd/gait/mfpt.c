@@ -490,6 +490,8 @@ static void sym_eig(int n, const double *A0, double *w, double *V)
   }
 }
 
+#define MESH_TRIM 0.01   /* the share of the visited states a mesh box leaves out at each end */
+
 static int cmp_double(const void *x, const void *y)
 {
   double a = *(const double *)x, b = *(const double *)y;
@@ -537,8 +539,13 @@ int mbd_mfpt_mesh_from_mc(const mbd_mfpt_mc_result *r, int nv, int pca, double s
       zs[q] = s;
     }
     qsort(zs, (size_t)ns, sizeof *zs, cmp_double);
-    lo = zs[0];
-    hi = zs[ns - 1];
+    /* the box spans the states' MESH_TRIM … 1 − MESH_TRIM quantiles, not
+     * their range: one outlier (at 3 mm a state with φ1 = 5.96 rad among 601
+     * near 0.2) would set the box and with it the spacing of every cell;
+     * the few states beyond are clamped onto the box (mesh->clamp) */
+    long ilo = (long)floor(MESH_TRIM * (double)(ns - 1)), ihi = (long)ceil((1.0 - MESH_TRIM) * (double)(ns - 1));
+    lo = zs[ilo];
+    hi = zs[ihi];
     if (hi - lo < wmin) {
       double mid = 0.5 * (lo + hi);
       lo = mid - 0.5 * wmin;
@@ -547,8 +554,8 @@ int mbd_mfpt_mesh_from_mc(const mbd_mfpt_mc_result *r, int nv, int pca, double s
     double pad = 0.05 * (hi - lo);
     lo -= pad;
     hi += pad;
-    for (int j = 0; j < n; j++) {
-      double f = (double)j / (n - 1), even = lo + (hi - lo) * f, pos = f * (double)(ns - 1);
+    for (int j = 0; j < n; j++) {   /* the quantiles of the states in the box */
+      double f = (double)j / (n - 1), even = lo + (hi - lo) * f, pos = (double)ilo + f * (double)(ihi - ilo);
       long q0 = (long)floor(pos);
       if (q0 > ns - 2) q0 = ns - 2;
       double quant = zs[q0] + (pos - q0) * (zs[q0 + 1] - zs[q0]);

@@ -158,12 +158,16 @@ typedef struct mbd_mfpt_mesh {
  * mean; axes their principal axes (pca != 0: the covariance's eigenvectors,
  * largest first, each with its largest component positive) or the section
  * variables (pca = 0).  span > 0: the vertices evenly spaced over ±span
- * standard deviations along each axis.  span = 0: over the range of the
- * states' coordinates along the axis, widened by 5 % each way, the inner
- * vertices mostly by the coordinates' quantiles (vertex j at 0.1 × the even
- * point + 0.9 × the quantile j/(n−1)): the heavy tails (states a step or two
- * before a fall) are covered, the core, where the walkers spend their time,
- * is fine (on the compass walker 0.9 came closer to Monte Carlo than 0.5,
+ * standard deviations along each axis.  span = 0: over the 1 % … 99 %
+ * quantiles of the states' coordinates along the axis, widened by 5 % each
+ * way (not their range: at 3 mm one state of the compass walker's 601 lies
+ * at φ1 = 5.96 rad, the rest near 0.2, and a box to it coarsened every
+ * cell; the states beyond are for mesh->clamp), the inner vertices mostly by
+ * the quantiles of the states in the box (vertex j at 0.1 × the even point
+ * + 0.9 × the quantile j/(n−1), a fixed function of j/(n−1): meshes whose
+ * n − 1 doubles are nested): the tails (states a step or two before a fall)
+ * are covered, the core, where the walkers spend their time, is fine (on
+ * the compass walker 0.9 came closer to Monte Carlo than 0.5,
  * 0.75 or 1, and the section variables' axes closer than the principal
  * ones, whose covariance the tails dominate: doc/tutorial.md).  At least
  * 1e-6 (1 + |c|) wide.  Fewer than two states (every walk fell at its
