@@ -17,8 +17,9 @@ nodist_libmbd_libmbd_la_SOURCES =
 # -fvisibility=hidden: the shared library exports only the names libmbd/mbd.h
 # declares with MBD_API (doc/api.md)
 libmbd_libmbd_la_CFLAGS = $(AM_CFLAGS) $(XML2_CFLAGS) $(OPENMP_CFLAGS) -fvisibility=hidden
-# CHOLMOD is opened with dlopen on first use (libmbd/linalg/la.c)
-libmbd_libmbd_la_LIBADD = $(XML2_LIBS) $(LAPACK_LIBS)
+# CHOLMOD and libxml2 are opened with dlopen on first use (libmbd/linalg/la.c,
+# libmbd/xml/load.c)
+libmbd_libmbd_la_LIBADD = $(LAPACK_LIBS)
 libmbd_libmbd_la_LDFLAGS = -version-info $(MBD_LT_VERSION) $(OPENMP_CFLAGS)
 
 # the one installed header (internal headers are noinst_HEADERS)

@@ -23,6 +23,22 @@ AC_SEARCH_LIBS([cos], [m])
 PKG_CHECK_MODULES([XML2], [libxml-2.0 >= 2.9], [],
   [AC_MSG_ERROR([libxml2 was not found. On Debian install it with: apt-get install libxml2-dev])])
 
+# libmbd is compiled against libxml2's headers but opens the library with
+# dlopen on the first model file it parses (libmbd/xml/load.c): a model read
+# from the cache of read files (libmbd/xml/spec_cache.c) loads neither
+# libxml2 nor ICU and libstdc++.  This is the name it opens: the soname of
+# the library pkg-config's XML2_LIBS link.
+AC_ARG_VAR([XML2_SONAME], [the libxml2 library libmbd opens to read model files (default: the soname of XML2_LIBS, else libxml2.so.2)])
+AC_MSG_CHECKING([the libxml2 library to open])
+AS_IF([test -z "$XML2_SONAME"], [
+  mbd_x2_file=`$CC $LDFLAGS -print-file-name=libxml2.so 2>/dev/null`
+  AS_IF([test -n "$mbd_x2_file" && test -f "$mbd_x2_file"],
+    [XML2_SONAME=`objdump -p "$mbd_x2_file" 2>/dev/null | sed -n 's/^ *SONAME *//p' | head -n 1`])
+  AS_IF([test -z "$XML2_SONAME"],
+    [AS_CASE([$host_os], [darwin*], [XML2_SONAME=libxml2.2.dylib], [XML2_SONAME=libxml2.so.2])])])
+AC_MSG_RESULT([$XML2_SONAME])
+AC_DEFINE_UNQUOTED([MBD_XML2_SONAME], ["$XML2_SONAME"], [the libxml2 library libmbd opens])
+
 # --- cairo (figures: mbd-run plot, the eigenvalue plot, basin images) ---
 PKG_CHECK_MODULES([CAIRO], [cairo >= 1.16], [],
   [AC_MSG_ERROR([cairo was not found. On Debian install it with: apt-get install libcairo2-dev])])

@@ -37,6 +37,7 @@
 #include "libmbd/compile/model.h"
 #include "libmbd/tape/tape_internal.h"
 #include "libmbd/util/alloc.h"
+#include "libmbd/util/cache.h"
 
 extern char **environ;
 
@@ -375,56 +376,8 @@ static void cleanup(const char *dir, const char *const *files, size_t n)
 #define CACHE_MAGIC "MBDCG001"
 #define TRAILER_SIZE 32   /* magic 8, size 8, hash 8, hash 8 */
 
-typedef struct hash2 {
-  uint64_t a, b;
-} hash2;
-
-static void fnv(hash2 *h, const void *p, size_t n)
-{
-  const unsigned char *c = p;
-  for (size_t i = 0; i < n; i++) {
-    h->a = (h->a ^ c[i]) * 0x100000001b3ULL;
-    h->b = (h->b ^ c[i]) * 0x100000001b3ULL;
-    h->b ^= h->b >> 29;
-  }
-}
-
-static hash2 hash_init(void)
-{
-  hash2 h = {0xcbf29ce484222325ULL, 0x84222325cbf29ce4ULL};
-  return h;
-}
-
-static void put64(unsigned char *p, uint64_t x)
-{
-  for (int i = 0; i < 8; i++) p[i] = (unsigned char)(x >> (8 * i));
-}
-
-static uint64_t get64(const unsigned char *p)
-{
-  uint64_t x = 0;
-  for (int i = 0; i < 8; i++) x |= (uint64_t)p[i] << (8 * i);
-  return x;
-}
-
 /* the cache directory, made if missing; 0 when usable */
-static int cache_dir(char *dir, size_t size)
-{
-  const char *x = getenv("XDG_CACHE_HOME"), *home = getenv("HOME"), *off = getenv("MBD_CODEGEN_CACHE");
-  struct stat sb;
-  char parent[4096];
-  if (off && (!strcmp(off, "off") || !strcmp(off, "0"))) return -1;
-  if (x && x[0] == '/') snprintf(parent, sizeof parent, "%s", x);
-  else if (home && home[0] == '/') snprintf(parent, sizeof parent, "%s/.cache", home);
-  else return -1;
-  if ((size_t)snprintf(dir, size, "%s/libmbd", parent) >= size) return -1;
-  if (mkdir(parent, 0700) != 0 && errno != EEXIST) return -1;
-  if (mkdir(dir, 0700) != 0 && errno != EEXIST) return -1;
-  if (lstat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode) || sb.st_uid != geteuid() ||
-      (sb.st_mode & 077) != 0)
-    return -1;
-  return 0;
-}
+static int cache_dir(char *dir, size_t size) { return mbd_cache_dir(dir, size, "MBD_CODEGEN_CACHE"); }
 
 /* a verified entry, loaded; NULL if there is none usable */
 static void *cache_load(const char *path)
@@ -446,10 +399,10 @@ static void *cache_load(const char *path)
   }
   {
     const unsigned char *t = buf + n - TRAILER_SIZE;
-    hash2 h = hash_init();
-    fnv(&h, buf, n - TRAILER_SIZE);
-    if (memcmp(t, CACHE_MAGIC, 8) != 0 || get64(t + 8) != n - TRAILER_SIZE || get64(t + 16) != h.a ||
-        get64(t + 24) != h.b)
+    mbd_hash2 h = mbd_hash2_init();
+    mbd_hash2_add(&h, buf, n - TRAILER_SIZE);
+    if (memcmp(t, CACHE_MAGIC, 8) != 0 || mbd_get64(t + 8) != n - TRAILER_SIZE || mbd_get64(t + 16) != h.a ||
+        mbd_get64(t + 24) != h.b)
       goto done;
   }
   {
@@ -473,44 +426,44 @@ done:
  * compiler's identity.  An emitter that comes to read more must hash it
  * here.  0 without a build ID: then only the source's hash is used. */
 static int fast_key(mbd_tape *const *tapes, size_t n, const mbd_model *m, const char *id,
-                    hash2 *out)
+                    mbd_hash2 *out)
 {
   unsigned char bid[64];
   size_t nb = mbd_codegen_build_id(bid, sizeof bid);
-  hash2 h = hash_init();
+  mbd_hash2 h = mbd_hash2_init();
   if (!nb) return 0;
-  fnv(&h, "MBDFK001", 8);
-  fnv(&h, bid, nb);
-  fnv(&h, &n, sizeof n);
+  mbd_hash2_add(&h, "MBDFK001", 8);
+  mbd_hash2_add(&h, bid, nb);
+  mbd_hash2_add(&h, &n, sizeof n);
   for (size_t k = 0; k < n; k++) {
     const mbd_tape *t = tapes[k];
     unsigned char present = t != NULL;
-    fnv(&h, &present, 1);
+    mbd_hash2_add(&h, &present, 1);
     if (!t) continue;
     size_t hdr[8] = {t->n_in, t->n_out, t->n_instr, t->n_imm, t->n_fix, t->work_size, t->n_pre,
                      t->n_hoist};
-    fnv(&h, hdr, sizeof hdr);
+    mbd_hash2_add(&h, hdr, sizeof hdr);
     for (size_t i = 0; i <= t->n_instr; i++) {
       int32_t v[5] = {t->ins[i].op, t->ins[i].dst, t->ins[i].a, t->ins[i].b, t->ins[i].c};
-      fnv(&h, v, sizeof v);
+      mbd_hash2_add(&h, v, sizeof v);
     }
-    fnv(&h, t->imm, t->n_imm * sizeof *t->imm);
-    fnv(&h, t->fix, 2 * t->n_fix * sizeof *t->fix);
-    if (t->n_hoist) fnv(&h, t->hslot, t->n_hoist * sizeof *t->hslot);
+    mbd_hash2_add(&h, t->imm, t->n_imm * sizeof *t->imm);
+    mbd_hash2_add(&h, t->fix, 2 * t->n_fix * sizeof *t->fix);
+    if (t->n_hoist) mbd_hash2_add(&h, t->hslot, t->n_hoist * sizeof *t->hslot);
   }
   if (m) {
     int v[5] = {m->nq, m->nc, m->ncomp, m->mass_singular, m->mbar_nnz};
-    fnv(&h, v, sizeof v);
-    fnv(&h, m->mbar_colptr, ((size_t)m->nq + 1) * sizeof *m->mbar_colptr);
-    fnv(&h, m->mbar_rowidx, (size_t)m->mbar_nnz * sizeof *m->mbar_rowidx);
+    mbd_hash2_add(&h, v, sizeof v);
+    mbd_hash2_add(&h, m->mbar_colptr, ((size_t)m->nq + 1) * sizeof *m->mbar_colptr);
+    mbd_hash2_add(&h, m->mbar_rowidx, (size_t)m->mbar_nnz * sizeof *m->mbar_rowidx);
     for (int c = 0; c < m->nc; c++) {
       int cv[2] = {m->contacts[c].comp0, m->contacts[c].ncomp};
-      fnv(&h, cv, sizeof cv);
+      mbd_hash2_add(&h, cv, sizeof cv);
     }
     int dl[6] = {m->dyn.mbar, m->dyn.fbar, m->dyn.g, m->dyn.D, m->dyn.D2, m->dyn.n};
-    fnv(&h, dl, sizeof dl);
+    mbd_hash2_add(&h, dl, sizeof dl);
   }
-  fnv(&h, id, strlen(id));
+  mbd_hash2_add(&h, id, strlen(id));
   *out = h;
   return 1;
 }
@@ -531,7 +484,7 @@ static void cache_store(const char *dir, const char *path, const char *so)
   char tmp[4200];
   int in = open(so, O_RDONLY | O_CLOEXEC), out = -1, ok = 0;
   unsigned char chunk[65536], tr[TRAILER_SIZE];
-  hash2 h = hash_init();
+  mbd_hash2 h = mbd_hash2_init();
   uint64_t total = 0;
   if (in < 0) return;
   snprintf(tmp, sizeof tmp, "%s/.tmp-XXXXXX", dir);
@@ -540,14 +493,14 @@ static void cache_store(const char *dir, const char *path, const char *so)
     ssize_t r = read(in, chunk, sizeof chunk);
     if (r < 0) goto done;
     if (r == 0) break;
-    fnv(&h, chunk, (size_t)r);
+    mbd_hash2_add(&h, chunk, (size_t)r);
     total += (uint64_t)r;
     if (write(out, chunk, (size_t)r) != r) goto done;
   }
   memcpy(tr, CACHE_MAGIC, 8);
-  put64(tr + 8, total);
-  put64(tr + 16, h.a);
-  put64(tr + 24, h.b);
+  mbd_put64(tr + 8, total);
+  mbd_put64(tr + 16, h.a);
+  mbd_put64(tr + 24, h.b);
   if (write(out, tr, sizeof tr) != (ssize_t)sizeof tr || fchmod(out, 0600) != 0 || fsync(out) != 0)
     goto done;
   if (close(out) != 0) {
@@ -697,7 +650,7 @@ static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const c
   /* the fast key first: a hit loads without emitting the source */
   double t0 = now();
   if (have_cache) {
-    hash2 fk;
+    mbd_hash2 fk;
     if (fast_key(tapes, n, dyn_todo ? m : NULL, id, &fk) &&
         (size_t)snprintf(fentry, sizeof fentry, "%s/%016llx%016llx.so", cdir,
                          (unsigned long long)fk.a, (unsigned long long)fk.b) < sizeof fentry) {
@@ -728,9 +681,9 @@ static int codegen(mbd_tape *const *tapes, size_t n, const mbd_model *m, const c
   }
   st.t_emit = now() - t0;
   if (have_cache) {
-    hash2 h = hash_init();
-    fnv(&h, text, text_len);
-    fnv(&h, id, strlen(id));
+    mbd_hash2 h = mbd_hash2_init();
+    mbd_hash2_add(&h, text, text_len);
+    mbd_hash2_add(&h, id, strlen(id));
     if ((size_t)snprintf(centry, sizeof centry, "%s/%016llx%016llx.so", cdir,
                          (unsigned long long)h.a, (unsigned long long)h.b) < sizeof centry) {
       snprintf(st.cache, sizeof st.cache, "%s", centry);

@@ -19,8 +19,11 @@
  * before returning. */
 #include "libmbd/xml/xml.h"
 
+#include <dlfcn.h>
 #include <errno.h>
+#include <pthread.h>
 #include <stddef.h>
+#include <stdlib.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -32,7 +35,91 @@
 #include <libxml/tree.h>
 #include <libxml/xmlerror.h>
 
+#include "config.h"
 #include "libmbd/util/alloc.h"
+#include "libmbd/xml/spec_cache.h"
+
+/* libxml2 is opened on the first model file read (issue 16): a model found
+ * in the cache of read files (spec_cache.c) needs none of libxml2, ICU,
+ * libstdc++, zlib and liblzma, whose loading was a fifth of the time of
+ * `mbd-run fixedpoint models/compass.xml`.  The library is configure's
+ * XML2_SONAME or $MBD_LIBXML2; the macros below keep the calls as libxml2
+ * spells them (the error-handler globals are macros over the __xml*
+ * functions).  pthread_once: threads may read models at once. */
+#ifndef MBD_XML2_SONAME
+#define MBD_XML2_SONAME "libxml2.so.2"
+#endif
+#define LX_FUNCS(X)                                                                                \
+  X(xmlInitParser) X(xmlSetStructuredErrorFunc) X(xmlSetGenericErrorFunc)                          \
+  X(__xmlStructuredError) X(__xmlStructuredErrorContext) X(__xmlGenericError)                      \
+  X(__xmlGenericErrorContext) X(xmlNewParserCtxt) X(xmlCtxtReadMemory) X(xmlFreeDoc)              \
+  X(xmlFreeParserCtxt) X(xmlStopParser) X(xmlSAX2StartElementNs) X(xmlGetLineNo)                  \
+  X(xmlDocGetRootElement) X(xmlRelaxNGNewMemParserCtxt) X(xmlRelaxNGSetParserStructuredErrors)    \
+  X(xmlRelaxNGParse) X(xmlRelaxNGFreeParserCtxt) X(xmlRelaxNGNewValidCtxt)                        \
+  X(xmlRelaxNGSetValidStructuredErrors) X(xmlRelaxNGValidateDoc) X(xmlRelaxNGFreeValidCtxt)       \
+  X(xmlRelaxNGFree)
+static struct {
+#define LX_FIELD(f) __typeof__(f) *f;
+  LX_FUNCS(LX_FIELD)
+#undef LX_FIELD
+} lx;
+static pthread_once_t lx_once = PTHREAD_ONCE_INIT;
+static int lx_ok;
+static char lx_why[600];
+
+static void lx_load(void)
+{
+  const char *name = getenv("MBD_LIBXML2");
+  void *dl;
+  if (!name || !*name) name = MBD_XML2_SONAME;
+  /* RTLD_LOCAL: the table is the only way in */
+  if (!(dl = dlopen(name, RTLD_NOW | RTLD_LOCAL))) {
+    const char *why = dlerror();
+    snprintf(lx_why, sizeof lx_why, "reading a model file needs the libxml2 library %s, which "
+             "cannot be loaded (%s); on Debian: apt-get install libxml2", name,
+             why ? why : "unknown reason");
+    return;
+  }
+  /* POSIX: a dlsym result converts to a function pointer (memcpy spells it) */
+#define LX_RESOLVE(f)                                                                              \
+  {                                                                                                \
+    void *p = dlsym(dl, #f);                                                                       \
+    if (!p) {                                                                                      \
+      snprintf(lx_why, sizeof lx_why, "the libxml2 library %s has no function %s", name, #f);     \
+      dlclose(dl);                                                                                 \
+      return;                                                                                      \
+    }                                                                                              \
+    memcpy(&lx.f, &p, sizeof p);                                                                   \
+  }
+  LX_FUNCS(LX_RESOLVE)
+#undef LX_RESOLVE
+  lx_ok = 1;
+}
+
+#define xmlInitParser (*lx.xmlInitParser)
+#define xmlSetStructuredErrorFunc (*lx.xmlSetStructuredErrorFunc)
+#define xmlSetGenericErrorFunc (*lx.xmlSetGenericErrorFunc)
+#define __xmlStructuredError (*lx.__xmlStructuredError)
+#define __xmlStructuredErrorContext (*lx.__xmlStructuredErrorContext)
+#define __xmlGenericError (*lx.__xmlGenericError)
+#define __xmlGenericErrorContext (*lx.__xmlGenericErrorContext)
+#define xmlNewParserCtxt (*lx.xmlNewParserCtxt)
+#define xmlCtxtReadMemory (*lx.xmlCtxtReadMemory)
+#define xmlFreeDoc (*lx.xmlFreeDoc)
+#define xmlFreeParserCtxt (*lx.xmlFreeParserCtxt)
+#define xmlStopParser (*lx.xmlStopParser)
+#define xmlSAX2StartElementNs (*lx.xmlSAX2StartElementNs)
+#define xmlGetLineNo (*lx.xmlGetLineNo)
+#define xmlDocGetRootElement (*lx.xmlDocGetRootElement)
+#define xmlRelaxNGNewMemParserCtxt (*lx.xmlRelaxNGNewMemParserCtxt)
+#define xmlRelaxNGSetParserStructuredErrors (*lx.xmlRelaxNGSetParserStructuredErrors)
+#define xmlRelaxNGParse (*lx.xmlRelaxNGParse)
+#define xmlRelaxNGFreeParserCtxt (*lx.xmlRelaxNGFreeParserCtxt)
+#define xmlRelaxNGNewValidCtxt (*lx.xmlRelaxNGNewValidCtxt)
+#define xmlRelaxNGSetValidStructuredErrors (*lx.xmlRelaxNGSetValidStructuredErrors)
+#define xmlRelaxNGValidateDoc (*lx.xmlRelaxNGValidateDoc)
+#define xmlRelaxNGFreeValidCtxt (*lx.xmlRelaxNGFreeValidCtxt)
+#define xmlRelaxNGFree (*lx.xmlRelaxNGFree)
 
 /* libmbd/xml/schema.c, generated from models/mbd.rng at build time */
 extern const char mbd_xml_schema_rng[];
@@ -1156,6 +1243,10 @@ mbd_spec *mbd_xml_load_memory(const char *buf, size_t len, const char *name, mbd
                 (long)MBD_XML_MAX_BYTES);
     return NULL;
   }
+  if (pthread_once(&lx_once, lx_load) != 0 || !lx_ok) {
+    mbd_err_set(err, MBD_EIO, "%s: %s", ld.name, lx_why[0] ? lx_why : "libxml2 could not be loaded");
+    return NULL;
+  }
   if (!(ld.s = mbd_calloc(1, sizeof *ld.s))) {
     mbd_err_set(err, MBD_ENOMEM, "%s: out of memory", ld.name);
     return NULL;
@@ -1239,7 +1330,14 @@ mbd_spec *mbd_xml_load(const char *path, mbd_err *err)
                 (long)MBD_XML_MAX_BYTES);
     return NULL;
   }
+  /* a file read before (the same bytes, the same libmbd) is not parsed again */
+  if ((s = mbd_spec_cache_get(buf, len, path))) {
+    mbd_free(buf);
+    mbd_err_clear(err);
+    return s;
+  }
   s = mbd_xml_load_memory(buf, len, path, err);
+  if (s) mbd_spec_cache_put(buf, len, s);
   mbd_free(buf);
   return s;
 }

@@ -1,7 +1,7 @@
 # libmbd/xml — reading model files (the only code that includes libxml2)
 
-libmbd_libmbd_la_SOURCES += libmbd/xml/load.c libmbd/xml/spec.c
-noinst_HEADERS += libmbd/xml/spec.h libmbd/xml/xml.h
+libmbd_libmbd_la_SOURCES += libmbd/xml/load.c libmbd/xml/spec.c libmbd/xml/spec_cache.c
+noinst_HEADERS += libmbd/xml/spec.h libmbd/xml/xml.h libmbd/xml/spec_cache.h
 
 # The RelaxNG schema is compiled into the library (an installed mbd-run needs
 # no data file): libmbd/xml/schema.c, generated in the build directory from
