@@ -360,7 +360,7 @@ static void cleanup(const char *dir, const char *const *files, size_t n)
  *
  * $XDG_CACHE_HOME/libmbd (else ~/.cache/libmbd), mode 0700, owned by this
  * user (else it is not used).  An entry is <key>.so: the shared object
- * followed by a trailer (magic, the object's size, two 64-bit FNV-1a hashes
+ * followed by a trailer (magic, the object's size, two 64-bit hashes (libmbd/util/cache.h)
  * of the object); ELF loaders ignore the trailing bytes.  The key hashes the
  * generated source, the compiler's path, size and modification time, the
  * flags and the libmbd version.  An entry is loaded only if it is a regular
@@ -373,7 +373,7 @@ static void cleanup(const char *dir, const char *const *files, size_t n)
  * that cannot be written (read-only) is skipped silently.
  * $MBD_CODEGEN_CACHE=off disables it. */
 
-#define CACHE_MAGIC "MBDCG001"
+#define CACHE_MAGIC "MBDCG002"
 #define TRAILER_SIZE 32   /* magic 8, size 8, hash 8, hash 8 */
 
 /* the cache directory, made if missing; 0 when usable */
@@ -432,7 +432,7 @@ static int fast_key(mbd_tape *const *tapes, size_t n, const mbd_model *m, const 
   size_t nb = mbd_codegen_build_id(bid, sizeof bid);
   mbd_hash2 h = mbd_hash2_init();
   if (!nb) return 0;
-  mbd_hash2_add(&h, "MBDFK001", 8);
+  mbd_hash2_add(&h, "MBDFK002", 8);
   mbd_hash2_add(&h, bid, nb);
   mbd_hash2_add(&h, &n, sizeof n);
   for (size_t k = 0; k < n; k++) {
@@ -490,12 +490,20 @@ static void cache_store(const char *dir, const char *path, const char *so)
   snprintf(tmp, sizeof tmp, "%s/.tmp-XXXXXX", dir);
   if ((out = mkstemp(tmp)) < 0) goto done;
   for (;;) {
-    ssize_t r = read(in, chunk, sizeof chunk);
-    if (r < 0) goto done;
-    if (r == 0) break;
-    mbd_hash2_add(&h, chunk, (size_t)r);
-    total += (uint64_t)r;
-    if (write(out, chunk, (size_t)r) != r) goto done;
+    /* whole chunks (a multiple of 8 bytes) but the last: the hash is then
+     * cache_load's of the whole object at once (libmbd/util/cache.h) */
+    size_t got = 0;
+    while (got < sizeof chunk) {
+      ssize_t r = read(in, chunk + got, sizeof chunk - got);
+      if (r < 0) goto done;
+      if (r == 0) break;
+      got += (size_t)r;
+    }
+    if (got == 0) break;
+    mbd_hash2_add(&h, chunk, got);
+    total += (uint64_t)got;
+    if (write(out, chunk, got) != (ssize_t)got) goto done;
+    if (got < sizeof chunk) break;
   }
   memcpy(tr, CACHE_MAGIC, 8);
   mbd_put64(tr + 8, total);

@@ -17,11 +17,27 @@ mbd_hash2 mbd_hash2_init(void)
 void mbd_hash2_add(mbd_hash2 *h, const void *p, size_t n)
 {
   const unsigned char *c = p;
-  for (size_t i = 0; i < n; i++) {
-    h->a = (h->a ^ c[i]) * 0x100000001b3ULL;
-    h->b = (h->b ^ c[i]) * 0x100000001b3ULL;
-    h->b ^= h->b >> 29;
+  uint64_t a = h->a, b = h->b;
+  /* eight bytes a step (byte by byte this was 3 % of the instructions of a
+   * cached `mbd-run fixedpoint`: every load checks the whole object) */
+  for (; n >= 8; n -= 8, c += 8) {
+    uint64_t w;
+    memcpy(&w, c, 8);   /* one load; little-endian words everywhere */
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    w = __builtin_bswap64(w);
+#endif
+    a = (a ^ w) * 0x100000001b3ULL;
+    a ^= a >> 32;
+    b = (b ^ w) * 0x9e3779b97f4a7c15ULL;
+    b ^= b >> 29;
   }
+  for (; n > 0; n--, c++) {
+    a = (a ^ *c) * 0x100000001b3ULL;
+    b = (b ^ *c) * 0x100000001b3ULL;
+    b ^= b >> 29;
+  }
+  h->a = a;
+  h->b = b;
 }
 
 void mbd_put64(unsigned char *p, uint64_t x)

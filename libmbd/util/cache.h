@@ -4,8 +4,8 @@
  *
  * The directory is $XDG_CACHE_HOME/libmbd (else ~/.cache/libmbd), made with
  * mode 0700 and used only if it is a directory owned by this user that
- * nobody else may access.  The hash is two 64-bit FNV-1a variants (128
- * bits): a key and a checksum, not a defence against an attacker (the
+ * nobody else may access.  The hash is two 64-bit FNV-1a-like lanes (128
+ * bits, little-endian words): a key and a checksum, not a defence against an attacker (the
  * directory's mode is). */
 #ifndef MBD_UTIL_CACHE_H
 #define MBD_UTIL_CACHE_H
@@ -18,6 +18,8 @@ typedef struct mbd_hash2 {
 } mbd_hash2;
 
 mbd_hash2 mbd_hash2_init(void);
+/* Adding A then B is adding A B at once when A's length is a multiple of 8
+ * (the bytes are taken eight at a time, the rest one by one). */
 void mbd_hash2_add(mbd_hash2 *h, const void *p, size_t n);
 
 /* little-endian 64-bit integers in entry headers and trailers */
