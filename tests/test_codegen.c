@@ -466,9 +466,14 @@ static void check_cache(const char *model, const char *tmp)
     while (d && (e = readdir(d))) {
       char f[4600];
       struct stat fs;
+      size_t len = strlen(e->d_name);
       if (e->d_name[0] == '.' && (e->d_name[1] == 0 || e->d_name[1] == '.')) continue;
+      if (!strncmp(e->d_name, ".tmp-", 5) || !strncmp(e->d_name, ".lnk-", 5) ||
+          strstr(e->d_name, ".tmp-"))
+        tmps++;
+      /* the read model file's entry (libmbd/xml/spec_cache.c) is not counted */
+      if (len > 5 && !strcmp(e->d_name + len - 5, ".spec")) continue;
       n++;
-      if (!strncmp(e->d_name, ".tmp-", 5) || !strncmp(e->d_name, ".lnk-", 5)) tmps++;
       snprintf(f, sizeof f, "%s/%s", d2, e->d_name);
       if (stat(f, &fs) == 0 && (inodes == 0 || fs.st_ino != ino)) inodes++, ino = fs.st_ino;
     }
