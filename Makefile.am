@@ -65,10 +65,10 @@ LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver
 # (~/.cache/libmbd): a cached model would make `--codegen auto` runs faster
 # than the timings some tests rely on; it gets one of its own in the build tree.
 TESTS_ENVIRONMENT = MBD_SRCDIR='$(abs_top_srcdir)' MBD_BUILDDIR='$(abs_top_builddir)' \
-	MBD_SANITIZERS='$(enable_sanitizers)' \
+	MBD_SANITIZERS='$(enable_sanitizers)' MBD_STATIC_LAPACK='$(mbd_static_lapack)' \
 	XDG_CACHE_HOME='$(abs_top_builddir)/tests/cache' \
 	LSAN_OPTIONS='suppressions=$(abs_top_srcdir)/tests/lsan.supp:print_suppressions=0'; \
-	export MBD_SRCDIR MBD_BUILDDIR MBD_SANITIZERS XDG_CACHE_HOME LSAN_OPTIONS;
+	export MBD_SRCDIR MBD_BUILDDIR MBD_SANITIZERS MBD_STATIC_LAPACK XDG_CACHE_HOME LSAN_OPTIONS;
 clean-local:
 	-rm -rf tests/cache
 

@@ -58,6 +58,38 @@ AC_CHECK_LIB([lapack], [dgeev_], [LAPACK_LIBS="-llapack $BLAS_LIBS"],
   [$BLAS_LIBS])
 AC_SUBST([LAPACK_LIBS])
 
+# mbd-run links the static LAPACK/BLAS archives when they are found: loading
+# the shared ones (with libgfortran and libquadmath) was 1.3 ms of the
+# 9 ms of a cached `mbd-run fixedpoint models/compass.xml` (issue 16,
+# doc/performance.md).  The library libmbd.so keeps the shared ones (and
+# with them the system's choice, e.g. OpenBLAS); --disable-static-lapack
+# links mbd-run with them too.  The archives' LAPACK is the one the shared
+# library names: mbd-run's results are the same bytes.
+AC_ARG_ENABLE([static-lapack],
+  [AS_HELP_STRING([--disable-static-lapack], [link mbd-run with the shared LAPACK/BLAS (default: the static archives, when found)])],
+  [], [enable_static_lapack=auto])
+MBD_RUN_LAPACK=
+AC_MSG_CHECKING([for the static LAPACK/BLAS archives for mbd-run])
+AS_IF([test "x$enable_static_lapack" != xno], [
+  mbd_sl=
+  for mbd_a in liblapack.a libblas.a libgfortran.a libquadmath.a; do
+    mbd_f=`$CC $LDFLAGS -print-file-name=$mbd_a 2>/dev/null`
+    AS_IF([test -n "$mbd_f" && test -f "$mbd_f"], [mbd_sl="$mbd_sl $mbd_f"],
+      [test $mbd_a = libquadmath.a], [],
+      [mbd_sl=; break])
+  done
+  dnl the four functions libmbd calls (gait.c, la.c) pull their part of the archives
+  AS_IF([test -n "$mbd_sl"],
+    [MBD_RUN_LAPACK="-Wl,-u,dgeev_,-u,dgesvd_,-u,dpotrf_,-u,dpotrs_$mbd_sl"])])
+AS_IF([test -n "$MBD_RUN_LAPACK"], [AC_MSG_RESULT([yes])],
+  [AS_IF([test "x$enable_static_lapack" = xyes],
+    [AC_MSG_ERROR([--enable-static-lapack: liblapack.a, libblas.a or libgfortran.a not found (apt-get install liblapack-dev libblas-dev)])])
+   AC_MSG_RESULT([no])])
+AC_SUBST([MBD_RUN_LAPACK])
+AM_CONDITIONAL([MBD_STATIC_LAPACK], [test -n "$MBD_RUN_LAPACK"])
+AS_IF([test -n "$MBD_RUN_LAPACK"], [mbd_static_lapack=yes], [mbd_static_lapack=no])
+AC_SUBST([mbd_static_lapack])
+
 # --- SuiteSparse CHOLMOD (header and library) ---
 mbd_save_CPPFLAGS=$CPPFLAGS
 AC_CHECK_HEADER([suitesparse/cholmod.h], [],

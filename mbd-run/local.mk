@@ -20,7 +20,7 @@ mbd_run_mbd_run_CPPFLAGS = $(AM_CPPFLAGS) -DMBD_MODELDIR='"$(modelsdir)"' \
 	-DMBD_CAIRO_SONAME='"$(CAIRO_SONAME)"'
 # not linked with $(CAIRO_LIBS): cairo is opened with dlopen on the first
 # picture (mbd-run/cairo_dl.h), so a run that draws nothing does not load it
-mbd_run_mbd_run_LDADD = libmbd/libmbd.la
+mbd_run_mbd_run_LDADD = $(MBD_RUN_LAPACK) libmbd/libmbd.la
 # libtool's -static: the program links libmbd's archive (libmbd/.libs/libmbd.a)
 # and the system's shared libraries, so that mbd-run/mbd-run in the build tree
 # is the real binary, not a wrapper script re-linking or setting
@@ -29,6 +29,13 @@ mbd_run_mbd_run_LDADD = libmbd/libmbd.la
 # configured --disable-static falls back to the shared library and the
 # wrapper.)
 mbd_run_mbd_run_LDFLAGS = $(AM_LDFLAGS) -static
+# the static LAPACK/BLAS archives when configure found them (configure.ac
+# says why): before libmbd, so they define what it calls, and --as-needed
+# so the shared LAPACK/BLAS that libmbd.la names are then not loaded
+# (MBD_RUN_LAPACK, in LDADD above, is empty without them)
+if MBD_STATIC_LAPACK
+mbd_run_mbd_run_LDFLAGS += -Wl,--as-needed
+endif
 dist_models_DATA += models/compass.xml
 # ./configure --with-mpi: mbd-run basin, sweep and mfpt distribute their work over MPI ranks
 if MBD_MPI

@@ -10,7 +10,8 @@
 # and fixedpoint do not load it, and a plot without it is one clear error
 # that writes nothing.  So is CHOLMOD (with its ordering libraries), which
 # libmbd opens when a model first needs the sparse backend: the walkers
-# never do.
+# never do.  With a cached model (libmbd/xml/spec_cache.h) libxml2 is not
+# loaded either: tests/cli/spec_cache.sh.
 run="$MBD_BUILDDIR/mbd-run/mbd-run"
 n=0
 ok() { n=$((n + 1)); if [ "$1" = 0 ]; then echo "ok $n - $2"; else echo "not ok $n - $2"; fi; }
@@ -51,6 +52,15 @@ else
   skip "LD_DEBUG=libs lists nothing"
   skip "LD_DEBUG=libs lists nothing"
   skip "LD_DEBUG=libs lists nothing"
+fi
+# configure found the static LAPACK/BLAS archives: mbd-run needs no shared
+# LAPACK, BLAS, libgfortran or libquadmath (configure.ac says why)
+if [ "${MBD_STATIC_LAPACK:-no}" = yes ] && command -v readelf >/dev/null 2>&1; then
+  needed=$(readelf -d "$run" | grep NEEDED)
+  ! printf '%s\n' "$needed" | grep -Eq 'liblapack|libblas|libgfortran|libquadmath'
+  ok $? "mbd-run links the static LAPACK/BLAS: no shared LAPACK, BLAS, gfortran, quadmath needed"
+else
+  skip "mbd-run links the shared LAPACK/BLAS (configure found no static archives, or no readelf)"
 fi
 out=$(MBD_LIBCHOLMOD=/nonexistent/libcholmod.so.3 "$run" fixedpoint "$MBD_SRCDIR/models/compass.xml" 2>&1); rc=$?
 [ $rc = 0 ] && printf '%s\n' "$out" | grep -q 'verdict: stable'
