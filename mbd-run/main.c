@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "libmbd/tape/codegen.h"
+#include "libmbd/xml/spec_cache.h"
 #include "mbd-run/cli.h"
 #include "mbd-run/plot.h"
 #include "mbd-run/record.h"
@@ -61,6 +62,8 @@ static void usage(FILE *f)
 int main(int argc, char **argv)
 {
   cli_record_argv(argc, argv);   /* before a subcommand reorders argv */
+  /* model files read before are not parsed again ($MBD_SPEC_CACHE=off) */
+  mbd_spec_cache_set_default(1);
   if (argc >= 2) {
     const char *c = argv[1];
     if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0) {

@@ -14,6 +14,7 @@
 #include "libmbd/util/alloc.h"
 #include "libmbd/util/err.h"
 #include "libmbd/xml/spec.h"
+#include "libmbd/xml/spec_cache.h"
 #include "libmbd/xml/xml.h"
 #include "tests/tap.h"
 
@@ -513,6 +514,68 @@ static void test_alloc_failures(void)
   mbd_spec_free(s);
 }
 
+/* The cache of read model files (libmbd/xml/spec_cache.h): off in the
+ * library unless $MBD_SPEC_CACHE=on (or a program turns it on); when on, the
+ * second load is the stored spec, which frees cleanly and names this load's
+ * file. */
+static int count_specs(const char *dir)
+{
+  char cmd[4400];
+  FILE *p;
+  int n = -1;
+  snprintf(cmd, sizeof cmd, "ls '%s/libmbd' 2>/dev/null | grep -c '\\.spec$'", dir);
+  if ((p = popen(cmd, "r"))) {
+    if (fscanf(p, "%d", &n) != 1) n = -1;
+    pclose(p);
+  }
+  return n;
+}
+
+static void test_spec_cache(void)
+{
+  char path[4096], dir[4096], copy[4200];
+  const char *old = getenv("XDG_CACHE_HOME");
+  char *saved = old ? strdup(old) : NULL;
+  mbd_err err;
+  mbd_spec *a, *b;
+  FILE *in, *out;
+  int c;
+  snprintf(path, sizeof path, "%s/models/compass.xml", MBD_SRCDIR);
+  snprintf(dir, sizeof dir, "%s", tmp_path("xdg-spec"));
+  snprintf(copy, sizeof copy, "%s", tmp_path("copy.xml"));
+  if ((in = fopen(path, "rb")) && (out = fopen(copy, "wb"))) {
+    while ((c = getc(in)) != EOF) putc(c, out);
+    fclose(out);
+  }
+  if (in) fclose(in);
+  setenv("XDG_CACHE_HOME", dir, 1);
+  unsetenv("MBD_SPEC_CACHE");
+  a = mbd_xml_load(path, &err);
+  b = mbd_xml_load(path, &err);
+  tap_ok(a && b && count_specs(dir) <= 0, "spec cache: off in the library by default (no entry)");
+  mbd_spec_free(a);
+  mbd_spec_free(b);
+  setenv("MBD_SPEC_CACHE", "on", 1);
+  a = mbd_xml_load(path, &err);
+  b = mbd_xml_load(copy, &err);
+  tap_ok(a && b && count_specs(dir) == 1 && !strcmp(b->file, copy) &&
+         b->n_params == a->n_params && b->n_contacts == a->n_contacts &&
+         b->contacts[0].loc.file == b->file && b->contacts[0].loc.line == a->contacts[0].loc.line &&
+         !strcmp(b->contacts[0].loc.element, a->contacts[0].loc.element) &&
+         !strcmp(b->params[0].value, a->params[0].value),
+         "spec cache: MBD_SPEC_CACHE=on stores one entry; the same bytes elsewhere load from it, "
+         "naming their own file");
+  mbd_spec_free(a);
+  mbd_spec_free(b);
+  unsetenv("MBD_SPEC_CACHE");
+  if (saved) setenv("XDG_CACHE_HOME", saved, 1);
+  else unsetenv("XDG_CACHE_HOME");
+  free(saved);
+  unlink(copy);
+  snprintf(copy, sizeof copy, "rm -rf '%s'", dir);
+  if (system(copy) != 0) tap_diag("could not remove %s", dir);
+}
+
 int main(void)
 {
   int saved = dup(2);
@@ -532,6 +595,7 @@ int main(void)
   test_io_and_limits();
   test_generated();
   test_alloc_failures();
+  test_spec_cache();
 
   fflush(stderr);
   if (f && saved >= 0) {

@@ -289,14 +289,29 @@ static void visit_spec(sio *io, mbd_spec *s)
   }
 }
 
+static int cache_default;   /* the library's: off (mbd-run turns it on) */
+
+void mbd_spec_cache_set_default(int on) { cache_default = on != 0; }
+
+/* $MBD_SPEC_CACHE on|1 / off|0, else the default */
+static int cache_on(void)
+{
+  const char *v = getenv("MBD_SPEC_CACHE");
+  if (v && (!strcmp(v, "off") || !strcmp(v, "0"))) return 0;
+  if (v && (!strcmp(v, "on") || !strcmp(v, "1"))) return 1;
+  return cache_default;
+}
+
 /* the entry's path for these bytes; 0 when there is a usable cache */
 static int entry_path(const char *buf, size_t len, char *path, size_t size, mbd_hash2 *key)
 {
   unsigned char bid[64];
-  size_t nb = mbd_codegen_build_id(bid, sizeof bid);
+  size_t nb;
   char dir[4096];
   uint64_t n = len;
-  if (!nb || mbd_cache_dir(dir, sizeof dir, "MBD_SPEC_CACHE") != 0) return -1;
+  if (!cache_on()) return -1;
+  nb = mbd_codegen_build_id(bid, sizeof bid);
+  if (!nb || mbd_cache_dir(dir, sizeof dir, NULL) != 0) return -1;
   *key = mbd_hash2_init();
   mbd_hash2_add(key, SPEC_MAGIC, 8);
   mbd_hash2_add(key, bid, nb);

@@ -17,14 +17,20 @@
  * else, its header names the key, its checksum matches and every count and
  * index in it is in range; anything else is a miss (the file is parsed and
  * the entry replaced).  The spec's file name (and every loc.file) is the
- * path of this load, never the stored one.  $MBD_SPEC_CACHE=off disables the
- * cache. */
+ * path of this load, never the stored one.
+ *
+ * The library does not cache unless asked (as it compiles no code unless
+ * asked): $MBD_SPEC_CACHE=on turns the cache on, off turns it off; mbd-run
+ * turns it on by default (mbd_spec_cache_set_default). */
 #ifndef MBD_XML_SPEC_CACHE_H
 #define MBD_XML_SPEC_CACHE_H
 
 #include <stddef.h>
 
 #include "libmbd/xml/spec.h"
+
+/* The default when $MBD_SPEC_CACHE is unset: 0 off (the library's), 1 on. */
+void mbd_spec_cache_set_default(int on);
 
 /* The spec read before from these bytes, its file set to `name`; NULL on a
  * miss (or no cache). */
