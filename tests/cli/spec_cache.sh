@@ -31,8 +31,11 @@ ok $? "the cached run's output is the parsed run's, byte for byte"
 
 libs=$(LD_DEBUG=libs "$run" fixedpoint "$model" 2>&1 >/dev/null)
 if printf '%s\n' "$libs" | grep -q 'calling init'; then
-  ! printf '%s\n' "$libs" | grep -Eq 'libxml2|libicu|libstdc\+\+'
-  ok $? "a cached model loads neither libxml2 nor ICU nor libstdc++"
+  # (the sanitizer runtime brings libstdc++ itself)
+  pat='libxml2|libicu|libstdc\+\+'
+  [ "${MBD_SANITIZERS:-no}" = yes ] && pat='libxml2|libicu'
+  ! printf '%s\n' "$libs" | grep -Eq "$pat"
+  ok $? "a cached model loads none of: $pat"
   libs=$(MBD_SPEC_CACHE=off LD_DEBUG=libs "$run" fixedpoint "$model" 2>&1 >/dev/null)
   printf '%s\n' "$libs" | grep -q 'calling init.*libxml2'
   ok $? "with MBD_SPEC_CACHE=off the file is parsed (libxml2 loaded)"
