@@ -23,6 +23,22 @@ AC_SEARCH_LIBS([cos], [m])
 PKG_CHECK_MODULES([XML2], [libxml-2.0 >= 2.9], [],
   [AC_MSG_ERROR([libxml2 was not found. On Debian install it with: apt-get install libxml2-dev])])
 
+# libmbd is compiled against libxml2's headers but opens the library with
+# dlopen on the first model file it parses (libmbd/xml/load.c): a model read
+# from the cache of read files (libmbd/xml/spec_cache.c) loads neither
+# libxml2 nor ICU and libstdc++.  This is the name it opens: the soname of
+# the library pkg-config's XML2_LIBS link.
+AC_ARG_VAR([XML2_SONAME], [the libxml2 library libmbd opens to read model files (default: the soname of XML2_LIBS, else libxml2.so.2)])
+AC_MSG_CHECKING([the libxml2 library to open])
+AS_IF([test -z "$XML2_SONAME"], [
+  mbd_x2_file=`$CC $LDFLAGS -print-file-name=libxml2.so 2>/dev/null`
+  AS_IF([test -n "$mbd_x2_file" && test -f "$mbd_x2_file"],
+    [XML2_SONAME=`objdump -p "$mbd_x2_file" 2>/dev/null | sed -n 's/^ *SONAME *//p' | head -n 1`])
+  AS_IF([test -z "$XML2_SONAME"],
+    [AS_CASE([$host_os], [darwin*], [XML2_SONAME=libxml2.2.dylib], [XML2_SONAME=libxml2.so.2])])])
+AC_MSG_RESULT([$XML2_SONAME])
+AC_DEFINE_UNQUOTED([MBD_XML2_SONAME], ["$XML2_SONAME"], [the libxml2 library libmbd opens])
+
 # --- cairo (figures: mbd-run plot, the eigenvalue plot, basin images) ---
 PKG_CHECK_MODULES([CAIRO], [cairo >= 1.16], [],
   [AC_MSG_ERROR([cairo was not found. On Debian install it with: apt-get install libcairo2-dev])])
@@ -41,6 +57,38 @@ AC_CHECK_LIB([lapack], [dgeev_], [LAPACK_LIBS="-llapack $BLAS_LIBS"],
   [AC_MSG_ERROR([LAPACK was not found. On Debian install it with: apt-get install liblapack-dev])],
   [$BLAS_LIBS])
 AC_SUBST([LAPACK_LIBS])
+
+# mbd-run links the static LAPACK/BLAS archives when they are found: loading
+# the shared ones (with libgfortran and libquadmath) was 1.3 ms of the
+# 9 ms of a cached `mbd-run fixedpoint models/compass.xml` (issue 16,
+# doc/performance.md).  The library libmbd.so keeps the shared ones (and
+# with them the system's choice, e.g. OpenBLAS); --disable-static-lapack
+# links mbd-run with them too.  The archives' LAPACK is the one the shared
+# library names: mbd-run's results are the same bytes.
+AC_ARG_ENABLE([static-lapack],
+  [AS_HELP_STRING([--disable-static-lapack], [link mbd-run with the shared LAPACK/BLAS (default: the static archives, when found)])],
+  [], [enable_static_lapack=auto])
+MBD_RUN_LAPACK=
+AC_MSG_CHECKING([for the static LAPACK/BLAS archives for mbd-run])
+AS_IF([test "x$enable_static_lapack" != xno], [
+  mbd_sl=
+  for mbd_a in liblapack.a libblas.a libgfortran.a libquadmath.a; do
+    mbd_f=`$CC $LDFLAGS -print-file-name=$mbd_a 2>/dev/null`
+    AS_IF([test -n "$mbd_f" && test -f "$mbd_f"], [mbd_sl="$mbd_sl $mbd_f"],
+      [test $mbd_a = libquadmath.a], [],
+      [mbd_sl=; break])
+  done
+  dnl the four functions libmbd calls (gait.c, la.c) pull their part of the archives
+  AS_IF([test -n "$mbd_sl"],
+    [MBD_RUN_LAPACK="-Wl,-u,dgeev_,-u,dgesvd_,-u,dpotrf_,-u,dpotrs_$mbd_sl"])])
+AS_IF([test -n "$MBD_RUN_LAPACK"], [AC_MSG_RESULT([yes])],
+  [AS_IF([test "x$enable_static_lapack" = xyes],
+    [AC_MSG_ERROR([--enable-static-lapack: liblapack.a, libblas.a or libgfortran.a not found (apt-get install liblapack-dev libblas-dev)])])
+   AC_MSG_RESULT([no])])
+AC_SUBST([MBD_RUN_LAPACK])
+AM_CONDITIONAL([MBD_STATIC_LAPACK], [test -n "$MBD_RUN_LAPACK"])
+AS_IF([test -n "$MBD_RUN_LAPACK"], [mbd_static_lapack=yes], [mbd_static_lapack=no])
+AC_SUBST([mbd_static_lapack])
 
 # --- SuiteSparse CHOLMOD (header and library) ---
 mbd_save_CPPFLAGS=$CPPFLAGS
