@@ -230,6 +230,7 @@ static void visit_spec(sio *io, mbd_spec *s)
     loc(io, &c->loc);
     str(io, &c->release);
     str(io, &c->mu);
+    num(io, &c->slide, 0, 1);
   }
   arr(io, (void **)&s->forces, &s->n_forces, sizeof *s->forces);
   for (i = 0; i < s->n_forces && !io->bad; i++) {
@@ -419,7 +420,7 @@ _Static_assert(sizeof(mbd_loc) == 24, "mbd_loc changed: update visit_*()");
 _Static_assert(sizeof(mbd_spec_param) == 56, "mbd_spec_param changed: update visit_spec()");
 _Static_assert(sizeof(mbd_spec_joint) == 64, "mbd_spec_joint changed: update visit_body()");
 _Static_assert(sizeof(mbd_spec_mass) == 128, "mbd_spec_mass changed: update visit_body()");
-_Static_assert(sizeof(mbd_spec_contact) == 152, "mbd_spec_contact changed: update visit_spec()");
+_Static_assert(sizeof(mbd_spec_contact) == 160, "mbd_spec_contact changed: update visit_spec()");
 _Static_assert(sizeof(mbd_spec_body) == 96, "mbd_spec_body changed: update visit_body()");
 _Static_assert(sizeof(mbd_spec_force) == 120, "mbd_spec_force changed: update visit_spec()");
 _Static_assert(sizeof(mbd_spec_guard) == 40, "mbd_spec_guard changed: update visit_spec()");
