@@ -63,8 +63,9 @@ static long compare(const mbd_tape *t, const double *x0, double spread, int npts
   double *o1 = calloc(no + 1, sizeof *o1), *o2 = calloc(no + 1, sizeof *o2);
   double *d1 = calloc(no + 1, sizeof *d1), *d2 = calloc(no + 1, sizeof *d2);
   double *w = calloc(2 * nw + 1, sizeof *w);
+  double *dn = calloc(3 * ni + 1, sizeof *dn), *dd = calloc(3 * no + 1, sizeof *dd);
   long bad = 0;
-  if (!in || !din || !o1 || !o2 || !d1 || !d2 || !w || !h1 || !h2) return -1;
+  if (!in || !din || !o1 || !o2 || !d1 || !d2 || !w || !h1 || !h2 || !dn || !dd) return -1;
   for (int k = 0; k < npts; k++) {
     for (size_t i = 0; i < ni; i++) {
       in[i] = x0[i] * (1.0 + 0.1 * urand()) + spread * urand();
@@ -77,6 +78,15 @@ static long compare(const mbd_tape *t, const double *x0, double spread, int npts
     mbd_tape_eval_tangent_interp(t, in, din, o2, d2, w);
     if (memcmp(o1, o2, no * sizeof *o1) != 0 || memcmp(d1, d2, no * sizeof *d1) != 0) bad++;
     for (size_t i = 0; i < no; i++) *nfinite += isfinite(o1[i]) && isfinite(d1[i]);
+    /* three directions at once (mbd_tape_eval_tangents: the values once in
+     * generated code) = each by the interpreter */
+    for (size_t i = 0; i < 3 * ni; i++) dn[i] = urand();
+    mbd_tape_eval_tangents(t, in, 3, dn, ni, o1, dd, no, w);
+    for (int j = 0; j < 3; j++) {
+      mbd_tape_eval_tangent_interp(t, in, dn + (size_t)j * ni, o2, d2, w);
+      if (memcmp(o1, o2, no * sizeof *o1) != 0 || memcmp(dd + (size_t)j * no, d2, no * sizeof *d2) != 0)
+        bad++;
+    }
     if (nh) {
       (*nhoist)++;
       mbd_tape_hoist(t, in, h1, w);
@@ -98,6 +108,8 @@ static long compare(const mbd_tape *t, const double *x0, double spread, int npts
   free(d1);
   free(d2);
   free(w);
+  free(dn);
+  free(dd);
   return bad;
 }
 
@@ -193,7 +205,7 @@ static void check_model(const char *path, int *n_models)
     bad += b;
   }
   tap_ok(all && bad == 0 && fin > 0, "%s: every tape = the interpreter bit for bit at 2000 points, "
-         "values and tangents, and the hoisted prefix and rest (%ld finite outputs, %ld points "
+         "values and tangents (three directions at once too), and the hoisted prefix and rest (%ld finite outputs, %ld points "
          "hoisted)", base, fin, nhoist);
   if (!strcmp(base, "compass.xml"))
     tap_ok(mbd_tape_n_hoist(m->tape_dyn) > 0 && nhoist >= 2000,

@@ -112,6 +112,13 @@ void mbd_reduced_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
   mbd_tape_eval_tangent(r->tape_tan, d->in, din, out, dout, d->work);
 }
 
+void mbd_reduced_tangents(const mbd_model *m, mbd_data *d, const mbd_reduced *r, int nt,
+                          const double *din, size_t ldin, double *out, double *dout, size_t ldout)
+{
+  (void)m;
+  mbd_tape_eval_tangents(r->tape_tan, d->in, nt, din, ldin, out, dout, ldout, d->work);
+}
+
 void mbd_reduced_complete_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
                                   double *din, double *out, double *dout)
 {

@@ -77,6 +77,11 @@ void mbd_reduced_positions(const mbd_model *m, mbd_data *d, const mbd_reduced *r
  * integrates. */
 void mbd_reduced_tangent(const mbd_model *m, mbd_data *d, const mbd_reduced *r,
                          const double *din, double *out, double *dout);
+/* The same for nt directions din + j ldin into dout + j ldout (the values
+ * once where the tangent tape is compiled: mbd_tape_eval_tangents), each
+ * direction's bits mbd_reduced_tangent's. */
+void mbd_reduced_tangents(const mbd_model *m, mbd_data *d, const mbd_reduced *r, int nt,
+                          const double *din, size_t ldin, double *out, double *dout, size_t ldout);
 
 /* The dependent entries of din from its independent ones, by forward mode
  * on r's position tape at the independent state of d: δq_D = δG (T_D δq_I

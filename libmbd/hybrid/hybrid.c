@@ -92,6 +92,7 @@ struct mbd_sim {
   mbd_integ **integ_r, *ir;
   double *yr;
   double *tYr, *tydr, *rto, *rtd;
+  size_t rtd_ld;
 
   /* a run continued on another sim (mbd_sim_fork): resume, the next
    * mbd_sim_run enters the stepping loop with the step size h_next (the
@@ -295,7 +296,9 @@ int mbd_sim_set_tangents(mbd_sim *s, int nt, double *dY, size_t ld, unsigned fla
       s->tYr = mbd_calloc(2 * nq * (size_t)nt + 1, sizeof(double));
       if (!s->tydr) s->tydr = mbd_calloc(2 * nq + 1, sizeof(double));
       if (!s->rto) s->rto = mbd_calloc(nr + 1, sizeof(double));
-      if (!s->rtd) s->rtd = mbd_calloc(nr + 1, sizeof(double));
+      mbd_free(s->rtd);   /* nt directions' tangents, rtd_ld apart */
+      s->rtd_ld = nr;
+      s->rtd = mbd_calloc(nr * (size_t)nt + 1, sizeof(double));
       if (!s->tYr || !s->tydr || !s->rto || !s->rtd) {
         s->nt = s->nt_cap = 0;
         return mbd_err_set(err, MBD_ENOMEM, "out of memory allocating the tangents");
@@ -568,14 +571,13 @@ static int ode_tangent_red(void *ctx, double t, const double *y, const double *d
     double *din = s->tdin + (size_t)j * nin, *kj = ddydt + (size_t)j * ldd;
     red_direction(s, r, dj, j, din);
     memcpy(kj, dj + ni, (size_t)ni * sizeof(double));
-    if (!s->dw_red) {
-      mbd_reduced_complete_tangent(m, w, r, din, s->rto, s->rtd);
-      continue;
-    }
-    mbd_reduced_tangent(m, w, r, din, s->rto, s->rtd);
-    memcpy(kj + ni, s->rtd, (size_t)ni * sizeof(double));
+    if (!s->dw_red) mbd_reduced_complete_tangent(m, w, r, din, s->rto, s->rtd);
   }
-  if (!s->dw_red) {
+  if (s->dw_red) {   /* every direction in one evaluation: the values once */
+    mbd_reduced_tangents(m, w, r, nt, s->tdin, nin, s->rto, s->rtd, s->rtd_ld);
+    for (int j = 0; j < nt; j++)
+      memcpy(ddydt + (size_t)j * ldd + ni, s->rtd + (size_t)j * s->rtd_ld, (size_t)ni * sizeof(double));
+  } else {
     if ((rc = mbd_forward_tangents(m, w, s->tw, nt, s->tdin, nin, s->tdq, nq, NULL, 0, err)) != MBD_OK)
       return rc;
     for (int j = 0; j < nt; j++)
@@ -1539,18 +1541,20 @@ static void red_tangents_end(mbd_sim *s, mbd_data *d)
   const mbd_reduced *r = s->red;
   size_t nq = (size_t)m->nq;
   const int ni = r->ni;
+  size_t nin = (size_t)m->nin;
+  for (int j = 0; j < s->nt; j++)
+    red_direction(s, r, s->tYr + (size_t)j * 2 * nq, j, s->tdin + (size_t)j * nin);
+  mbd_reduced_tangents(m, d, r, s->nt, s->tdin, nin, s->rto, s->rtd, s->rtd_ld);
   for (int j = 0; j < s->nt; j++) {
-    const double *yr = s->tYr + (size_t)j * 2 * nq;
-    double *din = s->tdin, *y = s->tY + (size_t)j * s->tld, *kj = s->tk + (size_t)j * 2 * nq;
-    red_direction(s, r, yr, j, din);
-    mbd_reduced_tangent(m, d, r, din, s->rto, s->rtd);
-    memcpy(y, din, 2 * nq * sizeof(double));
+    const double *yr = s->tYr + (size_t)j * 2 * nq, *rtd = s->rtd + (size_t)j * s->rtd_ld;
+    double *y = s->tY + (size_t)j * s->tld, *kj = s->tk + (size_t)j * 2 * nq;
+    memcpy(y, s->tdin + (size_t)j * nin, 2 * nq * sizeof(double));
     for (int a = 0; a < r->nd; a++) {
-      y[r->qdep[a]] = s->rtd[ni + a];
-      y[nq + r->qdep[a]] = s->rtd[ni + r->nd + a];
+      y[r->qdep[a]] = rtd[ni + a];
+      y[nq + r->qdep[a]] = rtd[ni + r->nd + a];
     }
     memcpy(kj, yr + ni, (size_t)ni * sizeof(double));
-    memcpy(kj + ni, s->rtd, (size_t)ni * sizeof(double));
+    memcpy(kj + ni, rtd, (size_t)ni * sizeof(double));
   }
   s->tst.tangents += s->nt;
   mbd_integ_set_slope_tangents(s->ir, s->tk, 2 * nq);

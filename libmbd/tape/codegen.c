@@ -309,6 +309,121 @@ static void emit_tangent(emitter *e, size_t k)
   fprintf(f, "}\n\n");
 }
 
+/* All nt directions of a tape at once, mbd_cg<k>_n(in, nt, din, ldin, out,
+ * dout, ldout): the values once, then each direction's tangents from them,
+ * with the operations of mbd_cg<k>_t (the same bits; what _t recomputes per
+ * direction, sin and cos of a SIN or COS, is kept from the value pass).
+ * Slots are reused along the tape, so the values are renamed: instruction
+ * i's result is v<i> (a SINCOS's second, c<i>), and cur[s] names what slot s
+ * holds at a point (-1: its own w<s>, an output's template); the tangent
+ * pass replays the same renaming.  out is written after every direction
+ * (mbd_tape_eval_tangents: no output may overlap an input). */
+#define TN_MAX_INSTR 20000   /* larger tapes: the directions one by one */
+
+static const char *rv(emitter *e, int k, const int32_t *cur, int32_t s)
+{
+  const mbd_tape *t = e->t;
+  size_t u = (size_t)s;
+  if (u < t->n_in || (u >= t->n_in + t->n_out && u < t->n_in + t->n_imm) || cur[u] < 0)
+    return val(e, k, s);
+  snprintf(e->buf[k], 64, "%c%d", cur[u] & 1 ? 'c' : 'v', (int)(cur[u] >> 1));
+  return e->buf[k];
+}
+
+static int emit_tangents(emitter *e, size_t k)
+{
+  const mbd_tape *t = e->t;
+  FILE *f = e->f;
+  int32_t *cur = mbd_malloc(t->work_size * sizeof *cur + 1);
+  if (!cur) return MBD_ENOMEM;
+  fprintf(f, "void mbd_cg%zu_n(const double *in, int nt, const double *din0, size_t ldin, double *out, "
+          "double *dout0, size_t ldout)\n{\n", k);
+  declare(e, 0);
+  for (int pass = 0; pass < 2; pass++) {
+    for (size_t s = 0; s < t->work_size; s++) cur[s] = -1;
+    if (pass == 1) {
+      fprintf(f, "  for (int j = 0; j < nt; j++) {\n  const double *din = din0 + (size_t)j * ldin;\n"
+              "  double *dout = dout0 + (size_t)j * ldout;\n");
+      for (size_t s = t->n_in; s < t->work_size; s++) {
+        if (s >= t->n_in + t->n_out && s < t->n_in + t->n_imm) continue;
+        fprintf(f, s < t->n_in + t->n_out ? "  double d%zu = 0.0;\n" : "  double d%zu;\n", s);
+      }
+    }
+    for (size_t i = 0; i < t->n_instr; i++) {
+      const tape_instr *I = &t->ins[i];
+      const char *A = rv(e, 0, cur, I->a), *B = rv(e, 1, cur, I->b), *C = rv(e, 2, cur, I->c), *o;
+      int dst = I->dst;
+      if (pass == 0) {
+        fprintf(f, "  const double v%zu = ", i);
+        if ((o = infix(I->op))) fprintf(f, "%s %s %s;\n", A, o, B);
+        else if (I->op == T_NEG) fprintf(f, "-%s;\n", A);
+        else if (I->op == T_POWI) fprintf(f, "cg_powi(%s, %d);\n", A, I->b);
+        else if (I->op == T_SINCOS) fprintf(f, "sin(%s), c%zu = cos(%s);\n", A, i, A);
+        else if (I->op == T_SIN) fprintf(f, "sin(%s), a%zu = cos(%s);\n", A, i, A);
+        else if (I->op == T_COS) fprintf(f, "cos(%s), a%zu = -sin(%s);\n", A, i, A);
+        else if (I->op == T_IF) fprintf(f, "cg_if(%s, %s, %s);\n", A, B, C);
+        else if ((o = fn1(I->op))) fprintf(f, "%s(%s);\n", o, A);
+        else if ((o = fn2(I->op))) fprintf(f, "%s(%s, %s);\n", o, A, B);
+      } else {
+        const char *DA = tan_of(e, 3, I->a), *DB = tan_of(e, 4, I->b), *DC = tan_of(e, 5, I->c);
+        fprintf(f, "  d%d = ", dst);
+        switch (I->op) {
+        case T_ADD: fprintf(f, "%s + %s;\n", DA, DB); break;
+        case T_SUB: fprintf(f, "%s - %s;\n", DA, DB); break;
+        case T_MUL: fprintf(f, "%s * %s + %s * %s;\n", DA, B, A, DB); break;
+        case T_DIV: fprintf(f, "(%s - v%zu * %s) / %s;\n", DA, i, DB, B); break;
+        case T_NEG: fprintf(f, "-%s;\n", DA); break;
+        case T_POW:
+          fprintf(f, "0.0; { double dx = %s, dy = %s, x = %s, y = %s, v = v%zu, dv; "
+                  "if (dy == 0.0) dv = dx == 0.0 ? 0.0 : y * pow(x, y - 1.0) * dx; "
+                  "else if (dx == 0.0) dv = v * log(x) * dy; "
+                  "else dv = v * (dy * log(x) + y * dx / x); d%d = dv; }\n", DA, DB, A, B, i, dst);
+          break;
+        case T_POWI:
+          if (I->b == 0) fprintf(f, "0.0;\n");
+          else fprintf(f, "%d * cg_powi(%s, %d) * %s;\n", I->b, A, I->b - 1, DA);
+          break;
+        case T_SIN: fprintf(f, "a%zu * %s;\n", i, DA); break;
+        case T_COS: fprintf(f, "a%zu * %s;\n", i, DA); break;
+        case T_SINCOS:
+          /* both tangents from the operand's, read before either slot is written */
+          fprintf(f, "0.0; { double dx = %s; d%d = c%zu * dx; d%d = -v%zu * dx; }\n", DA, dst, i,
+                  (int)I->b, i);
+          break;
+        case T_TAN: fprintf(f, "(1.0 + v%zu * v%zu) * %s;\n", i, i, DA); break;
+        case T_EXP: fprintf(f, "v%zu * %s;\n", i, DA); break;
+        case T_LOG: fprintf(f, "%s / %s;\n", DA, A); break;
+        case T_SQRT: fprintf(f, "0.5 * %s / v%zu;\n", DA, i); break;
+        case T_ATAN2:
+          fprintf(f, "(%s * %s - %s * %s) / (%s * %s + %s * %s);\n", B, DA, A, DB, A, A, B, B);
+          break;
+        case T_ABS: fprintf(f, "%s < 0.0 ? -%s : %s;\n", A, DA, DA); break;
+        case T_NOT: fprintf(f, "0.0;\n"); break;
+        case T_IF: fprintf(f, "cg_if(%s, %s, %s);\n", A, DB, DC); break;
+        default: fprintf(f, "0.0;\n"); break;
+        }
+      }
+      cur[dst] = (int32_t)(2 * i);
+      if (I->op == T_SINCOS) cur[I->b] = (int32_t)(2 * i + 1);
+    }
+    if (pass == 1) {
+      for (size_t i = 0; i < t->n_fix; i++)
+        fprintf(f, "  const double fd%zu = %s;\n", i, tan_of(e, 0, t->fix[2 * i + 1]));
+      for (size_t i = 0; i < t->n_out; i++) fprintf(f, "  dout[%zu] = d%zu;\n", i, t->n_in + i);
+      for (size_t i = 0; i < t->n_fix; i++) fprintf(f, "  dout[%d] = fd%zu;\n", (int)t->fix[2 * i], i);
+      fprintf(f, "  }\n");
+    }
+  }
+  /* the values last (cur holds the final renaming) */
+  for (size_t i = 0; i < t->n_fix; i++)
+    fprintf(f, "  const double fx%zu = %s;\n", i, rv(e, 0, cur, t->fix[2 * i + 1]));
+  for (size_t i = 0; i < t->n_out; i++) fprintf(f, "  out[%zu] = %s;\n", i, rv(e, 0, cur, (int32_t)(t->n_in + i)));
+  for (size_t i = 0; i < t->n_fix; i++) fprintf(f, "  out[%d] = fx%zu;\n", (int)t->fix[2 * i], i);
+  fprintf(f, "}\n\n");
+  mbd_free(cur);
+  return MBD_OK;
+}
+
 int mbd_tape_emit_c(FILE *f, mbd_tape *const *tapes, size_t n, mbd_err *err)
 {
   emitter e;
@@ -324,6 +439,8 @@ int mbd_tape_emit_c(FILE *f, mbd_tape *const *tapes, size_t n, mbd_err *err)
       emit_value(&e, k, 2);
     }
     emit_tangent(&e, k);
+    if (tapes[k]->n_instr <= TN_MAX_INSTR && emit_tangents(&e, k) != MBD_OK)
+      return mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
   }
   if (fflush(f) != 0 || ferror(f))
     return mbd_err_set(err, MBD_EIO, "codegen: writing the generated source: %s", strerror(errno));
@@ -573,6 +690,11 @@ static int attach(void *dl, mbd_tape *const *tapes, size_t n, mbd_err *err)
       g = dlsym(dl, name);
       memcpy(&tapes[k]->hfn, &f, sizeof f);
       memcpy(&tapes[k]->rfn, &g, sizeof g);
+    }
+    if (tapes[k]->n_instr <= TN_MAX_INSTR) {   /* emitted for these (emit_tangents) */
+      snprintf(name, sizeof name, "mbd_cg%zu_n", k);
+      f = dlsym(dl, name);
+      memcpy(&tapes[k]->nfn, &f, sizeof f);
     }
     tapes[k]->code = code;
     code->refs++;

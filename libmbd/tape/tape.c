@@ -797,6 +797,17 @@ void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *di
   else mbd_tape_eval_tangent_interp(t, in, din, out, dout, w);
 }
 
+void mbd_tape_eval_tangents(const mbd_tape *t, const double *in, int nt, const double *din,
+                            size_t ldin, double *out, double *dout, size_t ldout, double *w)
+{
+  if (t->nfn) {
+    t->nfn(in, nt, din, ldin, out, dout, ldout);
+    return;
+  }
+  for (int j = 0; j < nt; j++)
+    mbd_tape_eval_tangent(t, in, din + (size_t)j * ldin, out, dout + (size_t)j * ldout, w);
+}
+
 void mbd_tape_eval_tangent_interp(const mbd_tape *t, const double *in, const double *din,
                                   double *out, double *dout, double *w)
 {

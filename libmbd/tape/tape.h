@@ -88,6 +88,14 @@ void mbd_tape_eval_hoisted(const mbd_tape *t, const double *in, const double *h,
 void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *din,
                            double *out, double *dout, double *work);
 
+/* nt directions: dout + j ldout = f'(in) * (din + j ldin), j < nt, and out
+ * = f(in) — each direction's bits those of mbd_tape_eval_tangent, the
+ * values computed once where generated code has the function (tapes up to
+ * 20000 instructions), else direction by direction.  Neither out nor
+ * any dout may overlap in or a din. */
+void mbd_tape_eval_tangents(const mbd_tape *t, const double *in, int nt, const double *din,
+                            size_t ldin, double *out, double *dout, size_t ldout, double *work);
+
 /* The same, always by the interpreter, also when generated code is attached
  * (mbd_tape_codegen): the reference the generated code is checked against. */
 void mbd_tape_eval_interp(const mbd_tape *t, const double *in, double *out, double *work);
@@ -102,6 +110,9 @@ void mbd_tape_eval_hoisted_interp(const mbd_tape *t, const double *in, const dou
 typedef void (*mbd_tape_fn)(const double *in, double *out, double *work);
 typedef void (*mbd_tape_tangent_fn)(const double *in, const double *din, double *out,
                                     double *dout, double *work);
+/* and of mbd_tape_eval_tangents (no work memory) */
+typedef void (*mbd_tape_tangents_fn)(const double *in, int nt, const double *din, size_t ldin,
+                                     double *out, double *dout, size_t ldout);
 /* and of mbd_tape_hoist and mbd_tape_eval_hoisted (no work memory) */
 typedef void (*mbd_tape_hoist_fn)(const double *in, double *h);
 typedef void (*mbd_tape_rest_fn)(const double *in, const double *h, double *out);

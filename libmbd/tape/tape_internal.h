@@ -98,6 +98,7 @@ struct mbd_tape {
   /* generated code (mbd_tape_codegen), NULL: interpreted */
   mbd_tape_fn fn;
   mbd_tape_tangent_fn tfn;
+  mbd_tape_tangents_fn nfn;   /* all directions at once (NULL: one by one) */
   mbd_tape_hoist_fn hfn;   /* with n_hoist > 0 */
   mbd_tape_rest_fn rfn;
   mbd_tape_code *code;
