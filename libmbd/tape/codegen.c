@@ -366,30 +366,31 @@ static int emit_tangents(emitter *e, size_t k)
         else if ((o = fn2(I->op))) fprintf(f, "%s(%s, %s);\n", o, A, B);
       } else {
         const char *DA = tan_of(e, 3, I->a), *DB = tan_of(e, 4, I->b), *DC = tan_of(e, 5, I->c);
-        fprintf(f, "  d%d = ", dst);
+        /* a block of its own where the operands' tangents are read before
+         * the slot is written (dst may be an operand's slot) */
+        if (I->op == T_POW)
+          fprintf(f, "  { double dx = %s, dy = %s, x = %s, y = %s, v = v%zu, dv; "
+                  "if (dy == 0.0) dv = dx == 0.0 ? 0.0 : y * pow(x, y - 1.0) * dx; "
+                  "else if (dx == 0.0) dv = v * log(x) * dy; "
+                  "else dv = v * (dy * log(x) + y * dx / x); d%d = dv; }\n", DA, DB, A, B, i, dst);
+        else if (I->op == T_SINCOS)
+          fprintf(f, "  { double dx = %s; d%d = c%zu * dx; d%d = -v%zu * dx; }\n", DA, dst, i, (int)I->b, i);
+        else
+          fprintf(f, "  d%d = ", dst);
         switch (I->op) {
         case T_ADD: fprintf(f, "%s + %s;\n", DA, DB); break;
         case T_SUB: fprintf(f, "%s - %s;\n", DA, DB); break;
         case T_MUL: fprintf(f, "%s * %s + %s * %s;\n", DA, B, A, DB); break;
         case T_DIV: fprintf(f, "(%s - v%zu * %s) / %s;\n", DA, i, DB, B); break;
         case T_NEG: fprintf(f, "-%s;\n", DA); break;
-        case T_POW:
-          fprintf(f, "0.0; { double dx = %s, dy = %s, x = %s, y = %s, v = v%zu, dv; "
-                  "if (dy == 0.0) dv = dx == 0.0 ? 0.0 : y * pow(x, y - 1.0) * dx; "
-                  "else if (dx == 0.0) dv = v * log(x) * dy; "
-                  "else dv = v * (dy * log(x) + y * dx / x); d%d = dv; }\n", DA, DB, A, B, i, dst);
-          break;
+        case T_POW: break;   /* above */
         case T_POWI:
           if (I->b == 0) fprintf(f, "0.0;\n");
           else fprintf(f, "%d * cg_powi(%s, %d) * %s;\n", I->b, A, I->b - 1, DA);
           break;
         case T_SIN: fprintf(f, "a%zu * %s;\n", i, DA); break;
         case T_COS: fprintf(f, "a%zu * %s;\n", i, DA); break;
-        case T_SINCOS:
-          /* both tangents from the operand's, read before either slot is written */
-          fprintf(f, "0.0; { double dx = %s; d%d = c%zu * dx; d%d = -v%zu * dx; }\n", DA, dst, i,
-                  (int)I->b, i);
-          break;
+        case T_SINCOS: break;   /* above */
         case T_TAN: fprintf(f, "(1.0 + v%zu * v%zu) * %s;\n", i, i, DA); break;
         case T_EXP: fprintf(f, "v%zu * %s;\n", i, DA); break;
         case T_LOG: fprintf(f, "%s / %s;\n", DA, A); break;
