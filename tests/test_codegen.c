@@ -204,7 +204,19 @@ static void check_model(const char *path, int *n_models)
     if (b) tap_diag("%s: tape %s: %ld evaluations differ", base, names[k], b);
     bad += b;
   }
-  tap_ok(all && bad == 0 && fin > 0, "%s: every tape = the interpreter bit for bit at 2000 points, "
+  /* the reduced equations' tapes of every mode (run, positions, tangents —
+   * the one with the function of all directions — and stage) */
+  for (int r = 0; r < m->n_red; r++) {
+    const mbd_tape *rt[4] = {m->red[r].tape, m->red[r].tape_pos, m->red[r].tape_tan, m->red[r].tape_stage};
+    for (int k = 0; k < 4; k++) {
+      if (!rt[k]) continue;
+      if (!mbd_tape_is_compiled(rt[k])) all = 0;
+      long b = compare(rt[k], x0, 1.3, 500, &fin, &nhoist);
+      if (b) tap_diag("%s: reduced mode %d tape %d: %ld evaluations differ", base, r, k, b);
+      bad += b;
+    }
+  }
+  tap_ok(all && bad == 0 && fin > 0, "%s: every tape = the interpreter bit for bit at 2000 points (the reduced modes' at 500), "
          "values and tangents (three directions at once too), and the hoisted prefix and rest (%ld finite outputs, %ld points "
          "hoisted)", base, fin, nhoist);
   if (!strcmp(base, "compass.xml"))

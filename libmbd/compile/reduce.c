@@ -141,6 +141,7 @@ static int compile_tangent_tape(compiler *c, mbd_reduced *r, const mbd_node *in,
   for (int a = 0; a < r->nd; a++) sel[n++] = o[r->Gd + a];
   r->n_tan = n;
   r->tape_tan = mbd_tape_compile(c->g, (size_t)c->m->nin, in, (size_t)n, sel, te);
+  mbd_tape_set_many(r->tape_tan);   /* the integrator's directions in one call */
   return r->tape_tan ? 0 : 1;
 }
 

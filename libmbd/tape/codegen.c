@@ -319,6 +319,9 @@ static void emit_tangent(emitter *e, size_t k)
  * pass replays the same renaming.  out is written after every direction
  * (mbd_tape_eval_tangents: no output may overlap an input). */
 #define TN_MAX_INSTR 20000   /* larger tapes: the directions one by one */
+/* only for the tapes evaluated so (mbd_tape_set_many): every function more
+ * is code a run's cache check reads and maps */
+#define TN_EMIT(t) ((t)->many && (t)->n_instr <= TN_MAX_INSTR)
 
 static const char *rv(emitter *e, int k, const int32_t *cur, int32_t s)
 {
@@ -440,7 +443,7 @@ int mbd_tape_emit_c(FILE *f, mbd_tape *const *tapes, size_t n, mbd_err *err)
       emit_value(&e, k, 2);
     }
     emit_tangent(&e, k);
-    if (tapes[k]->n_instr <= TN_MAX_INSTR && emit_tangents(&e, k) != MBD_OK)
+    if (TN_EMIT(tapes[k]) && emit_tangents(&e, k) != MBD_OK)
       return mbd_err_set(err, MBD_ENOMEM, "codegen: out of memory");
   }
   if (fflush(f) != 0 || ferror(f))
@@ -558,8 +561,8 @@ static int fast_key(mbd_tape *const *tapes, size_t n, const mbd_model *m, const 
     unsigned char present = t != NULL;
     mbd_hash2_add(&h, &present, 1);
     if (!t) continue;
-    size_t hdr[8] = {t->n_in, t->n_out, t->n_instr, t->n_imm, t->n_fix, t->work_size, t->n_pre,
-                     t->n_hoist};
+    size_t hdr[9] = {t->n_in, t->n_out, t->n_instr, t->n_imm, t->n_fix, t->work_size, t->n_pre,
+                     t->n_hoist, (size_t)t->many};
     mbd_hash2_add(&h, hdr, sizeof hdr);
     for (size_t i = 0; i <= t->n_instr; i++) {
       int32_t v[5] = {t->ins[i].op, t->ins[i].dst, t->ins[i].a, t->ins[i].b, t->ins[i].c};
@@ -692,7 +695,7 @@ static int attach(void *dl, mbd_tape *const *tapes, size_t n, mbd_err *err)
       memcpy(&tapes[k]->hfn, &f, sizeof f);
       memcpy(&tapes[k]->rfn, &g, sizeof g);
     }
-    if (tapes[k]->n_instr <= TN_MAX_INSTR) {   /* emitted for these (emit_tangents) */
+    if (TN_EMIT(tapes[k])) {   /* emitted for these (emit_tangents) */
       snprintf(name, sizeof name, "mbd_cg%zu_n", k);
       f = dlsym(dl, name);
       memcpy(&tapes[k]->nfn, &f, sizeof f);

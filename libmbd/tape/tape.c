@@ -797,6 +797,11 @@ void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *di
   else mbd_tape_eval_tangent_interp(t, in, din, out, dout, w);
 }
 
+void mbd_tape_set_many(mbd_tape *t)
+{
+  if (t) t->many = 1;
+}
+
 void mbd_tape_eval_tangents(const mbd_tape *t, const double *in, int nt, const double *din,
                             size_t ldin, double *out, double *dout, size_t ldout, double *w)
 {

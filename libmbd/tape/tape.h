@@ -90,11 +90,15 @@ void mbd_tape_eval_tangent(const mbd_tape *t, const double *in, const double *di
 
 /* nt directions: dout + j ldout = f'(in) * (din + j ldin), j < nt, and out
  * = f(in) — each direction's bits those of mbd_tape_eval_tangent, the
- * values computed once where generated code has the function (tapes up to
- * 20000 instructions), else direction by direction.  Neither out nor
+ * values computed once where generated code has the function (a tape
+ * marked by mbd_tape_set_many, up to 20000 instructions), else direction
+ * by direction.  Neither out nor
  * any dout may overlap in or a din. */
 void mbd_tape_eval_tangents(const mbd_tape *t, const double *in, int nt, const double *din,
                             size_t ldin, double *out, double *dout, size_t ldout, double *work);
+/* Mark t as one mbd_tape_eval_tangents is called on: generated code then
+ * has the function of all directions at once for it (before compiling). */
+void mbd_tape_set_many(mbd_tape *t);
 
 /* The same, always by the interpreter, also when generated code is attached
  * (mbd_tape_codegen): the reference the generated code is checked against. */

@@ -99,6 +99,7 @@ struct mbd_tape {
   mbd_tape_fn fn;
   mbd_tape_tangent_fn tfn;
   mbd_tape_tangents_fn nfn;   /* all directions at once (NULL: one by one) */
+  int many;          /* evaluated for several directions at once (mbd_tape_set_many) */
   mbd_tape_hoist_fn hfn;   /* with n_hoist > 0 */
   mbd_tape_rest_fn rfn;
   mbd_tape_code *code;
