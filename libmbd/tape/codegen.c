@@ -505,24 +505,34 @@ static void *cache_load(const char *path)
 {
   int fd = open(path, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
   struct stat sb;
-  unsigned char *buf = NULL;
   void *dl = NULL;
   if (fd < 0) return NULL;
   if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode) || sb.st_uid != geteuid() ||
       (sb.st_mode & 022) != 0 || sb.st_size <= TRAILER_SIZE || sb.st_size > (1L << 30))
     goto done;
-  size_t n = (size_t)sb.st_size, got = 0;
-  if (!(buf = mbd_malloc(n))) goto done;
-  while (got < n) {
-    ssize_t r = read(fd, buf + got, n - got);
-    if (r <= 0) goto done;
-    got += (size_t)r;
-  }
   {
-    const unsigned char *t = buf + n - TRAILER_SIZE;
+    /* hashed through one small buffer, whole chunks (a multiple of 8
+     * bytes) but the last, as cache_store did: a whole-file buffer was
+     * 25 fresh pages of every run (page faults cost more than the hash) */
+    size_t n = (size_t)sb.st_size - TRAILER_SIZE, left = n;
+    unsigned char chunk[16384], t[TRAILER_SIZE];
     mbd_hash2 h = mbd_hash2_init();
-    mbd_hash2_add(&h, buf, n - TRAILER_SIZE);
-    if (memcmp(t, CACHE_MAGIC, 8) != 0 || mbd_get64(t + 8) != n - TRAILER_SIZE || mbd_get64(t + 16) != h.a ||
+    while (left > 0) {
+      size_t want = left < sizeof chunk ? left : sizeof chunk, got = 0;
+      while (got < want) {
+        ssize_t r = read(fd, chunk + got, want - got);
+        if (r <= 0) goto done;
+        got += (size_t)r;
+      }
+      mbd_hash2_add(&h, chunk, got);
+      left -= got;
+    }
+    for (size_t got = 0; got < TRAILER_SIZE;) {
+      ssize_t r = read(fd, t + got, TRAILER_SIZE - got);
+      if (r <= 0) goto done;
+      got += (size_t)r;
+    }
+    if (memcmp(t, CACHE_MAGIC, 8) != 0 || mbd_get64(t + 8) != n || mbd_get64(t + 16) != h.a ||
         mbd_get64(t + 24) != h.b)
       goto done;
   }
@@ -533,7 +543,6 @@ static void *cache_load(const char *path)
     if (!dl && access("/proc/self/fd", F_OK) != 0) dl = dlopen(path, RTLD_NOW | RTLD_LOCAL);
   }
 done:
-  mbd_free(buf);
   close(fd);
   return dl;
 }
