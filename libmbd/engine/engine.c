@@ -430,20 +430,22 @@ static int sliding_normal(const mbd_model *m, const mbd_data *d, int comp)
   return -1;
 }
 
-/* mbd_forward with sliding contacts (the n rows in d->rows, v = f̄ with the
- * regularisation's term, M̄ factorised): B = M̄⁻¹ [v | Wᵀ] with W a sliding
- * contact's normal row D_n − μ s D_t, the Schur complement S = D B (not
- * symmetric) by LU, λ = S⁻¹(−D2 − D a0), q̈ = a0 + B λ; the sliding
- * tangential component gets −μ s λ_n (the friction force). */
-static int forward_sliding(const mbd_model *m, mbd_data *d, int n, const double *v, mbd_err *err)
+/* The sliding systems' common part (forward_sliding, impact_sliding), with
+ * d->B[0..nq) the first right-hand side and d->r the rows' right-hand
+ * sides: B[1 + i] = W_iᵀ (D of row i, a sliding contact's normal row
+ * D_n − μ s D_t; slides(m, d, row) names that contact or -1), B = M̄⁻¹ B,
+ * r_i −= D_i B[0], S = D B[1..n] factorised by LU (not symmetric).  0, a
+ * negative error code from the mass solve, or 1 + the row at which S is
+ * singular. */
+static int sliding_schur(const mbd_model *m, mbd_data *d, int n, const int *rows,
+                         int (*slides)(const mbd_model *, const mbd_data *, int), mbd_err *err)
 {
   int nq = m->nq, rc;
-  const double *D = d->dyn + m->dyn.D, *D2 = d->dyn + m->dyn.D2;
-  memcpy(d->B, v, (size_t)nq * sizeof(double));
+  const double *D = d->dyn + m->dyn.D;
   for (int i = 0; i < n; i++) {
     double *w = d->B + (size_t)(1 + i) * nq;
-    int c = sliding_normal(m, d, d->rows[i]);
-    memcpy(w, D + (size_t)d->rows[i] * nq, (size_t)nq * sizeof(double));
+    int c = slides(m, d, rows[i]);
+    memcpy(w, D + (size_t)rows[i] * nq, (size_t)nq * sizeof(double));
     if (c >= 0) {
       const double *Dt = D + (size_t)(m->contacts[c].comp0 + 1) * nq, f = d->slide_mu[c] * d->slide[c];
       for (int k = 0; k < nq; k++) w[k] -= f * Dt[k];
@@ -451,10 +453,8 @@ static int forward_sliding(const mbd_model *m, mbd_data *d, int n, const double 
   }
   if ((rc = mbd_mass_solve(m, d, 1 + n, d->B, err))) return rc;
   for (int i = 0; i < n; i++) {
-    const double *Di = D + (size_t)d->rows[i] * nq;
-    double s = -D2[d->rows[i]];
-    for (int k = 0; k < nq; k++) s -= Di[k] * d->B[k];
-    d->r[i] = s;
+    const double *Di = D + (size_t)rows[i] * nq;
+    for (int k = 0; k < nq; k++) d->r[i] -= Di[k] * d->B[k];
     for (int j = 0; j < n; j++) {
       const double *Yj = d->B + (size_t)(1 + j) * nq;
       double a = 0.0;
@@ -462,7 +462,22 @@ static int forward_sliding(const mbd_model *m, mbd_data *d, int n, const double 
       d->S[i + j * n] = a;
     }
   }
-  int bad = mbd_dense_lu(n, d->S, n, d->piv);
+  return mbd_dense_lu(n, d->S, n, d->piv);
+}
+
+/* mbd_forward with sliding contacts (the n rows in d->rows, v = f̄ with the
+ * regularisation's term, M̄ factorised): B = M̄⁻¹ [v | Wᵀ] with W a sliding
+ * contact's normal row D_n − μ s D_t, the Schur complement S = D B (not
+ * symmetric) by LU, λ = S⁻¹(−D2 − D a0), q̈ = a0 + B λ; the sliding
+ * tangential component gets −μ s λ_n (the friction force). */
+static int forward_sliding(const mbd_model *m, mbd_data *d, int n, const double *v, mbd_err *err)
+{
+  int nq = m->nq;
+  const double *D2 = d->dyn + m->dyn.D2;
+  memcpy(d->B, v, (size_t)nq * sizeof(double));
+  for (int i = 0; i < n; i++) d->r[i] = -D2[d->rows[i]];
+  int bad = sliding_schur(m, d, n, d->rows, sliding_normal, err);
+  if (bad < 0) return bad;
   if (bad)
     return mbd_err_set(err, MBD_ESINGULAR,
                        "t = %.9g: the enforced constraints with the sliding friction are singular "
@@ -546,31 +561,11 @@ static int sliding_row(const mbd_model *m, const mbd_data *d, int comp)
 static int impact_sliding(const mbd_model *m, mbd_data *d, int n, const int *rows, double *impulse,
                           mbd_err *err)
 {
-  int nq = m->nq, rc;
-  const double *D = d->dyn + m->dyn.D;
+  int nq = m->nq;
   memset(d->B, 0, (size_t)nq * sizeof(double));
   mbd_mass_reg_rhs(m, d, n, rows, d->r, d->B);
-  for (int i = 0; i < n; i++) {
-    double *w = d->B + (size_t)(1 + i) * nq;
-    int c = sliding_row(m, d, rows[i]);
-    memcpy(w, D + (size_t)rows[i] * nq, (size_t)nq * sizeof(double));
-    if (c >= 0) {
-      const double *Dt = D + (size_t)(m->contacts[c].comp0 + 1) * nq, f = d->slide_mu[c] * d->slide[c];
-      for (int k = 0; k < nq; k++) w[k] -= f * Dt[k];
-    }
-  }
-  if ((rc = mbd_mass_solve(m, d, 1 + n, d->B, err))) return rc;
-  for (int i = 0; i < n; i++) {
-    const double *Di = D + (size_t)rows[i] * nq;
-    for (int k = 0; k < nq; k++) d->r[i] -= Di[k] * d->B[k];
-    for (int j = 0; j < n; j++) {
-      const double *Yj = d->B + (size_t)(1 + j) * nq;
-      double a = 0.0;
-      for (int k = 0; k < nq; k++) a += Di[k] * Yj[k];
-      d->S[i + j * n] = a;
-    }
-  }
-  int bad = mbd_dense_lu(n, d->S, n, d->piv);
+  int bad = sliding_schur(m, d, n, rows, sliding_row, err);
+  if (bad < 0) return bad;
   if (bad)
     return mbd_err_set(err, MBD_ESINGULAR,
                        "impact: t = %.9g: the impact's constraints with the sliding friction are "
